@@ -1,0 +1,88 @@
+//! Recursive Newton-Euler inverse dynamics and the quantities derived from it.
+
+use crate::check::{check_configuration, check_state};
+use crate::data::Data;
+use crate::error::InputError;
+use crate::model::Model;
+use crate::spatial::{Force, Motion};
+use nalgebra::DVector;
+
+/// Inverse dynamics `τ = M(q) a + C(q, v) v + g(q)` into `data.tau` (size nv), gravity
+/// included as a base acceleration. For a free-flyer, `τ[0..6]` is the wrench the base needs
+/// (base frame, at the base origin, `[force; moment]`).
+pub fn rnea<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> Result<&'d DVector<f64>, InputError> {
+    check_state(model, q, v, a)?;
+    rnea_unchecked(model, data, q, v, a);
+    Ok(&data.tau)
+}
+
+pub(crate) fn rnea_unchecked(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) {
+    data.v[0] = Motion::zero();
+    data.a_gf[0] = Motion::new(-model.gravity, nalgebra::Vector3::zeros());
+    for (i, j) in model.joints.iter().enumerate().skip(1) {
+        let p = j.parent;
+        let li = j.placement.compose(&j.kind.transform(&q[j.idx_q..]));
+        data.li_mi[i] = li;
+        data.o_mi[i] = data.o_mi[p].compose(&li);
+        let vj = j.kind.motion(&v[j.idx_v..]);
+        let vi = li.act_inv_motion(&data.v[p]).add(&vj);
+        let ai = li
+            .act_inv_motion(&data.a_gf[p])
+            .add(&j.kind.motion(&a[j.idx_v..]))
+            .add(&vi.cross_motion(&vj));
+        let inertia = &model.inertias[i];
+        data.f[i] = inertia.apply(&ai).add(&vi.cross_force(&inertia.apply(&vi)));
+        data.v[i] = vi;
+        data.a_gf[i] = ai;
+    }
+    for i in (1..model.joints.len()).rev() {
+        let j = &model.joints[i];
+        let fi = data.f[i];
+        j.kind.project_force(&fi, &mut data.tau.as_mut_slice()[j.idx_v..]);
+        if j.parent > 0 {
+            let fp = data.li_mi[i].act_force(&fi);
+            data.f[j.parent] = data.f[j.parent].add(&fp);
+        }
+    }
+}
+
+/// Generalised gravity `g(q)` (size nv), into `data.tau`.
+pub fn gravity<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DVector<f64>, InputError> {
+    check_configuration(model, q)?;
+    let zeros = std::mem::take(&mut data.zeros);
+    rnea_unchecked(model, data, q, zeros.as_slice(), zeros.as_slice());
+    data.zeros = zeros;
+    Ok(&data.tau)
+}
+
+/// Nonlinear effects `C(q, v) v + g(q)` (size nv), into `data.tau`.
+pub fn nonlinear_effects<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> Result<&'d DVector<f64>, InputError> {
+    check_state(model, q, v, data.zeros.as_slice())?;
+    let zeros = std::mem::take(&mut data.zeros);
+    rnea_unchecked(model, data, q, v, zeros.as_slice());
+    data.zeros = zeros;
+    Ok(&data.tau)
+}
+
+/// The floating-base wrench: the six base rows of RNEA mapped to the world frame at the world
+/// origin, `[force; moment]`. It is the total external (contact) wrench the motion needs and
+/// equals `(m (c̈ − g), L̇_c + c × m (c̈ − g))` with `c` the centre of mass and `L_c` the
+/// angular momentum about it. Errors with [`InputError::NotFloating`] on a fixed-base model.
+pub fn base_wrench(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Result<Force, InputError> {
+    if !model.is_floating() {
+        return Err(InputError::NotFloating);
+    }
+    rnea(model, data, q, v, a)?;
+    Ok(data.o_mi[1].act_force(&data.f[1]))
+}

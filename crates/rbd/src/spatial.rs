@@ -1,0 +1,389 @@
+//! Spatial algebra: rigid transforms, motion and force vectors, rigid-body inertias.
+//!
+//! Conventions follow Pinocchio: spatial vectors are `[linear; angular]`, a transform `aMb`
+//! maps coordinates in frame `b` to frame `a` (`p_a = R p_b + t`), a motion vector holds the
+//! velocity of the point at the frame origin, a force vector holds the moment about the frame
+//! origin. Everything is fixed-size so that it stays on the stack.
+
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector6};
+
+/// Skew-symmetric matrix `[v]` with `[v] w = v × w`.
+#[inline]
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Rotation of `angle` radians about the unit vector `axis` (Rodrigues' formula).
+#[inline]
+pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    Matrix3::new(
+        t * x * x + c,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        t * y * y + c,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        t * z * z + c,
+    )
+}
+
+/// Rotation matrix of a quaternion given as `(x, y, z, w)`, normalised first.
+#[inline]
+pub fn quaternion_matrix(x: f64, y: f64, z: f64, w: f64) -> Matrix3<f64> {
+    let n = (x * x + y * y + z * z + w * w).sqrt();
+    let (x, y, z, w) = (x / n, y / n, z / n, w / n);
+    Matrix3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - z * w),
+        2.0 * (x * z + y * w),
+        2.0 * (x * y + z * w),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - x * w),
+        2.0 * (x * z - y * w),
+        2.0 * (y * z + x * w),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
+/// Rotation from URDF roll-pitch-yaw angles: `Rz(yaw) Ry(pitch) Rx(roll)`.
+pub fn rpy_matrix(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
+    let (sr, cr) = roll.sin_cos();
+    let (sp, cp) = pitch.sin_cos();
+    let (sy, cy) = yaw.sin_cos();
+    Matrix3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+/// A rigid transform `aMb`: `rotation` is `aRb`, `translation` the origin of `b` in `a`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SE3 {
+    pub rotation: Matrix3<f64>,
+    pub translation: Vector3<f64>,
+}
+
+impl Default for SE3 {
+    fn default() -> Self {
+        Self::identity()
+    }
+}
+
+impl SE3 {
+    pub fn identity() -> Self {
+        Self { rotation: Matrix3::identity(), translation: Vector3::zeros() }
+    }
+
+    pub fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
+        Self { rotation, translation }
+    }
+
+    /// Composition `self * other` (`aMb * bMc = aMc`).
+    #[inline]
+    pub fn compose(&self, other: &SE3) -> SE3 {
+        SE3 {
+            rotation: self.rotation * other.rotation,
+            translation: self.rotation * other.translation + self.translation,
+        }
+    }
+
+    /// The inverse transform `bMa`.
+    #[inline]
+    pub fn inverse(&self) -> SE3 {
+        let rt = self.rotation.transpose();
+        SE3 { rotation: rt, translation: -(rt * self.translation) }
+    }
+
+    /// Maps a point given in `b` to `a`.
+    #[inline]
+    pub fn act_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * p + self.translation
+    }
+
+    /// Maps a motion vector expressed in `b` to `a`.
+    #[inline]
+    pub fn act_motion(&self, m: &Motion) -> Motion {
+        let angular = self.rotation * m.angular;
+        Motion { linear: self.rotation * m.linear + self.translation.cross(&angular), angular }
+    }
+
+    /// Maps a motion vector expressed in `a` to `b`.
+    #[inline]
+    pub fn act_inv_motion(&self, m: &Motion) -> Motion {
+        let rt = self.rotation.transpose();
+        Motion {
+            linear: rt * (m.linear - self.translation.cross(&m.angular)),
+            angular: rt * m.angular,
+        }
+    }
+
+    /// Maps a force vector expressed in `b` to `a`.
+    #[inline]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let linear = self.rotation * f.linear;
+        Force { linear, angular: self.rotation * f.angular + self.translation.cross(&linear) }
+    }
+
+    /// Maps a force vector expressed in `a` to `b`.
+    #[inline]
+    pub fn act_inv_force(&self, f: &Force) -> Force {
+        let rt = self.rotation.transpose();
+        Force {
+            linear: rt * f.linear,
+            angular: rt * (f.angular - self.translation.cross(&f.linear)),
+        }
+    }
+
+    /// The 4 x 4 homogeneous matrix.
+    pub fn to_homogeneous(&self) -> Matrix4<f64> {
+        let mut h = Matrix4::identity();
+        h.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rotation);
+        h.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.translation);
+        h
+    }
+}
+
+/// A spatial motion vector (twist or spatial acceleration): `linear` is the velocity of the
+/// point at the frame origin, `angular` the angular velocity.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Motion {
+    pub linear: Vector3<f64>,
+    pub angular: Vector3<f64>,
+}
+
+impl Motion {
+    pub fn zero() -> Self {
+        Self { linear: Vector3::zeros(), angular: Vector3::zeros() }
+    }
+
+    pub fn new(linear: Vector3<f64>, angular: Vector3<f64>) -> Self {
+        Self { linear, angular }
+    }
+
+    /// `[linear; angular]` as one 6-vector.
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::new(
+            self.linear.x,
+            self.linear.y,
+            self.linear.z,
+            self.angular.x,
+            self.angular.y,
+            self.angular.z,
+        )
+    }
+
+    pub fn from_vector(v: &Vector6<f64>) -> Self {
+        Self { linear: Vector3::new(v[0], v[1], v[2]), angular: Vector3::new(v[3], v[4], v[5]) }
+    }
+
+    /// Motion cross product `self × m` (the derivative of `m` in a frame moving with `self`).
+    #[inline]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            linear: self.angular.cross(&m.linear) + self.linear.cross(&m.angular),
+            angular: self.angular.cross(&m.angular),
+        }
+    }
+
+    /// Dual cross product `self ×* f`.
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            linear: self.angular.cross(&f.linear),
+            angular: self.angular.cross(&f.angular) + self.linear.cross(&f.linear),
+        }
+    }
+
+    #[inline]
+    pub fn scaled(&self, k: f64) -> Motion {
+        Motion { linear: self.linear * k, angular: self.angular * k }
+    }
+
+    #[inline]
+    pub fn add(&self, m: &Motion) -> Motion {
+        Motion { linear: self.linear + m.linear, angular: self.angular + m.angular }
+    }
+
+    /// Power pairing `self · f` (`linear · f.linear + angular · f.angular`).
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.linear.dot(&f.linear) + self.angular.dot(&f.angular)
+    }
+}
+
+/// A spatial force (wrench): `linear` is the force, `angular` the moment about the frame origin.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Force {
+    pub linear: Vector3<f64>,
+    pub angular: Vector3<f64>,
+}
+
+impl Force {
+    pub fn zero() -> Self {
+        Self { linear: Vector3::zeros(), angular: Vector3::zeros() }
+    }
+
+    #[inline]
+    pub fn add(&self, f: &Force) -> Force {
+        Force { linear: self.linear + f.linear, angular: self.angular + f.angular }
+    }
+
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::new(
+            self.linear.x,
+            self.linear.y,
+            self.linear.z,
+            self.angular.x,
+            self.angular.y,
+            self.angular.z,
+        )
+    }
+}
+
+/// A rigid-body inertia about a frame origin: `mass`, first moment `lever = mass * com` and the
+/// rotational inertia `rotational` about the origin (not the centre of mass). This form makes
+/// the sum of two inertias a plain sum, with no division by a mass that may be zero.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia {
+    pub mass: f64,
+    pub lever: Vector3<f64>,
+    pub rotational: Matrix3<f64>,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+impl Inertia {
+    pub fn zero() -> Self {
+        Self { mass: 0.0, lever: Vector3::zeros(), rotational: Matrix3::zeros() }
+    }
+
+    /// From a mass, a centre of mass and the rotational inertia about the centre of mass, all
+    /// in the same frame.
+    pub fn from_com(mass: f64, com: Vector3<f64>, inertia_at_com: Matrix3<f64>) -> Self {
+        let sc = skew(&com);
+        Self { mass, lever: com * mass, rotational: inertia_at_com - sc * sc * mass }
+    }
+
+    /// The centre of mass (zero for a massless body).
+    pub fn com(&self) -> Vector3<f64> {
+        if self.mass > 0.0 {
+            self.lever / self.mass
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    /// Rotational inertia about the centre of mass.
+    pub fn inertia_at_com(&self) -> Matrix3<f64> {
+        if self.mass > 0.0 {
+            let c = self.com();
+            let sc = skew(&c);
+            self.rotational + sc * sc * self.mass
+        } else {
+            self.rotational
+        }
+    }
+
+    #[inline]
+    pub fn add(&self, o: &Inertia) -> Inertia {
+        Inertia {
+            mass: self.mass + o.mass,
+            lever: self.lever + o.lever,
+            rotational: self.rotational + o.rotational,
+        }
+    }
+
+    /// Momentum `I m` of a body moving with twist `m` (both in this inertia's frame).
+    #[inline]
+    pub fn apply(&self, m: &Motion) -> Force {
+        Force {
+            linear: m.linear * self.mass + m.angular.cross(&self.lever),
+            angular: self.rotational * m.angular + self.lever.cross(&m.linear),
+        }
+    }
+
+    /// This inertia, given in frame `b`, expressed in frame `a` through `aMb`.
+    #[inline]
+    pub fn transformed(&self, a_m_b: &SE3) -> Inertia {
+        let r = &a_m_b.rotation;
+        let t = &a_m_b.translation;
+        let rh = r * self.lever;
+        let cross_terms = rh * t.transpose() + t * rh.transpose();
+        let trace_term = 2.0 * rh.dot(t) + self.mass * t.norm_squared();
+        let mut rot = r * self.rotational * r.transpose() - cross_terms - t * t.transpose() * self.mass;
+        rot[(0, 0)] += trace_term;
+        rot[(1, 1)] += trace_term;
+        rot[(2, 2)] += trace_term;
+        Inertia { mass: self.mass, lever: rh + t * self.mass, rotational: rot }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_se3() -> SE3 {
+        SE3::new(
+            axis_angle(&Vector3::new(1.0, 2.0, -0.5).normalize(), 0.7),
+            Vector3::new(0.3, -0.2, 1.1),
+        )
+    }
+
+    #[test]
+    fn motion_and_force_transforms_round_trip() {
+        let x = sample_se3();
+        let m = Motion::new(Vector3::new(1.0, 2.0, 3.0), Vector3::new(-0.5, 0.4, 0.2));
+        let back = x.act_inv_motion(&x.act_motion(&m));
+        assert!((back.to_vector() - m.to_vector()).norm() < 1e-14);
+        let f = Force { linear: Vector3::new(0.1, 0.2, 0.3), angular: Vector3::new(1.0, -1.0, 2.0) };
+        let fb = x.act_inv_force(&x.act_force(&f));
+        assert!((fb.to_vector() - f.to_vector()).norm() < 1e-14);
+        // Power is frame-independent.
+        assert!((x.act_motion(&m).dot(&x.act_force(&f)) - m.dot(&f)).abs() < 1e-13);
+    }
+
+    #[test]
+    fn transformed_inertia_matches_direct_construction() {
+        let x = sample_se3();
+        let ic = Matrix3::new(0.3, 0.01, 0.02, 0.01, 0.2, -0.03, 0.02, -0.03, 0.25);
+        let c = Vector3::new(0.05, -0.1, 0.2);
+        let inertia = Inertia::from_com(2.5, c, ic);
+        let direct = Inertia::from_com(2.5, x.act_point(&c), x.rotation * ic * x.rotation.transpose());
+        let moved = inertia.transformed(&x);
+        assert!((moved.lever - direct.lever).norm() < 1e-13);
+        assert!((moved.rotational - direct.rotational).norm() < 1e-13);
+        // Momentum transforms as a force: I_a (X m) = X* (I_b m).
+        let m = Motion::new(Vector3::new(0.3, -0.7, 0.1), Vector3::new(1.0, 0.5, -2.0));
+        let lhs = moved.apply(&x.act_motion(&m));
+        let rhs = x.act_force(&inertia.apply(&m));
+        assert!((lhs.to_vector() - rhs.to_vector()).norm() < 1e-13);
+        assert!((moved.inertia_at_com() - x.rotation * ic * x.rotation.transpose()).norm() < 1e-13);
+    }
+
+    #[test]
+    fn rpy_and_quaternion_agree_with_axis_angle() {
+        let r = rpy_matrix(0.3, 0.0, 0.0);
+        assert!((r - axis_angle(&Vector3::x(), 0.3)).norm() < 1e-15);
+        let r = rpy_matrix(0.0, 0.0, -1.2);
+        assert!((r - axis_angle(&Vector3::z(), -1.2)).norm() < 1e-15);
+        let (s, c) = (0.35f64).sin_cos();
+        let q = quaternion_matrix(0.0, s, 0.0, c);
+        assert!((q - axis_angle(&Vector3::y(), 0.7)).norm() < 1e-15);
+    }
+}

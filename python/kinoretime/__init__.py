@@ -1,0 +1,11 @@
+"""kinoretime: time-optimal retiming of robot motions.
+
+Dynamics follow Pinocchio's conventions: a free-flyer base has ``q = [x, y, z, qx, qy, qz, qw,
+joints...]`` and ``v = [linear, angular]`` in the base frame; spatial vectors are ``[linear;
+angular]``; a continuous joint is one angle (Pinocchio stores ``(cos, sin)``).
+"""
+
+from ._native import KinoretimeError, Robot, UrdfError
+
+__all__ = ["KinoretimeError", "Robot", "UrdfError"]
+__version__ = "0.1.0"

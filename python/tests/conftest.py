@@ -1,0 +1,113 @@
+"""Shared fixtures: example-robot-data models loaded both by kinoretime and by Pinocchio."""
+
+import pathlib
+
+import numpy as np
+import pytest
+
+
+def _robots_dir() -> pathlib.Path:
+    import sys
+
+    for p in map(pathlib.Path, sys.path):
+        d = p / "cmeel.prefix/share/example-robot-data/robots"
+        if d.is_dir():
+            return d
+    pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+
+
+# name -> (relative URDF path, floating base, URDF has non-physical inertias)
+ROBOTS = {
+    "talos": ("talos_data/robots/talos_reduced.urdf", True, False),
+    "g1": ("g1_description/urdf/g1_29dof_rev_1_0.urdf", True, False),
+    "romeo": ("romeo_description/urdf/romeo.urdf", True, False),
+    "icub": ("icub_description/robots/icub.urdf", True, False),
+    "panda": ("panda_description/urdf/panda.urdf", False, False),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", False, False),
+    "pr2": ("pr2_description/urdf/pr2.urdf", False, True),
+    "tiago": ("tiago_description/robots/tiago.urdf", False, True),
+}
+
+
+def urdf_path(name: str) -> pathlib.Path:
+    return _robots_dir() / ROBOTS[name][0]
+
+
+class Pair:
+    """The same URDF loaded by kinoretime and by Pinocchio, with state conversion."""
+
+    def __init__(self, name: str):
+        import pinocchio as pin
+
+        import kinoretime
+
+        path, floating, nonphysical = ROBOTS[name]
+        full = str(_robots_dir() / path)
+        self.name = name
+        self.floating = floating
+        self.robot = kinoretime.Robot.from_urdf(
+            full, floating_base=floating, allow_nonphysical_inertia=nonphysical
+        )
+        self.model = (
+            pin.buildModelFromUrdf(full, pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(full)
+        )
+        self.data = self.model.createData()
+        names = list(self.model.names)[1:]
+        assert names == self.robot.joint_names, "joint order differs from Pinocchio's"
+        assert self.model.nv == self.robot.nv
+
+    def rng_state(self, rng: np.random.Generator):
+        """A random (q, v, a) in kinoretime's convention: joints uniform in their limits (or in
+        [-pi, pi]), base position in [-1, 1]^3 and a uniform quaternion."""
+        r = self.robot
+        lo, hi = r.lower_position_limit.copy(), r.upper_position_limit.copy()
+        bad = ~(np.isfinite(lo) & np.isfinite(hi))
+        lo[bad], hi[bad] = -np.pi, np.pi
+        q = rng.uniform(lo, hi)
+        if self.floating:
+            q[:3] = rng.uniform(-1, 1, 3)
+            quat = rng.normal(size=4)
+            q[3:7] = quat / np.linalg.norm(quat)
+        v = rng.normal(size=r.nv)
+        a = rng.normal(size=r.nv)
+        return q, v, a
+
+    def to_pin_q(self, q: np.ndarray) -> np.ndarray:
+        """Our q (continuous joints as one angle) to Pinocchio's ((cos, sin) pairs)."""
+        out = np.zeros(self.model.nq)
+        for jid, (idx_q, idx_v) in enumerate(zip(self.model.idx_qs, self.model.idx_vs)):
+            if jid == 0:
+                continue
+            nq, nv = self.model.nqs[jid], self.model.nvs[jid]
+            ours = self._our_idx_q(jid)
+            if nq == 2 and nv == 1:
+                out[idx_q : idx_q + 2] = np.cos(q[ours]), np.sin(q[ours])
+            else:
+                out[idx_q : idx_q + nq] = q[ours : ours + nq]
+        return out
+
+    def _our_idx_q(self, jid: int) -> int:
+        if not hasattr(self, "_idx_q"):
+            self._idx_q = {name: iq for name, iq, _ in self.robot.joint_indices}
+        return self._idx_q[self.model.names[jid]]
+
+
+def rel_err(ours, ref) -> float:
+    """max |ours - ref| / max(max |ref|, 1e-6): the max-norm error relative to the reference's
+    max-norm, over the whole array."""
+    ours, ref = np.asarray(ours), np.asarray(ref)
+    assert ours.shape == ref.shape, (ours.shape, ref.shape)
+    return float(np.max(np.abs(ours - ref)) / max(np.max(np.abs(ref)), 1e-6))
+
+
+@pytest.fixture(scope="session")
+def pairs():
+    pytest.importorskip("pinocchio")
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = Pair(name)
+        return cache[name]
+
+    return get
