@@ -92,6 +92,24 @@ class Pair:
         return self._idx_q[self.model.names[jid]]
 
 
+#: worst error seen per (robot, quantity), printed at the end of the run
+REPORT: dict = {}
+
+
+def record(robot: str, quantity: str, err: float) -> float:
+    key = (robot, quantity)
+    REPORT[key] = max(REPORT.get(key, 0.0), err)
+    return err
+
+
+def pytest_terminal_summary(terminalreporter):
+    if not REPORT:
+        return
+    terminalreporter.section("worst relative error against Pinocchio (max-norm, per state)")
+    for (robot, quantity), err in sorted(REPORT.items()):
+        terminalreporter.write_line(f"{robot:8s} {quantity:28s} {err:.2e}")
+
+
 def rel_err(ours, ref) -> float:
     """max |ours - ref| / max(max |ref|, 1e-6): the max-norm error relative to the reference's
     max-norm, over the whole array."""

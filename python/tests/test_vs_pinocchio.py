@@ -7,7 +7,7 @@ max-norm of Pinocchio's value, per quantity and per state; the bound is 1e-10.
 import numpy as np
 import pytest
 
-from conftest import ROBOTS, rel_err
+from conftest import ROBOTS, record, rel_err
 
 STATES = 50
 TOL = 1e-10
@@ -16,7 +16,7 @@ TOL = 1e-10
 @pytest.fixture(scope="module", params=sorted(ROBOTS))
 def case(request, pairs):
     pair = pairs(request.param)
-    rng = np.random.default_rng(abs(hash(request.param)) % 2**32 if False else 12345)
+    rng = np.random.default_rng(12345)
     states = [pair.rng_state(rng) for _ in range(STATES)]
     Q = np.array([s[0] for s in states])
     V = np.array([s[1] for s in states])
@@ -24,8 +24,11 @@ def case(request, pairs):
     return pair, Q, V, A
 
 
-def worst(values):
-    return max(values) if values else 0.0
+def worst(values, pair=None, quantity=None):
+    w = max(values) if values else 0.0
+    if pair is not None:
+        record(pair.name, quantity, w)
+    return w
 
 
 def test_joint_order_and_limits(case):
@@ -43,7 +46,7 @@ def test_rnea(case):
     pair, Q, V, A = case
     ours = pair.robot.rnea(Q, V, A)
     errs = [rel_err(ours[i], pin.rnea(pair.model, pair.data, pair.to_pin_q(Q[i]), V[i], A[i])) for i in range(STATES)]
-    assert worst(errs) <= TOL
+    assert worst(errs, pair, 'rnea') <= TOL
 
 
 def test_mass_matrix(case):
@@ -56,7 +59,7 @@ def test_mass_matrix(case):
         ref = pin.crba(pair.model, pair.data, pair.to_pin_q(Q[i]))
         ref = np.triu(ref) + np.triu(ref, 1).T
         errs.append(rel_err(ours[i], ref))
-    assert worst(errs) <= TOL
+    assert worst(errs, pair, 'mass matrix') <= TOL
 
 
 def test_gravity_and_nonlinear_effects(case):
@@ -70,7 +73,7 @@ def test_gravity_and_nonlinear_effects(case):
         qp = pair.to_pin_q(Q[i])
         eg.append(rel_err(g[i], pin.computeGeneralizedGravity(pair.model, pair.data, qp)))
         en.append(rel_err(nle[i], pin.nonLinearEffects(pair.model, pair.data, qp, V[i])))
-    assert worst(eg) <= TOL and worst(en) <= TOL
+    assert worst(eg, pair, 'gravity') <= TOL and worst(en, pair, 'nonlinear effects') <= TOL
 
 
 def test_center_of_mass(case):
@@ -91,7 +94,7 @@ def test_center_of_mass(case):
             rel_err(acom[i], pair.data.acom[0]),
             rel_err(jc[i], pin.jacobianCenterOfMass(pair.model, pair.data, qp)),
         ]
-    assert worst(errs) <= TOL
+    assert worst(errs, pair, 'com, vcom, acom, Jcom') <= TOL
 
 
 def test_every_frame_placement_and_jacobian(case):
@@ -132,6 +135,7 @@ def test_every_frame_placement_and_jacobian(case):
                 rel_err(acc, pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector),
             ]
             errs[f] = max(errs.get(f, 0.0), *e)
+    worst(list(errs.values()), pair, 'frames: oMf, J, v, a')
     bad = {f: e for f, e in errs.items() if e > TOL}
     assert not bad
 
@@ -154,4 +158,4 @@ def test_base_wrench_identity(case):
         force = dhg.linear - mass * g
         ref = np.concatenate([force, dhg.angular + np.cross(c, force)])
         errs.append(rel_err(w[i], ref))
-    assert worst(errs) <= TOL
+    assert worst(errs, pair, 'base wrench identity') <= TOL

@@ -3,7 +3,7 @@
 use crate::check::check_configuration;
 use crate::data::Data;
 use crate::error::InputError;
-use crate::jacobian::update_joint_jacobians;
+use crate::jacobian::{motion_column, update_joint_jacobians};
 use crate::kinematics::{forward_kinematics_second_order, update_placements};
 use crate::model::Model;
 use nalgebra::{Matrix3xX, Vector3};
@@ -83,11 +83,12 @@ pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<
         if j.parent == 0 {
             lever += data.subtree_lever[i];
         }
+        let jac = data.jacobian.as_slice();
+        let out = data.com_jacobian.as_mut_slice();
         for k in j.idx_v..j.idx_v + j.nv() {
-            let v: Vector3<f64> = data.jacobian.fixed_view::<3, 1>(0, k).into();
-            let w: Vector3<f64> = data.jacobian.fixed_view::<3, 1>(3, k).into();
-            let col = (v * data.subtree_mass[i] + w.cross(&data.subtree_lever[i])) * inv;
-            data.com_jacobian.fixed_view_mut::<3, 1>(0, k).copy_from(&col);
+            let m = motion_column(jac, k);
+            let col = (m.linear * data.subtree_mass[i] + m.angular.cross(&data.subtree_lever[i])) * inv;
+            out[3 * k..3 * k + 3].copy_from_slice(col.as_slice());
         }
     }
     data.com = lever * inv;

@@ -6,8 +6,8 @@ use crate::error::InputError;
 use crate::jacobian::update_joint_jacobians;
 use crate::kinematics::update_placements;
 use crate::model::Model;
-use crate::spatial::Motion;
-use nalgebra::{DMatrix, Vector6};
+use crate::jacobian::motion_column;
+use nalgebra::DMatrix;
 
 /// The full symmetric mass matrix `M(q)` (nv x nv) into `data.mass_matrix`. Works in the world
 /// frame: composite inertias `data.oycrb` and the Jacobian columns `data.jacobian` are left
@@ -19,22 +19,31 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
     for i in 1..model.njoints() {
         data.oycrb[i] = model.inertias[i].transformed(&data.o_mi[i]);
     }
+    let nv = model.nv();
+    let jac = data.jacobian.as_slice();
+    let ag = data.momentum_columns.as_mut_slice();
+    let mm = data.mass_matrix.as_mut_slice();
     for i in (1..model.njoints()).rev() {
         let j = &model.joints[i];
         let ycrb = data.oycrb[i];
+        // Momentum columns of joint i with its full composite inertia: Ag_k = Ycrb_i J_k.
         for k in j.idx_v..j.idx_v + j.nv() {
-            let col: Vector6<f64> = data.jacobian.fixed_view::<6, 1>(0, k).into();
-            let f = ycrb.apply(&Motion::from_vector(&col)).to_vector();
-            // Row r of column k: (J_r)ᵀ f for every degree of freedom r supporting joint i.
-            let mut a = i;
-            while a > 0 {
-                let ja = &model.joints[a];
-                for r in ja.idx_v..ja.idx_v + ja.nv() {
-                    let m = data.jacobian.fixed_view::<6, 1>(0, r).dot(&f);
-                    data.mass_matrix[(r, k)] = m;
-                    data.mass_matrix[(k, r)] = m;
-                }
-                a = ja.parent;
+            let f = ycrb.apply(&motion_column(jac, k));
+            ag[6 * k..6 * k + 3].copy_from_slice(f.linear.as_slice());
+            ag[6 * k + 3..6 * k + 6].copy_from_slice(f.angular.as_slice());
+        }
+        // M(k, c) = J_kᵀ Ag_c for k a degree of freedom of joint i and c in its subtree (whose
+        // velocity indices are contiguous in depth-first order), and the mirror entry.
+        let subtree = j.idx_v..model.subtree_velocity_end(i);
+        let ag_subtree = &ag[6 * subtree.start..6 * subtree.end];
+        for k in j.idx_v..j.idx_v + j.nv() {
+            let jk = &jac[6 * k..6 * k + 6];
+            let column = &mut mm[k * nv + subtree.start..k * nv + subtree.end];
+            for (m, a) in column.iter_mut().zip(ag_subtree.chunks_exact(6)) {
+                *m = jk[0] * a[0] + jk[1] * a[1] + jk[2] * a[2] + jk[3] * a[3] + jk[4] * a[4] + jk[5] * a[5];
+            }
+            for c in subtree.clone() {
+                mm[c * nv + k] = mm[k * nv + c];
             }
         }
         if j.parent > 0 {

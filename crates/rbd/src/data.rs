@@ -31,6 +31,9 @@ pub struct Data {
     pub mass_matrix: DMatrix<f64>,
     /// Composite rigid-body inertias in the world frame, from CRBA.
     pub oycrb: Vec<Inertia>,
+    /// Momentum of each joint's composite body per unit of each of its velocities (world,
+    /// 6 x nv), from CRBA.
+    pub momentum_columns: Matrix6xX<f64>,
     /// Spatial Jacobian columns in the world frame at the world origin (6 x nv).
     pub jacobian: Matrix6xX<f64>,
     /// Output of frame Jacobians (6 x nv).
@@ -67,6 +70,7 @@ impl Data {
             tau: DVector::zeros(nv),
             mass_matrix: DMatrix::zeros(nv, nv),
             oycrb: vec![Inertia::zero(); nj],
+            momentum_columns: Matrix6xX::zeros(nv),
             jacobian: Matrix6xX::zeros(nv),
             frame_jacobian: Matrix6xX::zeros(nv),
             point_jacobian: Matrix3xX::zeros(nv),

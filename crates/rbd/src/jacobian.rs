@@ -5,6 +5,7 @@ use crate::data::Data;
 use crate::error::InputError;
 use crate::kinematics::{frame_placement, update_placements, Reference};
 use crate::model::Model;
+use crate::spatial::Motion;
 use nalgebra::{Matrix3xX, Matrix6xX, Vector3};
 
 /// Placements and the spatial Jacobian columns `data.jacobian` (6 x nv): column `k` is the
@@ -22,23 +23,22 @@ pub fn compute_joint_jacobians<'d>(
 
 /// Jacobian columns from the placements already in `data`.
 pub(crate) fn update_joint_jacobians(model: &Model, data: &mut Data) {
+    let jac = data.jacobian.as_mut_slice();
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         for k in 0..j.nv() {
             let col = data.o_mi[i].act_motion(&j.kind.subspace_column(k));
-            data.jacobian.fixed_view_mut::<6, 1>(0, j.idx_v + k).copy_from(&col.to_vector());
+            let c = 6 * (j.idx_v + k);
+            jac[c..c + 3].copy_from_slice(col.linear.as_slice());
+            jac[c + 3..c + 6].copy_from_slice(col.angular.as_slice());
         }
     }
 }
 
-/// Calls `visit(column)` for every velocity index that moves joint `joint`, i.e. the degrees
-/// of freedom of the joint and of its ancestors.
-pub(crate) fn for_each_supporting_column(model: &Model, joint: usize, mut visit: impl FnMut(usize)) {
-    let mut i = joint;
-    while i > 0 {
-        let j = &model.joints[i];
-        (j.idx_v..j.idx_v + j.nv()).for_each(&mut visit);
-        i = j.parent;
-    }
+/// Column `k` of a 6 x nv Jacobian stored column-major, as a motion vector.
+#[inline]
+pub(crate) fn motion_column(jac: &[f64], k: usize) -> Motion {
+    let c = &jac[6 * k..6 * k + 6];
+    Motion::new(Vector3::new(c[0], c[1], c[2]), Vector3::new(c[3], c[4], c[5]))
 }
 
 /// The 6 x nv Jacobian of frame `frame` (`[linear; angular]` velocity of the frame origin per
@@ -52,20 +52,21 @@ pub fn frame_jacobian<'d>(
     let o_mf = frame_placement(model, data, frame);
     let p = o_mf.translation;
     let rt = o_mf.rotation.transpose();
-    data.frame_jacobian.fill(0.0);
-    let (jac, out) = (&data.jacobian, &mut data.frame_jacobian);
-    for_each_supporting_column(model, model.frames[frame].joint, |k| {
-        let v: Vector3<f64> = jac.fixed_view::<3, 1>(0, k).into();
-        let w: Vector3<f64> = jac.fixed_view::<3, 1>(3, k).into();
-        let mut lin = v + w.cross(&p);
-        let mut ang = w;
-        if reference == Reference::Local {
+    data.frame_jacobian.as_mut_slice().fill(0.0);
+    let jac = data.jacobian.as_slice();
+    let out = data.frame_jacobian.as_mut_slice();
+    let local = reference == Reference::Local;
+    for &k in model.supports(model.frames[frame].joint) {
+        let m = motion_column(jac, k);
+        let mut lin = m.linear + m.angular.cross(&p);
+        let mut ang = m.angular;
+        if local {
             lin = rt * lin;
             ang = rt * ang;
         }
-        out.fixed_view_mut::<3, 1>(0, k).copy_from(&lin);
-        out.fixed_view_mut::<3, 1>(3, k).copy_from(&ang);
-    });
+        out[6 * k..6 * k + 3].copy_from_slice(lin.as_slice());
+        out[6 * k + 3..6 * k + 6].copy_from_slice(ang.as_slice());
+    }
     &data.frame_jacobian
 }
 
@@ -78,12 +79,12 @@ pub fn point_jacobian<'d>(
     point: &Vector3<f64>,
 ) -> &'d Matrix3xX<f64> {
     let p = frame_placement(model, data, frame).act_point(point);
-    data.point_jacobian.fill(0.0);
-    let (jac, out) = (&data.jacobian, &mut data.point_jacobian);
-    for_each_supporting_column(model, model.frames[frame].joint, |k| {
-        let v: Vector3<f64> = jac.fixed_view::<3, 1>(0, k).into();
-        let w: Vector3<f64> = jac.fixed_view::<3, 1>(3, k).into();
-        out.fixed_view_mut::<3, 1>(0, k).copy_from(&(v + w.cross(&p)));
-    });
+    data.point_jacobian.as_mut_slice().fill(0.0);
+    let jac = data.jacobian.as_slice();
+    let out = data.point_jacobian.as_mut_slice();
+    for &k in model.supports(model.frames[frame].joint) {
+        let m = motion_column(jac, k);
+        out[3 * k..3 * k + 3].copy_from_slice((m.linear + m.angular.cross(&p)).as_slice());
+    }
     &data.point_jacobian
 }

@@ -116,6 +116,9 @@ pub struct Joint {
     pub idx_v: usize,
     /// URDF `continuous`: a revolute joint with no position limits.
     pub continuous: bool,
+    /// For a revolute joint whose axis is a coordinate axis: its index and sign (the fast path
+    /// of [`Joint::local_placement`]).
+    pub(crate) aligned: Option<(usize, f64)>,
     /// The URDF `<mimic>` relation, kept for information when mimic joints are loaded as
     /// independent joints (`q = multiplier * q_master + offset` is then not enforced).
     pub mimic: Option<Mimic>,
@@ -130,6 +133,40 @@ pub struct Mimic {
 }
 
 impl Joint {
+    /// A joint of `kind` at `placement` in its parent `parent`, with its indices in `q` and `v`.
+    pub fn new(name: String, kind: JointKind, parent: usize, placement: SE3, idx_q: usize, idx_v: usize) -> Joint {
+        let aligned = match kind {
+            JointKind::Revolute { axis } => (0..3).find_map(|i| {
+                let others_zero = (0..3).all(|k| k == i || axis[k] == 0.0);
+                (others_zero && axis[i].abs() == 1.0).then_some((i, axis[i]))
+            }),
+            _ => None,
+        };
+        Joint { name, kind, parent, placement, idx_q, idx_v, continuous: false, mimic: None, aligned }
+    }
+
+    /// Placement `parentMi(q) = placement * M_j(q)` of this joint's frame in its parent's
+    /// frame; `q` starts at this joint's first coordinate.
+    #[inline]
+    pub fn local_placement(&self, q: &[f64]) -> SE3 {
+        let p = &self.placement;
+        match (self.kind, self.aligned) {
+            (JointKind::Revolute { .. }, Some((i, sign))) => {
+                let (s, c) = (sign * q[0]).sin_cos();
+                let (a, b) = ((i + 1) % 3, (i + 2) % 3);
+                let mut r = p.rotation;
+                let (ca, cb) = (p.rotation.column(a).into_owned(), p.rotation.column(b).into_owned());
+                r.set_column(a, &(ca * c + cb * s));
+                r.set_column(b, &(cb * c - ca * s));
+                SE3::new(r, p.translation)
+            }
+            (JointKind::Prismatic { axis }, _) => {
+                SE3::new(p.rotation, p.translation + p.rotation * (axis * q[0]))
+            }
+            _ => p.compose(&self.kind.transform(q)),
+        }
+    }
+
     pub fn nq(&self) -> usize {
         self.kind.nq()
     }

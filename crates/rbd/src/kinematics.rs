@@ -39,7 +39,7 @@ pub fn forward_kinematics_second_order(
     data.a[0] = Motion::zero();
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let p = j.parent;
-        let li = j.placement.compose(&j.kind.transform(&q[j.idx_q..]));
+        let li = j.local_placement(&q[j.idx_q..]);
         data.li_mi[i] = li;
         data.o_mi[i] = data.o_mi[p].compose(&li);
         let vj = j.kind.motion(&v[j.idx_v..]);
@@ -56,7 +56,7 @@ pub fn forward_kinematics_second_order(
 /// Unchecked placement pass shared by the algorithms.
 pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for (i, j) in model.joints.iter().enumerate().skip(1) {
-        let li = j.placement.compose(&j.kind.transform(&q[j.idx_q..]));
+        let li = j.local_placement(&q[j.idx_q..]);
         data.li_mi[i] = li;
         data.o_mi[i] = data.o_mi[j.parent].compose(&li);
     }

@@ -39,6 +39,9 @@ pub struct Model {
     pub(crate) gravity: Vector3<f64>,
     /// For each joint, the index one past the last joint of its subtree (depth-first order).
     pub(crate) subtree_end: Vec<usize>,
+    /// For each joint, the velocity indices that move it (its own and its ancestors'),
+    /// ascending.
+    pub(crate) supports: Vec<Vec<usize>>,
 }
 
 impl Model {
@@ -58,6 +61,19 @@ impl Model {
             let p = joints[i].parent;
             subtree_end[p] = subtree_end[p].max(subtree_end[i]);
         }
+        let supports = (0..joints.len())
+            .map(|i| {
+                let mut dofs = Vec::new();
+                let mut a = i;
+                while a > 0 {
+                    let j = &joints[a];
+                    dofs.extend(j.idx_v..j.idx_v + j.nv());
+                    a = j.parent;
+                }
+                dofs.sort_unstable();
+                dofs
+            })
+            .collect();
         let [lower, upper, velocity, effort] = limits;
         Model {
             name,
@@ -72,6 +88,7 @@ impl Model {
             effort_limit: effort,
             gravity: Vector3::new(0.0, 0.0, -9.81),
             subtree_end,
+            supports,
         }
     }
 
@@ -144,6 +161,15 @@ impl Model {
     /// Index one past the last joint in the subtree rooted at `joint`.
     pub fn subtree_end(&self, joint: usize) -> usize {
         self.subtree_end[joint]
+    }
+    /// One past the last velocity index of the subtree rooted at `joint` (the subtree's
+    /// velocity indices are contiguous, from the joint's own first index).
+    pub fn subtree_velocity_end(&self, joint: usize) -> usize {
+        self.joints.get(self.subtree_end[joint]).map_or(self.nv, |j| j.idx_v)
+    }
+    /// The velocity indices that move joint `joint` (its own and its ancestors'), ascending.
+    pub fn supports(&self, joint: usize) -> &[usize] {
+        &self.supports[joint]
     }
     /// Total mass of the moving bodies (kg).
     pub fn total_mass(&self) -> f64 {

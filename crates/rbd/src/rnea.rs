@@ -27,7 +27,7 @@ pub(crate) fn rnea_unchecked(model: &Model, data: &mut Data, q: &[f64], v: &[f64
     data.a_gf[0] = Motion::new(-model.gravity, nalgebra::Vector3::zeros());
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let p = j.parent;
-        let li = j.placement.compose(&j.kind.transform(&q[j.idx_q..]));
+        let li = j.local_placement(&q[j.idx_q..]);
         data.li_mi[i] = li;
         data.o_mi[i] = data.o_mi[p].compose(&li);
         let vj = j.kind.motion(&v[j.idx_v..]);

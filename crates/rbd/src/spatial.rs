@@ -68,6 +68,15 @@ pub fn rpy_matrix(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     )
 }
 
+/// `R S Rᵀ` for a symmetric `S`, computing only one triangle of the product.
+#[inline]
+pub fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
+    let a = r * s;
+    let e = |i: usize, j: usize| a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
 /// A rigid transform `aMb`: `rotation` is `aRb`, `translation` the origin of `b` in `a`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SE3 {
@@ -318,19 +327,30 @@ impl Inertia {
         }
     }
 
-    /// This inertia, given in frame `b`, expressed in frame `a` through `aMb`.
+    /// This inertia, given in frame `b`, expressed in frame `a` through `aMb`:
+    /// `I_a = R I_b Rᵀ − ([Rh][t] + [t][Rh]) − m [t]²`, written out on the six distinct entries.
     #[inline]
     pub fn transformed(&self, a_m_b: &SE3) -> Inertia {
         let r = &a_m_b.rotation;
         let t = &a_m_b.translation;
+        let m = self.mass;
         let rh = r * self.lever;
-        let cross_terms = rh * t.transpose() + t * rh.transpose();
-        let trace_term = 2.0 * rh.dot(t) + self.mass * t.norm_squared();
-        let mut rot = r * self.rotational * r.transpose() - cross_terms - t * t.transpose() * self.mass;
-        rot[(0, 0)] += trace_term;
-        rot[(1, 1)] += trace_term;
-        rot[(2, 2)] += trace_term;
-        Inertia { mass: self.mass, lever: rh + t * self.mass, rotational: rot }
+        let rot = rotate_symmetric(r, &self.rotational);
+        let diag = 2.0 * rh.dot(t) + m * t.norm_squared();
+        let e = |i: usize, j: usize| rot[(i, j)] - (rh[i] * t[j] + t[i] * rh[j]) - m * t[i] * t[j];
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        let rotational = Matrix3::new(
+            e(0, 0) + diag,
+            xy,
+            xz,
+            xy,
+            e(1, 1) + diag,
+            yz,
+            xz,
+            yz,
+            e(2, 2) + diag,
+        );
+        Inertia { mass: m, lever: rh + t * m, rotational }
     }
 }
 

@@ -278,29 +278,11 @@ impl<'a> Builder<'a> {
     }
 
     fn build(mut self) -> Result<Model, ModelError> {
-        let universe = Joint {
-            name: "universe".into(),
-            kind: JointKind::Universe,
-            parent: 0,
-            placement: SE3::identity(),
-            idx_q: 0,
-            idx_v: 0,
-            continuous: false,
-            mimic: None,
-        };
+        let universe = Joint::new("universe".into(), JointKind::Universe, 0, SE3::identity(), 0, 0);
         self.push_joint(universe, [&[], &[], &[], &[]]);
         let root_joint = if self.options.floating_base {
             let inf = f64::INFINITY;
-            let ff = Joint {
-                name: "root_joint".into(),
-                kind: JointKind::FreeFlyer,
-                parent: 0,
-                placement: SE3::identity(),
-                idx_q: 0,
-                idx_v: 0,
-                continuous: false,
-                mimic: None,
-            };
+            let ff = Joint::new("root_joint".into(), JointKind::FreeFlyer, 0, SE3::identity(), 0, 0);
             let lower = [-inf, -inf, -inf, -1.0, -1.0, -1.0, -1.0];
             let upper = [inf, inf, inf, 1.0, 1.0, 1.0, 1.0];
             self.push_joint(ff, [&lower, &upper, &[inf; 6], &[inf; 6]])
@@ -358,16 +340,9 @@ impl<'a> Builder<'a> {
                         multiplier: m.multiplier.unwrap_or(1.0),
                         offset: m.offset.unwrap_or(0.0),
                     });
-                    let new = Joint {
-                        name: j.name.clone(),
-                        kind,
-                        parent: joint,
-                        placement: origin,
-                        idx_q,
-                        idx_v,
-                        continuous: j.joint_type == urdf_rs::JointType::Continuous,
-                        mimic,
-                    };
+                    let mut new = Joint::new(j.name.clone(), kind, joint, origin, idx_q, idx_v);
+                    new.continuous = j.joint_type == urdf_rs::JointType::Continuous;
+                    new.mimic = mimic;
                     let ls = limits.map(|x| [x]);
                     let id = self.push_joint(new, [&ls[0], &ls[1], &ls[2], &ls[3]]);
                     self.visit(child, id, SE3::identity(), visited)?;
