@@ -1,0 +1,1 @@
+<robot name="empty"/>
