@@ -7,6 +7,35 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rbd::{Data, InputError, Model};
 
+/// Threads for large batches: `$KINORETIME_NUM_THREADS` if set, else the available cores (at
+/// most 8).
+fn worker_threads() -> usize {
+    static THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *THREADS.get_or_init(|| {
+        std::env::var("KINORETIME_NUM_THREADS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()).min(8))
+            .max(1)
+    })
+}
+
+/// Workspaces kept between calls, so that a query allocates no `Data` (one per thread in use).
+#[derive(Default)]
+pub struct DataPool(std::sync::Mutex<Vec<Data>>);
+
+impl DataPool {
+    fn take(&self, model: &Model) -> Data {
+        self.0.lock().ok().and_then(|mut v| v.pop()).unwrap_or_else(|| Data::new(model))
+    }
+
+    fn give_back(&self, data: Data) {
+        if let Ok(mut v) = self.0.lock() {
+            v.push(data);
+        }
+    }
+}
+
 /// A float array argument coerced from any array-like.
 pub type ArrayArg<'py> = PyArrayLike<'py, f64, IxDyn, AllowTypeChange>;
 
@@ -71,6 +100,7 @@ pub fn common_batch(inputs: &[(&str, &Input)]) -> PyResult<Option<usize>> {
 pub fn run<'py, F>(
     py: Python<'py>,
     model: &Model,
+    pool: &DataPool,
     batch: Option<usize>,
     out_shape: &[usize],
     kernel: F,
@@ -82,14 +112,16 @@ where
     let width: usize = out_shape.iter().product();
     let mut out = vec![0.0; rows * width];
     let result = py.detach(|| -> Result<(), (usize, InputError)> {
-        let threads = if rows >= 64 { std::thread::available_parallelism().map_or(1, |n| n.get()).min(8) } else { 1 };
+        let threads = if rows >= 256 { worker_threads() } else { 1 };
         let chunk_rows = rows.div_ceil(threads).max(1);
         let run_chunk = |first: usize, chunk: &mut [f64]| -> Result<(), (usize, InputError)> {
-            let mut data = Data::new(model);
-            for (k, o) in chunk.chunks_mut(width.max(1)).enumerate() {
-                kernel(&mut data, first + k, o).map_err(|e| (first + k, e))?;
-            }
-            Ok(())
+            let mut data = pool.take(model);
+            let result = chunk
+                .chunks_mut(width.max(1))
+                .enumerate()
+                .try_for_each(|(k, o)| kernel(&mut data, first + k, o).map_err(|e| (first + k, e)));
+            pool.give_back(data);
+            result
         };
         if threads == 1 || width == 0 {
             return run_chunk(0, &mut out);

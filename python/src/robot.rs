@@ -1,6 +1,6 @@
 //! `kinoretime.Robot`: a URDF model with batched dynamics queries.
 
-use crate::batch::{common_batch, run, ArrayArg, Input};
+use crate::batch::{common_batch, run, ArrayArg, DataPool, Input};
 use crate::UrdfError;
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayDyn};
@@ -14,6 +14,7 @@ use std::sync::Arc;
 #[pyclass(module = "kinoretime._native", frozen)]
 pub struct Robot {
     pub model: Arc<Model>,
+    pool: DataPool,
 }
 
 fn options(floating_base: bool, mimic: &str, allow_nonphysical_inertia: bool) -> PyResult<UrdfOptions> {
@@ -54,7 +55,7 @@ impl Robot {
     fn from_urdf(py: Python<'_>, path: std::path::PathBuf, floating_base: bool, mimic: &str, allow_nonphysical_inertia: bool) -> PyResult<Robot> {
         let opts = options(floating_base, mimic, allow_nonphysical_inertia)?;
         let model = py.detach(|| rbd::model_from_urdf_file(&path, opts)).map_err(to_py_err)?;
-        Ok(Robot { model: Arc::new(model) })
+        Ok(Robot { model: Arc::new(model), pool: DataPool::default() })
     }
 
     /// Builds a robot from URDF text.
@@ -63,7 +64,7 @@ impl Robot {
     fn from_urdf_string(py: Python<'_>, xml: &str, floating_base: bool, mimic: &str, allow_nonphysical_inertia: bool) -> PyResult<Robot> {
         let opts = options(floating_base, mimic, allow_nonphysical_inertia)?;
         let model = py.detach(|| rbd::model_from_urdf_str(xml, opts)).map_err(to_py_err)?;
-        Ok(Robot { model: Arc::new(model) })
+        Ok(Robot { model: Arc::new(model), pool: DataPool::default() })
     }
 
     #[getter]
@@ -135,7 +136,7 @@ impl Robot {
         let (q, v, a) = (self.q(&q)?, self.v("v", &v)?, self.v("a", &a)?);
         let batch = common_batch(&[("q", &q), ("v", &v), ("a", &a)])?;
         let m = &*self.model;
-        run(py, m, batch, &[m.nv()], |d, i, out| {
+        run(py, m, &self.pool, batch, &[m.nv()], |d, i, out| {
             out.copy_from_slice(rbd::rnea(m, d, q.row(i), v.row(i), a.row(i))?.as_slice());
             Ok(())
         })
@@ -146,7 +147,7 @@ impl Robot {
         let q = self.q(&q)?;
         let m = &*self.model;
         let nv = m.nv();
-        run(py, m, q.batch, &[nv, nv], |d, i, out| {
+        run(py, m, &self.pool, q.batch, &[nv, nv], |d, i, out| {
             let mm = rbd::crba(m, d, q.row(i))?;
             // Row-major output of a symmetric matrix: the column-major storage is the same.
             out.copy_from_slice(mm.as_slice());
@@ -164,7 +165,7 @@ impl Robot {
         let (q, v) = (self.q(&q)?, self.v("v", &v)?);
         let batch = common_batch(&[("q", &q), ("v", &v)])?;
         let m = &*self.model;
-        run(py, m, batch, &[m.nv()], |d, i, out| {
+        run(py, m, &self.pool, batch, &[m.nv()], |d, i, out| {
             out.copy_from_slice(rbd::nonlinear_effects(m, d, q.row(i), v.row(i))?.as_slice());
             Ok(())
         })
@@ -178,7 +179,7 @@ impl Robot {
         let q = self.q(&q)?;
         let m = &*self.model;
         if v.is_none() && a.is_none() {
-            let c = run(py, m, q.batch, &[3], |d, i, out| {
+            let c = run(py, m, &self.pool, q.batch, &[3], |d, i, out| {
                 out.copy_from_slice(rbd::center_of_mass(m, d, q.row(i), None, None)?.as_slice());
                 Ok(())
             })?;
@@ -187,7 +188,7 @@ impl Robot {
         let v = match &v { Some(v) => self.v("v", v)?, None => Input::zeros(&q, m.nv()) };
         let a = match &a { Some(a) => self.v("a", a)?, None => Input::zeros(&q, m.nv()) };
         let batch = common_batch(&[("q", &q), ("v", &v), ("a", &a)])?;
-        let all = run(py, m, batch, &[3, 3], |d, i, out| {
+        let all = run(py, m, &self.pool, batch, &[3, 3], |d, i, out| {
             rbd::center_of_mass(m, d, q.row(i), Some(v.row(i)), Some(a.row(i)))?;
             out[..3].copy_from_slice(d.com.as_slice());
             out[3..6].copy_from_slice(d.vcom.as_slice());
@@ -203,7 +204,7 @@ impl Robot {
     fn com_jacobian<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = self.q(&q)?;
         let m = &*self.model;
-        run(py, m, q.batch, &[3, m.nv()], |d, i, out| {
+        run(py, m, &self.pool, q.batch, &[3, m.nv()], |d, i, out| {
             let j = rbd::com_jacobian(m, d, q.row(i))?;
             write_row_major(j.nrows(), j.ncols(), |r, c| j[(r, c)], out);
             Ok(())
@@ -214,7 +215,7 @@ impl Robot {
     fn frame_placement<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, frame: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (q, f) = (self.q(&q)?, self.frame(frame)?);
         let m = &*self.model;
-        run(py, m, q.batch, &[4, 4], |d, i, out| {
+        run(py, m, &self.pool, q.batch, &[4, 4], |d, i, out| {
             rbd::forward_kinematics(m, d, q.row(i))?;
             let h = rbd::frame_placement(m, d, f).to_homogeneous();
             write_row_major(4, 4, |r, c| h[(r, c)], out);
@@ -238,7 +239,7 @@ impl Robot {
             if !p.iter().all(|x| x.is_finite()) {
                 return Err(PyValueError::new_err("point is not finite"));
             }
-            return run(py, m, q.batch, &[3, nv], |d, i, out| {
+            return run(py, m, &self.pool, q.batch, &[3, nv], |d, i, out| {
                 rbd::compute_joint_jacobians(m, d, q.row(i))?;
                 let j = rbd::point_jacobian(m, d, f, &p);
                 write_row_major(3, nv, |r, c| j[(r, c)], out);
@@ -246,7 +247,7 @@ impl Robot {
             });
         }
         let reference = if local { Reference::Local } else { Reference::WorldAligned };
-        run(py, m, q.batch, &[6, nv], |d, i, out| {
+        run(py, m, &self.pool, q.batch, &[6, nv], |d, i, out| {
             rbd::compute_joint_jacobians(m, d, q.row(i))?;
             let j = rbd::frame_jacobian(m, d, f, reference);
             write_row_major(6, nv, |r, c| j[(r, c)], out);
@@ -260,7 +261,7 @@ impl Robot {
         let batch = common_batch(&[("q", &q), ("v", &v)])?;
         let m = &*self.model;
         let zeros = vec![0.0; m.nv()];
-        run(py, m, batch, &[6], |d, i, out| {
+        run(py, m, &self.pool, batch, &[6], |d, i, out| {
             rbd::forward_kinematics_second_order(m, d, q.row(i), v.row(i), &zeros)?;
             out.copy_from_slice(rbd::frame_velocity(m, d, f, Reference::WorldAligned).to_vector().as_slice());
             Ok(())
@@ -273,7 +274,7 @@ impl Robot {
         let (q, v, a, f) = (self.q(&q)?, self.v("v", &v)?, self.v("a", &a)?, self.frame(frame)?);
         let batch = common_batch(&[("q", &q), ("v", &v), ("a", &a)])?;
         let m = &*self.model;
-        run(py, m, batch, &[6], |d, i, out| {
+        run(py, m, &self.pool, batch, &[6], |d, i, out| {
             rbd::forward_kinematics_second_order(m, d, q.row(i), v.row(i), a.row(i))?;
             out.copy_from_slice(rbd::frame_classical_acceleration(m, d, f, Reference::WorldAligned).to_vector().as_slice());
             Ok(())
@@ -289,7 +290,7 @@ impl Robot {
         let (q, v, a) = (self.q(&q)?, self.v("v", &v)?, self.v("a", &a)?);
         let batch = common_batch(&[("q", &q), ("v", &v), ("a", &a)])?;
         let m = &*self.model;
-        run(py, m, batch, &[6], |d, i, out| {
+        run(py, m, &self.pool, batch, &[6], |d, i, out| {
             out.copy_from_slice(rbd::base_wrench(m, d, q.row(i), v.row(i), a.row(i))?.to_vector().as_slice());
             Ok(())
         })
@@ -311,7 +312,7 @@ impl Robot {
     fn gravity_impl<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = self.q(&q)?;
         let m = &*self.model;
-        run(py, m, q.batch, &[m.nv()], |d, i, out| {
+        run(py, m, &self.pool, q.batch, &[m.nv()], |d, i, out| {
             out.copy_from_slice(rbd::gravity(m, d, q.row(i))?.as_slice());
             Ok(())
         })

@@ -8,7 +8,8 @@ use crate::spatial::{Force, Motion};
 use nalgebra::DVector;
 
 /// Inverse dynamics `τ = M(q) a + C(q, v) v + g(q)` into `data.tau` (size nv), gravity
-/// included as a base acceleration. For a free-flyer, `τ[0..6]` is the wrench the base needs
+/// included as a base acceleration. Updates `li_mi`, `v`, `a_gf`, `f` (not the world
+/// placements `o_mi`). For a free-flyer, `τ[0..6]` is the wrench the base needs
 /// (base frame, at the base origin, `[force; moment]`).
 pub fn rnea<'d>(
     model: &Model,
@@ -29,7 +30,6 @@ pub(crate) fn rnea_unchecked(model: &Model, data: &mut Data, q: &[f64], v: &[f64
         let p = j.parent;
         let li = j.local_placement(&q[j.idx_q..]);
         data.li_mi[i] = li;
-        data.o_mi[i] = data.o_mi[p].compose(&li);
         let vj = j.kind.motion(&v[j.idx_v..]);
         let vi = li.act_inv_motion(&data.v[p]).add(&vj);
         let ai = li
@@ -84,5 +84,6 @@ pub fn base_wrench(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f6
         return Err(InputError::NotFloating);
     }
     rnea(model, data, q, v, a)?;
-    Ok(data.o_mi[1].act_force(&data.f[1]))
+    // The free-flyer hangs from the universe: its placement in its parent is its world placement.
+    Ok(data.li_mi[1].act_force(&data.f[1]))
 }

@@ -1,0 +1,113 @@
+"""Type stubs of kinoretime's Rust extension module."""
+
+from os import PathLike
+from typing import Literal, Optional, Sequence, Tuple, Union, overload
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+class KinoretimeError(Exception):
+    """Base class of kinoretime's errors."""
+
+class UrdfError(KinoretimeError):
+    """A URDF could not be loaded; the message names the element."""
+
+class Robot:
+    """A robot model built from a URDF, immutable.
+
+    Conventions (Pinocchio's): a free-flyer root has ``q = [x, y, z, qx, qy, qz, qw, joints...]``
+    and ``v = [linear, angular]`` of the base in the base frame; joints are depth-first, children
+    in byte order of joint names; a continuous joint is one angle. Spatial vectors are
+    ``[linear; angular]``; world-frame quantities use gravity ``(0, 0, -9.81)``.
+
+    Every query takes one state (``q`` of shape ``(nq,)``) or a batch with a leading axis
+    (``(N, nq)``) and returns the result with the same leading axis, computed in Rust with the
+    GIL released. Wrong shapes and non-finite values raise ``ValueError``; unknown frame names
+    ``KeyError``.
+    """
+
+    @staticmethod
+    def from_urdf(
+        path: Union[str, PathLike[str]],
+        floating_base: bool = False,
+        mimic: Literal["independent", "error"] = "independent",
+        allow_nonphysical_inertia: bool = False,
+    ) -> Robot:
+        """Loads a URDF file; ``floating_base`` attaches the root link through a free-flyer
+        named ``root_joint``. Raises ``UrdfError`` naming the offending element."""
+    @staticmethod
+    def from_urdf_string(
+        xml: str,
+        floating_base: bool = False,
+        mimic: Literal["independent", "error"] = "independent",
+        allow_nonphysical_inertia: bool = False,
+    ) -> Robot: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def nq(self) -> int: ...
+    @property
+    def nv(self) -> int: ...
+    @property
+    def is_floating(self) -> bool: ...
+    @property
+    def joint_names(self) -> list[str]:
+        """Joints with degrees of freedom in ``v`` order (``root_joint`` first if floating)."""
+    @property
+    def joint_indices(self) -> list[Tuple[str, int, int]]:
+        """``(name, first index in q, first index in v)`` for each joint."""
+    @property
+    def frame_names(self) -> list[str]:
+        """One frame per URDF link."""
+    @property
+    def total_mass(self) -> float:
+        """Mass of the moving bodies (kg); links fixed to the universe do not count."""
+    @property
+    def gravity(self) -> FloatArray: ...
+    @property
+    def lower_position_limit(self) -> FloatArray:
+        """(nq,); ``-inf`` where unbounded."""
+    @property
+    def upper_position_limit(self) -> FloatArray: ...
+    @property
+    def velocity_limit(self) -> FloatArray:
+        """(nv,) rad/s or m/s; ``inf`` where the URDF gives none (or 0)."""
+    @property
+    def effort_limit(self) -> FloatArray:
+        """(nv,) N·m or N; ``inf`` where the URDF gives none (or 0) and on the free-flyer."""
+    def neutral(self) -> FloatArray: ...
+    def random_configuration(self, seed: int) -> FloatArray: ...
+    def rnea(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
+        """Inverse dynamics ``M(q) a + C(q, v) v + g(q)``, shape (nv,) or (N, nv)."""
+    def mass_matrix(self, q: ArrayLike) -> FloatArray:
+        """Joint-space mass matrix, (nv, nv) or (N, nv, nv)."""
+    def gravity_torques(self, q: ArrayLike) -> FloatArray:
+        """Generalised gravity ``g(q)``."""
+    def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
+        """``C(q, v) v + g(q)``."""
+    @overload
+    def com(self, q: ArrayLike) -> FloatArray: ...
+    @overload
+    def com(
+        self, q: ArrayLike, v: Optional[ArrayLike] = None, a: Optional[ArrayLike] = None
+    ) -> Union[FloatArray, Tuple[FloatArray, FloatArray, FloatArray]]:
+        """Centre of mass (world, (3,)); with ``v`` or ``a``, ``(com, vcom, acom)``."""
+    def com_jacobian(self, q: ArrayLike) -> FloatArray:
+        """Centre-of-mass Jacobian (3, nv), world frame."""
+    def frame_placement(self, q: ArrayLike, frame: str) -> FloatArray:
+        """4 x 4 homogeneous placement of ``frame`` in the world."""
+    def frame_jacobian(
+        self, q: ArrayLike, frame: str, point: Optional[Sequence[float]] = None, local: bool = False
+    ) -> FloatArray:
+        """World-aligned (6, nv) Jacobian ``[linear; angular]`` at the frame origin; with
+        ``point`` (in frame coordinates) the (3, nv) Jacobian of that point; ``local=True``
+        for the frame's own axes."""
+    def frame_velocity(self, q: ArrayLike, v: ArrayLike, frame: str) -> FloatArray:
+        """(6,) world-aligned twist of the frame origin."""
+    def frame_acceleration(self, q: ArrayLike, v: ArrayLike, a: ArrayLike, frame: str) -> FloatArray:
+        """(6,) world-aligned classical acceleration of the frame origin."""
+    def base_wrench(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
+        """(6,) base rows of RNEA as a world ``[force; moment]`` at the world origin: the
+        total contact wrench the motion needs. Floating-base robots only."""
