@@ -1,0 +1,219 @@
+//! Constraint families: objects that turn a path point into canonical rows
+//! `a s̈ + b ṡ² + c ≤ 0`, and that check a retimed state against their limits.
+
+use crate::feasible::Row;
+use crate::path::PathPoint;
+
+/// How a family judges a retimed state `(s, ṡ, s̈)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Check {
+    /// Worst `|quantity| / limit` (≤ 1 is within the limits).
+    Ratio(f64),
+    /// Worst row value `a s̈ + b ṡ² + c` (≤ 0 is feasible); for rows known only on the grid.
+    Residual(f64),
+    /// The family cannot judge this state (e.g. grid-only rows off the grid).
+    Unavailable,
+}
+
+/// A family of constraints along a path. Rows are produced per path point; `index` in the
+/// point is the grid index (families given as arrays on the grid need it).
+pub trait ConstraintFamily: Send {
+    /// The family name, as errors and verification reports print it (e.g. `"torque"`).
+    fn name(&self) -> &str;
+    /// Number of rows per path point.
+    fn rows_per_point(&self) -> usize;
+    /// A label for row `k`, naming the joint or contact it comes from.
+    fn row_label(&self, k: usize) -> String;
+    /// The rows at `point` into `out` (length `rows_per_point`).
+    fn rows(&mut self, point: &PathPoint, out: &mut [Row]);
+    /// Judges the retimed state `ṡ = sd`, `s̈ = sdd` at `point`.
+    fn check(&mut self, point: &PathPoint, sd: f64, sdd: f64) -> Check;
+    /// Path parameters where the rows jump (contact switches); the solver treats them as
+    /// discontinuities.
+    fn discontinuities(&self) -> Vec<f64> {
+        Vec::new()
+    }
+}
+
+fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), String> {
+    if limits.len() != dof {
+        return Err(format!("{name} limits have {} values for {dof} degrees of freedom", limits.len()));
+    }
+    if let Some(i) = limits.iter().position(|v| v.is_nan() || *v <= 0.0) {
+        return Err(format!("{name} limit [{i}] = {} must be positive (inf for none)", limits[i]));
+    }
+    Ok(())
+}
+
+/// `|q̇_j| ≤ v_max,j`: one row per joint, `q_s,j² ṡ² ≤ v_max,j²` (a bound on `ṡ²` alone).
+pub struct JointVelocity {
+    vmax: Vec<f64>,
+    names: Vec<String>,
+}
+
+impl JointVelocity {
+    pub fn new(vmax: Vec<f64>, names: Vec<String>) -> Result<Self, String> {
+        check_limits("velocity", &vmax, names.len())?;
+        Ok(JointVelocity { vmax, names })
+    }
+}
+
+impl ConstraintFamily for JointVelocity {
+    fn name(&self) -> &str {
+        "velocity"
+    }
+    fn rows_per_point(&self) -> usize {
+        self.vmax.len()
+    }
+    fn row_label(&self, k: usize) -> String {
+        format!("velocity[{}]", self.names[k])
+    }
+    fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
+        for (j, row) in out.iter_mut().enumerate() {
+            let v = self.vmax[j];
+            *row = if v.is_finite() { Row::new(0.0, p.qs[j] * p.qs[j], -v * v) } else { Row::new(0.0, 0.0, -1.0) };
+        }
+    }
+    fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
+        Check::Ratio(self.vmax.iter().zip(p.qs).map(|(v, qs)| (sd * qs).abs() / v).fold(0.0, f64::max))
+    }
+}
+
+/// `|q̈_j| ≤ a_max,j` with `q̈ = q_s s̈ + q_ss ṡ²`: two rows per joint.
+pub struct JointAcceleration {
+    amax: Vec<f64>,
+    names: Vec<String>,
+}
+
+impl JointAcceleration {
+    pub fn new(amax: Vec<f64>, names: Vec<String>) -> Result<Self, String> {
+        check_limits("acceleration", &amax, names.len())?;
+        Ok(JointAcceleration { amax, names })
+    }
+}
+
+impl ConstraintFamily for JointAcceleration {
+    fn name(&self) -> &str {
+        "acceleration"
+    }
+    fn rows_per_point(&self) -> usize {
+        2 * self.amax.len()
+    }
+    fn row_label(&self, k: usize) -> String {
+        format!("acceleration[{}]{}", self.names[k / 2], if k % 2 == 0 { " (upper)" } else { " (lower)" })
+    }
+    fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
+        for (j, &a) in self.amax.iter().enumerate() {
+            let (qs, qss) = (p.qs[j], p.qss[j]);
+            if a.is_finite() {
+                out[2 * j] = Row::new(qs, qss, -a);
+                out[2 * j + 1] = Row::new(-qs, -qss, -a);
+            } else {
+                out[2 * j] = Row::new(0.0, 0.0, -1.0);
+                out[2 * j + 1] = Row::new(0.0, 0.0, -1.0);
+            }
+        }
+    }
+    fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
+        let ratio = (0..self.amax.len()).map(|j| (p.qs[j] * sdd + p.qss[j] * sd * sd).abs() / self.amax[j]).fold(0.0, f64::max);
+        Check::Ratio(ratio)
+    }
+}
+
+/// User rows given as arrays on the grid: `a, b, c` of shape `(N + 1, m)`, row-major.
+pub struct GridRows {
+    name: String,
+    m: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+}
+
+impl GridRows {
+    pub fn new(name: String, points: usize, a: Vec<f64>, b: Vec<f64>, c: Vec<f64>) -> Result<Self, String> {
+        if points == 0 || a.len() % points != 0 || a.len() != b.len() || a.len() != c.len() {
+            return Err(format!("rows '{name}': a, b, c must all have shape (N + 1, m) with N + 1 = {points} grid points"));
+        }
+        if let Some(i) = a.iter().chain(&b).chain(&c).position(|v| !v.is_finite()) {
+            return Err(format!("rows '{name}': entry {i} of a, b, c (concatenated) is not finite"));
+        }
+        Ok(GridRows { m: a.len() / points, name, a, b, c })
+    }
+}
+
+impl ConstraintFamily for GridRows {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn rows_per_point(&self) -> usize {
+        self.m
+    }
+    fn row_label(&self, k: usize) -> String {
+        format!("{}[{k}]", self.name)
+    }
+    fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
+        let i = p.index.expect("grid rows are evaluated on the grid");
+        for (k, row) in out.iter_mut().enumerate() {
+            let at = i * self.m + k;
+            *row = Row::new(self.a[at], self.b[at], self.c[at]);
+        }
+    }
+    fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
+        let Some(i) = p.index else { return Check::Unavailable };
+        let x = sd * sd;
+        Check::Residual(
+            (0..self.m).map(|k| self.a[i * self.m + k] * sdd + self.b[i * self.m + k] * x + self.c[i * self.m + k]).fold(f64::NEG_INFINITY, f64::max),
+        )
+    }
+}
+
+/// `ṡ` forced to a value on windows of `s` (the paper disables retiming around support
+/// switches): two rows `ṡ² ≤ v²`, `ṡ² ≥ v²` inside a window, none outside.
+pub struct FixedVelocity {
+    windows: Vec<(f64, f64, f64)>,
+}
+
+impl FixedVelocity {
+    pub fn new(windows: Vec<(f64, f64, f64)>) -> Result<Self, String> {
+        for &(a, b, v) in &windows {
+            if !(a.is_finite() && b.is_finite() && v.is_finite()) || a > b || v < 0.0 {
+                return Err(format!("fixed-velocity window ({a}, {b}, ṡ = {v}) needs s_start ≤ s_end and ṡ ≥ 0"));
+            }
+        }
+        Ok(FixedVelocity { windows })
+    }
+
+    fn velocity_at(&self, s: f64) -> Option<f64> {
+        self.windows.iter().find(|w| w.0 <= s && s <= w.1).map(|w| w.2)
+    }
+}
+
+impl ConstraintFamily for FixedVelocity {
+    fn name(&self) -> &str {
+        "fixed_velocity"
+    }
+    fn rows_per_point(&self) -> usize {
+        2
+    }
+    fn row_label(&self, k: usize) -> String {
+        format!("fixed_velocity ({})", if k == 0 { "ṡ at most" } else { "ṡ at least" })
+    }
+    fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
+        match self.velocity_at(p.s) {
+            Some(v) => {
+                out[0] = Row::new(0.0, 1.0, -v * v);
+                out[1] = Row::new(0.0, -1.0, v * v);
+            }
+            None => {
+                out[0] = Row::new(0.0, 0.0, -1.0);
+                out[1] = Row::new(0.0, 0.0, -1.0);
+            }
+        }
+    }
+    fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
+        match self.velocity_at(p.s) {
+            Some(v) if v > 0.0 => Check::Ratio(1.0 + (sd - v).abs() / v),
+            _ => Check::Unavailable,
+        }
+    }
+}

@@ -1,0 +1,130 @@
+//! The retiming problem: a path, a grid, constraint families; solve, sample, verify.
+
+use crate::constraints::{Check, ConstraintFamily};
+use crate::error::RetimeError;
+use crate::path::{check_grid, uniform_grid, Path, PathPoint, SampledPath};
+use crate::rows::RowTable;
+use crate::solve::{solve, Method};
+use crate::trajectory::Timing;
+use std::sync::Arc;
+
+/// A retiming problem. Add constraint families, then [`Retimer::solve`].
+pub struct Retimer {
+    path: Arc<dyn Path>,
+    grid: Vec<f64>,
+    families: Vec<Box<dyn ConstraintFamily>>,
+}
+
+/// The worst check of one family over a sampled trajectory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FamilyReport {
+    pub family: String,
+    pub check: Check,
+    /// Path parameter of the worst sample.
+    pub s: f64,
+}
+
+impl Retimer {
+    /// A problem on `path` with `grid` (strictly increasing, spanning the path).
+    pub fn new(path: Arc<dyn Path>, grid: Vec<f64>) -> Result<Retimer, RetimeError> {
+        check_grid(path.as_ref(), &grid).map_err(|e| RetimeError::Input(e.to_string()))?;
+        Ok(Retimer { path, grid, families: Vec::new() })
+    }
+
+    /// A problem on `path` with `n` uniform segments.
+    pub fn uniform(path: Arc<dyn Path>, n: usize) -> Result<Retimer, RetimeError> {
+        let grid = uniform_grid(path.as_ref(), n).map_err(|e| RetimeError::Input(e.to_string()))?;
+        Retimer::new(path, grid)
+    }
+
+    pub fn grid(&self) -> &[f64] {
+        &self.grid
+    }
+
+    pub fn path(&self) -> &Arc<dyn Path> {
+        &self.path
+    }
+
+    pub fn add(&mut self, family: Box<dyn ConstraintFamily>) {
+        self.families.push(family);
+    }
+
+    /// The row table of all families on the grid.
+    pub fn rows(&mut self) -> RowTable {
+        let sampled = SampledPath::new(self.path.as_ref(), &self.grid);
+        RowTable::build(&sampled, &mut self.families)
+    }
+
+    /// The time-optimal timing from `ṡ(start) = sd_start` to `ṡ(end) = sd_end`.
+    pub fn solve(&mut self, sd_start: f64, sd_end: f64, method: Method) -> Result<Timing, RetimeError> {
+        for (name, v) in [("sd_start", sd_start), ("sd_end", sd_end)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(RetimeError::Input(format!("{name} must be finite and non-negative, got {v}")));
+            }
+        }
+        let table = self.rows();
+        if let Some((i, k)) = table.first_non_finite() {
+            return Err(RetimeError::Infeasible {
+                s: self.grid[i],
+                index: i,
+                constraint: table.label(k).to_string(),
+                detail: ": its row is not finite".into(),
+            });
+        }
+        let discontinuities: Vec<usize> = self
+            .families
+            .iter()
+            .flat_map(|f| f.discontinuities())
+            .filter_map(|s| self.grid.iter().position(|&g| g >= s))
+            .collect();
+        let profile = solve(&table, &self.grid, sd_start * sd_start, sd_end * sd_end, method, &discontinuities)?;
+        Timing::new(profile)
+    }
+
+    /// Re-evaluates every family on the trajectory sampled every `dt` and at every grid point,
+    /// and returns each family's worst check.
+    pub fn verify(&mut self, timing: &Timing, dt: f64) -> Result<Vec<FamilyReport>, RetimeError> {
+        let mut times = timing.sample_times(dt)?;
+        times.extend_from_slice(&timing.t);
+        let (nq, nv) = (self.path.nq(), self.path.nv());
+        let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
+        let mut reports: Vec<FamilyReport> =
+            self.families.iter().map(|f| FamilyReport { family: f.name().to_string(), check: Check::Unavailable, s: 0.0 }).collect();
+        let on_grid = times.len() - timing.t.len();
+        for (k, &t) in times.iter().enumerate() {
+            let (index, st) = if k >= on_grid {
+                // Grid points: the exact stored state (and the incoming segment's s̈ too).
+                let i = k - on_grid;
+                let u = if i < timing.profile.u.len() { timing.profile.u[i] } else { timing.profile.u[i - 1] };
+                (Some(i), crate::trajectory::PathState { s: self.grid[i], sd: timing.sd[i], sdd: u })
+            } else {
+                (None, timing.state_at(t))
+            };
+            self.path.eval(st.s, &mut q, &mut qs, &mut qss);
+            let point = PathPoint { index, s: st.s, q: &q, qs: &qs, qss: &qss };
+            let incoming = index.filter(|&i| i > 0 && i < timing.profile.u.len()).map(|i| timing.profile.u[i - 1]);
+            for (f, report) in self.families.iter_mut().zip(reports.iter_mut()) {
+                let mut merge = |check: Check| {
+                    if worse(check, report.check) {
+                        report.check = check;
+                        report.s = st.s;
+                    }
+                };
+                merge(f.check(&point, st.sd, st.sdd));
+                if let Some(u) = incoming {
+                    merge(f.check(&point, st.sd, u));
+                }
+            }
+        }
+        Ok(reports)
+    }
+}
+
+fn worse(a: Check, b: Check) -> bool {
+    match (a, b) {
+        (Check::Unavailable, _) => false,
+        (_, Check::Unavailable) => true,
+        (Check::Ratio(x), Check::Ratio(y)) | (Check::Residual(x), Check::Residual(y)) => x > y,
+        _ => false,
+    }
+}

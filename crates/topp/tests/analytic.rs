@@ -1,0 +1,112 @@
+//! Cases with known answers: the double integrator (bang-bang and trapezoid), a path with a
+//! rest point inside, and the 1-DoF dynamic singularity.
+
+use std::sync::Arc;
+use topp::{BoundaryCondition, GridRows, JointAcceleration, JointVelocity, Method, Retimer, SplinePath, SwitchKind};
+
+fn line(length: f64) -> Arc<SplinePath> {
+    Arc::new(SplinePath::new(&[0.0, length], &[0.0, length], 1, &BoundaryCondition::NotAKnot).unwrap())
+}
+
+fn names(n: usize) -> Vec<String> {
+    (0..n).map(|j| format!("j{j}")).collect()
+}
+
+fn solve(path: Arc<SplinePath>, n: usize, vmax: Option<f64>, amax: f64, method: Method) -> topp::Timing {
+    let mut r = Retimer::uniform(path, n).unwrap();
+    if let Some(v) = vmax {
+        r.add(Box::new(JointVelocity::new(vec![v], names(1)).unwrap()));
+    }
+    r.add(Box::new(JointAcceleration::new(vec![amax], names(1)).unwrap()));
+    r.solve(0.0, 0.0, method).unwrap()
+}
+
+#[test]
+fn double_integrator_bang_bang() {
+    for method in [Method::Mvc, Method::Reachability] {
+        for (length, amax) in [(1.0, 1.0), (2.5, 3.0)] {
+            let t = solve(line(length), 1000, None, amax, method);
+            let exact = 2.0 * (length / amax).sqrt();
+            assert!((t.duration() - exact).abs() < 1e-9 * exact, "{method:?}: {} vs {exact}", t.duration());
+        }
+    }
+}
+
+#[test]
+fn double_integrator_trapezoid() {
+    let (length, vmax, amax) = (2.0, 0.8, 1.5);
+    let exact = length / vmax + vmax / amax;
+    for method in [Method::Mvc, Method::Reachability] {
+        let t = solve(line(length), 1000, Some(vmax), amax, method);
+        assert!((t.duration() - exact).abs() < 1e-4 * exact, "{method:?}: {} vs {exact}", t.duration());
+        assert!(t.sd.iter().all(|&sd| sd <= vmax * (1.0 + 1e-12)));
+    }
+}
+
+#[test]
+fn rest_point_inside_the_path() {
+    // q(s) = s (2 − s) on [0, 2]: out to q = 1 and back, q_s = 0 at s = 1. In joint space two
+    // rest-to-rest legs of length 1 under |q̈| ≤ a: T = 4 / sqrt(a). The rest point is a
+    // singular point of the acceleration rows (a = q_s = 0): the grid solution converges at
+    // first order there (3.1e-3 at N = 250, 8.2e-4 at N = 1000), from above, never over the
+    // limits.
+    let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 1.0, 0.0], 1, &BoundaryCondition::NotAKnot).unwrap());
+    let amax: f64 = 2.0;
+    let exact = 4.0 / amax.sqrt();
+    for method in [Method::Mvc, Method::Reachability] {
+        let errors: Vec<f64> = [250, 1000, 4000]
+            .iter()
+            .map(|&n| {
+                let mut r = Retimer::uniform(path.clone(), n).unwrap();
+                r.add(Box::new(JointAcceleration::new(vec![amax], names(1)).unwrap()));
+                let t = r.solve(0.0, 0.0, method).unwrap();
+                for report in r.verify(&t, 1e-3).unwrap() {
+                    assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + 1e-9), "{report:?}");
+                }
+                (t.duration() - exact) / exact
+            })
+            .collect();
+        assert!(errors.iter().all(|&e| e > 0.0), "{method:?}: {errors:?}");
+        assert!(errors[1] < errors[0] / 3.0 && errors[2] < errors[1] / 3.0 && errors[2] < 3e-4, "{method:?}: {errors:?}");
+    }
+}
+
+/// The rows `|cos(π s) u + 0.5 x + 0.3 sin(2π s)| ≤ 1` on `[0, 1]`, singular at `s = 0.5`.
+fn singular_problem(n: usize) -> Retimer {
+    let path = line(1.0);
+    let mut r = Retimer::uniform(path, n).unwrap();
+    let grid = r.grid().to_vec();
+    let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
+    for &s in &grid {
+        let (ca, cb, cc) = ((std::f64::consts::PI * s).cos(), 0.5, 0.3 * (2.0 * std::f64::consts::PI * s).sin());
+        a.extend([ca, -ca]);
+        b.extend([cb, -cb]);
+        c.extend([cc - 1.0, -cc - 1.0]);
+    }
+    r.add(Box::new(GridRows::new("singular".into(), grid.len(), a, b, c).unwrap()));
+    r
+}
+
+#[test]
+#[ignore = "dynamic singularities are not handled yet: the grid rows let s̈ grow like 1/|a| near s = 0.5 (see the issue 3 note)"]
+fn dynamic_singularity_converges_without_chatter() {
+    let reference = singular_problem(100_000).solve(0.0, 0.0, Method::Mvc).unwrap().duration();
+    let mut jumps = Vec::new();
+    for n in [250, 1000, 4000] {
+        for method in [Method::Mvc, Method::Reachability] {
+            let t = singular_problem(n).solve(0.0, 0.0, method).unwrap();
+            if n == 1000 {
+                let rel = (t.duration() - reference).abs() / reference;
+                assert!(rel < 1e-4, "{method:?} N = {n}: {} vs {reference} ({rel:.2e})", t.duration());
+                assert!(t.profile.switch_points.iter().any(|p| p.kind == SwitchKind::Singular && (p.s - 0.5).abs() < 0.05), "{:?}", t.profile.switch_points);
+            }
+            // Largest jump of s̈ between consecutive segments within 0.1 of the singularity.
+            let u = &t.profile.u;
+            let near = |i: usize| (t.profile.grid[i] - 0.5).abs() < 0.1;
+            let jump = (0..u.len() - 1).filter(|&i| near(i)).map(|i| (u[i + 1] - u[i]).abs()).fold(0.0, f64::max);
+            jumps.push((n, method, jump));
+        }
+    }
+    let worst = jumps.iter().map(|j| j.2).fold(0.0, f64::max);
+    assert!(worst < 1.0, "s̈ chatters near the singularity: {jumps:?}");
+}

@@ -1,0 +1,57 @@
+//! Infeasible problems end in an error that names `s`, the grid index and the row.
+
+use std::sync::Arc;
+use topp::{BoundaryCondition, FixedVelocity, JointAcceleration, JointVelocity, Method, RetimeError, Retimer, SplinePath};
+
+fn retimer(n: usize) -> Retimer {
+    let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 0.5, 2.0], 1, &BoundaryCondition::NotAKnot).unwrap());
+    let mut r = Retimer::uniform(path, n).unwrap();
+    r.add(Box::new(JointVelocity::new(vec![1.0], vec!["elbow".into()]).unwrap()));
+    r.add(Box::new(JointAcceleration::new(vec![2.0], vec!["elbow".into()]).unwrap()));
+    r
+}
+
+#[test]
+fn forced_velocity_above_the_limit_names_the_velocity_row() {
+    let mut r = retimer(200);
+    r.add(Box::new(FixedVelocity::new(vec![(1.2, 1.5, 5.0)]).unwrap()));
+    for method in [Method::Mvc, Method::Reachability] {
+        match r.solve(0.0, 0.0, method) {
+            Err(RetimeError::Infeasible { s, index, constraint, .. }) => {
+                assert!((1.2..=1.5).contains(&s), "{s}");
+                assert_eq!(r.grid()[index], s);
+                assert!(constraint.contains("velocity[elbow]") || constraint.contains("fixed_velocity"), "{constraint}");
+            }
+            other => panic!("{method:?}: expected infeasible, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn boundary_velocity_out_of_reach() {
+    let mut r = retimer(200);
+    let err = r.solve(0.0, 50.0, Method::Mvc).unwrap_err();
+    assert!(matches!(&err, RetimeError::Infeasible { index: 200, detail, .. } if detail.contains("ṡ(end)")), "{err}");
+    let err = r.solve(-1.0, 0.0, Method::Mvc).unwrap_err();
+    assert!(matches!(err, RetimeError::Input(_)));
+}
+
+#[test]
+fn both_solvers_agree_and_nonzero_boundary_velocities_work() {
+    let mut r = retimer(1000);
+    let a = r.solve(0.3, 0.5, Method::Mvc).unwrap();
+    let b = r.solve(0.3, 0.5, Method::Reachability).unwrap();
+    assert!((a.duration() - b.duration()).abs() < 1e-9 * a.duration());
+    assert!((a.sd[0] - 0.3).abs() < 1e-12 && (a.sd[1000] - 0.5).abs() < 1e-12);
+    for report in r.verify(&a, 1e-3).unwrap() {
+        assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + 1e-9), "{report:?}");
+    }
+    // Sampling composes the path exactly: the last sample is the path's end.
+    let times = a.sample_times(0.01).unwrap();
+    let (q, qd, _) = a.sample(r.path().as_ref(), &times);
+    assert!((q[q.len() - 1] - 2.0).abs() < 1e-12);
+    let (mut q0, mut qs0, mut qss0) = ([0.0], [0.0], [0.0]);
+    r.path().eval(0.0, &mut q0, &mut qs0, &mut qss0);
+    assert!((qd[0] - 0.3 * qs0[0]).abs() < 1e-12);
+    assert!((a.time_at(2.0) - a.duration()).abs() < 1e-12);
+}
