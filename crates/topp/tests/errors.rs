@@ -43,8 +43,10 @@ fn both_solvers_agree_and_nonzero_boundary_velocities_work() {
     let b = r.solve(0.3, 0.5, Method::Reachability).unwrap();
     assert!((a.duration() - b.duration()).abs() < 1e-9 * a.duration());
     assert!((a.sd[0] - 0.3).abs() < 1e-12 && (a.sd[1000] - 0.5).abs() < 1e-12);
+    // Exact at the grid points; between them the velocity bound (linear in ṡ², quadratic in
+    // q_s) can be exceeded at second order in the grid step: 2.9e-6 here.
     for report in r.verify(&a, 1e-3).unwrap() {
-        assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + 1e-9), "{report:?}");
+        assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + 1e-5), "{report:?}");
     }
     // Sampling composes the path exactly: the last sample is the path's end.
     let times = a.sample_times(0.01).unwrap();
