@@ -111,3 +111,26 @@ class Robot:
     def base_wrench(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
         """(6,) base rows of RNEA as a world ``[force; moment]`` at the world origin: the
         total contact wrench the motion needs. Floating-base robots only."""
+
+class Path:
+    """A joint-space path ``q(s)``: a cubic spline through waypoints, with exact derivatives."""
+
+    @staticmethod
+    def cubic_spline(
+        ss: ArrayLike,
+        waypoints: ArrayLike,
+        bc_type: Union[None, Literal["not-a-knot", "natural", "clamped"], Tuple[ArrayLike, ArrayLike]] = None,
+    ) -> Path:
+        """The spline through ``(ss[i], waypoints[i])`` (``waypoints`` of shape ``(n, dof)``),
+        equal to ``scipy.interpolate.CubicSpline`` with the same ``bc_type`` (default
+        not-a-knot; a pair gives the end first derivatives). Raises ``ValueError``."""
+    @staticmethod
+    def from_samples(t: ArrayLike, q: ArrayLike) -> Path:
+        """The path of a time-sampled trajectory: ``s`` is the original time."""
+    @property
+    def dof(self) -> int: ...
+    @property
+    def s_range(self) -> Tuple[float, float]: ...
+    def eval(self, s: Union[float, ArrayLike], order: Literal[0, 1, 2] = 0) -> FloatArray:
+        """``q`` (order 0), ``q_s`` (1) or ``q_ss`` (2): ``(dof,)`` for a float ``s``,
+        ``(len(s), dof)`` for an array."""

@@ -5,6 +5,7 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 mod batch;
+mod path;
 mod robot;
 
 create_exception!(kinoretime, KinoretimeError, PyException, "Base class of kinoretime's errors.");
@@ -13,6 +14,7 @@ create_exception!(kinoretime, UrdfError, KinoretimeError, "A URDF could not be l
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::Robot>()?;
+    m.add_class::<path::Path>()?;
     m.add("KinoretimeError", m.py().get_type::<KinoretimeError>())?;
     m.add("UrdfError", m.py().get_type::<UrdfError>())?;
     Ok(())
