@@ -5,7 +5,7 @@ joints...]`` and ``v = [linear, angular]`` in the base frame; spatial vectors ar
 angular]``; a continuous joint is one angle (Pinocchio stores ``(cos, sin)``).
 """
 
-from ._native import KinoretimeError, Path, Robot, UrdfError
+from ._native import InfeasibleError, KinoretimeError, Path, Retimed, Retimer, Robot, UrdfError
 
-__all__ = ["KinoretimeError", "Path", "Robot", "UrdfError"]
+__all__ = ["InfeasibleError", "KinoretimeError", "Path", "Retimed", "Retimer", "Robot", "UrdfError"]
 __version__ = "0.1.0"

@@ -134,3 +134,59 @@ class Path:
     def eval(self, s: Union[float, ArrayLike], order: Literal[0, 1, 2] = 0) -> FloatArray:
         """``q`` (order 0), ``q_s`` (1) or ``q_ss`` (2): ``(dof,)`` for a float ``s``,
         ``(len(s), dof)`` for an array."""
+
+class InfeasibleError(KinoretimeError):
+    """No timing satisfies the constraints."""
+
+    s: float
+    """Path parameter where it fails."""
+    index: int
+    """Grid index where it fails."""
+    constraint: str
+    """The row that cannot be satisfied, e.g. ``"velocity[q3]"``."""
+
+class Retimer:
+    """A time-optimal retiming problem on ``path`` with ``gridpoints`` uniform segments (an int)
+    or an explicit increasing grid spanning the path."""
+
+    def __init__(self, path: Path, gridpoints: Union[int, ArrayLike]) -> None: ...
+    @property
+    def grid(self) -> FloatArray: ...
+    def joint_velocity_limits(self, vmax: ArrayLike) -> None:
+        """``|q̇_j| ≤ vmax_j`` (one float for all joints or one per joint; ``inf`` for none)."""
+    def joint_acceleration_limits(self, amax: ArrayLike) -> None:
+        """``|q̈_j| ≤ amax_j``."""
+    def rows(self, a: ArrayLike, b: ArrayLike, c: ArrayLike, name: str) -> None:
+        """User rows ``a s̈ + b ṡ² + c ≤ 0``, each of shape ``(N + 1, m)``."""
+    def fix_velocity(self, s_start: float, s_end: float, sd: float) -> None:
+        """Forces ``ṡ = sd`` on ``[s_start, s_end]``."""
+    def solve(self, sd_start: float = 0.0, sd_end: float = 0.0, method: Literal["mvc", "ra"] = "mvc") -> Retimed:
+        """The time-optimal timing; raises ``InfeasibleError``."""
+
+class Retimed:
+    """A retimed motion."""
+
+    @property
+    def duration(self) -> float: ...
+    @property
+    def grid(self) -> FloatArray: ...
+    @property
+    def sd(self) -> FloatArray:
+        """``ṡ`` at the grid points (N + 1)."""
+    @property
+    def sdd(self) -> FloatArray:
+        """``s̈`` per segment (N)."""
+    @property
+    def mvc(self) -> FloatArray:
+        """The maximum velocity curve as ``ṡ`` at the grid points."""
+    @property
+    def t(self) -> FloatArray:
+        """Time at each grid point."""
+    @property
+    def switch_points(self) -> list[Tuple[float, float, str]]:
+        """``(s, ṡ, kind)``, kind ``"tangent"``, ``"singular"`` or ``"discontinuous"``."""
+    def sample(self, dt: float) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``(t, q, qd, qdd)`` every ``dt`` and at the end, composed exactly with the path."""
+    def verify(self, dt: float) -> dict[str, float]:
+        """Worst ratio to its limit per constraint family over the sampled trajectory (for
+        user rows: the worst row value, ≤ 0 when satisfied)."""

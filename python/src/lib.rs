@@ -6,15 +6,25 @@ use pyo3::prelude::*;
 
 mod batch;
 mod path;
+mod retimer;
 mod robot;
 
 create_exception!(kinoretime, KinoretimeError, PyException, "Base class of kinoretime's errors.");
 create_exception!(kinoretime, UrdfError, KinoretimeError, "A URDF could not be loaded; the message names the element.");
+create_exception!(
+    kinoretime,
+    InfeasibleError,
+    KinoretimeError,
+    "No timing satisfies the constraints: `.s`, `.index` (grid index) and `.constraint` (the row) say where and why."
+);
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::Robot>()?;
     m.add_class::<path::Path>()?;
+    m.add_class::<retimer::Retimer>()?;
+    m.add_class::<retimer::Retimed>()?;
+    m.add("InfeasibleError", m.py().get_type::<InfeasibleError>())?;
     m.add("KinoretimeError", m.py().get_type::<KinoretimeError>())?;
     m.add("UrdfError", m.py().get_type::<UrdfError>())?;
     Ok(())

@@ -1,6 +1,6 @@
 //! The retiming problem: a path, a grid, constraint families; solve, sample, verify.
 
-use crate::constraints::{Check, ConstraintFamily};
+use crate::constraints::{Check, ConstraintFamily, FixedVelocity};
 use crate::error::RetimeError;
 use crate::path::{check_grid, uniform_grid, Path, PathPoint, SampledPath};
 use crate::rows::RowTable;
@@ -13,6 +13,9 @@ pub struct Retimer {
     path: Arc<dyn Path>,
     grid: Vec<f64>,
     families: Vec<Box<dyn ConstraintFamily>>,
+    /// Windows `(s_start, s_end, ṡ)` of forced velocity, and the family that holds them.
+    windows: Vec<(f64, f64, f64)>,
+    windows_family: Option<usize>,
 }
 
 /// The worst check of one family over a sampled trajectory.
@@ -28,7 +31,7 @@ impl Retimer {
     /// A problem on `path` with `grid` (strictly increasing, spanning the path).
     pub fn new(path: Arc<dyn Path>, grid: Vec<f64>) -> Result<Retimer, RetimeError> {
         check_grid(path.as_ref(), &grid).map_err(|e| RetimeError::Input(e.to_string()))?;
-        Ok(Retimer { path, grid, families: Vec::new() })
+        Ok(Retimer { path, grid, families: Vec::new(), windows: Vec::new(), windows_family: None })
     }
 
     /// A problem on `path` with `n` uniform segments.
@@ -47,6 +50,22 @@ impl Retimer {
 
     pub fn add(&mut self, family: Box<dyn ConstraintFamily>) {
         self.families.push(family);
+    }
+
+    /// Forces `ṡ = sd` on `[s_start, s_end]` (one [`FixedVelocity`] family holds all windows).
+    pub fn fix_velocity(&mut self, s_start: f64, s_end: f64, sd: f64) -> Result<(), RetimeError> {
+        let mut windows = self.windows.clone();
+        windows.push((s_start, s_end, sd));
+        let family = Box::new(FixedVelocity::new(windows.clone()).map_err(RetimeError::Input)?);
+        self.windows = windows;
+        match self.windows_family {
+            Some(k) => self.families[k] = family,
+            None => {
+                self.windows_family = Some(self.families.len());
+                self.families.push(family);
+            }
+        }
+        Ok(())
     }
 
     /// The row table of all families on the grid.
