@@ -61,16 +61,17 @@ def panda_paths(count, seed=0):
         yield np.linspace(0, 1, 5), mid + half * rng.uniform(-1, 1, (5, 7)), robot
 
 
-@pytest.mark.parametrize("case", range(20))
+PANDA_PATHS = list(panda_paths(100))
+
+
+@pytest.mark.parametrize("case", range(100))
 def test_velocity_and_acceleration_limits_match_toppra(case):
-    """20 seeded paths. Not yet the 100 of issue 3: on 100 paths of another seed one instance
-    comes out 4.2 % longer than toppra, where a joint's q_s crosses zero (a singular point of
-    its acceleration rows, on which the two-ended grid rows are conservative at first order)."""
+    """100 seeded 7-DoF Panda paths (5 waypoints in 80 % of the joint range), N = 1000."""
     ta = pytest.importorskip("toppra")
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
-    ss, wp, robot = list(panda_paths(case + 1))[case]
+    ss, wp, robot = PANDA_PATHS[case]
     vmax = robot.velocity_limit[:7]
     amax = np.array([15, 7.5, 10, 12.5, 15, 20, 20.0])
     n = 1000

@@ -32,8 +32,8 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
             ag[6 * k..6 * k + 3].copy_from_slice(f.linear.as_slice());
             ag[6 * k + 3..6 * k + 6].copy_from_slice(f.angular.as_slice());
         }
-        // M(k, c) = J_kᵀ Ag_c for k a degree of freedom of joint i and c in its subtree (whose
-        // velocity indices are contiguous in depth-first order), and the mirror entry.
+        // M(c, k) = J_kᵀ Ag_c for k a degree of freedom of joint i and c in its subtree (whose
+        // velocity indices are contiguous in depth-first order).
         let subtree = j.idx_v..model.subtree_velocity_end(i);
         let ag_subtree = &ag[6 * subtree.start..6 * subtree.end];
         for k in j.idx_v..j.idx_v + j.nv() {
@@ -42,12 +42,16 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
             for (m, a) in column.iter_mut().zip(ag_subtree.chunks_exact(6)) {
                 *m = jk[0] * a[0] + jk[1] * a[1] + jk[2] * a[2] + jk[3] * a[3] + jk[4] * a[4] + jk[5] * a[5];
             }
-            for c in subtree.clone() {
-                mm[c * nv + k] = mm[k * nv + c];
-            }
         }
         if j.parent > 0 {
             data.oycrb[j.parent] = data.oycrb[j.parent].add(&ycrb);
+        }
+    }
+    // The loop filled the lower triangle (rows of the subtree below each column); mirror it.
+    for c in 1..nv {
+        let (before, from_c) = mm.split_at_mut(c * nv);
+        for (r, x) in from_c[..c].iter_mut().enumerate() {
+            *x = before[r * nv + c];
         }
     }
     Ok(&data.mass_matrix)

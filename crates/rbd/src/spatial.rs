@@ -72,8 +72,14 @@ pub fn rpy_matrix(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 #[inline]
 pub fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
     let a = r * s;
-    let e = |i: usize, j: usize| a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)];
-    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    let row = |i: usize| (a[(i, 0)], a[(i, 1)], a[(i, 2)]);
+    let ((a0, a1, a2), (b0, b1, b2), (c0, c1, c2)) = (row(0), row(1), row(2));
+    let xx = a0 * r.m11 + a1 * r.m12 + a2 * r.m13;
+    let xy = a0 * r.m21 + a1 * r.m22 + a2 * r.m23;
+    let xz = a0 * r.m31 + a1 * r.m32 + a2 * r.m33;
+    let yy = b0 * r.m21 + b1 * r.m22 + b2 * r.m23;
+    let yz = b0 * r.m31 + b1 * r.m32 + b2 * r.m33;
+    let zz = c0 * r.m31 + c1 * r.m32 + c2 * r.m33;
     Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
@@ -332,25 +338,23 @@ impl Inertia {
     #[inline]
     pub fn transformed(&self, a_m_b: &SE3) -> Inertia {
         let r = &a_m_b.rotation;
-        let t = &a_m_b.translation;
+        let (tx, ty, tz) = (a_m_b.translation.x, a_m_b.translation.y, a_m_b.translation.z);
         let m = self.mass;
         let rh = r * self.lever;
+        let (hx, hy, hz) = (rh.x, rh.y, rh.z);
         let rot = rotate_symmetric(r, &self.rotational);
-        let diag = 2.0 * rh.dot(t) + m * t.norm_squared();
-        let e = |i: usize, j: usize| rot[(i, j)] - (rh[i] * t[j] + t[i] * rh[j]) - m * t[i] * t[j];
-        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
-        let rotational = Matrix3::new(
-            e(0, 0) + diag,
-            xy,
-            xz,
-            xy,
-            e(1, 1) + diag,
-            yz,
-            xz,
-            yz,
-            e(2, 2) + diag,
-        );
-        Inertia { mass: m, lever: rh + t * m, rotational }
+        let diag = 2.0 * (hx * tx + hy * ty + hz * tz) + m * (tx * tx + ty * ty + tz * tz);
+        let xx = rot.m11 - 2.0 * hx * tx - m * tx * tx + diag;
+        let yy = rot.m22 - 2.0 * hy * ty - m * ty * ty + diag;
+        let zz = rot.m33 - 2.0 * hz * tz - m * tz * tz + diag;
+        let xy = rot.m12 - (hx * ty + tx * hy) - m * tx * ty;
+        let xz = rot.m13 - (hx * tz + tx * hz) - m * tx * tz;
+        let yz = rot.m23 - (hy * tz + ty * hz) - m * ty * tz;
+        Inertia {
+            mass: m,
+            lever: Vector3::new(hx + m * tx, hy + m * ty, hz + m * tz),
+            rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
     }
 }
 

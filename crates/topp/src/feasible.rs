@@ -27,6 +27,14 @@ impl Row {
     }
 }
 
+/// True if the row bounds `x` alone: `a = 0`, or `a` negligible against `b` and `c`
+/// (`|a| ≤ 1e-12 (|b| + |c|)`, where the term `a u` is below round-off for any sensible `u`;
+/// a joint whose `q_s` crosses zero at a grid point gives such rows).
+#[inline]
+pub fn bounds_x_only(r: &Row) -> bool {
+    r.a.abs() <= 1e-12 * (r.b.abs() + r.c.abs())
+}
+
 /// Upper bound on `ṡ²` where no constraint gives one (`ṡ` up to 10⁶ per unit of `s`).
 pub const X_CAP: f64 = 1e12;
 
@@ -53,20 +61,22 @@ pub fn u_bounds(rows: &[Row], x: f64) -> UBounds {
     let mut out = UBounds { lo: f64::NEG_INFINITY, hi: f64::INFINITY, lo_row: None, hi_row: None, x_violation: None };
     for (k, r) in rows.iter().enumerate() {
         let rest = r.b * x + r.c;
-        if r.a > 0.0 {
+        if bounds_x_only(r) {
+            if rest > tolerance(r, x) && out.x_violation.is_none_or(|(_, v)| rest > v) {
+                out.x_violation = Some((k, rest));
+            }
+        } else if r.a > 0.0 {
             let u = -rest / r.a;
             if u < out.hi {
                 out.hi = u;
                 out.hi_row = Some(k);
             }
-        } else if r.a < 0.0 {
+        } else {
             let u = -rest / r.a;
             if u > out.lo {
                 out.lo = u;
                 out.lo_row = Some(k);
             }
-        } else if rest > tolerance(r, x) && out.x_violation.is_none_or(|(_, v)| rest > v) {
-            out.x_violation = Some((k, rest));
         }
     }
     out
@@ -110,7 +120,7 @@ fn gap(rows: &[Row], x: f64) -> Gap {
     let none = Line { slope: 0.0, intercept: 0.0, row: usize::MAX };
     let (mut al, mut ar, mut bl, mut br) = (none, none, none, none);
     for (k, r) in rows.iter().enumerate() {
-        if r.a == 0.0 {
+        if bounds_x_only(r) {
             continue;
         }
         let line = Line { slope: -r.b / r.a, intercept: -r.c / r.a, row: k };
@@ -167,7 +177,7 @@ pub fn x_interval(rows: &[Row], x_min: f64, x_max: f64) -> Result<(f64, f64), In
     let (mut lo, mut hi) = (x_min, x_max.min(X_CAP));
     let (mut lo_row, mut hi_row) = (None, None);
     for (k, r) in rows.iter().enumerate() {
-        if r.a != 0.0 {
+        if !bounds_x_only(r) {
             continue;
         }
         if r.b > 0.0 {
@@ -199,26 +209,52 @@ pub fn x_interval(rows: &[Row], x_min: f64, x_max: f64) -> Result<(f64, f64), In
     Ok((bottom, top))
 }
 
+/// The boundary between a feasible `inside` and an infeasible `outside` (either order on the
+/// line), to the last bit.
+fn bisect(rows: &[Row], mut inside: f64, mut outside: f64) -> f64 {
+    for _ in 0..200 {
+        let mid = 0.5 * (inside + outside);
+        if mid == inside || mid == outside {
+            break;
+        }
+        let g = gap(rows, mid);
+        if g.h <= 1e-12 * g.scale {
+            inside = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    inside
+}
+
 /// From `start`, moves towards `limit` (left if `leftwards`) until the gap closes.
 fn newton(rows: &[Row], start: f64, limit: f64, leftwards: bool) -> Result<f64, Infeasible> {
     let mut x = start;
+    let mut previous = start;
     for _ in 0..200 {
         let g = gap(rows, x);
         if g.h <= 1e-12 * g.scale {
+            // In exact arithmetic a step lands on the boundary or outside; landing well inside
+            // means round-off overshot it (near-vertical lines): bisect back to it.
+            if x != previous && g.h < -1e-9 * g.scale {
+                return Ok(bisect(rows, x, previous));
+            }
             return Ok(x);
         }
+        previous = x;
         let side = if leftwards { g.left } else { g.right };
         let next = side.map(|(a, b)| meet(a, b));
         let ok = next.is_some_and(|n| n.is_finite() && if leftwards { n < x } else { n > x });
         match next {
             Some(n) if ok && (if leftwards { n >= limit } else { n <= limit }) => x = n,
             _ => {
-                // The gap does not close within the bounds, unless at the bound itself.
+                // Newton left the bracket (round-off on near-vertical lines). If the limit is
+                // feasible the boundary lies between it and x: bisect on the exact test.
                 let at_limit = gap(rows, limit);
-                if at_limit.h <= 1e-12 * at_limit.scale {
-                    return Ok(limit);
+                if at_limit.h > 1e-12 * at_limit.scale {
+                    return Err(Infeasible { row: g.hi_row.or(g.lo_row) });
                 }
-                return Err(Infeasible { row: g.hi_row.or(g.lo_row) });
+                return Ok(bisect(rows, limit, x));
             }
         }
     }
@@ -258,6 +294,25 @@ mod tests {
         assert!(x_interval(&rows, 0.0, 1.5).is_err());
         // c > 0 with a = b = 0.
         assert_eq!(x_interval(&[Row::new(0.0, 0.0, 1.0)], 0.0, 1.0), Err(Infeasible { row: Some(0) }));
+    }
+
+    #[test]
+    fn near_vertical_rows_do_not_derail_newton() {
+        // A joint whose q_s nearly vanishes (a = ±1.7e-4): its rows confine u to a band of
+        // slope 6e5 in x; with other joints bounding u, x ≤ 15 / 103.83. Once returned 0.
+        let rows = [
+            Row::new(0.0, 17.859650799591083, -4.730624999999999),
+            Row::new(4.22606800697659, 61.94892023000704, -7.5),
+            Row::new(-4.22606800697659, -61.94892023000704, -7.5),
+            Row::new(0.0001707978085363493, -103.8292999729522, -15.0),
+            Row::new(-0.0001707978085363493, 103.8292999729522, -15.0),
+            Row::new(-3.640221024286428, 14.132805608536438, -20.0),
+            Row::new(3.640221024286428, -14.132805608536438, -20.0),
+        ];
+        let (_, hi) = x_interval(&rows, 0.0, f64::INFINITY).unwrap();
+        assert!((hi - 0.14446732683446542).abs() < 1e-12, "{hi}");
+        assert!(!u_bounds(&rows, hi).is_empty() || (u_bounds(&rows, hi).lo - u_bounds(&rows, hi).hi).abs() < 1e-6);
+        assert!(u_bounds(&rows, hi * (1.0 + 1e-9)).is_empty());
     }
 
     #[test]

@@ -174,7 +174,7 @@ fn classify_switch_points(table: &RowTable, grid: &[f64], x: &[f64], mvc: &[f64]
         let k = (start + i) / 2;
         let rows = table.at(k);
         let b = u_bounds(rows, mvc[k]);
-        let direct = rows.iter().any(|r| r.a == 0.0 && r.b > 0.0 && (r.b * mvc[k] + r.c).abs() <= 1e-9 * r.c.abs().max(1e-12));
+        let direct = rows.iter().any(|r| crate::feasible::bounds_x_only(r) && r.b > 0.0 && (r.b * mvc[k] + r.c).abs() <= 1e-9 * r.c.abs().max(1e-12));
         let kind = if discontinuities.iter().any(|&d| (start.saturating_sub(1)..=i + 1).contains(&d)) {
             Some(SwitchKind::Discontinuous)
         } else if direct {
