@@ -90,6 +90,18 @@ impl Retimer {
         Ok(())
     }
 
+    /// `|τ_j| ≤ tau_max_j` for a fixed-base `robot` whose joints are the path's coordinates
+    /// (three RNEA calls per grid point).
+    fn torque_limits(&mut self, robot: &crate::robot::Robot, tau_max: ArrayArg<'_>) -> PyResult<()> {
+        if robot.model.nq() != self.dof {
+            return Err(PyValueError::new_err(format!("the path has {} coordinates but the robot has nq = {}", self.dof, robot.model.nq())));
+        }
+        let t = self.limits("tau_max", &tau_max)?;
+        let family = kinoretime::TorqueLimits::new(robot.model.clone(), t).map_err(PyValueError::new_err)?;
+        self.lock().add(Box::new(family));
+        Ok(())
+    }
+
     /// User rows `a s̈ + b ṡ² + c ≤ 0` on the grid, each of shape `(N + 1, m)`, named `name`.
     fn rows(&mut self, a: ArrayArg<'_>, b: ArrayArg<'_>, c: ArrayArg<'_>, name: String) -> PyResult<()> {
         let points = self.lock().grid().len();

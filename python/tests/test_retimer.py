@@ -87,3 +87,55 @@ def test_velocity_and_acceleration_limits_match_toppra(case):
     assert mvc.duration == pytest.approx(theirs, rel=5e-3)
     report = mvc.verify(0.001)
     assert report["acceleration"] <= 1.001 and report["velocity"] <= 1.001
+
+
+def panda9_paths(count, seed=0):
+    """Panda with its two finger joints held at 2 cm: 9 coordinates, as the URDF has."""
+    for ss, wp, robot in panda_paths(count, seed):
+        yield ss, np.c_[wp, np.full((5, 2), 0.02)], robot
+
+
+@pytest.mark.parametrize("case", range(20))
+def test_torque_limits_match_toppra_with_our_dynamics(case):
+    ta = pytest.importorskip("toppra")
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    ss, wp, robot = list(panda9_paths(20, seed=3))[case]
+    vmax = robot.velocity_limit
+    tau_max = robot.effort_limit * (0.5 if case % 3 == 0 else 1.0)
+    n = 1000
+    ours = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), n)
+    ours.joint_velocity_limits(vmax)
+    ours.torque_limits(robot, tau_max)
+    path = ta.SplineInterpolator(ss, wp, bc_type="not-a-knot")
+    cons = [
+        constraint.JointVelocityConstraint(np.c_[-vmax, vmax]),
+        constraint.JointTorqueConstraint(lambda q, v, a: robot.rnea(q, v, a), np.c_[-tau_max, tau_max], np.zeros(9)),
+    ]
+    instance = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel")
+    trajectory = instance.compute_trajectory(0, 0)
+    try:
+        mvc, ra = ours.solve(method="mvc"), ours.solve(method="ra")
+    except kinoretime.InfeasibleError as e:
+        # Halved limits can be statically infeasible: then toppra fails too, and we say where.
+        assert trajectory is None, f"toppra solved what we call infeasible: {e}"
+        assert e.constraint.startswith("torque[") and 0 <= e.s <= 1
+        return
+    assert trajectory is not None
+    theirs = trajectory.duration
+    assert mvc.duration == pytest.approx(ra.duration, rel=1e-9)
+    assert mvc.duration == pytest.approx(theirs, rel=5e-3)
+    report = mvc.verify(0.001)
+    assert report["torque"] <= 1.001 and report["velocity"] <= 1.001
+
+
+def test_torque_limits_errors():
+    robot = kinoretime.Robot.from_urdf(str(urdf_path("panda")))
+    r = kinoretime.Retimer(line(1.0), 10)
+    with pytest.raises(ValueError, match="coordinates"):
+        r.torque_limits(robot, robot.effort_limit)
+    talos = kinoretime.Robot.from_urdf(str(urdf_path("talos")), floating_base=True)
+    path = kinoretime.Path.cubic_spline(np.array([0.0, 1.0]), np.tile(talos.neutral(), (2, 1)))
+    with pytest.raises(ValueError, match="floating-base"):
+        kinoretime.Retimer(path, 10).torque_limits(talos, 100.0)

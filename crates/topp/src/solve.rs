@@ -89,9 +89,16 @@ pub fn solve(
     let m = table.m;
     let mut stage = Stage { rows: Vec::with_capacity(2 * m + 2) };
     let infeasible = |i: usize, e: Infeasible, rows_per_stage: bool, detail: &str| {
+        // A row violated at rest (ṡ = s̈ = 0) at this point or the next is the plainest cause.
+        let at_rest = |p: usize| table.at(p).iter().enumerate().filter(|(_, r)| r.c > 0.0).max_by(|a, b| a.1.c.total_cmp(&b.1.c));
         let constraint = match e.row {
             Some(k) if k < m => table.label(k).to_string(),
             Some(k) if rows_per_stage && k < 2 * m => format!("{} (at the next grid point)", table.label(k - m)),
+            Some(_) | None if rows_per_stage => match (at_rest(i), at_rest((i + 1).min(n))) {
+                (Some((k, _)), _) => format!("{} (even at rest)", table.label(k)),
+                (None, Some((k, _))) => format!("{} (even at rest, at the next grid point)", table.label(k)),
+                (None, None) => "reaching the rest of the path".to_string(),
+            },
             Some(_) => "reaching the rest of the path".to_string(),
             None => "the boundary velocity".to_string(),
         };
