@@ -28,6 +28,11 @@ pub trait ConstraintFamily: Send {
     fn rows(&mut self, point: &PathPoint, out: &mut [Row]);
     /// Judges the retimed state `ṡ = sd`, `s̈ = sdd` at `point`.
     fn check(&mut self, point: &PathPoint, sd: f64, sdd: f64) -> Check;
+    /// Whether the solver should also hold these rows at the middle of every segment (cheap
+    /// rows whose limit would otherwise be overshot between grid points at second order).
+    fn on_segment_midpoints(&self) -> bool {
+        false
+    }
     /// Path parameters where the rows jump (contact switches); the solver treats them as
     /// discontinuities.
     fn discontinuities(&self) -> Vec<f64> {
@@ -76,6 +81,9 @@ impl ConstraintFamily for JointVelocity {
     }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
         Check::Ratio(self.vmax.iter().zip(p.qs).map(|(v, qs)| (sd * qs).abs() / v).fold(0.0, f64::max))
+    }
+    fn on_segment_midpoints(&self) -> bool {
+        true
     }
 }
 

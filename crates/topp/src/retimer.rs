@@ -71,7 +71,9 @@ impl Retimer {
     /// The row table of all families on the grid.
     pub fn rows(&mut self) -> RowTable {
         let sampled = SampledPath::new(self.path.as_ref(), &self.grid);
-        RowTable::build(&sampled, &mut self.families)
+        let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+        let midpoints = SampledPath::new(self.path.as_ref(), &middles);
+        RowTable::build(&sampled, &midpoints, &mut self.families)
     }
 
     /// The time-optimal timing from `ṡ(start) = sd_start` to `ṡ(end) = sd_end`.

@@ -63,13 +63,15 @@ struct Stage {
 }
 
 impl Stage {
-    /// The rows of segment `i`: point `i`'s rows, point `i + 1`'s rows shifted to `(u, x_i)`,
-    /// and `lo ≤ x_i + 2 Δ u ≤ hi` for the next point's set.
+    /// The rows of segment `i`: point `i`'s rows, point `i + 1`'s rows and the segment's
+    /// midpoint rows shifted to `(u, x_i)`, and `lo ≤ x_i + 2 Δ u ≤ hi` for the next point's
+    /// set.
     fn fill(&mut self, table: &RowTable, grid: &[f64], i: usize, lo: f64, hi: f64) -> &[Row] {
         let delta = grid[i + 1] - grid[i];
         self.rows.clear();
         self.rows.extend_from_slice(table.at(i));
         self.rows.extend(table.at(i + 1).iter().map(|r| r.shifted(delta)));
+        self.rows.extend(table.mid_at(i).iter().map(|r| r.shifted(0.5 * delta)));
         self.rows.push(Row::new(2.0 * delta, 1.0, -hi));
         self.rows.push(Row::new(-2.0 * delta, -1.0, lo));
         &self.rows
@@ -87,13 +89,14 @@ pub fn solve(
 ) -> Result<Profile, RetimeError> {
     let n = grid.len() - 1;
     let m = table.m;
-    let mut stage = Stage { rows: Vec::with_capacity(2 * m + 2) };
+    let mut stage = Stage { rows: Vec::with_capacity(2 * m + table.m_mid + 2) };
     let infeasible = |i: usize, e: Infeasible, rows_per_stage: bool, detail: &str| {
         // A row violated at rest (ṡ = s̈ = 0) at this point or the next is the plainest cause.
         let at_rest = |p: usize| table.at(p).iter().enumerate().filter(|(_, r)| r.c > 0.0).max_by(|a, b| a.1.c.total_cmp(&b.1.c));
         let constraint = match e.row {
             Some(k) if k < m => table.label(k).to_string(),
             Some(k) if rows_per_stage && k < 2 * m => format!("{} (at the next grid point)", table.label(k - m)),
+            Some(k) if rows_per_stage && k < 2 * m + table.m_mid => table.mid_label(k - 2 * m).to_string(),
             Some(_) | None if rows_per_stage => match (at_rest(i), at_rest((i + 1).min(n))) {
                 (Some((k, _)), _) => format!("{} (even at rest)", table.label(k)),
                 (None, Some((k, _))) => format!("{} (even at rest, at the next grid point)", table.label(k)),
