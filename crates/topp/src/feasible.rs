@@ -174,6 +174,19 @@ fn meet(alpha: Line, beta: Line) -> f64 {
 /// `α(x) ≤ β(x)`. Exact up to round-off: Newton's method on the convex gap `α − β` moves from
 /// line intersection to line intersection and stops after finitely many steps.
 pub fn x_interval(rows: &[Row], x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
+    let (lo, top) = x_bounds_and_top(rows, x_min, x_max)?;
+    let bottom = newton(rows, lo, top, false)?;
+    Ok((bottom, top))
+}
+
+/// The largest feasible `x` within `[x_min, x_max]` (the upper end of [`x_interval`], at about
+/// half its cost).
+pub fn x_upper(rows: &[Row], x_min: f64, x_max: f64) -> Result<f64, Infeasible> {
+    x_bounds_and_top(rows, x_min, x_max).map(|(_, top)| top)
+}
+
+/// The direct bounds' lower end, and the largest feasible `x`.
+fn x_bounds_and_top(rows: &[Row], x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
     let (mut lo, mut hi) = (x_min, x_max.min(X_CAP));
     let (mut lo_row, mut hi_row) = (None, None);
     for (k, r) in rows.iter().enumerate() {
@@ -204,9 +217,7 @@ pub fn x_interval(rows: &[Row], x_min: f64, x_max: f64) -> Result<(f64, f64), In
             return Err(Infeasible { row: hi_row.or(lo_row) });
         }
     }
-    let top = newton(rows, hi, lo, true)?;
-    let bottom = newton(rows, lo, top, false)?;
-    Ok((bottom, top))
+    Ok((lo, newton(rows, hi, lo, true)?))
 }
 
 /// The boundary between a feasible `inside` and an infeasible `outside` (either order on the

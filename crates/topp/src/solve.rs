@@ -8,7 +8,7 @@
 //! limits between grid points.
 
 use crate::error::RetimeError;
-use crate::feasible::{u_bounds, x_interval, Infeasible, Row, X_CAP};
+use crate::feasible::{u_bounds, x_interval, x_upper, Infeasible, Row, X_CAP};
 use crate::rows::RowTable;
 
 /// Which solver to run.
@@ -111,9 +111,14 @@ pub fn solve(
     let mut mvc = vec![0.0; n + 1];
     let mut least = vec![0.0; n + 1];
     for i in 0..=n {
-        let (lo, hi) = x_interval(table.at(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
-        mvc[i] = hi;
-        least[i] = lo;
+        // The least ṡ² matters at the end (the end velocity) and, for reachability, everywhere.
+        if i == n || method == Method::Reachability {
+            let (lo, hi) = x_interval(table.at(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
+            mvc[i] = hi;
+            least[i] = lo;
+        } else {
+            mvc[i] = x_upper(table.at(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
+        }
     }
     let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-12);
     let fits = |x: f64, lo: f64, hi: f64| (x >= lo || close(x, lo)) && (x <= hi || close(x, hi));
@@ -130,9 +135,11 @@ pub fn solve(
     for i in (0..n).rev() {
         let floor = if method == Method::Reachability { lo[i + 1] } else { 0.0 };
         let rows = stage.fill(table, grid, i, floor, hi[i + 1]);
-        let (l, h) = x_interval(rows, 0.0, mvc[i]).map_err(|e| infeasible(i, e, true, ""))?;
-        hi[i] = h;
-        lo[i] = if method == Method::Reachability { l } else { 0.0 };
+        if method == Method::Reachability {
+            (lo[i], hi[i]) = x_interval(rows, 0.0, mvc[i]).map_err(|e| infeasible(i, e, true, ""))?;
+        } else {
+            hi[i] = x_upper(rows, 0.0, mvc[i]).map_err(|e| infeasible(i, e, true, ""))?;
+        }
     }
     if !fits(x_start, lo[0], hi[0]) {
         let why = format!(": ṡ(start) = {} is outside the reachable [{}, {}]", x_start.sqrt(), lo[0].sqrt(), hi[0].sqrt());

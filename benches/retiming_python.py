@@ -1,0 +1,106 @@
+"""Side-by-side timing of one whole retiming call (path, rows, solve, duration) against
+toppra and copp, on seeded random 7-DoF Panda paths, in one run on this machine.
+
+    pip install copp-py      # optional: copp is skipped when missing
+    python benches/retiming_python.py
+
+Prints the median ms per call for N = 100, 1000, 10000 with velocity + acceleration limits,
+and the ratios toppra / kinoretime and copp / kinoretime (> 1: kinoretime faster). Beware copp's
+names: its `a` is ṡ² (our x) and its `b` is s̈ (our u).
+"""
+
+import logging
+import sys
+import time
+from pathlib import Path as FsPath
+
+import numpy as np
+
+sys.path.insert(0, str(FsPath(__file__).resolve().parents[1] / "python" / "tests"))
+import kinoretime  # noqa: E402
+from conftest import urdf_path  # noqa: E402
+
+logging.disable(logging.CRITICAL)
+AMAX = np.array([15, 7.5, 10, 12.5, 15, 20, 20.0])
+
+
+def paths(count, seed=0):
+    robot = kinoretime.Robot.from_urdf(str(urdf_path("panda")))
+    lo, hi = robot.lower_position_limit[:7], robot.upper_position_limit[:7]
+    mid, half = (lo + hi) / 2, (hi - lo) / 2 * 0.8
+    rng = np.random.default_rng(seed)
+    return robot.velocity_limit[:7], [(np.linspace(0, 1, 5), mid + half * rng.uniform(-1, 1, (5, 7))) for _ in range(count)]
+
+
+def ours(ss, wp, n, vmax):
+    r = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), n)
+    r.joint_velocity_limits(vmax)
+    r.joint_acceleration_limits(AMAX)
+    return r.solve().duration
+
+
+def toppra_call(ss, wp, n, vmax):
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    path = ta.SplineInterpolator(ss, wp, bc_type="not-a-knot")
+    cons = [constraint.JointVelocityConstraint(np.c_[-vmax, vmax]), constraint.JointAccelerationConstraint(np.c_[-AMAX, AMAX])]
+    instance = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel")
+    return instance.compute_trajectory(0, 0).duration
+
+
+def copp_call(ss, wp, n, vmax):
+    import copp_py as copp
+    from scipy.interpolate import CubicSpline
+
+    grid = np.linspace(0, 1, n + 1)
+    spline = CubicSpline(ss, wp)
+    robot = copp.Robot(7)
+    robot.append_s(grid)
+    robot.set_q(spline(grid), spline(grid, 1), spline(grid, 2), 0)
+    robot.add_velocity_limits(vmax, -vmax, start_idx_s=0)
+    robot.add_acceleration_limits(AMAX, -AMAX, start_idx_s=0)
+    problem = copp.solver.topp2_ra.Problem(robot.constraints, idx_s_interval=(0, n), a_boundary=(0.0, 0.0))
+    x = np.maximum(copp.solver.topp2_ra.solve(problem), 0.0)
+    sd = np.sqrt(x)
+    return float(np.sum(2 * np.diff(grid) / (sd[:-1] + sd[1:])))
+
+
+def median_ms(f, cases, n, vmax, repeat=3):
+    times, durations = [], []
+    for ss, wp in cases:
+        best = np.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            d = f(ss, wp, n, vmax)
+            best = min(best, time.perf_counter() - t0)
+        times.append(best)
+        durations.append(d)
+    return 1e3 * float(np.median(times)), np.array(durations)
+
+
+def main():
+    vmax, cases = paths(20)
+    try:
+        import copp_py  # noqa: F401
+
+        have_copp = True
+    except ImportError:
+        have_copp = False
+    print(f"{'N':>6s} {'ours ms':>9s} {'µs/point':>9s} {'toppra ms':>10s} {'ratio':>6s} {'copp ms':>8s} {'ratio':>6s}  duration vs toppra / copp")
+    for n in (100, 1000, 10000):
+        t_ours, d_ours = median_ms(ours, cases, n, vmax)
+        t_toppra, d_toppra = median_ms(toppra_call, cases, n, vmax, repeat=1)
+        line = f"{n:6d} {t_ours:9.3f} {1e3 * t_ours / n:9.3f} {t_toppra:10.2f} {t_toppra / t_ours:6.0f}"
+        rel_t = np.max(np.abs(d_ours / d_toppra - 1))
+        if have_copp:
+            t_copp, d_copp = median_ms(copp_call, cases, n, vmax)
+            line += f" {t_copp:8.3f} {t_copp / t_ours:6.1f}  {rel_t:.1e} / {np.max(np.abs(d_ours / d_copp - 1)):.1e}"
+        else:
+            line += f" {'-':>8s} {'-':>6s}  {rel_t:.1e}"
+        print(line)
+
+
+if __name__ == "__main__":
+    main()
