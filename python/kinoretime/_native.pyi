@@ -113,27 +113,34 @@ class Robot:
         total contact wrench the motion needs. Floating-base robots only."""
 
 class Path:
-    """A joint-space path ``q(s)``: a cubic spline through waypoints, with exact derivatives."""
+    """A path ``q(s)`` through waypoints with exact derivatives: a cubic spline in joint
+    space, or for a floating-base robot the base rotation interpolated on SO(3) with ``q_s``,
+    ``q_ss`` in the robot's velocity convention (base twist in the base frame)."""
 
     @staticmethod
     def cubic_spline(
         ss: ArrayLike,
         waypoints: ArrayLike,
         bc_type: Union[None, Literal["not-a-knot", "natural", "clamped"], Tuple[ArrayLike, ArrayLike]] = None,
+        robot: Optional[Robot] = None,
     ) -> Path:
-        """The spline through ``(ss[i], waypoints[i])`` (``waypoints`` of shape ``(n, dof)``),
+        """The spline through ``(ss[i], waypoints[i])`` (``waypoints`` of shape ``(n, nq)``),
         equal to ``scipy.interpolate.CubicSpline`` with the same ``bc_type`` (default
-        not-a-knot; a pair gives the end first derivatives). Raises ``ValueError``."""
+        not-a-knot; a pair gives the end first derivatives) in joint space. Raises
+        ``ValueError``."""
     @staticmethod
-    def from_samples(t: ArrayLike, q: ArrayLike) -> Path:
+    def from_samples(t: ArrayLike, q: ArrayLike, robot: Optional[Robot] = None) -> Path:
         """The path of a time-sampled trajectory: ``s`` is the original time."""
     @property
-    def dof(self) -> int: ...
+    def nq(self) -> int: ...
+    @property
+    def dof(self) -> int:
+        """Size of ``q_s`` (``nv``)."""
     @property
     def s_range(self) -> Tuple[float, float]: ...
     def eval(self, s: Union[float, ArrayLike], order: Literal[0, 1, 2] = 0) -> FloatArray:
-        """``q`` (order 0), ``q_s`` (1) or ``q_ss`` (2): ``(dof,)`` for a float ``s``,
-        ``(len(s), dof)`` for an array."""
+        """``q`` (order 0, ``nq`` values), ``q_s`` (1) or ``q_ss`` (2, ``dof`` values), for a
+        float ``s`` or, with a leading axis, an array."""
 
 class InfeasibleError(KinoretimeError):
     """No timing satisfies the constraints."""

@@ -6,12 +6,13 @@ use numpy::{IntoPyArray, PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Arc;
-use topp::{BoundaryCondition, Path as _, SplinePath};
+use topp::{BoundaryCondition, FloatingPath, SplinePath};
 
-/// A joint-space path through waypoints (cubic spline).
+/// A path `q(s)` through waypoints: joint space, or a floating base (quaternion part on SO(3)).
 #[pyclass(module = "kinoretime._native", frozen)]
 pub struct Path {
-    pub inner: Arc<SplinePath>,
+    pub inner: Arc<dyn topp::Path>,
+    waypoints: usize,
 }
 
 fn boundary_condition(bc_type: Option<Bound<'_, PyAny>>, dof: usize) -> PyResult<BoundaryCondition> {
@@ -38,9 +39,18 @@ impl Path {
     /// equal to `scipy.interpolate.CubicSpline` with the same `bc_type`: `"not-a-knot"`
     /// (default), `"natural"`, `"clamped"` (zero end derivatives) or a pair of end-derivative
     /// arrays.
+    ///
+    /// With a floating-base `robot`, each waypoint is a configuration `[x y z qx qy qz qw,
+    /// joints]`: the rotation is interpolated on SO(3) and `q_s`, `q_ss` follow the robot's
+    /// velocity convention (base twist in the base frame).
     #[staticmethod]
-    #[pyo3(signature = (ss, waypoints, bc_type = None))]
-    fn cubic_spline(ss: ArrayArg<'_>, waypoints: ArrayArg<'_>, bc_type: Option<Bound<'_, PyAny>>) -> PyResult<Path> {
+    #[pyo3(signature = (ss, waypoints, bc_type = None, robot = None))]
+    fn cubic_spline(
+        ss: ArrayArg<'_>,
+        waypoints: ArrayArg<'_>,
+        bc_type: Option<Bound<'_, PyAny>>,
+        robot: Option<&crate::robot::Robot>,
+    ) -> PyResult<Path> {
         let n = match ss.shape() {
             [n] => *n,
             other => return Err(PyValueError::new_err(format!("ss has shape {other:?}, expected (n,)"))),
@@ -52,21 +62,41 @@ impl Path {
         };
         let values = Input::read("waypoints", &waypoints, dof)?;
         let bc = boundary_condition(bc_type, dof)?;
-        let spline = SplinePath::new(&s.values, &values.values, dof, &bc).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(Path { inner: Arc::new(spline) })
+        let error = |e: topp::PathError| PyValueError::new_err(e.to_string());
+        let inner: Arc<dyn topp::Path> = match robot {
+            Some(r) if r.model.is_floating() => {
+                if dof != r.model.nq() {
+                    return Err(PyValueError::new_err(format!("waypoints have {dof} values per row, the robot has nq = {}", r.model.nq())));
+                }
+                Arc::new(FloatingPath::new(&s.values, &values.values, dof, &bc).map_err(error)?)
+            }
+            Some(r) if dof != r.model.nq() => {
+                return Err(PyValueError::new_err(format!("waypoints have {dof} values per row, the robot has nq = {}", r.model.nq())))
+            }
+            _ => Arc::new(SplinePath::new(&s.values, &values.values, dof, &bc).map_err(error)?),
+        };
+        Ok(Path { inner, waypoints: n })
     }
 
     /// The path of a time-sampled trajectory `(t_i, q_i)`: `s` is the original time, so the
-    /// reference timing is `ṡ = 1`.
+    /// reference timing is `ṡ = 1`. A floating-base `robot` makes `q` configurations with a
+    /// quaternion, as in `cubic_spline`.
     #[staticmethod]
-    fn from_samples(t: ArrayArg<'_>, q: ArrayArg<'_>) -> PyResult<Path> {
-        Path::cubic_spline(t, q, None)
+    #[pyo3(signature = (t, q, robot = None))]
+    fn from_samples(t: ArrayArg<'_>, q: ArrayArg<'_>, robot: Option<&crate::robot::Robot>) -> PyResult<Path> {
+        Path::cubic_spline(t, q, None, robot)
     }
 
-    /// Number of coordinates.
+    /// Number of velocity coordinates (the size of `q_s`).
     #[getter]
     fn dof(&self) -> usize {
         self.inner.nv()
+    }
+
+    /// Number of configuration coordinates (the size of `q`).
+    #[getter]
+    fn nq(&self) -> usize {
+        self.inner.nq()
     }
 
     /// `(s_start, s_end)`.
@@ -91,9 +121,10 @@ impl Path {
         if let Some(x) = values.iter().find(|x| !x.is_finite()) {
             return Err(PyValueError::new_err(format!("s = {x} is not finite")));
         }
-        let dof = self.inner.nv();
-        let mut out = Array2::<f64>::zeros((values.len(), dof));
-        let (mut q, mut qs, mut qss) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+        let (nq, nv) = (self.inner.nq(), self.inner.nv());
+        let width = if order == 0 { nq } else { nv };
+        let mut out = Array2::<f64>::zeros((values.len(), width));
+        let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
         for (k, &x) in values.iter().enumerate() {
             self.inner.eval(x, &mut q, &mut qs, &mut qss);
             let src = [&q, &qs, &qss][order];
@@ -105,6 +136,6 @@ impl Path {
 
     fn __repr__(&self) -> String {
         let (a, b) = (self.inner.s_start(), self.inner.s_end());
-        format!("Path(dof={}, s_range=({a}, {b}), waypoints={})", self.inner.nv(), self.inner.knots().len())
+        format!("Path(nq={}, dof={}, s_range=({a}, {b}), waypoints={})", self.inner.nq(), self.inner.nv(), self.waypoints)
     }
 }

@@ -57,7 +57,7 @@ impl Retimer {
     /// increasing array from `s_start` to `s_end`).
     #[new]
     fn new(path: &Path, gridpoints: Bound<'_, PyAny>) -> PyResult<Retimer> {
-        let p: Arc<dyn topp::Path> = path.inner.clone();
+        let p = path.inner.clone();
         let inner = if let Ok(n) = gridpoints.extract::<usize>() {
             topp::Retimer::uniform(p, n)
         } else {

@@ -66,4 +66,36 @@ def test_eval_errors():
         p.eval(0.5, 3)
     with pytest.raises(ValueError, match="not finite"):
         p.eval(np.nan)
-    assert "Path(dof=1" in repr(p)
+    assert "Path(nq=1, dof=1" in repr(p)
+
+
+def test_floating_base_path_follows_the_dynamics_velocity_convention():
+    """On TALOS: the COM velocity from (q, q_s) equals d/ds com(q(s)) by finite differences,
+    and q_ss is the derivative of q_s; quaternions stay unit."""
+    from conftest import urdf_path
+
+    robot = kinoretime.Robot.from_urdf(str(urdf_path("talos")), floating_base=True)
+    rng = np.random.default_rng(4)
+    wp = np.array([robot.random_configuration(k) for k in range(4)])
+    wp[:, 7:] = wp[0, 7:] + 0.3 * (wp[:, 7:] - wp[0, 7:])
+    rot = [0.0, 0.3, -0.5, 0.9]
+    for k, angle in enumerate(rot):
+        axis = np.array([0.2, -0.4, 1.0]) / np.linalg.norm([0.2, -0.4, 1.0])
+        wp[k, 3:7] = np.r_[np.sin(angle / 2) * axis, np.cos(angle / 2)]
+    ss = np.array([0.0, 0.7, 1.5, 2.0])
+    path = kinoretime.Path.from_samples(ss, wp, robot=robot)
+    assert (path.nq, path.dof) == (robot.nq, robot.nv)
+    np.testing.assert_allclose(path.eval(0.7), wp[1], atol=1e-12)
+    s = np.linspace(0.05, 1.95, 9)
+    q, qs, qss = path.eval(s), path.eval(s, 1), path.eval(s, 2)
+    np.testing.assert_allclose(np.linalg.norm(q[:, 3:7], axis=1), 1.0, atol=1e-14)
+    h = 1e-6
+    _, vcom, _ = robot.com(q, qs)
+    np.testing.assert_allclose(vcom, (robot.com(path.eval(s + h)) - robot.com(path.eval(s - h))) / (2 * h), atol=1e-7)
+    np.testing.assert_allclose(qss, (path.eval(s + h, 1) - path.eval(s - h, 1)) / (2 * h), atol=1e-6)
+    with pytest.raises(ValueError, match="nq"):
+        kinoretime.Path.from_samples(ss, wp[:, :-1], robot=robot)
+    bad = wp.copy()
+    bad[2, 3:7] = 0.0
+    with pytest.raises(ValueError, match="quaternion"):
+        kinoretime.Path.from_samples(ss, bad, robot=robot)

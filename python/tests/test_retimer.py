@@ -95,13 +95,16 @@ def panda9_paths(count, seed=0):
         yield ss, np.c_[wp, np.full((5, 2), 0.02)], robot
 
 
-@pytest.mark.parametrize("case", range(20))
+PANDA9_PATHS = list(panda9_paths(100, seed=3))
+
+
+@pytest.mark.parametrize("case", range(100))
 def test_torque_limits_match_toppra_with_our_dynamics(case):
     ta = pytest.importorskip("toppra")
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
-    ss, wp, robot = list(panda9_paths(20, seed=3))[case]
+    ss, wp, robot = PANDA9_PATHS[case]
     vmax = robot.velocity_limit
     tau_max = robot.effort_limit * (0.5 if case % 3 == 0 else 1.0)
     n = 1000

@@ -11,6 +11,7 @@
 pub mod constraints;
 pub mod error;
 pub mod feasible;
+pub mod floating;
 pub mod path;
 pub mod retimer;
 pub mod rows;
@@ -21,6 +22,7 @@ pub mod trajectory;
 pub use constraints::{Check, ConstraintFamily, FixedVelocity, GridRows, JointAcceleration, JointVelocity};
 pub use error::{PathError, RetimeError};
 pub use feasible::Row;
+pub use floating::FloatingPath;
 pub use path::{Path, PathPoint, SampledPath, SplinePath};
 pub use retimer::{FamilyReport, Retimer};
 pub use solve::{Method, Profile, SwitchKind, SwitchPoint};

@@ -1,0 +1,217 @@
+//! Floating-base paths: `q = [x y z qx qy qz qw, joints…]` (Pinocchio's free-flyer), with the
+//! rotation interpolated on SO(3) and derivatives in the velocity convention of the dynamics
+//! (`v = [linear; angular]` of the base in the base frame, then joint rates).
+//!
+//! The base position and the joints follow cubic splines; the rotation is
+//! `R(s) = R_0 exp([φ(s)])` with `φ` a cubic spline through the rotation vectors
+//! `φ_i = log(R_0ᵀ R_i)`. Then `ω = J_r(φ) φ'` (the right Jacobian of SO(3)),
+//! `v = Rᵀ p'`, and their `s`-derivatives are exact.
+
+use crate::error::PathError;
+use crate::path::Path;
+use crate::spline::{BoundaryCondition, CubicSpline};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+/// A floating-base path through configurations `[p, quaternion (x, y, z, w), joints]`.
+#[derive(Clone, Debug)]
+pub struct FloatingPath {
+    /// Base position (3), rotation vector (3), then the joints: one spline.
+    spline: CubicSpline,
+    r0: Rotation3<f64>,
+    joints: usize,
+}
+
+impl FloatingPath {
+    /// The path through `waypoints` (row-major, `nq = 7 + joints` values per row) at `ss`.
+    /// Quaternions are normalised; every waypoint's rotation must be less than π − 1e-6 away
+    /// from the first one.
+    pub fn new(ss: &[f64], waypoints: &[f64], nq: usize, bc: &BoundaryCondition) -> Result<FloatingPath, PathError> {
+        if nq < 7 || waypoints.len() != ss.len() * nq {
+            return Err(PathError::Shape(format!("floating-base waypoints need rows of nq ≥ 7 values, got {} values for {} points", waypoints.len(), ss.len())));
+        }
+        let joints = nq - 7;
+        let rotation = |i: usize| -> Result<UnitQuaternion<f64>, PathError> {
+            let w = &waypoints[i * nq..(i + 1) * nq];
+            let norm = (w[3] * w[3] + w[4] * w[4] + w[5] * w[5] + w[6] * w[6]).sqrt();
+            if !(norm > 1e-9 && norm.is_finite()) {
+                return Err(PathError::Quaternion { index: i, reason: format!("norm {norm}") });
+            }
+            Ok(UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w[6], w[3], w[4], w[5])))
+        };
+        // Rotations as quaternions: their logarithm stays accurate for small angles (the
+        // matrix one, through acos of the trace, loses half the digits there).
+        let r0 = rotation(0)?;
+        let dim = 6 + joints;
+        let mut values = Vec::with_capacity(ss.len() * dim);
+        for i in 0..ss.len() {
+            let w = &waypoints[i * nq..(i + 1) * nq];
+            let phi = (r0.inverse() * rotation(i)?).scaled_axis();
+            if phi.norm() > std::f64::consts::PI - 1e-6 {
+                return Err(PathError::Quaternion {
+                    index: i,
+                    reason: format!("rotation {:.3} rad away from the first waypoint's (at most π)", phi.norm()),
+                });
+            }
+            values.extend_from_slice(&w[..3]);
+            values.extend_from_slice(phi.as_slice());
+            values.extend_from_slice(&w[7..]);
+        }
+        let bc = match bc {
+            BoundaryCondition::Clamped { .. } => {
+                return Err(PathError::Shape("clamped end derivatives are not available for floating-base paths".into()))
+            }
+            other => other.clone(),
+        };
+        Ok(FloatingPath { spline: CubicSpline::new(ss, &values, dim, &bc)?, r0: r0.to_rotation_matrix(), joints })
+    }
+
+    /// From a time-sampled floating-base trajectory: `s` is the original time.
+    pub fn from_samples(t: &[f64], q: &[f64], nq: usize) -> Result<FloatingPath, PathError> {
+        FloatingPath::new(t, q, nq, &BoundaryCondition::NotAKnot)
+    }
+
+    pub fn knots(&self) -> &[f64] {
+        self.spline.knots()
+    }
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// `A = (1 − cos θ)/θ²`, `B = (θ − sin θ)/θ³` and `(dA/dθ)/θ`, `(dB/dθ)/θ`, stable near 0.
+fn coefficients(theta: f64) -> (f64, f64, f64, f64) {
+    let t2 = theta * theta;
+    if theta < 1e-3 {
+        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0, -1.0 / 12.0 + t2 / 180.0, -1.0 / 60.0 + t2 / 1260.0)
+    } else {
+        let (s, c) = theta.sin_cos();
+        let a = (1.0 - c) / t2;
+        let b = (theta - s) / (t2 * theta);
+        let da = (theta * s - 2.0 * (1.0 - c)) / (t2 * t2);
+        let db = (3.0 * s - theta * c - 2.0 * theta) / (t2 * t2 * theta);
+        (a, b, da, db)
+    }
+}
+
+impl Path for FloatingPath {
+    fn nq(&self) -> usize {
+        7 + self.joints
+    }
+    fn nv(&self) -> usize {
+        6 + self.joints
+    }
+    fn s_start(&self) -> f64 {
+        self.spline.knots()[0]
+    }
+    fn s_end(&self) -> f64 {
+        *self.spline.knots().last().expect("a spline has knots")
+    }
+    fn eval(&self, s: f64, q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
+        // The spline's values [p, φ, joints] land in the output buffers, then are recomposed
+        // in place (q has one slot more than the spline: the joints move up by one).
+        let dim = 6 + self.joints;
+        self.spline.eval(s, &mut q[..dim], qs, qss);
+        let p1 = Vector3::new(qs[0], qs[1], qs[2]);
+        let p2 = Vector3::new(qss[0], qss[1], qss[2]);
+        let phi = Vector3::new(q[3], q[4], q[5]);
+        let phi1 = Vector3::new(qs[3], qs[4], qs[5]);
+        let phi2 = Vector3::new(qss[3], qss[4], qss[5]);
+        let rotation = self.r0 * Rotation3::from_scaled_axis(phi);
+        let theta = phi.norm();
+        let (a, b, da, db) = coefficients(theta);
+        let (sp, sp1) = (skew(&phi), skew(&phi1));
+        let jr = Matrix3::identity() - sp * a + sp * sp * b;
+        let omega = jr * phi1;
+        // dJ_r/ds = −A' [φ] − A [φ'] + B' [φ]² + B ([φ'][φ] + [φ][φ']), with A' = (dA/dθ / θ) φ·φ'.
+        let dot = phi.dot(&phi1);
+        let djr = -sp * (da * dot) - sp1 * a + sp * sp * (db * dot) + (sp1 * sp + sp * sp1) * b;
+        let omega1 = jr * phi2 + djr * phi1;
+        let rt = rotation.inverse();
+        let v = rt * p1;
+        let v1 = rt * p2 - omega.cross(&v);
+        let quat = UnitQuaternion::from_rotation_matrix(&rotation);
+        q.copy_within(6..dim, 7);
+        q[3..7].copy_from_slice(&[quat.i, quat.j, quat.k, quat.w]);
+        qs[..3].copy_from_slice(v.as_slice());
+        qs[3..6].copy_from_slice(omega.as_slice());
+        qss[..3].copy_from_slice(v1.as_slice());
+        qss[3..6].copy_from_slice(omega1.as_slice());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn path() -> FloatingPath {
+        // Three waypoints with base rotations up to ~1.3 rad and two joints.
+        let quat = |axis: Vector3<f64>, angle: f64| UnitQuaternion::from_scaled_axis(axis.normalize() * angle);
+        let mut wp = Vec::new();
+        for (i, (p, r)) in [
+            ([0.0, 0.0, 0.8], quat(Vector3::new(0.0, 0.0, 1.0), 0.2)),
+            ([0.3, -0.1, 0.75], quat(Vector3::new(1.0, 2.0, 0.5), 0.9)),
+            ([0.5, 0.2, 0.9], quat(Vector3::new(-1.0, 0.3, 1.0), 1.3)),
+            ([0.7, 0.1, 0.85], quat(Vector3::new(0.2, -1.0, 0.4), 0.4)),
+        ]
+        .iter()
+        .enumerate()
+        {
+            wp.extend_from_slice(p);
+            wp.extend_from_slice(&[r.i, r.j, r.k, r.w]);
+            wp.extend_from_slice(&[0.1 * i as f64, -0.3 * i as f64 * i as f64]);
+        }
+        FloatingPath::new(&[0.0, 0.4, 1.1, 1.5], &wp, 9, &BoundaryCondition::NotAKnot).unwrap()
+    }
+
+    fn state(p: &FloatingPath, s: f64) -> ([f64; 9], [f64; 8], [f64; 8]) {
+        let (mut q, mut qs, mut qss) = ([0.0; 9], [0.0; 8], [0.0; 8]);
+        p.eval(s, &mut q, &mut qs, &mut qss);
+        (q, qs, qss)
+    }
+
+    fn rot(q: &[f64]) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
+    }
+
+    #[test]
+    fn passes_through_the_waypoints() {
+        let p = path();
+        let (q, _, _) = state(&p, 1.1);
+        let expected = UnitQuaternion::from_scaled_axis(Vector3::new(-1.0, 0.3, 1.0).normalize() * 1.3);
+        assert!((Vector3::new(q[0], q[1], q[2]) - Vector3::new(0.5, 0.2, 0.9)).norm() < 1e-12);
+        assert!(rot(&q).angle_to(&expected) < 1e-12);
+        assert!((q[8] + 1.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences_in_the_velocity_convention() {
+        let p = path();
+        let h = 1e-6;
+        for s in [0.05, 0.37, 0.8, 1.3] {
+            let (qm, qsm, _) = state(&p, s - h);
+            let (q0, qs0, qss0) = state(&p, s);
+            let (qp, qsp, _) = state(&p, s + h);
+            let r = rot(&q0);
+            // Base linear velocity in the base frame; angular velocity in the base frame at s,
+            // from the rotations to s ± h seen from s.
+            let v = r.inverse() * (Vector3::new(qp[0] - qm[0], qp[1] - qm[1], qp[2] - qm[2]) / (2.0 * h));
+            let w = ((r.inverse() * rot(&qp)).scaled_axis() - (r.inverse() * rot(&qm)).scaled_axis()) / (2.0 * h);
+            for k in 0..3 {
+                assert!((qs0[k] - v[k]).abs() < 1e-7, "v {k} at {s}: {} vs {}", qs0[k], v[k]);
+                assert!((qs0[3 + k] - w[k]).abs() < 1e-7, "w {k} at {s}: {} vs {}", qs0[3 + k], w[k]);
+            }
+            // q_ss is the s-derivative of the components of q_s.
+            for k in 0..8 {
+                let fd = (qsp[k] - qsm[k]) / (2.0 * h);
+                assert!((qss0[k] - fd).abs() < 1e-6, "qss {k} at {s}: {} vs {fd}", qss0[k]);
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_bad_quaternions() {
+        let wp = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        assert!(matches!(FloatingPath::new(&[0.0, 1.0], &wp, 7, &BoundaryCondition::NotAKnot), Err(PathError::Quaternion { index: 0, .. })));
+    }
+}
