@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Side-by-side timing of kinoretime's dynamics (criterion) and Pinocchio's C++ (the pip wheel),
-# in one run on this machine, printed as ratios kinoretime / Pinocchio (< 1: kinoretime faster).
+# Side-by-side timing of kinoretime's dynamics and Pinocchio's C++ (the pip wheel), with the same
+# timing loop on the same models, alternated on this machine, as ratios kinoretime / Pinocchio.
+# (`cargo bench --bench dynamics` gives criterion's statistics for kinoretime alone.)
 # Needs: pip install pin cmeel-eigen cmeel-urdfdom-headers example-robot-data; g++.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -22,26 +23,26 @@ g++ -std=c++17 -O3 -march=native -DNDEBUG -DEIGEN_MAX_ALIGN_BYTES=16 -DEIGEN_MAL
   "$here/bench.cpp" -o "$out/pinocchio-native" $libs 2>/dev/null
 g++ -std=c++17 -O3 -DNDEBUG -DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION $defs $incs \
   "$here/bench.cpp" -o "$out/pinocchio-wheel" $libs 2>/dev/null
-"$out/pinocchio-native" "$robots" > "$out/native.txt"
-"$out/pinocchio-wheel" "$robots" > "$out/wheel.txt"
-(cd "$root" && KINORETIME_ROBOTS="$robots" cargo bench --bench dynamics -- --noplot 2>/dev/null) | tee "$out/criterion.txt" >/dev/null
-python3 - "$out/native.txt" "$out/wheel.txt" "$out/criterion.txt" <<'PY'
-import re, sys
-unit = {"ns": 1.0, "µs": 1e3, "us": 1e3, "ms": 1e6}
+# The machine is shared: alternate the three programs three times and keep each one's best.
+(cd "$root" && cargo build --release --quiet --example dynamics_timing)
+ours_bin="$root/target/release/examples/dynamics_timing"
+for round in 1 2 3; do
+  "$out/pinocchio-native" "$robots" >> "$out/native.txt"
+  "$out/pinocchio-wheel" "$robots" >> "$out/wheel.txt"
+  "$ours_bin" "$robots" >> "$out/ours.txt"
+done
+python3 - "$out/native.txt" "$out/wheel.txt" "$out/ours.txt" <<'PY'
+import sys
 def read(path):
-    return dict((k, float(v)) for k, v in (l.split() for l in open(path) if l.strip()))
-native, wheel = read(sys.argv[1]), read(sys.argv[2])
-ours, name = {}, None
-for line in open(sys.argv[3]):
-    m = re.match(r"^(\S+/\S+)\s", line)
-    if m and "/" in m.group(1):
-        name = m.group(1)
-    m = re.search(r"time:\s+\[\S+ \S+ (\S+) (\S+)", line)
-    if m and name:
-        ours[name] = float(m.group(1)) * unit[m.group(2)]
-print("ratio = kinoretime / Pinocchio (< 1: kinoretime faster); times in ns per call")
+    best = {}
+    for line in open(path):
+        if line.strip():
+            k, v = line.split()
+            best[k] = min(best.get(k, float("inf")), float(v))
+    return best
+native, wheel, ours = (read(p) for p in sys.argv[1:4])
+print("best of 3 alternating runs; ratio = kinoretime / Pinocchio (< 1: kinoretime faster); ns per call")
 print(f"{'algorithm':24s} {'kinoretime':>10s} {'pin native':>10s} {'ratio':>6s} {'pin wheel':>10s} {'ratio':>6s}")
 for k in native:
-    if k in ours:
-        print(f"{k:24s} {ours[k]:10.1f} {native[k]:10.1f} {ours[k] / native[k]:6.2f} {wheel[k]:10.1f} {ours[k] / wheel[k]:6.2f}")
+    print(f"{k:24s} {ours[k]:10.1f} {native[k]:10.1f} {ours[k] / native[k]:6.2f} {wheel[k]:10.1f} {ours[k] / wheel[k]:6.2f}")
 PY
