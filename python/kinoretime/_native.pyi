@@ -192,6 +192,10 @@ class Retimed:
     @property
     def switch_points(self) -> list[Tuple[float, float, str]]:
         """``(s, ṡ, kind)``, kind ``"tangent"``, ``"singular"`` or ``"discontinuous"``."""
+    def state_at(self, t: Union[float, ArrayLike]) -> Tuple[FloatArray, FloatArray, FloatArray]:
+        """``s(t)``: ``(s, ṡ, s̈)`` at the times ``t`` (clamped to ``[0, duration]``)."""
+    def time_at(self, s: Union[float, ArrayLike]) -> FloatArray:
+        """``t(s)``: when the retimed motion passes each ``s``."""
     def sample(self, dt: float) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``(t, q, qd, qdd)`` every ``dt`` and at the end, composed exactly with the path."""
     def verify(self, dt: float) -> dict[str, float]:

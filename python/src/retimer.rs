@@ -18,6 +18,18 @@ pub struct Retimer {
     dof: usize,
 }
 
+/// A float or a 1-D array of finite floats.
+fn flat(arg: &ArrayArg<'_>, name: &str) -> PyResult<Vec<f64>> {
+    let values = match arg.shape() {
+        [] | [_] => arg.as_array().iter().copied().collect::<Vec<f64>>(),
+        other => return Err(PyValueError::new_err(format!("{name} has shape {other:?}, expected a float or (n,)"))),
+    };
+    if let Some(x) = values.iter().find(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!("{name} = {x} is not finite")));
+    }
+    Ok(values)
+}
+
 fn to_py_err(e: RetimeError) -> PyErr {
     match e {
         RetimeError::Infeasible { s, index, ref constraint, .. } => {
@@ -193,6 +205,24 @@ impl Retimed {
                 (p.s, p.sd, kind)
             })
             .collect()
+    }
+
+    /// `s(t)`: `(s, ṡ, s̈)` at the times `t` (a float or a 1-D array; clamped to
+    /// `[0, duration]`).
+    fn state_at<'py>(&self, py: Python<'py>, t: ArrayArg<'py>) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let times = flat(&t, "t")?;
+        let states: Vec<topp::PathState> = times.iter().map(|&x| self.timing.state_at(x)).collect();
+        Ok((
+            PyArray1::from_vec(py, states.iter().map(|p| p.s).collect()),
+            PyArray1::from_vec(py, states.iter().map(|p| p.sd).collect()),
+            PyArray1::from_vec(py, states.iter().map(|p| p.sdd).collect()),
+        ))
+    }
+
+    /// `t(s)`: the time at which the retimed motion passes each path parameter `s`.
+    fn time_at<'py>(&self, py: Python<'py>, s: ArrayArg<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let ss = flat(&s, "s")?;
+        Ok(PyArray1::from_vec(py, ss.iter().map(|&x| self.timing.time_at(x)).collect()))
     }
 
     /// `(t, q, qd, qdd)` sampled every `dt` seconds and at the end, composed exactly with the

@@ -23,6 +23,12 @@ def test_double_integrator():
     assert np.abs(qdd).max() <= 0.5 * (1 + 1e-9)
     assert res.verify(0.001)["acceleration"] <= 1 + 1e-9
     assert res.sd.shape == (1001,) and res.sdd.shape == (1000,) and res.grid.shape == (1001,)
+    # s(t) and t(s) are inverse; for the double integrator s(t) = a t² / 2 on the first half.
+    t_half = res.duration / 2
+    s, sd, sdd = res.state_at(np.array([0.0, 0.3 * t_half, t_half]))
+    np.testing.assert_allclose(s, [0.0, 0.25 * (0.3 * t_half) ** 2, 1.0], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(res.time_at(s), [0.0, 0.3 * t_half, t_half], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(res.t[-1], res.duration)
 
 
 def test_user_rows_and_fixed_velocity():
