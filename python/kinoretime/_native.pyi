@@ -65,7 +65,8 @@ class Robot:
     def total_mass(self) -> float:
         """Mass of the moving bodies (kg); links fixed to the universe do not count."""
     @property
-    def gravity(self) -> FloatArray: ...
+    def gravity_vector(self) -> FloatArray:
+        """World gravity acceleration, ``(0, 0, -9.81)`` m/s²."""
     @property
     def lower_position_limit(self) -> FloatArray:
         """(nq,); ``-inf`` where unbounded."""
@@ -83,7 +84,7 @@ class Robot:
         """Inverse dynamics ``M(q) a + C(q, v) v + g(q)``, shape (nv,) or (N, nv)."""
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
         """Joint-space mass matrix, (nv, nv) or (N, nv, nv)."""
-    def gravity_torques(self, q: ArrayLike) -> FloatArray:
+    def gravity(self, q: ArrayLike) -> FloatArray:
         """Generalised gravity ``g(q)``."""
     def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
         """``C(q, v) v + g(q)``."""

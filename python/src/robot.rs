@@ -95,8 +95,9 @@ impl Robot {
     fn total_mass(&self) -> f64 {
         self.model.total_mass()
     }
+    /// The gravity acceleration in the world frame (m/s²).
     #[getter]
-    fn gravity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+    fn gravity_vector<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.model.gravity().as_slice())
     }
     #[getter]
@@ -156,8 +157,13 @@ impl Robot {
     }
 
     /// Generalised gravity `g(q)` (nv,).
-    fn gravity_torques<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        self.gravity_impl(py, q)
+    fn gravity<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = self.q(&q)?;
+        let m = &*self.model;
+        run(py, m, &self.pool, q.batch, &[m.nv()], |d, i, out| {
+            out.copy_from_slice(rbd::gravity(m, d, q.row(i))?.as_slice());
+            Ok(())
+        })
     }
 
     /// Nonlinear effects `C(q, v) v + g(q)` (nv,).
@@ -305,17 +311,6 @@ impl Robot {
             self.model.is_floating(),
             self.model.total_mass()
         )
-    }
-}
-
-impl Robot {
-    fn gravity_impl<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let q = self.q(&q)?;
-        let m = &*self.model;
-        run(py, m, &self.pool, q.batch, &[m.nv()], |d, i, out| {
-            out.copy_from_slice(rbd::gravity(m, d, q.row(i))?.as_slice());
-            Ok(())
-        })
     }
 }
 

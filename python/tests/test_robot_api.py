@@ -121,13 +121,13 @@ def test_batch_equals_loop(talos):
 
 def test_array_likes_and_types(panda):
     q = [0.0] * panda.nq
-    assert panda.gravity_torques(q).shape == (panda.nv,)
-    assert panda.gravity_torques(np.zeros(panda.nq, dtype=np.float32)).dtype == np.float64
+    assert panda.gravity(q).shape == (panda.nv,)
+    assert panda.gravity(np.zeros(panda.nq, dtype=np.float32)).dtype == np.float64
     # A non-contiguous view is copied, not read with the wrong stride.
     Q = np.asfortranarray(np.tile(panda.random_configuration(1), (5, 1)))
-    np.testing.assert_allclose(panda.gravity_torques(Q)[3], panda.gravity_torques(panda.random_configuration(1)), rtol=0, atol=0)
+    np.testing.assert_allclose(panda.gravity(Q)[3], panda.gravity(panda.random_configuration(1)), rtol=0, atol=0)
     Q2 = np.zeros((panda.nq, 10)).T
-    assert panda.gravity_torques(Q2).shape == (10, panda.nv)
+    assert panda.gravity(Q2).shape == (10, panda.nv)
 
 
 @pytest.mark.parametrize(
@@ -152,11 +152,11 @@ def test_bad_row_of_a_batch_is_named(talos):
     Q = np.tile(talos.neutral(), (4, 1))
     Q[2, 3:7] = [0, 0, 0, 3.0]
     with pytest.raises(ValueError, match="state 2: free-flyer quaternion"):
-        talos.gravity_torques(Q)
+        talos.gravity(Q)
     Q[2, 3:7] = [0, 0, 0, 1.0]
     Q[1, 9] = np.nan
     with pytest.raises(ValueError, match=r"q\[1, 9\] is not finite"):
-        talos.gravity_torques(Q)
+        talos.gravity(Q)
 
 
 def test_unknown_frame_raises_key_error(panda):

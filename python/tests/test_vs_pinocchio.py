@@ -66,7 +66,7 @@ def test_gravity_and_nonlinear_effects(case):
     import pinocchio as pin
 
     pair, Q, V, _ = case
-    g = pair.robot.gravity_torques(Q)
+    g = pair.robot.gravity(Q)
     nle = pair.robot.nonlinear_effects(Q, V)
     eg, en = [], []
     for i in range(STATES):
