@@ -63,22 +63,40 @@ struct Stage {
 }
 
 impl Stage {
-    /// The rows of segment `i`: point `i`'s rows, point `i + 1`'s rows and the segment's
-    /// midpoint rows shifted to `(u, x_i)`, and `lo ≤ x_i + 2 Δ u ≤ hi` for the next point's
-    /// set.
-    fn fill(&mut self, table: &RowTable, grid: &[f64], i: usize, lo: f64, hi: f64) -> &[Row] {
-        let delta = grid[i + 1] - grid[i];
+    /// The rows of the solver segment from grid point `i0` to `i1` (one segment, or a window
+    /// of several on which `s̈` is held constant): point `i0`'s rows, the rows of the points
+    /// after it up to `i1` and of every midpoint on the way, shifted to `(u, x_{i0})`, and
+    /// `lo ≤ x_{i1} ≤ hi` for the last point's set.
+    fn fill(&mut self, table: &RowTable, grid: &[f64], i0: usize, i1: usize, lo: f64, hi: f64) -> &[Row] {
+        let delta = grid[i1] - grid[i0];
         self.rows.clear();
-        self.rows.extend_from_slice(table.at(i));
-        self.rows.extend(table.at(i + 1).iter().map(|r| r.shifted(delta)));
-        self.rows.extend(table.mid_at(i).iter().map(|r| r.shifted(0.5 * delta)));
+        self.rows.extend_from_slice(table.at(i0));
+        for k in i0 + 1..=i1 {
+            let offset = grid[k] - grid[i0];
+            self.rows.extend(table.at(k).iter().map(|r| r.shifted(offset)));
+        }
+        for k in i0..i1 {
+            let offset = 0.5 * (grid[k] + grid[k + 1]) - grid[i0];
+            self.rows.extend(table.mid_at(k).iter().map(|r| r.shifted(offset)));
+        }
         self.rows.push(Row::new(2.0 * delta, 1.0, -hi));
         self.rows.push(Row::new(-2.0 * delta, -1.0, lo));
         &self.rows
     }
 }
 
+/// Half-width of the window around an active dynamic singularity on which `s̈` is held
+/// constant, as a fraction of the path length.
+pub const SINGULAR_WINDOW: f64 = 0.01;
+
 /// Solves for the time-optimal profile from `ṡ(start)² = x_start` to `ṡ(end)² = x_end`.
+///
+/// Dynamic singularities: where a row's `a` changes sign and its `ṡ²` cap there binds the
+/// profile, the time-optimal `s̈` grows without bound (like `|s − s*|^(k−1)`, `0 < k < 1`).
+/// There the profile is solved again with `s̈` held constant on a window of half-width
+/// [`SINGULAR_WINDOW`] times the path length around the singular point, with the rows of
+/// every grid point and midpoint inside the window held: `ṡ` stays continuous and `s̈`
+/// bounded, at a small cost in duration.
 pub fn solve(
     table: &RowTable,
     grid: &[f64],
@@ -87,16 +105,118 @@ pub fn solve(
     method: Method,
     discontinuities: &[usize],
 ) -> Result<Profile, RetimeError> {
+    let all: Vec<usize> = (0..grid.len()).collect();
+    let first = solve_on_nodes(table, grid, &all, x_start, x_end, method, discontinuities)?;
+    let windows = active_singular_windows(table, grid, &first.x, &first.u);
+    if windows.is_empty() {
+        return Ok(first);
+    }
+    let nodes: Vec<usize> = all.into_iter().filter(|&i| !windows.iter().any(|&(a, b)| a < i && i < b)).collect();
+    let mut profile = solve_on_nodes(table, grid, &nodes, x_start, x_end, method, discontinuities)?;
+    for &(a, b) in &windows {
+        let at = grid.partition_point(|&g| g < 0.5 * (grid[a] + grid[b])).clamp(a, b);
+        profile.switch_points.retain(|p| p.index <= a || p.index >= b);
+        profile.switch_points.push(SwitchPoint { index: at, s: grid[at], sd: profile.x[at].sqrt(), kind: SwitchKind::Singular });
+    }
+    profile.switch_points.sort_by_key(|p| p.index);
+    Ok(profile)
+}
+
+/// Windows `(first, last)` of grid indices around each dynamic singularity that binds the
+/// profile `x`: a row whose `a` changes sign between grid points (or vanishes at one between
+/// neighbours of opposite signs), whose value there caps `ṡ²` at `x*`, with `x` within a
+/// factor 2 of `x*` at that point and `s̈` next to it more than twice its size half a window
+/// away (the blow-up).
+fn active_singular_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64]) -> Vec<(usize, usize)> {
+    let n = grid.len() - 1;
+    let half = SINGULAR_WINDOW * (grid[n] - grid[0]);
+    let mut windows: Vec<(usize, usize)> = Vec::new();
+    let a_of = |i: usize, k: usize| {
+        let r = &table.at(i)[k];
+        if crate::feasible::bounds_x_only(r) {
+            0.0
+        } else {
+            r.a
+        }
+    };
+    for k in 0..table.m {
+        for i in 0..n {
+            let (a0, a1) = (a_of(i, k), a_of(i + 1, k));
+            // The singular point s* within [s_i, s_i+1] and the row's cap there.
+            let t = if a0 * a1 < 0.0 {
+                a0 / (a0 - a1)
+            } else if a0 == 0.0 && i > 0 && a_of(i - 1, k) * a1 < 0.0 {
+                0.0
+            } else {
+                continue;
+            };
+            let (r0, r1) = (&table.at(i)[k], &table.at(i + 1)[k]);
+            let (b, c) = (r0.b + t * (r1.b - r0.b), r0.c + t * (r1.c - r0.c));
+            if b <= 0.0 || -c / b <= 0.0 {
+                continue;
+            }
+            let cap = -c / b;
+            let profile = x[i] + t * (x[i + 1] - x[i]);
+            if profile < 0.5 * cap {
+                continue;
+            }
+            let s_star = grid[i] + t * (grid[i + 1] - grid[i]);
+            // Binding means s̈ blows up towards s*: much larger next to it than half a window
+            // away.
+            let (near, far) = (0..n).fold((0.0f64, 0.0f64), |(near, far), k| {
+                let d = (0.5 * (grid[k] + grid[k + 1]) - s_star).abs();
+                let near = if k + 2 >= i && k <= i + 2 { near.max(u[k].abs()) } else { near };
+                let far = if d >= 0.5 * half && d <= half { far.max(u[k].abs()) } else { far };
+                (near, far)
+            });
+            if near <= 2.0 * far + 1e-9 {
+                continue;
+            }
+            let first = grid.partition_point(|&g| g <= s_star - half).saturating_sub(1);
+            let last = grid.partition_point(|&g| g < s_star + half).min(n);
+            if last > first + 1 {
+                windows.push((first, last));
+            }
+        }
+    }
+    windows.sort_unstable();
+    // Merge overlapping windows.
+    let mut merged: Vec<(usize, usize)> = Vec::new();
+    for w in windows {
+        match merged.last_mut() {
+            Some(last) if w.0 <= last.1 => last.1 = last.1.max(w.1),
+            _ => merged.push(w),
+        }
+    }
+    merged
+}
+
+/// The solver on a subset of the grid points (`nodes`, ascending, from 0 to N): between two
+/// nodes `s̈` is one constant.
+fn solve_on_nodes(
+    table: &RowTable,
+    grid: &[f64],
+    nodes: &[usize],
+    x_start: f64,
+    x_end: f64,
+    method: Method,
+    discontinuities: &[usize],
+) -> Result<Profile, RetimeError> {
     let n = grid.len() - 1;
     let m = table.m;
-    let mut stage = Stage { rows: Vec::with_capacity(2 * m + table.m_mid + 2) };
+    let widest = nodes.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(1);
+    let mut stage = Stage { rows: Vec::with_capacity((widest + 1) * m + widest * table.m_mid + 2) };
     let infeasible = |i: usize, e: Infeasible, rows_per_stage: bool, detail: &str| {
         // A row violated at rest (ṡ = s̈ = 0) at this point or the next is the plainest cause.
         let at_rest = |p: usize| table.at(p).iter().enumerate().filter(|(_, r)| r.c > 0.0).max_by(|a, b| a.1.c.total_cmp(&b.1.c));
+        // Stage rows: point i's, then m per following point of the stage, then the midpoints'.
+        let span = nodes.iter().position(|&j| j > i).map_or(1, |p| nodes[p] - i);
         let constraint = match e.row {
             Some(k) if k < m => table.label(k).to_string(),
-            Some(k) if rows_per_stage && k < 2 * m => format!("{} (at the next grid point)", table.label(k - m)),
-            Some(k) if rows_per_stage && k < 2 * m + table.m_mid => table.mid_label(k - 2 * m).to_string(),
+            Some(k) if rows_per_stage && k < (span + 1) * m => format!("{} (at the next grid point)", table.label(k % m)),
+            Some(k) if rows_per_stage && k < (span + 1) * m + span * table.m_mid => {
+                table.mid_label((k - (span + 1) * m) % table.m_mid.max(1)).to_string()
+            }
             Some(_) | None if rows_per_stage => match (at_rest(i), at_rest((i + 1).min(n))) {
                 (Some((k, _)), _) => format!("{} (even at rest)", table.label(k)),
                 (None, Some((k, _))) => format!("{} (even at rest, at the next grid point)", table.label(k)),
@@ -132,9 +252,10 @@ pub fn solve(
     let mut lo = vec![0.0; n + 1];
     hi[n] = x_end;
     lo[n] = x_end;
-    for i in (0..n).rev() {
-        let floor = if method == Method::Reachability { lo[i + 1] } else { 0.0 };
-        let rows = stage.fill(table, grid, i, floor, hi[i + 1]);
+    for w in nodes.windows(2).rev() {
+        let (i, next) = (w[0], w[1]);
+        let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
+        let rows = stage.fill(table, grid, i, next, floor, hi[next]);
         if method == Method::Reachability {
             (lo[i], hi[i]) = x_interval(rows, 0.0, mvc[i]).map_err(|e| infeasible(i, e, true, ""))?;
         } else {
@@ -149,10 +270,11 @@ pub fn solve(
     let mut x = vec![0.0; n + 1];
     let mut u = vec![0.0; n];
     x[0] = x_start.clamp(lo[0], hi[0]);
-    for i in 0..n {
-        let delta = grid[i + 1] - grid[i];
-        let floor = if method == Method::Reachability { lo[i + 1] } else { 0.0 };
-        let rows = stage.fill(table, grid, i, floor, hi[i + 1]);
+    for w in nodes.windows(2) {
+        let (i, next) = (w[0], w[1]);
+        let delta = grid[next] - grid[i];
+        let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
+        let rows = stage.fill(table, grid, i, next, floor, hi[next]);
         let b = u_bounds(rows, x[i]);
         if b.is_empty() && !(b.x_violation.is_none() && close(b.lo, b.hi)) {
             // Round-off at the edge of the controllable set: take the bound that keeps the
@@ -162,10 +284,16 @@ pub fn solve(
                 return Err(infeasible(i, Infeasible { row }, true, ""));
             }
         }
-        let ui = if b.hi.is_finite() { b.hi } else { (hi[i + 1] - x[i]) / (2.0 * delta) };
-        let next = (x[i] + 2.0 * delta * ui).clamp(lo[i + 1], hi[i + 1]).max(0.0);
-        x[i + 1] = next;
-        u[i] = (next - x[i]) / (2.0 * delta);
+        let ui = if b.hi.is_finite() { b.hi } else { (hi[next] - x[i]) / (2.0 * delta) };
+        x[next] = (x[i] + 2.0 * delta * ui).clamp(lo[next], hi[next]).max(0.0);
+        let ui = (x[next] - x[i]) / (2.0 * delta);
+        // Inside a window: ṡ² linear in s, one s̈.
+        for k in i..next {
+            u[k] = ui;
+            if k > i {
+                x[k] = x[i] + 2.0 * ui * (grid[k] - grid[i]);
+            }
+        }
     }
     let switch_points = classify_switch_points(table, grid, &x, &mvc, discontinuities);
     Ok(Profile { grid: grid.to_vec(), x, u, mvc, switch_points })
