@@ -49,11 +49,11 @@ fn main() {
         let last = model.frames().len() - 1;
         let m = &model;
         println!("{name}/fk {:.1}", time_ns(|| rbd::forward_kinematics(m, &mut d, black_box(q)).unwrap()));
-        println!("{name}/rnea {:.1}", time_ns(|| drop(black_box(rbd::rnea(m, &mut d, black_box(q), &v, &a).unwrap()))));
-        println!("{name}/crba {:.1}", time_ns(|| drop(black_box(rbd::crba(m, &mut d, black_box(q)).unwrap()))));
-        println!("{name}/joint_jacobians {:.1}", time_ns(|| drop(black_box(rbd::compute_joint_jacobians(m, &mut d, black_box(q)).unwrap()))));
+        println!("{name}/rnea {:.1}", time_ns(|| { black_box(rbd::rnea(m, &mut d, black_box(q), &v, &a).unwrap()); }));
+        println!("{name}/crba {:.1}", time_ns(|| { black_box(rbd::crba(m, &mut d, black_box(q)).unwrap()); }));
+        println!("{name}/joint_jacobians {:.1}", time_ns(|| { black_box(rbd::compute_joint_jacobians(m, &mut d, black_box(q)).unwrap()); }));
         rbd::compute_joint_jacobians(m, &mut d, q).unwrap();
-        println!("{name}/frame_jacobian {:.1}", time_ns(|| drop(black_box(rbd::frame_jacobian(m, &mut d, black_box(last), rbd::Reference::WorldAligned)))));
-        println!("{name}/com_jacobian {:.1}", time_ns(|| drop(black_box(rbd::com_jacobian(m, &mut d, black_box(q)).unwrap()))));
+        println!("{name}/frame_jacobian {:.1}", time_ns(|| { black_box(rbd::frame_jacobian(m, &mut d, black_box(last), rbd::Reference::WorldAligned)); }));
+        println!("{name}/com_jacobian {:.1}", time_ns(|| { black_box(rbd::com_jacobian(m, &mut d, black_box(q)).unwrap()); }));
     }
 }
