@@ -148,3 +148,16 @@ def test_torque_limits_errors():
     path = kinoretime.Path.cubic_spline(np.array([0.0, 1.0]), np.tile(talos.neutral(), (2, 1)))
     with pytest.raises(ValueError, match="floating-base"):
         kinoretime.Retimer(path, 10).torque_limits(talos, 100.0)
+
+
+def test_explicit_grid_and_its_errors():
+    path = line(1.0)
+    grid = np.r_[np.linspace(0, 0.5, 301), np.linspace(0.5, 1, 701)[1:]]
+    r = kinoretime.Retimer(path, grid)
+    r.joint_acceleration_limits(2.0)
+    np.testing.assert_array_equal(r.grid, grid)
+    assert r.solve().duration == pytest.approx(2 * np.sqrt(1 / 2.0), rel=1e-9)
+    with pytest.raises(ValueError, match="increase strictly"):
+        kinoretime.Retimer(path, np.array([0.0, 0.5, 0.5, 1.0]))
+    with pytest.raises(ValueError, match="spans"):
+        kinoretime.Retimer(path, np.linspace(0, 0.9, 10))

@@ -115,3 +115,26 @@ fn dynamic_singularity_keeps_sdd_bounded() {
     assert!(last.1 <= 1.05 * first.1 && last.2 <= 1.1 * first.2, "s̈ grows with N: {largest:?}");
     assert!(last.2 < 20.0, "{largest:?}");
 }
+
+#[test]
+fn rows_that_jump_are_retimed_straight_through() {
+    // |s̈| ≤ 1 before s = 0.5 and ≤ 0.25 after, on a unit line, rest to rest: accelerate to
+    // s = 0.3125 (ṡ² = 0.625), brake at 1 to s = 0.5 (ṡ² = 0.25), brake at 0.25 to the end:
+    // T = √0.625 + (√0.625 − 0.5) + 0.5 / 0.25. The grid point at the jump holds its rows on
+    // both neighbouring segments, so the grid solution is longer by about one segment's worth
+    // (2.2e-4 at N = 800), never shorter.
+    let exact = 0.625f64.sqrt() + (0.625f64.sqrt() - 0.5) + 2.0;
+    for (n, tol) in [(800, 5e-4), (1000, 5e-4)] {
+        let mut r = Retimer::uniform(line(1.0), n).unwrap();
+        let grid = r.grid().to_vec();
+        let limit = |s: f64| if s < 0.5 { 1.0 } else { 0.25 };
+        let a: Vec<f64> = grid.iter().flat_map(|_| [1.0, -1.0]).collect();
+        let b = vec![0.0; 2 * grid.len()];
+        let c: Vec<f64> = grid.iter().flat_map(|&s| [-limit(s), -limit(s)]).collect();
+        r.add(Box::new(GridRows::new("jump".into(), grid.len(), a, b, c).unwrap()));
+        for method in [Method::Mvc, Method::Reachability] {
+            let t = r.solve(0.0, 0.0, method).unwrap();
+            assert!(t.duration() >= exact && t.duration() - exact <= tol * exact, "N = {n} {method:?}: {} vs {exact}", t.duration());
+        }
+    }
+}
