@@ -15,6 +15,7 @@ pub mod floating;
 pub mod path;
 pub mod retimer;
 pub mod rows;
+pub mod singularity;
 pub mod solve;
 pub mod spline;
 pub mod trajectory;

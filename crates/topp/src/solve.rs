@@ -5,7 +5,9 @@
 //! segment `i`, so `x_{i+1} = x_i + 2 Δ_i u_i`, and the rows of both end points of a segment
 //! hold with that segment's `u` (`(u_i, x_i)` at `i` and `(u_i, x_{i+1})` at `i + 1`).
 //! Holding the rows at both ends is what keeps `s̈` from chattering and the output within the
-//! limits between grid points.
+//! limits between grid points; families that ask for it also hold at segment midpoints.
+//! Around a binding dynamic singularity a window of segments shares one `s̈`
+//! ([`crate::singularity`]).
 
 use crate::error::RetimeError;
 use crate::feasible::{u_bounds, x_interval, x_upper, Infeasible, Row, X_CAP};
@@ -85,16 +87,12 @@ impl Stage {
     }
 }
 
-/// Half-width of the window around an active dynamic singularity on which `s̈` is held
-/// constant, as a fraction of the path length.
-pub const SINGULAR_WINDOW: f64 = 0.01;
-
 /// Solves for the time-optimal profile from `ṡ(start)² = x_start` to `ṡ(end)² = x_end`.
 ///
 /// Dynamic singularities: where a row's `a` changes sign and its `ṡ²` cap there binds the
 /// profile, the time-optimal `s̈` grows without bound (like `|s − s*|^(k−1)`, `0 < k < 1`).
 /// There the profile is solved again with `s̈` held constant on a window of half-width
-/// [`SINGULAR_WINDOW`] times the path length around the singular point, with the rows of
+/// [`crate::singularity::SINGULAR_WINDOW`] times the path length around the singular point, with the rows of
 /// every grid point and midpoint inside the window held: `ṡ` stays continuous and `s̈`
 /// bounded, at a small cost in duration.
 pub fn solve(
@@ -107,7 +105,7 @@ pub fn solve(
 ) -> Result<Profile, RetimeError> {
     let all: Vec<usize> = (0..grid.len()).collect();
     let first = solve_on_nodes(table, grid, &all, x_start, x_end, method, discontinuities)?;
-    let windows = active_singular_windows(table, grid, &first.x, &first.u);
+    let windows = crate::singularity::active_windows(table, grid, &first.x, &first.u);
     if windows.is_empty() {
         return Ok(first);
     }
@@ -120,75 +118,6 @@ pub fn solve(
     }
     profile.switch_points.sort_by_key(|p| p.index);
     Ok(profile)
-}
-
-/// Windows `(first, last)` of grid indices around each dynamic singularity that binds the
-/// profile `x`: a row whose `a` changes sign between grid points (or vanishes at one between
-/// neighbours of opposite signs), whose value there caps `ṡ²` at `x*`, with `x` within a
-/// factor 2 of `x*` at that point and `s̈` next to it more than twice its size half a window
-/// away (the blow-up).
-fn active_singular_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64]) -> Vec<(usize, usize)> {
-    let n = grid.len() - 1;
-    let half = SINGULAR_WINDOW * (grid[n] - grid[0]);
-    let mut windows: Vec<(usize, usize)> = Vec::new();
-    let a_of = |i: usize, k: usize| {
-        let r = &table.at(i)[k];
-        if crate::feasible::bounds_x_only(r) {
-            0.0
-        } else {
-            r.a
-        }
-    };
-    for k in 0..table.m {
-        for i in 0..n {
-            let (a0, a1) = (a_of(i, k), a_of(i + 1, k));
-            // The singular point s* within [s_i, s_i+1] and the row's cap there.
-            let t = if a0 * a1 < 0.0 {
-                a0 / (a0 - a1)
-            } else if a0 == 0.0 && i > 0 && a_of(i - 1, k) * a1 < 0.0 {
-                0.0
-            } else {
-                continue;
-            };
-            let (r0, r1) = (&table.at(i)[k], &table.at(i + 1)[k]);
-            let (b, c) = (r0.b + t * (r1.b - r0.b), r0.c + t * (r1.c - r0.c));
-            if b <= 0.0 || -c / b <= 0.0 {
-                continue;
-            }
-            let cap = -c / b;
-            let profile = x[i] + t * (x[i + 1] - x[i]);
-            if profile < 0.5 * cap {
-                continue;
-            }
-            let s_star = grid[i] + t * (grid[i + 1] - grid[i]);
-            // Binding means s̈ blows up towards s*: much larger next to it than half a window
-            // away.
-            let (near, far) = (0..n).fold((0.0f64, 0.0f64), |(near, far), k| {
-                let d = (0.5 * (grid[k] + grid[k + 1]) - s_star).abs();
-                let near = if k + 2 >= i && k <= i + 2 { near.max(u[k].abs()) } else { near };
-                let far = if d >= 0.5 * half && d <= half { far.max(u[k].abs()) } else { far };
-                (near, far)
-            });
-            if near <= 2.0 * far + 1e-9 {
-                continue;
-            }
-            let first = grid.partition_point(|&g| g <= s_star - half).saturating_sub(1);
-            let last = grid.partition_point(|&g| g < s_star + half).min(n);
-            if last > first + 1 {
-                windows.push((first, last));
-            }
-        }
-    }
-    windows.sort_unstable();
-    // Merge overlapping windows.
-    let mut merged: Vec<(usize, usize)> = Vec::new();
-    for w in windows {
-        match merged.last_mut() {
-            Some(last) if w.0 <= last.1 => last.1 = last.1.max(w.1),
-            _ => merged.push(w),
-        }
-    }
-    merged
 }
 
 /// The solver on a subset of the grid points (`nodes`, ascending, from 0 to N): between two
