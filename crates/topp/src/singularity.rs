@@ -1,6 +1,6 @@
 //! Dynamic singularities: where a row's `a` changes sign and its `ṡ²` cap binds, the
 //! time-optimal `s̈` grows without bound next to the singular point. The solver holds `s̈`
-//! constant on a window around each such point ([`active_windows`] finds them).
+//! constant on a window around each such point (`active_windows` finds them).
 
 use crate::rows::RowTable;
 
