@@ -7,6 +7,27 @@
 //! dynamics), [`Retimer`] solves for the fastest profile, [`Timing`] turns it into time.
 //!
 //! Grids: `N` segments, `N + 1` points; rows are stored per grid point, contiguous.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use topp::{BoundaryCondition, JointAcceleration, JointVelocity, Method, Retimer, SplinePath};
+//!
+//! // A 2-DoF path through three waypoints at s = 0, 0.5, 1.
+//! let path = SplinePath::new(&[0.0, 0.5, 1.0], &[0.0, 0.0, 0.4, -0.2, 1.0, 0.3], 2, &BoundaryCondition::NotAKnot).unwrap();
+//! let names = vec!["shoulder".to_string(), "elbow".to_string()];
+//! let mut retimer = Retimer::uniform(Arc::new(path), 1000).unwrap();
+//! retimer.add(Box::new(JointVelocity::new(vec![1.0, 1.5], names.clone()).unwrap()));
+//! retimer.add(Box::new(JointAcceleration::new(vec![4.0, 4.0], names).unwrap()));
+//! let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+//! let times = timing.sample_times(0.001).unwrap();
+//! let (q, qd, qdd) = timing.sample(retimer.path().as_ref(), &times);
+//! assert_eq!(q.len(), 2 * times.len());
+//! for report in retimer.verify(&timing, 0.001).unwrap() {
+//!     // Worst |q̇| / v_max and |q̈| / a_max over the sampled motion.
+//!     assert!(matches!(report.check, topp::Check::Ratio(r) if r <= 1.001));
+//! }
+//! # let _ = (qd, qdd);
+//! ```
 
 pub mod constraints;
 pub mod error;
