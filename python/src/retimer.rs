@@ -42,7 +42,7 @@ fn to_py_err(e: RetimeError) -> PyErr {
             });
             err
         }
-        RetimeError::Input(message) => PyValueError::new_err(message),
+        RetimeError::Unbounded { .. } | RetimeError::Input(_) => PyValueError::new_err(e.to_string()),
     }
 }
 

@@ -150,6 +150,13 @@ def test_torque_limits_errors():
         kinoretime.Retimer(path, 10).torque_limits(talos, 100.0)
 
 
+def test_unbounded_problem_is_an_error():
+    r = kinoretime.Retimer(line(1.0), 10)
+    r.joint_velocity_limits(np.inf)
+    with pytest.raises(ValueError, match="unbounded at s = .*no constraint limits"):
+        r.solve()
+
+
 def test_explicit_grid_and_its_errors():
     path = line(1.0)
     grid = np.r_[np.linspace(0, 0.5, 301), np.linspace(0.5, 1, 701)[1:]]

@@ -23,6 +23,9 @@ pub enum RetimeError {
     /// No feasible `ṡ` at path parameter `s` (grid index `index`), because of `constraint`.
     #[error("infeasible at s = {s:.6} (grid index {index}): {constraint} cannot be satisfied{detail}")]
     Infeasible { s: f64, index: usize, constraint: String, detail: String },
+    /// Nothing bounds `ṡ` near `s`: the profile reached the cap `ṡ = 1e6`.
+    #[error("unbounded at s = {s:.6} (grid index {index}): no constraint limits ṡ there (add velocity or acceleration limits)")]
+    Unbounded { s: f64, index: usize },
     #[error("bad input: {0}")]
     Input(String),
 }

@@ -224,6 +224,9 @@ fn solve_on_nodes(
             }
         }
     }
+    if let Some(i) = x.iter().position(|&v| v >= X_CAP * (1.0 - 1e-9)) {
+        return Err(RetimeError::Unbounded { s: grid[i], index: i });
+    }
     let switch_points = classify_switch_points(table, grid, &x, &mvc, discontinuities);
     Ok(Profile { grid: grid.to_vec(), x, u, mvc, switch_points })
 }
