@@ -38,20 +38,21 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
         let ag_subtree = &ag[6 * subtree.start..6 * subtree.end];
         for k in j.idx_v..j.idx_v + j.nv() {
             let jk = &jac[6 * k..6 * k + 6];
-            let column = &mut mm[k * nv + subtree.start..k * nv + subtree.end];
+            // Column k lies before column k + 1; the mirror entries M(k, c), c > k, after it.
+            let (left, right) = mm.split_at_mut((k + 1) * nv);
+            let column = &mut left[k * nv + subtree.start..k * nv + subtree.end];
             for (m, a) in column.iter_mut().zip(ag_subtree.chunks_exact(6)) {
                 *m = jk[0] * a[0] + jk[1] * a[1] + jk[2] * a[2] + jk[3] * a[3] + jk[4] * a[4] + jk[5] * a[5];
+            }
+            let below = &column[k + 1 - subtree.start..];
+            if let Some(after) = right.get_mut(k..) {
+                for (mirror, m) in after.iter_mut().step_by(nv).zip(below) {
+                    *mirror = *m;
+                }
             }
         }
         if j.parent > 0 {
             data.oycrb[j.parent] = data.oycrb[j.parent].add(&ycrb);
-        }
-    }
-    // The loop filled the lower triangle (rows of the subtree below each column); mirror it.
-    for c in 1..nv {
-        let (before, from_c) = mm.split_at_mut(c * nv);
-        for (r, x) in from_c[..c].iter_mut().enumerate() {
-            *x = before[r * nv + c];
         }
     }
     Ok(&data.mass_matrix)
