@@ -32,21 +32,21 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
             ag[6 * k..6 * k + 3].copy_from_slice(f.linear.as_slice());
             ag[6 * k + 3..6 * k + 6].copy_from_slice(f.angular.as_slice());
         }
-        // M(c, k) = J_kᵀ Ag_c for k a degree of freedom of joint i and c in its subtree (whose
-        // velocity indices are contiguous in depth-first order).
-        let subtree = j.idx_v..model.subtree_velocity_end(i);
-        let ag_subtree = &ag[6 * subtree.start..6 * subtree.end];
+        // M(c, k) = J_kᵀ Ag_c for k a degree of freedom of joint i and c in its subtree.
+        let end = model.subtree_velocity_end(i);
         for k in j.idx_v..j.idx_v + j.nv() {
             let jk = &jac[6 * k..6 * k + 6];
-            // Column k lies before column k + 1; the mirror entries M(k, c), c > k, after it.
+            // Column k from the diagonal down (rows k.. of the subtree, contiguous in
+            // depth-first order); the entries above it within a multi-dof joint come from the
+            // mirror of the earlier columns, so M stays exactly symmetric.
             let (left, right) = mm.split_at_mut((k + 1) * nv);
-            let column = &mut left[k * nv + subtree.start..k * nv + subtree.end];
-            for (m, a) in column.iter_mut().zip(ag_subtree.chunks_exact(6)) {
+            let column = &mut left[k * nv + k..k * nv + end];
+            for (m, a) in column.iter_mut().zip(ag[6 * k..6 * end].chunks_exact(6)) {
                 *m = jk[0] * a[0] + jk[1] * a[1] + jk[2] * a[2] + jk[3] * a[3] + jk[4] * a[4] + jk[5] * a[5];
             }
-            let below = &column[k + 1 - subtree.start..];
+            // The mirror entries M(k, c), c > k, lie in the columns after column k.
             if let Some(after) = right.get_mut(k..) {
-                for (mirror, m) in after.iter_mut().step_by(nv).zip(below) {
+                for (mirror, m) in after.iter_mut().step_by(nv).zip(&column[1..]) {
                     *mirror = *m;
                 }
             }
