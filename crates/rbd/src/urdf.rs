@@ -141,26 +141,15 @@ fn link_inertia(link: &urdf_rs::Link, check: bool) -> Result<Inertia, ModelError
     }
     let i = &inertial.inertia;
     let fields = [
-        ("ixx", i.ixx),
-        ("ixy", i.ixy),
-        ("ixz", i.ixz),
-        ("iyy", i.iyy),
-        ("iyz", i.iyz),
-        ("izz", i.izz),
+        ("inertia ixx", i.ixx),
+        ("inertia ixy", i.ixy),
+        ("inertia ixz", i.ixz),
+        ("inertia iyy", i.iyy),
+        ("inertia iyz", i.iyz),
+        ("inertia izz", i.izz),
     ];
-    for (name, v) in fields {
-        finite(&element, name, v).map_err(|_| ModelError::NonFinite {
-            element: element.clone(),
-            field: match name {
-                "ixx" => "inertia ixx",
-                "ixy" => "inertia ixy",
-                "ixz" => "inertia ixz",
-                "iyy" => "inertia iyy",
-                "iyz" => "inertia iyz",
-                _ => "inertia izz",
-            },
-            value: v,
-        })?;
+    for (field, v) in fields {
+        finite(&element, field, v)?;
     }
     let ic = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
     if check {

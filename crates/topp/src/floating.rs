@@ -10,14 +10,14 @@
 use crate::error::PathError;
 use crate::path::Path;
 use crate::spline::{BoundaryCondition, CubicSpline};
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 /// A floating-base path through configurations `[p, quaternion (x, y, z, w), joints]`.
 #[derive(Clone, Debug)]
 pub struct FloatingPath {
     /// Base position (3), rotation vector (3), then the joints: one spline.
     spline: CubicSpline,
-    r0: Rotation3<f64>,
+    r0: UnitQuaternion<f64>,
     joints: usize,
 }
 
@@ -62,7 +62,7 @@ impl FloatingPath {
             }
             other => other.clone(),
         };
-        Ok(FloatingPath { spline: CubicSpline::new(ss, &values, dim, &bc)?, r0: r0.to_rotation_matrix(), joints })
+        Ok(FloatingPath { spline: CubicSpline::new(ss, &values, dim, &bc)?, r0, joints })
     }
 
     /// From a time-sampled floating-base trajectory: `s` is the original time.
@@ -117,7 +117,7 @@ impl Path for FloatingPath {
         let phi = Vector3::new(q[3], q[4], q[5]);
         let phi1 = Vector3::new(qs[3], qs[4], qs[5]);
         let phi2 = Vector3::new(qss[3], qss[4], qss[5]);
-        let rotation = self.r0 * Rotation3::from_scaled_axis(phi);
+        let rotation = self.r0 * UnitQuaternion::from_scaled_axis(phi);
         let theta = phi.norm();
         let (a, b, da, db) = coefficients(theta);
         let (sp, sp1) = (skew(&phi), skew(&phi1));
@@ -130,9 +130,8 @@ impl Path for FloatingPath {
         let rt = rotation.inverse();
         let v = rt * p1;
         let v1 = rt * p2 - omega.cross(&v);
-        let quat = UnitQuaternion::from_rotation_matrix(&rotation);
         q.copy_within(6..dim, 7);
-        q[3..7].copy_from_slice(&[quat.i, quat.j, quat.k, quat.w]);
+        q[3..7].copy_from_slice(&[rotation.i, rotation.j, rotation.k, rotation.w]);
         qs[..3].copy_from_slice(v.as_slice());
         qs[3..6].copy_from_slice(omega.as_slice());
         qss[..3].copy_from_slice(v1.as_slice());

@@ -156,23 +156,17 @@ fn solve_on_nodes(
         };
         RetimeError::Infeasible { s: grid[i], index: i, constraint, detail: detail.to_string() }
     };
-    // Maximum velocity curve (and the least ṡ² each point allows).
+    // Maximum velocity curve, and the least ṡ² the end point allows (for the end velocity).
     let mut mvc = vec![0.0; n + 1];
-    let mut least = vec![0.0; n + 1];
-    for i in 0..=n {
-        // The least ṡ² matters at the end (the end velocity) and, for reachability, everywhere.
-        if i == n || method == Method::Reachability {
-            let (lo, hi) = x_interval(table.at(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
-            mvc[i] = hi;
-            least[i] = lo;
-        } else {
-            mvc[i] = x_upper(table.at(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
-        }
+    for i in 0..n {
+        mvc[i] = x_upper(table.at(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
     }
+    let (least_end, mvc_end) = x_interval(table.at(n), 0.0, f64::INFINITY).map_err(|e| infeasible(n, e, false, ""))?;
+    mvc[n] = mvc_end;
     let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-12);
     let fits = |x: f64, lo: f64, hi: f64| (x >= lo || close(x, lo)) && (x <= hi || close(x, hi));
-    if !fits(x_end, least[n], mvc[n]) {
-        let why = format!(": ṡ(end) = {} is outside [{}, {}]", x_end.sqrt(), least[n].sqrt(), mvc[n].sqrt());
+    if !fits(x_end, least_end, mvc[n]) {
+        let why = format!(": ṡ(end) = {} is outside [{}, {}]", x_end.sqrt(), least_end.sqrt(), mvc[n].sqrt());
         return Err(infeasible(n, Infeasible { row: None }, false, &why));
     }
     // Backward pass: the largest (and, for reachability, the least) ṡ² from which the end can
