@@ -1,0 +1,34 @@
+//! Humanoid constraints for retiming (`../METHOD.md` §2): contacts and contact schedules,
+//! contact stability (underactuated torques with frictional contact forces) in the paper's
+//! mode and exactly, ZMP rows in convex polygons, and the exact verification of retimed
+//! states. Families implement [`topp::ConstraintFamily`]; dynamics come from [`rbd`].
+//!
+//! Conventions: world `z` is the floor normal; contact forces are world-frame forces the
+//! floor exerts on the robot, stacked point by point; point Jacobians are world-aligned;
+//! rows are in `(s̈, ṡ²)`: `a s̈ + b ṡ² + c ≤ 0`.
+
+pub mod base;
+pub mod contact;
+pub mod dynamics;
+pub mod error;
+pub mod exact;
+pub mod lp;
+pub mod paper;
+pub mod polygon;
+pub mod schedule;
+pub mod simplex;
+pub mod stability;
+pub mod system;
+pub mod verify;
+pub mod zmp;
+
+pub use contact::Contact;
+pub use dynamics::Evaluator;
+pub use error::ContactError;
+pub use paper::Samples;
+pub use polygon::{Halfplane, Polygon};
+pub use schedule::{ContactSchedule, Phase};
+pub use paper::ForceModel;
+pub use stability::{force_model_at, polygon_at, ContactStability, StabilityOptions, StabilityStats};
+pub use verify::{verify_contacts, ContactReport, Verifier};
+pub use zmp::{Mode, ZmpRegion, ZmpRows};

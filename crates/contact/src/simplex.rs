@@ -1,0 +1,418 @@
+//! A dense simplex method for small LPs in inequality form, `max c · w  s.t.  G w ≤ h`, with
+//! warm starts: the exact projection solves one LP per polygon edge on the same constraints,
+//! and each new objective starts from the last optimal vertex (a pivot or two).
+//!
+//! A basis is a set of `n` active rows with a nonsingular `G_B`; its vertex solves
+//! `G_B w = h_B` and its multipliers `G_Bᵀ λ = c`. The dual simplex (from a basis with
+//! `λ ≥ 0`, e.g. one bound row per variable) restores feasibility; the primal simplex (from a
+//! feasible vertex) restores `λ ≥ 0`. Rows are scaled to unit norm, and right sides are
+//! tightened by at most `1e-12` relative (a deterministic perturbation against degenerate
+//! cycling), so solutions are feasible for the original rows. `G_B` is refactored (LU with
+//! partial pivoting) at each pivot: `n` is at most a few tens here.
+
+
+/// The outcome of a solve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    Optimal,
+    Infeasible,
+    Unbounded,
+    /// Iteration limit or a singular basis (numerical trouble).
+    Failed,
+}
+
+/// An LP `max c · w  s.t.  G w ≤ h` with its current basis.
+#[derive(Default)]
+pub struct Simplex {
+    n: usize,
+    m: usize,
+    g: Vec<f64>,
+    h: Vec<f64>,
+    basis: Vec<usize>,
+    in_basis: Vec<bool>,
+    /// The current vertex.
+    pub w: Vec<f64>,
+    lambda: Vec<f64>,
+    lu: Lu,
+    rhs: Vec<f64>,
+    sol: Vec<f64>,
+    perturbed: Vec<f64>,
+    /// Pivots so far.
+    pub pivots: usize,
+}
+
+const FEAS_TOL: f64 = 1e-10;
+const DUAL_TOL: f64 = 1e-12;
+const PIVOT_TOL: f64 = 1e-11;
+
+impl Simplex {
+    /// Loads `G` (row-major `m x n`) and `h`; rows are normalized. Rows of zero norm must
+    /// have `h ≥ 0` (else the problem is infeasible: reported by the solves).
+    pub fn load(&mut self, g: &[f64], h: &[f64], n: usize) {
+        let m = h.len();
+        self.n = n;
+        self.m = m;
+        self.g.clear();
+        self.g.extend_from_slice(g);
+        self.h.clear();
+        for i in 0..m {
+            let row = &mut self.g[i * n..(i + 1) * n];
+            let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let scale = if norm > 0.0 { 1.0 / norm } else { 1.0 };
+            row.iter_mut().for_each(|v| *v *= scale);
+            let hi = h[i] * scale;
+            // Deterministic tightening in [0, 1e-12 (1 + |h|)] against degeneracy.
+            let jitter = ((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
+            self.h.push(hi - 1e-12 * (1.0 + hi.abs()) * jitter);
+        }
+        self.w.resize(n, 0.0);
+        self.lambda.resize(n, 0.0);
+        self.rhs.resize(n, 0.0);
+        self.sol.resize(n, 0.0);
+        self.lu.a.resize(n * n, 0.0);
+        self.lu.perm.resize(n, 0);
+    }
+
+    /// Solves from scratch: the start basis takes, per variable `j`, the row `bounds[j].0`
+    /// (`w_j ≤ …`) if `c_j > 0`, else `bounds[j].1` (`−w_j ≤ …`), which has `λ ≥ 0`.
+    ///
+    /// The dual simplex runs on a perturbed objective (every variable's cost moved by up to
+    /// `1e-6` of the largest cost) so that no start multiplier is zero (a zero multiplier makes
+    /// every dual step degenerate); the primal simplex then finishes on the true `c`.
+    pub fn solve(&mut self, c: &[f64], bounds: &[(usize, usize)]) -> Status {
+        let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        let mut perturbed = std::mem::take(&mut self.perturbed);
+        perturbed.clear();
+        perturbed.extend(c.iter().enumerate().map(|(j, &v)| {
+            let jitter = 0.5 + ((j as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
+            v + if v >= 0.0 { 1.0 } else { -1.0 } * 1e-6 * scale * jitter
+        }));
+        self.basis.clear();
+        self.basis.extend((0..self.n).map(|j| if perturbed[j] > 0.0 { bounds[j].0 } else { bounds[j].1 }));
+        self.in_basis.clear();
+        self.in_basis.resize(self.m, false);
+        for &r in &self.basis {
+            self.in_basis[r] = true;
+        }
+        let status = if self.vertex() { self.dual(&perturbed) } else { Status::Failed };
+        self.perturbed = perturbed;
+        match status {
+            Status::Optimal => self.primal(c),
+            other => other,
+        }
+    }
+
+    /// Solves for a new objective from the last optimal vertex (same rows).
+    pub fn resolve(&mut self, c: &[f64]) -> Status {
+        self.primal(c)
+    }
+
+    /// LU of `G_B` into `self.lu`; false if (numerically) singular.
+    fn factor(&mut self) -> bool {
+        let n = self.n;
+        for (k, &r) in self.basis.iter().enumerate() {
+            self.lu.a[k * n..(k + 1) * n].copy_from_slice(&self.g[r * n..(r + 1) * n]);
+        }
+        self.lu.factor(n)
+    }
+
+    /// The vertex of the basis into `self.w`.
+    fn vertex(&mut self) -> bool {
+        if !self.factor() {
+            return false;
+        }
+        for (k, &r) in self.basis.iter().enumerate() {
+            self.rhs[k] = self.h[r];
+        }
+        self.lu.solve(&self.rhs, &mut self.w, false);
+        true
+    }
+
+    fn row(&self, i: usize) -> &[f64] {
+        &self.g[i * self.n..(i + 1) * self.n]
+    }
+
+    fn slack(&self, i: usize) -> f64 {
+        self.h[i] - self.row(i).iter().zip(&self.w).map(|(a, b)| a * b).sum::<f64>()
+    }
+
+    /// Dual simplex: keeps `λ ≥ 0` and makes the most violated row active until none is.
+    fn dual(&mut self, c: &[f64]) -> Status {
+        let (n, m) = (self.n, self.m);
+        for _ in 0..20 * (n + m) {
+            let Some((i, worst)) = (0..m).filter(|&i| !self.in_basis[i]).map(|i| (i, self.slack(i))).min_by(|a, b| a.1.total_cmp(&b.1)) else {
+                return Status::Optimal;
+            };
+            if worst >= -FEAS_TOL {
+                return Status::Optimal;
+            }
+            // The factors of G_B are current (`vertex` made them).
+            self.lu.solve(c, &mut self.lambda, true);
+            self.rhs.copy_from_slice(&self.g[i * n..(i + 1) * n]);
+            self.lu.solve(&self.rhs, &mut self.sol, true);
+            let (lambda, alpha) = (&self.lambda, &self.sol);
+            // Largest θ with λ − θ α ≥ 0; the row reaching zero leaves.
+            let mut leave = None;
+            let mut theta = f64::INFINITY;
+            for k in 0..n {
+                if alpha[k] > PIVOT_TOL {
+                    let t = lambda[k].max(0.0) / alpha[k];
+                    if t < theta {
+                        theta = t;
+                        leave = Some(k);
+                    }
+                }
+            }
+            let Some(k) = leave else { return Status::Infeasible };
+            self.in_basis[self.basis[k]] = false;
+            self.basis[k] = i;
+            self.in_basis[i] = true;
+            self.pivots += 1;
+            if !self.vertex() {
+                return Status::Failed;
+            }
+        }
+        Status::Failed
+    }
+
+    /// Primal simplex from a feasible vertex: frees the row with the most negative multiplier
+    /// and moves along the edge until a new row becomes active.
+    fn primal(&mut self, c: &[f64]) -> Status {
+        let (n, m) = (self.n, self.m);
+        for iteration in 0..20 * (n + m) {
+            if iteration == 0 && !self.factor() {
+                return Status::Failed;
+            }
+            self.lu.solve(c, &mut self.lambda, true);
+            // Most negative multiplier (Bland's smallest index after many pivots).
+            let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let candidates = (0..n).filter(|&k| self.lambda[k] < -DUAL_TOL * scale);
+            let leave = if iteration < 5 * n {
+                candidates.min_by(|&a, &b| self.lambda[a].total_cmp(&self.lambda[b]))
+            } else {
+                candidates.min_by_key(|&k| self.basis[k])
+            };
+            let Some(k) = leave else { return Status::Optimal };
+            // Direction d with G_B d = −e_k.
+            self.rhs.fill(0.0);
+            self.rhs[k] = -1.0;
+            self.lu.solve(&self.rhs, &mut self.sol, false);
+            let d = &self.sol;
+            let mut enter = None;
+            let mut step = f64::INFINITY;
+            for i in 0..m {
+                if self.in_basis[i] {
+                    continue;
+                }
+                let gd: f64 = self.row(i).iter().zip(d.iter()).map(|(a, b)| a * b).sum();
+                if gd > PIVOT_TOL {
+                    let t = self.slack(i).max(0.0) / gd;
+                    if t < step || (t == step && enter.is_some_and(|e| i < e)) {
+                        step = t;
+                        enter = Some(i);
+                    }
+                }
+            }
+            let Some(i) = enter else { return Status::Unbounded };
+            self.in_basis[self.basis[k]] = false;
+            self.basis[k] = i;
+            self.in_basis[i] = true;
+            self.pivots += 1;
+            if !self.vertex() {
+                return Status::Failed;
+            }
+        }
+        Status::Failed
+    }
+}
+
+/// A dense LU factorization with partial pivoting, in place (row-major `n x n`).
+#[derive(Default)]
+struct Lu {
+    a: Vec<f64>,
+    perm: Vec<usize>,
+    n: usize,
+    scratch: std::cell::RefCell<Vec<f64>>,
+}
+
+impl Lu {
+    /// Factors `self.a` (`P A = L U`, unit `L`); false if a pivot is below `PIVOT_TOL`.
+    fn factor(&mut self, n: usize) -> bool {
+        self.n = n;
+        let a = &mut self.a;
+        for (i, p) in self.perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        for k in 0..n {
+            let (mut best, mut at) = (0.0, k);
+            for i in k..n {
+                let v = a[i * n + k].abs();
+                if v > best {
+                    best = v;
+                    at = i;
+                }
+            }
+            if best <= PIVOT_TOL {
+                return false;
+            }
+            if at != k {
+                for j in 0..n {
+                    a.swap(k * n + j, at * n + j);
+                }
+                self.perm.swap(k, at);
+            }
+            let pivot = a[k * n + k];
+            for i in k + 1..n {
+                let f = a[i * n + k] / pivot;
+                a[i * n + k] = f;
+                if f != 0.0 {
+                    for j in k + 1..n {
+                        a[i * n + j] -= f * a[k * n + j];
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Solves `A x = b` (or `Aᵀ x = b`) with the factors.
+    fn solve(&self, b: &[f64], x: &mut [f64], transpose: bool) {
+        let (n, a) = (self.n, &self.a);
+        if !transpose {
+            // L y = P b, then U x = y.
+            for i in 0..n {
+                let mut s = b[self.perm[i]];
+                for j in 0..i {
+                    s -= a[i * n + j] * x[j];
+                }
+                x[i] = s;
+            }
+            for i in (0..n).rev() {
+                let mut s = x[i];
+                for j in i + 1..n {
+                    s -= a[i * n + j] * x[j];
+                }
+                x[i] = s / a[i * n + i];
+            }
+        } else {
+            // Aᵀ = Uᵀ Lᵀ P: Uᵀ y = b, Lᵀ z = y, x = Pᵀ z.
+            for i in 0..n {
+                let mut s = b[i];
+                for j in 0..i {
+                    s -= a[j * n + i] * x[j];
+                }
+                x[i] = s / a[i * n + i];
+            }
+            for i in (0..n).rev() {
+                let mut s = x[i];
+                for j in i + 1..n {
+                    s -= a[j * n + i] * x[j];
+                }
+                x[i] = s;
+            }
+            // x holds z = P x_true (z[i] = x_true[perm[i]]): undo the permutation.
+            let mut scratch = self.scratch.borrow_mut();
+            scratch.clear();
+            scratch.extend_from_slice(x);
+            for i in 0..n {
+                x[self.perm[i]] = scratch[i];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn boxed(extra: &[(Vec<f64>, f64)], n: usize, big: f64) -> (Vec<f64>, Vec<f64>, Vec<(usize, usize)>) {
+        let (mut g, mut h, mut bounds) = (Vec::new(), Vec::new(), Vec::new());
+        for (row, b) in extra {
+            g.extend_from_slice(row);
+            h.push(*b);
+        }
+        for j in 0..n {
+            let base = h.len();
+            for sign in [1.0, -1.0] {
+                let mut row = vec![0.0; n];
+                row[j] = sign;
+                g.extend(row);
+                h.push(big);
+            }
+            bounds.push((base, base + 1));
+        }
+        (g, h, bounds)
+    }
+
+    #[test]
+    fn small_lps_with_warm_starts() {
+        // max x + y s.t. x + 2y ≤ 4, 3x + y ≤ 6, x, y ≥ 0: (1.6, 1.2).
+        let rows = [(vec![1.0, 2.0], 4.0), (vec![3.0, 1.0], 6.0), (vec![-1.0, 0.0], 0.0), (vec![0.0, -1.0], 0.0)];
+        let (g, h, bounds) = boxed(&rows, 2, 1e6);
+        let mut lp = Simplex::default();
+        lp.load(&g, &h, 2);
+        assert_eq!(lp.solve(&[1.0, 1.0], &bounds), Status::Optimal);
+        assert!((lp.w[0] - 1.6).abs() < 1e-9 && (lp.w[1] - 1.2).abs() < 1e-9, "{:?}", lp.w);
+        assert_eq!(lp.resolve(&[1.0, 0.0]), Status::Optimal);
+        assert!((lp.w[0] - 2.0).abs() < 1e-9 && lp.w[1].abs() < 1e-9, "{:?}", lp.w);
+        assert_eq!(lp.resolve(&[-1.0, -1.0]), Status::Optimal);
+        assert!(lp.w[0].abs() < 1e-9 && lp.w[1].abs() < 1e-9);
+        assert_eq!(lp.resolve(&[0.0, 1.0]), Status::Optimal);
+        assert!((lp.w[1] - 2.0).abs() < 1e-9);
+        // Infeasible: x + y ≤ −1 with x, y ≥ 0.
+        let (g, h, bounds) = boxed(&[(vec![1.0, 1.0], -1.0), (vec![-1.0, 0.0], 0.0), (vec![0.0, -1.0], 0.0)], 2, 1e6);
+        lp.load(&g, &h, 2);
+        assert_eq!(lp.solve(&[1.0, 0.0], &bounds), Status::Infeasible);
+    }
+
+    #[test]
+    fn degenerate_vertex_does_not_cycle() {
+        // Many rows through the optimum (0, 1) of max y: a pyramid apex.
+        let mut rows = Vec::new();
+        for k in 0..12 {
+            let t = k as f64 * 0.5;
+            rows.push((vec![t.cos(), 1.0], 1.0));
+            rows.push((vec![-t.cos(), 1.0], 1.0));
+        }
+        let (g, h, bounds) = boxed(&rows, 2, 10.0);
+        let mut lp = Simplex::default();
+        lp.load(&g, &h, 2);
+        assert_eq!(lp.solve(&[0.0, 1.0], &bounds), Status::Optimal);
+        assert!((lp.w[1] - 1.0).abs() < 1e-9 && lp.w[0].abs() < 1e-9, "{:?}", lp.w);
+    }
+
+    #[test]
+    fn random_lps_match_vertex_enumeration() {
+        // 3 variables, 10 random rows plus a box: compare with brute force over all vertices.
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for _ in 0..50 {
+            let rows: Vec<(Vec<f64>, f64)> = (0..10).map(|_| (vec![rnd(), rnd(), rnd()], 0.5 + rnd().abs())).collect();
+            let (g, h, bounds) = boxed(&rows, 3, 5.0);
+            let c = [rnd(), rnd(), rnd()];
+            let mut lp = Simplex::default();
+            lp.load(&g, &h, 3);
+            assert_eq!(lp.solve(&c, &bounds), Status::Optimal);
+            let value: f64 = c.iter().zip(&lp.w).map(|(a, b)| a * b).sum();
+            let m = h.len();
+            let mut best = f64::NEG_INFINITY;
+            for i in 0..m {
+                for j in i + 1..m {
+                    for k in j + 1..m {
+                        let a = nalgebra::Matrix3::from_fn(|r, col| g[[i, j, k][r] * 3 + col]);
+                        let Some(inv) = a.try_inverse() else { continue };
+                        let w = inv * nalgebra::Vector3::new(h[i], h[j], h[k]);
+                        let feasible = (0..m).all(|r| (0..3).map(|col| g[r * 3 + col] * w[col]).sum::<f64>() <= h[r] + 1e-9);
+                        if feasible {
+                            best = best.max(c[0] * w[0] + c[1] * w[1] + c[2] * w[2]);
+                        }
+                    }
+                }
+            }
+            assert!((value - best).abs() < 1e-8 * (1.0 + best.abs()), "{value} vs {best}");
+        }
+    }
+}

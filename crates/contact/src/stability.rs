@@ -1,0 +1,313 @@
+//! The contact-stability family: underactuated torque limits and frictional contact along a
+//! path with a contact schedule, as canonical rows, in the paper's mode (a fixed affine force
+//! model per point, [`crate::paper`]) or exactly (the admissible polygon, [`crate::exact`]).
+//!
+//! Rows are computed for every grid point when the family is built, in parallel over grid
+//! points. Each point has two blocks of rows: the phase on its left and the phase on its right,
+//! which differ only at a support switch (both must hold there: the state is continuous).
+
+use crate::dynamics::Evaluator;
+use crate::error::ContactError;
+use crate::exact::{polygon_rows, Empty, Projector, MAX_EDGES};
+use crate::contact::Contact;
+use crate::paper::{model_rows, ForceModel, PaperSolver, Samples};
+use crate::schedule::ContactSchedule;
+use crate::system::{Actuation, PhaseSystem};
+use crate::verify::Verifier;
+use crate::zmp::Mode;
+use rbd::Model;
+use std::sync::Arc;
+use std::time::Instant;
+use topp::{Check, ConstraintFamily, Path, PathPoint, Row};
+
+/// How the family is built.
+#[derive(Clone, Copy, Debug)]
+pub struct StabilityOptions {
+    pub mode: Mode,
+    /// Sample points of the paper mode's force model.
+    pub samples: Samples,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+    /// Seed of the paper mode's random fallback samples.
+    pub seed: u64,
+}
+
+impl Default for StabilityOptions {
+    fn default() -> Self {
+        StabilityOptions { mode: Mode::Exact, samples: Samples::Paper, threads: 0, seed: 0x5EED }
+    }
+}
+
+/// What building the rows took.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StabilityStats {
+    pub seconds: f64,
+    pub threads: usize,
+    /// Exact mode: LPs solved; the most polygon edges at one point.
+    pub lps: usize,
+    pub max_edges: usize,
+    /// Paper mode: QPs solved, sample points whose least-norm force needed no QP, and grid
+    /// points whose force model fell back to random samples.
+    pub qps: usize,
+    pub skipped: usize,
+    pub sampled_points: usize,
+}
+
+/// Contact stability along a path (see the module documentation).
+pub struct ContactStability {
+    half: usize,
+    rows: Vec<Row>,
+    labels: Vec<String>,
+    switches: Vec<f64>,
+    verifier: Verifier,
+    pub stats: StabilityStats,
+}
+
+/// Per-thread workspaces.
+struct Worker {
+    eval: Evaluator,
+    sys: PhaseSystem,
+    paper: PaperSolver,
+    projector: Projector,
+    q: Vec<f64>,
+    qs: Vec<f64>,
+    qss: Vec<f64>,
+    max_edges: usize,
+    sampled: usize,
+    weight: f64,
+}
+
+impl ContactStability {
+    /// The rows of `model` (floating base) with `schedule` along `path` at `grid`; `tau_max`
+    /// has `nv` entries (base ones ignored) or `nv − 6`; `inf` leaves a joint unlimited.
+    pub fn new(
+        model: Arc<Model>,
+        schedule: Arc<ContactSchedule>,
+        tau_max: &[f64],
+        path: &dyn Path,
+        grid: &[f64],
+        options: StabilityOptions,
+    ) -> Result<ContactStability, ContactError> {
+        let started = Instant::now();
+        let act = Actuation::new(&model, tau_max)?;
+        if path.nq() != model.nq() || path.nv() != model.nv() {
+            return Err(ContactError::Input(format!("the path has nq = {}, nv = {}; the robot {} and {}", path.nq(), path.nv(), model.nq(), model.nv())));
+        }
+        let tol = 1e-9 * (1.0 + path.s_end().abs());
+        if schedule.s_start() > path.s_start() + tol || schedule.s_end() < path.s_end() - tol {
+            return Err(ContactError::Input(format!(
+                "the contact schedule covers [{}, {}] but the path runs over [{}, {}]",
+                schedule.s_start(),
+                schedule.s_end(),
+                path.s_start(),
+                path.s_end()
+            )));
+        }
+        let offsets: Vec<usize> = schedule.contacts().iter().scan(0, |acc, c| {
+            let start = *acc;
+            *acc += 5 * c.points.len();
+            Some(start)
+        }).collect();
+        let friction_rows = 5 * schedule.contacts().iter().map(|c| c.points.len()).sum::<usize>();
+        let half = match options.mode {
+            Mode::Paper => friction_rows + 2 * act.limited.len(),
+            Mode::Exact => MAX_EDGES,
+        };
+        let mut labels = Vec::with_capacity(2 * half);
+        for side in ["", " (after the switch)"] {
+            match options.mode {
+                Mode::Paper => {
+                    for c in schedule.contacts() {
+                        for p in 0..c.points.len() {
+                            labels.extend((0..5).map(|k| format!("{}{side}", c.row_name(p, k))));
+                        }
+                    }
+                    for name in &act.names {
+                        labels.push(format!("torque[{name}] (upper){side}"));
+                        labels.push(format!("torque[{name}] (lower){side}"));
+                    }
+                }
+                Mode::Exact => labels.extend((0..half).map(|k| format!("contact stability (exact polygon edge {k}){side}"))),
+            }
+        }
+        let threads = match options.threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n,
+        }
+        .clamp(1, grid.len().max(1));
+        let model_weight = model.total_mass() * model.gravity().norm();
+        let mut rows = vec![Row::new(0.0, 0.0, -1.0); grid.len() * 2 * half];
+        let chunk = grid.len().div_ceil(threads);
+        let results: Vec<Result<Worker, ContactError>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = rows
+                .chunks_mut(chunk * 2 * half)
+                .enumerate()
+                .map(|(c, out)| {
+                    let (model, schedule, act, offsets) = (model.clone(), &schedule, &act, &offsets);
+                    scope.spawn(move || {
+                        let (nq, nv) = (model.nq(), model.nv());
+                        let mut w = Worker {
+                            eval: Evaluator::new(model, schedule.max_points()),
+                            sys: PhaseSystem::default(),
+                            paper: PaperSolver::default(),
+                            projector: Projector::default(),
+                            q: vec![0.0; nq],
+                            qs: vec![0.0; nv],
+                            qss: vec![0.0; nv],
+                            max_edges: 0,
+                            sampled: 0,
+                            weight: model_weight,
+                        };
+                        for (j, point) in out.chunks_mut(2 * half).enumerate() {
+                            let i = c * chunk + j;
+                            w.point(i, grid[i], path, schedule, act, offsets, friction_rows, &options, point)?;
+                        }
+                        Ok(w)
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().expect("a row worker panicked")).collect()
+        });
+        let mut stats = StabilityStats { threads, ..Default::default() };
+        for r in results {
+            let w = r?;
+            stats.lps += w.projector.lps;
+            stats.qps += w.paper.qps;
+            stats.skipped += w.paper.skipped;
+            stats.max_edges = stats.max_edges.max(w.max_edges);
+            stats.sampled_points += w.sampled;
+        }
+        stats.seconds = started.elapsed().as_secs_f64();
+        let verifier = Verifier::new(model, schedule.clone(), tau_max)?;
+        Ok(ContactStability { half, rows, labels, switches: schedule.switches(), verifier, stats })
+    }
+
+    /// The rows at grid point `i` (both blocks).
+    pub fn rows_at(&self, i: usize) -> &[Row] {
+        &self.rows[i * 2 * self.half..(i + 1) * 2 * self.half]
+    }
+}
+
+impl Worker {
+    #[allow(clippy::too_many_arguments)]
+    fn point(
+        &mut self,
+        i: usize,
+        s: f64,
+        path: &dyn Path,
+        schedule: &ContactSchedule,
+        act: &Actuation,
+        offsets: &[usize],
+        friction_rows: usize,
+        options: &StabilityOptions,
+        out: &mut [Row],
+    ) -> Result<(), ContactError> {
+        path.eval(s, &mut self.q, &mut self.qs, &mut self.qss);
+        self.eval.evaluate(&self.q, &self.qs, &self.qss).map_err(|e| ContactError::Input(format!("at s = {s}: {e}")))?;
+        let (left, right) = schedule.phases_at(s, 1e-9 * (1.0 + s.abs()));
+        let half = out.len() / 2;
+        let phases: &[usize] = if schedule.phases()[left].contacts == schedule.phases()[right].contacts { &[left] } else { &[left, right] };
+        for (side, &phase) in phases.iter().enumerate() {
+            self.sys.load(&mut self.eval, &self.q, schedule, phase, act)?;
+            let block = &mut out[side * half..(side + 1) * half];
+            let names = || schedule.phases()[phase].contacts.iter().map(|&c| schedule.contacts()[c].frame_name.as_str()).collect::<Vec<_>>().join(" + ");
+            match options.mode {
+                Mode::Paper => {
+                    let seed = options.seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                    let model = self.paper.force_model(&self.eval, &self.sys, options.samples, seed).ok_or_else(|| ContactError::Infeasible {
+                        s,
+                        index: i,
+                        constraint: format!("friction and f_min of {}", names()),
+                        detail: ": no force distribution meets them at the sample points, nor at 64 random (ṡ², s̈) in (0, 2) x [0, 1]".into(),
+                    })?;
+                    self.sampled += model.sampled as usize;
+                    let mut friction = vec![Row::default(); 5 * self.sys.k];
+                    let (fr, torque) = block.split_at_mut(friction_rows);
+                    model_rows(&self.eval, &self.sys, act, &model, &mut friction, torque);
+                    for (p, &(c, point)) in self.sys.owner.iter().enumerate() {
+                        let at = offsets[c] + 5 * point;
+                        fr[at..at + 5].copy_from_slice(&friction[5 * p..5 * p + 5]);
+                    }
+                }
+                Mode::Exact => match self.projector.polygon(&self.eval, &self.sys, act, self.weight) {
+                    Ok(vertices) => {
+                        self.max_edges = self.max_edges.max(vertices.len());
+                        polygon_rows(&vertices, block);
+                    }
+                    Err(Empty::Infeasible) => {
+                        return Err(ContactError::Infeasible {
+                            s,
+                            index: i,
+                            constraint: format!("contact stability on {}", names()),
+                            detail: ": no contact force meets the base equations, friction, f_min and the torque limits at any (ṡ², s̈)".into(),
+                        })
+                    }
+                    Err(Empty::Failed) => {
+                        return Err(ContactError::Solver { s, detail: format!("the projection LP failed on {} (fewer than three contact points, or numerical trouble)", names()) })
+                    }
+                },
+            }
+        }
+        Ok(())
+    }
+}
+
+impl ConstraintFamily for ContactStability {
+    fn name(&self) -> &str {
+        "contact stability"
+    }
+    fn rows_per_point(&self) -> usize {
+        2 * self.half
+    }
+    fn row_label(&self, k: usize) -> String {
+        self.labels[k].clone()
+    }
+    fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
+        let i = p.index.expect("contact-stability rows are evaluated on the grid");
+        out.copy_from_slice(self.rows_at(i));
+    }
+    /// Minus the exact contact-force margin ([`Verifier::margin`]): ≤ 0 is feasible.
+    fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
+        let nv = p.qs.len();
+        let v: Vec<f64> = (0..nv).map(|j| sd * p.qs[j]).collect();
+        let a: Vec<f64> = (0..nv).map(|j| sdd * p.qs[j] + sd * sd * p.qss[j]).collect();
+        match self.verifier.margin(p.q, &v, &a, p.s) {
+            Ok(m) => Check::Residual(-m),
+            Err(_) => Check::Residual(f64::NAN),
+        }
+    }
+    fn discontinuities(&self) -> Vec<f64> {
+        self.switches.clone()
+    }
+}
+
+/// One point, one contact set: the evaluator and system loaded for `(q, q_s, q_ss)`.
+fn load_point(model: &Arc<Model>, contacts: Vec<Contact>, tau_max: &[f64], q: &[f64], qs: &[f64], qss: &[f64]) -> Result<(Evaluator, PhaseSystem, Actuation), ContactError> {
+    let act = Actuation::new(model, tau_max)?;
+    let ids = (0..contacts.len()).collect();
+    let schedule = ContactSchedule::new(contacts, vec![crate::schedule::Phase { s_start: 0.0, s_end: 1.0, contacts: ids }])?;
+    let mut eval = Evaluator::new(model.clone(), schedule.max_points());
+    eval.evaluate(q, qs, qss).map_err(|e| ContactError::Input(e.to_string()))?;
+    let mut sys = PhaseSystem::default();
+    sys.load(&mut eval, q, &schedule, 0, &act)?;
+    Ok((eval, sys, act))
+}
+
+/// The paper mode's force model at one path point `(q, q_s, q_ss)` with `contacts` all active
+/// (for inspection and tests); `None` if no force distribution meets friction and `f_min`.
+pub fn force_model_at(model: &Arc<Model>, contacts: Vec<Contact>, q: &[f64], qs: &[f64], qss: &[f64], samples: Samples) -> Result<Option<ForceModel>, ContactError> {
+    let tau = vec![f64::INFINITY; model.nv()];
+    let (eval, sys, _) = load_point(model, contacts, &tau, q, qs, qss)?;
+    Ok(PaperSolver::default().force_model(&eval, &sys, samples, StabilityOptions::default().seed))
+}
+
+/// The exact admissible polygon `(s̈, ṡ²)` at one path point with `contacts` all active:
+/// its counter-clockwise vertices.
+pub fn polygon_at(model: &Arc<Model>, contacts: Vec<Contact>, tau_max: &[f64], q: &[f64], qs: &[f64], qss: &[f64]) -> Result<Vec<[f64; 2]>, ContactError> {
+    let (eval, sys, act) = load_point(model, contacts, tau_max, q, qs, qss)?;
+    let weight = model.total_mass() * model.gravity().norm();
+    Projector::default().polygon(&eval, &sys, &act, weight).map_err(|e| match e {
+        Empty::Infeasible => ContactError::Infeasible { s: 0.0, index: 0, constraint: "contact stability".into(), detail: ": the polygon is empty".into() },
+        Empty::Failed => ContactError::Solver { s: 0.0, detail: "the projection failed".into() },
+    })
+}

@@ -1,0 +1,281 @@
+//! Verification of a retimed humanoid motion: at each sampled state `(q, q̇, q̈)`, is there a
+//! contact force with the base equations, friction, `f_min` and `|τ| ≤ τ_max`? Solved exactly
+//! (an LP per state, by [`crate::simplex`]), independent of how the rows were built.
+
+use crate::dynamics::Evaluator;
+use crate::error::ContactError;
+use crate::base::BaseSolution;
+use crate::simplex::{Simplex, Status};
+use crate::polygon::Polygon;
+use crate::schedule::ContactSchedule;
+use crate::system::{Actuation, PhaseSystem};
+use crate::zmp::ZmpRegion;
+use rbd::Model;
+use std::sync::Arc;
+use topp::{Path, Timing};
+
+/// Exact force-feasibility checks at single states.
+pub struct Verifier {
+    schedule: Arc<ContactSchedule>,
+    act: Actuation,
+    eval: Evaluator,
+    sys: PhaseSystem,
+    weight: f64,
+    slack: f64,
+    base: BaseSolution,
+    lp: Simplex,
+    bounds: Vec<(usize, usize)>,
+    fp: Vec<f64>,
+    column: Vec<f64>,
+    tmp: Vec<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+/// Bound on each nullspace coordinate of the forces, times the robot's weight.
+const Z_CAP: f64 = 100.0;
+
+impl Verifier {
+    pub fn new(model: Arc<Model>, schedule: Arc<ContactSchedule>, tau_max: &[f64]) -> Result<Verifier, ContactError> {
+        let act = Actuation::new(&model, tau_max)?;
+        let weight = model.total_mass() * model.gravity().norm();
+        let eval = Evaluator::new(model, schedule.max_points());
+        Ok(Verifier {
+            schedule,
+            act,
+            eval,
+            sys: PhaseSystem::default(),
+            weight,
+            slack: 0.0,
+            base: BaseSolution::default(),
+            lp: Simplex::default(),
+            bounds: Vec::new(),
+            fp: Vec::new(),
+            column: Vec::new(),
+            tmp: Vec::new(),
+            a: Vec::new(),
+            b: Vec::new(),
+        })
+    }
+
+    /// The phases active at `s` (both at a support switch).
+    fn phases(&self, s: f64) -> Vec<usize> {
+        let (l, r) = self.schedule.phases_at(s, 1e-9 * (1.0 + s.abs()));
+        if l == r { vec![l] } else { vec![l, r] }
+    }
+
+    /// The contact-force margin at `(q, v, a)`: the largest `m` such that some force meets the
+    /// base equations with every friction and `f_min` row slack by `m` times the robot's
+    /// weight and `|τ_j| ≤ (1 − m) τ_max,j`. `m ≥ 0` exactly when the state is feasible. At a
+    /// support switch, the worst of the two phases.
+    pub fn margin(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64) -> Result<f64, ContactError> {
+        self.worst(q, v, a, s, true)
+    }
+
+    /// The least worst torque ratio `max_j |τ_j| / τ_max,j` over the forces that meet the base
+    /// equations, friction and `f_min` relaxed by `slack` times the weight (`inf` if none does).
+    /// Pass the state's margin violation (`max(0, −margin)`) to judge torques of a state
+    /// slightly outside friction.
+    pub fn torque_ratio(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64, slack: f64) -> Result<f64, ContactError> {
+        self.slack = slack;
+        self.worst(q, v, a, s, false)
+    }
+
+    fn worst(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64, margin: bool) -> Result<f64, ContactError> {
+        self.eval.inverse_dynamics(q, v, a).map_err(|e| ContactError::Input(e.to_string()))?;
+        let mut worst = if margin { f64::INFINITY } else { 0.0f64 };
+        for phase in self.phases(s) {
+            self.sys.load(&mut self.eval, q, &self.schedule, phase, &self.act)?;
+            let value = self.solve(margin);
+            worst = if margin { worst.min(value) } else { worst.max(value) };
+        }
+        Ok(worst)
+    }
+
+    /// One LP in `(z, m)` (margin) or `(z, r)` (torque ratio) for the loaded phase, with the
+    /// forces `f = f_p + N z` solving the base equations (`f_p` minimum-norm).
+    fn solve(&mut self, margin: bool) -> f64 {
+        if !self.base.factor(&self.sys) {
+            // The contacts cannot carry an arbitrary wrench: no margin, no force.
+            return if margin { f64::NEG_INFINITY } else { f64::INFINITY };
+        }
+        let free = self.base.free;
+        let n = free + 1;
+        let id = &self.eval.g;
+        self.base.min_norm(&id[..6], &mut self.fp);
+        let (g, h) = (&mut self.a, &mut self.b);
+        g.clear();
+        h.clear();
+        let rows = 5 * self.sys.k;
+        g.resize(rows * n, 0.0);
+        for j in 0..free {
+            self.base.nullspace_column(j, &mut self.column);
+            self.sys.friction_product(&self.column, &mut self.tmp);
+            (0..rows).for_each(|r| g[r * n + j] = self.tmp[r]);
+        }
+        if margin {
+            (0..rows).for_each(|r| g[r * n + free] = self.weight);
+        }
+        self.sys.friction_values(&self.fp, &mut self.tmp);
+        // The torque-ratio LP holds friction up to its slack; 1e-9 of the weight more keeps a
+        // state exactly on the friction boundary (margin 0) from reading as infeasible.
+        let slack = if margin { 0.0 } else { (self.slack + 1e-9) * self.weight };
+        h.extend(self.tmp.iter().map(|v| slack - v));
+        // τ_l = ID_l − J_l f_p − J_l N z. Margin: ±τ_l ≤ (1 − m) τ_max; ratio: ±τ_l ≤ r τ_max.
+        for sign in [1.0, -1.0] {
+            for (l, &v) in self.act.limited.iter().enumerate() {
+                let start = g.len();
+                g.resize(start + n, 0.0);
+                for j in 0..free {
+                    self.base.nullspace_column(j, &mut self.column);
+                    g[start + j] = -sign * self.sys.torque_of(l, &self.column);
+                }
+                let t = self.act.tau_max[l];
+                let tau_p = id[v] - self.sys.torque_of(l, &self.fp);
+                g[start + free] = if margin { t } else { -t };
+                h.push(if margin { t } else { 0.0 } - sign * tau_p);
+            }
+        }
+        self.bounds.clear();
+        for j in 0..n {
+            let (upper, lower) = if j < free { (Z_CAP * self.weight, Z_CAP * self.weight) } else if margin { (1.0, 1e9) } else { (1e9, 0.0) };
+            let start = h.len();
+            for (sign, b) in [(1.0, upper), (-1.0, lower)] {
+                let at = g.len();
+                g.resize(at + n, 0.0);
+                g[at + j] = sign;
+                h.push(b);
+            }
+            self.bounds.push((start, start + 1));
+        }
+        self.lp.load(g, h, n);
+        let mut c = vec![0.0; n];
+        c[free] = if margin { 1.0 } else { -1.0 };
+        match self.lp.solve(&c, &self.bounds) {
+            Status::Optimal => self.lp.w[free],
+            _ if margin => f64::NEG_INFINITY,
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// The zero-moment point (world `xy`) of the contact wrench at `(q, v, a)`, angular momentum
+    /// included, on the floor at height `z0`; `None` if the normal force is not positive.
+    pub fn zmp(&mut self, q: &[f64], v: &[f64], a: &[f64], z0: f64) -> Result<Option<[f64; 2]>, ContactError> {
+        self.eval.inverse_dynamics(q, v, a).map_err(|e| ContactError::Input(e.to_string()))?;
+        Ok(crate::zmp::zmp_of(&self.eval.wrench[2], z0))
+    }
+
+    /// The support polygon (convex hull of the active contact points, world `xy`) of each
+    /// phase active at `s`.
+    pub fn support(&mut self, q: &[f64], s: f64) -> Result<Vec<Polygon>, ContactError> {
+        let mut out = Vec::new();
+        for phase in self.phases(s) {
+            let contacts = self.schedule.phases()[phase].contacts.clone();
+            self.eval.contact_jacobian(q, &self.schedule, &contacts).map_err(|e| ContactError::Input(e.to_string()))?;
+            let xy: Vec<[f64; 2]> = self.eval.points.iter().map(|p| [p.x, p.y]).collect();
+            out.push(Polygon::convex_hull(&xy)?);
+        }
+        Ok(out)
+    }
+}
+
+/// The worst figures of a verified trajectory, and where (path parameter `s`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactReport {
+    /// Worst contact-force margin ([`Verifier::margin`]) over all samples, and at grid points.
+    pub margin: f64,
+    pub margin_s: f64,
+    pub grid_margin: f64,
+    pub grid_margin_s: f64,
+    /// Worst least torque ratio ([`Verifier::torque_ratio`], friction relaxed by each state's
+    /// own margin violation).
+    pub torque_ratio: f64,
+    pub torque_ratio_s: f64,
+    /// Worst distance (m) of the ZMP to the edge of its polygon, positive inside.
+    pub zmp_margin: f64,
+    pub zmp_margin_s: f64,
+    pub grid_zmp_margin: f64,
+    /// Number of states checked.
+    pub samples: usize,
+}
+
+/// Checks `timing` on `path` at every `dt` and at every grid point (with the `s̈` of both
+/// adjacent segments). The ZMP (on the floor at height `floor`) is judged against `zmp` if
+/// given, else against the support polygon of the active contacts.
+#[allow(clippy::too_many_arguments)]
+pub fn verify_contacts(
+    model: Arc<Model>,
+    schedule: Arc<ContactSchedule>,
+    tau_max: &[f64],
+    zmp: Option<&ZmpRegion>,
+    floor: f64,
+    path: &dyn Path,
+    timing: &Timing,
+    dt: f64,
+) -> Result<ContactReport, ContactError> {
+    let mut verifier = Verifier::new(model.clone(), schedule, tau_max)?;
+    let times = timing.sample_times(dt).map_err(|e| ContactError::Input(e.to_string()))?;
+    let mut states: Vec<(f64, f64, f64, bool)> = times.iter().map(|&t| timing.state_at(t)).map(|p| (p.s, p.sd, p.sdd, false)).collect();
+    let u = &timing.profile.u;
+    for (i, &s) in timing.profile.grid.iter().enumerate() {
+        let sd = timing.sd[i];
+        if i > 0 {
+            states.push((s, sd, u[i - 1], true));
+        }
+        if i < u.len() {
+            states.push((s, sd, u[i], true));
+        }
+    }
+    let (nq, nv) = (path.nq(), path.nv());
+    let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
+    let (mut v, mut a) = (vec![0.0; nv], vec![0.0; nv]);
+    let inf = f64::INFINITY;
+    let mut r = ContactReport {
+        margin: inf,
+        margin_s: 0.0,
+        grid_margin: inf,
+        grid_margin_s: 0.0,
+        torque_ratio: 0.0,
+        torque_ratio_s: 0.0,
+        zmp_margin: inf,
+        zmp_margin_s: 0.0,
+        grid_zmp_margin: inf,
+        samples: states.len(),
+    };
+    let mut com_eval = Evaluator::new(model, 0);
+    let mut bodies = Vec::new();
+    for &(s, sd, sdd, on_grid) in &states {
+        path.eval(s, &mut q, &mut qs, &mut qss);
+        for j in 0..nv {
+            v[j] = sd * qs[j];
+            a[j] = sdd * qs[j] + sd * sd * qss[j];
+        }
+        let m = verifier.margin(&q, &v, &a, s)?;
+        if m < r.margin {
+            (r.margin, r.margin_s) = (m, s);
+        }
+        if on_grid && m < r.grid_margin {
+            (r.grid_margin, r.grid_margin_s) = (m, s);
+        }
+        let ratio = verifier.torque_ratio(&q, &v, &a, s, (-m).max(0.0))?;
+        if ratio > r.torque_ratio {
+            (r.torque_ratio, r.torque_ratio_s) = (ratio, s);
+        }
+        let point = verifier.zmp(&q, &v, &a, floor)?;
+        let polygons: Vec<Polygon> = match zmp {
+            Some(region) => region.polygons_at(s, &mut com_eval, &q, &mut bodies)?,
+            None => verifier.support(&q, s)?,
+        };
+        let d = match point {
+            Some(p) => polygons.iter().map(|poly| poly.signed_distance(p)).fold(inf, f64::min),
+            None => f64::NEG_INFINITY,
+        };
+        if d < r.zmp_margin {
+            (r.zmp_margin, r.zmp_margin_s) = (d, s);
+        }
+        if on_grid {
+            r.grid_zmp_margin = r.grid_zmp_margin.min(d);
+        }
+    }
+    Ok(r)
+}
