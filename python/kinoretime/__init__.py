@@ -5,7 +5,19 @@ joints...]`` and ``v = [linear, angular]`` in the base frame; spatial vectors ar
 angular]``; a continuous joint is one angle (Pinocchio stores ``(cos, sin)``).
 """
 
-from ._native import InfeasibleError, KinoretimeError, Path, Retimed, Retimer, Robot, UrdfError
+from ._native import (
+    Contact,
+    ContactSchedule,
+    InfeasibleError,
+    KinoretimeError,
+    Path,
+    Retimed,
+    Retimer,
+    Robot,
+    UrdfError,
+    admissible_polygon,
+    force_model,
+)
 
-__all__ = ["InfeasibleError", "KinoretimeError", "Path", "Retimed", "Retimer", "Robot", "UrdfError"]
+__all__ = ["Contact", "ContactSchedule", "InfeasibleError", "KinoretimeError", "Path", "Retimed", "Retimer", "Robot", "UrdfError", "admissible_polygon", "force_model"]
 __version__ = "0.1.0"

@@ -5,6 +5,7 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 mod batch;
+mod contact;
 mod path;
 mod retimer;
 mod robot;
@@ -24,6 +25,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<path::Path>()?;
     m.add_class::<retimer::Retimer>()?;
     m.add_class::<retimer::Retimed>()?;
+    m.add_class::<contact::Contact>()?;
+    m.add_class::<contact::ContactSchedule>()?;
+    m.add_function(wrap_pyfunction!(contact::force_model, m)?)?;
+    m.add_function(wrap_pyfunction!(contact::admissible_polygon, m)?)?;
     m.add("InfeasibleError", m.py().get_type::<InfeasibleError>())?;
     m.add("KinoretimeError", m.py().get_type::<KinoretimeError>())?;
     m.add("UrdfError", m.py().get_type::<UrdfError>())?;

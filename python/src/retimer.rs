@@ -1,6 +1,7 @@
 //! `kinoretime.Retimer`: a retiming problem on a path, solved to a `Retimed` result.
 
 use crate::batch::{ArrayArg, Input};
+use crate::contact::ContactSchedule;
 use crate::path::Path;
 use crate::InfeasibleError;
 use numpy::ndarray::Array2;
@@ -47,6 +48,17 @@ fn to_py_err(e: RetimeError) -> PyErr {
 }
 
 impl Retimer {
+    fn add_zmp(&mut self, robot: &crate::robot::Robot, region: contact::ZmpRegion, mode: &str, floor_height: f64) -> PyResult<()> {
+        let mode = crate::contact::mode(mode)?;
+        let (path, grid) = {
+            let r = self.lock();
+            (r.path().clone(), r.grid().to_vec())
+        };
+        let family = contact::ZmpRows::new(robot.model.clone(), region, mode, floor_height, path.as_ref(), &grid).map_err(crate::contact::contact_err)?;
+        self.lock().add(Box::new(family));
+        Ok(())
+    }
+
     fn lock(&self) -> std::sync::MutexGuard<'_, topp::Retimer> {
         self.inner.lock().unwrap_or_else(|e| e.into_inner())
     }
@@ -55,10 +67,13 @@ impl Retimer {
         (0..self.dof).map(|j| format!("q{j}")).collect()
     }
 
+    /// One limit for every coordinate, or one per coordinate; `inf` means none (the families
+    /// reject NaN and non-positive values with the coordinate named).
     fn limits(&self, name: &str, arg: &ArrayArg<'_>) -> PyResult<Vec<f64>> {
         match arg.shape() {
             [] => Ok(vec![*arg.as_array().first().expect("0-d array"); self.dof]),
-            _ => Ok(Input::read(name, arg, self.dof)?.values),
+            [n] if *n == self.dof => Ok(arg.as_array().iter().copied().collect()),
+            other => Err(PyValueError::new_err(format!("{name} has shape {other:?}, expected a float or ({},)", self.dof))),
         }
     }
 }
@@ -125,6 +140,87 @@ impl Retimer {
         let family = GridRows::new(name, points, a.values, b.values, c.values).map_err(PyValueError::new_err)?;
         self.lock().add(Box::new(family));
         Ok(())
+    }
+
+    /// Contact stability of a floating-base `robot` along the path with `schedule`: the base
+    /// equations must be carried by contact forces within friction and `f_min`, with the
+    /// actuated torques within `tau_max` (size nv with the base entries ignored, or nv − 6).
+    /// `mode="exact"` (default) uses the exact admissible polygon per grid point;
+    /// `mode="paper"` the paper's fixed force model from minimum-norm QPs at the sample points
+    /// `samples="paper"` ((ṡ², s̈) = (1,0), (2,0), (1,1)) or `"extended"` (also (0,0) and
+    /// (1,−1)). Rows are computed now, in parallel over grid points (`threads=0`: one per
+    /// core). Returns what that took (seconds, LPs or QPs).
+    #[pyo3(signature = (robot, schedule, tau_max, mode = "exact", samples = "paper", threads = 0))]
+    fn contact_stability<'py>(
+        &mut self,
+        py: Python<'py>,
+        robot: &crate::robot::Robot,
+        schedule: &ContactSchedule,
+        tau_max: ArrayArg<'_>,
+        mode: &str,
+        samples: &str,
+        threads: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mode = crate::contact::mode(mode)?;
+        let samples = match samples {
+            "paper" => contact::Samples::Paper,
+            "extended" => contact::Samples::Extended,
+            other => return Err(PyValueError::new_err(format!("samples must be 'paper' or 'extended', not '{other}'"))),
+        };
+        let tau: Vec<f64> = tau_max.as_array().iter().copied().collect();
+        let sched = schedule.to_rust(&robot.model)?;
+        let (path, grid) = {
+            let r = self.lock();
+            (r.path().clone(), r.grid().to_vec())
+        };
+        let model = robot.model.clone();
+        let options = contact::StabilityOptions { mode, samples, threads, ..Default::default() };
+        let family = py
+            .detach(move || contact::ContactStability::new(model, sched, &tau, path.as_ref(), &grid, options))
+            .map_err(crate::contact::contact_err)?;
+        let st = family.stats.clone();
+        self.lock().add(Box::new(family));
+        let out = PyDict::new(py);
+        out.set_item("seconds", st.seconds)?;
+        out.set_item("threads", st.threads)?;
+        out.set_item("lps", st.lps)?;
+        out.set_item("max_edges", st.max_edges)?;
+        out.set_item("qps", st.qps)?;
+        out.set_item("qps_skipped", st.skipped)?;
+        out.set_item("sampled_points", st.sampled_points)?;
+        Ok(out)
+    }
+
+    /// The ZMP of a floating-base `robot` inside `polygons`, a list of contiguous
+    /// `(s_start, s_end, vertices)` with vertices `(x, y)` in the world (their convex hull is
+    /// used); the floor at height `floor_height`. `mode="exact"`: the wrench from inverse
+    /// dynamics, angular momentum included; `"paper"`: link centres of mass as point masses.
+    #[pyo3(signature = (robot, polygons, mode = "exact", floor_height = 0.0))]
+    fn zmp(&mut self, robot: &crate::robot::Robot, polygons: Vec<(f64, f64, Vec<Vec<f64>>)>, mode: &str, floor_height: f64) -> PyResult<()> {
+        let region = crate::contact::polygons(polygons)?;
+        self.add_zmp(robot, region, mode, floor_height)
+    }
+
+    /// The ZMP inside the disc of `radius` (m) around the reference centre of mass's ground
+    /// projection (the paper's balance constraint), as an inscribed regular polygon with
+    /// `edges` sides.
+    #[pyo3(signature = (robot, radius, edges = 16, mode = "exact", floor_height = 0.0))]
+    fn zmp_disc(&mut self, robot: &crate::robot::Robot, radius: f64, edges: usize, mode: &str, floor_height: f64) -> PyResult<()> {
+        self.add_zmp(robot, contact::ZmpRegion::Disc { radius, edges }, mode, floor_height)
+    }
+
+    /// All rows on the grid: a dict with `a`, `b`, `c` of shape `(N + 1, m)` and `labels`
+    /// (m names), as the solver sees them (`a s̈ + b ṡ² + c ≤ 0`).
+    fn row_table<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let table = self.lock().rows();
+        let (n, m) = (table.rows.len() / table.m.max(1), table.m);
+        let pick = |f: fn(&topp::Row) -> f64| Array2::from_shape_vec((n, m), table.rows.iter().map(f).collect()).expect("row table shape");
+        let out = PyDict::new(py);
+        out.set_item("a", pick(|r| r.a).into_pyarray(py))?;
+        out.set_item("b", pick(|r| r.b).into_pyarray(py))?;
+        out.set_item("c", pick(|r| r.c).into_pyarray(py))?;
+        out.set_item("labels", (0..m).map(|k| table.label(k).to_string()).collect::<Vec<_>>())?;
+        Ok(out)
     }
 
     /// Forces `ṡ = sd` for `s` in `[s_start, s_end]`.
@@ -257,6 +353,60 @@ impl Retimed {
             };
             out.set_item(r.family, value)?;
         }
+        Ok(out)
+    }
+
+    /// Verifies the retimed motion of a floating-base `robot` against `schedule` at every `dt`
+    /// and at every grid point, solving the exact contact-force problem at each state: a dict
+    /// with `margin` (worst margin: ≥ 0 feasible; friction rows slack by margin x weight and
+    /// |τ| ≤ (1 − margin) τ_max), `grid_margin` (the same at grid points only), `torque_ratio`
+    /// (worst least max |τ_j| / τ_max,j over feasible forces), `zmp_margin` (worst distance, m,
+    /// of the exact ZMP to the edge of its polygon, positive inside: `polygons` as in
+    /// `Retimer.zmp`, a disc of `disc_radius`, or by default the support polygon of the active
+    /// contacts; the floor at `floor_height`), each with the `s` where it occurs, `grid_zmp_margin` (at grid points only),
+    /// and `samples`.
+    #[pyo3(signature = (robot, schedule, tau_max, dt = 0.01, polygons = None, disc_radius = None, disc_edges = 16, floor_height = 0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn verify_contacts<'py>(
+        &self,
+        py: Python<'py>,
+        robot: &crate::robot::Robot,
+        schedule: &ContactSchedule,
+        tau_max: ArrayArg<'_>,
+        dt: f64,
+        polygons: Option<Vec<(f64, f64, Vec<Vec<f64>>)>>,
+        disc_radius: Option<f64>,
+        disc_edges: usize,
+        floor_height: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let region = match (polygons, disc_radius) {
+            (Some(_), Some(_)) => return Err(PyValueError::new_err("give polygons or disc_radius, not both")),
+            (Some(p), None) => Some(crate::contact::polygons(p)?),
+            (None, Some(r)) => {
+                let region = contact::ZmpRegion::Disc { radius: r, edges: disc_edges };
+                region.validate().map_err(crate::contact::contact_err)?;
+                Some(region)
+            }
+            (None, None) => None,
+        };
+        let tau: Vec<f64> = tau_max.as_array().iter().copied().collect();
+        let sched = schedule.to_rust(&robot.model)?;
+        let path = self.retimer.lock().unwrap_or_else(|e| e.into_inner()).path().clone();
+        let (model, timing) = (robot.model.clone(), self.timing.clone());
+        let r = py
+            .detach(move || contact::verify_contacts(model, sched, &tau, region.as_ref(), floor_height, path.as_ref(), &timing, dt))
+            .map_err(crate::contact::contact_err)?;
+        let out = PyDict::new(py);
+        out.set_item("margin", r.margin)?;
+        out.set_item("margin_s", r.margin_s)?;
+        out.set_item("grid_margin", r.grid_margin)?;
+        out.set_item("grid_margin_s", r.grid_margin_s)?;
+        out.set_item("torque_ratio", r.torque_ratio)?;
+        out.set_item("torque_ratio_s", r.torque_ratio_s)?;
+        out.set_item("zmp_margin", r.zmp_margin)?;
+        out.set_item("zmp_margin_s", r.zmp_margin_s)?;
+        out.set_item("grid_zmp_margin", r.grid_zmp_margin)?;
+        out.set_item("samples", r.samples)?;
         Ok(out)
     }
 

@@ -1,0 +1,229 @@
+//! `kinoretime.Contact`, `kinoretime.ContactSchedule`, and the conversions the retimer's
+//! humanoid methods need.
+
+use crate::{InfeasibleError, KinoretimeError};
+use contact::{ContactError, Phase, Polygon, ZmpRegion};
+use nalgebra::Vector3;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use rbd::Model;
+use std::sync::Arc;
+
+/// A set of contact points fixed on a robot frame (e.g. a sole's four corners, in the frame's
+/// coordinates, m) with friction coefficient `mu` and minimum normal force `f_min` (N) per
+/// point, on a floor of world normal z.
+#[pyclass(module = "kinoretime._native", frozen)]
+#[derive(Clone)]
+pub struct Contact {
+    #[pyo3(get)]
+    frame: String,
+    points: Vec<[f64; 3]>,
+    #[pyo3(get)]
+    mu: f64,
+    #[pyo3(get)]
+    f_min: f64,
+}
+
+#[pymethods]
+impl Contact {
+    #[new]
+    #[pyo3(signature = (frame, points, mu = 0.8, f_min = 0.0))]
+    fn new(frame: String, points: Vec<Vec<f64>>, mu: f64, f_min: f64) -> PyResult<Contact> {
+        let mut pts = Vec::with_capacity(points.len());
+        for (k, p) in points.iter().enumerate() {
+            match p.as_slice() {
+                [x, y, z] if [x, y, z].iter().all(|v| v.is_finite()) => pts.push([*x, *y, *z]),
+                _ => return Err(PyValueError::new_err(format!("contact '{frame}': point {k} must be 3 finite numbers, got {p:?}"))),
+            }
+        }
+        if pts.is_empty() {
+            return Err(PyValueError::new_err(format!("contact '{frame}' needs at least one point")));
+        }
+        if !(mu.is_finite() && mu > 0.0) || !(f_min.is_finite() && f_min >= 0.0) {
+            return Err(PyValueError::new_err(format!("contact '{frame}': need mu > 0 and f_min ≥ 0, got {mu} and {f_min}")));
+        }
+        Ok(Contact { frame, points: pts, mu, f_min })
+    }
+
+    /// The points, shape `(k, 3)`, in the frame's coordinates.
+    #[getter]
+    fn points(&self) -> Vec<[f64; 3]> {
+        self.points.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Contact('{}', {} points, mu={}, f_min={})", self.frame, self.points.len(), self.mu, self.f_min)
+    }
+}
+
+impl Contact {
+    fn to_rust(&self, model: &Model) -> Result<contact::Contact, ContactError> {
+        contact::Contact::new(model, &self.frame, self.points.iter().map(|p| Vector3::new(p[0], p[1], p[2])).collect(), self.mu, self.f_min)
+    }
+}
+
+/// Contiguous phases `(s_start, s_end, [Contact, ...])` covering the path; the contact set
+/// changes at support switches.
+#[pyclass(module = "kinoretime._native", frozen)]
+pub struct ContactSchedule {
+    contacts: Vec<Contact>,
+    phases: Vec<(f64, f64, Vec<usize>)>,
+}
+
+#[pymethods]
+impl ContactSchedule {
+    #[new]
+    fn new(phases: Vec<(f64, f64, Vec<PyRef<'_, Contact>>)>) -> PyResult<ContactSchedule> {
+        let mut contacts: Vec<Contact> = Vec::new();
+        let mut out = Vec::with_capacity(phases.len());
+        for (a, b, list) in phases {
+            let mut ids = Vec::with_capacity(list.len());
+            for c in list {
+                let same = |o: &Contact| o.frame == c.frame && o.points == c.points && o.mu == c.mu && o.f_min == c.f_min;
+                let id = contacts.iter().position(same).unwrap_or_else(|| {
+                    contacts.push((*c).clone());
+                    contacts.len() - 1
+                });
+                ids.push(id);
+            }
+            out.push((a, b, ids));
+        }
+        let schedule = ContactSchedule { contacts, phases: out };
+        // Validate the phases now (frames are checked against a robot when used).
+        schedule.unresolved().map_err(contact_err)?;
+        Ok(schedule)
+    }
+
+    /// `(s_start, s_end, [frame names])` per phase.
+    #[getter]
+    fn phases(&self) -> Vec<(f64, f64, Vec<String>)> {
+        self.phases.iter().map(|(a, b, ids)| (*a, *b, ids.iter().map(|&i| self.contacts[i].frame.clone()).collect())).collect()
+    }
+
+    /// The path parameters where the contact set changes.
+    #[getter]
+    fn switches(&self) -> Vec<f64> {
+        self.unresolved().map(|s| s.switches()).unwrap_or_default()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("ContactSchedule({} phases, switches at {:?})", self.phases.len(), self.switches())
+    }
+}
+
+impl ContactSchedule {
+    fn rust_phases(&self) -> Vec<Phase> {
+        self.phases.iter().map(|(a, b, ids)| Phase { s_start: *a, s_end: *b, contacts: ids.clone() }).collect()
+    }
+
+    /// The schedule with frames not yet resolved on a robot (for its phase logic).
+    fn unresolved(&self) -> Result<contact::ContactSchedule, ContactError> {
+        let contacts = self.contacts.iter().map(|c| contact::Contact { frame_name: c.frame.clone(), frame: 0, points: vec![], mu: c.mu, f_min: c.f_min }).collect();
+        contact::ContactSchedule::new(contacts, self.rust_phases())
+    }
+
+    /// The schedule with frames resolved on `model`.
+    pub fn to_rust(&self, model: &Model) -> PyResult<Arc<contact::ContactSchedule>> {
+        let contacts = self.contacts.iter().map(|c| c.to_rust(model)).collect::<Result<Vec<_>, _>>().map_err(contact_err)?;
+        Ok(Arc::new(contact::ContactSchedule::new(contacts, self.rust_phases()).map_err(contact_err)?))
+    }
+}
+
+/// Maps a contact error to `InfeasibleError` (with `.s`, `.index`, `.constraint`),
+/// `ValueError` or `KinoretimeError`.
+pub fn contact_err(e: ContactError) -> PyErr {
+    match e {
+        ContactError::Infeasible { s, index, ref constraint, .. } => {
+            let err = InfeasibleError::new_err(e.to_string());
+            Python::attach(|py| {
+                let value = err.value(py);
+                let _ = value.setattr("s", s);
+                let _ = value.setattr("index", index);
+                let _ = value.setattr("constraint", constraint.clone());
+            });
+            err
+        }
+        ContactError::Input(_) => PyValueError::new_err(e.to_string()),
+        ContactError::Solver { .. } => KinoretimeError::new_err(e.to_string()),
+    }
+}
+
+/// `"exact"` or `"paper"`.
+pub fn mode(name: &str) -> PyResult<contact::Mode> {
+    match name {
+        "exact" => Ok(contact::Mode::Exact),
+        "paper" => Ok(contact::Mode::Paper),
+        other => Err(PyValueError::new_err(format!("mode must be 'exact' or 'paper', not '{other}'"))),
+    }
+}
+
+/// ZMP polygons `[(s_start, s_end, vertices), ...]` with `vertices` a `(k, 2)` list.
+pub fn polygons(list: Vec<(f64, f64, Vec<Vec<f64>>)>) -> PyResult<ZmpRegion> {
+    let mut out = Vec::with_capacity(list.len());
+    for (k, (a, b, vertices)) in list.into_iter().enumerate() {
+        let mut pts = Vec::with_capacity(vertices.len());
+        for v in vertices {
+            match v.as_slice() {
+                [x, y] => pts.push([*x, *y]),
+                _ => return Err(PyValueError::new_err(format!("ZMP polygon {k}: vertices must be (x, y) pairs, got {v:?}"))),
+            }
+        }
+        let polygon = Polygon::convex_hull(&pts).map_err(|e| PyValueError::new_err(format!("ZMP polygon {k}: {e}")))?;
+        out.push((a, b, polygon));
+    }
+    let region = ZmpRegion::Polygons(out);
+    region.validate().map_err(contact_err)?;
+    Ok(region)
+}
+
+fn resolve(model: &Model, contacts: &[PyRef<'_, Contact>]) -> PyResult<Vec<contact::Contact>> {
+    contacts.iter().map(|c| c.to_rust(model)).collect::<Result<Vec<_>, _>>().map_err(contact_err)
+}
+
+fn state(robot: &crate::robot::Robot, q: Vec<f64>, qs: Vec<f64>, qss: Vec<f64>) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let (nq, nv) = (robot.model.nq(), robot.model.nv());
+    if q.len() != nq || qs.len() != nv || qss.len() != nv {
+        return Err(PyValueError::new_err(format!("need q of size {nq} and qs, qss of size {nv}; got {}, {}, {}", q.len(), qs.len(), qss.len())));
+    }
+    rbd::check::check_configuration(&robot.model, &q).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok((q, qs, qss))
+}
+
+/// The paper mode's affine force model `f(s̈, ṡ²) = ṡ² F1 + (1 − ṡ²) F0 + s̈ Fm` at one path
+/// point `(q, qs, qss)` with all `contacts` active: `(F1, F0, Fm)`, each `(k, 3)` (world forces
+/// on the robot, point by point), or `None` if no force meets friction and `f_min`.
+#[pyfunction]
+#[pyo3(signature = (robot, contacts, q, qs, qss, samples = "paper"))]
+pub fn force_model(
+    robot: &crate::robot::Robot,
+    contacts: Vec<PyRef<'_, Contact>>,
+    q: Vec<f64>,
+    qs: Vec<f64>,
+    qss: Vec<f64>,
+    samples: &str,
+) -> PyResult<Option<(Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>)>> {
+    let samples = match samples {
+        "paper" => contact::Samples::Paper,
+        "extended" => contact::Samples::Extended,
+        other => return Err(PyValueError::new_err(format!("samples must be 'paper' or 'extended', not '{other}'"))),
+    };
+    let (q, qs, qss) = state(robot, q, qs, qss)?;
+    let model = contact::force_model_at(&robot.model, resolve(&robot.model, &contacts)?, &q, &qs, &qss, samples).map_err(contact_err)?;
+    let triples = |f: &[f64]| f.chunks(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>();
+    Ok(model.map(|m| (triples(&m.f1), triples(&m.f0), triples(&m.fm))))
+}
+
+/// The exact admissible polygon in `(s̈, ṡ²)` at one path point with all `contacts` active
+/// and torque limits `tau_max`: counter-clockwise vertices, `(V, 2)`.
+#[pyfunction]
+pub fn admissible_polygon(
+    robot: &crate::robot::Robot,
+    contacts: Vec<PyRef<'_, Contact>>,
+    tau_max: Vec<f64>,
+    q: Vec<f64>,
+    qs: Vec<f64>,
+    qss: Vec<f64>,
+) -> PyResult<Vec<[f64; 2]>> {
+    let (q, qs, qss) = state(robot, q, qs, qss)?;
+    contact::polygon_at(&robot.model, resolve(&robot.model, &contacts)?, &tau_max, &q, &qs, &qss).map_err(contact_err)
+}

@@ -1,0 +1,309 @@
+"""Humanoid constraints (issue 4): ZMP rows, the paper's force model, the exact admissible
+polygon and the verification, against Pinocchio's dynamics and an independent LP (HiGHS)."""
+
+import numpy as np
+import pytest
+
+import kinoretime as kr
+
+pin = pytest.importorskip("pinocchio")
+linprog = pytest.importorskip("scipy.optimize").linprog
+
+#: sole frames and corners (frame coordinates) of the two humanoids
+FEET = {
+    "g1": (
+        ("left_ankle_roll_link", "right_ankle_roll_link"),
+        [[-0.05, 0.025, -0.03], [-0.05, -0.025, -0.03], [0.12, 0.03, -0.03], [0.12, -0.03, -0.03]],
+    ),
+    "talos": (
+        ("left_sole_link", "right_sole_link"),
+        [[-0.1, 0.065, 0.0], [-0.1, -0.065, 0.0], [0.1, 0.065, 0.0], [0.1, -0.065, 0.0]],
+    ),
+}
+HUMANOIDS = list(FEET)
+
+
+def feet(name, mu=0.8, f_min=10.0):
+    frames, corners = FEET[name]
+    return [kr.Contact(f, corners, mu=mu, f_min=f_min) for f in frames]
+
+
+def standing(pair):
+    """Neutral joints with the left sole on the floor (z = 0)."""
+    r = pair.robot
+    q = r.neutral()
+    frame, corners = FEET[pair.name][0][0], FEET[pair.name][1]
+    q[2] -= (r.frame_placement(q, frame) @ np.r_[corners[0], 1.0])[2]
+    return q
+
+
+def sway_path(pair, seed, knots=4, amplitude=0.03, duration=3.0):
+    """A short path through small random joint offsets around the standing pose."""
+    rng = np.random.default_rng(seed)
+    q0 = standing(pair)
+    qs = [q0.copy() for _ in range(knots)]
+    for q in qs[1:-1]:
+        q[7:] += amplitude * rng.standard_normal(pair.robot.nq - 7)
+    return kr.Path.from_samples(np.linspace(0, duration, knots), np.array(qs), robot=pair.robot)
+
+
+class PinDynamics:
+    """Pinocchio's view of one path point: inverse dynamics and contact-point Jacobians."""
+
+    def __init__(self, pair, q, contacts):
+        self.pair, self.q = pair, q
+        self.qp = pair.to_pin_q(q)
+        m, d = pair.model, pair.data
+        pin.computeJointJacobians(m, d, self.qp)
+        pin.updateFramePlacements(m, d)
+        rows, points = [], []
+        for c in contacts:
+            fid = m.getFrameId(c.frame)
+            placement = d.oMf[fid]
+            jac = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+            for p in c.points:
+                r = placement.rotation @ np.asarray(p)
+                rows.append(jac[:3] - pin.skew(r) @ jac[3:])
+                points.append(placement.translation + r)
+        self.jc = np.vstack(rows) if rows else np.zeros((0, m.nv))  # (3k, nv)
+        self.points = np.array(points)
+
+    def rnea(self, v, a):
+        return pin.rnea(self.pair.model, self.pair.data, self.qp, v, a).copy()
+
+    def world_wrench(self, tau_base):
+        """The base rows (base frame, at the base origin) as a world wrench at the origin."""
+        rot = pin.Quaternion(self.q[6], self.q[3], self.q[4], self.q[5]).toRotationMatrix()
+        f = rot @ tau_base[:3]
+        n = rot @ tau_base[3:6] + np.cross(self.q[:3], f)
+        return f, n
+
+
+def zmp(f, n, z0=0.0):
+    return np.array([-(n[1] - z0 * f[0]) / f[2], (n[0] + z0 * f[1]) / f[2]])
+
+
+def grid_state(path, s):
+    q, qs, qss = path.eval(np.array([s]), order=0)[0], path.eval(np.array([s]), order=1)[0], path.eval(np.array([s]), order=2)[0]
+    return q, qs, qss
+
+
+SQUARE = [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]
+EDGES = [((1, 0), 0.2), ((0, 1), 0.2), ((-1, 0), 0.2), ((0, -1), 0.2)]
+
+
+def point_mass_wrench(pair, q, v, a):
+    """Σ m_i (r̈_i − g), Σ m_i r_i × (r̈_i − g) over link centres of mass, from Pinocchio's
+    forward kinematics (the paper's ZMP model)."""
+    m, d = pair.model, pair.data
+    qp = pair.to_pin_q(q)
+    pin.forwardKinematics(m, d, qp, v, a)
+    g = m.gravity.linear
+    f, n = np.zeros(3), np.zeros(3)
+    for i in range(1, m.njoints):
+        inertia = m.inertias[i]
+        if inertia.mass == 0:
+            continue
+        c = inertia.lever
+        vi, ai, om = d.v[i], d.a[i], d.oMi[i]
+        vc = vi.linear + np.cross(vi.angular, c)
+        ac = ai.linear + np.cross(ai.angular, c) + np.cross(vi.angular, vc)
+        r = om.act(c)
+        alpha = inertia.mass * (om.rotation @ ac - g)
+        f += alpha
+        n += np.cross(r, alpha)
+    return f, n
+
+
+@pytest.mark.parametrize("name", HUMANOIDS)
+@pytest.mark.parametrize("mode", ["exact", "paper"])
+def test_zmp_rows_equal_the_zmp_of_the_dynamics(pairs, name, mode):
+    pair = pairs(name)
+    path = sway_path(pair, seed=1)
+    retimer = kr.Retimer(path, 10)
+    retimer.zmp(pair.robot, [(0.0, 3.0, SQUARE)], mode=mode)
+    table = retimer.row_table()
+    edges = [k for k, label in enumerate(table["labels"]) if "polygon edge" in label and "after" not in label][:4]
+    rng = np.random.default_rng(2)
+    for i, s in enumerate(retimer.grid):
+        q, qs, qss = grid_state(path, s)
+        for _ in range(5):
+            u, x = rng.uniform(-2, 2), rng.uniform(0, 4)
+            v, a = np.sqrt(x) * qs, u * qs + x * qss
+            if mode == "exact":
+                f, n = PinDynamics(pair, q, []).world_wrench(pin.rnea(pair.model, pair.data, pair.to_pin_q(q), v, a))
+            else:
+                f, n = point_mass_wrench(pair, q, v, a)
+            p = zmp(f, n)
+            rows = table["a"][i, edges] * u + table["b"][i, edges] * x + table["c"][i, edges]
+            expected = sorted(f[2] * (np.dot(nrm, p) - d) for nrm, d in EDGES)
+            scale = abs(f[2]) * 0.2
+            assert np.max(np.abs(np.sort(rows) - expected)) <= 1e-9 * scale, (rows, expected)
+
+
+@pytest.mark.parametrize("name", HUMANOIDS)
+@pytest.mark.parametrize("samples", ["paper", "extended"])
+def test_paper_force_model_carries_the_motion_and_gives_the_rows(pairs, name, samples):
+    pair = pairs(name)
+    contacts = feet(name)
+    path = sway_path(pair, seed=3)
+    retimer = kr.Retimer(path, 8)
+    tau_max = pair.robot.effort_limit
+    stats = retimer.contact_stability(pair.robot, kr.ContactSchedule([(0.0, 3.0, contacts)]), tau_max, mode="paper", samples=samples)
+    assert stats["sampled_points"] == 0
+    table = retimer.row_table()
+    labels = table["labels"]
+    rng = np.random.default_rng(4)
+    weight = pair.robot.total_mass * 9.81
+    limited = [j for j in range(6, pair.robot.nv) if np.isfinite(tau_max[j])]
+    for i, s in enumerate(retimer.grid):
+        q, qs, qss = grid_state(path, s)
+        model = kr.force_model(pair.robot, contacts, q, qs, qss, samples=samples)
+        assert model is not None
+        f1, f0, fm = (np.asarray(f).ravel() for f in model)
+        dyn = PinDynamics(pair, q, contacts)
+        for _ in range(5):
+            u, x = rng.uniform(-3, 3), rng.uniform(0, 5)
+            f = x * f1 + (1 - x) * f0 + u * fm
+            tau = dyn.rnea(np.sqrt(x) * qs, u * qs + x * qss)
+            # Base equations: J_Cuᵀ f = ID_u for every (s̈, ṡ²).
+            assert np.max(np.abs(dyn.jc[:, :6].T @ f - tau[:6])) <= 1e-9 * weight
+            # Friction rows are T f − t of this force model, row by row.
+            for p in range(8):
+                fx, fy, fz = f[3 * p : 3 * p + 3]
+                expected = [fx + fy - 0.8 * fz, fx - fy - 0.8 * fz, -fx + fy - 0.8 * fz, -fx - fy - 0.8 * fz, -fz + 10.0]
+                contact, corner = contacts[p // 4], p % 4
+                for k, value in enumerate(expected):
+                    what = ["friction (+x+y)", "friction (+x−y)", "friction (−x+y)", "friction (−x−y)", "f_min"][k]
+                    col = labels.index(f"{what}[{contact.frame} point {corner}]")
+                    row = table["a"][i, col] * u + table["b"][i, col] * x + table["c"][i, col]
+                    assert abs(row - value) <= 1e-9 * weight
+            # Torque rows: ±(ID_a − J_Caᵀ f) − τ_max.
+            actuated = tau - dyn.jc.T @ f
+            names = pair.robot.joint_names
+            for j in limited[:6]:
+                col = labels.index(f"torque[{names[j - 5]}] (upper)")
+                row = table["a"][i, col] * u + table["b"][i, col] * x + table["c"][i, col]
+                assert abs(row - (actuated[j] - tau_max[j])) <= 1e-9 * max(1.0, abs(tau_max[j]))
+
+
+def force_feasible(dyn, tau, contacts, tau_max, slack=0.0):
+    """HiGHS: is there f with J_Cuᵀ f = ID_u, friction, f_min and |ID_a − J_Caᵀ f| ≤ τ_max?"""
+    k = dyn.jc.shape[0] // 3
+    rows, rhs = [], []
+    for p in range(k):
+        c = contacts[p // 4]
+        for face in ([1, 1, -c.mu], [1, -1, -c.mu], [-1, 1, -c.mu], [-1, -1, -c.mu], [0, 0, -1]):
+            row = np.zeros(3 * k)
+            row[3 * p : 3 * p + 3] = face
+            rows.append(row)
+            rhs.append(-c.f_min if face[2] == -1 and face[0] == 0 else 0.0)
+    limited = np.isfinite(tau_max)
+    limited[:6] = False
+    jca = dyn.jc.T[limited]
+    rows = np.vstack([np.array(rows), -jca, jca])
+    rhs = np.concatenate([np.array(rhs), tau_max[limited] - tau[limited], tau_max[limited] + tau[limited]]) + slack
+    res = linprog(np.zeros(3 * k), A_ub=rows, b_ub=rhs, A_eq=dyn.jc[:, :6].T, b_eq=tau[:6], bounds=(None, None), method="highs")
+    return res.status == 0
+
+
+@pytest.mark.parametrize("name", HUMANOIDS)
+def test_exact_polygon_is_feasible_inside_and_infeasible_outside(pairs, name):
+    pair = pairs(name)
+    contacts = feet(name)
+    path = sway_path(pair, seed=5)
+    tau_max = pair.robot.effort_limit * 0.5
+    rng = np.random.default_rng(6)
+    for s in [0.4, 1.5, 2.6]:
+        q, qs, qss = grid_state(path, s)
+        vertices = np.array(kr.admissible_polygon(pair.robot, contacts, tau_max, q, qs, qss))
+        assert len(vertices) >= 3
+        dyn = PinDynamics(pair, q, contacts)
+        extent = np.max(np.abs(vertices))
+
+        def feasible(u, x):
+            return force_feasible(dyn, dyn.rnea(np.sqrt(max(x, 0.0)) * qs, u * qs + x * qss), contacts, tau_max)
+
+        for v in vertices:
+            # Vertices are feasible up to HiGHS' tolerance (the simplex tightens by ~1e-12).
+            assert feasible(*v), v
+        for _ in range(10):
+            w = rng.dirichlet(np.ones(len(vertices)))
+            assert feasible(*(w @ vertices))
+        for k in range(len(vertices)):
+            p, r = vertices[k], vertices[(k + 1) % len(vertices)]
+            edge = r - p
+            normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+            outside = 0.5 * (p + r) + 1e-3 * extent * normal
+            if outside[1] < 0:
+                continue  # below ṡ² = 0: not a state
+            assert not feasible(*outside), (k, outside)
+
+
+@pytest.mark.parametrize("name", HUMANOIDS)
+def test_retimed_motion_verifies_and_exact_is_not_slower(pairs, name):
+    """Feasible by construction: the retimed motion passes the exact force check at every grid
+    point. The exact contact rows are never slower than the paper's (same ZMP model): the
+    exact ZMP, with angular momentum, may bind where the point-mass ZMP does not."""
+    pair = pairs(name)
+    contacts = feet(name)
+    schedule = kr.ContactSchedule([(0.0, 3.0, contacts)])
+    path = sway_path(pair, seed=7)
+    tau_max = pair.robot.effort_limit * 0.5
+    durations = {}
+    for contact_mode, zmp_mode in [("paper", None), ("exact", None), ("paper", "paper"), ("exact", "paper"), ("exact", "exact")]:
+        retimer = kr.Retimer(path, 200)
+        retimer.contact_stability(pair.robot, schedule, tau_max, mode=contact_mode)
+        if zmp_mode:
+            retimer.zmp_disc(pair.robot, 0.03, mode=zmp_mode)
+        retimer.joint_velocity_limits(pair.robot.velocity_limit)
+        result = retimer.solve()
+        durations[contact_mode, zmp_mode] = result.duration
+        report = result.verify_contacts(pair.robot, schedule, tau_max, dt=0.01, disc_radius=0.03)
+        assert report["grid_margin"] >= -1e-6, (contact_mode, report)
+        assert report["torque_ratio"] <= 1 + 1e-6, report
+        if zmp_mode == "exact":
+            assert report["grid_zmp_margin"] >= -1e-9, report
+    assert durations["exact", None] <= durations["paper", None] * (1 + 1e-9), durations
+    assert durations["exact", "paper"] <= durations["paper", "paper"] * (1 + 1e-9), durations
+
+
+def test_support_switch_rows_hold_on_both_sides(pairs):
+    pair = pairs("g1")
+    soft = feet("g1", mu=0.8, f_min=10.0)
+    strict = feet("g1", mu=0.5, f_min=20.0)
+    schedule = kr.ContactSchedule([(0.0, 1.5, soft), (1.5, 3.0, strict)])
+    assert schedule.switches == [1.5]
+    path = sway_path(pair, seed=8)
+    retimer = kr.Retimer(path, 20)
+    retimer.contact_stability(pair.robot, schedule, pair.robot.effort_limit, mode="paper")
+    table = retimer.row_table()
+    after = np.array(["after the switch" in label for label in table["labels"]])
+    trivial = (table["a"] == 0) & (table["b"] == 0) & (table["c"] == -1)
+    at_switch = int(np.argmin(np.abs(retimer.grid - 1.5)))
+    for i in range(len(retimer.grid)):
+        assert trivial[i, after].all() == (i != at_switch), i
+    result = retimer.solve()
+    assert any(kind == "discontinuous" for _, _, kind in result.switch_points) or result.duration > 0
+
+
+def test_bad_contact_input_is_reported(pairs):
+    pair = pairs("g1")
+    path = sway_path(pair, seed=9)
+    retimer = kr.Retimer(path, 20)
+    with pytest.raises(ValueError, match="unknown frame 'nope'"):
+        retimer.contact_stability(pair.robot, kr.ContactSchedule([(0, 3, [kr.Contact("nope", [[0, 0, 0]])])]), pair.robot.effort_limit)
+    with pytest.raises(ValueError, match="covers"):
+        retimer.contact_stability(pair.robot, kr.ContactSchedule([(0, 2, feet("g1"))]), pair.robot.effort_limit)
+    with pytest.raises(ValueError, match="contiguous"):
+        kr.ContactSchedule([(0, 1, feet("g1")), (1.5, 3, feet("g1"))])
+    with pytest.raises(ValueError, match="mu > 0"):
+        kr.Contact("left_ankle_roll_link", [[0, 0, 0]], mu=-1)
+    with pytest.raises(ValueError, match="tau_max"):
+        retimer.contact_stability(pair.robot, kr.ContactSchedule([(0, 3, feet("g1"))]), np.ones(3))
+    heavy = kr.ContactSchedule([(0, 3, feet("g1", f_min=1e4))])
+    for mode in ["exact", "paper"]:
+        with pytest.raises(kr.InfeasibleError) as err:
+            kr.Retimer(path, 20).contact_stability(pair.robot, heavy, pair.robot.effort_limit, mode=mode)
+        assert err.value.s == 0.0 and err.value.index == 0
+        assert "left_ankle_roll_link" in err.value.constraint
