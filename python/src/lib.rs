@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 
 mod batch;
 mod contact;
+mod motion;
 mod path;
 mod retimer;
 mod robot;
@@ -29,6 +30,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<contact::ContactSchedule>()?;
     m.add_function(wrap_pyfunction!(contact::force_model, m)?)?;
     m.add_function(wrap_pyfunction!(contact::admissible_polygon, m)?)?;
+    m.add_function(wrap_pyfunction!(motion::stepping_motion, m)?)?;
     m.add("InfeasibleError", m.py().get_type::<InfeasibleError>())?;
     m.add("KinoretimeError", m.py().get_type::<KinoretimeError>())?;
     m.add("UrdfError", m.py().get_type::<UrdfError>())?;

@@ -364,7 +364,8 @@ impl Retimed {
     /// of the exact ZMP to the edge of its polygon, positive inside: `polygons` as in
     /// `Retimer.zmp`, a disc of `disc_radius`, or by default the support polygon of the active
     /// contacts; the floor at `floor_height`), each with the `s` where it occurs, `grid_zmp_margin` (at grid points only),
-    /// and `samples`.
+    /// `samples`, and `series`: a dict of arrays per sample time (`t`, `s`, `margin`,
+    /// `torque_ratio`, `zmp_x`, `zmp_y`, `zmp_margin`).
     #[pyo3(signature = (robot, schedule, tau_max, dt = 0.01, polygons = None, disc_radius = None, disc_edges = 16, floor_height = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn verify_contacts<'py>(
@@ -407,6 +408,12 @@ impl Retimed {
         out.set_item("zmp_margin_s", r.zmp_margin_s)?;
         out.set_item("grid_zmp_margin", r.grid_zmp_margin)?;
         out.set_item("samples", r.samples)?;
+        let n = r.series.len();
+        let series = PyDict::new(py);
+        for (k, name) in ["t", "s", "margin", "torque_ratio", "zmp_x", "zmp_y", "zmp_margin"].iter().enumerate() {
+            series.set_item(*name, PyArray1::from_vec(py, (0..n).map(|i| r.series[i][k]).collect()))?;
+        }
+        out.set_item("series", series)?;
         Ok(out)
     }
 

@@ -1,0 +1,134 @@
+"""`python -m kinoretime demo` (the paper's experiment) and `python -m kinoretime retime`
+(a user's motion file with a config)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+
+def demo(args) -> int:
+    from . import experiment
+
+    started = time.perf_counter()
+    robots = args.robots.split(",")
+    records, details = experiment.run(robots=robots, segments=args.gridpoints, moves=args.moves, chunk=args.chunk)
+    print(f"total {time.perf_counter() - started:.1f} s")
+    if args.out:
+        out = pathlib.Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "results.json").write_text(json.dumps(records, indent=1))
+        print(f"wrote {out / 'results.json'}")
+        if not args.no_figures:
+            try:
+                from . import figures
+            except ImportError:
+                print("figures skipped: pip install matplotlib (or kinoretime[plot])")
+                return 0
+            try:
+                _figures(out, details, figures)
+            except ImportError:
+                print("figures skipped: pip install matplotlib (or kinoretime[plot])")
+    return 0
+
+
+def _figures(out, details, figures):
+    from . import experiment
+
+    for name, d in details.items():
+        ref = d["reference"]
+        for (set_name, mode, windows), (record, (result, report), _) in d["results"].items():
+            tag = f"{name}_{set_name}_{mode}_{'windows' if windows else 'through'}"
+            window = experiment.PARAMETER_SETS[set_name]["window"] if windows else None
+            title = f"{name} {set_name} {mode}, {'disabled windows' if windows else 'through the switches'}: {record['reference_duration']:.1f} s -> {record['duration']:.2f} s"
+            figures.phase_plane(out / f"phase_{tag}.png", result, ref.duration, ref.switches, window, title)
+            if mode == "exact":
+                figures.zmp_path(out / f"zmp_{tag}.png", report["series"], ref, title)
+                figures.torque_ratio(out / f"torque_{tag}.png", report["series"], title)
+    print(f"wrote figures to {out}")
+
+
+def retime(args) -> int:
+    """Retimes a time-sampled motion (CSV: t, q...; or NPZ with arrays t, q) under a JSON config:
+    {"urdf": ..., "floating_base": true, "gridpoints": 1000, "velocity_scale": 1.0,
+     "torque_scale": 1.0, "contacts": {"left": {"frame": ..., "points": [[x, y, z], ...],
+     "mu": 0.8, "f_min": 10}, ...}, "schedule": [[t_start, t_end, ["left", "right"]], ...],
+     "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...]}."""
+    import kinoretime as kr
+
+    config = json.loads(pathlib.Path(args.config).read_text())
+    base = pathlib.Path(args.config).parent
+    motion = pathlib.Path(args.motion)
+    if motion.suffix == ".npz":
+        data = np.load(motion)
+        t, q = np.asarray(data["t"], float), np.asarray(data["q"], float)
+    else:
+        table = np.loadtxt(motion, delimiter=",", ndmin=2, comments="#")
+        t, q = table[:, 0], table[:, 1:]
+    floating = bool(config.get("floating_base", True))
+    robot = kr.Robot.from_urdf(str(base / config["urdf"]), floating_base=floating)
+    path = kr.Path.from_samples(t, q, robot=robot)
+    retimer = kr.Retimer(path, int(config.get("gridpoints", 1000)))
+    retimer.joint_velocity_limits(robot.velocity_limit * float(config.get("velocity_scale", 1.0)))
+    tau = robot.effort_limit * float(config.get("torque_scale", 1.0))
+    mode = config.get("mode", "exact")
+    schedule = None
+    if "schedule" in config:
+        contacts = {k: kr.Contact(c["frame"], c["points"], mu=c.get("mu", 0.8), f_min=c.get("f_min", 0.0)) for k, c in config["contacts"].items()}
+        schedule = kr.ContactSchedule([(a, b, [contacts[c] for c in names]) for a, b, names in config["schedule"]])
+        retimer.contact_stability(robot, schedule, tau, mode=mode)
+    elif not floating:
+        retimer.torque_limits(robot, tau)
+    if "zmp_disc" in config:
+        retimer.zmp_disc(robot, float(config["zmp_disc"]), mode=mode)
+    for a, b in config.get("windows", []):
+        retimer.fix_velocity(a, b, 1.0)
+    result = retimer.solve()
+    dt = float(args.dt)
+    ts, qs, qd, qdd = result.sample(dt)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    np.savez(out / "retimed.npz", t=ts, q=qs, qd=qd, qdd=qdd)
+    report = {"reference_duration": float(t[-1] - t[0]), "duration": result.duration, "verify": {k: float(v) for k, v in result.verify(dt).items()}}
+    if schedule is not None:
+        contact = result.verify_contacts(robot, schedule, tau, dt=dt, disc_radius=config.get("zmp_disc"))
+        report["contacts"] = {k: float(v) for k, v in contact.items() if k != "series"}
+    (out / "report.json").write_text(json.dumps(report, indent=1))
+    print(f"{report['reference_duration']:.3f} s -> {result.duration:.3f} s; wrote {out / 'retimed.npz'} and {out / 'report.json'}")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m kinoretime")
+    sub = parser.add_subparsers(dest="command", required=True)
+    d = sub.add_parser("demo", help="the paper's experiment on the bundled humanoid (and G1, TALOS)")
+    d.add_argument("--out", help="write results.json and the figures here")
+    d.add_argument("--robots", default="kino4", help="comma-separated: kino4 (bundled), g1, talos (need example-robot-data)")
+    d.add_argument("--gridpoints", type=int, default=1000)
+    d.add_argument("--moves", type=int, default=9, help="moves of the stepping sequence (9: all, 53.1 s)")
+    d.add_argument("--chunk", type=float, default=5.9, help="seconds per move")
+    d.add_argument("--no-figures", action="store_true")
+    r = sub.add_parser("retime", help="retime a motion file (CSV or NPZ) with a JSON config")
+    r.add_argument("motion")
+    r.add_argument("--config", required=True)
+    r.add_argument("--out", required=True)
+    r.add_argument("--dt", default=0.01)
+    args = parser.parse_args(argv)
+    try:
+        return demo(args) if args.command == "demo" else retime(args)
+    except Exception as err:  # a clean message, not a traceback, for the command line
+        from ._native import KinoretimeError
+
+        if isinstance(err, (KinoretimeError, ValueError, KeyError, RuntimeError, FileNotFoundError)):
+            print(f"error: {err}", file=sys.stderr)
+            return 1
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,88 @@
+"""Figures of a retimed humanoid motion (needs matplotlib: `pip install kinoretime[plot]`)."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def phase_plane(path: pathlib.Path, result, reference_duration: float, switches, window: float | None, title: str):
+    """The paper's Fig. 1: maximum velocity curve, the reference ṡ = 1, the retimed profile,
+    disabled windows shaded, switch points and MVC discontinuities (support switches) marked."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(10, 4))
+    s, sd, mvc = result.grid, result.sd, result.mvc
+    top = 1.5 * max(sd.max(), 1.0)
+    ax.plot(s, np.minimum(mvc, 10 * top), color="tab:red", lw=1, label="MVC")
+    ax.axhline(1.0, color="gray", ls="--", lw=1, label="reference ṡ = 1")
+    ax.plot(s, sd, color="tab:blue", lw=1.5, label="retimed ṡ")
+    for k, sw in enumerate(switches):
+        ax.axvline(sw, color="k", lw=0.6, ls=":", label="support switch" if k == 0 else None)
+        if window:
+            ax.axvspan(sw - window / 2, sw + window / 2, color="orange", alpha=0.25, label="disabled window" if k == 0 else None)
+    points = result.switch_points
+    if points:
+        ax.scatter([p[0] for p in points], [p[1] for p in points], s=12, color="k", zorder=5, label="switch points")
+    ax.set_ylim(0, top)
+    ax.set_xlim(0, reference_duration)
+    ax.set_xlabel("s (reference time, s)")
+    ax.set_ylabel("ṡ")
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=7, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def zmp_path(path: pathlib.Path, series: dict, reference, title: str):
+    """The exact ZMP of the retimed motion and the soles (support polygons) over the motion."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 5))
+    h = reference.humanoid
+    robot = reference.robot
+    corners = np.array(h.corners)[[0, 2, 3, 1, 0]]
+    for k, (a, b, contacts) in enumerate(reference.motion["phases"]):
+        q = reference.path.eval(np.array([0.5 * (a + b)]))[0]
+        for c in contacts:
+            frame = h.left if c == "left" else h.right
+            m = robot.frame_placement(q, frame)
+            pts = (m[:3, :3] @ corners.T).T + m[:3, 3]
+            ax.plot(pts[:, 0], pts[:, 1], color="gray", lw=0.8)
+    com = reference.motion["com"]
+    ax.plot(com[:, 0], com[:, 1], color="tab:green", lw=1, label="reference COM")
+    ax.plot(series["zmp_x"], series["zmp_y"], color="tab:blue", lw=0.8, label="retimed ZMP (exact)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def torque_ratio(path: pathlib.Path, series: dict, title: str):
+    """The least worst torque ratio max_j |τ_j| / τ_max,j over feasible contact forces, and the
+    contact-force margin, along the retimed motion."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(10, 3.5))
+    ax.plot(series["t"], series["torque_ratio"], color="tab:purple", lw=1, label="worst |τ| / τ_max")
+    ax.plot(series["t"], series["margin"], color="tab:green", lw=1, label="contact-force margin")
+    ax.axhline(1.0, color="tab:red", lw=0.8, ls="--", label="limit")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("t (s)")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

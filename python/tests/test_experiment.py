@@ -1,0 +1,113 @@
+"""Motion generation (whole-body IK), the experiment's schedule, and the demo command."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import kinoretime as kr
+from kinoretime import experiment
+
+
+@pytest.fixture(scope="module")
+def short_reference():
+    # Three moves (COM over the left foot, right foot lifted, moved) of 2 s each.
+    return experiment.reference(experiment.kino4(), moves=3, chunk=2.0, dt=0.1)
+
+
+def test_ik_keeps_the_feet_in_place_and_reaches_the_com(short_reference):
+    ref = short_reference
+    robot, h, m = ref.robot, ref.humanoid, ref.motion
+    assert m["foot_error"] <= 1e-9 and m["com_error"] <= 1e-7
+    left0 = robot.frame_placement(m["q"][0], h.left)
+    for k, t in enumerate(m["t"]):
+        q = m["q"][k]
+        # The left foot is the stance foot throughout: it stays put to 1e-9 m.
+        assert np.max(np.abs(robot.frame_placement(q, h.left) - left0)) <= 1e-9
+        assert np.max(np.abs(robot.com(q) - m["com"][k])) <= 1e-7
+        lo, hi = robot.lower_position_limit, robot.upper_position_limit
+        assert np.all(q[7:] >= lo[7:] - 1e-12) and np.all(q[7:] <= hi[7:] + 1e-12)
+        # The base stays upright (quaternion close to identity).
+        assert abs(abs(q[6]) - 1) < 1e-3
+    # The right foot is lifted by 4 cm by the end of move 2 and moved forward in move 3.
+    right = np.array([robot.frame_placement(q, h.right)[:3, 3] for q in m["q"]])
+    lifted = int(np.argmin(np.abs(m["t"] - 4.0)))
+    assert abs(right[lifted, 2] - 0.04) < 1e-9 and abs(right[-1, 0] - 0.15) < 1e-9 and abs(right[-1, 2] - 0.04) < 1e-9
+
+
+def test_schedule_and_grid_follow_the_moves(short_reference):
+    ref = short_reference
+    assert ref.motion["phases"] == [(0.0, 2.0, ["left", "right"]), (2.0, 6.0, ["left"])]
+    assert ref.switches == [2.0]
+    grid = ref.grid(7)
+    assert 2.0 in grid and grid[0] == 0 and grid[-1] == ref.duration
+    schedule = ref.schedule(0.8, 10.0)
+    assert schedule.switches == [2.0]
+
+
+def test_unreachable_targets_are_reported():
+    h = experiment.kino4()
+    h.com_height = 2.0
+    with pytest.raises(ValueError, match="did not converge"):
+        experiment.reference(h, moves=1, chunk=1.0)
+
+
+def test_reference_is_feasible_and_retimings_verify(short_reference):
+    ref = short_reference
+    for name in ["P1", "P2"]:
+        check = experiment.check_reference(ref, experiment.PARAMETER_SETS[name], segments=200)
+        assert check["static"] and check["at_own_timing"], check
+    durations = {}
+    for windows in (True, False):
+        for mode in ("paper", "exact"):
+            record, _, _ = experiment.retime(ref, "P2", mode, windows, segments=200, verify_dt=0.05)
+            durations[mode, windows] = record["duration"]
+            if mode == "exact":
+                assert record["verified"], record
+            assert record["grid_margin"] >= -1e-6
+    assert durations["exact", True] <= durations["paper", True] * (1 + 1e-9)
+    assert durations["exact", False] <= durations["exact", True] * (1 + 1e-9)
+
+
+def test_demo_command_end_to_end(tmp_path):
+    out = tmp_path / "demo"
+    cmd = [sys.executable, "-m", "kinoretime", "demo", "--moves", "2", "--chunk", "2.0", "--gridpoints", "100", "--out", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    records = json.loads((out / "results.json").read_text())
+    assert len(records) == 8
+    keys = {"robot", "set", "mode", "windows", "reference_duration", "duration", "speedup", "solve_seconds", "verified"}
+    for r in records:
+        assert keys <= set(r)
+        assert r["duration"] > 0 and r["speedup"] > 1
+    pytest.importorskip("matplotlib")
+    assert (out / "phase_kino4_P1_exact_windows.png").stat().st_size > 1000
+
+
+def test_retime_command_on_a_user_motion(tmp_path, short_reference):
+    ref = short_reference
+    np.savez(tmp_path / "motion.npz", t=ref.motion["t"], q=ref.motion["q"])
+    h = ref.humanoid
+    config = {
+        "urdf": experiment.bundled_urdf(),
+        "gridpoints": 200,
+        "contacts": {side: {"frame": frame, "points": h.corners, "mu": 0.8, "f_min": 10.0} for side, frame in (("left", h.left), ("right", h.right))},
+        "schedule": ref.motion["phases"],
+        "zmp_disc": 0.05,
+    }
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    cmd = [sys.executable, "-m", "kinoretime", "retime", str(tmp_path / "motion.npz"), "--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["duration"] < report["reference_duration"]
+    assert report["contacts"]["grid_margin"] >= -1e-6
+    retimed = np.load(tmp_path / "out" / "retimed.npz")
+    assert retimed["q"].shape[1] == ref.robot.nq
+    # A bad config is a clean error, not a traceback.
+    (tmp_path / "bad.json").write_text(json.dumps({**config, "urdf": "missing.urdf"}))
+    bad_cmd = [*cmd[:6], str(tmp_path / "bad.json"), *cmd[7:]]
+    bad = subprocess.run(bad_cmd, capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 1 and bad.stderr.startswith("error:"), bad.stderr
