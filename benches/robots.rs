@@ -20,6 +20,7 @@ pub fn robots_dir() -> Option<PathBuf> {
 }
 
 /// TALOS (free-flyer) and Panda, the two reference models of the benches.
+#[allow(dead_code)] // not every bench target uses it
 pub fn bench_models() -> Vec<(&'static str, rbd::Model)> {
     let Some(dir) = robots_dir() else {
         eprintln!("example-robot-data not found: pip install example-robot-data, or set KINORETIME_ROBOTS");

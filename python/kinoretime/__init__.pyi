@@ -1,3 +1,5 @@
+from ._native import Contact as Contact
+from ._native import ContactSchedule as ContactSchedule
 from ._native import InfeasibleError as InfeasibleError
 from ._native import KinoretimeError as KinoretimeError
 from ._native import Path as Path
@@ -5,5 +7,8 @@ from ._native import Retimed as Retimed
 from ._native import Retimer as Retimer
 from ._native import Robot as Robot
 from ._native import UrdfError as UrdfError
+from ._native import admissible_polygon as admissible_polygon
+from ._native import force_model as force_model
+from ._native import stepping_motion as stepping_motion
 
 __version__: str

@@ -166,6 +166,38 @@ class Retimer:
         """``|q̈_j| ≤ amax_j``."""
     def rows(self, a: ArrayLike, b: ArrayLike, c: ArrayLike, name: str) -> None:
         """User rows ``a s̈ + b ṡ² + c ≤ 0``, each of shape ``(N + 1, m)``."""
+    def torque_limits(self, robot: Robot, tau_max: ArrayLike) -> None:
+        """``|τ_j| ≤ tau_max_j`` for a fixed-base ``robot`` (three RNEA calls per grid point)."""
+    def contact_stability(
+        self,
+        robot: Robot,
+        schedule: ContactSchedule,
+        tau_max: ArrayLike,
+        mode: Literal["exact", "paper"] = "exact",
+        samples: Literal["paper", "extended"] = "paper",
+        threads: int = 0,
+    ) -> dict[str, float]:
+        """Underactuated torques with frictional contact forces along the schedule, for a
+        floating-base ``robot``; ``tau_max`` of size nv (base entries ignored) or nv − 6.
+        ``"exact"``: the admissible polygon per grid point; ``"paper"``: the paper's force model
+        from minimum-norm QPs at ``samples``. Rows are computed now (parallel over grid points);
+        returns timings and counts. Raises ``InfeasibleError`` naming ``s`` and the contacts."""
+    def zmp(
+        self,
+        robot: Robot,
+        polygons: Sequence[Tuple[float, float, ArrayLike]],
+        mode: Literal["exact", "paper"] = "exact",
+        floor_height: float = 0.0,
+    ) -> None:
+        """The ZMP in contiguous ``(s_start, s_end, vertices)`` polygons (world ``xy``)."""
+    def zmp_disc(
+        self, robot: Robot, radius: float, edges: int = 16, mode: Literal["exact", "paper"] = "exact", floor_height: float = 0.0
+    ) -> None:
+        """The ZMP in the disc of ``radius`` around the reference centre of mass's ground
+        projection (an inscribed regular polygon of ``edges`` sides)."""
+    def row_table(self) -> dict:
+        """All rows as the solver sees them: ``a``, ``b``, ``c`` of shape ``(N + 1, m)`` and
+        ``labels``."""
     def fix_velocity(self, s_start: float, s_end: float, sd: float) -> None:
         """Forces ``ṡ = sd`` on ``[s_start, s_end]``."""
     def solve(self, sd_start: float = 0.0, sd_end: float = 0.0, method: Literal["mvc", "ra"] = "mvc") -> Retimed:
@@ -202,3 +234,69 @@ class Retimed:
     def verify(self, dt: float) -> dict[str, float]:
         """Worst ratio to its limit per constraint family over the sampled trajectory (for
         user rows: the worst row value, ≤ 0 when satisfied)."""
+    def verify_contacts(
+        self,
+        robot: Robot,
+        schedule: ContactSchedule,
+        tau_max: ArrayLike,
+        dt: float = 0.01,
+        polygons: Optional[Sequence[Tuple[float, float, ArrayLike]]] = None,
+        disc_radius: Optional[float] = None,
+        disc_edges: int = 16,
+        floor_height: float = 0.0,
+    ) -> dict:
+        """The exact contact-force check at every sample and grid point: ``margin`` (≥ 0
+        feasible), ``grid_margin``, ``torque_ratio``, ``zmp_margin`` (m, positive inside),
+        ``grid_zmp_margin``, each worst with its ``*_s``; ``samples``; ``series`` (arrays per
+        sample time)."""
+
+class Contact:
+    """Contact points fixed on a robot frame (frame coordinates, m) with friction coefficient
+    ``mu`` and minimum normal force ``f_min`` (N) per point; floor normal world z."""
+
+    def __init__(self, frame: str, points: ArrayLike, mu: float = 0.8, f_min: float = 0.0) -> None: ...
+    @property
+    def frame(self) -> str: ...
+    @property
+    def points(self) -> list[Tuple[float, float, float]]: ...
+    @property
+    def mu(self) -> float: ...
+    @property
+    def f_min(self) -> float: ...
+
+class ContactSchedule:
+    """Contiguous phases ``(s_start, s_end, [Contact, ...])``; support switches where the set
+    changes."""
+
+    def __init__(self, phases: Sequence[Tuple[float, float, Sequence[Contact]]]) -> None: ...
+    @property
+    def phases(self) -> list[Tuple[float, float, list[str]]]: ...
+    @property
+    def switches(self) -> list[float]: ...
+
+def force_model(
+    robot: Robot, contacts: Sequence[Contact], q: ArrayLike, qs: ArrayLike, qss: ArrayLike, samples: Literal["paper", "extended"] = "paper"
+) -> Optional[Tuple[list, list, list]]:
+    """The paper mode's force model ``(F1, F0, Fm)`` at one path point, each ``(k, 3)``."""
+
+def admissible_polygon(robot: Robot, contacts: Sequence[Contact], tau_max: ArrayLike, q: ArrayLike, qs: ArrayLike, qss: ArrayLike) -> list:
+    """The exact admissible polygon in ``(s̈, ṡ²)`` at one path point (counter-clockwise)."""
+
+def stepping_motion(
+    robot: Robot,
+    left_foot: str,
+    right_foot: str,
+    sole_center: Sequence[float],
+    stance_width: float,
+    com_inset: float,
+    com_height: float,
+    step_length: float = 0.15,
+    step_height: float = 0.04,
+    chunk: float = 5.9,
+    dt: float = 0.1,
+    moves: int = 9,
+    q0: Optional[ArrayLike] = None,
+    sole_height: float = 0.0,
+) -> dict:
+    """The paper's stepping sequence by whole-body IK: ``t``, ``q``, ``phases``, ``com``,
+    ``foot_error``, ``com_error``."""

@@ -128,7 +128,8 @@ def g1() -> Humanoid:
 
 
 def talos() -> Humanoid:
-    """PAL TALOS (`talos_reduced`)."""
+    """PAL TALOS (`talos_reduced`). At 50 % of its torque limits (P1) the single supports of
+    this motion need more hip-roll torque than 80 N·m: P1 is reported infeasible."""
     root = example_robot_data_dir()
     if root is None:
         raise RuntimeError("TALOS needs `pip install example-robot-data`")
@@ -141,8 +142,8 @@ def talos() -> Humanoid:
         corners=[[-0.1, 0.065, 0.0], [-0.1, -0.065, 0.0], [0.1, 0.065, 0.0], [0.1, -0.065, 0.0]],
         sole_center=(0.0, 0.0, 0.0),
         sole_height=0.0,
-        stance_width=0.2,
-        com_inset=0.02,
+        stance_width=0.17,
+        com_inset=0.01,
         com_height=0.88,
         posture=posture,
     )
@@ -253,6 +254,8 @@ def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: in
     checked = time.perf_counter()
     report = result.verify_contacts(ref.robot, schedule, tau, dt=verify_dt, disc_radius=params["radius"])
     verify_seconds = time.perf_counter() - checked
+    # Verified: at every grid point a contact force exists (friction, f_min, torques) and the
+    # exact ZMP (angular momentum included) is in the disc, to 1e-6.
     verified = report["grid_margin"] >= -1e-6 and report["grid_zmp_margin"] >= -1e-6
     record = dict(
         robot=ref.humanoid.name,
@@ -267,6 +270,7 @@ def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: in
         rows_seconds=rows_seconds,
         verify_seconds=verify_seconds,
         verified=bool(verified),
+        verified_forces=bool(report["grid_margin"] >= -1e-6),
         margin=report["margin"],
         grid_margin=report["grid_margin"],
         torque_ratio=report["torque_ratio"],
@@ -285,15 +289,18 @@ def run(robots=("kino4",), sets=("P1", "P2"), modes=("paper", "exact"), windows=
     for name in robots:
         ref = reference(HUMANOIDS[name](), moves=moves, chunk=chunk)
         log(f"{name}: reference motion of {ref.duration:.1f} s ({len(ref.motion['t'])} IK samples, worst foot error {ref.motion['foot_error']:.1e} m) in {ref.seconds:.2f} s")
-        try:
-            checks = {set_name: check_reference(ref, PARAMETER_SETS[set_name], segments=segments) for set_name in sets}
-        except kr.InfeasibleError as err:
-            log(f"  {name}: the reference motion is infeasible, skipped: {err}")
-            continue
-        for set_name, check in checks.items():
+        checks = {}
+        for set_name in sets:
+            try:
+                checks[set_name] = check_reference(ref, PARAMETER_SETS[set_name], segments=segments)
+            except kr.InfeasibleError as err:
+                log(f"  reference under {set_name}: infeasible, skipped: {err}")
+                records.append(dict(robot=name, set=set_name, reference_duration=ref.duration, verified=False, error=str(err)))
+                continue
+            check = checks[set_name]
             log(f"  reference under {set_name}: statically feasible {check['static']}, feasible at its own timing {check['at_own_timing']}")
         details[name] = dict(reference=ref, results={}, checks=checks)
-        for set_name in sets:
+        for set_name in checks:
             for mode in modes:
                 for w in windows:
                     record, result, retimer = retime(ref, set_name, mode, w, segments=segments)

@@ -197,6 +197,8 @@ pub struct ContactReport {
     pub grid_zmp_margin: f64,
     /// Number of states checked.
     pub samples: usize,
+    /// Per sample time (grid points excluded): `[t, s, margin, torque ratio, zmp x, zmp y, zmp margin]`.
+    pub series: Vec<[f64; 7]>,
 }
 
 /// Checks `timing` on `path` at every `dt` and at every grid point (with the `s̈` of both
@@ -216,6 +218,7 @@ pub fn verify_contacts(
     let mut verifier = Verifier::new(model.clone(), schedule, tau_max)?;
     let times = timing.sample_times(dt).map_err(|e| ContactError::Input(e.to_string()))?;
     let mut states: Vec<(f64, f64, f64, bool)> = times.iter().map(|&t| timing.state_at(t)).map(|p| (p.s, p.sd, p.sdd, false)).collect();
+    let timed = states.len();
     let u = &timing.profile.u;
     for (i, &s) in timing.profile.grid.iter().enumerate() {
         let sd = timing.sd[i];
@@ -241,10 +244,11 @@ pub fn verify_contacts(
         zmp_margin_s: 0.0,
         grid_zmp_margin: inf,
         samples: states.len(),
+        series: Vec::with_capacity(timed),
     };
     let mut com_eval = Evaluator::new(model, 0);
     let mut bodies = Vec::new();
-    for &(s, sd, sdd, on_grid) in &states {
+    for (k, &(s, sd, sdd, on_grid)) in states.iter().enumerate() {
         path.eval(s, &mut q, &mut qs, &mut qss);
         for j in 0..nv {
             v[j] = sd * qs[j];
@@ -275,6 +279,9 @@ pub fn verify_contacts(
         }
         if on_grid {
             r.grid_zmp_margin = r.grid_zmp_margin.min(d);
+        } else {
+            let p = point.unwrap_or([f64::NAN; 2]);
+            r.series.push([times[k], s, m, ratio, p[0], p[1], d]);
         }
     }
     Ok(r)
