@@ -56,6 +56,7 @@ pub struct StabilityStats {
 /// Contact stability along a path (see the module documentation).
 pub struct ContactStability {
     half: usize,
+    polygon_rows: bool,
     rows: Vec<Row>,
     labels: Vec<String>,
     switches: Vec<f64>,
@@ -179,7 +180,8 @@ impl ContactStability {
         }
         stats.seconds = started.elapsed().as_secs_f64();
         let verifier = Verifier::new(model, schedule.clone(), tau_max)?;
-        Ok(ContactStability { half, rows, labels, switches: schedule.switches(), verifier, stats })
+        let polygon_rows = options.mode == Mode::Exact;
+        Ok(ContactStability { half, polygon_rows, rows, labels, switches: schedule.switches(), verifier, stats })
     }
 
     /// The rows at grid point `i` (both blocks).
@@ -278,6 +280,10 @@ impl ConstraintFamily for ContactStability {
     }
     fn discontinuities(&self) -> Vec<f64> {
         self.switches.clone()
+    }
+    /// Exact-mode rows are the edges of a new polygon at every point.
+    fn rows_continuous(&self) -> bool {
+        !self.polygon_rows
     }
 }
 

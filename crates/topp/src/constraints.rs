@@ -38,6 +38,12 @@ pub trait ConstraintFamily: Send {
     fn discontinuities(&self) -> Vec<f64> {
         Vec::new()
     }
+    /// Whether row `k` of one point continues row `k` of the next (a smooth function of `s`
+    /// between discontinuities). False for rows that are recomputed as a new set at every point
+    /// (polygon edges): the solver then does not look for dynamic singularities in them.
+    fn rows_continuous(&self) -> bool {
+        true
+    }
 }
 
 fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), String> {

@@ -16,6 +16,8 @@ pub struct RowTable {
     /// For each family: its name and its first row within a point.
     pub families: Vec<(String, usize)>,
     labels: Vec<String>,
+    /// Per row of a point: whether it is continuous in `s` ([`ConstraintFamily::rows_continuous`]).
+    pub continuous: Vec<bool>,
 }
 
 impl RowTable {
@@ -26,10 +28,12 @@ impl RowTable {
         let mut rows = vec![Row::default(); n * m];
         let mut names = Vec::with_capacity(families.len());
         let mut labels = Vec::with_capacity(m);
+        let mut continuous = Vec::with_capacity(m);
         let mut start = 0;
         for f in families.iter() {
             names.push((f.name().to_string(), start));
             labels.extend((0..f.rows_per_point()).map(|k| f.row_label(k)));
+            continuous.extend(std::iter::repeat_n(f.rows_continuous(), f.rows_per_point()));
             start += f.rows_per_point();
         }
         for i in 0..n {
@@ -58,7 +62,7 @@ impl RowTable {
                 offset += k;
             }
         }
-        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels }
+        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous }
     }
 
     /// The midpoint rows of segment `i`, in `(s̈, ṡ²)` at the segment's middle.

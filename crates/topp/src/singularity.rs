@@ -13,7 +13,10 @@ pub const SINGULAR_WINDOW: f64 = 0.01;
 /// neighbours of opposite signs), whose value there caps `ṡ²` at `x*`, with `x` within a
 /// factor 2 of `x*` at that point and `s̈` next to it more than twice its size half a window
 /// away (the blow-up).
-pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64]) -> Vec<(usize, usize)> {
+///
+/// Only rows continuous in `s` are examined, and no window may contain a discontinuity of the
+/// rows (grid indices `discontinuities`): a jump of the rows is not a singularity.
+pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64], discontinuities: &[usize]) -> Vec<(usize, usize)> {
     let n = grid.len() - 1;
     let half = SINGULAR_WINDOW * (grid[n] - grid[0]);
     let mut windows: Vec<(usize, usize)> = Vec::new();
@@ -25,7 +28,7 @@ pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64
             r.a
         }
     };
-    for k in 0..table.m {
+    for k in (0..table.m).filter(|&k| table.continuous[k]) {
         for i in 0..n {
             let (a0, a1) = (a_of(i, k), a_of(i + 1, k));
             // The singular point s* within [s_i, s_i+1] and the row's cap there.
@@ -60,7 +63,7 @@ pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64
             }
             let first = grid.partition_point(|&g| g <= s_star - half).saturating_sub(1);
             let last = grid.partition_point(|&g| g < s_star + half).min(n);
-            if last > first + 1 {
+            if last > first + 1 && !discontinuities.iter().any(|&d| first <= d && d <= last) {
                 windows.push((first, last));
             }
         }

@@ -105,7 +105,7 @@ pub fn solve(
 ) -> Result<Profile, RetimeError> {
     let all: Vec<usize> = (0..grid.len()).collect();
     let first = solve_on_nodes(table, grid, &all, x_start, x_end, method, discontinuities)?;
-    let windows = crate::singularity::active_windows(table, grid, &first.x, &first.u);
+    let windows = crate::singularity::active_windows(table, grid, &first.x, &first.u, discontinuities);
     if windows.is_empty() {
         return Ok(first);
     }
