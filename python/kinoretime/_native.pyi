@@ -195,6 +195,8 @@ class Retimer:
     ) -> None:
         """The ZMP in the disc of ``radius`` around the reference centre of mass's ground
         projection (an inscribed regular polygon of ``edges`` sides)."""
+    def zmp_support(self, robot: Robot, schedule: ContactSchedule, mode: Literal["exact", "paper"] = "exact", floor_height: float = 0.0) -> None:
+        """The ZMP in the support polygon of the active contacts (both phases' at a switch)."""
     def row_table(self) -> dict:
         """All rows as the solver sees them: ``a``, ``b``, ``c`` of shape ``(N + 1, m)`` and
         ``labels``."""

@@ -1,7 +1,7 @@
 //! `kinoretime.Contact`, `kinoretime.ContactSchedule`, and the conversions the retimer's
 //! humanoid methods need.
 
-use crate::{InfeasibleError, KinoretimeError};
+use crate::KinoretimeError;
 use contact::{ContactError, Phase, Polygon, ZmpRegion};
 use nalgebra::Vector3;
 use pyo3::exceptions::PyValueError;
@@ -39,7 +39,8 @@ impl Contact {
         if pts.is_empty() {
             return Err(PyValueError::new_err(format!("contact '{frame}' needs at least one point")));
         }
-        if !(mu.is_finite() && mu > 0.0) || !(f_min.is_finite() && f_min >= 0.0) {
+        let valid = mu.is_finite() && mu > 0.0 && f_min.is_finite() && f_min >= 0.0;
+        if !valid {
             return Err(PyValueError::new_err(format!("contact '{frame}': need mu > 0 and f_min ≥ 0, got {mu} and {f_min}")));
         }
         Ok(Contact { frame, points: pts, mu, f_min })
@@ -133,18 +134,18 @@ impl ContactSchedule {
 /// `ValueError` or `KinoretimeError`.
 pub fn contact_err(e: ContactError) -> PyErr {
     match e {
-        ContactError::Infeasible { s, index, ref constraint, .. } => {
-            let err = InfeasibleError::new_err(e.to_string());
-            Python::attach(|py| {
-                let value = err.value(py);
-                let _ = value.setattr("s", s);
-                let _ = value.setattr("index", index);
-                let _ = value.setattr("constraint", constraint.clone());
-            });
-            err
-        }
+        ContactError::Infeasible { s, index, ref constraint, .. } => crate::infeasible_error(e.to_string(), s, index, constraint),
         ContactError::Input(_) => PyValueError::new_err(e.to_string()),
         ContactError::Solver { .. } => KinoretimeError::new_err(e.to_string()),
+    }
+}
+
+/// `"paper"` or `"extended"` sample points of the paper mode's force model.
+pub fn samples(name: &str) -> PyResult<contact::Samples> {
+    match name {
+        "paper" => Ok(contact::Samples::Paper),
+        "extended" => Ok(contact::Samples::Extended),
+        other => Err(PyValueError::new_err(format!("samples must be 'paper' or 'extended', not '{other}'"))),
     }
 }
 
@@ -202,11 +203,7 @@ pub fn force_model(
     qss: Vec<f64>,
     samples: &str,
 ) -> PyResult<Option<(Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>)>> {
-    let samples = match samples {
-        "paper" => contact::Samples::Paper,
-        "extended" => contact::Samples::Extended,
-        other => return Err(PyValueError::new_err(format!("samples must be 'paper' or 'extended', not '{other}'"))),
-    };
+    let samples = self::samples(samples)?;
     let (q, qs, qss) = state(robot, q, qs, qss)?;
     let model = contact::force_model_at(&robot.model, resolve(&robot.model, &contacts)?, &q, &qs, &qss, samples).map_err(contact_err)?;
     let triples = |f: &[f64]| f.chunks(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>();

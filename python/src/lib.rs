@@ -20,6 +20,18 @@ create_exception!(
     "No timing satisfies the constraints: `.s`, `.index` (grid index) and `.constraint` (the row) say where and why."
 );
 
+/// `InfeasibleError(message)` with `.s`, `.index` and `.constraint` set.
+pub(crate) fn infeasible_error(message: String, s: f64, index: usize, constraint: &str) -> PyErr {
+    let err = InfeasibleError::new_err(message);
+    Python::attach(|py| {
+        let value = err.value(py);
+        let _ = value.setattr("s", s);
+        let _ = value.setattr("index", index);
+        let _ = value.setattr("constraint", constraint);
+    });
+    err
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::Robot>()?;

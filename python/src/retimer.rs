@@ -3,7 +3,6 @@
 use crate::batch::{ArrayArg, Input};
 use crate::contact::ContactSchedule;
 use crate::path::Path;
-use crate::InfeasibleError;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -33,16 +32,7 @@ fn flat(arg: &ArrayArg<'_>, name: &str) -> PyResult<Vec<f64>> {
 
 fn to_py_err(e: RetimeError) -> PyErr {
     match e {
-        RetimeError::Infeasible { s, index, ref constraint, .. } => {
-            let err = InfeasibleError::new_err(e.to_string());
-            Python::attach(|py| {
-                let value = err.value(py);
-                let _ = value.setattr("s", s);
-                let _ = value.setattr("index", index);
-                let _ = value.setattr("constraint", constraint.clone());
-            });
-            err
-        }
+        RetimeError::Infeasible { s, index, ref constraint, .. } => crate::infeasible_error(e.to_string(), s, index, constraint),
         RetimeError::Unbounded { .. } | RetimeError::Input(_) => PyValueError::new_err(e.to_string()),
     }
 }
@@ -162,11 +152,7 @@ impl Retimer {
         threads: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mode = crate::contact::mode(mode)?;
-        let samples = match samples {
-            "paper" => contact::Samples::Paper,
-            "extended" => contact::Samples::Extended,
-            other => return Err(PyValueError::new_err(format!("samples must be 'paper' or 'extended', not '{other}'"))),
-        };
+        let samples = crate::contact::samples(samples)?;
         let tau: Vec<f64> = tau_max.as_array().iter().copied().collect();
         let sched = schedule.to_rust(&robot.model)?;
         let (path, grid) = {
@@ -207,6 +193,14 @@ impl Retimer {
     #[pyo3(signature = (robot, radius, edges = 16, mode = "exact", floor_height = 0.0))]
     fn zmp_disc(&mut self, robot: &crate::robot::Robot, radius: f64, edges: usize, mode: &str, floor_height: f64) -> PyResult<()> {
         self.add_zmp(robot, contact::ZmpRegion::Disc { radius, edges }, mode, floor_height)
+    }
+
+    /// The ZMP inside the support polygon of the contacts active along `schedule` (the convex
+    /// hull of their points, world `xy`; both phases' at a switch).
+    #[pyo3(signature = (robot, schedule, mode = "exact", floor_height = 0.0))]
+    fn zmp_support(&mut self, robot: &crate::robot::Robot, schedule: &ContactSchedule, mode: &str, floor_height: f64) -> PyResult<()> {
+        let region = contact::ZmpRegion::Support(schedule.to_rust(&robot.model)?);
+        self.add_zmp(robot, region, mode, floor_height)
     }
 
     /// All rows on the grid: a dict with `a`, `b`, `c` of shape `(N + 1, m)` and `labels`

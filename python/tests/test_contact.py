@@ -307,3 +307,21 @@ def test_bad_contact_input_is_reported(pairs):
             kr.Retimer(path, 20).contact_stability(pair.robot, heavy, pair.robot.effort_limit, mode=mode)
         assert err.value.s == 0.0 and err.value.index == 0
         assert "left_ankle_roll_link" in err.value.constraint
+
+
+@pytest.mark.parametrize("name", HUMANOIDS)
+def test_zmp_in_the_support_polygon(pairs, name):
+    """ZMP rows against the support polygon of the active contacts: the retimed motion's exact
+    ZMP stays inside the soles' hull at every grid point (verify_contacts' default polygon)."""
+    pair = pairs(name)
+    contacts = feet(name, f_min=0.0)
+    schedule = kr.ContactSchedule([(0.0, 3.0, contacts)])
+    path = sway_path(pair, seed=11)
+    retimer = kr.Retimer(path, 100)
+    retimer.zmp_support(pair.robot, schedule)
+    retimer.joint_velocity_limits(pair.robot.velocity_limit)
+    labels = retimer.row_table()["labels"]
+    assert sum("polygon edge" in label and "after" not in label for label in labels) == 8
+    result = retimer.solve()
+    report = result.verify_contacts(pair.robot, schedule, np.full(pair.robot.nv, np.inf))
+    assert report["grid_zmp_margin"] >= -1e-9, report

@@ -111,3 +111,28 @@ def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     bad_cmd = [*cmd[:6], str(tmp_path / "bad.json"), *cmd[7:]]
     bad = subprocess.run(bad_cmd, capture_output=True, text=True, timeout=600)
     assert bad.returncode == 1 and bad.stderr.startswith("error:"), bad.stderr
+
+
+@pytest.mark.parametrize("name", ["kino4", "g1"])
+def test_paper_experiment_speedups(name):
+    """The issue's floor on the full 53.1 s motion at N = 1000: P1 at least 2.2x and P2 at least
+    4.3x faster than the reference, verified; exact mode no slower than paper mode; through
+    the switches no slower than with the disabled windows."""
+    if name == "g1" and experiment.example_robot_data_dir() is None:
+        pytest.skip("example-robot-data is not installed")
+    ref = experiment.reference(experiment.HUMANOIDS[name]())
+    assert ref.motion["foot_error"] <= 1e-9
+    for set_name, floor in [("P1", 53.0 / 24.0), ("P2", 53.0 / 12.3)]:
+        durations = {}
+        for mode in ("paper", "exact"):
+            for windows in (True, False):
+                record, _, _ = experiment.retime(ref, set_name, mode, windows, segments=1000, verify_dt=0.1)
+                durations[mode, windows] = record["duration"]
+                assert record["verified_forces"], record
+                if mode == "exact":
+                    assert record["verified"], record
+                    assert record["speedup"] >= floor, record
+        for windows in (True, False):
+            assert durations["exact", windows] <= durations["paper", windows] * (1 + 1e-9), durations
+        for mode in ("paper", "exact"):
+            assert durations[mode, False] <= durations[mode, True] * (1 + 1e-9), durations

@@ -117,3 +117,11 @@ impl Evaluator {
         Ok(com)
     }
 }
+
+/// The joint velocity and acceleration of the retimed state `ṡ = sd`, `s̈ = sdd` at a path point:
+/// `v = ṡ q_s`, `a = s̈ q_s + ṡ² q_ss`.
+pub fn retimed_state(qs: &[f64], qss: &[f64], sd: f64, sdd: f64) -> (Vec<f64>, Vec<f64>) {
+    let v = qs.iter().map(|x| sd * x).collect();
+    let a = qs.iter().zip(qss).map(|(x, y)| sdd * x + sd * sd * y).collect();
+    (v, a)
+}

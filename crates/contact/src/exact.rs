@@ -8,7 +8,7 @@
 
 use crate::base::BaseSolution;
 use crate::dynamics::Evaluator;
-use crate::simplex::{Simplex, Status};
+use crate::simplex::{push_bounds, Simplex, Status};
 use crate::system::{Actuation, PhaseSystem};
 use topp::Row;
 
@@ -94,22 +94,12 @@ impl Projector {
             }
         }
         // Bounds of every variable (they also start the dual simplex).
-        self.bounds.clear();
-        for j in 0..n {
-            let (upper, lower) = match j {
-                0 => (U_CAP, U_CAP),
-                1 => (X_CAP, 0.0),
-                _ => (Z_CAP * weight, Z_CAP * weight),
-            };
-            let start = h.len();
-            for (sign, b) in [(1.0, upper), (-1.0, lower)] {
-                let at = g.len();
-                g.resize(at + n, 0.0);
-                g[at + j] = sign;
-                h.push(b);
-            }
-            self.bounds.push((start, start + 1));
-        }
+        let bound = |j: usize| match j {
+            0 => (U_CAP, U_CAP),
+            1 => (X_CAP, 0.0),
+            _ => (Z_CAP * weight, Z_CAP * weight),
+        };
+        push_bounds(g, h, n, bound, &mut self.bounds);
         self.lp.load(g, h, n);
         let mut c = vec![0.0; n];
         let mut first = true;

@@ -102,6 +102,33 @@ impl Simplex {
         }
     }
 
+    /// Solves new rows of the same shape from the last basis when it still fits (consecutive
+    /// states of a trajectory differ little): its vertex is repaired by the dual simplex if its
+    /// multipliers are still non-negative, or optimized by the primal simplex if it is still
+    /// feasible; otherwise a cold [`Simplex::solve`].
+    pub fn solve_warm(&mut self, c: &[f64], bounds: &[(usize, usize)]) -> Status {
+        if self.basis.len() == self.n && self.in_basis.len() == self.m && self.vertex() {
+            self.lu.solve(c, &mut self.lambda, true);
+            let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let dual_feasible = self.lambda.iter().all(|&l| l >= -1e-9 * scale);
+            let primal_feasible = (0..self.m).all(|i| self.in_basis[i] || self.slack(i) >= -FEAS_TOL);
+            let status = if primal_feasible {
+                self.primal(c)
+            } else if dual_feasible {
+                match self.dual(c) {
+                    Status::Optimal => self.primal(c),
+                    other => other,
+                }
+            } else {
+                Status::Failed
+            };
+            if status == Status::Optimal {
+                return status;
+            }
+        }
+        self.solve(c, bounds)
+    }
+
     /// Solves for a new objective from the last optimal vertex (same rows).
     pub fn resolve(&mut self, c: &[f64]) -> Status {
         self.primal(c)
@@ -223,6 +250,24 @@ impl Simplex {
             }
         }
         Status::Failed
+    }
+}
+
+/// Appends the two bound rows `w_j ≤ upper_j` and `−w_j ≤ lower_j` of every variable to `g`
+/// (row-major, width `n`) and `h`, and their indices to `bounds` (the start basis of
+/// [`Simplex::solve`]).
+pub fn push_bounds(g: &mut Vec<f64>, h: &mut Vec<f64>, n: usize, bound: impl Fn(usize) -> (f64, f64), bounds: &mut Vec<(usize, usize)>) {
+    bounds.clear();
+    for j in 0..n {
+        let (upper, lower) = bound(j);
+        let start = h.len();
+        for (sign, b) in [(1.0, upper), (-1.0, lower)] {
+            let at = g.len();
+            g.resize(at + n, 0.0);
+            g[at + j] = sign;
+            h.push(b);
+        }
+        bounds.push((start, start + 1));
     }
 }
 
@@ -363,6 +408,29 @@ mod tests {
         let (g, h, bounds) = boxed(&[(vec![1.0, 1.0], -1.0), (vec![-1.0, 0.0], 0.0), (vec![0.0, -1.0], 0.0)], 2, 1e6);
         lp.load(&g, &h, 2);
         assert_eq!(lp.solve(&[1.0, 0.0], &bounds), Status::Infeasible);
+    }
+
+    #[test]
+    fn warm_starts_match_cold_solves_on_drifting_rows() {
+        let mut warm = Simplex::default();
+        for step in 0..40 {
+            let t = step as f64 * 0.05;
+            let rows: Vec<(Vec<f64>, f64)> = (0..9)
+                .map(|k| {
+                    let a = k as f64 * 0.7 + t;
+                    (vec![a.cos(), a.sin(), 0.3 * (a * 2.0).sin()], 1.0 + 0.2 * (a + t).cos())
+                })
+                .collect();
+            let (g, h, bounds) = boxed(&rows, 3, 10.0);
+            let c = [0.3, 1.0, -0.2];
+            warm.load(&g, &h, 3);
+            assert_eq!(warm.solve_warm(&c, &bounds), Status::Optimal);
+            let mut cold = Simplex::default();
+            cold.load(&g, &h, 3);
+            assert_eq!(cold.solve(&c, &bounds), Status::Optimal);
+            let value = |w: &[f64]| c.iter().zip(w).map(|(a, b)| a * b).sum::<f64>();
+            assert!((value(&warm.w) - value(&cold.w)).abs() < 1e-9, "step {step}");
+        }
     }
 
     #[test]

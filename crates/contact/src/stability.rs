@@ -270,9 +270,7 @@ impl ConstraintFamily for ContactStability {
     }
     /// Minus the exact contact-force margin ([`Verifier::margin`]): ≤ 0 is feasible.
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
-        let nv = p.qs.len();
-        let v: Vec<f64> = (0..nv).map(|j| sd * p.qs[j]).collect();
-        let a: Vec<f64> = (0..nv).map(|j| sdd * p.qs[j] + sd * sd * p.qss[j]).collect();
+        let (v, a) = crate::dynamics::retimed_state(p.qs, p.qss, sd, sdd);
         match self.verifier.margin(p.q, &v, &a, p.s) {
             Ok(m) => Check::Residual(-m),
             Err(_) => Check::Residual(f64::NAN),

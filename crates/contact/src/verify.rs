@@ -5,7 +5,7 @@
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::base::BaseSolution;
-use crate::simplex::{Simplex, Status};
+use crate::simplex::{push_bounds, Simplex, Status};
 use crate::polygon::Polygon;
 use crate::schedule::ContactSchedule;
 use crate::system::{Actuation, PhaseSystem};
@@ -23,7 +23,9 @@ pub struct Verifier {
     weight: f64,
     slack: f64,
     base: BaseSolution,
-    lp: Simplex,
+    /// One LP workspace per (number of contact points, margin or ratio), warm-started from the
+    /// previous state's basis.
+    lps: Vec<((usize, bool), Simplex)>,
     bounds: Vec<(usize, usize)>,
     fp: Vec<f64>,
     column: Vec<f64>,
@@ -48,7 +50,7 @@ impl Verifier {
             weight,
             slack: 0.0,
             base: BaseSolution::default(),
-            lp: Simplex::default(),
+            lps: Vec::new(),
             bounds: Vec::new(),
             fp: Vec::new(),
             column: Vec::new(),
@@ -136,23 +138,23 @@ impl Verifier {
                 h.push(if margin { t } else { 0.0 } - sign * tau_p);
             }
         }
-        self.bounds.clear();
-        for j in 0..n {
-            let (upper, lower) = if j < free { (Z_CAP * self.weight, Z_CAP * self.weight) } else if margin { (1.0, 1e9) } else { (1e9, 0.0) };
-            let start = h.len();
-            for (sign, b) in [(1.0, upper), (-1.0, lower)] {
-                let at = g.len();
-                g.resize(at + n, 0.0);
-                g[at + j] = sign;
-                h.push(b);
+        let weight = self.weight;
+        let bound = |j: usize| if j < free { (Z_CAP * weight, Z_CAP * weight) } else if margin { (1.0, 1e9) } else { (1e9, 0.0) };
+        push_bounds(g, h, n, bound, &mut self.bounds);
+        let key = (self.sys.k, margin);
+        let at = match self.lps.iter().position(|(k, _)| *k == key) {
+            Some(at) => at,
+            None => {
+                self.lps.push((key, Simplex::default()));
+                self.lps.len() - 1
             }
-            self.bounds.push((start, start + 1));
-        }
-        self.lp.load(g, h, n);
+        };
+        let lp = &mut self.lps[at].1;
+        lp.load(g, h, n);
         let mut c = vec![0.0; n];
         c[free] = if margin { 1.0 } else { -1.0 };
-        match self.lp.solve(&c, &self.bounds) {
-            Status::Optimal => self.lp.w[free],
+        match lp.solve_warm(&c, &self.bounds) {
+            Status::Optimal => lp.w[free],
             _ if margin => f64::NEG_INFINITY,
             _ => f64::INFINITY,
         }
@@ -246,7 +248,7 @@ pub fn verify_contacts(
         samples: states.len(),
         series: Vec::with_capacity(timed),
     };
-    let mut com_eval = Evaluator::new(model, 0);
+    let mut com_eval = Evaluator::new(model, zmp.map_or(0, |z| z.max_points()));
     let mut bodies = Vec::new();
     for (k, &(s, sd, sdd, on_grid)) in states.iter().enumerate() {
         path.eval(s, &mut q, &mut qs, &mut qss);

@@ -12,7 +12,7 @@
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::polygon::{Halfplane, Polygon};
-use crate::schedule::intervals_at;
+use crate::schedule::{intervals_at, ContactSchedule};
 use nalgebra::Vector3;
 use rbd::Model;
 use std::sync::Arc;
@@ -36,6 +36,9 @@ pub enum ZmpRegion {
     /// The paper's disc of `radius` around the reference centre of mass's ground projection,
     /// as an inscribed regular polygon of `edges` sides that moves with `s`.
     Disc { radius: f64, edges: usize },
+    /// The support polygon of the contacts active at `s`: the convex hull of their points
+    /// (world `xy`); at a support switch, both phases' polygons.
+    Support(Arc<ContactSchedule>),
 }
 
 impl ZmpRegion {
@@ -58,6 +61,7 @@ impl ZmpRegion {
                 }
                 Ok(())
             }
+            ZmpRegion::Support(_) => Ok(()),
         }
     }
 
@@ -65,6 +69,15 @@ impl ZmpRegion {
         match self {
             ZmpRegion::Polygons(list) => list.iter().map(|p| p.2.edges.len()).max().unwrap_or(0),
             ZmpRegion::Disc { edges, .. } => *edges,
+            ZmpRegion::Support(schedule) => schedule.max_points(),
+        }
+    }
+
+    /// Contact points an evaluator needs room for to compute the polygons.
+    pub fn max_points(&self) -> usize {
+        match self {
+            ZmpRegion::Support(schedule) => schedule.max_points(),
+            _ => 0,
         }
     }
 
@@ -73,26 +86,39 @@ impl ZmpRegion {
         match self {
             ZmpRegion::Polygons(list) => list.windows(2).filter(|w| w[0].2 != w[1].2).map(|w| w[0].1).collect(),
             ZmpRegion::Disc { .. } => Vec::new(),
+            ZmpRegion::Support(schedule) => schedule.switches(),
         }
     }
 
-    /// The polygons that hold at `s` (two at a boundary); `com` is the reference centre of mass
-    /// at `s` (world `xy`), used by the disc.
-    pub fn at(&self, s: f64, com: [f64; 2]) -> Vec<Polygon> {
+    /// The polygons that hold at `s` (two at a boundary) for the configuration `q` there (the
+    /// disc follows its centre of mass, the support polygon its contact points). `eval` needs
+    /// room for [`ZmpRegion::max_points`] contact points.
+    pub fn polygons_at(&self, s: f64, eval: &mut Evaluator, q: &[f64], bodies: &mut Vec<(f64, Vector3<f64>, Vector3<f64>)>) -> Result<Vec<Polygon>, ContactError> {
+        let bad = |e: rbd::InputError| ContactError::Input(e.to_string());
+        let tol = 1e-9 * (1.0 + s.abs());
         match self {
             ZmpRegion::Polygons(list) => {
-                let (l, r) = intervals_at(list.iter().map(|p| p.1), list.len(), s, 1e-9 * (1.0 + s.abs()));
-                if l == r { vec![list[l].2.clone()] } else { vec![list[l].2.clone(), list[r].2.clone()] }
+                let (l, r) = intervals_at(list.iter().map(|p| p.1), list.len(), s, tol);
+                Ok(if l == r { vec![list[l].2.clone()] } else { vec![list[l].2.clone(), list[r].2.clone()] })
             }
-            ZmpRegion::Disc { radius, edges } => vec![Polygon::regular(com, *radius, *edges)],
+            ZmpRegion::Disc { radius, edges } => {
+                let zeros = vec![0.0; eval.model().nv()];
+                let com = eval.link_coms(q, &zeros, &zeros, bodies).map_err(bad)?;
+                Ok(vec![Polygon::regular([com.x, com.y], *radius, *edges)])
+            }
+            ZmpRegion::Support(schedule) => {
+                let (l, r) = schedule.phases_at(s, tol);
+                let phases = if l == r { vec![l] } else { vec![l, r] };
+                let mut out = Vec::with_capacity(phases.len());
+                for phase in phases {
+                    let contacts = schedule.phases()[phase].contacts.clone();
+                    eval.contact_jacobian(q, schedule, &contacts).map_err(bad)?;
+                    let xy: Vec<[f64; 2]> = eval.points.iter().map(|p| [p.x, p.y]).collect();
+                    out.push(Polygon::convex_hull(&xy)?);
+                }
+                Ok(out)
+            }
         }
-    }
-
-    /// [`ZmpRegion::at`] with the centre of mass computed at `q`.
-    pub fn polygons_at(&self, s: f64, eval: &mut Evaluator, q: &[f64], bodies: &mut Vec<(f64, Vector3<f64>, Vector3<f64>)>) -> Result<Vec<Polygon>, ContactError> {
-        let zeros = vec![0.0; eval.model().nv()];
-        let com = eval.link_coms(q, &zeros, &zeros, bodies).map_err(|e| ContactError::Input(e.to_string()))?;
-        Ok(self.at(s, [com.x, com.y]))
     }
 }
 
@@ -134,7 +160,7 @@ impl ZmpRows {
         }
         region.validate()?;
         let half = region.max_edges() + 1;
-        let eval = Evaluator::new(model.clone(), 0);
+        let eval = Evaluator::new(model.clone(), region.max_points());
         let mut zmp = ZmpRows { model, region, mode, floor, half, rows: Vec::new(), eval, bodies: Vec::new() };
         let sampled = SampledPath::new(path, grid);
         let mut rows = vec![Row::new(0.0, 0.0, -1.0); grid.len() * 2 * half];
@@ -190,9 +216,9 @@ impl ZmpRows {
     }
 
     fn point_rows(&mut self, p: &PathPoint, out: &mut [Row]) -> Result<(), ContactError> {
-        let (w, com) = self.wrench(p.q, p.qs, p.qss)?;
+        let (w, _) = self.wrench(p.q, p.qs, p.qss)?;
         let eps = FZ_FLOOR * self.model.total_mass() * self.model.gravity().norm();
-        let polygons = self.region.at(p.s, [com.x, com.y]);
+        let polygons = self.region.polygons_at(p.s, &mut self.eval, p.q, &mut self.bodies)?;
         for (k, polygon) in polygons.iter().enumerate() {
             let rows = &mut out[k * self.half..(k + 1) * self.half];
             for (row, edge) in rows.iter_mut().zip(&polygon.edges) {
@@ -236,14 +262,11 @@ impl ConstraintFamily for ZmpRows {
     }
     /// The ZMP's distance outside its polygon (m; ≤ 0 inside), in the family's mode.
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
-        let nv = p.qs.len();
-        let v: Vec<f64> = (0..nv).map(|j| sd * p.qs[j]).collect();
-        let a: Vec<f64> = (0..nv).map(|j| sdd * p.qs[j] + sd * sd * p.qss[j]).collect();
+        let (v, a) = crate::dynamics::retimed_state(p.qs, p.qss, sd, sdd);
         let Ok(w) = self.state_wrench(p.q, &v, &a) else { return Check::Residual(f64::NAN) };
-        let zeros = vec![0.0; nv];
-        let Ok(com) = self.eval.link_coms(p.q, &zeros, &zeros, &mut self.bodies) else { return Check::Residual(f64::NAN) };
+        let Ok(polygons) = self.region.polygons_at(p.s, &mut self.eval, p.q, &mut self.bodies) else { return Check::Residual(f64::NAN) };
         match zmp_of(&w, self.floor) {
-            Some(z) => Check::Residual(self.region.at(p.s, [com.x, com.y]).iter().map(|poly| -poly.signed_distance(z)).fold(f64::NEG_INFINITY, f64::max)),
+            Some(z) => Check::Residual(polygons.iter().map(|poly| -poly.signed_distance(z)).fold(f64::NEG_INFINITY, f64::max)),
             None => Check::Residual(f64::INFINITY),
         }
     }
