@@ -136,3 +136,29 @@ def test_paper_experiment_speedups(name):
             assert durations["exact", windows] <= durations["paper", windows] * (1 + 1e-9), durations
         for mode in ("paper", "exact"):
             assert durations[mode, False] <= durations[mode, True] * (1 + 1e-9), durations
+
+
+def no_deceleration_points(retimer):
+    """Grid points where, at ṡ = 1, the rows allow no s̈ < 0."""
+    table = retimer.row_table()
+    a, b, c = table["a"], table["b"], table["c"]
+    lower = np.where(a < -1e-12, (-b - c) / np.where(a < -1e-12, a, 1.0), -np.inf).max(axis=1)
+    return int(np.sum(lower > -1e-9))
+
+
+def test_extended_samples_keep_deceleration_possible():
+    """The paper's three samples fix a force model whose f_min row can be tight at (1, 0) and
+    grow with s̈: at such points nothing can decelerate from ṡ = 1. Adding (0, 0) and (1, −1)
+    removes them, and the retiming gets shorter."""
+    ref = experiment.reference(experiment.kino4())
+    params = experiment.PARAMETER_SETS["P2"]
+    schedule = ref.schedule(params["mu"], params["f_min"])
+    found, durations = {}, {}
+    for samples in ("paper", "extended"):
+        retimer = kr.Retimer(ref.path, ref.grid(1000))
+        retimer.contact_stability(ref.robot, schedule, ref.robot.effort_limit, mode="paper", samples=samples)
+        found[samples] = no_deceleration_points(retimer)
+        retimer.joint_velocity_limits(ref.robot.velocity_limit)
+        durations[samples] = retimer.solve().duration
+    assert found["paper"] > 0 and found["extended"] == 0, found
+    assert durations["extended"] < durations["paper"], durations
