@@ -171,6 +171,7 @@ impl Retimer {
         out.set_item("threads", st.threads)?;
         out.set_item("lps", st.lps)?;
         out.set_item("max_edges", st.max_edges)?;
+        out.set_item("lp_fallbacks", st.lp_fallbacks)?;
         out.set_item("qps", st.qps)?;
         out.set_item("qps_skipped", st.skipped)?;
         out.set_item("sampled_points", st.sampled_points)?;

@@ -1,10 +1,9 @@
 //! The base equations `J_Cuᵀ f = w` of one phase at one point, solved once: a QR factorization
-//! of `[J_Cu | I]` gives the minimum-norm solution `f = Q1 R11⁻ᵀ w` (`Q1`: the first 6 columns
+//! of `J_Cu` gives the minimum-norm solution `f = Q1 R11⁻ᵀ w` (`Q1`: the first 6 columns
 //! of `Q`) and an orthonormal basis `N` of the nullspace of `J_Cuᵀ` (the other `3k − 6`), so
 //! every solution is `f_p(w) + N z`, with `f_p ⟂ N`.
 
 use crate::system::PhaseSystem;
-use nalgebra::DMatrix;
 
 #[derive(Default)]
 pub struct BaseSolution {
@@ -15,30 +14,81 @@ pub struct BaseSolution {
     r11: [[f64; 6]; 6],
     /// `N`, row-major `3k x (3k − 6)`.
     pub nullspace: Vec<f64>,
+    /// Scratch: the matrix being factored, the Householder vectors, one column of `Q`.
+    work: Vec<f64>,
+    reflectors: Vec<f64>,
+    column: Vec<f64>,
 }
 
 impl BaseSolution {
     /// Factors the base equations of `sys`; false if `J_Cu` has rank < 6 (the contacts cannot
-    /// carry an arbitrary wrench, e.g. fewer than three points).
+    /// carry an arbitrary wrench, e.g. fewer than three points). Householder QR of `J_Cu`
+    /// (`3k x 6`) in the workspace's own buffers: `Q = H_0 ⋯ H_5`, whose first six columns are
+    /// `Q1` and the others the nullspace basis.
     pub fn factor(&mut self, sys: &PhaseSystem) -> bool {
-        let cols = 3 * sys.k;
-        if cols < 6 {
+        let m = 3 * sys.k;
+        if m < 6 {
             return false;
         }
-        let aug = DMatrix::from_fn(cols, 6 + cols, |r, c| if c < 6 { sys.jut[c * cols + r] } else if c - 6 == r { 1.0 } else { 0.0 });
-        let qr = aug.qr();
-        let (q, r) = (qr.q(), qr.r());
-        let diag_max = (0..6).map(|i| r[(i, i)].abs()).fold(0.0, f64::max);
-        if (0..6).any(|i| r[(i, i)].abs() <= 1e-10 * diag_max.max(1e-300)) {
+        // A = J_Cu, column-major m x 6: column r of A is row r of J_Cuᵀ.
+        let a = &mut self.work;
+        a.clear();
+        a.extend_from_slice(&sys.jut[..6 * m]);
+        let v = &mut self.reflectors;
+        v.clear();
+        v.resize(6 * m, 0.0);
+        let mut diag = [0.0f64; 6];
+        for j in 0..6 {
+            let col = j * m;
+            let norm = a[col + j..col + m].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let alpha = if a[col + j] > 0.0 { -norm } else { norm };
+            diag[j] = alpha;
+            // v = x − α e_1, normalized; H = I − 2 v vᵀ maps x to α e_1.
+            let vj = &mut v[j * m..(j + 1) * m];
+            vj[j..].copy_from_slice(&a[col + j..col + m]);
+            vj[j] -= alpha;
+            let vnorm = vj[j..].iter().map(|x| x * x).sum::<f64>().sqrt();
+            if vnorm > 0.0 {
+                vj[j..].iter_mut().for_each(|x| *x /= vnorm);
+            }
+            for c in j..6 {
+                let cc = c * m;
+                let dot: f64 = (j..m).map(|r| vj[r] * a[cc + r]).sum();
+                for r in j..m {
+                    a[cc + r] -= 2.0 * dot * vj[r];
+                }
+            }
+        }
+        let diag_max = diag.iter().fold(0.0f64, |x, d| x.max(d.abs()));
+        if diag.iter().any(|d| d.abs() <= 1e-10 * diag_max.max(1e-300)) {
             return false;
         }
-        self.cols = cols;
-        self.free = cols - 6;
-        self.r11 = std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)]));
-        self.q1.clear();
-        self.q1.extend((0..cols).flat_map(|i| (0..6).map(move |j| (i, j))).map(|(i, j)| q[(i, j)]));
-        self.nullspace.clear();
-        self.nullspace.extend((0..cols).flat_map(|i| (6..cols).map(move |j| (i, j))).map(|(i, j)| q[(i, j)]));
+        self.cols = m;
+        self.free = m - 6;
+        self.r11 = std::array::from_fn(|i| std::array::from_fn(|j| if j >= i { a[j * m + i] } else { 0.0 }));
+        // Columns of Q: Q e_c = H_0 (H_1 (⋯ H_5 e_c)).
+        self.q1.resize(m * 6, 0.0);
+        self.nullspace.resize(m * self.free, 0.0);
+        let e = &mut self.column;
+        for c in 0..m {
+            e.clear();
+            e.resize(m, 0.0);
+            e[c] = 1.0;
+            for j in (0..6).rev() {
+                let vj = &v[j * m..(j + 1) * m];
+                let dot: f64 = (j..m).map(|r| vj[r] * e[r]).sum();
+                for r in j..m {
+                    e[r] -= 2.0 * dot * vj[r];
+                }
+            }
+            for r in 0..m {
+                if c < 6 {
+                    self.q1[r * 6 + c] = e[r];
+                } else {
+                    self.nullspace[r * self.free + (c - 6)] = e[r];
+                }
+            }
+        }
         true
     }
 

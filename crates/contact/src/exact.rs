@@ -8,6 +8,7 @@
 
 use crate::base::BaseSolution;
 use crate::dynamics::Evaluator;
+use crate::lp::{DenseProblem, Outcome};
 use crate::simplex::{push_bounds, Simplex, Status};
 use crate::system::{Actuation, PhaseSystem};
 use topp::Row;
@@ -42,8 +43,11 @@ pub struct Projector {
     bounds: Vec<(usize, usize)>,
     scratch: [Vec<f64>; 4],
     column: Vec<f64>,
-    /// LPs solved so far.
+    /// The fallback for LPs the simplex fails on numerically.
+    clarabel: Option<DenseProblem>,
+    /// LPs solved so far, and how many needed a cold restart (or Clarabel).
     pub lps: usize,
+    pub fallbacks: usize,
 }
 
 impl Projector {
@@ -108,8 +112,26 @@ impl Projector {
             c[0] = d[0];
             c[1] = d[1];
             lps += 1;
-            let status = if first { self.lp.solve(&c, &self.bounds) } else { self.lp.resolve(&c) };
+            let mut status = if first { self.lp.solve(&c, &self.bounds) } else { self.lp.resolve(&c) };
             first = false;
+            if status == Status::Failed {
+                // Numerical trouble on the warm path: start over, then fall back on Clarabel.
+                self.fallbacks += 1;
+                status = self.lp.solve(&c, &self.bounds);
+                if status == Status::Failed {
+                    let m = self.h.len();
+                    let lp = self.clarabel.get_or_insert_with(|| DenseProblem::new(n, 0, m, None));
+                    if lp.shape() != (n, 0, m) {
+                        *lp = DenseProblem::new(n, 0, m, None);
+                    }
+                    let cost: Vec<f64> = c.iter().map(|v| -v).collect();
+                    return match lp.solve(&cost, &self.g, &self.h) {
+                        Outcome::Solved => Ok([lp.z[0], lp.z[1]]),
+                        Outcome::Infeasible => Err(Empty::Infeasible),
+                        _ => Err(Empty::Failed),
+                    };
+                }
+            }
             match status {
                 Status::Optimal => Ok([self.lp.w[0], self.lp.w[1]]),
                 Status::Infeasible => Err(Empty::Infeasible),

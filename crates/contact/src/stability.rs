@@ -46,6 +46,9 @@ pub struct StabilityStats {
     /// Exact mode: LPs solved; the most polygon edges at one point.
     pub lps: usize,
     pub max_edges: usize,
+    /// Exact mode: LPs the warm-started simplex failed on numerically (solved again cold, or
+    /// by Clarabel).
+    pub lp_fallbacks: usize,
     /// Paper mode: QPs solved, sample points whose least-norm force needed no QP, and grid
     /// points whose force model fell back to random samples.
     pub qps: usize,
@@ -173,6 +176,7 @@ impl ContactStability {
         for r in results {
             let w = r?;
             stats.lps += w.projector.lps;
+            stats.lp_fallbacks += w.projector.fallbacks;
             stats.qps += w.paper.qps;
             stats.skipped += w.paper.skipped;
             stats.max_edges = stats.max_edges.max(w.max_edges);
