@@ -235,22 +235,38 @@ def check_reference(ref: Reference, params: dict, mode: str = "exact", segments:
 
 
 def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: int = 1000, verify_dt: float = 0.02) -> tuple[dict, object, kr.Retimer]:
-    """One retiming of the experiment: a results.json record, the result and its retimer."""
+    """One retiming of the experiment: a results.json record, the result and its retimer.
+
+    Paper mode uses the paper's three sample points; where they make the problem infeasible
+    (their force model can forbid all deceleration, see `Retimer.contact_stability`), it is
+    solved again with the extended samples and the record says so (`samples`,
+    `paper_samples_error`)."""
     params = PARAMETER_SETS[set_name]
     schedule = ref.schedule(params["mu"], params["f_min"])
     tau = ref.robot.effort_limit * params["torque"]
-    started = time.perf_counter()
-    retimer = kr.Retimer(ref.path, ref.grid(segments))
-    stats = retimer.contact_stability(ref.robot, schedule, tau, mode=mode)
-    retimer.zmp_disc(ref.robot, params["radius"], mode=mode)
-    retimer.joint_velocity_limits(ref.robot.velocity_limit)
-    if windows:
-        half = 0.5 * params["window"]
-        for s in ref.switches:
-            retimer.fix_velocity(max(0.0, s - half), min(ref.duration, s + half), 1.0)
-    rows_seconds = time.perf_counter() - started
-    result = retimer.solve()
-    solve_seconds = time.perf_counter() - started
+
+    def attempt(samples):
+        started = time.perf_counter()
+        retimer = kr.Retimer(ref.path, ref.grid(segments))
+        stats = retimer.contact_stability(ref.robot, schedule, tau, mode=mode, samples=samples)
+        retimer.zmp_disc(ref.robot, params["radius"], mode=mode)
+        retimer.joint_velocity_limits(ref.robot.velocity_limit)
+        if windows:
+            half = 0.5 * params["window"]
+            for s in ref.switches:
+                retimer.fix_velocity(max(0.0, s - half), min(ref.duration, s + half), 1.0)
+        rows_seconds = time.perf_counter() - started
+        result = retimer.solve()
+        return retimer, stats, result, rows_seconds, time.perf_counter() - started
+
+    samples, paper_samples_error = "paper", None
+    try:
+        retimer, stats, result, rows_seconds, solve_seconds = attempt(samples)
+    except kr.InfeasibleError as err:
+        if mode != "paper":
+            raise
+        samples, paper_samples_error = "extended", str(err)
+        retimer, stats, result, rows_seconds, solve_seconds = attempt(samples)
     checked = time.perf_counter()
     report = result.verify_contacts(ref.robot, schedule, tau, dt=verify_dt, disc_radius=params["radius"])
     verify_seconds = time.perf_counter() - checked
@@ -261,6 +277,8 @@ def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: in
         robot=ref.humanoid.name,
         set=set_name,
         mode=mode,
+        samples=samples if mode == "paper" else None,
+        paper_samples_error=paper_samples_error,
         windows=windows,
         reference_duration=ref.duration,
         duration=result.duration,
@@ -312,8 +330,9 @@ def run(robots=("kino4",), sets=("P1", "P2"), modes=("paper", "exact"), windows=
 
 def format_record(r: dict) -> str:
     bind = ", ".join(b["constraint"] for b in r["binding"][:2])
+    note = "  (paper's samples infeasible: extended samples)" if r.get("paper_samples_error") else ""
     return (
         f"  {r['robot']:6s} {r['set']} {r['mode']:5s} windows={'on ' if r['windows'] else 'off'} "
         f"{r['reference_duration']:5.1f} s -> {r['duration']:6.2f} s  x{r['speedup']:4.2f} (paper x{r['paper_speedup']:.1f})  "
-        f"rows+solve {r['solve_seconds']:.2f} s  verified {r['verified']} (margin {r['grid_margin']:.1e}, zmp {r['grid_zmp_margin'] * 1e3:.2f} mm)  binds: {bind}"
+        f"rows+solve {r['solve_seconds']:.2f} s  verified {r['verified']} (margin {r['grid_margin']:.1e}, zmp {r['grid_zmp_margin'] * 1e3:.2f} mm)  binds: {bind}{note}"
     )
