@@ -16,7 +16,10 @@ def demo(args) -> int:
     from . import experiment
 
     started = time.perf_counter()
-    robots = args.robots.split(",")
+    robots = [r.strip() for r in args.robots.split(",") if r.strip()]
+    unknown = [r for r in robots if r not in experiment.HUMANOIDS]
+    if unknown:
+        raise ValueError(f"unknown robot {', '.join(unknown)}: choose from {', '.join(experiment.HUMANOIDS)}")
     records, details = experiment.run(robots=robots, segments=args.gridpoints, moves=args.moves, chunk=args.chunk)
     print(f"total {time.perf_counter() - started:.1f} s")
     if args.out:
