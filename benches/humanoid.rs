@@ -1,7 +1,7 @@
 //! Humanoid rows: G1 29-DoF (free-flyer, two feet of four points) on the paper's 53.1 s
 //! stepping motion, 1000 grid points — contact stability in paper mode (Clarabel QPs) and in
-//! exact mode (the admissible polygon), exact ZMP rows, and the exact verification of one
-//! retimed state. `cargo bench --bench humanoid`.
+//! exact mode (the admissible polygon; also with the 1000 segment middles), exact ZMP rows, and
+//! the exact verification of one retimed state. `cargo bench --bench humanoid`.
 
 use contact::{Contact, ContactSchedule, ContactStability, Mode, Phase, StabilityOptions, ZmpRegion, ZmpRows};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -70,12 +70,14 @@ fn bench(c: &mut Criterion) {
     };
     let mut group = c.benchmark_group("humanoid_g1_n1000");
     group.sample_size(10);
-    for (name, mode) in [("paper", Mode::Paper), ("exact", Mode::Exact)] {
-        let options = StabilityOptions { mode, ..Default::default() };
+    // Paper mode at the grid points (as the paper); exact mode at the grid points, and with
+    // the segment middles too (its default).
+    for (name, mode, midpoints) in [("paper", Mode::Paper, false), ("exact", Mode::Exact, false), ("exact_with_midpoints", Mode::Exact, true)] {
+        let options = StabilityOptions { mode, midpoints, ..Default::default() };
         group.bench_function(format!("contact_stability_{name}"), |b| {
             b.iter(|| black_box(ContactStability::new(p.model.clone(), p.schedule.clone(), &p.tau, &p.path, &p.grid, options).unwrap()))
         });
-        let serial = StabilityOptions { mode, threads: 1, ..Default::default() };
+        let serial = StabilityOptions { mode, midpoints, threads: 1, ..Default::default() };
         group.bench_function(format!("contact_stability_{name}_1_thread"), |b| {
             b.iter(|| black_box(ContactStability::new(p.model.clone(), p.schedule.clone(), &p.tau, &p.path, &p.grid, serial).unwrap()))
         });

@@ -176,6 +176,7 @@ class Retimer:
         mode: Literal["exact", "paper"] = "exact",
         samples: Literal["paper", "extended"] = "paper",
         threads: int = 0,
+        midpoints: Optional[bool] = None,
     ) -> dict[str, float]:
         """Underactuated torques with frictional contact forces along the schedule, for a
         floating-base ``robot``; ``tau_max`` of size nv (base entries ignored) or nv − 6.

@@ -139,8 +139,11 @@ impl Retimer {
     /// `mode="paper"` the paper's fixed force model from minimum-norm QPs at the sample points
     /// `samples="paper"` ((ṡ², s̈) = (1,0), (2,0), (1,1)) or `"extended"` (also (0,0) and
     /// (1,−1)). Rows are computed now, in parallel over grid points (`threads=0`: one per
-    /// core). Returns what that took (seconds, LPs or QPs).
-    #[pyo3(signature = (robot, schedule, tau_max, mode = "exact", samples = "paper", threads = 0))]
+    /// core), and with `midpoints` also at every segment's middle (twice the cost; it keeps
+    /// `s̈` from growing past the limits between grid points where the path slows to a stop;
+    /// default: on in exact mode, off in paper mode, as in the paper).
+    /// Returns what that took (seconds, LPs or QPs).
+    #[pyo3(signature = (robot, schedule, tau_max, mode = "exact", samples = "paper", threads = 0, midpoints = None))]
     fn contact_stability<'py>(
         &mut self,
         py: Python<'py>,
@@ -150,6 +153,7 @@ impl Retimer {
         mode: &str,
         samples: &str,
         threads: usize,
+        midpoints: Option<bool>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mode = crate::contact::mode(mode)?;
         let samples = crate::contact::samples(samples)?;
@@ -160,7 +164,8 @@ impl Retimer {
             (r.path().clone(), r.grid().to_vec())
         };
         let model = robot.model.clone();
-        let options = contact::StabilityOptions { mode, samples, threads, ..Default::default() };
+        let midpoints = midpoints.unwrap_or(mode == contact::Mode::Exact);
+        let options = contact::StabilityOptions { mode, samples, threads, midpoints, ..Default::default() };
         let family = py
             .detach(move || contact::ContactStability::new(model, sched, &tau, path.as_ref(), &grid, options))
             .map_err(crate::contact::contact_err)?;

@@ -159,6 +159,11 @@ def test_extended_samples_keep_deceleration_possible():
         retimer.contact_stability(ref.robot, schedule, ref.robot.effort_limit, mode="paper", samples=samples)
         found[samples] = no_deceleration_points(retimer)
         retimer.joint_velocity_limits(ref.robot.velocity_limit)
-        durations[samples] = retimer.solve().duration
+        try:
+            durations[samples] = retimer.solve().duration
+        except kr.InfeasibleError as err:
+            # The paper's samples can make the whole retiming infeasible (an f_min row).
+            assert samples == "paper" and "f_min" in err.constraint, err
+            durations[samples] = float("inf")
     assert found["paper"] > 0 and found["extended"] == 0, found
     assert durations["extended"] < durations["paper"], durations

@@ -30,11 +30,17 @@ pub struct StabilityOptions {
     pub threads: usize,
     /// Seed of the paper mode's random fallback samples.
     pub seed: u64,
+    /// Also hold the rows at the middle of every segment (twice the row cost): near the
+    /// path's stops (`q_s → 0`, every row's `s̈` coefficient vanishing) grid points alone let
+    /// `s̈` grow large enough to leave the limits between them. On by default in exact mode;
+    /// the paper (and paper mode's fixed force model, which can be infeasible at a middle
+    /// where the grid points are not) uses grid points only.
+    pub midpoints: bool,
 }
 
 impl Default for StabilityOptions {
     fn default() -> Self {
-        StabilityOptions { mode: Mode::Exact, samples: Samples::Paper, threads: 0, seed: 0x5EED }
+        StabilityOptions { mode: Mode::Exact, samples: Samples::Paper, threads: 0, seed: 0x5EED, midpoints: true }
     }
 }
 
@@ -61,6 +67,9 @@ pub struct ContactStability {
     half: usize,
     polygon_rows: bool,
     rows: Vec<Row>,
+    /// Segment middles and their rows (when [`StabilityOptions::midpoints`]).
+    middles: Vec<f64>,
+    mid_rows: Vec<Row>,
     labels: Vec<String>,
     switches: Vec<f64>,
     verifier: Verifier,
@@ -140,52 +149,62 @@ impl ContactStability {
         }
         .clamp(1, grid.len().max(1));
         let model_weight = model.total_mass() * model.gravity().norm();
-        let mut rows = vec![Row::new(0.0, 0.0, -1.0); grid.len() * 2 * half];
-        let chunk = grid.len().div_ceil(threads);
-        let results: Vec<Result<Worker, ContactError>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = rows
-                .chunks_mut(chunk * 2 * half)
-                .enumerate()
-                .map(|(c, out)| {
-                    let (model, schedule, act, offsets) = (model.clone(), &schedule, &act, &offsets);
-                    scope.spawn(move || {
-                        let (nq, nv) = (model.nq(), model.nv());
-                        let mut w = Worker {
-                            eval: Evaluator::new(model, schedule.max_points()),
-                            sys: PhaseSystem::default(),
-                            paper: PaperSolver::default(),
-                            projector: Projector::default(),
-                            q: vec![0.0; nq],
-                            qs: vec![0.0; nv],
-                            qss: vec![0.0; nv],
-                            max_edges: 0,
-                            sampled: 0,
-                            weight: model_weight,
-                        };
-                        for (j, point) in out.chunks_mut(2 * half).enumerate() {
-                            let i = c * chunk + j;
-                            w.point(i, grid[i], path, schedule, act, offsets, friction_rows, &options, point)?;
-                        }
-                        Ok(w)
-                    })
-                })
-                .collect();
-            handles.into_iter().map(|h| h.join().expect("a row worker panicked")).collect()
-        });
         let mut stats = StabilityStats { threads, ..Default::default() };
-        for r in results {
-            let w = r?;
-            stats.lps += w.projector.lps;
-            stats.lp_fallbacks += w.projector.fallbacks;
-            stats.qps += w.paper.qps;
-            stats.skipped += w.paper.skipped;
-            stats.max_edges = stats.max_edges.max(w.max_edges);
-            stats.sampled_points += w.sampled;
-        }
+        // Rows at the grid points, and (if asked) at the middle of every segment.
+        let mut evaluate = |points: &[f64]| -> Result<Vec<Row>, ContactError> {
+            let mut rows = vec![Row::new(0.0, 0.0, -1.0); points.len() * 2 * half];
+            if points.is_empty() {
+                return Ok(rows);
+            }
+            let chunk = points.len().div_ceil(threads);
+            let results: Vec<Result<Worker, ContactError>> = std::thread::scope(|scope| {
+                let handles: Vec<_> = rows
+                    .chunks_mut(chunk * 2 * half)
+                    .enumerate()
+                    .map(|(c, out)| {
+                        let (model, schedule, act, offsets) = (model.clone(), &schedule, &act, &offsets);
+                        scope.spawn(move || {
+                            let (nq, nv) = (model.nq(), model.nv());
+                            let mut w = Worker {
+                                eval: Evaluator::new(model, schedule.max_points()),
+                                sys: PhaseSystem::default(),
+                                paper: PaperSolver::default(),
+                                projector: Projector::default(),
+                                q: vec![0.0; nq],
+                                qs: vec![0.0; nv],
+                                qss: vec![0.0; nv],
+                                max_edges: 0,
+                                sampled: 0,
+                                weight: model_weight,
+                            };
+                            for (j, point) in out.chunks_mut(2 * half).enumerate() {
+                                let i = c * chunk + j;
+                                w.point(i, points[i], path, schedule, act, offsets, friction_rows, &options, point)?;
+                            }
+                            Ok(w)
+                        })
+                    })
+                    .collect();
+                handles.into_iter().map(|h| h.join().expect("a row worker panicked")).collect()
+            });
+            for r in results {
+                let w = r?;
+                stats.lps += w.projector.lps;
+                stats.lp_fallbacks += w.projector.fallbacks;
+                stats.qps += w.paper.qps;
+                stats.skipped += w.paper.skipped;
+                stats.max_edges = stats.max_edges.max(w.max_edges);
+                stats.sampled_points += w.sampled;
+            }
+            Ok(rows)
+        };
+        let rows = evaluate(grid)?;
+        let middles: Vec<f64> = if options.midpoints { grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect() } else { Vec::new() };
+        let mid_rows = evaluate(&middles)?;
         stats.seconds = started.elapsed().as_secs_f64();
         let verifier = Verifier::new(model, schedule.clone(), tau_max)?;
         let polygon_rows = options.mode == Mode::Exact;
-        Ok(ContactStability { half, polygon_rows, rows, labels, switches: schedule.switches(), verifier, stats })
+        Ok(ContactStability { half, polygon_rows, rows, middles, mid_rows, labels, switches: schedule.switches(), verifier, stats })
     }
 
     /// The rows at grid point `i` (both blocks).
@@ -269,8 +288,21 @@ impl ConstraintFamily for ContactStability {
         self.labels[k].clone()
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        let i = p.index.expect("contact-stability rows are evaluated on the grid");
-        out.copy_from_slice(self.rows_at(i));
+        let width = 2 * self.half;
+        match p.index {
+            Some(i) => out.copy_from_slice(self.rows_at(i)),
+            None => {
+                // A segment middle: the rows computed there when the family was built.
+                let k = self.middles.partition_point(|&m| m < p.s - 1e-12 * (1.0 + p.s.abs()));
+                match self.mid_rows.get(k * width..(k + 1) * width) {
+                    Some(rows) if (self.middles[k] - p.s).abs() <= 1e-9 * (1.0 + p.s.abs()) => out.copy_from_slice(rows),
+                    _ => out.fill(Row::new(0.0, 0.0, f64::NAN)),
+                }
+            }
+        }
+    }
+    fn on_segment_midpoints(&self) -> bool {
+        !self.middles.is_empty()
     }
     /// Minus the exact contact-force margin ([`Verifier::margin`]): ≤ 0 is feasible.
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {

@@ -5,6 +5,7 @@
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::base::BaseSolution;
+use crate::lp::{DenseProblem, Outcome};
 use crate::simplex::{push_bounds, Simplex, Status};
 use crate::polygon::Polygon;
 use crate::schedule::ContactSchedule;
@@ -153,10 +154,25 @@ impl Verifier {
         lp.load(g, h, n);
         let mut c = vec![0.0; n];
         c[free] = if margin { 1.0 } else { -1.0 };
-        match lp.solve_warm(&c, &self.bounds) {
+        let mut status = lp.solve_warm(&c, &self.bounds);
+        if status == Status::Failed {
+            status = lp.solve(&c, &self.bounds);
+        }
+        match status {
             Status::Optimal => lp.w[free],
-            _ if margin => f64::NEG_INFINITY,
-            _ => f64::INFINITY,
+            Status::Infeasible if margin => f64::NEG_INFINITY,
+            Status::Infeasible => f64::INFINITY,
+            // Numerical trouble in the simplex: the same LP on Clarabel.
+            _ => {
+                let m = self.b.len();
+                let cost: Vec<f64> = c.iter().map(|v| -v).collect();
+                let mut fallback = DenseProblem::new(n, 0, m, None);
+                match fallback.solve(&cost, &self.a, &self.b) {
+                    Outcome::Solved => fallback.z[free],
+                    _ if margin => f64::NEG_INFINITY,
+                    _ => f64::INFINITY,
+                }
+            }
         }
     }
 

@@ -257,8 +257,21 @@ impl ConstraintFamily for ZmpRows {
         if k == self.half - 1 { format!("zmp (normal force > 0){side}") } else { format!("zmp (polygon edge {k}){side}") }
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        let i = p.index.expect("ZMP rows are evaluated on the grid");
-        out.copy_from_slice(&self.rows[i * 2 * self.half..(i + 1) * 2 * self.half]);
+        match p.index {
+            Some(i) => out.copy_from_slice(&self.rows[i * 2 * self.half..(i + 1) * 2 * self.half]),
+            // Segment middles: computed on the spot (a failure leaves rows the solver reports).
+            None => {
+                out.fill(Row::new(0.0, 0.0, -1.0));
+                if self.point_rows(p, out).is_err() {
+                    out.fill(Row::new(0.0, 0.0, f64::NAN));
+                }
+            }
+        }
+    }
+    /// Exact mode is held at segment middles too (near the path's stops the ZMP moves fast
+    /// between grid points); paper mode, like the paper, at grid points only.
+    fn on_segment_midpoints(&self) -> bool {
+        self.mode == Mode::Exact
     }
     /// The ZMP's distance outside its polygon (m; ≤ 0 inside), in the family's mode.
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {

@@ -92,6 +92,14 @@ impl Retimer {
                 detail: ": its row is not finite".into(),
             });
         }
+        if let Some((i, k)) = table.first_non_finite_mid() {
+            return Err(RetimeError::Infeasible {
+                s: 0.5 * (self.grid[i] + self.grid[i + 1]),
+                index: i,
+                constraint: table.mid_label(k).to_string(),
+                detail: ": its row is not finite".into(),
+            });
+        }
         let discontinuities: Vec<usize> = self
             .families
             .iter()

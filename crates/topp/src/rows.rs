@@ -93,4 +93,11 @@ impl RowTable {
         let k = self.rows.iter().position(|r| !finite(r))?;
         Some((k / self.m.max(1), k % self.m.max(1)))
     }
+
+    /// The first non-finite midpoint row, as (segment, midpoint row).
+    pub fn first_non_finite_mid(&self) -> Option<(usize, usize)> {
+        let finite = |r: &Row| r.a.is_finite() && r.b.is_finite() && r.c.is_finite();
+        let k = self.mid.iter().position(|r| !finite(r))?;
+        Some((k / self.m_mid.max(1), k % self.m_mid.max(1)))
+    }
 }
