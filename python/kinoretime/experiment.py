@@ -204,10 +204,9 @@ def binding(retimer: kr.Retimer, result) -> list:
     families = {}
     grid = result.grid
     for i, k in zip(*np.nonzero(active)):
-        label = table["labels"][k]
-        family = label.split("[")[0].split(" (")[0] if "[" not in label or label.startswith(("torque", "velocity")) else label.split("[")[0]
-        if label.startswith(("torque", "velocity", "acceleration")):
-            family = label.split(" (")[0]
+        # Joint rows keep their joint ("torque[L_KNEE_P]"); contact and ZMP rows their family.
+        base = table["labels"][k].split(" (")[0]
+        family = base if base.startswith(("torque", "velocity", "acceleration")) else base.split("[")[0]
         entry = families.setdefault(family, [0, grid[i], grid[i]])
         entry[0] += 1
         entry[2] = grid[i]

@@ -155,6 +155,15 @@ impl Simplex {
         true
     }
 
+    /// Row `i` replaces basis position `k`; the new vertex and factors (false if singular).
+    fn pivot(&mut self, k: usize, i: usize) -> bool {
+        self.in_basis[self.basis[k]] = false;
+        self.basis[k] = i;
+        self.in_basis[i] = true;
+        self.pivots += 1;
+        self.vertex()
+    }
+
     fn row(&self, i: usize) -> &[f64] {
         &self.g[i * self.n..(i + 1) * self.n]
     }
@@ -191,11 +200,7 @@ impl Simplex {
                 }
             }
             let Some(k) = leave else { return Status::Infeasible };
-            self.in_basis[self.basis[k]] = false;
-            self.basis[k] = i;
-            self.in_basis[i] = true;
-            self.pivots += 1;
-            if !self.vertex() {
+            if !self.pivot(k, i) {
                 return Status::Failed;
             }
         }
@@ -241,11 +246,7 @@ impl Simplex {
                 }
             }
             let Some(i) = enter else { return Status::Unbounded };
-            self.in_basis[self.basis[k]] = false;
-            self.basis[k] = i;
-            self.in_basis[i] = true;
-            self.pivots += 1;
-            if !self.vertex() {
+            if !self.pivot(k, i) {
                 return Status::Failed;
             }
         }

@@ -88,6 +88,8 @@ struct Worker {
     max_edges: usize,
     sampled: usize,
     weight: f64,
+    /// Scratch: paper mode's friction rows of the active points.
+    friction: Vec<Row>,
 }
 
 impl ContactStability {
@@ -176,6 +178,7 @@ impl ContactStability {
                                 max_edges: 0,
                                 sampled: 0,
                                 weight: model_weight,
+                                friction: Vec::new(),
                             };
                             for (j, point) in out.chunks_mut(2 * half).enumerate() {
                                 let i = c * chunk + j;
@@ -246,12 +249,13 @@ impl Worker {
                         detail: ": no force distribution meets them at the sample points, nor at 64 random (ṡ², s̈) in (0, 2) x [0, 1]".into(),
                     })?;
                     self.sampled += model.sampled as usize;
-                    let mut friction = vec![Row::default(); 5 * self.sys.k];
+                    self.friction.clear();
+                    self.friction.resize(5 * self.sys.k, Row::default());
                     let (fr, torque) = block.split_at_mut(friction_rows);
-                    model_rows(&self.eval, &self.sys, act, &model, &mut friction, torque);
+                    model_rows(&self.eval, &self.sys, act, &model, &mut self.friction, torque);
                     for (p, &(c, point)) in self.sys.owner.iter().enumerate() {
                         let at = offsets[c] + 5 * point;
-                        fr[at..at + 5].copy_from_slice(&friction[5 * p..5 * p + 5]);
+                        fr[at..at + 5].copy_from_slice(&self.friction[5 * p..5 * p + 5]);
                     }
                 }
                 Mode::Exact => match self.projector.polygon(&self.eval, &self.sys, act, self.weight) {

@@ -22,7 +22,6 @@ pub struct Verifier {
     eval: Evaluator,
     sys: PhaseSystem,
     weight: f64,
-    slack: f64,
     base: BaseSolution,
     /// One LP workspace per (number of contact points, margin or ratio), warm-started from the
     /// previous state's basis.
@@ -49,7 +48,6 @@ impl Verifier {
             eval,
             sys: PhaseSystem::default(),
             weight,
-            slack: 0.0,
             base: BaseSolution::default(),
             lps: Vec::new(),
             bounds: Vec::new(),
@@ -72,7 +70,7 @@ impl Verifier {
     /// weight and `|τ_j| ≤ (1 − m) τ_max,j`. `m ≥ 0` exactly when the state is feasible. At a
     /// support switch, the worst of the two phases.
     pub fn margin(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64) -> Result<f64, ContactError> {
-        self.worst(q, v, a, s, true)
+        self.worst(q, v, a, s, true, 0.0)
     }
 
     /// The least worst torque ratio `max_j |τ_j| / τ_max,j` over the forces that meet the base
@@ -80,16 +78,15 @@ impl Verifier {
     /// Pass the state's margin violation (`max(0, −margin)`) to judge torques of a state
     /// slightly outside friction.
     pub fn torque_ratio(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64, slack: f64) -> Result<f64, ContactError> {
-        self.slack = slack;
-        self.worst(q, v, a, s, false)
+        self.worst(q, v, a, s, false, slack)
     }
 
-    fn worst(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64, margin: bool) -> Result<f64, ContactError> {
+    fn worst(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64, margin: bool, slack: f64) -> Result<f64, ContactError> {
         self.eval.inverse_dynamics(q, v, a).map_err(|e| ContactError::Input(e.to_string()))?;
         let mut worst = if margin { f64::INFINITY } else { 0.0f64 };
         for phase in self.phases(s) {
             self.sys.load(&mut self.eval, q, &self.schedule, phase, &self.act)?;
-            let value = self.solve(margin);
+            let value = self.solve(margin, slack);
             worst = if margin { worst.min(value) } else { worst.max(value) };
         }
         Ok(worst)
@@ -97,7 +94,7 @@ impl Verifier {
 
     /// One LP in `(z, m)` (margin) or `(z, r)` (torque ratio) for the loaded phase, with the
     /// forces `f = f_p + N z` solving the base equations (`f_p` minimum-norm).
-    fn solve(&mut self, margin: bool) -> f64 {
+    fn solve(&mut self, margin: bool, slack: f64) -> f64 {
         if !self.base.factor(&self.sys) {
             // The contacts cannot carry an arbitrary wrench: no margin, no force.
             return if margin { f64::NEG_INFINITY } else { f64::INFINITY };
@@ -122,7 +119,7 @@ impl Verifier {
         self.sys.friction_values(&self.fp, &mut self.tmp);
         // The torque-ratio LP holds friction up to its slack; 1e-9 of the weight more keeps a
         // state exactly on the friction boundary (margin 0) from reading as infeasible.
-        let slack = if margin { 0.0 } else { (self.slack + 1e-9) * self.weight };
+        let slack = if margin { 0.0 } else { (slack + 1e-9) * self.weight };
         h.extend(self.tmp.iter().map(|v| slack - v));
         // τ_l = ID_l − J_l f_p − J_l N z. Margin: ±τ_l ≤ (1 − m) τ_max; ratio: ±τ_l ≤ r τ_max.
         for sign in [1.0, -1.0] {
@@ -183,18 +180,6 @@ impl Verifier {
         Ok(crate::zmp::zmp_of(&self.eval.wrench[2], z0))
     }
 
-    /// The support polygon (convex hull of the active contact points, world `xy`) of each
-    /// phase active at `s`.
-    pub fn support(&mut self, q: &[f64], s: f64) -> Result<Vec<Polygon>, ContactError> {
-        let mut out = Vec::new();
-        for phase in self.phases(s) {
-            let contacts = self.schedule.phases()[phase].contacts.clone();
-            self.eval.contact_jacobian(q, &self.schedule, &contacts).map_err(|e| ContactError::Input(e.to_string()))?;
-            let xy: Vec<[f64; 2]> = self.eval.points.iter().map(|p| [p.x, p.y]).collect();
-            out.push(Polygon::convex_hull(&xy)?);
-        }
-        Ok(out)
-    }
 }
 
 /// The worst figures of a verified trajectory, and where (path parameter `s`).
@@ -249,7 +234,6 @@ pub fn verify_contacts(
     }
     let (nq, nv) = (path.nq(), path.nv());
     let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
-    let (mut v, mut a) = (vec![0.0; nv], vec![0.0; nv]);
     let inf = f64::INFINITY;
     let mut r = ContactReport {
         margin: inf,
@@ -264,14 +248,13 @@ pub fn verify_contacts(
         samples: states.len(),
         series: Vec::with_capacity(timed),
     };
-    let mut com_eval = Evaluator::new(model, zmp.map_or(0, |z| z.max_points()));
+    let support = ZmpRegion::Support(verifier.schedule.clone());
+    let region = zmp.unwrap_or(&support);
+    let mut region_eval = Evaluator::new(model, region.max_points());
     let mut bodies = Vec::new();
     for (k, &(s, sd, sdd, on_grid)) in states.iter().enumerate() {
         path.eval(s, &mut q, &mut qs, &mut qss);
-        for j in 0..nv {
-            v[j] = sd * qs[j];
-            a[j] = sdd * qs[j] + sd * sd * qss[j];
-        }
+        let (v, a) = crate::dynamics::retimed_state(&qs, &qss, sd, sdd);
         let m = verifier.margin(&q, &v, &a, s)?;
         if m < r.margin {
             (r.margin, r.margin_s) = (m, s);
@@ -284,10 +267,7 @@ pub fn verify_contacts(
             (r.torque_ratio, r.torque_ratio_s) = (ratio, s);
         }
         let point = verifier.zmp(&q, &v, &a, floor)?;
-        let polygons: Vec<Polygon> = match zmp {
-            Some(region) => region.polygons_at(s, &mut com_eval, &q, &mut bodies)?,
-            None => verifier.support(&q, s)?,
-        };
+        let polygons: Vec<Polygon> = region.polygons_at(s, &mut region_eval, &q, &mut bodies)?;
         let d = match point {
             Some(p) => polygons.iter().map(|poly| poly.signed_distance(p)).fold(inf, f64::min),
             None => f64::NEG_INFINITY,

@@ -172,27 +172,24 @@ impl ZmpRows {
         Ok(zmp)
     }
 
-    /// The wrench coefficients `(W_A, W_B, W_G)` at a path point, in the family's mode, and the
-    /// reference centre of mass (world).
-    pub fn wrench(&mut self, q: &[f64], qs: &[f64], qss: &[f64]) -> Result<([[f64; 6]; 3], Vector3<f64>), ContactError> {
+    /// The wrench coefficients `(W_A, W_B, W_G)` at a path point, in the family's mode.
+    pub fn wrench(&mut self, q: &[f64], qs: &[f64], qss: &[f64]) -> Result<[[f64; 6]; 3], ContactError> {
         let bad = |e: rbd::InputError| ContactError::Input(e.to_string());
-        let nv = self.model.nv();
-        let zeros = vec![0.0; nv];
         match self.mode {
             Mode::Exact => {
                 self.eval.evaluate(q, qs, qss).map_err(bad)?;
-                let com = self.eval.link_coms(q, &zeros, &zeros, &mut self.bodies).map_err(bad)?;
-                Ok((self.eval.wrench, com))
+                Ok(self.eval.wrench)
             }
             Mode::Paper => {
                 let g = *self.model.gravity();
                 let mut w = [[0.0; 6]; 3];
-                let com = self.eval.link_coms(q, &zeros, qs, &mut self.bodies).map_err(bad)?;
+                let zeros = vec![0.0; self.model.nv()];
+                self.eval.link_coms(q, &zeros, qs, &mut self.bodies).map_err(bad)?;
                 accumulate(&self.bodies, |_, acc| *acc, &mut w[0]);
                 accumulate(&self.bodies, |_, _| -g, &mut w[2]);
                 self.eval.link_coms(q, qs, qss, &mut self.bodies).map_err(bad)?;
                 accumulate(&self.bodies, |_, acc| *acc, &mut w[1]);
-                Ok((w, com))
+                Ok(w)
             }
         }
     }
@@ -216,7 +213,7 @@ impl ZmpRows {
     }
 
     fn point_rows(&mut self, p: &PathPoint, out: &mut [Row]) -> Result<(), ContactError> {
-        let (w, _) = self.wrench(p.q, p.qs, p.qss)?;
+        let w = self.wrench(p.q, p.qs, p.qss)?;
         let eps = FZ_FLOOR * self.model.total_mass() * self.model.gravity().norm();
         let polygons = self.region.polygons_at(p.s, &mut self.eval, p.q, &mut self.bodies)?;
         for (k, polygon) in polygons.iter().enumerate() {
