@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Vector3};
 /// thread.
 ///
 /// Frames of each field: `li_mi`, `v`, `a`, `a_gf`, `f` are per joint in the joint's own frame
-/// (Pinocchio's `liMi`, `v`, `a`, `a_gf`, `f`); `o_mi`, `jacobian`, `oycrb`, `com*` and
+/// (Pinocchio's `liMi`, `v`, `a`, `a_gf`, `f`); `o_mi`, `jacobian`, `com*` and
 /// `link_com*` are in the world frame.
 #[derive(Clone, Debug)]
 pub struct Data {
@@ -29,10 +29,15 @@ pub struct Data {
     pub tau: DVector<f64>,
     /// Joint-space mass matrix, full and symmetric, from CRBA (nv x nv).
     pub mass_matrix: DMatrix<f64>,
-    /// Composite rigid-body inertias in the world frame, from CRBA.
-    pub oycrb: Vec<Inertia>,
-    /// Momentum of each joint's composite body per unit of each of its velocities (world,
-    /// 6 x nv), from CRBA.
+    /// CRBA's placement of each joint frame in the frame of its top-level ancestor joint (the
+    /// root joint of its subtree; identity for that root itself).
+    pub crba_placements: Vec<SE3>,
+    /// CRBA's motion subspace columns, each in its top-level ancestor joint's frame (6 x nv).
+    pub crba_jacobian: Matrix6xX<f64>,
+    /// Composite rigid-body inertias in the top-level ancestor joint's frame, from CRBA.
+    pub ycrb: Vec<Inertia>,
+    /// Momentum of each joint's composite body per unit of each of its velocities (in the
+    /// top-level ancestor joint's frame, 6 x nv), from CRBA.
     pub momentum_columns: Matrix6xX<f64>,
     /// Spatial Jacobian columns in the world frame at the world origin (6 x nv).
     pub jacobian: Matrix6xX<f64>,
@@ -69,7 +74,9 @@ impl Data {
             f: vec![Force::zero(); nj],
             tau: DVector::zeros(nv),
             mass_matrix: DMatrix::zeros(nv, nv),
-            oycrb: vec![Inertia::zero(); nj],
+            crba_placements: vec![SE3::identity(); nj],
+            crba_jacobian: Matrix6xX::zeros(nv),
+            ycrb: vec![Inertia::zero(); nj],
             momentum_columns: Matrix6xX::zeros(nv),
             jacobian: Matrix6xX::zeros(nv),
             frame_jacobian: Matrix6xX::zeros(nv),

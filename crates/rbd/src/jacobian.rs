@@ -26,7 +26,7 @@ pub(crate) fn update_joint_jacobians(model: &Model, data: &mut Data) {
     let jac = data.jacobian.as_mut_slice();
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         for k in 0..j.nv() {
-            let col = data.o_mi[i].act_motion(&j.kind.subspace_column(k));
+            let col = j.subspace_column_in(&data.o_mi[i], k);
             let c = 6 * (j.idx_v + k);
             jac[c..c + 3].copy_from_slice(col.linear.as_slice());
             jac[c + 3..c + 6].copy_from_slice(col.angular.as_slice());

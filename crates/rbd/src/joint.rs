@@ -4,7 +4,7 @@
 //! joint twist is `S v` and the generalised force on it is `Sᵀ f`.
 
 use crate::spatial::{axis_angle, quaternion_matrix, Force, Motion, SE3};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// The kind of a joint, with its axis in the joint frame (unit length).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,6 +72,21 @@ impl JointKind {
         }
     }
 
+    /// Column `k` of the motion subspace expressed through `a_m_i` (the joint frame's placement
+    /// in a frame `a`): `a_m_i.act_motion(S_k)`, without the products by zero.
+    #[inline(always)]
+    pub fn subspace_column_in(&self, a_m_i: &SE3, k: usize) -> Motion {
+        let r = &a_m_i.rotation;
+        match self {
+            JointKind::Revolute { axis } => {
+                let angular = r * axis;
+                Motion { linear: a_m_i.translation.cross(&angular), angular }
+            }
+            JointKind::Prismatic { axis } => Motion::new(r * axis, Vector3::zeros()),
+            _ => a_m_i.act_motion(&self.subspace_column(k)),
+        }
+    }
+
     /// The joint twist `S v`; `v` is this joint's slice of the velocity.
     #[inline]
     pub fn motion(&self, v: &[f64]) -> Motion {
@@ -100,6 +115,31 @@ impl JointKind {
     }
 }
 
+/// `m Rot_i(θ)`: `m` times the rotation by `θ` about coordinate axis `i`, given `c = cos θ`
+/// and `s = sin θ`: two of its columns turned, built straight from scalars (no column writes
+/// in memory).
+#[inline(always)]
+fn turn_about_axis(m: &Matrix3<f64>, i: usize, c: f64, s: f64) -> Matrix3<f64> {
+    let col = |k: usize| Vector3::new(m[(0, k)], m[(1, k)], m[(2, k)]);
+    let (x, y, z) = (col(0), col(1), col(2));
+    let (x, y, z) = match i {
+        0 => (x, y * c + z * s, z * c - y * s),
+        1 => (x * c - z * s, y, z * c + x * s),
+        _ => (x * c + y * s, y * c - x * s, z),
+    };
+    Matrix3::new(x.x, y.x, z.x, x.y, y.y, z.y, x.z, y.z, z.z)
+}
+
+/// `(cos θ, sin θ)` of a rotation `Rot_i(θ)` about coordinate axis `i`, read by name.
+#[inline(always)]
+fn axis_cos_sin(r: &Matrix3<f64>, i: usize) -> (f64, f64) {
+    match i {
+        0 => (r.m22, r.m32),
+        1 => (r.m33, r.m13),
+        _ => (r.m11, r.m21),
+    }
+}
+
 /// A joint of the kinematic tree.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
@@ -119,6 +159,9 @@ pub struct Joint {
     /// For a revolute joint whose axis is a coordinate axis: its index and sign (the fast path
     /// of [`Joint::local_placement`]).
     pub(crate) aligned: Option<(usize, f64)>,
+    /// The placement is a pure translation (the common URDF joint origin with `rpy = 0`): the
+    /// fast path of [`Joint::placement_after`].
+    pub(crate) translation_only: bool,
     /// The URDF `<mimic>` relation, kept for information when mimic joints are loaded as
     /// independent joints (`q = multiplier * q_master + offset` is then not enforced).
     pub mimic: Option<Mimic>,
@@ -142,28 +185,66 @@ impl Joint {
             }),
             _ => None,
         };
-        Joint { name, kind, parent, placement, idx_q, idx_v, continuous: false, mimic: None, aligned }
+        let translation_only = placement.rotation == Matrix3::identity();
+        Joint { name, kind, parent, placement, idx_q, idx_v, continuous: false, mimic: None, aligned, translation_only }
     }
 
     /// Placement `parentMi(q) = placement * M_j(q)` of this joint's frame in its parent's
     /// frame; `q` starts at this joint's first coordinate.
-    #[inline]
+    #[inline(always)]
     pub fn local_placement(&self, q: &[f64]) -> SE3 {
         let p = &self.placement;
         match (self.kind, self.aligned) {
             (JointKind::Revolute { .. }, Some((i, sign))) => {
                 let (s, c) = (sign * q[0]).sin_cos();
-                let (a, b) = ((i + 1) % 3, (i + 2) % 3);
-                let mut r = p.rotation;
-                let (ca, cb) = (p.rotation.column(a).into_owned(), p.rotation.column(b).into_owned());
-                r.set_column(a, &(ca * c + cb * s));
-                r.set_column(b, &(cb * c - ca * s));
-                SE3::new(r, p.translation)
+                SE3::new(turn_about_axis(&p.rotation, i, c, s), p.translation)
             }
             (JointKind::Prismatic { axis }, _) => {
                 SE3::new(p.rotation, p.translation + p.rotation * (axis * q[0]))
             }
             _ => p.compose(&self.kind.transform(q)),
+        }
+    }
+
+    /// Column `k` of the motion subspace expressed through `a_m_i`, like
+    /// [`JointKind::subspace_column_in`]; for a coordinate axis the rotated axis is a column
+    /// of the rotation, with no products.
+    #[inline(always)]
+    pub fn subspace_column_in(&self, a_m_i: &SE3, k: usize) -> Motion {
+        match (self.kind, self.aligned) {
+            (JointKind::Revolute { .. }, Some((i, sign))) => {
+                // Column `i` by name, not by a run-time index (that would force `r` to memory).
+                let r = &a_m_i.rotation;
+                let axis = match i {
+                    0 => Vector3::new(r.m11, r.m21, r.m31),
+                    1 => Vector3::new(r.m12, r.m22, r.m32),
+                    _ => Vector3::new(r.m13, r.m23, r.m33),
+                };
+                let angular = axis * sign;
+                Motion { linear: a_m_i.translation.cross(&angular), angular }
+            }
+            _ => self.kind.subspace_column_in(a_m_i, k),
+        }
+    }
+
+    /// Placement `aMi = aMparent * parentMi(q)` of this joint's frame in a frame `a`, given
+    /// the parent's `a_m_parent`; `q` starts at this joint's first coordinate.
+    #[inline(always)]
+    pub fn placement_after(&self, a_m_parent: &SE3, q: &[f64]) -> SE3 {
+        self.compose_after(a_m_parent, &self.local_placement(q))
+    }
+
+    /// `a_m_parent.compose(li)` for `li = parentMi(q)` of this joint, cheaper when the joint's
+    /// placement is a pure translation and its axis a coordinate axis (only two columns of
+    /// the rotation then turn).
+    #[inline(always)]
+    pub fn compose_after(&self, a_m_parent: &SE3, li: &SE3) -> SE3 {
+        match (self.kind, self.aligned) {
+            (JointKind::Revolute { .. }, Some((i, _))) if self.translation_only => {
+                let (c, s) = axis_cos_sin(&li.rotation, i);
+                SE3::new(turn_about_axis(&a_m_parent.rotation, i, c, s), a_m_parent.act_point(&li.translation))
+            }
+            _ => a_m_parent.compose(li),
         }
     }
 

@@ -57,8 +57,8 @@ pub fn forward_kinematics_second_order(
 pub(crate) fn update_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let li = j.local_placement(&q[j.idx_q..]);
+        data.o_mi[i] = j.compose_after(&data.o_mi[j.parent], &li);
         data.li_mi[i] = li;
-        data.o_mi[i] = data.o_mi[j.parent].compose(&li);
     }
 }
 

@@ -1,7 +1,7 @@
 //! The immutable robot model: joint tree, body inertias, frames and limits.
 
 use crate::joint::{Joint, JointKind};
-use crate::spatial::{Inertia, SE3};
+use crate::spatial::{CentroidalInertia, Inertia, SE3};
 use nalgebra::{DVector, Vector3};
 
 /// A named frame rigidly attached to a joint: every URDF link is one.
@@ -29,6 +29,8 @@ pub struct Model {
     pub(crate) joints: Vec<Joint>,
     /// Body inertia of each joint, in that joint's frame (index 0: the universe's).
     pub(crate) inertias: Vec<Inertia>,
+    /// The same inertias in centre-of-mass form, which moves to another frame for less.
+    pub(crate) centroidal_inertias: Vec<CentroidalInertia>,
     pub(crate) frames: Vec<Frame>,
     pub(crate) nq: usize,
     pub(crate) nv: usize,
@@ -75,10 +77,12 @@ impl Model {
             })
             .collect();
         let [lower, upper, velocity, effort] = limits;
+        let centroidal_inertias = inertias.iter().map(CentroidalInertia::from).collect();
         Model {
             name,
             joints,
             inertias,
+            centroidal_inertias,
             frames,
             nq,
             nv,

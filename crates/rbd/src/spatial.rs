@@ -68,18 +68,34 @@ pub fn rpy_matrix(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     )
 }
 
-/// `R S Rᵀ` for a symmetric `S`, computing only one triangle of the product.
+/// The product `a b` of two 3 x 3 matrices, written out on scalars (kept in registers; the
+/// generic product goes through memory).
+#[inline(always)]
+pub fn mul3(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    let e = |i: usize, j: usize| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)];
+    Matrix3::new(e(0, 0), e(0, 1), e(0, 2), e(1, 0), e(1, 1), e(1, 2), e(2, 0), e(2, 1), e(2, 2))
+}
+
+/// `R S Rᵀ` for a symmetric `S` in 36 multiplications instead of 45: with `σ = S₂₂`,
+/// `S − σI = L + Lᵀ` for `L` lower triangular with zero last column, so that
+/// `R S Rᵀ = B Rᵀ + R Bᵀ + σI` with `B = R L` of two non-zero columns.
 #[inline]
 pub fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
-    let a = r * s;
-    let row = |i: usize| (a[(i, 0)], a[(i, 1)], a[(i, 2)]);
-    let ((a0, a1, a2), (b0, b1, b2), (c0, c1, c2)) = (row(0), row(1), row(2));
-    let xx = a0 * r.m11 + a1 * r.m12 + a2 * r.m13;
-    let xy = a0 * r.m21 + a1 * r.m22 + a2 * r.m23;
-    let xz = a0 * r.m31 + a1 * r.m32 + a2 * r.m33;
-    let yy = b0 * r.m21 + b1 * r.m22 + b2 * r.m23;
-    let yz = b0 * r.m31 + b1 * r.m32 + b2 * r.m33;
-    let zz = c0 * r.m31 + c1 * r.m32 + c2 * r.m33;
+    let sigma = s.m33;
+    let (l00, l10, l20) = (0.5 * (s.m11 - sigma), s.m21, s.m31);
+    let (l11, l21) = (0.5 * (s.m22 - sigma), s.m32);
+    // Rows of B = R L (its third column is zero) and the first two columns of R.
+    let b = |i: usize| {
+        let (r0, r1, r2) = (r[(i, 0)], r[(i, 1)], r[(i, 2)]);
+        (r0 * l00 + r1 * l10 + r2 * l20, r1 * l11 + r2 * l21, r0, r1)
+    };
+    let ((b00, b01, r00, r01), (b10, b11, r10, r11), (b20, b21, r20, r21)) = (b(0), b(1), b(2));
+    let xx = 2.0 * (b00 * r00 + b01 * r01) + sigma;
+    let yy = 2.0 * (b10 * r10 + b11 * r11) + sigma;
+    let zz = 2.0 * (b20 * r20 + b21 * r21) + sigma;
+    let xy = b00 * r10 + b01 * r11 + r00 * b10 + r01 * b11;
+    let xz = b00 * r20 + b01 * r21 + r00 * b20 + r01 * b21;
+    let yz = b10 * r20 + b11 * r21 + r10 * b20 + r11 * b21;
     Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
@@ -109,7 +125,7 @@ impl SE3 {
     #[inline]
     pub fn compose(&self, other: &SE3) -> SE3 {
         SE3 {
-            rotation: self.rotation * other.rotation,
+            rotation: mul3(&self.rotation, &other.rotation),
             translation: self.rotation * other.translation + self.translation,
         }
     }
@@ -333,16 +349,56 @@ impl Inertia {
         }
     }
 
+    /// This inertia expressed in a frame turned from its own by `angle` about coordinate
+    /// axis `I` (`aMb = (Rot_I(angle), 0)`), given `c = cos(angle)`, `s = sin(angle)`: a
+    /// plane rotation of the lever and of the rotational inertia.
+    #[inline(always)]
+    pub fn turned_about_axis<const I: usize>(&self, c: f64, s: f64) -> Inertia {
+        let (a, b) = ((I + 1) % 3, (I + 2) % 3);
+        let h = &self.lever;
+        let mut lever = *h;
+        lever[a] = c * h[a] - s * h[b];
+        lever[b] = s * h[a] + c * h[b];
+        let r = &self.rotational;
+        let (saa, sbb, sab) = (r[(a, a)], r[(b, b)], r[(a, b)]);
+        let (sia, sib) = (r[(I, a)], r[(I, b)]);
+        let (cc, ss, cs) = (c * c, s * s, c * s);
+        let mut rotational = *r;
+        rotational[(a, a)] = cc * saa - 2.0 * cs * sab + ss * sbb;
+        rotational[(b, b)] = ss * saa + 2.0 * cs * sab + cc * sbb;
+        let ab = cs * (saa - sbb) + (cc - ss) * sab;
+        let (ia, ib) = (c * sia - s * sib, s * sia + c * sib);
+        rotational[(a, b)] = ab;
+        rotational[(b, a)] = ab;
+        rotational[(I, a)] = ia;
+        rotational[(a, I)] = ia;
+        rotational[(I, b)] = ib;
+        rotational[(b, I)] = ib;
+        Inertia { mass: self.mass, lever, rotational }
+    }
+
+    /// This inertia, given about the origin of frame `b`, about the origin of frame `a` when
+    /// `aMb = (1, t)`: `h + m t` and `I − ([h][t] + [t][h]) − m [t]²`.
+    #[inline(always)]
+    pub fn translated(&self, t: &Vector3<f64>) -> Inertia {
+        self.translated_rotated(&self.lever, &self.rotational, t)
+    }
+
     /// This inertia, given in frame `b`, expressed in frame `a` through `aMb`:
     /// `I_a = R I_b Rᵀ − ([Rh][t] + [t][Rh]) − m [t]²`, written out on the six distinct entries.
-    #[inline]
+    #[inline(always)]
     pub fn transformed(&self, a_m_b: &SE3) -> Inertia {
         let r = &a_m_b.rotation;
-        let (tx, ty, tz) = (a_m_b.translation.x, a_m_b.translation.y, a_m_b.translation.z);
+        self.translated_rotated(&(r * self.lever), &rotate_symmetric(r, &self.rotational), &a_m_b.translation)
+    }
+
+    /// The translation step of [`Self::transformed`], from the lever `rh` and rotational
+    /// inertia `rot` already turned into the axes of `a`.
+    #[inline(always)]
+    fn translated_rotated(&self, rh: &Vector3<f64>, rot: &Matrix3<f64>, t: &Vector3<f64>) -> Inertia {
+        let (tx, ty, tz) = (t.x, t.y, t.z);
         let m = self.mass;
-        let rh = r * self.lever;
         let (hx, hy, hz) = (rh.x, rh.y, rh.z);
-        let rot = rotate_symmetric(r, &self.rotational);
         let diag = 2.0 * (hx * tx + hy * ty + hz * tz) + m * (tx * tx + ty * ty + tz * tz);
         let xx = rot.m11 - 2.0 * hx * tx - m * tx * tx + diag;
         let yy = rot.m22 - 2.0 * hy * ty - m * ty * ty + diag;
@@ -354,6 +410,53 @@ impl Inertia {
             mass: m,
             lever: Vector3::new(hx + m * tx, hy + m * ty, hz + m * tz),
             rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
+    }
+}
+
+/// A rigid-body inertia in centre-of-mass form: `mass`, centre of mass `com` and rotational
+/// inertia `at_com` about it, in one frame. Moving it to another frame ([`Self::transformed`])
+/// costs about a third less than moving an [`Inertia`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CentroidalInertia {
+    pub mass: f64,
+    pub com: Vector3<f64>,
+    pub at_com: Matrix3<f64>,
+}
+
+impl From<&Inertia> for CentroidalInertia {
+    fn from(inertia: &Inertia) -> Self {
+        Self { mass: inertia.mass, com: inertia.com(), at_com: inertia.inertia_at_com() }
+    }
+}
+
+impl CentroidalInertia {
+    /// This inertia, given in frame `b`, as an [`Inertia`] about the origin of frame `a`
+    /// through `aMb`: with `c = R com + t`, `I_a = R I_c Rᵀ + m (|c|² 1 − c cᵀ)`.
+    #[inline]
+    pub fn transformed(&self, a_m_b: &SE3) -> Inertia {
+        let m = self.mass;
+        let c = a_m_b.act_point(&self.com);
+        let h = c * m;
+        let rot = rotate_symmetric(&a_m_b.rotation, &self.at_com);
+        let (hx, hy, hz) = (h.x * c.x, h.y * c.y, h.z * c.z);
+        let xy = rot.m12 - h.x * c.y;
+        let xz = rot.m13 - h.x * c.z;
+        let yz = rot.m23 - h.y * c.z;
+        Inertia {
+            mass: m,
+            lever: h,
+            rotational: Matrix3::new(
+                rot.m11 + hy + hz,
+                xy,
+                xz,
+                xy,
+                rot.m22 + hx + hz,
+                yz,
+                xz,
+                yz,
+                rot.m33 + hx + hy,
+            ),
         }
     }
 }
@@ -398,6 +501,20 @@ mod tests {
         let rhs = x.act_force(&inertia.apply(&m));
         assert!((lhs.to_vector() - rhs.to_vector()).norm() < 1e-13);
         assert!((moved.inertia_at_com() - x.rotation * ic * x.rotation.transpose()).norm() < 1e-13);
+        // The centre-of-mass form moves to the same inertia.
+        let centroidal = CentroidalInertia::from(&inertia).transformed(&x);
+        assert!((centroidal.lever - moved.lever).norm() < 1e-13);
+        assert!((centroidal.rotational - moved.rotational).norm() < 1e-13);
+        assert!(centroidal.rotational == centroidal.rotational.transpose());
+    }
+
+    #[test]
+    fn rotate_symmetric_is_r_s_rt() {
+        let r = sample_se3().rotation;
+        let s = Matrix3::new(0.3, 0.01, 0.02, 0.01, 0.2, -0.03, 0.02, -0.03, 0.25);
+        let rotated = rotate_symmetric(&r, &s);
+        assert!((rotated - r * s * r.transpose()).norm() < 1e-15);
+        assert!(rotated == rotated.transpose());
     }
 
     #[test]
