@@ -46,14 +46,21 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
         let j = &model.joints[i];
         let ycrb = data.ycrb[i];
         let dofs = j.idx_v..j.idx_v + j.nv();
-        // Momentum columns of joint i with its full composite inertia: Ag_k = Ycrb_i J_k.
-        for k in dofs.clone() {
-            let f = ycrb.apply(&motion_column(jac, k));
-            ag[6 * k..6 * k + 3].copy_from_slice(f.linear.as_slice());
-            ag[6 * k + 3..6 * k + 6].copy_from_slice(f.angular.as_slice());
-        }
         let end = model.subtree_velocity_end(i);
-        if j.parent == 0 && j.kind == JointKind::FreeFlyer {
+        let free_root = j.parent == 0 && j.kind == JointKind::FreeFlyer;
+        // Momentum columns of joint i with its full composite inertia: Ag_k = Ycrb_i J_k (for
+        // a free-flyer root, J = 1 and these are the columns of the spatial inertia).
+        if free_root {
+            let (m, h, r) = (ycrb.mass, &ycrb.lever, &ycrb.rotational);
+            let columns = [
+                [m, 0.0, 0.0, 0.0, h.z, -h.y],
+                [0.0, m, 0.0, -h.z, 0.0, h.x],
+                [0.0, 0.0, m, h.y, -h.x, 0.0],
+                [0.0, -h.z, h.y, r.m11, r.m21, r.m31],
+                [h.z, 0.0, -h.x, r.m12, r.m22, r.m32],
+                [-h.y, h.x, 0.0, r.m13, r.m23, r.m33],
+            ];
+            ag[6 * j.idx_v..6 * j.idx_v + 36].copy_from_slice(columns.as_flattened());
             // Motion subspace = identity: M(k, c) = Ag_c[k - idx_v] for every c of the tree.
             let first = j.idx_v;
             for (r, k) in dofs.enumerate() {
@@ -66,22 +73,21 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
                 mm[c * nv + first..c * nv + first + 6].copy_from_slice(&ag[6 * c..6 * c + 6]);
             }
         } else {
+            for k in dofs.clone() {
+                let f = ycrb.apply(&motion_column(jac, k));
+                ag[6 * k..6 * k + 3].copy_from_slice(f.linear.as_slice());
+                ag[6 * k + 3..6 * k + 6].copy_from_slice(f.angular.as_slice());
+            }
             // M(c, k) = J_kᵀ Ag_c for k a degree of freedom of joint i and c in its subtree.
             for k in dofs {
                 let jk = &jac[6 * k..6 * k + 6];
                 // Column k from the diagonal down (rows k.. of the subtree, contiguous in
-                // depth-first order); the entries above it within a multi-dof joint come from
-                // the mirror of the earlier columns, so M stays exactly symmetric.
-                let (left, right) = mm.split_at_mut((k + 1) * nv);
-                let column = &mut left[k * nv + k..k * nv + end];
-                for (m, a) in column.iter_mut().zip(ag[6 * k..6 * end].chunks_exact(6)) {
-                    *m = (jk[0] * a[0] + jk[2] * a[2] + jk[4] * a[4]) + (jk[1] * a[1] + jk[3] * a[3] + jk[5] * a[5]);
-                }
-                // The mirror entries M(k, c), c > k, lie in the columns after column k.
-                if let Some(after) = right.get_mut(k..) {
-                    for (mirror, m) in after.iter_mut().step_by(nv).zip(&column[1..]) {
-                        *mirror = *m;
-                    }
+                // depth-first order) and, in the same pass, its mirror M(k, c): M is exactly
+                // symmetric and the short loops are not split in two.
+                for (c, a) in (k..end).zip(ag[6 * k..6 * end].chunks_exact(6)) {
+                    let m = (jk[0] * a[0] + jk[2] * a[2] + jk[4] * a[4]) + (jk[1] * a[1] + jk[3] * a[3] + jk[5] * a[5]);
+                    mm[k * nv + c] = m;
+                    mm[c * nv + k] = m;
                 }
             }
         }

@@ -231,7 +231,16 @@ impl Joint {
     /// the parent's `a_m_parent`; `q` starts at this joint's first coordinate.
     #[inline(always)]
     pub fn placement_after(&self, a_m_parent: &SE3, q: &[f64]) -> SE3 {
-        self.compose_after(a_m_parent, &self.local_placement(q))
+        match (self.kind, self.aligned) {
+            (JointKind::Revolute { .. }, Some((i, sign))) if self.translation_only => {
+                let (s, c) = (sign * q[0]).sin_cos();
+                SE3::new(
+                    turn_about_axis(&a_m_parent.rotation, i, c, s),
+                    a_m_parent.act_point(&self.placement.translation),
+                )
+            }
+            _ => a_m_parent.compose(&self.local_placement(q)),
+        }
     }
 
     /// `a_m_parent.compose(li)` for `li = parentMi(q)` of this joint, cheaper when the joint's

@@ -349,56 +349,16 @@ impl Inertia {
         }
     }
 
-    /// This inertia expressed in a frame turned from its own by `angle` about coordinate
-    /// axis `I` (`aMb = (Rot_I(angle), 0)`), given `c = cos(angle)`, `s = sin(angle)`: a
-    /// plane rotation of the lever and of the rotational inertia.
-    #[inline(always)]
-    pub fn turned_about_axis<const I: usize>(&self, c: f64, s: f64) -> Inertia {
-        let (a, b) = ((I + 1) % 3, (I + 2) % 3);
-        let h = &self.lever;
-        let mut lever = *h;
-        lever[a] = c * h[a] - s * h[b];
-        lever[b] = s * h[a] + c * h[b];
-        let r = &self.rotational;
-        let (saa, sbb, sab) = (r[(a, a)], r[(b, b)], r[(a, b)]);
-        let (sia, sib) = (r[(I, a)], r[(I, b)]);
-        let (cc, ss, cs) = (c * c, s * s, c * s);
-        let mut rotational = *r;
-        rotational[(a, a)] = cc * saa - 2.0 * cs * sab + ss * sbb;
-        rotational[(b, b)] = ss * saa + 2.0 * cs * sab + cc * sbb;
-        let ab = cs * (saa - sbb) + (cc - ss) * sab;
-        let (ia, ib) = (c * sia - s * sib, s * sia + c * sib);
-        rotational[(a, b)] = ab;
-        rotational[(b, a)] = ab;
-        rotational[(I, a)] = ia;
-        rotational[(a, I)] = ia;
-        rotational[(I, b)] = ib;
-        rotational[(b, I)] = ib;
-        Inertia { mass: self.mass, lever, rotational }
-    }
-
-    /// This inertia, given about the origin of frame `b`, about the origin of frame `a` when
-    /// `aMb = (1, t)`: `h + m t` and `I − ([h][t] + [t][h]) − m [t]²`.
-    #[inline(always)]
-    pub fn translated(&self, t: &Vector3<f64>) -> Inertia {
-        self.translated_rotated(&self.lever, &self.rotational, t)
-    }
-
     /// This inertia, given in frame `b`, expressed in frame `a` through `aMb`:
     /// `I_a = R I_b Rᵀ − ([Rh][t] + [t][Rh]) − m [t]²`, written out on the six distinct entries.
-    #[inline(always)]
+    #[inline]
     pub fn transformed(&self, a_m_b: &SE3) -> Inertia {
         let r = &a_m_b.rotation;
-        self.translated_rotated(&(r * self.lever), &rotate_symmetric(r, &self.rotational), &a_m_b.translation)
-    }
-
-    /// The translation step of [`Self::transformed`], from the lever `rh` and rotational
-    /// inertia `rot` already turned into the axes of `a`.
-    #[inline(always)]
-    fn translated_rotated(&self, rh: &Vector3<f64>, rot: &Matrix3<f64>, t: &Vector3<f64>) -> Inertia {
-        let (tx, ty, tz) = (t.x, t.y, t.z);
+        let (tx, ty, tz) = (a_m_b.translation.x, a_m_b.translation.y, a_m_b.translation.z);
         let m = self.mass;
+        let rh = r * self.lever;
         let (hx, hy, hz) = (rh.x, rh.y, rh.z);
+        let rot = rotate_symmetric(r, &self.rotational);
         let diag = 2.0 * (hx * tx + hy * ty + hz * tz) + m * (tx * tx + ty * ty + tz * tz);
         let xx = rot.m11 - 2.0 * hx * tx - m * tx * tx + diag;
         let yy = rot.m22 - 2.0 * hy * ty - m * ty * ty + diag;
