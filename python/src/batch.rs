@@ -60,7 +60,12 @@ impl Input {
                 )))
             }
         };
-        let values: Vec<f64> = arg.as_array().iter().copied().collect();
+        // One memcpy for a C-contiguous array; element by element (slow over `IxDyn`) otherwise.
+        let view = arg.as_array();
+        let values: Vec<f64> = match view.as_slice() {
+            Some(contiguous) => contiguous.to_vec(),
+            None => view.iter().copied().collect(),
+        };
         if let Some(i) = values.iter().position(|x| !x.is_finite()) {
             let (row, col) = (i / width.max(1), i % width.max(1));
             let at = if batch.is_some() { format!("[{row}, {col}]") } else { format!("[{col}]") };

@@ -47,9 +47,12 @@ fn double_integrator_trapezoid() {
 fn rest_point_inside_the_path() {
     // q(s) = s (2 − s) on [0, 2]: out to q = 1 and back, q_s = 0 at s = 1. In joint space two
     // rest-to-rest legs of length 1 under |q̈| ≤ a: T = 4 / sqrt(a). The rest point is a
-    // singular point of the acceleration rows (a = q_s = 0): the grid solution converges at
-    // first order there (3.1e-3 at N = 250, 8.2e-4 at N = 1000), from above, never over the
-    // limits.
+    // singular point of the acceleration rows (a = q_s = 0), and the grid profile is exact
+    // there (ṡ² = a/2 on the whole deceleration, s̈ = 0). The duration converges at first
+    // order (3.1e-3 at N = 250, 8.2e-4 at N = 1000), from above, never over the limits: the
+    // error sits in the accelerations (largest at s ≈ 0.29, their end), where the optimal s̈
+    // grows along each segment and a constant s̈ held at both segment ends must take the
+    // smaller bound at its start, an explicit Euler step.
     let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 1.0, 0.0], 1, &BoundaryCondition::NotAKnot).unwrap());
     let amax: f64 = 2.0;
     let exact = 4.0 / amax.sqrt();
