@@ -52,7 +52,12 @@ pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64
             let s_star = grid[i] + t * (grid[i + 1] - grid[i]);
             // Binding means s̈ blows up towards s*: much larger next to it than half a window
             // away.
-            let (near, far) = (0..n).fold((0.0f64, 0.0f64), |(near, far), k| {
+            // Only segments whose middle is within half a window of s* count as far ones (a
+            // middle ≥ s* − half needs s_{k+1} > s* − half; one ≤ s* + half needs
+            // s_k < s* + half), and the near ones are i − 2..=i + 2.
+            let from = grid.partition_point(|&g| g < s_star - half).saturating_sub(1).min(i.saturating_sub(2));
+            let to = grid.partition_point(|&g| g <= s_star + half).max(i + 3).min(n);
+            let (near, far) = (from..to).fold((0.0f64, 0.0f64), |(near, far), k| {
                 let d = (0.5 * (grid[k] + grid[k + 1]) - s_star).abs();
                 let near = if k + 2 >= i && k <= i + 2 { near.max(u[k].abs()) } else { near };
                 let far = if d >= 0.5 * half && d <= half { far.max(u[k].abs()) } else { far };
