@@ -264,3 +264,40 @@ impl Joint {
         self.kind.nv()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::axis_angle;
+
+    fn parent() -> SE3 {
+        SE3::new(axis_angle(&Vector3::new(0.3, -1.0, 0.4).normalize(), 1.1), Vector3::new(0.2, -0.5, 0.9))
+    }
+
+    /// The fast paths (an axis joint at an origin with or without rotation) against the
+    /// generic composition, for each axis and sign.
+    #[test]
+    fn fast_placements_equal_the_generic_composition() {
+        let origins = [
+            SE3::new(nalgebra::Matrix3::identity(), Vector3::new(0.1, 0.0, -0.3)),
+            SE3::new(axis_angle(&Vector3::new(1.0, 2.0, 0.5).normalize(), -0.8), Vector3::new(0.0, 0.25, 0.1)),
+        ];
+        for origin in origins {
+            for axis in [Vector3::x(), -Vector3::y(), Vector3::z(), Vector3::new(0.6, 0.0, 0.8)] {
+                let joint = Joint::new("j".into(), JointKind::Revolute { axis }, 1, origin, 0, 0);
+                let q = [0.7];
+                let local = joint.local_placement(&q);
+                let generic = origin.compose(&SE3::new(axis_angle(&axis, q[0]), Vector3::zeros()));
+                assert!((local.rotation - generic.rotation).norm() < 1e-15 && (local.translation - generic.translation).norm() < 1e-15);
+                let expected = parent().compose(&generic);
+                for placement in [joint.placement_after(&parent(), &q), joint.compose_after(&parent(), &local)] {
+                    assert!((placement.rotation - expected.rotation).norm() < 1e-15, "{axis:?}");
+                    assert!((placement.translation - expected.translation).norm() < 1e-15, "{axis:?}");
+                }
+                let column = joint.subspace_column_in(&expected, 0);
+                let direct = expected.act_motion(&joint.kind.subspace_column(0));
+                assert!((column.to_vector() - direct.to_vector()).norm() < 1e-15);
+            }
+        }
+    }
+}

@@ -150,3 +150,54 @@ fn bad_state_is_an_error_not_a_panic() {
     let q = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0];
     assert!(matches!(rbd::crba(&floating, &mut data, &q), Err(rbd::InputError::Quaternion { .. })));
 }
+
+/// CRBA against the columns of RNEA (`M e_k = ID(q, 0, e_k) − ID(q, 0, 0)`) on a floating tree
+/// that takes every path of the CRBA: a free-flyer root, branches, coordinate and oblique
+/// axes, origins with and without rotation, a prismatic joint, inertias off their origins.
+#[test]
+fn crba_equals_rnea_columns_on_a_branching_tree() {
+    let link = |name: &str, mass: f64, com: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="{com}" rpy="0.1 -0.2 0.3"/><mass value="{mass}"/>
+               <inertia ixx="0.03" ixy="0.001" ixz="-0.002" iyy="0.025" iyz="0.003" izz="0.02"/></inertial></link>"#
+        )
+    };
+    let joint = |name: &str, kind: &str, parent: &str, child: &str, origin: &str, axis: &str| {
+        format!(
+            r#"<joint name="{name}" type="{kind}"><origin {origin}/><parent link="{parent}"/><child link="{child}"/>
+               <axis xyz="{axis}"/><limit lower="-2" upper="2" effort="10" velocity="3"/></joint>"#
+        )
+    };
+    let xml = format!(
+        r#"<robot name="tree">{}{}{}{}{}{}{}{}{}{}{}</robot>"#,
+        link("base", 5.0, "0.01 0.02 -0.03"),
+        link("a1", 1.0, "0 0.1 0"),
+        link("a2", 0.8, "0.05 0 0.1"),
+        link("a3", 0.3, "0 0 0.05"),
+        link("b1", 1.2, "0.1 0 0"),
+        link("b2", 0.6, "0 -0.1 0.02"),
+        joint("ja1", "revolute", "base", "a1", r#"xyz="0.1 0.2 0""#, "0 0 1"),
+        joint("ja2", "revolute", "a1", "a2", r#"xyz="0 0.3 0" rpy="0.4 0 -0.3""#, "1 0 0"),
+        joint("ja3", "prismatic", "a2", "a3", r#"xyz="0 0 0.2""#, "0 0.6 0.8"),
+        joint("jb1", "revolute", "base", "b1", r#"xyz="-0.1 0 0.1""#, "0 -1 0"),
+        joint("jb2", "revolute", "b1", "b2", r#"xyz="0.2 0 0""#, "0.6 0 0.8"),
+    );
+    for floating_base in [true, false] {
+        let model = rbd::model_from_urdf_str(&xml, UrdfOptions { floating_base, ..Default::default() }).unwrap();
+        let mut data = Data::new(&model);
+        for seed in 0..5 {
+            let q = rbd::random_configuration(&model, seed);
+            let q = q.as_slice();
+            let mass = rbd::crba(&model, &mut data, q).unwrap().clone();
+            assert_eq!(mass, mass.transpose());
+            let zero = vec![0.0; model.nv()];
+            let bias = rbd::rnea(&model, &mut data, q, &zero, &zero).unwrap().clone();
+            for k in 0..model.nv() {
+                let mut e = zero.clone();
+                e[k] = 1.0;
+                let column = rbd::rnea(&model, &mut data, q, &zero, &e).unwrap() - &bias;
+                assert!((mass.column(k) - column).norm() < 1e-12 * mass.norm(), "column {k}, floating {floating_base}");
+            }
+        }
+    }
+}
