@@ -7,10 +7,15 @@ kinoretime called in a Python loop, and pin.rnea / pin.crba in a Python loop; an
 (< 1: kinoretime faster). Needs pin and example-robot-data.
 """
 
+import os
 import sys
 import time
 
-import numpy as np
+# OpenBLAS's worker threads spin after numpy starts them and take a core from the timed
+# thread on a small machine; none of the timed calls needs a parallel BLAS.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "python" / "tests"))
 from conftest import Pair  # noqa: E402

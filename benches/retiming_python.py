@@ -10,11 +10,16 @@ names: its `a` is ṡ² (our x) and its `b` is s̈ (our u).
 """
 
 import logging
+import os
 import sys
 import time
 from pathlib import Path as FsPath
 
-import numpy as np
+# OpenBLAS's worker threads spin after numpy starts them and take a core from the timed
+# thread on a small machine; none of the timed calls needs a parallel BLAS.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(FsPath(__file__).resolve().parents[1] / "python" / "tests"))
 import kinoretime  # noqa: E402
