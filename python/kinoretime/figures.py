@@ -16,6 +16,12 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, path: pathlib.Path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def phase_plane(path: pathlib.Path, result, reference_duration: float, switches, window: float | None, title: str):
     """The paper's Fig. 1: maximum velocity curve, the reference ṡ = 1, the retimed profile,
     disabled windows shaded, switch points and MVC discontinuities (support switches) marked."""
@@ -39,9 +45,7 @@ def phase_plane(path: pathlib.Path, result, reference_duration: float, switches,
     ax.set_ylabel("ṡ")
     ax.set_title(title)
     ax.legend(loc="upper right", fontsize=7, ncol=3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def zmp_path(path: pathlib.Path, series: dict, reference, title: str):
@@ -66,9 +70,7 @@ def zmp_path(path: pathlib.Path, series: dict, reference, title: str):
     ax.set_ylabel("y (m)")
     ax.set_title(title)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def torque_ratio(path: pathlib.Path, series: dict, title: str):
@@ -83,6 +85,4 @@ def torque_ratio(path: pathlib.Path, series: dict, title: str):
     ax.set_xlabel("t (s)")
     ax.set_title(title)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save(plt, fig, path)

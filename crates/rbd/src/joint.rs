@@ -72,21 +72,6 @@ impl JointKind {
         }
     }
 
-    /// Column `k` of the motion subspace expressed through `a_m_i` (the joint frame's placement
-    /// in a frame `a`): `a_m_i.act_motion(S_k)`, without the products by zero.
-    #[inline(always)]
-    pub fn subspace_column_in(&self, a_m_i: &SE3, k: usize) -> Motion {
-        let r = &a_m_i.rotation;
-        match self {
-            JointKind::Revolute { axis } => {
-                let angular = r * axis;
-                Motion { linear: a_m_i.translation.cross(&angular), angular }
-            }
-            JointKind::Prismatic { axis } => Motion::new(r * axis, Vector3::zeros()),
-            _ => a_m_i.act_motion(&self.subspace_column(k)),
-        }
-    }
-
     /// The joint twist `S v`; `v` is this joint's slice of the velocity.
     #[inline]
     pub fn motion(&self, v: &[f64]) -> Motion {
@@ -206,25 +191,27 @@ impl Joint {
         }
     }
 
-    /// Column `k` of the motion subspace expressed through `a_m_i`, like
-    /// [`JointKind::subspace_column_in`]; for a coordinate axis the rotated axis is a column
-    /// of the rotation, with no products.
+    /// Column `k` of the motion subspace expressed through `a_m_i` (the joint frame's placement
+    /// in a frame `a`): `a_m_i.act_motion(S_k)`, without the products by zero; for a coordinate
+    /// axis the rotated axis is a column of the rotation.
     #[inline(always)]
     pub fn subspace_column_in(&self, a_m_i: &SE3, k: usize) -> Motion {
-        match (self.kind, self.aligned) {
+        let r = &a_m_i.rotation;
+        let angular = match (self.kind, self.aligned) {
+            // Column `i` by name, not by a run-time index (that would force `r` to memory).
             (JointKind::Revolute { .. }, Some((i, sign))) => {
-                // Column `i` by name, not by a run-time index (that would force `r` to memory).
-                let r = &a_m_i.rotation;
-                let axis = match i {
+                let column = match i {
                     0 => Vector3::new(r.m11, r.m21, r.m31),
                     1 => Vector3::new(r.m12, r.m22, r.m32),
                     _ => Vector3::new(r.m13, r.m23, r.m33),
                 };
-                let angular = axis * sign;
-                Motion { linear: a_m_i.translation.cross(&angular), angular }
+                column * sign
             }
-            _ => self.kind.subspace_column_in(a_m_i, k),
-        }
+            (JointKind::Revolute { axis }, None) => r * axis,
+            (JointKind::Prismatic { axis }, _) => return Motion::new(r * axis, Vector3::zeros()),
+            _ => return a_m_i.act_motion(&self.kind.subspace_column(k)),
+        };
+        Motion { linear: a_m_i.translation.cross(&angular), angular }
     }
 
     /// Placement `aMi = aMparent * parentMi(q)` of this joint's frame in a frame `a`, given
@@ -234,10 +221,7 @@ impl Joint {
         match (self.kind, self.aligned) {
             (JointKind::Revolute { .. }, Some((i, sign))) if self.translation_only => {
                 let (s, c) = (sign * q[0]).sin_cos();
-                SE3::new(
-                    turn_about_axis(&a_m_parent.rotation, i, c, s),
-                    a_m_parent.act_point(&self.placement.translation),
-                )
+                self.turned_after(a_m_parent, i, c, s)
             }
             _ => a_m_parent.compose(&self.local_placement(q)),
         }
@@ -251,10 +235,16 @@ impl Joint {
         match (self.kind, self.aligned) {
             (JointKind::Revolute { .. }, Some((i, _))) if self.translation_only => {
                 let (c, s) = axis_cos_sin(&li.rotation, i);
-                SE3::new(turn_about_axis(&a_m_parent.rotation, i, c, s), a_m_parent.act_point(&li.translation))
+                self.turned_after(a_m_parent, i, c, s)
             }
             _ => a_m_parent.compose(li),
         }
+    }
+
+    /// The fast path of both: a translation-only origin and a turn `(c, s)` about axis `i`.
+    #[inline(always)]
+    fn turned_after(&self, a_m_parent: &SE3, i: usize, c: f64, s: f64) -> SE3 {
+        SE3::new(turn_about_axis(&a_m_parent.rotation, i, c, s), a_m_parent.act_point(&self.placement.translation))
     }
 
     pub fn nq(&self) -> usize {
