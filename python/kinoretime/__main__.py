@@ -61,7 +61,8 @@ def retime(args) -> int:
     {"urdf": ..., "floating_base": true, "gridpoints": 1000, "velocity_scale": 1.0,
      "torque_scale": 1.0, "contacts": {"left": {"frame": ..., "points": [[x, y, z], ...],
      "mu": 0.8, "f_min": 10}, ...}, "schedule": [[t_start, t_end, ["left", "right"]], ...],
-     "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...]}."""
+     "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...],
+     "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve)}."""
     import kinoretime as kr
 
     config = json.loads(pathlib.Path(args.config).read_text())
@@ -91,7 +92,7 @@ def retime(args) -> int:
         retimer.zmp_disc(robot, float(config["zmp_disc"]), mode=mode)
     for a, b in config.get("windows", []):
         retimer.fix_velocity(a, b, 1.0)
-    result = retimer.solve()
+    result = retimer.solve(sdd=config.get("sdd", "constant"))
     dt = float(args.dt)
     ts, qs, qd, qdd = result.sample(dt)
     out = pathlib.Path(args.out)

@@ -197,7 +197,7 @@ def binding(retimer: kr.Retimer, result) -> list:
     limit (rows are scaled by their largest coefficient)."""
     table = retimer.row_table()
     x = result.sd**2
-    u = np.append(result.sdd, result.sdd[-1])
+    u = np.append(result.sdd_start, result.sdd_end[-1])
     values = table["a"] * u[:, None] + table["b"] * x[:, None] + table["c"]
     scale = np.maximum.reduce([np.abs(table["a"]) * (1 + abs(u[:, None])), np.abs(table["b"]) * (1 + x[:, None]), np.abs(table["c"]), np.full(values.shape, 1e-12)])
     active = values / scale > -1e-6

@@ -9,7 +9,10 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::{Arc, Mutex};
-use topp::{Check, GridRows, JointAcceleration, JointVelocity, Method, RetimeError, Timing};
+use topp::{Check, GridRows, JointAcceleration, JointVelocity, Method, RetimeError, Scheme, Timing};
+
+/// The default of `Retimer.solve(sdd=...)`.
+const DEFAULT_SDD: &str = "constant";
 
 /// A time-optimal retiming problem: a path, a grid, and constraint families.
 #[pyclass(module = "kinoretime._native")]
@@ -229,18 +232,30 @@ impl Retimer {
     }
 
     /// Solves for the time-optimal timing. `method` is `"mvc"` (maximum velocity curve and
-    /// switch points) or `"ra"` (reachability). Raises `InfeasibleError` (with `.s`, `.index`,
+    /// switch points) or `"ra"` (reachability). `sdd` is how `s̈` varies on a segment:
+    /// `"linear"` (durations of second order in the grid step; rows hold at grid points and
+    /// segment midpoints, between them up to O(Δ²)) or `"constant"` (first order; rows linear
+    /// in `s` between grid points hold exactly). Raises `InfeasibleError` (with `.s`, `.index`,
     /// `.constraint`) when no timing exists.
-    #[pyo3(signature = (sd_start = 0.0, sd_end = 0.0, method = "mvc"))]
-    fn solve(&mut self, py: Python<'_>, sd_start: f64, sd_end: f64, method: &str) -> PyResult<Retimed> {
+    #[pyo3(signature = (sd_start = 0.0, sd_end = 0.0, method = "mvc", sdd = DEFAULT_SDD))]
+    fn solve(&mut self, py: Python<'_>, sd_start: f64, sd_end: f64, method: &str, sdd: &str) -> PyResult<Retimed> {
         let method = match method {
             "mvc" => Method::Mvc,
             "ra" => Method::Reachability,
             other => return Err(PyValueError::new_err(format!("method must be 'mvc' or 'ra', not '{other}'"))),
         };
+        let scheme = match sdd {
+            "linear" => Scheme::LinearSdd,
+            "constant" => Scheme::ConstantSdd,
+            other => return Err(PyValueError::new_err(format!("sdd must be 'linear' or 'constant', not '{other}'"))),
+        };
         let inner = self.inner.clone();
         let timing = py
-            .detach(move || inner.lock().unwrap_or_else(|e| e.into_inner()).solve(sd_start, sd_end, method))
+            .detach(move || {
+                let mut retimer = inner.lock().unwrap_or_else(|e| e.into_inner());
+                retimer.set_scheme(scheme);
+                retimer.solve(sd_start, sd_end, method)
+            })
             .map_err(to_py_err)?;
         Ok(Retimed { timing: Arc::new(timing), retimer: self.inner.clone() })
     }
@@ -269,10 +284,22 @@ impl Retimed {
     fn sd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.timing.sd)
     }
-    /// `s̈` on each segment (N values).
+    /// `s̈` on each segment (N values): its mean, the value at the segment's middle.
     #[getter]
     fn sdd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.timing.profile.u)
+    }
+    /// `s̈` at the start of each segment (N values; equal to `sdd` with `sdd="constant"`).
+    #[getter]
+    fn sdd_start<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let p = &self.timing.profile;
+        PyArray1::from_vec(py, (0..p.u.len()).map(|i| p.sdd_start(i)).collect())
+    }
+    /// `s̈` at the end of each segment (N values).
+    #[getter]
+    fn sdd_end<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let p = &self.timing.profile;
+        PyArray1::from_vec(py, (0..p.u.len()).map(|i| p.sdd_end(i)).collect())
     }
     /// The maximum velocity curve as `ṡ` at the grid points.
     #[getter]

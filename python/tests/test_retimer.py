@@ -11,6 +11,18 @@ def line(length):
     return kinoretime.Path.cubic_spline(np.array([0.0, length]), np.array([[0.0], [length]]))
 
 
+def check_linear_sdd(retimer, constant, families):
+    """The same problem with linear s̈ per segment: both solvers agree, the duration is at most
+    the constant-s̈ one (second order reaches closer to the optimum on the same grid), and the
+    output stays within the limits."""
+    mvc, ra = retimer.solve(method="mvc", sdd="linear"), retimer.solve(method="ra", sdd="linear")
+    assert mvc.duration == pytest.approx(ra.duration, rel=1e-9)
+    assert constant.duration * (1 - 5e-3) <= mvc.duration <= constant.duration * (1 + 1e-6)
+    report = mvc.verify(0.001)
+    assert all(report[f] <= 1.001 for f in families), report
+    return mvc
+
+
 def test_double_integrator():
     r = kinoretime.Retimer(line(2.0), 1000)
     r.joint_acceleration_limits(0.5)
@@ -93,6 +105,47 @@ def test_velocity_and_acceleration_limits_match_toppra(case):
     assert mvc.duration == pytest.approx(theirs, rel=5e-3)
     report = mvc.verify(0.001)
     assert report["acceleration"] <= 1.001 and report["velocity"] <= 1.001
+    check_linear_sdd(ours, mvc, ["acceleration", "velocity"])
+
+
+def test_linear_sdd_converges_at_second_order():
+    """On 20 of those paths: with linear s̈, N = 1000 is within 2e-4 of the N = 8000 value
+    (1e-4 worst, 3e-5 typical here); constant s̈ is 2-7e-4 off, always longer."""
+    ours, theirs = [], []
+    for ss, wp, robot in PANDA_PATHS[:20]:
+        def solve(n, sdd):
+            r = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), n)
+            r.joint_velocity_limits(robot.velocity_limit[:7])
+            r.joint_acceleration_limits(np.array([15, 7.5, 10, 12.5, 15, 20, 20.0]))
+            return r.solve(sdd=sdd).duration
+        reference = solve(8000, "linear")
+        ours.append(solve(1000, "linear") / reference - 1)
+        theirs.append(solve(1000, "constant") / reference - 1)
+    assert max(map(abs, ours)) < 2e-4, ours
+    assert min(theirs) > 0 and np.median(np.abs(ours)) < np.median(theirs) / 4, (ours, theirs)
+
+
+def test_linear_sdd_timing_is_exact():
+    """With linear s̈, s(t) integrates s̈ = s̈_start + slope (s − s_i) exactly: ṡ and s̈ from
+    state_at are the derivatives of s and ṡ, and time_at inverts it."""
+    ss, wp, robot = PANDA_PATHS[0]
+    r = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), 200)
+    r.joint_velocity_limits(robot.velocity_limit[:7])
+    r.joint_acceleration_limits(np.array([15, 7.5, 10, 12.5, 15, 20, 20.0]))
+    res = r.solve(sdd="linear")
+    slopes = (res.sdd_end - res.sdd_start) / np.diff(res.grid)
+    assert np.abs(slopes).max() > 1.0  # the slopes are in use
+    np.testing.assert_allclose(0.5 * (res.sdd_start + res.sdd_end), res.sdd, rtol=1e-12, atol=1e-12)
+    t = np.linspace(0.01, res.duration - 0.01, 2000)
+    h = 1e-6
+    s, sd, sdd = res.state_at(t)
+    (s_plus, sd_plus, _), (s_minus, sd_minus, _) = res.state_at(t + h), res.state_at(t - h)
+    np.testing.assert_allclose((s_plus - s_minus) / (2 * h), sd, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose((sd_plus - sd_minus) / (2 * h), sdd, rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(res.time_at(s), t, rtol=1e-12, atol=1e-12)
+    # And at the grid points, the stored ṡ and the segments' starting s̈.
+    np.testing.assert_allclose(res.state_at(res.t)[1], res.sd, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(res.state_at(res.t[:-1])[2], res.sdd_start, rtol=1e-12, atol=1e-12)
 
 
 def panda9_paths(count, seed=0):
@@ -137,6 +190,7 @@ def test_torque_limits_match_toppra_with_our_dynamics(case):
     assert mvc.duration == pytest.approx(theirs, rel=5e-3)
     report = mvc.verify(0.001)
     assert report["torque"] <= 1.001 and report["velocity"] <= 1.001
+    check_linear_sdd(ours, mvc, ["torque", "velocity"])
 
 
 def test_torque_limits_errors():

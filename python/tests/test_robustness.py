@@ -1,6 +1,6 @@
 """1000 seeded random retiming instances: each ends in a verified solution or an
 InfeasibleError naming s and the constraint; no panic, no NaN; whenever toppra solves an
-instance, kinoretime does too."""
+instance, kinoretime does too. Each is solved with constant and with linear s̈ per segment."""
 
 import logging
 
@@ -76,9 +76,13 @@ def test_random_instances(batch, panda):
                 assert worst > 1.001, f"instance {k}: toppra solved it (worst ratio {worst}), we said {e}"
             continue
         solved += 1
-        assert np.isfinite(res.duration) and res.duration > 0, k
-        assert np.all(np.isfinite(res.sd)) and np.all(np.isfinite(res.sdd)), k
-        assert res.sd[0] == pytest.approx(sd_start, abs=1e-9) and res.sd[-1] == pytest.approx(sd_end, abs=1e-9), k
-        report = res.verify(0.001)
-        assert report["torque"] <= 1.001 and report["velocity"] <= 1.001, (k, report)
+        linear = r.solve(sd_start, sd_end, method=method, sdd="linear")
+        for res in (res, linear):
+            assert np.isfinite(res.duration) and res.duration > 0, k
+            assert np.all(np.isfinite(res.sd)) and np.all(np.isfinite(res.sdd_start)) and np.all(np.isfinite(res.sdd_end)), k
+            assert res.sd[0] == pytest.approx(sd_start, abs=1e-9) and res.sd[-1] == pytest.approx(sd_end, abs=1e-9), k
+            report = res.verify(0.001)
+            assert report["torque"] <= 1.001 and report["velocity"] <= 1.001, (k, report)
+        # Second order reaches further on the same grid than first order, never less far.
+        assert res.duration * (1 - 5e-3) <= linear.duration <= res.duration * (1 + 1e-6), k
     assert solved + infeasible == INSTANCES // BATCHES

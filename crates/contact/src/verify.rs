@@ -222,14 +222,14 @@ pub fn verify_contacts(
     let times = timing.sample_times(dt).map_err(|e| ContactError::Input(e.to_string()))?;
     let mut states: Vec<(f64, f64, f64, bool)> = times.iter().map(|&t| timing.state_at(t)).map(|p| (p.s, p.sd, p.sdd, false)).collect();
     let timed = states.len();
-    let u = &timing.profile.u;
-    for (i, &s) in timing.profile.grid.iter().enumerate() {
+    let profile = &timing.profile;
+    for (i, &s) in profile.grid.iter().enumerate() {
         let sd = timing.sd[i];
         if i > 0 {
-            states.push((s, sd, u[i - 1], true));
+            states.push((s, sd, profile.sdd_end(i - 1), true));
         }
-        if i < u.len() {
-            states.push((s, sd, u[i], true));
+        if i < profile.u.len() {
+            states.push((s, sd, profile.sdd_start(i), true));
         }
     }
     let (nq, nv) = (path.nq(), path.nv());

@@ -224,6 +224,10 @@ impl ConstraintFamily for FixedVelocity {
             }
         }
     }
+    /// The rows change at the window edges.
+    fn rows_continuous(&self) -> bool {
+        false
+    }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
         match self.velocity_at(p.s) {
             Some(v) if v > 0.0 => Check::Ratio(1.0 + (sd - v).abs() / v),

@@ -153,9 +153,12 @@ fn gap(rows: &[Row], x: f64) -> Gap {
         }
     }
     let both = alpha.is_finite() && beta.is_finite();
+    // Round-off scales with the terms of the active lines, not only their values (a steep
+    // line's value at x cancels a large slope · x against a large intercept).
+    let terms = if both { al.intercept.abs() + bl.intercept.abs() } else { 0.0 };
     Gap {
         h: alpha - beta,
-        scale: 1.0 + alpha.abs().min(1e300) + beta.abs().min(1e300),
+        scale: 1.0 + alpha.abs().min(1e300) + beta.abs().min(1e300) + terms.min(1e300),
         left: both.then_some((al, bl)),
         right: both.then_some((ar, br)),
         lo_row: alpha.is_finite().then_some(al.row),
@@ -324,6 +327,27 @@ mod tests {
         assert!((hi - 0.14446732683446542).abs() < 1e-12, "{hi}");
         assert!(!u_bounds(&rows, hi).is_empty() || (u_bounds(&rows, hi).lo - u_bounds(&rows, hi).hi).abs() < 1e-6);
         assert!(u_bounds(&rows, hi * (1.0 + 1e-9)).is_empty());
+    }
+
+    #[test]
+    fn steep_lines_are_judged_by_their_terms() {
+        // A linear-s̈ backward step: the midpoint rows (4, 5) are nearly vertical lines in
+        // (slope, s̈), whose value at the answer cancels a slope · x of about 4350 against the
+        // intercept, off by 1.2e-12. The gap's round-off allowance once ignored those terms and
+        // Newton stalled there (infeasible at the limit, so reported infeasible).
+        let rows = [
+            Row::new(1.9169999999999998, 1.9149999999999991, -2.174667061930535),
+            Row::new(-1.9169999999999998, -1.9149999999999991, -1.8253329380694654),
+            Row::new(-1.9180000000000001, 1.9180000000000001, -2.174667061930535),
+            Row::new(1.9180000000000001, -1.9180000000000001, -1.8253329380694654),
+            Row::new(0.000500000000000167, 1.9164999999999999, -2.174667061930535),
+            Row::new(-0.000500000000000167, -1.9164999999999999, -1.8253329380694654),
+            Row::new(0.001000000000000334, -0.000500000000000167, -0.0873335309652673),
+            Row::new(-0.001000000000000334, -0.000500000000000167, -0.0873335309652673),
+        ];
+        // The answer, from the lines of rows 2 and 4: v − 1.13383 = −3833 v + 4349.33.
+        let top = x_upper(&rows, -87.33353096523814, 1e15).unwrap();
+        assert!((top - 1.1347073406412336).abs() < 1e-12, "{top}");
     }
 
     #[test]

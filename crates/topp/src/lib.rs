@@ -47,6 +47,6 @@ pub use feasible::Row;
 pub use floating::FloatingPath;
 pub use path::{Path, PathPoint, SampledPath, SplinePath};
 pub use retimer::{FamilyReport, Retimer};
-pub use solve::{Method, Profile, SwitchKind, SwitchPoint};
+pub use solve::{Method, Profile, Scheme, SwitchKind, SwitchPoint};
 pub use spline::{BoundaryCondition, CubicSpline};
 pub use trajectory::{PathState, Timing};

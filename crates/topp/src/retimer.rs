@@ -4,7 +4,7 @@ use crate::constraints::{Check, ConstraintFamily, FixedVelocity};
 use crate::error::RetimeError;
 use crate::path::{check_grid, uniform_grid, Path, PathPoint, SampledPath};
 use crate::rows::RowTable;
-use crate::solve::{solve, Method};
+use crate::solve::{solve, Method, Scheme};
 use crate::trajectory::Timing;
 use std::sync::Arc;
 
@@ -16,6 +16,7 @@ pub struct Retimer {
     /// Windows `(s_start, s_end, ṡ)` of forced velocity, and the family that holds them.
     windows: Vec<(f64, f64, f64)>,
     windows_family: Option<usize>,
+    scheme: Scheme,
 }
 
 /// The worst check of one family over a sampled trajectory.
@@ -31,7 +32,7 @@ impl Retimer {
     /// A problem on `path` with `grid` (strictly increasing, spanning the path).
     pub fn new(path: Arc<dyn Path>, grid: Vec<f64>) -> Result<Retimer, RetimeError> {
         check_grid(path.as_ref(), &grid).map_err(|e| RetimeError::Input(e.to_string()))?;
-        Ok(Retimer { path, grid, families: Vec::new(), windows: Vec::new(), windows_family: None })
+        Ok(Retimer { path, grid, families: Vec::new(), windows: Vec::new(), windows_family: None, scheme: Scheme::default() })
     }
 
     /// A problem on `path` with `n` uniform segments.
@@ -46,6 +47,11 @@ impl Retimer {
 
     pub fn path(&self) -> &Arc<dyn Path> {
         &self.path
+    }
+
+    /// How `s̈` varies on a segment ([`Scheme::ConstantSdd`] unless set).
+    pub fn set_scheme(&mut self, scheme: Scheme) {
+        self.scheme = scheme;
     }
 
     pub fn add(&mut self, family: Box<dyn ConstraintFamily>) {
@@ -106,7 +112,7 @@ impl Retimer {
             .flat_map(|f| f.discontinuities())
             .filter_map(|s| self.grid.iter().position(|&g| g >= s))
             .collect();
-        let profile = solve(&table, &self.grid, sd_start * sd_start, sd_end * sd_end, method, &discontinuities)?;
+        let profile = solve(&table, &self.grid, sd_start * sd_start, sd_end * sd_end, method, self.scheme, &discontinuities)?;
         Timing::new(profile)
     }
 
@@ -124,14 +130,15 @@ impl Retimer {
             let (index, st) = if k >= on_grid {
                 // Grid points: the exact stored state (and the incoming segment's s̈ too).
                 let i = k - on_grid;
-                let u = if i < timing.profile.u.len() { timing.profile.u[i] } else { timing.profile.u[i - 1] };
+                let segments = timing.profile.u.len();
+                let u = if i < segments { timing.profile.sdd_start(i) } else { timing.profile.sdd_end(i - 1) };
                 (Some(i), crate::trajectory::PathState { s: self.grid[i], sd: timing.sd[i], sdd: u })
             } else {
                 (None, timing.state_at(t))
             };
             self.path.eval(st.s, &mut q, &mut qs, &mut qss);
             let point = PathPoint { index, s: st.s, q: &q, qs: &qs, qss: &qss };
-            let incoming = index.filter(|&i| i > 0 && i < timing.profile.u.len()).map(|i| timing.profile.u[i - 1]);
+            let incoming = index.filter(|&i| i > 0 && i < timing.profile.u.len()).map(|i| timing.profile.sdd_end(i - 1));
             for (f, report) in self.families.iter_mut().zip(reports.iter_mut()) {
                 let mut merge = |check: Check| {
                     if worse(check, report.check) {

@@ -4,6 +4,12 @@ use crate::constraints::ConstraintFamily;
 use crate::feasible::Row;
 use crate::path::SampledPath;
 
+/// Whether segment `i` is clear of the jumps of the rows (`breaks`: grid indices where the rows
+/// may jump; the segments on both sides of one are not).
+pub fn segment_is_smooth(i: usize, breaks: &[usize]) -> bool {
+    !breaks.iter().any(|&d| d == i || d == i + 1)
+}
+
 /// Rows of all families on a grid of `N + 1` points: `rows[i * m .. (i + 1) * m]` at point `i`;
 /// and the rows of the families that ask for it at the middle of each segment:
 /// `mid[i * m_mid .. (i + 1) * m_mid]` on segment `i`.
@@ -87,6 +93,51 @@ impl RowTable {
         &self.labels[k]
     }
 
+    /// The rows of every segment `i` at `s_i + θ Δ_i` (`N × m`, segment-major), interpolated by
+    /// the Lagrange polynomial through grid points `i − 1 ..= i + 2` (shifted inwards at the
+    /// ends of the grid and at the jumps of the rows; the spacing taken as uniform). Rows such
+    /// as torques, whose coefficients have large second derivatives along a curved path, are
+    /// off by `O(Δ²)` of those when interpolated linearly, enough to leave them between grid
+    /// points. A row that is not continuous in `s`, and every row of a segment next to a jump
+    /// (`breaks`: the grid indices where the rows may jump), becomes one that always holds.
+    pub fn inside(&self, theta: f64, breaks: &[usize]) -> Vec<Row> {
+        let m = self.m;
+        let last = self.rows.len() / m.max(1) - 1;
+        let mut out = Vec::with_capacity(last * m);
+        for i in 0..last {
+            if !segment_is_smooth(i, breaks) {
+                out.extend(std::iter::repeat_n(Row::new(0.0, 0.0, -1.0), m));
+                continue;
+            }
+            // The nodes on the segment's side of every jump.
+            let lowest = breaks.iter().filter(|&&d| d < i).map(|&d| d + 1).max().unwrap_or(0);
+            let highest = breaks.iter().filter(|&&d| d > i + 1).map(|&d| d - 1).min().unwrap_or(last);
+            let nodes = (highest - lowest + 1).min(4);
+            let first = i.saturating_sub(1).clamp(lowest, highest + 1 - nodes);
+            let at = |n: usize| (first + n) as f64 - i as f64;
+            let mut weights = [0.0; 4];
+            for (k, w) in weights.iter_mut().enumerate().take(nodes) {
+                *w = (0..nodes).filter(|&j| j != k).map(|j| (theta - at(j)) / (at(k) - at(j))).product();
+            }
+            // Fewer than four nodes have zero weights past the last (read at a valid point).
+            let [p0, p1, p2, p3]: [&[Row]; 4] = std::array::from_fn(|n| self.at((first + n).min(last)));
+            let [w0, w1, w2, w3] = weights;
+            out.extend((0..m).map(|r| {
+                if self.continuous[r] {
+                    let (r0, r1, r2, r3) = (p0[r], p1[r], p2[r], p3[r]);
+                    Row::new(
+                        w0 * r0.a + w1 * r1.a + w2 * r2.a + w3 * r3.a,
+                        w0 * r0.b + w1 * r1.b + w2 * r2.b + w3 * r3.b,
+                        w0 * r0.c + w1 * r1.c + w2 * r2.c + w3 * r3.c,
+                    )
+                } else {
+                    Row::new(0.0, 0.0, -1.0)
+                }
+            }));
+        }
+        out
+    }
+
     /// The first non-finite entry, as (grid index, row).
     pub fn first_non_finite(&self) -> Option<(usize, usize)> {
         let finite = |r: &Row| r.a.is_finite() && r.b.is_finite() && r.c.is_finite();
@@ -99,5 +150,36 @@ impl RowTable {
         let finite = |r: &Row| r.a.is_finite() && r.b.is_finite() && r.c.is_finite();
         let k = self.mid.iter().position(|r| !finite(r))?;
         Some((k / self.m_mid.max(1), k % self.m_mid.max(1)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(points: usize, continuous: bool) -> RowTable {
+        // One row per point: a = s³ − s, b = s², c = −1 on s = 0, 0.1, … (cubic in s).
+        let rows = (0..points).map(|i| i as f64 * 0.1).map(|s| Row::new(s * s * s - s, s * s, -1.0)).collect();
+        RowTable { m: 1, rows, m_mid: 0, mid: Vec::new(), mid_labels: Vec::new(), families: Vec::new(), labels: vec!["r".into()], continuous: vec![continuous] }
+    }
+
+    #[test]
+    fn inside_is_exact_for_cubic_rows_and_stops_at_jumps() {
+        let t = table(8, true);
+        for theta in [0.25, 0.5, 0.75] {
+            for (i, r) in t.inside(theta, &[]).iter().enumerate() {
+                let s = (i as f64 + theta) * 0.1;
+                assert!((r.a - (s * s * s - s)).abs() < 1e-15 && (r.b - s * s).abs() < 1e-15 && r.c == -1.0, "{i} {theta}: {r:?}");
+            }
+        }
+        // A jump at point 4: segments 3 and 4 hold trivially; the others interpolate from their
+        // own side only (segment 0 from points 0–3, still exact).
+        let cut = t.inside(0.5, &[4]);
+        assert_eq!(cut[3], Row::new(0.0, 0.0, -1.0));
+        assert_eq!(cut[4], Row::new(0.0, 0.0, -1.0));
+        let s = 0.05;
+        assert!((cut[0].a - (s * s * s - s)).abs() < 1e-15, "{:?}", cut[0]);
+        // Rows not continuous in s always hold inside.
+        assert!(table(8, false).inside(0.5, &[]).iter().all(|r| *r == Row::new(0.0, 0.0, -1.0)));
     }
 }

@@ -1,11 +1,26 @@
 //! The two solvers on a row table: the maximum velocity curve with switch points and
 //! integration (`Method::Mvc`), and reachability analysis (`Method::Reachability`).
 //!
-//! Both use one discretisation: `ṡ²` is `x_i` at grid point `i`, `s̈` is constant (`u_i`) on
-//! segment `i`, so `x_{i+1} = x_i + 2 Δ_i u_i`, and the rows of both end points of a segment
-//! hold with that segment's `u` (`(u_i, x_i)` at `i` and `(u_i, x_{i+1})` at `i + 1`).
-//! Holding the rows at both ends is what keeps `s̈` from chattering and the output within the
-//! limits between grid points; families that ask for it also hold at segment midpoints.
+//! Both work on one of two discretisations ([`Scheme`]); `ṡ²` is `x_i` at grid point `i`.
+//!
+//! - Constant `s̈` on segment `i` (`u_i`), so `x_{i+1} = x_i + 2 Δ_i u_i`, with the rows of
+//!   both end points holding with that `u` (`(u_i, x_i)` at `i`, `(u_i, x_{i+1})` at `i + 1`).
+//!   Holding the rows at both ends keeps `s̈` from chattering and the output within the limits
+//!   between grid points; families that ask for it also hold at segment midpoints. The
+//!   duration is of first order in `Δ` wherever the optimal `s̈` varies along a segment: the
+//!   one `s̈` must take the smaller of its two ends' bounds.
+//! - Linear `s̈` on segment `i`: mean `u_i` (still `x_{i+1} = x_i + 2 Δ_i u_i`) and half-change
+//!   `w_i` across it, so `s̈ = u_i ∓ w_i` at its ends and `ṡ²` is quadratic in between, below
+//!   the chord by `w_i Δ_i / 2` at the middle. The rows hold at both ends with their own
+//!   `s̈`, and at the middle (the families' midpoint rows, and every continuous row
+//!   interpolated there from the four nearest grid points, which holds the products
+//!   `a(s) s̈(s)`). Second order. A forward step is a two-variable LP in `(w, u)`; a backward
+//!   step takes the larger of the constant-`s̈` stage's largest `ṡ²` and that of a two-variable
+//!   LP in `(w, u)` with `ṡ²` at the next point pinned to its bound: both are controllable,
+//!   and so is everything between (a stage is linear in `ṡ²`, `u` and `w` together). Where a
+//!   slope would leave the rows between grid points by more than 1e-4 of their terms (a
+//!   switch of `s̈` inside the segment), the segment keeps a constant `s̈`.
+//!
 //! Around a binding dynamic singularity a window of segments shares one `s̈`
 //! ([`crate::singularity`]).
 
@@ -24,6 +39,20 @@ pub enum Method {
     /// Reachability analysis (TOPP-RA): controllable sets by a backward pass of two-variable
     /// LPs, then a greedy forward pass.
     Reachability,
+}
+
+/// How `s̈` varies on a segment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Scheme {
+    /// Constant `s̈` on each segment, held at both ends: durations of first order in the
+    /// grid step wherever the optimal `s̈` varies; rows that are linear in `s` between grid
+    /// points hold between them exactly.
+    #[default]
+    ConstantSdd,
+    /// `s̈` linear in `s` on each segment: durations of second order; rows hold at grid points
+    /// and segment middles, and at the quarter points to within 1e-4 of their terms. About
+    /// three times the solve of [`Scheme::ConstantSdd`].
+    LinearSdd,
 }
 
 /// What kind of point the profile touches the maximum velocity curve at.
@@ -52,11 +81,25 @@ pub struct Profile {
     pub grid: Vec<f64>,
     /// `ṡ²` at each grid point.
     pub x: Vec<f64>,
-    /// `s̈` on each segment.
+    /// `s̈` at the middle of each segment (its mean over the segment).
     pub u: Vec<f64>,
+    /// `ds̈/ds` on each segment (zero where `s̈` is constant).
+    pub slope: Vec<f64>,
     /// The maximum velocity curve, as `ṡ²`, at each grid point.
     pub mvc: Vec<f64>,
     pub switch_points: Vec<SwitchPoint>,
+}
+
+impl Profile {
+    /// `s̈` at the start of segment `i`.
+    pub fn sdd_start(&self, i: usize) -> f64 {
+        self.u[i] - 0.5 * self.slope[i] * (self.grid[i + 1] - self.grid[i])
+    }
+
+    /// `s̈` at the end of segment `i`.
+    pub fn sdd_end(&self, i: usize) -> f64 {
+        self.u[i] + 0.5 * self.slope[i] * (self.grid[i + 1] - self.grid[i])
+    }
 }
 
 /// Scratch buffers of the solvers (allocated once per solve).
@@ -68,21 +111,78 @@ impl Stage {
     /// The rows of the solver segment from grid point `i0` to `i1` (one segment, or a window
     /// of several on which `s̈` is held constant): point `i0`'s rows, the rows of the points
     /// after it up to `i1` and of every midpoint on the way, shifted to `(u, x_{i0})`, and
-    /// `lo ≤ x_{i1} ≤ hi` for the last point's set.
-    fn fill(&mut self, table: &RowTable, grid: &[f64], i0: usize, i1: usize, lo: f64, hi: f64) -> &[Row] {
+    /// `lo ≤ x_{i1} ≤ hi` for the last point's set. With [`Scheme::LinearSdd`] (`slope` given,
+    /// a single segment) `s̈` has that slope (`ds̈/ds`): the variable `u` is its mean and the
+    /// rows take `s̈` and `ṡ²` where they sit (`u ∓ slope Δ / 2` at the ends, `ṡ²` below the
+    /// chord by `slope Δ² / 4` at the middle), and the rows interpolated to the middle hold
+    /// there too ([`Stage::fill_forward`]).
+    #[allow(clippy::too_many_arguments)]
+    fn fill(&mut self, table: &RowTable, grid: &[f64], i0: usize, i1: usize, lo: f64, hi: f64, slope: Option<(f64, &Between)>) -> &[Row] {
         let delta = grid[i1] - grid[i0];
         self.rows.clear();
-        self.rows.extend_from_slice(table.at(i0));
-        for k in i0 + 1..=i1 {
-            let offset = grid[k] - grid[i0];
-            self.rows.extend(table.at(k).iter().map(|r| r.shifted(offset)));
-        }
-        for k in i0..i1 {
-            let offset = 0.5 * (grid[k] + grid[k + 1]) - grid[i0];
-            self.rows.extend(table.mid_at(k).iter().map(|r| r.shifted(offset)));
+        if let Some((slope, between)) = slope {
+            debug_assert_eq!(i1, i0 + 1, "a slope on a single segment only");
+            let h = 0.5 * slope * delta;
+            let below_chord = -0.5 * h * delta;
+            let mid = |r: &Row| Row::new(r.a + delta * r.b, r.b, r.c + r.b * below_chord);
+            self.rows.extend(table.at(i0).iter().map(|r| Row::new(r.a, r.b, r.c - r.a * h)));
+            self.rows.extend(table.at(i1).iter().map(|r| Row::new(r.a + 2.0 * delta * r.b, r.b, r.c + r.a * h)));
+            self.rows.extend(table.mid_at(i0).iter().map(mid));
+            self.rows.extend(between.half(i0).iter().map(mid));
+            // |slope| Δ² ≤ (x_i0 + x_i1) / 2 (see `fill_forward`).
+            self.rows.push(Row::new(-delta, -1.0, slope.abs() * delta * delta));
+        } else {
+            self.rows.extend_from_slice(table.at(i0));
+            for k in i0 + 1..=i1 {
+                let offset = grid[k] - grid[i0];
+                self.rows.extend(table.at(k).iter().map(|r| r.shifted(offset)));
+            }
+            for k in i0..i1 {
+                let offset = 0.5 * (grid[k] + grid[k + 1]) - grid[i0];
+                self.rows.extend(table.mid_at(k).iter().map(|r| r.shifted(offset)));
+            }
         }
         self.rows.push(Row::new(2.0 * delta, 1.0, -hi));
         self.rows.push(Row::new(-2.0 * delta, -1.0, lo));
+        &self.rows
+    }
+
+    /// The rows of a forward step over segment `i` from `ṡ² = x`, in `(w, u)` — `u` the mean
+    /// of `s̈` on the segment, `w = slope Δ / 2` half its change across it (`Row { a, b, c }`
+    /// reads `a w + b u + c ≤ 0`): point `i`'s rows at `s̈ = u − w`, point `i + 1`'s at
+    /// `u + w` and `x + 2 Δ u`, the midpoint's at `u` and `x + Δ u − w Δ / 2` — the families'
+    /// midpoint rows, and the continuous rows of both ends averaged (which hold the bilinear
+    /// terms, `a(s) s̈(s)`, between grid points: without them a large slope where `a ≈ 0` would
+    /// satisfy the ends and leave the rows in between); and `|slope| Δ² ≤ x + Δ u`, the mean of
+    /// the end values of `ṡ²`, which keeps `ṡ²` above `x (1 − σ/Δ)(1 − σ/2Δ) +
+    /// x_{i+1} (σ/Δ)(1 + σ/Δ) / 2` inside (positive, and at least linear from a rest point, so
+    /// the segment takes a finite time).
+    fn fill_forward(&mut self, table: &RowTable, between: &Between, grid: &[f64], i: usize, x: f64) -> &[Row] {
+        let delta = grid[i + 1] - grid[i];
+        let mid = |r: &Row| Row::new(-0.5 * delta * r.b, r.a + delta * r.b, r.b * x + r.c);
+        self.rows.clear();
+        self.rows.extend(table.at(i).iter().map(|r| Row::new(-r.a, r.a, r.b * x + r.c)));
+        self.rows.extend(table.at(i + 1).iter().map(|r| Row::new(r.a, r.a + 2.0 * delta * r.b, r.b * x + r.c)));
+        self.rows.extend(table.mid_at(i).iter().map(mid));
+        self.rows.extend(between.half(i).iter().map(mid));
+        self.rows.push(Row::new(2.0 * delta, -delta, -x));
+        self.rows.push(Row::new(-2.0 * delta, -delta, -x));
+        &self.rows
+    }
+
+    /// The rows of a backward step over segment `i` to `ṡ² = x_next` at its end, in `(w, v)`
+    /// with `v = −u` (so that the largest `v` is the largest `ṡ²` at the start,
+    /// `x_next + 2 Δ v`): the rows of [`Stage::fill_forward`] seen from the other end.
+    fn fill_backward(&mut self, table: &RowTable, between: &Between, grid: &[f64], i: usize, x_next: f64) -> &[Row] {
+        let delta = grid[i + 1] - grid[i];
+        let mid = |r: &Row| Row::new(-0.5 * delta * r.b, delta * r.b - r.a, r.b * x_next + r.c);
+        self.rows.clear();
+        self.rows.extend(table.at(i).iter().map(|r| Row::new(-r.a, 2.0 * delta * r.b - r.a, r.b * x_next + r.c)));
+        self.rows.extend(table.at(i + 1).iter().map(|r| Row::new(r.a, -r.a, r.b * x_next + r.c)));
+        self.rows.extend(table.mid_at(i).iter().map(mid));
+        self.rows.extend(between.half(i).iter().map(mid));
+        self.rows.push(Row::new(2.0 * delta, -delta, -x_next));
+        self.rows.push(Row::new(-2.0 * delta, -delta, -x_next));
         &self.rows
     }
 }
@@ -101,16 +201,19 @@ pub fn solve(
     x_start: f64,
     x_end: f64,
     method: Method,
+    scheme: Scheme,
     discontinuities: &[usize],
 ) -> Result<Profile, RetimeError> {
     let all: Vec<usize> = (0..grid.len()).collect();
-    let first = solve_on_nodes(table, grid, &all, x_start, x_end, method, discontinuities)?;
+    let between = (scheme == Scheme::LinearSdd).then(|| Between::new(table, discontinuities));
+    let between = between.as_ref();
+    let first = solve_on_nodes(table, grid, &all, x_start, x_end, method, between, discontinuities)?;
     let windows = crate::singularity::active_windows(table, grid, &first.x, &first.u, discontinuities);
     if windows.is_empty() {
         return Ok(first);
     }
     let nodes: Vec<usize> = all.into_iter().filter(|&i| !windows.iter().any(|&(a, b)| a < i && i < b)).collect();
-    let mut profile = solve_on_nodes(table, grid, &nodes, x_start, x_end, method, discontinuities)?;
+    let mut profile = solve_on_nodes(table, grid, &nodes, x_start, x_end, method, between, discontinuities)?;
     for &(a, b) in &windows {
         let at = grid.partition_point(|&g| g < 0.5 * (grid[a] + grid[b])).clamp(a, b);
         profile.switch_points.retain(|p| p.index <= a || p.index >= b);
@@ -121,7 +224,9 @@ pub fn solve(
 }
 
 /// The solver on a subset of the grid points (`nodes`, ascending, from 0 to N): between two
-/// nodes `s̈` is one constant.
+/// nodes more than one segment apart `s̈` is one constant. With `between` (the rows inside
+/// segments), [`Scheme::LinearSdd`].
+#[allow(clippy::too_many_arguments)]
 fn solve_on_nodes(
     table: &RowTable,
     grid: &[f64],
@@ -129,12 +234,13 @@ fn solve_on_nodes(
     x_start: f64,
     x_end: f64,
     method: Method,
+    between: Option<&Between>,
     discontinuities: &[usize],
 ) -> Result<Profile, RetimeError> {
     let n = grid.len() - 1;
     let m = table.m;
     let widest = nodes.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(1);
-    let mut stage = Stage { rows: Vec::with_capacity((widest + 1) * m + widest * table.m_mid + 2) };
+    let mut stage = Stage { rows: Vec::with_capacity((widest + 2) * m + widest * table.m_mid + 3) };
     let infeasible = |i: usize, e: Infeasible, rows_per_stage: bool, detail: &str| {
         // A row violated at rest (ṡ = s̈ = 0) at this point or the next is the plainest cause.
         let at_rest = |p: usize| table.at(p).iter().enumerate().filter(|(_, r)| r.c > 0.0).max_by(|a, b| a.1.c.total_cmp(&b.1.c));
@@ -173,23 +279,79 @@ fn solve_on_nodes(
     // still be reached.
     let mut hi = vec![0.0; n + 1];
     let mut lo = vec![0.0; n + 1];
+    let mut slope = vec![0.0; n];
+    // Per segment (linear s̈): whether its bound came from the sloped stage, a deceleration
+    // onto hi at i + 1, rather than from the constant-s̈ one.
+    let mut pinned = vec![false; n];
     hi[n] = x_end;
     lo[n] = x_end;
     for w in nodes.windows(2).rev() {
         let (i, next) = (w[0], w[1]);
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
-        let rows = stage.fill(table, grid, i, next, floor, hi[next]);
-        if method == Method::Reachability {
-            (lo[i], hi[i]) = x_interval(rows, 0.0, mvc[i]).map_err(|e| infeasible(i, e, true, ""))?;
-        } else {
-            hi[i] = x_upper(rows, 0.0, mvc[i]).map_err(|e| infeasible(i, e, true, ""))?;
-        }
+        let single = between.filter(|b| next == i + 1 && b.smooth[i]);
+        // The sloped stage: the largest ṡ² at i from which s̈ (any slope) reaches hi at i + 1,
+        // if it keeps within the rows between grid points (as the forward pass requires) and
+        // below the curve's cap.
+        let sloped = |stage: &mut Stage, between: &Between| {
+            let delta = grid[next] - grid[i];
+            let rows = stage.fill_backward(table, between, grid, i, hi[next]);
+            let top_v = (mvc[i] - hi[next]) / (2.0 * delta);
+            let v = x_upper(rows, -hi[next] / (2.0 * delta), top_v).ok().filter(|&v| v < top_v)?;
+            let k = 2.0 * nearest_zero(u_bounds(rows, v)) / delta;
+            let top = hi[next] + 2.0 * delta * v;
+            (!leaves_rows_inside(table, between, grid, i, top, -v, k)).then_some((top, k))
+        };
+        // Along a deceleration the sloped stage goes first, and while it succeeds the
+        // constant one is solved only for the least ṡ² (reachability).
+        let decelerating = next < n && pinned[next];
+        let first = if decelerating { single.and_then(|b| sloped(&mut stage, b)) } else { None };
+        let constant = (first.is_none() || method == Method::Reachability).then(|| {
+            let rows = stage.fill(table, grid, i, next, floor, hi[next], None);
+            if method == Method::Reachability {
+                x_interval(rows, 0.0, mvc[i])
+            } else {
+                x_upper(rows, 0.0, mvc[i]).map(|top| (0.0, top))
+            }
+        });
+        // Elsewhere the sloped stage is tried where the constant one reaches hi at i + 1 (a
+        // deceleration starts), or fails.
+        let reaches_next = |stage: &Stage, top: f64| {
+            let b = u_bounds(&stage.rows, top);
+            b.hi.is_finite() && top + 2.0 * (grid[next] - grid[i]) * b.hi >= hi[next] * (1.0 - 1e-9)
+        };
+        let sloped = match constant {
+            _ if first.is_some() || decelerating => first,
+            Some(Ok((_, top))) if !reaches_next(&stage, top) => None,
+            _ => single.and_then(|b| sloped(&mut stage, b)),
+        };
+        // Both are controllable, and so is everything between them (a stage is linear in ṡ²,
+        // the mean s̈ and its slope together): the larger counts, and along a deceleration the
+        // sloped one (both solvers alike).
+        let along = first.is_some();
+        (lo[i], hi[i]) = match (constant, sloped) {
+            (Some(Ok((bottom, _))), Some((higher, k))) if along => {
+                (slope[i], pinned[i]) = (k, true);
+                (bottom, higher)
+            }
+            (Some(Ok((bottom, top))), Some((higher, k))) if higher > top => {
+                (slope[i], pinned[i]) = (k, true);
+                (bottom, higher)
+            }
+            (Some(Ok(bounds)), _) => bounds,
+            (_, Some((higher, k))) if method == Method::Mvc => {
+                (slope[i], pinned[i]) = (k, true);
+                (0.0, higher)
+            }
+            (Some(Err(e)), _) => return Err(infeasible(i, e, true, "")),
+            (None, _) => return Err(infeasible(i, Infeasible { row: None }, true, "")),
+        };
     }
     if !fits(x_start, lo[0], hi[0]) {
         let why = format!(": ṡ(start) = {} is outside the reachable [{}, {}]", x_start.sqrt(), lo[0].sqrt(), hi[0].sqrt());
         return Err(infeasible(0, Infeasible { row: None }, false, &why));
     }
-    // Forward pass: maximum acceleration within the backward bounds.
+    // Forward pass: maximum acceleration within the backward bounds; on a single segment the
+    // slope of s̈ is a variable of the step (a two-variable LP in slope and mean).
     let mut x = vec![0.0; n + 1];
     let mut u = vec![0.0; n];
     x[0] = x_start.clamp(lo[0], hi[0]);
@@ -197,24 +359,64 @@ fn solve_on_nodes(
         let (i, next) = (w[0], w[1]);
         let delta = grid[next] - grid[i];
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
-        let rows = stage.fill(table, grid, i, next, floor, hi[next]);
-        let b = u_bounds(rows, x[i]);
-        if b.is_empty() && !(b.x_violation.is_none() && close(b.lo, b.hi)) {
-            // Round-off at the edge of the controllable set: take the bound that keeps the
-            // next point reachable, and let verification judge.
-            if b.hi.is_nan() || b.lo.is_nan() || (b.lo - b.hi) > 1e-6 * (1.0 + b.lo.abs()) {
-                let row = b.x_violation.map(|v| v.0).or(b.hi_row).or(b.lo_row);
-                return Err(infeasible(i, Infeasible { row }, true, ""));
-            }
-        }
-        let ui = if b.hi.is_finite() { b.hi } else { (hi[next] - x[i]) / (2.0 * delta) };
-        x[next] = (x[i] + 2.0 * delta * ui).clamp(lo[next], hi[next]).max(0.0);
-        let ui = (x[next] - x[i]) / (2.0 * delta);
+        let (ui, x_next) = if let Some(between) = between.filter(|b| next == i + 1 && b.smooth[i]) {
+            // The largest mean s̈ over all slopes; where that leaves the slope free, the backward
+            // pass's if it fits, else the one nearest zero.
+            let backward = 0.5 * slope[i] * delta;
+            let u_bounds_of = |rows: &[Row], ui: f64| {
+                let b = u_bounds(rows, ui);
+                // At a vertex the interval is a point, up to round-off.
+                let tolerance = 1e-6 * (b.lo.abs() + b.hi.abs()) + 1e-15;
+                let w = if b.lo - tolerance <= backward && backward <= b.hi + tolerance { backward } else { nearest_zero(b) };
+                (ui, 2.0 * w / delta)
+            };
+            // The backward pass's stage, which holds from any ṡ² up to hi (a sloped one, or the
+            // constant-s̈ one of the first-order scheme).
+            let backward_stage = |stage: &mut Stage| {
+                let rows = stage.fill(table, grid, i, next, floor, hi[next], pinned[i].then_some((slope[i], between)));
+                step(rows, x[i], delta, lo[next], hi[next])
+            };
+            let (ui, k) = if pinned[i] && x[i] >= hi[i] * (1.0 - 1e-12) {
+                // On the backward pass's deceleration: it reaches hi at i + 1, the most there is.
+                ((hi[next] - x[i]) / (2.0 * delta), slope[i])
+            } else {
+                let (u_lo, u_hi) = ((lo[next] - x[i]) / (2.0 * delta), (hi[next] - x[i]) / (2.0 * delta));
+                let rows = stage.fill_forward(table, between, grid, i, x[i]);
+                let (ui, k) = match x_upper(rows, u_lo, u_hi) {
+                    Ok(ui) => u_bounds_of(rows, ui),
+                    Err(e) => {
+                        // Newton on the nearly vertical midpoint rows can lose its bracket: again
+                        // from a feasible mean s̈, the backward pass's.
+                        let (held, _) = backward_stage(&mut stage).map_err(|_| infeasible(i, e, true, ""))?;
+                        let k = if pinned[i] { slope[i] } else { 0.0 };
+                        let rows = stage.fill_forward(table, between, grid, i, x[i]);
+                        match x_upper(rows, held, u_hi) {
+                            Ok(ui) => u_bounds_of(rows, ui),
+                            Err(_) => (held, k),
+                        }
+                    }
+                };
+                // A jump of s̈ spread over the segment (a switch inside it) leaves the rows
+                // between grid points by O(Δ) (the products a(s) s̈(s)): there s̈ is held
+                // constant.
+                let flat = (k != 0.0 && leaves_rows_inside(table, between, grid, i, x[i], ui, k))
+                    .then(|| step(stage.fill(table, grid, i, next, floor, hi[next], None), x[i], delta, lo[next], hi[next]).ok())
+                    .flatten();
+                flat.map_or((ui, k), |(held, _)| (held, 0.0))
+            };
+            slope[i] = k;
+            (ui, (x[i] + 2.0 * delta * ui).clamp(lo[next], hi[next]).max(0.0))
+        } else {
+            let rows = stage.fill(table, grid, i, next, floor, hi[next], None);
+            step(rows, x[i], delta, lo[next], hi[next]).map_err(|row| infeasible(i, Infeasible { row }, true, ""))?
+        };
+        x[next] = x_next;
         // Inside a window: ṡ² linear in s, one s̈.
         for k in i..next {
             u[k] = ui;
             if k > i {
                 x[k] = x[i] + 2.0 * ui * (grid[k] - grid[i]);
+                slope[k] = 0.0;
             }
         }
     }
@@ -222,7 +424,73 @@ fn solve_on_nodes(
         return Err(RetimeError::Unbounded { s: grid[i], index: i });
     }
     let switch_points = classify_switch_points(table, grid, &x, &mvc, discontinuities);
-    Ok(Profile { grid: grid.to_vec(), x, u, mvc, switch_points })
+    Ok(Profile { grid: grid.to_vec(), x, u, slope, mvc, switch_points })
+}
+
+/// Whether segment `i`, entered at `ṡ² = x` with mean `s̈` `u` and slope `slope`, leaves its
+/// continuous rows by more than 1e-4 of their terms at its quarter points (the rows there
+/// interpolated quadratically from both ends and the middle), where a row that holds at both
+/// ends and the middle is furthest out. Where the optimal `s̈` is smooth the excess is
+/// `O(Δ²)` and below that once the grid resolves the path; where the segment spreads a jump
+/// of `s̈`, `O(Δ)`.
+fn leaves_rows_inside(table: &RowTable, between: &Between, grid: &[f64], i: usize, x: f64, u: f64, slope: f64) -> bool {
+    let delta = grid[i + 1] - grid[i];
+    let start = u - 0.5 * slope * delta;
+    // Lagrange weights of the start, middle and end at θ = 1/4 and 3/4.
+    [(0.25, [0.375, 0.75, -0.125]), (0.75, [-0.125, 0.75, 0.375])].iter().any(|&(theta, [w0, wm, w1])| {
+        let sigma = theta * delta;
+        let (sdd, sd2) = (start + slope * sigma, x + 2.0 * start * sigma + slope * sigma * sigma);
+        table.at(i).iter().zip(between.half(i)).zip(table.at(i + 1)).zip(&table.continuous).any(|(((r0, rm), r1), &continuous)| {
+            let (a, b, c) = (w0 * r0.a + wm * rm.a + w1 * r1.a, w0 * r0.b + wm * rm.b + w1 * r1.b, w0 * r0.c + wm * rm.c + w1 * r1.c);
+            let value = a * sdd + b * sd2 + c;
+            continuous && value > 1e-4 * ((a * sdd).abs() + (b * sd2).abs() + c.abs())
+        })
+    })
+}
+
+/// The rows of every segment at its middle ([`RowTable::inside`]), and which segments are
+/// clear of the jumps of the rows, for [`Scheme::LinearSdd`] (s̈ stays constant on the others).
+struct Between {
+    m: usize,
+    half: Vec<Row>,
+    smooth: Vec<bool>,
+}
+
+impl Between {
+    fn new(table: &RowTable, breaks: &[usize]) -> Between {
+        let segments = table.rows.len() / table.m.max(1) - 1;
+        Between { m: table.m, half: table.inside(0.5, breaks), smooth: (0..segments).map(|i| crate::rows::segment_is_smooth(i, breaks)).collect() }
+    }
+    fn half(&self, i: usize) -> &[Row] {
+        &self.half[i * self.m..(i + 1) * self.m]
+    }
+}
+
+/// The value nearest zero in the bounds' interval (its middle if round-off left it empty).
+fn nearest_zero(b: crate::feasible::UBounds) -> f64 {
+    if b.lo > b.hi {
+        0.5 * (b.lo + b.hi)
+    } else {
+        0.0f64.clamp(b.lo, b.hi)
+    }
+}
+
+/// One forward step from `ṡ² = x` over a window of length `delta` with one `s̈`, whose rows
+/// (`rows`) include `lo ≤ x_next ≤ hi`: the largest `s̈` and the `ṡ²` it reaches, or the row
+/// that makes the stage infeasible.
+fn step(rows: &[Row], x: f64, delta: f64, lo: f64, hi: f64) -> Result<(f64, f64), Option<usize>> {
+    let b = u_bounds(rows, x);
+    let close = (b.lo - b.hi).abs() <= 1e-9 * b.lo.abs().max(b.hi.abs()).max(1e-12);
+    if b.is_empty() && !(b.x_violation.is_none() && close) {
+        // Round-off at the edge of the controllable set: take the bound that keeps the
+        // next point reachable, and let verification judge.
+        if b.hi.is_nan() || b.lo.is_nan() || (b.lo - b.hi) > 1e-6 * (1.0 + b.lo.abs()) {
+            return Err(b.x_violation.map(|v| v.0).or(b.hi_row).or(b.lo_row));
+        }
+    }
+    let u = if b.hi.is_finite() { b.hi } else { (hi - x) / (2.0 * delta) };
+    let x_next = (x + 2.0 * delta * u).clamp(lo, hi).max(0.0);
+    Ok(((x_next - x) / (2.0 * delta), x_next))
 }
 
 /// Points where the profile touches the maximum velocity curve that the rows with `a ≠ 0` set

@@ -1,5 +1,11 @@
 //! From a profile on the grid to time: `t(s)`, `s(t)` and the retimed trajectory, composed
-//! exactly with the path (constant `s̈` per segment, no re-fitting).
+//! exactly with the path (no re-fitting).
+//!
+//! On a segment `s̈ = u₀ + k σ` (`σ = s − s_i`, `u₀` its value at the start, `k` its slope), an
+//! ODE linear in `σ`: `σ(τ) = u₀ τ² C(kτ²) + ṡ_i τ S(kτ²)` and `ṡ(τ) = ṡ_i K(kτ²) + u₀ τ S(kτ²)`,
+//! with `K(z) = cosh √z`, `S(z) = sinh √z / √z`, `C(z) = (cosh √z − 1) / z` (their circular
+//! versions for `z < 0`; Stumpff's functions), so `s(t)` is explicit and `t(s)` one Newton
+//! solve from the constant-`s̈` value.
 
 use crate::error::RetimeError;
 use crate::path::Path;
@@ -24,7 +30,8 @@ pub struct PathState {
 }
 
 impl Timing {
-    /// Times the profile: `Δt_i = 2 Δs_i / (ṡ_i + ṡ_{i+1})`.
+    /// Times the profile: `Δt_i = 2 Δs_i / (ṡ_i + ṡ_{i+1})` where `s̈` is constant, the exact
+    /// time of the linear `s̈` otherwise.
     pub fn new(profile: Profile) -> Result<Timing, RetimeError> {
         let sd: Vec<f64> = profile.x.iter().map(|x| x.max(0.0).sqrt()).collect();
         let mut t = vec![0.0; sd.len()];
@@ -38,7 +45,8 @@ impl Timing {
                     detail: ": ṡ is zero on a whole segment, so the motion never ends".into(),
                 });
             }
-            t[i + 1] = t[i] + 2.0 * (profile.grid[i + 1] - profile.grid[i]) / speed;
+            let delta = profile.grid[i + 1] - profile.grid[i];
+            t[i + 1] = t[i] + time_to(sd[i], profile.sdd_start(i), profile.slope[i], delta, sd[i + 1]);
         }
         Ok(Timing { profile, t, sd })
     }
@@ -56,10 +64,10 @@ impl Timing {
             Ok(i) => i.min(n - 1),
             Err(i) => i.saturating_sub(1).min(n - 1),
         };
-        let tau = t - self.t[i];
-        let u = self.profile.u[i];
-        let s = (self.profile.grid[i] + self.sd[i] * tau + 0.5 * u * tau * tau).min(self.profile.grid[i + 1]);
-        PathState { s, sd: (self.sd[i] + u * tau).max(0.0), sdd: u }
+        let (start, slope) = (self.profile.sdd_start(i), self.profile.slope[i]);
+        let (sigma, sd) = advance(self.sd[i], start, slope, t - self.t[i]);
+        let sigma = sigma.min(self.profile.grid[i + 1] - self.profile.grid[i]);
+        PathState { s: self.profile.grid[i] + sigma, sd: sd.max(0.0), sdd: start + slope * sigma }
     }
 
     /// `t(s)`: the time at which the retimed motion passes path parameter `s`.
@@ -71,11 +79,10 @@ impl Timing {
             Ok(i) => i.min(n - 1),
             Err(i) => i.saturating_sub(1).min(n - 1),
         };
-        // Within the segment ds = ṡ_i τ + u τ² / 2, so τ = 2 ds / (ṡ_i + ṡ(s)).
-        let ds = s - grid[i];
-        let x = (self.profile.x[i] + 2.0 * self.profile.u[i] * ds).max(0.0);
-        let speed = self.sd[i] + x.sqrt();
-        self.t[i] + if speed > 0.0 { 2.0 * ds / speed } else { 0.0 }
+        let sigma = s - grid[i];
+        let (start, slope) = (self.profile.sdd_start(i), self.profile.slope[i]);
+        let x = (self.profile.x[i] + 2.0 * start * sigma + slope * sigma * sigma).max(0.0);
+        self.t[i] + time_to(self.sd[i], start, slope, sigma, x.sqrt())
     }
 
     /// Sampling times `0, dt, 2 dt, …` and the end.
@@ -111,5 +118,102 @@ impl Timing {
             }
         }
         (q, qd, qdd)
+    }
+}
+
+/// `(σ, ṡ)` after time `tau` on a segment entered with `ṡ = sd` and `s̈ = start + slope σ`.
+fn advance(sd: f64, start: f64, slope: f64, tau: f64) -> (f64, f64) {
+    let (k, s, c) = stumpff(slope * tau * tau);
+    (start * tau * tau * c + sd * tau * s, sd * k + start * tau * s)
+}
+
+/// The time to advance by `sigma` on a segment entered with `ṡ = sd` and `s̈ = start + slope σ`,
+/// where `ṡ` has become `sd_there`: `2 σ / (ṡ + ṡ_there)` for constant `s̈`, refined by Newton's
+/// method on `σ(τ)` otherwise (`ṡ > 0` inside the segment, which the solver ensures).
+fn time_to(sd: f64, start: f64, slope: f64, sigma: f64, sd_there: f64) -> f64 {
+    let speed = sd + sd_there;
+    if sigma <= 0.0 || speed <= 0.0 {
+        return 0.0;
+    }
+    let mut tau = 2.0 * sigma / speed;
+    if slope == 0.0 {
+        return tau;
+    }
+    for _ in 0..50 {
+        let (reached, v) = advance(sd, start, slope, tau);
+        if v <= 0.0 {
+            break;
+        }
+        let step = (reached - sigma) / v;
+        tau -= step;
+        if step.abs() <= 1e-15 * tau {
+            break;
+        }
+    }
+    tau
+}
+
+/// Stumpff's functions `(cosh √z, sinh √z / √z, (cosh √z − 1) / z)`, circular for `z < 0`, by
+/// their series near zero (to round-off for `|z| < 0.05`).
+fn stumpff(z: f64) -> (f64, f64, f64) {
+    if z.abs() < 0.05 {
+        let k = 1.0 + z / 2.0 * (1.0 + z / 12.0 * (1.0 + z / 30.0 * (1.0 + z / 56.0 * (1.0 + z / 90.0))));
+        let s = 1.0 + z / 6.0 * (1.0 + z / 20.0 * (1.0 + z / 42.0 * (1.0 + z / 72.0 * (1.0 + z / 110.0))));
+        let c = 0.5 * (1.0 + z / 12.0 * (1.0 + z / 30.0 * (1.0 + z / 56.0 * (1.0 + z / 90.0 * (1.0 + z / 132.0)))));
+        (k, s, c)
+    } else if z > 0.0 {
+        let r = z.sqrt();
+        let half = (0.5 * r).sinh();
+        (r.cosh(), r.sinh() / r, 2.0 * half * half / z)
+    } else {
+        let r = (-z).sqrt();
+        let half = (0.5 * r).sin();
+        (r.cos(), r.sin() / r, -2.0 * half * half / z)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stumpff_series_meets_the_closed_forms() {
+        for z in [-0.0499999, -0.01, -1e-6, 0.0, 1e-6, 0.01, 0.0499999] {
+            let (k, s, c) = stumpff(z);
+            let (ek, es, ec) = if z > 0.0 {
+                let r = z.sqrt();
+                (r.cosh(), r.sinh() / r, 2.0 * (0.5 * r).sinh().powi(2) / z)
+            } else if z < 0.0 {
+                let r = (-z).sqrt();
+                (r.cos(), r.sin() / r, -2.0 * (0.5 * r).sin().powi(2) / z)
+            } else {
+                (1.0, 1.0, 0.5)
+            };
+            assert!((k - ek).abs() < 5e-16 && (s - es).abs() < 5e-16 && (c - ec).abs() < 5e-16, "{z}: {k} {s} {c} vs {ek} {es} {ec}");
+        }
+    }
+
+    #[test]
+    fn a_linear_sdd_is_integrated_exactly() {
+        // s̈ = u0 + k σ from ṡ = v: compare with a fine RK4 integration of (σ, ṡ).
+        for (v, u0, k) in [(0.7, 0.3, 2.0), (0.7, 0.3, -2.0), (0.0, 1.0, 5.0), (1.2, -0.4, 0.01), (0.5, 0.0, -30.0)] {
+            let tau = 0.2;
+            let (mut s, mut sd) = (0.0f64, v);
+            let h = tau / 20000.0;
+            let f = |s: f64, sd: f64| (sd, u0 + k * s);
+            for _ in 0..20000 {
+                let (a1, b1) = f(s, sd);
+                let (a2, b2) = f(s + 0.5 * h * a1, sd + 0.5 * h * b1);
+                let (a3, b3) = f(s + 0.5 * h * a2, sd + 0.5 * h * b2);
+                let (a4, b4) = f(s + h * a3, sd + h * b3);
+                s += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+                sd += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+            }
+            let (sigma, speed) = advance(v, u0, k, tau);
+            assert!((sigma - s).abs() < 1e-13 && (speed - sd).abs() < 1e-13, "{sigma} {speed} vs {s} {sd}");
+            // And back: the time to reach σ.
+            let x = v * v + 2.0 * u0 * sigma + k * sigma * sigma;
+            assert!((time_to(v, u0, k, sigma, x.sqrt()) - tau).abs() < 1e-13);
+        }
     }
 }
