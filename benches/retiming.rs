@@ -1,11 +1,12 @@
 //! Retiming benches: a seeded random 7-DoF path (5 waypoints), velocity + acceleration limits
-//! at N = 100, 1000, 10000 (rows, then solve), and Panda's torque limits at N = 1000.
+//! at N = 100, 1000, 10000 (rows, then solve; with constant and with linear s̈ per segment),
+//! and Panda's torque limits at N = 1000.
 //! `cargo bench --bench retiming`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::sync::Arc;
-use topp::{BoundaryCondition, JointAcceleration, JointVelocity, Method, Retimer, SplinePath};
+use topp::{BoundaryCondition, JointAcceleration, JointVelocity, Method, Retimer, Scheme, SplinePath};
 
 mod robots;
 
@@ -38,6 +39,10 @@ fn retiming(c: &mut Criterion) {
         });
         c.bench_function(&format!("vel+acc/N={n}/rows+solve (ra)"), |b| {
             b.iter(|| black_box(r.solve(0.0, 0.0, Method::Reachability).unwrap().duration()))
+        });
+        r.set_scheme(Scheme::LinearSdd);
+        c.bench_function(&format!("vel+acc/N={n}/rows+solve (linear s̈)"), |b| {
+            b.iter(|| black_box(r.solve(0.0, 0.0, Method::Mvc).unwrap().duration()))
         });
     }
     for (name, model) in robots::bench_models() {

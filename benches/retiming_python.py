@@ -37,11 +37,15 @@ def paths(count, seed=0):
     return robot.velocity_limit[:7], [(np.linspace(0, 1, 5), mid + half * rng.uniform(-1, 1, (5, 7))) for _ in range(count)]
 
 
-def ours(ss, wp, n, vmax):
+def ours(ss, wp, n, vmax, sdd="constant"):
     r = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), n)
     r.joint_velocity_limits(vmax)
     r.joint_acceleration_limits(AMAX)
-    return r.solve().duration
+    return r.solve(sdd=sdd).duration
+
+
+def ours_linear(ss, wp, n, vmax):
+    return ours(ss, wp, n, vmax, sdd="linear")
 
 
 def toppra_call(ss, wp, n, vmax):
@@ -105,6 +109,17 @@ def main():
         else:
             line += f" {'-':>8s} {'-':>6s}  {rel_t:.1e}"
         print(line)
+    print("\nWith linear s̈ per segment (sdd='linear', second order): the whole call, and how far")
+    print("each duration is from the linear-s̈ value at N = 10000 (median / worst over the paths).")
+    print(f"{'N':>6s} {'ms':>9s} {'µs/point':>9s} {'toppra/ours':>12s}  {'linear':>17s}  {'constant':>17s}  {'toppra':>17s}")
+    _, reference = median_ms(ours_linear, cases, 10000, vmax, repeat=1)
+    for n in (100, 1000):
+        t_linear, d_linear = median_ms(ours_linear, cases, n, vmax)
+        _, d_constant = median_ms(ours, cases, n, vmax, repeat=1)
+        t_toppra, d_toppra = median_ms(toppra_call, cases, n, vmax, repeat=1)
+        errors = [np.abs(d / reference - 1) for d in (d_linear, d_constant, d_toppra)]
+        columns = "  ".join(f"{np.median(e):8.1e}/{e.max():8.1e}" for e in errors)
+        print(f"{n:6d} {t_linear:9.3f} {1e3 * t_linear / n:9.3f} {t_toppra / t_linear:12.0f}  {columns}")
 
 
 if __name__ == "__main__":

@@ -203,8 +203,9 @@ class Retimer:
         ``labels``."""
     def fix_velocity(self, s_start: float, s_end: float, sd: float) -> None:
         """Forces ``ṡ = sd`` on ``[s_start, s_end]``."""
-    def solve(self, sd_start: float = 0.0, sd_end: float = 0.0, method: Literal["mvc", "ra"] = "mvc") -> Retimed:
-        """The time-optimal timing; raises ``InfeasibleError``."""
+    def solve(self, sd_start: float = 0.0, sd_end: float = 0.0, method: Literal["mvc", "ra"] = "mvc", sdd: Literal["constant", "linear"] = "constant") -> Retimed:
+        """The time-optimal timing; raises ``InfeasibleError``. ``sdd``: constant ``s̈`` per
+        segment (first order) or linear in ``s`` (second order in the duration)."""
 
 class Retimed:
     """A retimed motion."""
@@ -218,7 +219,13 @@ class Retimed:
         """``ṡ`` at the grid points (N + 1)."""
     @property
     def sdd(self) -> FloatArray:
-        """``s̈`` per segment (N)."""
+        """``s̈`` per segment (N): its mean, the value at the segment's middle."""
+    @property
+    def sdd_start(self) -> FloatArray:
+        """``s̈`` at the start of each segment (N)."""
+    @property
+    def sdd_end(self) -> FloatArray:
+        """``s̈`` at the end of each segment (N)."""
     @property
     def mvc(self) -> FloatArray:
         """The maximum velocity curve as ``ṡ`` at the grid points."""

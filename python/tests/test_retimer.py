@@ -66,6 +66,8 @@ def test_infeasible_error_names_the_row():
     assert "velocity" in e.constraint and "infeasible at s =" in str(e)
     with pytest.raises(ValueError, match="method"):
         r.solve(method="fast")
+    with pytest.raises(ValueError, match="sdd must be 'linear' or 'constant'"):
+        r.solve(sdd="cubic")
     with pytest.raises(ValueError, match="gridpoints"):
         kinoretime.Retimer(line(1.0), "many")
 
