@@ -20,7 +20,7 @@ def demo(args) -> int:
     unknown = [r for r in robots if r not in experiment.HUMANOIDS]
     if unknown:
         raise ValueError(f"unknown robot {', '.join(unknown)}: choose from {', '.join(experiment.HUMANOIDS)}")
-    records, details = experiment.run(robots=robots, segments=args.gridpoints, moves=args.moves, chunk=args.chunk)
+    records, details = experiment.run(robots=robots, segments=args.gridpoints, moves=args.moves, chunk=args.chunk, sdd=args.sdd)
     print(f"total {time.perf_counter() - started:.1f} s")
     if args.out:
         out = pathlib.Path(args.out)
@@ -117,6 +117,7 @@ def main(argv=None) -> int:
     d.add_argument("--moves", type=int, default=9, help="moves of the stepping sequence (9: all, 53.1 s)")
     d.add_argument("--chunk", type=float, default=5.9, help="seconds per move")
     d.add_argument("--no-figures", action="store_true")
+    d.add_argument("--sdd", choices=("constant", "linear"), default="constant", help="s̈ per segment: constant (first order) or linear (second order)")
     r = sub.add_parser("retime", help="retime a motion file (CSV or NPZ) with a JSON config")
     r.add_argument("motion")
     r.add_argument("--config", required=True)

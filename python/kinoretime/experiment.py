@@ -233,8 +233,9 @@ def check_reference(ref: Reference, params: dict, mode: str = "exact", segments:
     return dict(static=worst_static <= 1e-9, at_own_timing=bool(ok), margin=report["margin"], zmp_margin=report["zmp_margin"], torque_ratio=report["torque_ratio"])
 
 
-def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: int = 1000, verify_dt: float = 0.02) -> tuple[dict, object, kr.Retimer]:
+def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: int = 1000, verify_dt: float = 0.02, sdd: str = "constant") -> tuple[dict, object, kr.Retimer]:
     """One retiming of the experiment: a results.json record, the result and its retimer.
+    `sdd` is `Retimer.solve`'s (constant or linear s̈ per segment).
 
     Paper mode uses the paper's three sample points; where they make the problem infeasible
     (their force model can forbid all deceleration, see `Retimer.contact_stability`), it is
@@ -255,7 +256,7 @@ def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: in
             for s in ref.switches:
                 retimer.fix_velocity(max(0.0, s - half), min(ref.duration, s + half), 1.0)
         rows_seconds = time.perf_counter() - started
-        result = retimer.solve()
+        result = retimer.solve(sdd=sdd)
         return retimer, stats, result, rows_seconds, time.perf_counter() - started
 
     samples, paper_samples_error = "paper", None
@@ -279,6 +280,7 @@ def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: in
         samples=samples if mode == "paper" else None,
         paper_samples_error=paper_samples_error,
         windows=windows,
+        sdd=sdd,
         reference_duration=ref.duration,
         duration=result.duration,
         speedup=ref.duration / result.duration,
@@ -299,7 +301,7 @@ def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: in
     return record, (result, report), retimer
 
 
-def run(robots=("kino4",), sets=("P1", "P2"), modes=("paper", "exact"), windows=(True, False), segments: int = 1000, moves: int = 9, chunk: float = 5.9, log=print) -> tuple[list, dict]:
+def run(robots=("kino4",), sets=("P1", "P2"), modes=("paper", "exact"), windows=(True, False), segments: int = 1000, moves: int = 9, chunk: float = 5.9, log=print, sdd: str = "constant") -> tuple[list, dict]:
     """The whole experiment; returns the records and, per robot, the reference and the results
     (for the figures)."""
     records, details = [], {}
@@ -320,7 +322,7 @@ def run(robots=("kino4",), sets=("P1", "P2"), modes=("paper", "exact"), windows=
         for set_name in checks:
             for mode in modes:
                 for w in windows:
-                    record, result, retimer = retime(ref, set_name, mode, w, segments=segments)
+                    record, result, retimer = retime(ref, set_name, mode, w, segments=segments, sdd=sdd)
                     records.append(record)
                     details[name]["results"][set_name, mode, w] = (record, result, retimer)
                     log(format_record(record))

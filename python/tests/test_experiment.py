@@ -69,6 +69,11 @@ def test_reference_is_feasible_and_retimings_verify(short_reference):
             assert record["grid_margin"] >= -1e-6
     assert durations["exact", True] <= durations["paper", True] * (1 + 1e-9)
     assert durations["exact", False] <= durations["exact", True] * (1 + 1e-9)
+    # With linear s̈ per segment: verified too, and no longer.
+    for windows in (True, False):
+        record, _, _ = experiment.retime(ref, "P2", "exact", windows, segments=200, verify_dt=0.05, sdd="linear")
+        assert record["verified"] and record["sdd"] == "linear", record
+        assert record["duration"] <= durations["exact", windows] * (1 + 1e-9), (record["duration"], durations["exact", windows])
 
 
 def test_demo_command_end_to_end(tmp_path):
