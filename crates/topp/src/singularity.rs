@@ -28,8 +28,9 @@ pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64
             r.a
         }
     };
-    for k in (0..table.m).filter(|&k| table.continuous[k]) {
-        for i in 0..n {
+    // Point-major, as the table is stored.
+    for i in 0..n {
+        for k in (0..table.m).filter(|&k| table.continuous[k]) {
             let (a0, a1) = (a_of(i, k), a_of(i + 1, k));
             // The singular point s* within [s_i, s_i+1] and the row's cap there.
             let t = if a0 * a1 < 0.0 {
