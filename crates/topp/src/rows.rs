@@ -3,6 +3,51 @@
 use crate::constraints::ConstraintFamily;
 use crate::feasible::Row;
 use crate::path::SampledPath;
+use std::cell::RefCell;
+
+thread_local! {
+    /// Row buffers of dropped tables, for the next tables built on this thread (a few, each
+    /// up to 64 MiB). A fresh large allocation is mapped afresh and faults on first touch, and
+    /// the allocator returns it on free: about 200 page faults, a fifth of a whole 7-DoF
+    /// retiming call at N = 1000.
+    static SPARE_ROWS: RefCell<Vec<Vec<Row>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// `len` default rows, in a spare buffer if one is large enough.
+fn rows_buffer(len: usize) -> Vec<Row> {
+    let spare = SPARE_ROWS
+        .try_with(|spare| {
+            let mut spare = spare.borrow_mut();
+            let fit = spare.iter().position(|b| b.capacity() >= len)?;
+            Some(spare.swap_remove(fit))
+        })
+        .ok()
+        .flatten();
+    let mut rows = spare.unwrap_or_default();
+    rows.clear();
+    rows.resize(len, Row::default());
+    rows
+}
+
+/// Keeps `rows`' buffer for a later table.
+fn recycle(rows: Vec<Row>) {
+    if rows.capacity() == 0 || rows.capacity() * std::mem::size_of::<Row>() > 64 << 20 {
+        return;
+    }
+    let _ = SPARE_ROWS.try_with(|spare| {
+        let mut spare = spare.borrow_mut();
+        if spare.len() < 4 {
+            spare.push(rows);
+        }
+    });
+}
+
+impl Drop for RowTable {
+    fn drop(&mut self) {
+        recycle(std::mem::take(&mut self.rows));
+        recycle(std::mem::take(&mut self.mid));
+    }
+}
 
 /// Whether segment `i` is clear of the jumps of the rows (`breaks`: grid indices where the rows
 /// may jump; the segments on both sides of one are not).
@@ -31,7 +76,7 @@ impl RowTable {
     pub fn build(path: &SampledPath, midpoints: &SampledPath, families: &mut [Box<dyn ConstraintFamily>]) -> RowTable {
         let m: usize = families.iter().map(|f| f.rows_per_point()).sum();
         let n = path.s.len();
-        let mut rows = vec![Row::default(); n * m];
+        let mut rows = rows_buffer(n * m);
         let mut names = Vec::with_capacity(families.len());
         let mut labels = Vec::with_capacity(m);
         let mut continuous = Vec::with_capacity(m);
@@ -53,7 +98,7 @@ impl RowTable {
         }
         let m_mid: usize = families.iter().filter(|f| f.on_segment_midpoints()).map(|f| f.rows_per_point()).sum();
         let segments = midpoints.s.len();
-        let mut mid = vec![Row::default(); segments * m_mid];
+        let mut mid = rows_buffer(segments * m_mid);
         let mut mid_labels = Vec::with_capacity(m_mid);
         for f in families.iter().filter(|f| f.on_segment_midpoints()) {
             mid_labels.extend((0..f.rows_per_point()).map(|k| format!("{} (between grid points)", f.row_label(k))));
