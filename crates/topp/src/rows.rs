@@ -209,6 +209,19 @@ mod tests {
     }
 
     #[test]
+    fn spare_buffers_come_back_cleared() {
+        let used = vec![Row::new(1.0, 2.0, 3.0); 1000];
+        let address = used.as_ptr();
+        recycle(used);
+        let again = rows_buffer(800);
+        assert_eq!(again.as_ptr(), address, "the spare buffer is reused");
+        assert!(again.len() == 800 && again.iter().all(|r| *r == Row::default()));
+        // Too small a spare is not taken.
+        recycle(again);
+        assert_ne!(rows_buffer(5000).as_ptr(), address);
+    }
+
+    #[test]
     fn inside_is_exact_for_cubic_rows_and_stops_at_jumps() {
         let t = table(8, true);
         for theta in [0.25, 0.5, 0.75] {
