@@ -19,6 +19,8 @@ from pathlib import Path as FsPath
 # thread on a small machine; none of the timed calls needs a parallel BLAS.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import resource  # noqa: E402
+
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(FsPath(__file__).resolve().parents[1] / "python" / "tests"))
@@ -99,7 +101,9 @@ def main():
         have_copp = False
     print(f"{'N':>6s} {'ours ms':>9s} {'µs/point':>9s} {'toppra ms':>10s} {'ratio':>6s} {'copp ms':>8s} {'ratio':>6s}  duration vs toppra / copp")
     for n in (100, 1000, 10000):
+        faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
         t_ours, d_ours = median_ms(ours, cases, n, vmax)
+        faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / (3 * len(cases))
         t_toppra, d_toppra = median_ms(toppra_call, cases, n, vmax, repeat=1)
         line = f"{n:6d} {t_ours:9.3f} {1e3 * t_ours / n:9.3f} {t_toppra:10.2f} {t_toppra / t_ours:6.0f}"
         rel_t = np.max(np.abs(d_ours / d_toppra - 1))
@@ -108,7 +112,7 @@ def main():
             line += f" {t_copp:8.3f} {t_copp / t_ours:6.1f}  {rel_t:.1e} / {np.max(np.abs(d_ours / d_copp - 1)):.1e}"
         else:
             line += f" {'-':>8s} {'-':>6s}  {rel_t:.1e}"
-        print(line)
+        print(line + f"  ({faults:.0f} page faults per call of ours)")
     print("\nWith linear s̈ per segment (sdd='linear', second order): the whole call, and how far")
     print("each duration is from the linear-s̈ value at N = 10000 (median / worst over the paths).")
     print(f"{'N':>6s} {'ms':>9s} {'µs/point':>9s} {'toppra/ours':>12s}  {'linear':>17s}  {'constant':>17s}  {'toppra':>17s}")
