@@ -350,8 +350,8 @@ fn solve_on_nodes(
         let why = format!(": ṡ(start) = {} is outside the reachable [{}, {}]", x_start.sqrt(), lo[0].sqrt(), hi[0].sqrt());
         return Err(infeasible(0, Infeasible { row: None }, false, &why));
     }
-    // Forward pass: maximum acceleration within the backward bounds; on a single segment the
-    // slope of s̈ is a variable of the step (a two-variable LP in slope and mean).
+    // Forward pass: maximum acceleration within the backward bounds; on a single segment with
+    // linear s̈ the slope is a variable of the step (`linear_step`).
     let mut x = vec![0.0; n + 1];
     let mut u = vec![0.0; n];
     x[0] = x_start.clamp(lo[0], hi[0]);
@@ -360,50 +360,8 @@ fn solve_on_nodes(
         let delta = grid[next] - grid[i];
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
         let (ui, x_next) = if let Some(between) = between.filter(|b| next == i + 1 && b.smooth[i]) {
-            // The largest mean s̈ over all slopes; where that leaves the slope free, the backward
-            // pass's if it fits, else the one nearest zero.
-            let backward = 0.5 * slope[i] * delta;
-            let u_bounds_of = |rows: &[Row], ui: f64| {
-                let b = u_bounds(rows, ui);
-                // At a vertex the interval is a point, up to round-off.
-                let tolerance = 1e-6 * (b.lo.abs() + b.hi.abs()) + 1e-15;
-                let w = if b.lo - tolerance <= backward && backward <= b.hi + tolerance { backward } else { nearest_zero(b) };
-                (ui, 2.0 * w / delta)
-            };
-            // The backward pass's stage, which holds from any ṡ² up to hi (a sloped one, or the
-            // constant-s̈ one of the first-order scheme).
-            let backward_stage = |stage: &mut Stage| {
-                let rows = stage.fill(table, grid, i, next, floor, hi[next], pinned[i].then_some((slope[i], between)));
-                step(rows, x[i], delta, lo[next], hi[next])
-            };
-            let (ui, k) = if pinned[i] && x[i] >= hi[i] * (1.0 - 1e-12) {
-                // On the backward pass's deceleration: it reaches hi at i + 1, the most there is.
-                ((hi[next] - x[i]) / (2.0 * delta), slope[i])
-            } else {
-                let (u_lo, u_hi) = ((lo[next] - x[i]) / (2.0 * delta), (hi[next] - x[i]) / (2.0 * delta));
-                let rows = stage.fill_forward(table, between, grid, i, x[i]);
-                let (ui, k) = match x_upper(rows, u_lo, u_hi) {
-                    Ok(ui) => u_bounds_of(rows, ui),
-                    Err(e) => {
-                        // Newton on the nearly vertical midpoint rows can lose its bracket: again
-                        // from a feasible mean s̈, the backward pass's.
-                        let (held, _) = backward_stage(&mut stage).map_err(|_| infeasible(i, e, true, ""))?;
-                        let k = if pinned[i] { slope[i] } else { 0.0 };
-                        let rows = stage.fill_forward(table, between, grid, i, x[i]);
-                        match x_upper(rows, held, u_hi) {
-                            Ok(ui) => u_bounds_of(rows, ui),
-                            Err(_) => (held, k),
-                        }
-                    }
-                };
-                // A jump of s̈ spread over the segment (a switch inside it) leaves the rows
-                // between grid points by O(Δ) (the products a(s) s̈(s)): there s̈ is held
-                // constant.
-                let flat = (k != 0.0 && leaves_rows_inside(table, between, grid, i, x[i], ui, k))
-                    .then(|| step(stage.fill(table, grid, i, next, floor, hi[next], None), x[i], delta, lo[next], hi[next]).ok())
-                    .flatten();
-                flat.map_or((ui, k), |(held, _)| (held, 0.0))
-            };
+            let at = Segment { i, x: x[i], hi: hi[i], lo_next: lo[next], hi_next: hi[next], floor, slope: slope[i], pinned: pinned[i] };
+            let (ui, k) = linear_step(&mut stage, table, between, grid, &at).map_err(|e| infeasible(i, e, true, ""))?;
             slope[i] = k;
             (ui, (x[i] + 2.0 * delta * ui).clamp(lo[next], hi[next]).max(0.0))
         } else {
@@ -464,6 +422,65 @@ impl Between {
     fn half(&self, i: usize) -> &[Row] {
         &self.half[i * self.m..(i + 1) * self.m]
     }
+}
+
+/// A segment of the forward pass with linear s̈: its index, `ṡ²` there and the backward
+/// bound `hi` there, the backward bounds at its end (and the stage's floor there), and the
+/// backward pass's slope on it and whether that came from the sloped stage.
+struct Segment {
+    i: usize,
+    x: f64,
+    hi: f64,
+    lo_next: f64,
+    hi_next: f64,
+    floor: f64,
+    slope: f64,
+    pinned: bool,
+}
+
+/// One forward step with linear s̈: the largest mean s̈ over all slopes, and its slope (where
+/// the largest mean leaves the slope free, the backward pass's if it fits, else the one
+/// nearest zero).
+fn linear_step(stage: &mut Stage, table: &RowTable, between: &Between, grid: &[f64], at: &Segment) -> Result<(f64, f64), Infeasible> {
+    let (i, x) = (at.i, at.x);
+    let delta = grid[i + 1] - grid[i];
+    if at.pinned && x >= at.hi * (1.0 - 1e-12) {
+        // On the backward pass's deceleration: it reaches hi at i + 1, the most there is.
+        return Ok(((at.hi_next - x) / (2.0 * delta), at.slope));
+    }
+    let backward = 0.5 * at.slope * delta;
+    let with_slope = |rows: &[Row], ui: f64| {
+        let b = u_bounds(rows, ui);
+        // At a vertex the interval is a point, up to round-off.
+        let tolerance = 1e-6 * (b.lo.abs() + b.hi.abs()) + 1e-15;
+        let w = if b.lo - tolerance <= backward && backward <= b.hi + tolerance { backward } else { nearest_zero(b) };
+        (ui, 2.0 * w / delta)
+    };
+    let (u_lo, u_hi) = ((at.lo_next - x) / (2.0 * delta), (at.hi_next - x) / (2.0 * delta));
+    let rows = stage.fill_forward(table, between, grid, i, x);
+    let (ui, k) = match x_upper(rows, u_lo, u_hi) {
+        Ok(ui) => with_slope(rows, ui),
+        Err(e) => {
+            // Newton on the nearly vertical midpoint rows can lose its bracket: again from a
+            // feasible mean s̈, the backward pass's stage's (a sloped one, or the constant-s̈
+            // one), which holds from any ṡ² up to hi.
+            let rows = stage.fill(table, grid, i, i + 1, at.floor, at.hi_next, at.pinned.then_some((at.slope, between)));
+            let (held, _) = step(rows, x, delta, at.lo_next, at.hi_next).map_err(|_| e)?;
+            let rows = stage.fill_forward(table, between, grid, i, x);
+            match x_upper(rows, held, u_hi) {
+                Ok(ui) => with_slope(rows, ui),
+                Err(_) => (held, if at.pinned { at.slope } else { 0.0 }),
+            }
+        }
+    };
+    // A jump of s̈ spread over the segment (a switch inside it) leaves the rows between grid
+    // points by O(Δ) (the products a(s) s̈(s)): there s̈ is held constant.
+    if k != 0.0 && leaves_rows_inside(table, between, grid, i, x, ui, k) {
+        if let Ok((held, _)) = step(stage.fill(table, grid, i, i + 1, at.floor, at.hi_next, None), x, delta, at.lo_next, at.hi_next) {
+            return Ok((held, 0.0));
+        }
+    }
+    Ok((ui, k))
 }
 
 /// The value nearest zero in the bounds' interval (its middle if round-off left it empty).

@@ -47,32 +47,39 @@ fn double_integrator_trapezoid() {
     }
 }
 
-#[test]
-fn rest_point_inside_the_path() {
-    // q(s) = s (2 − s) on [0, 2]: out to q = 1 and back, q_s = 0 at s = 1. In joint space two
-    // rest-to-rest legs of length 1 under |q̈| ≤ a: T = 4 / sqrt(a). The rest point is a
-    // singular point of the acceleration rows (a = q_s = 0), and the grid profile is exact
-    // there (ṡ² = a/2 on the whole deceleration, s̈ = 0). The duration converges at first
-    // order (3.1e-3 at N = 250, 8.2e-4 at N = 1000), from above, never over the limits: the
-    // error sits in the accelerations (largest at s ≈ 0.29, their end), where the optimal s̈
-    // grows along each segment and a constant s̈ held at both segment ends must take the
-    // smaller bound at its start, an explicit Euler step.
+/// Relative duration errors on `q(s) = s (2 − s)` over `[0, 2]` (out to q = 1 and back, a rest
+/// point `q_s = 0` at s = 1) under `|q̈| ≤ 2`, at N = 250, 1000, 4000, each checked to stay
+/// within `1 + over` of the limit at 1 kHz. In joint space two rest-to-rest legs of length 1:
+/// T = 4 / sqrt(2).
+fn rest_point_errors(method: Method, scheme: Scheme, over: f64) -> Vec<f64> {
     let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 1.0, 0.0], 1, &BoundaryCondition::NotAKnot).unwrap());
     let amax: f64 = 2.0;
     let exact = 4.0 / amax.sqrt();
+    [250, 1000, 4000]
+        .iter()
+        .map(|&n| {
+            let mut r = Retimer::uniform(path.clone(), n).unwrap();
+            r.set_scheme(scheme);
+            r.add(Box::new(JointAcceleration::new(vec![amax], names(1)).unwrap()));
+            let t = r.solve(0.0, 0.0, method).unwrap();
+            for report in r.verify(&t, 1e-3).unwrap() {
+                assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + over), "{scheme:?} N = {n}: {report:?}");
+            }
+            (t.duration() - exact) / exact
+        })
+        .collect()
+}
+
+#[test]
+fn rest_point_inside_the_path() {
+    // The rest point is a singular point of the acceleration rows (a = q_s = 0), and the grid
+    // profile is exact there (ṡ² = a/2 on the whole deceleration, s̈ = 0). With constant s̈
+    // the duration converges at first order (3.1e-3 at N = 250, 8.2e-4 at N = 1000), from
+    // above, never over the limits: the error sits in the accelerations (largest at s ≈ 0.29,
+    // their end), where the optimal s̈ grows along each segment and a constant s̈ held at both
+    // segment ends must take the smaller bound at its start, an explicit Euler step.
     for method in [Method::Mvc, Method::Reachability] {
-        let errors: Vec<f64> = [250, 1000, 4000]
-            .iter()
-            .map(|&n| {
-                let mut r = Retimer::uniform(path.clone(), n).unwrap();
-                r.add(Box::new(JointAcceleration::new(vec![amax], names(1)).unwrap()));
-                let t = r.solve(0.0, 0.0, method).unwrap();
-                for report in r.verify(&t, 1e-3).unwrap() {
-                    assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + 1e-9), "{report:?}");
-                }
-                (t.duration() - exact) / exact
-            })
-            .collect();
+        let errors = rest_point_errors(method, Scheme::ConstantSdd, 1e-9);
         assert!(errors.iter().all(|&e| e > 0.0), "{method:?}: {errors:?}");
         assert!(errors[1] < errors[0] / 3.0 && errors[2] < errors[1] / 3.0 && errors[2] < 3e-4, "{method:?}: {errors:?}");
     }
@@ -80,27 +87,11 @@ fn rest_point_inside_the_path() {
 
 #[test]
 fn rest_point_inside_the_path_at_second_order() {
-    // The same path with s̈ linear in s on each segment: the accelerations, where the optimal
-    // s̈ grows along each segment, are now followed to second order (2.3e-5 at N = 250,
-    // 1.5e-6 at N = 1000, 7.9e-8 at N = 4000; the first-order values are 3.1e-3, 8.2e-4,
-    // 2.1e-4), within 1e-4 of the rows' terms between grid points.
-    let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 1.0, 0.0], 1, &BoundaryCondition::NotAKnot).unwrap());
-    let amax: f64 = 2.0;
-    let exact = 4.0 / amax.sqrt();
+    // With s̈ linear in s on each segment the accelerations, where the optimal s̈ grows along
+    // each segment, are followed to second order (2.3e-5 at N = 250, 1.5e-6 at N = 1000,
+    // 7.9e-8 at N = 4000), within 1e-4 of the rows' terms between grid points.
     for method in [Method::Mvc, Method::Reachability] {
-        let errors: Vec<f64> = [250, 1000, 4000]
-            .iter()
-            .map(|&n| {
-                let mut r = Retimer::uniform(path.clone(), n).unwrap();
-                r.set_scheme(Scheme::LinearSdd);
-                r.add(Box::new(JointAcceleration::new(vec![amax], names(1)).unwrap()));
-                let t = r.solve(0.0, 0.0, method).unwrap();
-                for report in r.verify(&t, 1e-3).unwrap() {
-                    assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + 1e-4), "{report:?}");
-                }
-                (t.duration() - exact) / exact
-            })
-            .collect();
+        let errors = rest_point_errors(method, Scheme::LinearSdd, 1e-4);
         assert!(errors[0].abs() < 1e-4 && errors[1].abs() < 1e-5, "{method:?}: {errors:?}");
         assert!(errors[1].abs() < errors[0].abs() / 10.0 && errors[2].abs() < errors[1].abs() / 10.0, "{method:?}: not second order: {errors:?}");
     }
