@@ -1,6 +1,8 @@
 //! Feasible sets of a row set `a u + b x + c ≤ 0` in `(u, x) = (s̈, ṡ²)`: the interval of `u` at
 //! a fixed `x`, and the interval of `x` for which some `u` exists (a two-variable LP solved
-//! exactly by Newton's method on a convex piecewise-linear function).
+//! exactly by Newton's method on a convex piecewise-linear function). The LPs take the rows
+//! compiled once ([`Lines`]): each row with `a ≠ 0` solved for `u`, the others folded into
+//! bounds on `x`.
 
 /// One canonical row `a u + b x + c ≤ 0`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -38,6 +40,181 @@ pub fn bounds_x_only(r: &Row) -> bool {
 /// Upper bound on `ṡ²` where no constraint gives one (`ṡ` up to 10⁶ per unit of `s`).
 pub const X_CAP: f64 = 1e12;
 
+/// A row with `a ≠ 0` solved for `u`: `u = slope x + intercept`, from row `row` of its set.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Line {
+    pub slope: f64,
+    pub intercept: f64,
+    pub row: u32,
+}
+
+impl Line {
+    /// Row `r` (number `row` of its set, `a ≠ 0`) solved for `u`.
+    #[inline]
+    pub fn of(r: &Row, row: usize) -> Line {
+        let inverse = -1.0 / r.a;
+        Line { slope: r.b * inverse, intercept: r.c * inverse, row: row as u32 }
+    }
+
+    #[inline]
+    fn at(&self, x: f64) -> f64 {
+        self.slope * x + self.intercept
+    }
+}
+
+/// Marks "no row" in [`XBounds`].
+const NO_ROW: u32 = u32::MAX;
+
+/// The rows of a set that bound `x` alone ([`bounds_x_only`]), folded into the interval
+/// `lo ≤ x ≤ hi`, with the rows that set its ends and the first row that no `x` satisfies
+/// (`a = b = 0 < c`).
+#[derive(Clone, Copy, Debug)]
+pub struct XBounds {
+    pub lo: f64,
+    pub hi: f64,
+    lo_row: u32,
+    hi_row: u32,
+    fails: u32,
+}
+
+impl Default for XBounds {
+    fn default() -> XBounds {
+        XBounds::ALL
+    }
+}
+
+fn row_of(k: u32) -> Option<usize> {
+    (k != NO_ROW).then_some(k as usize)
+}
+
+impl XBounds {
+    /// No bound.
+    pub const ALL: XBounds = XBounds { lo: f64::NEG_INFINITY, hi: f64::INFINITY, lo_row: NO_ROW, hi_row: NO_ROW, fails: NO_ROW };
+
+    /// Adds the `x`-only row `r`, number `row` of its set.
+    #[inline]
+    pub fn add(&mut self, r: &Row, row: usize) {
+        if r.b > 0.0 {
+            let bound = -r.c / r.b;
+            if bound < self.hi {
+                (self.hi, self.hi_row) = (bound, row as u32);
+            }
+        } else if r.b < 0.0 {
+            let bound = -r.c / r.b;
+            if bound > self.lo {
+                (self.lo, self.lo_row) = (bound, row as u32);
+            }
+        } else if r.c > 1e-12 * r.c.abs().max(1.0) && self.fails == NO_ROW {
+            self.fails = row as u32;
+        }
+    }
+
+    /// Both sets of bounds at once.
+    #[inline]
+    pub fn and(self, other: &XBounds) -> XBounds {
+        let mut out = self;
+        if other.hi < out.hi {
+            (out.hi, out.hi_row) = (other.hi, other.hi_row);
+        }
+        if other.lo > out.lo {
+            (out.lo, out.lo_row) = (other.lo, other.lo_row);
+        }
+        if out.fails == NO_ROW {
+            out.fails = other.fails;
+        }
+        out
+    }
+
+    pub fn lo_row(&self) -> Option<usize> {
+        row_of(self.lo_row)
+    }
+
+    pub fn hi_row(&self) -> Option<usize> {
+        row_of(self.hi_row)
+    }
+
+    /// The first row that no `x` satisfies.
+    pub fn fails(&self) -> Option<usize> {
+        row_of(self.fails)
+    }
+
+    /// The same bounds with their rows numbered from `first` on.
+    pub fn numbered_from(&self, first: usize) -> XBounds {
+        let shift = |k: u32| if k == NO_ROW { NO_ROW } else { k + first as u32 };
+        XBounds { lo_row: shift(self.lo_row), hi_row: shift(self.hi_row), fails: shift(self.fails), ..*self }
+    }
+
+    /// No bound, but the first of `sets`' rows that nothing satisfies.
+    pub fn failing(sets: &[&XBounds]) -> XBounds {
+        XBounds { fails: sets.iter().map(|b| b.fails).find(|&k| k != NO_ROW).unwrap_or(NO_ROW), ..XBounds::ALL }
+    }
+}
+
+/// A row set compiled for the LPs: the lower bounds on `u` (rows with `a < 0`: `u ≥ line`),
+/// the upper ones (`a > 0`: `u ≤ line`), each in up to three slices, and the `x`-only rows.
+/// No division is left for the LPs to do.
+#[derive(Clone, Copy, Debug)]
+pub struct Lines<'a> {
+    pub lower: [&'a [Line]; 3],
+    pub upper: [&'a [Line]; 3],
+    pub x: XBounds,
+}
+
+impl Lines<'_> {
+    #[inline]
+    fn lower(&self) -> impl Iterator<Item = &Line> {
+        self.lower.iter().flat_map(|l| l.iter())
+    }
+
+    #[inline]
+    fn upper(&self) -> impl Iterator<Item = &Line> {
+        self.upper.iter().flat_map(|l| l.iter())
+    }
+}
+
+/// Compiled lines of one row set, owned (see [`Lines`]).
+#[derive(Clone, Debug, Default)]
+pub struct LineBuffer {
+    pub lower: Vec<Line>,
+    pub upper: Vec<Line>,
+    pub x: XBounds,
+}
+
+impl LineBuffer {
+    /// `rows` compiled, numbered from 0 in their order.
+    pub fn of(rows: &[Row]) -> LineBuffer {
+        let mut out = LineBuffer::default();
+        out.compile(rows);
+        out
+    }
+
+    /// Replaces the content with `rows` compiled.
+    pub fn compile(&mut self, rows: &[Row]) {
+        self.lower.clear();
+        self.upper.clear();
+        self.x = XBounds::ALL;
+        for (k, r) in rows.iter().enumerate() {
+            push(r, k, &mut self.lower, &mut self.upper, &mut self.x);
+        }
+    }
+
+    pub fn lines(&self) -> Lines<'_> {
+        Lines { lower: [&self.lower, &[], &[]], upper: [&self.upper, &[], &[]], x: self.x }
+    }
+}
+
+/// Files row `r` (number `row`) as a lower or upper line, or into the `x` bounds.
+#[inline]
+fn push(r: &Row, row: usize, lower: &mut Vec<Line>, upper: &mut Vec<Line>, x: &mut XBounds) {
+    if bounds_x_only(r) {
+        x.add(r, row);
+    } else if r.a < 0.0 {
+        lower.push(Line::of(r, row));
+    } else {
+        upper.push(Line::of(r, row));
+    }
+}
+
 /// The `u` interval allowed by `rows` at a fixed `x`, with the rows that bound it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UBounds {
@@ -45,7 +222,7 @@ pub struct UBounds {
     pub hi: f64,
     pub lo_row: Option<usize>,
     pub hi_row: Option<usize>,
-    /// The row with `a = 0` that `x` violates the most, and by how much.
+    /// The `x`-only row that `x` violates, and by how much (in `ṡ²`).
     pub x_violation: Option<(usize, f64)>,
 }
 
@@ -57,49 +234,40 @@ impl UBounds {
 
 /// Bounds on `u` at `x`.
 #[inline]
-pub fn u_bounds(rows: &[Row], x: f64) -> UBounds {
+pub fn u_bounds(lines: &Lines, x: f64) -> UBounds {
     let mut out = UBounds { lo: f64::NEG_INFINITY, hi: f64::INFINITY, lo_row: None, hi_row: None, x_violation: None };
-    for (k, r) in rows.iter().enumerate() {
-        let rest = r.b * x + r.c;
-        if bounds_x_only(r) {
-            if rest > tolerance(r, x) && out.x_violation.is_none_or(|(_, v)| rest > v) {
-                out.x_violation = Some((k, rest));
-            }
-        } else if r.a > 0.0 {
-            let u = -rest / r.a;
-            if u < out.hi {
-                out.hi = u;
-                out.hi_row = Some(k);
-            }
-        } else {
-            let u = -rest / r.a;
-            if u > out.lo {
-                out.lo = u;
-                out.lo_row = Some(k);
-            }
+    let (mut lo_row, mut hi_row) = (NO_ROW, NO_ROW);
+    for line in lines.upper() {
+        let u = line.at(x);
+        if u < out.hi {
+            (out.hi, hi_row) = (u, line.row);
         }
     }
+    for line in lines.lower() {
+        let u = line.at(x);
+        if u > out.lo {
+            (out.lo, lo_row) = (u, line.row);
+        }
+    }
+    (out.lo_row, out.hi_row) = (row_of(lo_row), row_of(hi_row));
+    let b = &lines.x;
+    // Round-off allowance: relative 1e-12 of the terms.
+    out.x_violation = if let Some(k) = b.fails() {
+        Some((k, f64::INFINITY))
+    } else if x - b.hi > 1e-12 * (x.abs() + b.hi.abs()) {
+        b.hi_row().map(|k| (k, x - b.hi))
+    } else if b.lo - x > 1e-12 * (x.abs() + b.lo.abs()) {
+        b.lo_row().map(|k| (k, b.lo - x))
+    } else {
+        None
+    };
     out
-}
-
-/// Round-off allowance of a row at `x` (relative 1e-12 of its terms).
-#[inline]
-fn tolerance(r: &Row, x: f64) -> f64 {
-    1e-12 * (r.b.abs() * x.abs() + r.c.abs())
 }
 
 /// Outcome of [`x_interval`] when no `x` is feasible: the row that fails.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Infeasible {
     pub row: Option<usize>,
-}
-
-/// A line `u = slope x + intercept`: one row solved for `u`.
-#[derive(Clone, Copy, Debug)]
-struct Line {
-    slope: f64,
-    intercept: f64,
-    row: usize,
 }
 
 /// `h(x) = α(x) − β(x)` at one `x`: the lower bound α (max of the lines of rows with `a < 0`)
@@ -115,40 +283,39 @@ struct Gap {
     hi_row: Option<usize>,
 }
 
-fn gap(rows: &[Row], x: f64) -> Gap {
+fn gap(lines: &Lines, x: f64) -> Gap {
     let (mut alpha, mut beta) = (f64::NEG_INFINITY, f64::INFINITY);
-    let none = Line { slope: 0.0, intercept: 0.0, row: usize::MAX };
+    let none = Line { slope: 0.0, intercept: 0.0, row: NO_ROW };
     let (mut al, mut ar, mut bl, mut br) = (none, none, none, none);
-    for (k, r) in rows.iter().enumerate() {
-        if bounds_x_only(r) {
-            continue;
-        }
-        let line = Line { slope: -r.b / r.a, intercept: -r.c / r.a, row: k };
-        let u = line.slope * x + line.intercept;
+    for line in lines.lower() {
+        let u = line.at(x);
         let tie = 1e-13 * (1.0 + u.abs());
-        if r.a < 0.0 {
-            // α is a max of lines: left of x the smallest active slope holds, right the largest.
-            if u > alpha + tie {
-                alpha = u;
-                (al, ar) = (line, line);
-            } else if u >= alpha - tie {
-                if line.slope < al.slope {
-                    al = line;
-                }
-                if line.slope > ar.slope {
-                    ar = line;
-                }
+        // α is a max of lines: left of x the smallest active slope holds, right the largest.
+        if u > alpha + tie {
+            alpha = u;
+            (al, ar) = (*line, *line);
+        } else if u >= alpha - tie {
+            if line.slope < al.slope {
+                al = *line;
             }
-        } else if u < beta - tie {
+            if line.slope > ar.slope {
+                ar = *line;
+            }
+        }
+    }
+    for line in lines.upper() {
+        let u = line.at(x);
+        let tie = 1e-13 * (1.0 + u.abs());
+        // β is a min of lines: left of x the largest active slope holds, right the smallest.
+        if u < beta - tie {
             beta = u;
-            (bl, br) = (line, line);
+            (bl, br) = (*line, *line);
         } else if u <= beta + tie {
-            // β is a min of lines: left of x the largest active slope holds, right the smallest.
             if line.slope > bl.slope {
-                bl = line;
+                bl = *line;
             }
             if line.slope < br.slope {
-                br = line;
+                br = *line;
             }
         }
     }
@@ -161,8 +328,8 @@ fn gap(rows: &[Row], x: f64) -> Gap {
         scale: 1.0 + alpha.abs().min(1e300) + beta.abs().min(1e300) + terms.min(1e300),
         left: both.then_some((al, bl)),
         right: both.then_some((ar, br)),
-        lo_row: alpha.is_finite().then_some(al.row),
-        hi_row: beta.is_finite().then_some(bl.row),
+        lo_row: if alpha.is_finite() { row_of(al.row) } else { None },
+        hi_row: if beta.is_finite() { row_of(bl.row) } else { None },
     }
 }
 
@@ -176,41 +343,31 @@ fn meet(alpha: Line, beta: Line) -> f64 {
 /// satisfies every row. Rows with `a = 0` bound `x` directly; the others through
 /// `α(x) ≤ β(x)`. Exact up to round-off: Newton's method on the convex gap `α − β` moves from
 /// line intersection to line intersection and stops after finitely many steps.
-pub fn x_interval(rows: &[Row], x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
-    let (lo, top) = x_bounds_and_top(rows, x_min, x_max)?;
-    let bottom = newton(rows, lo, top, false)?;
+pub fn x_interval(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
+    let (lo, top) = x_bounds_and_top(lines, x_min, x_max)?;
+    let bottom = newton(lines, lo, top, false)?;
     Ok((bottom, top))
 }
 
 /// The largest feasible `x` within `[x_min, x_max]` (the upper end of [`x_interval`], at about
 /// half its cost).
-pub fn x_upper(rows: &[Row], x_min: f64, x_max: f64) -> Result<f64, Infeasible> {
-    x_bounds_and_top(rows, x_min, x_max).map(|(_, top)| top)
+pub fn x_upper(lines: &Lines, x_min: f64, x_max: f64) -> Result<f64, Infeasible> {
+    x_bounds_and_top(lines, x_min, x_max).map(|(_, top)| top)
 }
 
 /// The direct bounds' lower end, and the largest feasible `x`.
-fn x_bounds_and_top(rows: &[Row], x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
+fn x_bounds_and_top(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
+    let b = &lines.x;
+    if let Some(k) = b.fails() {
+        return Err(Infeasible { row: Some(k) });
+    }
     let (mut lo, mut hi) = (x_min, x_max.min(X_CAP));
     let (mut lo_row, mut hi_row) = (None, None);
-    for (k, r) in rows.iter().enumerate() {
-        if !bounds_x_only(r) {
-            continue;
-        }
-        if r.b > 0.0 {
-            let bound = -r.c / r.b;
-            if bound < hi {
-                hi = bound;
-                hi_row = Some(k);
-            }
-        } else if r.b < 0.0 {
-            let bound = -r.c / r.b;
-            if bound > lo {
-                lo = bound;
-                lo_row = Some(k);
-            }
-        } else if r.c > 1e-12 * r.c.abs().max(1.0) {
-            return Err(Infeasible { row: Some(k) });
-        }
+    if b.hi < hi {
+        (hi, hi_row) = (b.hi, b.hi_row());
+    }
+    if b.lo > lo {
+        (lo, lo_row) = (b.lo, b.lo_row());
     }
     if lo > hi {
         // Allow round-off between two bounds that meet (a fixed ṡ window).
@@ -220,18 +377,18 @@ fn x_bounds_and_top(rows: &[Row], x_min: f64, x_max: f64) -> Result<(f64, f64), 
             return Err(Infeasible { row: hi_row.or(lo_row) });
         }
     }
-    Ok((lo, newton(rows, hi, lo, true)?))
+    Ok((lo, newton(lines, hi, lo, true)?))
 }
 
 /// The boundary between a feasible `inside` and an infeasible `outside` (either order on the
 /// line), to the last bit.
-fn bisect(rows: &[Row], mut inside: f64, mut outside: f64) -> f64 {
+fn bisect(lines: &Lines, mut inside: f64, mut outside: f64) -> f64 {
     for _ in 0..200 {
         let mid = 0.5 * (inside + outside);
         if mid == inside || mid == outside {
             break;
         }
-        let g = gap(rows, mid);
+        let g = gap(lines, mid);
         if g.h <= 1e-12 * g.scale {
             inside = mid;
         } else {
@@ -242,16 +399,16 @@ fn bisect(rows: &[Row], mut inside: f64, mut outside: f64) -> f64 {
 }
 
 /// From `start`, moves towards `limit` (left if `leftwards`) until the gap closes.
-fn newton(rows: &[Row], start: f64, limit: f64, leftwards: bool) -> Result<f64, Infeasible> {
+fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool) -> Result<f64, Infeasible> {
     let mut x = start;
     let mut previous = start;
     for _ in 0..200 {
-        let g = gap(rows, x);
+        let g = gap(lines, x);
         if g.h <= 1e-12 * g.scale {
             // In exact arithmetic a step lands on the boundary or outside; landing well inside
             // means round-off overshot it (near-vertical lines): bisect back to it.
             if x != previous && g.h < -1e-9 * g.scale {
-                return Ok(bisect(rows, x, previous));
+                return Ok(bisect(lines, x, previous));
             }
             return Ok(x);
         }
@@ -264,15 +421,15 @@ fn newton(rows: &[Row], start: f64, limit: f64, leftwards: bool) -> Result<f64, 
             _ => {
                 // Newton left the bracket (round-off on near-vertical lines). If the limit is
                 // feasible the boundary lies between it and x: bisect on the exact test.
-                let at_limit = gap(rows, limit);
+                let at_limit = gap(lines, limit);
                 if at_limit.h > 1e-12 * at_limit.scale {
                     return Err(Infeasible { row: g.hi_row.or(g.lo_row) });
                 }
-                return Ok(bisect(rows, limit, x));
+                return Ok(bisect(lines, limit, x));
             }
         }
     }
-    let g = gap(rows, x);
+    let g = gap(lines, x);
     if g.h <= 1e-9 * g.scale {
         Ok(x)
     } else {
@@ -284,17 +441,21 @@ fn newton(rows: &[Row], start: f64, limit: f64, leftwards: bool) -> Result<f64, 
 mod tests {
     use super::*;
 
+    fn of(rows: &[Row]) -> LineBuffer {
+        LineBuffer::of(rows)
+    }
+
     #[test]
     fn double_integrator_rows() {
         // |u| ≤ 1, x ≤ 4, plus a row coupling them: u + 0.5 x ≤ 1.5.
         let rows = [Row::new(1.0, 0.0, -1.0), Row::new(-1.0, 0.0, -1.0), Row::new(0.0, 1.0, -4.0), Row::new(1.0, 0.5, -1.5)];
         // The coupling row gives u ≤ 1.5 − 0.5 x; with u ≥ −1: x ≤ 5, capped by 4.
-        assert_eq!(x_interval(&rows, 0.0, f64::INFINITY).unwrap(), (0.0, 4.0));
-        let b = u_bounds(&rows, 3.0);
+        assert_eq!(x_interval(&of(&rows).lines(), 0.0, f64::INFINITY).unwrap(), (0.0, 4.0));
+        let b = u_bounds(&of(&rows).lines(), 3.0);
         assert_eq!((b.lo, b.hi), (-1.0, 0.0));
         let rows = [Row::new(1.0, 1.0, -2.0), Row::new(-1.0, 1.0, -2.0)];
         // u ≤ 2 − x and u ≥ x − 2: feasible while x ≤ 2.
-        let (lo, hi) = x_interval(&rows, 0.0, f64::INFINITY).unwrap();
+        let (lo, hi) = x_interval(&of(&rows).lines(), 0.0, f64::INFINITY).unwrap();
         assert_eq!(lo, 0.0);
         assert!((hi - 2.0).abs() < 1e-15);
     }
@@ -303,11 +464,11 @@ mod tests {
     fn lower_bound_and_infeasible() {
         // u ≥ 3 − x (a < 0) and u ≤ x − 1 (a > 0): need 3 − x ≤ x − 1, x ≥ 2.
         let rows = [Row::new(-1.0, -1.0, 3.0), Row::new(1.0, -1.0, 1.0)];
-        let (lo, hi) = x_interval(&rows, 0.0, 10.0).unwrap();
+        let (lo, hi) = x_interval(&of(&rows).lines(), 0.0, 10.0).unwrap();
         assert!((lo - 2.0).abs() < 1e-14 && hi == 10.0);
-        assert!(x_interval(&rows, 0.0, 1.5).is_err());
+        assert!(x_interval(&of(&rows).lines(), 0.0, 1.5).is_err());
         // c > 0 with a = b = 0.
-        assert_eq!(x_interval(&[Row::new(0.0, 0.0, 1.0)], 0.0, 1.0), Err(Infeasible { row: Some(0) }));
+        assert_eq!(x_interval(&of(&[Row::new(0.0, 0.0, 1.0)]).lines(), 0.0, 1.0), Err(Infeasible { row: Some(0) }));
     }
 
     #[test]
@@ -323,10 +484,11 @@ mod tests {
             Row::new(-3.640221024286428, 14.132805608536438, -20.0),
             Row::new(3.640221024286428, -14.132805608536438, -20.0),
         ];
-        let (_, hi) = x_interval(&rows, 0.0, f64::INFINITY).unwrap();
+        let (_, hi) = x_interval(&of(&rows).lines(), 0.0, f64::INFINITY).unwrap();
         assert!((hi - 0.14446732683446542).abs() < 1e-12, "{hi}");
-        assert!(!u_bounds(&rows, hi).is_empty() || (u_bounds(&rows, hi).lo - u_bounds(&rows, hi).hi).abs() < 1e-6);
-        assert!(u_bounds(&rows, hi * (1.0 + 1e-9)).is_empty());
+        let at = u_bounds(&of(&rows).lines(), hi);
+        assert!(!at.is_empty() || (at.lo - at.hi).abs() < 1e-6);
+        assert!(u_bounds(&of(&rows).lines(), hi * (1.0 + 1e-9)).is_empty());
     }
 
     #[test]
@@ -346,7 +508,7 @@ mod tests {
             Row::new(-0.001000000000000334, -0.000500000000000167, -0.0873335309652673),
         ];
         // The answer, from the lines of rows 2 and 4: v − 1.13383 = −3833 v + 4349.33.
-        let top = x_upper(&rows, -87.33353096523814, 1e15).unwrap();
+        let top = x_upper(&of(&rows).lines(), -87.33353096523814, 1e15).unwrap();
         assert!((top - 1.1347073406412336).abs() < 1e-12, "{top}");
     }
 
@@ -355,7 +517,7 @@ mod tests {
         // u ≤ 1 − k x / 10 for k = 1..10 and u ≥ −1: x ≤ 20 / k for every k → x ≤ 2.
         let mut rows: Vec<Row> = (1..=10).map(|k| Row::new(1.0, k as f64 / 10.0, -1.0)).collect();
         rows.push(Row::new(-1.0, 0.0, -1.0));
-        let (_, hi) = x_interval(&rows, 0.0, f64::INFINITY).unwrap();
+        let (_, hi) = x_interval(&of(&rows).lines(), 0.0, f64::INFINITY).unwrap();
         assert!((hi - 2.0).abs() < 1e-14, "{hi}");
     }
 }

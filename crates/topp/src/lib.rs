@@ -39,6 +39,7 @@ pub mod rows;
 pub mod singularity;
 pub mod solve;
 pub mod spline;
+mod stages;
 pub mod trajectory;
 
 pub use constraints::{Check, ConstraintFamily, FixedVelocity, GridRows, JointAcceleration, JointVelocity};

@@ -1,45 +1,61 @@
 //! The row table: every family's rows at every grid point, contiguous per point.
 
 use crate::constraints::ConstraintFamily;
-use crate::feasible::Row;
+use crate::feasible::{Line, Row};
 use crate::path::SampledPath;
 use std::cell::RefCell;
 
+/// Buffers of dropped tables, for the next tables built on this thread (a few, each up to
+/// 64 MiB). A fresh large allocation is mapped afresh and faults on first touch, and the
+/// allocator returns it on free: about 200 page faults, a fifth of a whole 7-DoF retiming call
+/// at N = 1000.
+struct Spares<T>(Vec<Vec<T>>);
+
+impl<T> Spares<T> {
+    /// An empty buffer with room for `len`, a spare one if one is large enough.
+    fn take(&mut self, len: usize) -> Vec<T> {
+        match self.0.iter().position(|b| b.capacity() >= len) {
+            Some(fit) => {
+                let mut buffer = self.0.swap_remove(fit);
+                buffer.clear();
+                buffer
+            }
+            None => Vec::with_capacity(len),
+        }
+    }
+
+    fn keep(&mut self, buffer: Vec<T>) {
+        if buffer.capacity() > 0 && buffer.capacity() * std::mem::size_of::<T>() <= 64 << 20 && self.0.len() < 4 {
+            self.0.push(buffer);
+        }
+    }
+}
+
 thread_local! {
-    /// Row buffers of dropped tables, for the next tables built on this thread (a few, each
-    /// up to 64 MiB). A fresh large allocation is mapped afresh and faults on first touch, and
-    /// the allocator returns it on free: about 200 page faults, a fifth of a whole 7-DoF
-    /// retiming call at N = 1000.
-    static SPARE_ROWS: RefCell<Vec<Vec<Row>>> = const { RefCell::new(Vec::new()) };
+    static SPARE_ROWS: RefCell<Spares<Row>> = const { RefCell::new(Spares(Vec::new())) };
+    static SPARE_LINES: RefCell<Spares<Line>> = const { RefCell::new(Spares(Vec::new())) };
 }
 
 /// `len` default rows, in a spare buffer if one is large enough.
 fn rows_buffer(len: usize) -> Vec<Row> {
-    let spare = SPARE_ROWS
-        .try_with(|spare| {
-            let mut spare = spare.borrow_mut();
-            let fit = spare.iter().position(|b| b.capacity() >= len)?;
-            Some(spare.swap_remove(fit))
-        })
-        .ok()
-        .flatten();
-    let mut rows = spare.unwrap_or_default();
-    rows.clear();
+    let mut rows = SPARE_ROWS.try_with(|spare| spare.borrow_mut().take(len)).unwrap_or_default();
     rows.resize(len, Row::default());
     rows
 }
 
 /// Keeps `rows`' buffer for a later table.
 fn recycle(rows: Vec<Row>) {
-    if rows.capacity() == 0 || rows.capacity() * std::mem::size_of::<Row>() > 64 << 20 {
-        return;
-    }
-    let _ = SPARE_ROWS.try_with(|spare| {
-        let mut spare = spare.borrow_mut();
-        if spare.len() < 4 {
-            spare.push(rows);
-        }
-    });
+    let _ = SPARE_ROWS.try_with(|spare| spare.borrow_mut().keep(rows));
+}
+
+/// An empty buffer of lines with room for `len`, a spare one if one is large enough.
+pub(crate) fn lines_buffer(len: usize) -> Vec<Line> {
+    SPARE_LINES.try_with(|spare| spare.borrow_mut().take(len)).unwrap_or_else(|_| Vec::with_capacity(len))
+}
+
+/// Keeps `lines`' buffer for later.
+pub(crate) fn recycle_lines(lines: Vec<Line>) {
+    let _ = SPARE_LINES.try_with(|spare| spare.borrow_mut().keep(lines));
 }
 
 impl Drop for RowTable {
@@ -183,6 +199,14 @@ impl RowTable {
         out
     }
 
+    /// A table of given rows, labelled `r0`, `r1`, …, all continuous.
+    #[cfg(test)]
+    pub(crate) fn of_rows(m: usize, rows: Vec<Row>, m_mid: usize, mid: Vec<Row>) -> RowTable {
+        let labels = (0..m).map(|k| format!("r{k}")).collect();
+        let mid_labels = (0..m_mid).map(|k| format!("mid{k}")).collect();
+        RowTable { m, rows, m_mid, mid, mid_labels, families: Vec::new(), labels, continuous: vec![true; m] }
+    }
+
     /// The first non-finite entry, as (grid index, row).
     pub fn first_non_finite(&self) -> Option<(usize, usize)> {
         let finite = |r: &Row| r.a.is_finite() && r.b.is_finite() && r.c.is_finite();
@@ -205,7 +229,9 @@ mod tests {
     fn table(points: usize, continuous: bool) -> RowTable {
         // One row per point: a = s³ − s, b = s², c = −1 on s = 0, 0.1, … (cubic in s).
         let rows = (0..points).map(|i| i as f64 * 0.1).map(|s| Row::new(s * s * s - s, s * s, -1.0)).collect();
-        RowTable { m: 1, rows, m_mid: 0, mid: Vec::new(), mid_labels: Vec::new(), families: Vec::new(), labels: vec!["r".into()], continuous: vec![continuous] }
+        let mut table = RowTable::of_rows(1, rows, 0, Vec::new());
+        table.continuous = vec![continuous];
+        table
     }
 
     #[test]
@@ -218,7 +244,8 @@ mod tests {
         assert!(again.len() == 800 && again.iter().all(|r| *r == Row::default()));
         // Too small a spare is not taken.
         recycle(again);
-        assert_ne!(rows_buffer(5000).as_ptr(), address);
+        let larger = rows_buffer(5000);
+        assert_ne!(larger.as_ptr(), address);
     }
 
     #[test]

@@ -30,7 +30,12 @@ pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64
     };
     // Point-major, as the table is stored.
     for i in 0..n {
-        for k in (0..table.m).filter(|&k| table.continuous[k]) {
+        let (before, here, after) = (table.at(i.saturating_sub(1)), table.at(i), table.at(i + 1));
+        // Both tests below need a sign change of the raw a (most rows have none).
+        let changes = before.iter().zip(here).zip(after).zip(&table.continuous).enumerate().filter(|(_, (((b, h), a), &continuous))| {
+            continuous && (h.a * a.a < 0.0 || (i > 0 && b.a * a.a < 0.0))
+        });
+        for (k, _) in changes {
             let (a0, a1) = (a_of(i, k), a_of(i + 1, k));
             // The singular point s* within [s_i, s_i+1] and the row's cap there.
             let t = if a0 * a1 < 0.0 {

@@ -25,8 +25,9 @@
 //! ([`crate::singularity`]).
 
 use crate::error::RetimeError;
-use crate::feasible::{u_bounds, x_interval, x_upper, Infeasible, Row, X_CAP};
+use crate::feasible::{u_bounds, x_interval, x_upper, Infeasible, Line, LineBuffer, Lines, Row, X_CAP};
 use crate::rows::RowTable;
+use crate::stages::StageLines;
 
 /// Which solver to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -102,22 +103,31 @@ impl Profile {
     }
 }
 
-/// Scratch buffers of the solvers (allocated once per solve).
-struct Stage {
+/// The stages of a solve: single segments with constant `s̈` from the compiled table, the
+/// others assembled as rows and compiled in scratch buffers (allocated once per solve).
+struct Stage<'t> {
+    table: &'t RowTable,
+    grid: &'t [f64],
+    compiled: &'t StageLines,
     rows: Vec<Row>,
+    lines: LineBuffer,
+    ends: [Line; 4],
 }
 
-impl Stage {
-    /// The rows of the solver segment from grid point `i0` to `i1` (one segment, or a window
-    /// of several on which `s̈` is held constant): point `i0`'s rows, the rows of the points
+impl Stage<'_> {
+    /// The stage of the solver segment from grid point `i0` to `i1` (one segment, or a window
+    /// of several on which `s̈` is held constant), compiled: point `i0`'s rows, the rows of the points
     /// after it up to `i1` and of every midpoint on the way, shifted to `(u, x_{i0})`, and
     /// `lo ≤ x_{i1} ≤ hi` for the last point's set. With [`Scheme::LinearSdd`] (`slope` given,
     /// a single segment) `s̈` has that slope (`ds̈/ds`): the variable `u` is its mean and the
     /// rows take `s̈` and `ṡ²` where they sit (`u ∓ slope Δ / 2` at the ends, `ṡ²` below the
     /// chord by `slope Δ² / 4` at the middle), and the rows interpolated to the middle hold
     /// there too ([`Stage::fill_forward`]).
-    #[allow(clippy::too_many_arguments)]
-    fn fill(&mut self, table: &RowTable, grid: &[f64], i0: usize, i1: usize, lo: f64, hi: f64, slope: Option<(f64, &Between)>) -> &[Row] {
+    fn fill(&mut self, i0: usize, i1: usize, lo: f64, hi: f64, slope: Option<(f64, &Between)>) -> Lines<'_> {
+        if slope.is_none() && i1 == i0 + 1 {
+            return self.compiled.stage(i0, lo, hi, &mut self.ends);
+        }
+        let (table, grid) = (self.table, self.grid);
         let delta = grid[i1] - grid[i0];
         self.rows.clear();
         if let Some((slope, between)) = slope {
@@ -144,7 +154,12 @@ impl Stage {
         }
         self.rows.push(Row::new(2.0 * delta, 1.0, -hi));
         self.rows.push(Row::new(-2.0 * delta, -1.0, lo));
-        &self.rows
+        self.compile()
+    }
+
+    fn compile(&mut self) -> Lines<'_> {
+        self.lines.compile(&self.rows);
+        self.lines.lines()
     }
 
     /// The rows of a forward step over segment `i` from `ṡ² = x`, in `(w, u)` — `u` the mean
@@ -157,7 +172,8 @@ impl Stage {
     /// the end values of `ṡ²`, which keeps `ṡ²` above `x (1 − σ/Δ)(1 − σ/2Δ) +
     /// x_{i+1} (σ/Δ)(1 + σ/Δ) / 2` inside (positive, and at least linear from a rest point, so
     /// the segment takes a finite time).
-    fn fill_forward(&mut self, table: &RowTable, between: &Between, grid: &[f64], i: usize, x: f64) -> &[Row] {
+    fn fill_forward(&mut self, between: &Between, i: usize, x: f64) -> Lines<'_> {
+        let (table, grid) = (self.table, self.grid);
         let delta = grid[i + 1] - grid[i];
         let mid = |r: &Row| Row::new(-0.5 * delta * r.b, r.a + delta * r.b, r.b * x + r.c);
         self.rows.clear();
@@ -167,13 +183,14 @@ impl Stage {
         self.rows.extend(between.half(i).iter().map(mid));
         self.rows.push(Row::new(2.0 * delta, -delta, -x));
         self.rows.push(Row::new(-2.0 * delta, -delta, -x));
-        &self.rows
+        self.compile()
     }
 
     /// The rows of a backward step over segment `i` to `ṡ² = x_next` at its end, in `(w, v)`
     /// with `v = −u` (so that the largest `v` is the largest `ṡ²` at the start,
     /// `x_next + 2 Δ v`): the rows of [`Stage::fill_forward`] seen from the other end.
-    fn fill_backward(&mut self, table: &RowTable, between: &Between, grid: &[f64], i: usize, x_next: f64) -> &[Row] {
+    fn fill_backward(&mut self, between: &Between, i: usize, x_next: f64) -> Lines<'_> {
+        let (table, grid) = (self.table, self.grid);
         let delta = grid[i + 1] - grid[i];
         let mid = |r: &Row| Row::new(-0.5 * delta * r.b, delta * r.b - r.a, r.b * x_next + r.c);
         self.rows.clear();
@@ -183,7 +200,7 @@ impl Stage {
         self.rows.extend(between.half(i).iter().map(mid));
         self.rows.push(Row::new(2.0 * delta, -delta, -x_next));
         self.rows.push(Row::new(-2.0 * delta, -delta, -x_next));
-        &self.rows
+        self.compile()
     }
 }
 
@@ -207,13 +224,14 @@ pub fn solve(
     let all: Vec<usize> = (0..grid.len()).collect();
     let between = (scheme == Scheme::LinearSdd).then(|| Between::new(table, discontinuities));
     let between = between.as_ref();
-    let first = solve_on_nodes(table, grid, &all, x_start, x_end, method, between, discontinuities)?;
+    let compiled = StageLines::new(table, grid);
+    let first = solve_on_nodes(table, &compiled, grid, &all, x_start, x_end, method, between, discontinuities)?;
     let windows = crate::singularity::active_windows(table, grid, &first.x, &first.u, discontinuities);
     if windows.is_empty() {
         return Ok(first);
     }
     let nodes: Vec<usize> = all.into_iter().filter(|&i| !windows.iter().any(|&(a, b)| a < i && i < b)).collect();
-    let mut profile = solve_on_nodes(table, grid, &nodes, x_start, x_end, method, between, discontinuities)?;
+    let mut profile = solve_on_nodes(table, &compiled, grid, &nodes, x_start, x_end, method, between, discontinuities)?;
     for &(a, b) in &windows {
         let at = grid.partition_point(|&g| g < 0.5 * (grid[a] + grid[b])).clamp(a, b);
         profile.switch_points.retain(|p| p.index <= a || p.index >= b);
@@ -229,6 +247,7 @@ pub fn solve(
 #[allow(clippy::too_many_arguments)]
 fn solve_on_nodes(
     table: &RowTable,
+    compiled: &StageLines,
     grid: &[f64],
     nodes: &[usize],
     x_start: f64,
@@ -240,7 +259,8 @@ fn solve_on_nodes(
     let n = grid.len() - 1;
     let m = table.m;
     let widest = nodes.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(1);
-    let mut stage = Stage { rows: Vec::with_capacity((widest + 2) * m + widest * table.m_mid + 3) };
+    let rows = Vec::with_capacity((widest + 2) * m + widest * table.m_mid + 3);
+    let mut stage = Stage { table, grid, compiled, rows, lines: LineBuffer::default(), ends: [Line::default(); 4] };
     let infeasible = |i: usize, e: Infeasible, rows_per_stage: bool, detail: &str| {
         // A row violated at rest (ṡ = s̈ = 0) at this point or the next is the plainest cause.
         let at_rest = |p: usize| table.at(p).iter().enumerate().filter(|(_, r)| r.c > 0.0).max_by(|a, b| a.1.c.total_cmp(&b.1.c));
@@ -265,9 +285,9 @@ fn solve_on_nodes(
     // Maximum velocity curve, and the least ṡ² the end point allows (for the end velocity).
     let mut mvc = vec![0.0; n + 1];
     for i in 0..n {
-        mvc[i] = x_upper(table.at(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
+        mvc[i] = x_upper(&compiled.point(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
     }
-    let (least_end, mvc_end) = x_interval(table.at(n), 0.0, f64::INFINITY).map_err(|e| infeasible(n, e, false, ""))?;
+    let (least_end, mvc_end) = x_interval(&compiled.point(n), 0.0, f64::INFINITY).map_err(|e| infeasible(n, e, false, ""))?;
     mvc[n] = mvc_end;
     let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-12);
     let fits = |x: f64, lo: f64, hi: f64| (x >= lo || close(x, lo)) && (x <= hi || close(x, hi));
@@ -294,34 +314,37 @@ fn solve_on_nodes(
         // below the curve's cap.
         let sloped = |stage: &mut Stage, between: &Between| {
             let delta = grid[next] - grid[i];
-            let rows = stage.fill_backward(table, between, grid, i, hi[next]);
+            let lines = stage.fill_backward(between, i, hi[next]);
             let top_v = (mvc[i] - hi[next]) / (2.0 * delta);
-            let v = x_upper(rows, -hi[next] / (2.0 * delta), top_v).ok().filter(|&v| v < top_v)?;
-            let k = 2.0 * nearest_zero(u_bounds(rows, v)) / delta;
+            let v = x_upper(&lines, -hi[next] / (2.0 * delta), top_v).ok().filter(|&v| v < top_v)?;
+            let k = 2.0 * nearest_zero(u_bounds(&lines, v)) / delta;
             let top = hi[next] + 2.0 * delta * v;
-            (!leaves_rows_inside(table, between, grid, i, top, -v, k)).then_some((top, k))
+            (!leaves_rows_inside(stage, between, i, top, -v, k)).then_some((top, k))
         };
         // Along a deceleration the sloped stage goes first, and while it succeeds the
         // constant one is solved only for the least ṡ² (reachability).
         let decelerating = next < n && pinned[next];
         let first = if decelerating { single.and_then(|b| sloped(&mut stage, b)) } else { None };
-        let constant = (first.is_none() || method == Method::Reachability).then(|| {
-            let rows = stage.fill(table, grid, i, next, floor, hi[next], None);
-            if method == Method::Reachability {
-                x_interval(rows, 0.0, mvc[i])
-            } else {
-                x_upper(rows, 0.0, mvc[i]).map(|top| (0.0, top))
-            }
-        });
         // Elsewhere the sloped stage is tried where the constant one reaches hi at i + 1 (a
         // deceleration starts), or fails.
-        let reaches_next = |stage: &Stage, top: f64| {
-            let b = u_bounds(&stage.rows, top);
-            b.hi.is_finite() && top + 2.0 * (grid[next] - grid[i]) * b.hi >= hi[next] * (1.0 - 1e-9)
-        };
+        let mut reaches_next = true;
+        let constant = (first.is_none() || method == Method::Reachability).then(|| {
+            let lines = stage.fill(i, next, floor, hi[next], None);
+            let bounds = if method == Method::Reachability {
+                x_interval(&lines, 0.0, mvc[i])
+            } else {
+                x_upper(&lines, 0.0, mvc[i]).map(|top| (0.0, top))
+            };
+            if let (Some(_), Ok((_, top))) = (single, bounds) {
+                let b = u_bounds(&lines, top);
+                // Within round-off of the terms (hi at i + 1 may be 0, at a rest end).
+                reaches_next = b.hi.is_finite() && top + 2.0 * (grid[next] - grid[i]) * b.hi >= hi[next] - 1e-9 * hi[next].max(top);
+            }
+            bounds
+        });
         let sloped = match constant {
             _ if first.is_some() || decelerating => first,
-            Some(Ok((_, top))) if !reaches_next(&stage, top) => None,
+            Some(Ok(_)) if !reaches_next => None,
             _ => single.and_then(|b| sloped(&mut stage, b)),
         };
         // Both are controllable, and so is everything between them (a stage is linear in ṡ²,
@@ -361,12 +384,11 @@ fn solve_on_nodes(
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
         let (ui, x_next) = if let Some(between) = between.filter(|b| next == i + 1 && b.smooth[i]) {
             let at = Segment { i, x: x[i], hi: hi[i], lo_next: lo[next], hi_next: hi[next], floor, slope: slope[i], pinned: pinned[i] };
-            let (ui, k) = linear_step(&mut stage, table, between, grid, &at).map_err(|e| infeasible(i, e, true, ""))?;
+            let (ui, k) = linear_step(&mut stage, between, &at).map_err(|e| infeasible(i, e, true, ""))?;
             slope[i] = k;
             (ui, (x[i] + 2.0 * delta * ui).clamp(lo[next], hi[next]).max(0.0))
         } else {
-            let rows = stage.fill(table, grid, i, next, floor, hi[next], None);
-            step(rows, x[i], delta, lo[next], hi[next]).map_err(|row| infeasible(i, Infeasible { row }, true, ""))?
+            step(&stage.fill(i, next, floor, hi[next], None), x[i], delta, lo[next], hi[next]).map_err(|row| infeasible(i, Infeasible { row }, true, ""))?
         };
         x[next] = x_next;
         // Inside a window: ṡ² linear in s, one s̈.
@@ -381,7 +403,7 @@ fn solve_on_nodes(
     if let Some(i) = x.iter().position(|&v| v >= X_CAP * (1.0 - 1e-9)) {
         return Err(RetimeError::Unbounded { s: grid[i], index: i });
     }
-    let switch_points = classify_switch_points(table, grid, &x, &mvc, discontinuities);
+    let switch_points = classify_switch_points(table, compiled, grid, &x, &mvc, discontinuities);
     Ok(Profile { grid: grid.to_vec(), x, u, slope, mvc, switch_points })
 }
 
@@ -391,7 +413,8 @@ fn solve_on_nodes(
 /// ends and the middle is furthest out. Where the optimal `s̈` is smooth the excess is
 /// `O(Δ²)` and below that once the grid resolves the path; where the segment spreads a jump
 /// of `s̈`, `O(Δ)`.
-fn leaves_rows_inside(table: &RowTable, between: &Between, grid: &[f64], i: usize, x: f64, u: f64, slope: f64) -> bool {
+fn leaves_rows_inside(stage: &Stage, between: &Between, i: usize, x: f64, u: f64, slope: f64) -> bool {
+    let (table, grid) = (stage.table, stage.grid);
     let delta = grid[i + 1] - grid[i];
     let start = u - 0.5 * slope * delta;
     // Lagrange weights of the start, middle and end at θ = 1/4 and 3/4.
@@ -441,42 +464,43 @@ struct Segment {
 /// One forward step with linear s̈: the largest mean s̈ over all slopes, and its slope (where
 /// the largest mean leaves the slope free, the backward pass's if it fits, else the one
 /// nearest zero).
-fn linear_step(stage: &mut Stage, table: &RowTable, between: &Between, grid: &[f64], at: &Segment) -> Result<(f64, f64), Infeasible> {
+fn linear_step(stage: &mut Stage, between: &Between, at: &Segment) -> Result<(f64, f64), Infeasible> {
     let (i, x) = (at.i, at.x);
+    let grid = stage.grid;
     let delta = grid[i + 1] - grid[i];
     if at.pinned && x >= at.hi * (1.0 - 1e-12) {
         // On the backward pass's deceleration: it reaches hi at i + 1, the most there is.
         return Ok(((at.hi_next - x) / (2.0 * delta), at.slope));
     }
     let backward = 0.5 * at.slope * delta;
-    let with_slope = |rows: &[Row], ui: f64| {
-        let b = u_bounds(rows, ui);
+    let with_slope = |lines: &Lines, ui: f64| {
+        let b = u_bounds(lines, ui);
         // At a vertex the interval is a point, up to round-off.
         let tolerance = 1e-6 * (b.lo.abs() + b.hi.abs()) + 1e-15;
         let w = if b.lo - tolerance <= backward && backward <= b.hi + tolerance { backward } else { nearest_zero(b) };
         (ui, 2.0 * w / delta)
     };
     let (u_lo, u_hi) = ((at.lo_next - x) / (2.0 * delta), (at.hi_next - x) / (2.0 * delta));
-    let rows = stage.fill_forward(table, between, grid, i, x);
-    let (ui, k) = match x_upper(rows, u_lo, u_hi) {
-        Ok(ui) => with_slope(rows, ui),
+    let lines = stage.fill_forward(between, i, x);
+    let (ui, k) = match x_upper(&lines, u_lo, u_hi) {
+        Ok(ui) => with_slope(&lines, ui),
         Err(e) => {
             // Newton on the nearly vertical midpoint rows can lose its bracket: again from a
             // feasible mean s̈, the backward pass's stage's (a sloped one, or the constant-s̈
             // one), which holds from any ṡ² up to hi.
-            let rows = stage.fill(table, grid, i, i + 1, at.floor, at.hi_next, at.pinned.then_some((at.slope, between)));
-            let (held, _) = step(rows, x, delta, at.lo_next, at.hi_next).map_err(|_| e)?;
-            let rows = stage.fill_forward(table, between, grid, i, x);
-            match x_upper(rows, held, u_hi) {
-                Ok(ui) => with_slope(rows, ui),
+            let lines = stage.fill(i, i + 1, at.floor, at.hi_next, at.pinned.then_some((at.slope, between)));
+            let (held, _) = step(&lines, x, delta, at.lo_next, at.hi_next).map_err(|_| e)?;
+            let lines = stage.fill_forward(between, i, x);
+            match x_upper(&lines, held, u_hi) {
+                Ok(ui) => with_slope(&lines, ui),
                 Err(_) => (held, if at.pinned { at.slope } else { 0.0 }),
             }
         }
     };
     // A jump of s̈ spread over the segment (a switch inside it) leaves the rows between grid
     // points by O(Δ) (the products a(s) s̈(s)): there s̈ is held constant.
-    if k != 0.0 && leaves_rows_inside(table, between, grid, i, x, ui, k) {
-        if let Ok((held, _)) = step(stage.fill(table, grid, i, i + 1, at.floor, at.hi_next, None), x, delta, at.lo_next, at.hi_next) {
+    if k != 0.0 && leaves_rows_inside(stage, between, i, x, ui, k) {
+        if let Ok((held, _)) = step(&stage.fill(i, i + 1, at.floor, at.hi_next, None), x, delta, at.lo_next, at.hi_next) {
             return Ok((held, 0.0));
         }
     }
@@ -495,8 +519,8 @@ fn nearest_zero(b: crate::feasible::UBounds) -> f64 {
 /// One forward step from `ṡ² = x` over a window of length `delta` with one `s̈`, whose rows
 /// (`rows`) include `lo ≤ x_next ≤ hi`: the largest `s̈` and the `ṡ²` it reaches, or the row
 /// that makes the stage infeasible.
-fn step(rows: &[Row], x: f64, delta: f64, lo: f64, hi: f64) -> Result<(f64, f64), Option<usize>> {
-    let b = u_bounds(rows, x);
+fn step(lines: &Lines, x: f64, delta: f64, lo: f64, hi: f64) -> Result<(f64, f64), Option<usize>> {
+    let b = u_bounds(lines, x);
     let close = (b.lo - b.hi).abs() <= 1e-9 * b.lo.abs().max(b.hi.abs()).max(1e-12);
     if b.is_empty() && !(b.x_violation.is_none() && close) {
         // Round-off at the edge of the controllable set: take the bound that keeps the
@@ -512,7 +536,7 @@ fn step(rows: &[Row], x: f64, delta: f64, lo: f64, hi: f64) -> Result<(f64, f64)
 
 /// Points where the profile touches the maximum velocity curve that the rows with `a ≠ 0` set
 /// (touching a pure `ṡ²` bound, such as a velocity limit, is not a switch point).
-fn classify_switch_points(table: &RowTable, grid: &[f64], x: &[f64], mvc: &[f64], discontinuities: &[usize]) -> Vec<SwitchPoint> {
+fn classify_switch_points(table: &RowTable, compiled: &StageLines, grid: &[f64], x: &[f64], mvc: &[f64], discontinuities: &[usize]) -> Vec<SwitchPoint> {
     let n = grid.len() - 1;
     let mut out = Vec::new();
     let mut i = 1;
@@ -529,7 +553,7 @@ fn classify_switch_points(table: &RowTable, grid: &[f64], x: &[f64], mvc: &[f64]
         // One switch point per contact arc, at its middle.
         let k = (start + i) / 2;
         let rows = table.at(k);
-        let b = u_bounds(rows, mvc[k]);
+        let b = u_bounds(&compiled.point(k), mvc[k]);
         let direct = rows.iter().any(|r| crate::feasible::bounds_x_only(r) && r.b > 0.0 && (r.b * mvc[k] + r.c).abs() <= 1e-9 * r.c.abs().max(1e-12));
         let kind = if discontinuities.iter().any(|&d| (start.saturating_sub(1)..=i + 1).contains(&d)) {
             Some(SwitchKind::Discontinuous)
