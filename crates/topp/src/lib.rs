@@ -38,6 +38,7 @@ pub mod retimer;
 pub mod rows;
 pub mod singularity;
 pub mod solve;
+mod spare;
 pub mod spline;
 mod stages;
 pub mod trajectory;

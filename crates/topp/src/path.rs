@@ -1,5 +1,6 @@
 //! Geometric paths `q(s)` with exact first and second derivatives.
 
+use crate::spare;
 use crate::error::PathError;
 use crate::spline::{BoundaryCondition, CubicSpline};
 
@@ -78,10 +79,21 @@ pub struct SampledPath {
     pub qss: Vec<f64>,
 }
 
+impl Drop for SampledPath {
+    fn drop(&mut self) {
+        for buffer in [&mut self.s, &mut self.q, &mut self.qs, &mut self.qss] {
+            spare::keep(std::mem::take(buffer));
+        }
+    }
+}
+
 impl SampledPath {
     pub fn new(path: &dyn Path, grid: &[f64]) -> SampledPath {
         let (nq, nv, n) = (path.nq(), path.nv(), grid.len());
-        let mut out = SampledPath { nq, nv, s: grid.to_vec(), q: vec![0.0; n * nq], qs: vec![0.0; n * nv], qss: vec![0.0; n * nv] };
+        let mut s = spare::take(n);
+        s.extend_from_slice(grid);
+        let (q, qs, qss) = (spare::filled(n * nq, 0.0), spare::filled(n * nv, 0.0), spare::filled(n * nv, 0.0));
+        let mut out = SampledPath { nq, nv, s, q, qs, qss };
         for (i, &s) in grid.iter().enumerate() {
             path.eval(s, &mut out.q[i * nq..(i + 1) * nq], &mut out.qs[i * nv..(i + 1) * nv], &mut out.qss[i * nv..(i + 1) * nv]);
         }

@@ -1,68 +1,39 @@
 //! The row table: every family's rows at every grid point, contiguous per point.
 
 use crate::constraints::ConstraintFamily;
-use crate::feasible::{Line, Row};
+use crate::feasible::Row;
 use crate::path::SampledPath;
-use std::cell::RefCell;
-
-/// Buffers of dropped tables, for the next tables built on this thread (a few, each up to
-/// 64 MiB). A fresh large allocation is mapped afresh and faults on first touch, and the
-/// allocator returns it on free: about 200 page faults, a fifth of a whole 7-DoF retiming call
-/// at N = 1000.
-struct Spares<T>(Vec<Vec<T>>);
-
-impl<T> Spares<T> {
-    /// An empty buffer with room for `len`, a spare one if one is large enough.
-    fn take(&mut self, len: usize) -> Vec<T> {
-        match self.0.iter().position(|b| b.capacity() >= len) {
-            Some(fit) => {
-                let mut buffer = self.0.swap_remove(fit);
-                buffer.clear();
-                buffer
-            }
-            None => Vec::with_capacity(len),
-        }
-    }
-
-    fn keep(&mut self, buffer: Vec<T>) {
-        if buffer.capacity() > 0 && buffer.capacity() * std::mem::size_of::<T>() <= 64 << 20 && self.0.len() < 4 {
-            self.0.push(buffer);
-        }
-    }
-}
-
-thread_local! {
-    static SPARE_ROWS: RefCell<Spares<Row>> = const { RefCell::new(Spares(Vec::new())) };
-    static SPARE_LINES: RefCell<Spares<Line>> = const { RefCell::new(Spares(Vec::new())) };
-}
-
-/// `len` default rows, in a spare buffer if one is large enough.
-fn rows_buffer(len: usize) -> Vec<Row> {
-    let mut rows = SPARE_ROWS.try_with(|spare| spare.borrow_mut().take(len)).unwrap_or_default();
-    rows.resize(len, Row::default());
-    rows
-}
-
-/// Keeps `rows`' buffer for a later table.
-fn recycle(rows: Vec<Row>) {
-    let _ = SPARE_ROWS.try_with(|spare| spare.borrow_mut().keep(rows));
-}
-
-/// An empty buffer of lines with room for `len`, a spare one if one is large enough.
-pub(crate) fn lines_buffer(len: usize) -> Vec<Line> {
-    SPARE_LINES.try_with(|spare| spare.borrow_mut().take(len)).unwrap_or_else(|_| Vec::with_capacity(len))
-}
-
-/// Keeps `lines`' buffer for later.
-pub(crate) fn recycle_lines(lines: Vec<Line>) {
-    let _ = SPARE_LINES.try_with(|spare| spare.borrow_mut().keep(lines));
-}
+use crate::spare;
 
 impl Drop for RowTable {
     fn drop(&mut self) {
-        recycle(std::mem::take(&mut self.rows));
-        recycle(std::mem::take(&mut self.mid));
+        spare::keep(std::mem::take(&mut self.rows));
+        spare::keep(std::mem::take(&mut self.mid));
     }
+}
+
+/// The rows of `families` (`m` per point in all; at segment middles, `on_grid` false, only those
+/// of the families that ask for them) at every point of `path`, point-major. Each point's rows
+/// are written in a small buffer and copied once into the table, taken unfilled from the spares.
+fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize, on_grid: bool) -> Vec<Row> {
+    let n = path.s.len();
+    let mut rows = spare::take(n * m);
+    let mut point_rows = vec![Row::default(); m];
+    for i in 0..n {
+        let mut point = path.point(i);
+        if !on_grid {
+            point.index = None;
+        }
+        point_rows.fill(Row::default());
+        let mut offset = 0;
+        for f in families.iter_mut().filter(|f| on_grid || f.on_segment_midpoints()) {
+            let k = f.rows_per_point();
+            f.rows(&point, &mut point_rows[offset..offset + k]);
+            offset += k;
+        }
+        rows.extend_from_slice(&point_rows);
+    }
+    rows
 }
 
 /// Whether segment `i` is clear of the jumps of the rows (`breaks`: grid indices where the rows
@@ -91,8 +62,6 @@ impl RowTable {
     /// Evaluates every family at every grid point of `path`.
     pub fn build(path: &SampledPath, midpoints: &SampledPath, families: &mut [Box<dyn ConstraintFamily>]) -> RowTable {
         let m: usize = families.iter().map(|f| f.rows_per_point()).sum();
-        let n = path.s.len();
-        let mut rows = rows_buffer(n * m);
         let mut names = Vec::with_capacity(families.len());
         let mut labels = Vec::with_capacity(m);
         let mut continuous = Vec::with_capacity(m);
@@ -103,32 +72,13 @@ impl RowTable {
             continuous.extend(std::iter::repeat_n(f.rows_continuous(), f.rows_per_point()));
             start += f.rows_per_point();
         }
-        for i in 0..n {
-            let point = path.point(i);
-            let mut offset = i * m;
-            for f in families.iter_mut() {
-                let k = f.rows_per_point();
-                f.rows(&point, &mut rows[offset..offset + k]);
-                offset += k;
-            }
-        }
+        let rows = fill(path, families, m, true);
         let m_mid: usize = families.iter().filter(|f| f.on_segment_midpoints()).map(|f| f.rows_per_point()).sum();
-        let segments = midpoints.s.len();
-        let mut mid = rows_buffer(segments * m_mid);
         let mut mid_labels = Vec::with_capacity(m_mid);
         for f in families.iter().filter(|f| f.on_segment_midpoints()) {
             mid_labels.extend((0..f.rows_per_point()).map(|k| format!("{} (between grid points)", f.row_label(k))));
         }
-        for i in 0..segments {
-            let mut point = midpoints.point(i);
-            point.index = None;
-            let mut offset = i * m_mid;
-            for f in families.iter_mut().filter(|f| f.on_segment_midpoints()) {
-                let k = f.rows_per_point();
-                f.rows(&point, &mut mid[offset..offset + k]);
-                offset += k;
-            }
-        }
+        let mid = fill(midpoints, families, m_mid, false);
         RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous }
     }
 
@@ -232,20 +182,6 @@ mod tests {
         let mut table = RowTable::of_rows(1, rows, 0, Vec::new());
         table.continuous = vec![continuous];
         table
-    }
-
-    #[test]
-    fn spare_buffers_come_back_cleared() {
-        let used = vec![Row::new(1.0, 2.0, 3.0); 1000];
-        let address = used.as_ptr();
-        recycle(used);
-        let again = rows_buffer(800);
-        assert_eq!(again.as_ptr(), address, "the spare buffer is reused");
-        assert!(again.len() == 800 && again.iter().all(|r| *r == Row::default()));
-        // Too small a spare is not taken.
-        recycle(again);
-        let larger = rows_buffer(5000);
-        assert_ne!(larger.as_ptr(), address);
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //! neither copy, sort nor divide.
 
 use crate::feasible::{bounds_x_only, Line, Lines, XBounds};
-use crate::rows::{lines_buffer, recycle_lines, RowTable};
+use crate::rows::RowTable;
+use crate::spare;
 
 /// One compiled row set: lines `start..split` bound `u` from below, `split..end` from above.
 #[derive(Clone, Copy, Debug)]
@@ -42,7 +43,10 @@ pub struct StageLines {
 
 impl Drop for StageLines {
     fn drop(&mut self) {
-        recycle_lines(std::mem::take(&mut self.lines));
+        spare::keep(std::mem::take(&mut self.lines));
+        spare::keep(std::mem::take(&mut self.points));
+        spare::keep(std::mem::take(&mut self.segments));
+        spare::keep(std::mem::take(&mut self.delta));
     }
 }
 
@@ -50,9 +54,9 @@ impl StageLines {
     pub fn new(table: &RowTable, grid: &[f64]) -> StageLines {
         let (m, m_mid) = (table.m, table.m_mid);
         let n = grid.len() - 1;
-        let mut lines = lines_buffer((n + 1) * m + n * (m + m_mid));
+        let mut lines = spare::take((n + 1) * m + n * (m + m_mid));
         let mut sorted = Sorted::default();
-        let mut points = Vec::with_capacity(n + 1);
+        let mut points = spare::take(n + 1);
         for i in 0..=n {
             let mut x = XBounds::ALL;
             for (k, r) in table.at(i).iter().enumerate() {
@@ -64,8 +68,9 @@ impl StageLines {
             }
             points.push((sorted.flush(&mut lines), x));
         }
-        let delta: Vec<f64> = grid.windows(2).map(|w| w[1] - w[0]).collect();
-        let mut segments = Vec::with_capacity(n);
+        let mut delta = spare::take(n);
+        delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
+        let mut segments = spare::take(n);
         for (i, &d) in delta.iter().enumerate() {
             // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, `points[i + 1]`),
             // the middle's bound it there; a shifted row whose a cancels bounds x_i alone, and

@@ -1,0 +1,77 @@
+//! Buffers of dropped tables, kept per thread for the next ones built there. A solve builds a
+//! few tables of the grid's size (the sampled path, the rows, their compiled lines), hundreds
+//! of kilobytes each at N = 1000: freshly allocated, they are mapped afresh and fault on first
+//! touch, and the allocator hands them back to the system when they are freed. Reused, a
+//! whole 7-DoF retiming call has no page faults at all.
+
+use std::any::Any;
+use std::cell::RefCell;
+
+/// At most this many buffers are kept, each of at most 64 MiB.
+const KEPT: usize = 16;
+const LARGEST: usize = 64 << 20;
+
+thread_local! {
+    static SPARES: RefCell<Vec<Box<dyn Any>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// An empty buffer with room for `len` elements: a kept one if one is large enough.
+pub(crate) fn take<T: 'static>(len: usize) -> Vec<T> {
+    let kept = SPARES
+        .try_with(|spares| {
+            let mut spares = spares.borrow_mut();
+            let fit = spares.iter().position(|b| b.downcast_ref::<Vec<T>>().is_some_and(|v| v.capacity() >= len))?;
+            spares.swap_remove(fit).downcast::<Vec<T>>().ok()
+        })
+        .ok()
+        .flatten();
+    match kept {
+        Some(mut buffer) => {
+            buffer.clear();
+            *buffer
+        }
+        None => Vec::with_capacity(len),
+    }
+}
+
+/// `len` copies of `value` in a kept buffer if one is large enough.
+pub(crate) fn filled<T: Clone + 'static>(len: usize, value: T) -> Vec<T> {
+    let mut buffer = take(len);
+    buffer.resize(len, value);
+    buffer
+}
+
+/// Keeps `buffer` for a later [`take`] on this thread (if there is room).
+pub(crate) fn keep<T: 'static>(buffer: Vec<T>) {
+    if buffer.capacity() == 0 || buffer.capacity() * std::mem::size_of::<T>() > LARGEST {
+        return;
+    }
+    let _ = SPARES.try_with(|spares| {
+        let mut spares = spares.borrow_mut();
+        if spares.len() < KEPT {
+            spares.push(Box::new(buffer));
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kept_buffers_come_back_empty_and_by_type() {
+        let used = vec![3.0f64; 1000];
+        let address = used.as_ptr();
+        keep(used);
+        // Another type does not take it; the same type does, cleared.
+        let other: Vec<u64> = take(10);
+        assert_ne!(other.as_ptr() as usize, address as usize);
+        let again: Vec<f64> = filled(800, 0.0);
+        assert_eq!(again.as_ptr(), address, "the kept buffer is reused");
+        assert!(again.len() == 800 && again.iter().all(|&v| v == 0.0));
+        // Too small a buffer is not taken.
+        keep(again);
+        let larger: Vec<f64> = take(5000);
+        assert_ne!(larger.as_ptr(), address);
+    }
+}
