@@ -160,18 +160,6 @@ pub struct Lines<'a> {
     pub x: XBounds,
 }
 
-impl Lines<'_> {
-    #[inline]
-    fn lower(&self) -> impl Iterator<Item = &Line> {
-        self.lower.iter().flat_map(|l| l.iter())
-    }
-
-    #[inline]
-    fn upper(&self) -> impl Iterator<Item = &Line> {
-        self.upper.iter().flat_map(|l| l.iter())
-    }
-}
-
 /// Compiled lines of one row set, owned (see [`Lines`]).
 #[derive(Clone, Debug, Default)]
 pub struct LineBuffer {
@@ -237,16 +225,20 @@ impl UBounds {
 pub fn u_bounds(lines: &Lines, x: f64) -> UBounds {
     let mut out = UBounds { lo: f64::NEG_INFINITY, hi: f64::INFINITY, lo_row: None, hi_row: None, x_violation: None };
     let (mut lo_row, mut hi_row) = (NO_ROW, NO_ROW);
-    for line in lines.upper() {
-        let u = line.at(x);
-        if u < out.hi {
-            (out.hi, hi_row) = (u, line.row);
+    for chunk in lines.upper {
+        for line in chunk {
+            let u = line.at(x);
+            if u < out.hi {
+                (out.hi, hi_row) = (u, line.row);
+            }
         }
     }
-    for line in lines.lower() {
-        let u = line.at(x);
-        if u > out.lo {
-            (out.lo, lo_row) = (u, line.row);
+    for chunk in lines.lower {
+        for line in chunk {
+            let u = line.at(x);
+            if u > out.lo {
+                (out.lo, lo_row) = (u, line.row);
+            }
         }
     }
     (out.lo_row, out.hi_row) = (row_of(lo_row), row_of(hi_row));
@@ -287,35 +279,39 @@ fn gap(lines: &Lines, x: f64) -> Gap {
     let (mut alpha, mut beta) = (f64::NEG_INFINITY, f64::INFINITY);
     let none = Line { slope: 0.0, intercept: 0.0, row: NO_ROW };
     let (mut al, mut ar, mut bl, mut br) = (none, none, none, none);
-    for line in lines.lower() {
-        let u = line.at(x);
-        let tie = 1e-13 * (1.0 + u.abs());
-        // α is a max of lines: left of x the smallest active slope holds, right the largest.
-        if u > alpha + tie {
-            alpha = u;
-            (al, ar) = (*line, *line);
-        } else if u >= alpha - tie {
-            if line.slope < al.slope {
-                al = *line;
-            }
-            if line.slope > ar.slope {
-                ar = *line;
+    for chunk in lines.lower {
+        for line in chunk {
+            let u = line.at(x);
+            let tie = 1e-13 * (1.0 + u.abs());
+            // α is a max of lines: left of x the smallest active slope holds, right the largest.
+            if u > alpha + tie {
+                alpha = u;
+                (al, ar) = (*line, *line);
+            } else if u >= alpha - tie {
+                if line.slope < al.slope {
+                    al = *line;
+                }
+                if line.slope > ar.slope {
+                    ar = *line;
+                }
             }
         }
     }
-    for line in lines.upper() {
-        let u = line.at(x);
-        let tie = 1e-13 * (1.0 + u.abs());
-        // β is a min of lines: left of x the largest active slope holds, right the smallest.
-        if u < beta - tie {
-            beta = u;
-            (bl, br) = (*line, *line);
-        } else if u <= beta + tie {
-            if line.slope > bl.slope {
-                bl = *line;
-            }
-            if line.slope < br.slope {
-                br = *line;
+    for chunk in lines.upper {
+        for line in chunk {
+            let u = line.at(x);
+            let tie = 1e-13 * (1.0 + u.abs());
+            // β is a min of lines: left of x the largest active slope holds, right the smallest.
+            if u < beta - tie {
+                beta = u;
+                (bl, br) = (*line, *line);
+            } else if u <= beta + tie {
+                if line.slope > bl.slope {
+                    bl = *line;
+                }
+                if line.slope < br.slope {
+                    br = *line;
+                }
             }
         }
     }

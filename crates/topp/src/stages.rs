@@ -9,11 +9,13 @@ use crate::feasible::{bounds_x_only, Line, Lines, XBounds};
 use crate::rows::RowTable;
 use crate::spare;
 
-/// One compiled row set: lines `start..split` bound `u` from below, `split..end` from above.
+/// One compiled row set: lines `start..lower_end` bound `u` from below, `upper_start..end` from
+/// above (the room between them is unused).
 #[derive(Clone, Copy, Debug)]
 struct Span {
     start: u32,
-    split: u32,
+    lower_end: u32,
+    upper_start: u32,
     end: u32,
 }
 
@@ -55,18 +57,18 @@ impl StageLines {
         let (m, m_mid) = (table.m, table.m_mid);
         let n = grid.len() - 1;
         let mut lines = spare::take((n + 1) * m + n * (m + m_mid));
-        let mut sorted = Sorted::default();
         let mut points = spare::take(n + 1);
         for i in 0..=n {
             let mut x = XBounds::ALL;
+            let mut filing = Filing::new(&mut lines, m);
             for (k, r) in table.at(i).iter().enumerate() {
                 if bounds_x_only(r) {
                     x.add(r, k);
                 } else {
-                    sorted.push(Line::of(r, k), r.a < 0.0);
+                    filing.push(Line::of(r, k), r.a < 0.0);
                 }
             }
-            points.push((sorted.flush(&mut lines), x));
+            points.push((filing.span(), x));
         }
         let mut delta = spare::take(n);
         delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
@@ -82,6 +84,7 @@ impl StageLines {
                 }
             }
             let mut x = XBounds::failing(&[&points[i + 1].1.numbered_from(m), &mid]);
+            let mut filing = Filing::new(&mut lines, m + m_mid);
             for (rows, first, shift) in [(table.at(i + 1), m, d), (table.mid_at(i), 2 * m, 0.5 * d)] {
                 for (k, r) in rows.iter().enumerate() {
                     if bounds_x_only(r) {
@@ -91,17 +94,17 @@ impl StageLines {
                     if bounds_x_only(&r) {
                         x.add(&r, first + k);
                     } else {
-                        sorted.push(Line::of(&r, first + k), r.a < 0.0);
+                        filing.push(Line::of(&r, first + k), r.a < 0.0);
                     }
                 }
             }
-            segments.push(SegmentRows { lines: sorted.flush(&mut lines), x, mid });
+            segments.push(SegmentRows { lines: filing.span(), x, mid });
         }
         StageLines { lines, points, segments, delta, m, m_mid }
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
-        (&self.lines[span.start as usize..span.split as usize], &self.lines[span.split as usize..span.end as usize])
+        (&self.lines[span.start as usize..span.lower_end as usize], &self.lines[span.upper_start as usize..span.end as usize])
     }
 
     /// Point `i`'s rows.
@@ -144,32 +147,35 @@ impl StageLines {
     }
 }
 
-/// The lines of one set as they come, lower and upper apart.
-#[derive(Default)]
-struct Sorted {
-    lower: Vec<Line>,
-    upper: Vec<Line>,
+/// Room for one set's lines at the end of the table, filled from both ends: the lower lines
+/// from its start, the upper ones from its end (each line written once, where it stays).
+struct Filing<'a> {
+    lines: &'a mut Vec<Line>,
+    start: usize,
+    lower_end: usize,
+    upper_start: usize,
 }
 
-impl Sorted {
+impl<'a> Filing<'a> {
+    fn new(lines: &'a mut Vec<Line>, room: usize) -> Filing<'a> {
+        let start = lines.len();
+        lines.resize(start + room, Line::default());
+        Filing { lines, start, lower_end: start, upper_start: start + room }
+    }
+
     #[inline]
     fn push(&mut self, line: Line, lower: bool) {
         if lower {
-            self.lower.push(line);
+            self.lines[self.lower_end] = line;
+            self.lower_end += 1;
         } else {
-            self.upper.push(line);
+            self.upper_start -= 1;
+            self.lines[self.upper_start] = line;
         }
     }
 
-    /// Appends the lower lines, then the upper ones, to `lines`: their span. Leaves both empty.
-    fn flush(&mut self, lines: &mut Vec<Line>) -> Span {
-        let start = lines.len() as u32;
-        lines.extend_from_slice(&self.lower);
-        let split = lines.len() as u32;
-        lines.extend_from_slice(&self.upper);
-        self.lower.clear();
-        self.upper.clear();
-        Span { start, split, end: lines.len() as u32 }
+    fn span(&self) -> Span {
+        Span { start: self.start as u32, lower_end: self.lower_end as u32, upper_start: self.upper_start as u32, end: self.lines.len() as u32 }
     }
 }
 
