@@ -100,11 +100,11 @@ impl CubicSpline {
     pub fn eval(&self, s: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
         let i = self.segment(s);
         let d = s - self.knots[i];
-        for j in 0..self.dim {
-            let c = &self.coeffs[(i * self.dim + j) * 4..][..4];
-            y[j] = c[0] + d * (c[1] + d * (c[2] + d * c[3]));
-            dy[j] = c[1] + d * (2.0 * c[2] + 3.0 * d * c[3]);
-            ddy[j] = 2.0 * c[2] + 6.0 * d * c[3];
+        let coeffs = &self.coeffs[i * self.dim * 4..(i + 1) * self.dim * 4];
+        for (((c, y), dy), ddy) in coeffs.chunks_exact(4).zip(&mut y[..self.dim]).zip(&mut dy[..self.dim]).zip(&mut ddy[..self.dim]) {
+            *y = c[0] + d * (c[1] + d * (c[2] + d * c[3]));
+            *dy = c[1] + d * (2.0 * c[2] + 3.0 * d * c[3]);
+            *ddy = 2.0 * c[2] + 6.0 * d * c[3];
         }
     }
 }

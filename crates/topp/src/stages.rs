@@ -9,13 +9,11 @@ use crate::feasible::{bounds_x_only, Line, Lines, XBounds};
 use crate::rows::RowTable;
 use crate::spare;
 
-/// One compiled row set: lines `start..lower_end` bound `u` from below, `upper_start..end` from
-/// above (the room between them is unused).
+/// One compiled row set: lines `start..split` bound `u` from below, `split..end` from above.
 #[derive(Clone, Copy, Debug)]
 struct Span {
     start: u32,
-    lower_end: u32,
-    upper_start: u32,
+    split: u32,
     end: u32,
 }
 
@@ -58,9 +56,10 @@ impl StageLines {
         let n = grid.len() - 1;
         let mut lines = spare::take((n + 1) * m + n * (m + m_mid));
         let mut points = spare::take(n + 1);
+        let mut upper = Vec::with_capacity(m + m_mid);
         for i in 0..=n {
             let mut x = XBounds::ALL;
-            let mut filing = Filing::new(&mut lines, m);
+            let mut filing = Filing::new(&mut lines, &mut upper);
             for (k, r) in table.at(i).iter().enumerate() {
                 if bounds_x_only(r) {
                     x.add(r, k);
@@ -84,7 +83,7 @@ impl StageLines {
                 }
             }
             let mut x = XBounds::failing(&[&points[i + 1].1.numbered_from(m), &mid]);
-            let mut filing = Filing::new(&mut lines, m + m_mid);
+            let mut filing = Filing::new(&mut lines, &mut upper);
             for (rows, first, shift) in [(table.at(i + 1), m, d), (table.mid_at(i), 2 * m, 0.5 * d)] {
                 for (k, r) in rows.iter().enumerate() {
                     if bounds_x_only(r) {
@@ -104,7 +103,7 @@ impl StageLines {
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
-        (&self.lines[span.start as usize..span.lower_end as usize], &self.lines[span.upper_start as usize..span.end as usize])
+        (&self.lines[span.start as usize..span.split as usize], &self.lines[span.split as usize..span.end as usize])
     }
 
     /// Point `i`'s rows.
@@ -147,35 +146,35 @@ impl StageLines {
     }
 }
 
-/// Room for one set's lines at the end of the table, filled from both ends: the lower lines
-/// from its start, the upper ones from its end (each line written once, where it stays).
+/// One set's lines being filed at the end of the table: the lower ones there as they come,
+/// the upper ones after them once all are in (kept aside meanwhile).
 struct Filing<'a> {
     lines: &'a mut Vec<Line>,
+    upper: &'a mut Vec<Line>,
     start: usize,
-    lower_end: usize,
-    upper_start: usize,
 }
 
 impl<'a> Filing<'a> {
-    fn new(lines: &'a mut Vec<Line>, room: usize) -> Filing<'a> {
+    fn new(lines: &'a mut Vec<Line>, upper: &'a mut Vec<Line>) -> Filing<'a> {
+        upper.clear();
         let start = lines.len();
-        lines.resize(start + room, Line::default());
-        Filing { lines, start, lower_end: start, upper_start: start + room }
+        Filing { lines, upper, start }
     }
 
     #[inline]
     fn push(&mut self, line: Line, lower: bool) {
         if lower {
-            self.lines[self.lower_end] = line;
-            self.lower_end += 1;
+            self.lines.push(line);
         } else {
-            self.upper_start -= 1;
-            self.lines[self.upper_start] = line;
+            self.upper.push(line);
         }
     }
 
-    fn span(&self) -> Span {
-        Span { start: self.start as u32, lower_end: self.lower_end as u32, upper_start: self.upper_start as u32, end: self.lines.len() as u32 }
+    /// The set's span, once its upper lines are in place.
+    fn span(self) -> Span {
+        let lower_end = self.lines.len();
+        self.lines.extend_from_slice(self.upper);
+        Span { start: self.start as u32, split: lower_end as u32, end: self.lines.len() as u32 }
     }
 }
 
