@@ -276,57 +276,74 @@ struct Gap {
 }
 
 fn gap(lines: &Lines, x: f64) -> Gap {
-    let (mut alpha, mut beta) = (f64::NEG_INFINITY, f64::INFINITY);
+    // The extremes first, with selects rather than branches: most calls need no more.
     let none = Line { slope: 0.0, intercept: 0.0, row: NO_ROW };
-    let (mut al, mut ar, mut bl, mut br) = (none, none, none, none);
+    let (mut alpha, mut beta, mut a_line, mut b_line) = (f64::NEG_INFINITY, f64::INFINITY, &none, &none);
     for chunk in lines.lower {
         for line in chunk {
             let u = line.at(x);
-            let tie = 1e-13 * (1.0 + u.abs());
-            // α is a max of lines: left of x the smallest active slope holds, right the largest.
-            if u > alpha + tie {
-                alpha = u;
-                (al, ar) = (*line, *line);
-            } else if u >= alpha - tie {
-                if line.slope < al.slope {
-                    al = *line;
-                }
-                if line.slope > ar.slope {
-                    ar = *line;
-                }
-            }
+            let higher = u > alpha;
+            alpha = if higher { u } else { alpha };
+            a_line = if higher { line } else { a_line };
         }
     }
     for chunk in lines.upper {
         for line in chunk {
             let u = line.at(x);
-            let tie = 1e-13 * (1.0 + u.abs());
-            // β is a min of lines: left of x the largest active slope holds, right the smallest.
-            if u < beta - tie {
-                beta = u;
-                (bl, br) = (*line, *line);
-            } else if u <= beta + tie {
-                if line.slope > bl.slope {
-                    bl = *line;
-                }
-                if line.slope < br.slope {
-                    br = *line;
-                }
-            }
+            let lower = u < beta;
+            beta = if lower { u } else { beta };
+            b_line = if lower { line } else { b_line };
         }
     }
     let both = alpha.is_finite() && beta.is_finite();
     // Round-off scales with the terms of the active lines, not only their values (a steep
     // line's value at x cancels a large slope · x against a large intercept).
-    let terms = if both { al.intercept.abs() + bl.intercept.abs() } else { 0.0 };
-    Gap {
+    let terms = if both { a_line.intercept.abs() + b_line.intercept.abs() } else { 0.0 };
+    let mut gap = Gap {
         h: alpha - beta,
         scale: 1.0 + alpha.abs().min(1e300) + beta.abs().min(1e300) + terms.min(1e300),
-        left: both.then_some((al, bl)),
-        right: both.then_some((ar, br)),
-        lo_row: if alpha.is_finite() { row_of(al.row) } else { None },
-        hi_row: if beta.is_finite() { row_of(bl.row) } else { None },
+        left: None,
+        right: None,
+        lo_row: if alpha.is_finite() { row_of(a_line.row) } else { None },
+        hi_row: if beta.is_finite() { row_of(b_line.row) } else { None },
+    };
+    if both && gap.h > 1e-12 * gap.scale {
+        let ((al, ar), (bl, br)) = active_lines(lines, x, alpha, beta);
+        (gap.left, gap.right) = (Some((al, bl)), Some((ar, br)));
+        (gap.lo_row, gap.hi_row) = (row_of(al.row), row_of(bl.row));
     }
+    gap
+}
+
+/// The lines within round-off of `alpha` (lower) and of `beta` (upper) at `x` that hold just
+/// left of `x` and just right of it: `((α left, α right), (β left, β right))`.
+fn active_lines(lines: &Lines, x: f64, alpha: f64, beta: f64) -> ((Line, Line), (Line, Line)) {
+    let none = Line { slope: 0.0, intercept: 0.0, row: NO_ROW };
+    let (mut al, mut ar, mut bl, mut br) = (none, none, none, none);
+    let tie = |u: f64| 1e-13 * (1.0 + u.abs());
+    // α is a max of lines: left of x the smallest active slope holds, right the largest.
+    for chunk in lines.lower {
+        for line in chunk.iter().filter(|l| l.at(x) >= alpha - tie(alpha)) {
+            if al.row == NO_ROW || line.slope < al.slope {
+                al = *line;
+            }
+            if ar.row == NO_ROW || line.slope > ar.slope {
+                ar = *line;
+            }
+        }
+    }
+    // β is a min of lines: left of x the largest active slope holds, right the smallest.
+    for chunk in lines.upper {
+        for line in chunk.iter().filter(|l| l.at(x) <= beta + tie(beta)) {
+            if bl.row == NO_ROW || line.slope > bl.slope {
+                bl = *line;
+            }
+            if br.row == NO_ROW || line.slope < br.slope {
+                br = *line;
+            }
+        }
+    }
+    ((al, ar), (bl, br))
 }
 
 /// The `x` where the lines of `alpha` and `beta` meet, from their coefficients (no
