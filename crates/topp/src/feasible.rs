@@ -186,6 +186,7 @@ impl LineBuffer {
         }
     }
 
+    /// The lines, as the LPs take them.
     pub fn lines(&self) -> Lines<'_> {
         Lines { lower: [&self.lower, &[], &[]], upper: [&self.upper, &[], &[]], x: self.x }
     }

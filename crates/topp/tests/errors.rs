@@ -57,3 +57,38 @@ fn both_solvers_agree_and_nonzero_boundary_velocities_work() {
     assert!((qd[0] - 0.3 * qs0[0]).abs() < 1e-12);
     assert!((a.time_at(2.0) - a.duration()).abs() < 1e-12);
 }
+
+/// Two rows per point, the second NaN at grid point 37 (a family whose model fails there).
+struct Broken;
+
+impl topp::ConstraintFamily for Broken {
+    fn name(&self) -> &str {
+        "broken"
+    }
+    fn rows_per_point(&self) -> usize {
+        2
+    }
+    fn row_label(&self, k: usize) -> String {
+        format!("broken[{k}]")
+    }
+    fn rows(&mut self, p: &topp::PathPoint, out: &mut [topp::Row]) {
+        out[0] = topp::Row::new(1.0, 0.0, -1.0);
+        out[1] = topp::Row::new(1.0, 0.0, if p.index == Some(37) { f64::NAN } else { -1.0 });
+    }
+    fn check(&mut self, _: &topp::PathPoint, _: f64, _: f64) -> topp::Check {
+        topp::Check::Unavailable
+    }
+}
+
+#[test]
+fn a_non_finite_row_is_named_where_it_is() {
+    let mut r = retimer(100);
+    r.add(Box::new(Broken));
+    match r.solve(0.0, 0.0, Method::Mvc) {
+        Err(RetimeError::Infeasible { index, constraint, detail, .. }) => {
+            assert_eq!((index, constraint.as_str()), (37, "broken[1]"));
+            assert!(detail.contains("not finite"), "{detail}");
+        }
+        other => panic!("expected a non-finite row, got {other:?}"),
+    }
+}
