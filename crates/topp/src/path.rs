@@ -1,7 +1,7 @@
 //! Geometric paths `q(s)` with exact first and second derivatives.
 
-use crate::spare;
 use crate::error::PathError;
+use crate::spare;
 use crate::spline::{BoundaryCondition, CubicSpline};
 
 /// A path `q(s)` on `[s_start, s_end]`. `q` has `nq` coordinates; its derivatives `q_s` and

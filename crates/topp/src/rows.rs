@@ -5,13 +5,6 @@ use crate::feasible::Row;
 use crate::path::SampledPath;
 use crate::spare;
 
-impl Drop for RowTable {
-    fn drop(&mut self) {
-        spare::keep(std::mem::take(&mut self.rows));
-        spare::keep(std::mem::take(&mut self.mid));
-    }
-}
-
 /// The rows of `families` (`m` per point in all; at segment middles, `on_grid` false, only those
 /// of the families that ask for them) at every point of `path`, point-major. Each point's rows
 /// are written in a small buffer and copied once into the table, taken unfilled from the spares.
@@ -56,6 +49,14 @@ pub struct RowTable {
     labels: Vec<String>,
     /// Per row of a point: whether it is continuous in `s` ([`ConstraintFamily::rows_continuous`]).
     pub continuous: Vec<bool>,
+}
+
+/// The buffers go back to the spares for the next table.
+impl Drop for RowTable {
+    fn drop(&mut self) {
+        spare::keep(std::mem::take(&mut self.rows));
+        spare::keep(std::mem::take(&mut self.mid));
+    }
 }
 
 impl RowTable {

@@ -111,7 +111,7 @@ struct Stage<'t> {
     compiled: &'t StageLines,
     rows: Vec<Row>,
     lines: LineBuffer,
-    ends: [Line; 4],
+    ends: [[Line; 2]; 2],
 }
 
 impl Stage<'_> {
@@ -260,7 +260,7 @@ fn solve_on_nodes(
     let m = table.m;
     let widest = nodes.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(1);
     let rows = Vec::with_capacity((widest + 2) * m + widest * table.m_mid + 3);
-    let mut stage = Stage { table, grid, compiled, rows, lines: LineBuffer::default(), ends: [Line::default(); 4] };
+    let mut stage = Stage { table, grid, compiled, rows, lines: LineBuffer::default(), ends: [[Line::default(); 2]; 2] };
     let infeasible = |i: usize, e: Infeasible, rows_per_stage: bool, detail: &str| {
         // A row violated at rest (ṡ = s̈ = 0) at this point or the next is the plainest cause.
         let at_rest = |p: usize| table.at(p).iter().enumerate().filter(|(_, r)| r.c > 0.0).max_by(|a, b| a.1.c.total_cmp(&b.1.c));

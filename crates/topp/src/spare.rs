@@ -7,12 +7,14 @@
 use std::any::Any;
 use std::cell::RefCell;
 
-/// At most this many buffers are kept, each of at most 64 MiB.
+/// At most this many buffers are kept, of at most this many bytes in all (a solve at N = 10000
+/// with 7 DoF keeps about 25 MiB).
 const KEPT: usize = 16;
-const LARGEST: usize = 64 << 20;
+const KEPT_BYTES: usize = 128 << 20;
 
 thread_local! {
-    static SPARES: RefCell<Vec<Box<dyn Any>>> = const { RefCell::new(Vec::new()) };
+    /// The kept buffers (each a `Vec<T>`) and their sizes in bytes.
+    static SPARES: RefCell<Vec<(Box<dyn Any>, usize)>> = const { RefCell::new(Vec::new()) };
 }
 
 /// An empty buffer with room for `len` elements: a kept one if one is large enough.
@@ -20,8 +22,8 @@ pub(crate) fn take<T: 'static>(len: usize) -> Vec<T> {
     let kept = SPARES
         .try_with(|spares| {
             let mut spares = spares.borrow_mut();
-            let fit = spares.iter().position(|b| b.downcast_ref::<Vec<T>>().is_some_and(|v| v.capacity() >= len))?;
-            spares.swap_remove(fit).downcast::<Vec<T>>().ok()
+            let fit = spares.iter().position(|(b, _)| b.downcast_ref::<Vec<T>>().is_some_and(|v| v.capacity() >= len))?;
+            spares.swap_remove(fit).0.downcast::<Vec<T>>().ok()
         })
         .ok()
         .flatten();
@@ -43,13 +45,15 @@ pub(crate) fn filled<T: Clone + 'static>(len: usize, value: T) -> Vec<T> {
 
 /// Keeps `buffer` for a later [`take`] on this thread (if there is room).
 pub(crate) fn keep<T: 'static>(buffer: Vec<T>) {
-    if buffer.capacity() == 0 || buffer.capacity() * std::mem::size_of::<T>() > LARGEST {
+    let bytes = buffer.capacity() * std::mem::size_of::<T>();
+    if bytes == 0 {
         return;
     }
     let _ = SPARES.try_with(|spares| {
         let mut spares = spares.borrow_mut();
-        if spares.len() < KEPT {
-            spares.push(Box::new(buffer));
+        let (count, kept) = (spares.len(), spares.iter().map(|(_, b)| b).sum::<usize>());
+        if count < KEPT && kept + bytes <= KEPT_BYTES {
+            spares.push((Box::new(buffer), bytes));
         }
     });
 }
@@ -73,5 +77,12 @@ mod tests {
         keep(again);
         let larger: Vec<f64> = take(5000);
         assert_ne!(larger.as_ptr(), address);
+        // Nothing beyond the byte budget is kept.
+        let kept = || SPARES.with(|spares| spares.borrow().iter().map(|(_, bytes)| bytes).sum::<usize>());
+        let before = kept();
+        keep(Vec::<u8>::with_capacity(KEPT_BYTES + 1));
+        assert_eq!(kept(), before);
+        keep(Vec::<u8>::with_capacity(8));
+        assert_eq!(kept(), before + 8);
     }
 }

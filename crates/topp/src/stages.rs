@@ -115,8 +115,8 @@ impl StageLines {
 
     /// The stage of segment `i` with constant `s̈`, in `(u, x_i)`: point `i`'s rows, those of
     /// point `i + 1` and of the middle, and `lo ≤ x_{i+1} ≤ hi`. `ends` holds the lines of the
-    /// `ṡ²` bounds at the end and the middle.
-    pub fn stage<'a>(&'a self, i: usize, lo: f64, hi: f64, ends: &'a mut [Line; 4]) -> Lines<'a> {
+    /// `ṡ²` bounds at the end and the middle (lower ones, upper ones).
+    pub fn stage<'a>(&'a self, i: usize, lo: f64, hi: f64, ends: &'a mut [[Line; 2]; 2]) -> Lines<'a> {
         let (point, x) = self.points[i];
         let segment = &self.segments[i];
         let next = &self.points[i + 1].1.numbered_from(self.m);
@@ -128,21 +128,19 @@ impl StageLines {
         let (top, top_row) = if next.hi < hi { (next.hi, next.hi_row()) } else { (hi, None) };
         let (bottom, bottom_row) = if next.lo > lo { (next.lo, next.lo_row()) } else { (lo, None) };
         let row = |r: Option<usize>, otherwise: u32| r.map_or(otherwise, |k| k as u32);
-        ends[0] = Line { slope: -0.5 / d, intercept: bottom / (2.0 * d), row: row(bottom_row, beyond + 1) };
-        ends[2] = Line { slope: -0.5 / d, intercept: top / (2.0 * d), row: row(top_row, beyond) };
-        let mut n_lower = 1;
-        let mut n_upper = 3;
+        let [lower, upper] = ends;
+        lower[0] = Line { slope: -0.5 / d, intercept: bottom / (2.0 * d), row: row(bottom_row, beyond + 1) };
+        upper[0] = Line { slope: -0.5 / d, intercept: top / (2.0 * d), row: row(top_row, beyond) };
+        let (mut n_lower, mut n_upper) = (1, 1);
         if segment.mid.lo > f64::NEG_INFINITY {
-            ends[n_lower] = Line { slope: -1.0 / d, intercept: segment.mid.lo / d, row: row(segment.mid.lo_row(), beyond) };
-            n_lower += 1;
+            lower[1] = Line { slope: -1.0 / d, intercept: segment.mid.lo / d, row: row(segment.mid.lo_row(), beyond) };
+            n_lower = 2;
         }
         if segment.mid.hi < f64::INFINITY {
-            ends[n_upper] = Line { slope: -1.0 / d, intercept: segment.mid.hi / d, row: row(segment.mid.hi_row(), beyond) };
-            n_upper += 1;
+            upper[1] = Line { slope: -1.0 / d, intercept: segment.mid.hi / d, row: row(segment.mid.hi_row(), beyond) };
+            n_upper = 2;
         }
-        let ends: &'a [Line; 4] = ends;
-        let (lower, upper) = ends.split_at(2);
-        Lines { lower: [p_lower, s_lower, &lower[..n_lower]], upper: [p_upper, s_upper, &upper[..n_upper - 2]], x: x.and(&segment.x) }
+        Lines { lower: [p_lower, s_lower, &lower[..n_lower]], upper: [p_upper, s_upper, &upper[..n_upper]], x: x.and(&segment.x) }
     }
 }
 
@@ -225,7 +223,7 @@ mod tests {
         for i in 0..points - 1 {
             for (lo, hi) in [(0.0, 1e3), (0.0, 0.8), (0.3, 0.3), (0.0, 0.0)] {
                 let reference = assembled(&table, d, i, lo, hi);
-                let mut ends = [Line::default(); 4];
+                let mut ends = [[Line::default(); 2]; 2];
                 let stage = compiled.stage(i, lo, hi, &mut ends);
                 let (want, got) = (x_interval(&reference.lines(), 0.0, 1e3), x_interval(&stage, 0.0, 1e3));
                 match (want, got) {
@@ -250,7 +248,7 @@ mod tests {
         }
         // Most stages are feasible; the failing row at point 23 fails the stages next to it.
         assert!(checked > 60, "{checked}");
-        let mut ends = [Line::default(); 4];
+        let mut ends = [[Line::default(); 2]; 2];
         assert_eq!(x_interval(&compiled.stage(22, 0.0, 1e3, &mut ends), 0.0, 1e3).unwrap_err().row, Some(m + 6));
         assert_eq!(x_interval(&compiled.point(23), 0.0, 1e3).unwrap_err().row, Some(6));
     }
