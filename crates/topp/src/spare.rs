@@ -17,12 +17,15 @@ thread_local! {
     static SPARES: RefCell<Vec<(Box<dyn Any>, usize)>> = const { RefCell::new(Vec::new()) };
 }
 
-/// An empty buffer with room for `len` elements: a kept one if one is large enough.
+/// An empty buffer with room for `len` elements: the smallest kept one that is large enough,
+/// if any.
 pub(crate) fn take<T: 'static>(len: usize) -> Vec<T> {
     let kept = SPARES
         .try_with(|spares| {
             let mut spares = spares.borrow_mut();
-            let fit = spares.iter().position(|(b, _)| b.downcast_ref::<Vec<T>>().is_some_and(|v| v.capacity() >= len))?;
+            let fit = (0..spares.len())
+                .filter(|&k| spares[k].0.downcast_ref::<Vec<T>>().is_some_and(|v| v.capacity() >= len))
+                .min_by_key(|&k| spares[k].1)?;
             spares.swap_remove(fit).0.downcast::<Vec<T>>().ok()
         })
         .ok()
@@ -43,17 +46,25 @@ pub(crate) fn filled<T: Clone + 'static>(len: usize, value: T) -> Vec<T> {
     buffer
 }
 
-/// Keeps `buffer` for a later [`take`] on this thread (if there is room).
+/// Keeps `buffer` for a later [`take`] on this thread, in place of smaller kept buffers if
+/// there is no room otherwise (a solve on a finer grid needs larger ones), or not at all.
 pub(crate) fn keep<T: 'static>(buffer: Vec<T>) {
     let bytes = buffer.capacity() * std::mem::size_of::<T>();
-    if bytes == 0 {
+    if bytes == 0 || bytes > KEPT_BYTES {
         return;
     }
     let _ = SPARES.try_with(|spares| {
         let mut spares = spares.borrow_mut();
-        let (count, kept) = (spares.len(), spares.iter().map(|(_, b)| b).sum::<usize>());
-        if count < KEPT && kept + bytes <= KEPT_BYTES {
-            spares.push((Box::new(buffer), bytes));
+        loop {
+            let kept = spares.iter().map(|(_, b)| b).sum::<usize>();
+            if spares.len() < KEPT && kept + bytes <= KEPT_BYTES {
+                spares.push((Box::new(buffer), bytes));
+                return;
+            }
+            match (0..spares.len()).min_by_key(|&k| spares[k].1) {
+                Some(smallest) if spares[smallest].1 < bytes => drop(spares.swap_remove(smallest)),
+                _ => return,
+            }
         }
     });
 }
@@ -84,5 +95,27 @@ mod tests {
         assert_eq!(kept(), before);
         keep(Vec::<u8>::with_capacity(8));
         assert_eq!(kept(), before + 8);
+    }
+
+    #[test]
+    fn larger_buffers_displace_smaller_ones_and_the_best_fit_is_taken() {
+        let count = || SPARES.with(|spares| spares.borrow().len());
+        for _ in 0..KEPT {
+            keep(Vec::<f64>::with_capacity(10));
+        }
+        assert_eq!(count(), KEPT);
+        // Full: a smaller buffer is not kept, a larger one takes a small one's place.
+        keep(Vec::<f64>::with_capacity(5));
+        let big = Vec::<f64>::with_capacity(1000);
+        let address = big.as_ptr();
+        keep(big);
+        assert_eq!(count(), KEPT);
+        let medium = Vec::<f64>::with_capacity(100);
+        let medium_address = medium.as_ptr();
+        keep(medium);
+        // The smallest that fits.
+        assert_eq!(take::<f64>(50).as_ptr(), medium_address);
+        assert_eq!(take::<f64>(50).as_ptr(), address);
+        assert_eq!(take::<f64>(5).capacity(), 10);
     }
 }
