@@ -243,9 +243,23 @@ pub fn u_bounds(lines: &Lines, x: f64) -> UBounds {
         }
     }
     (out.lo_row, out.hi_row) = (row_of(lo_row), row_of(hi_row));
-    let b = &lines.x;
-    // Round-off allowance: relative 1e-12 of the terms.
-    out.x_violation = if let Some(k) = b.fails() {
+    out.x_violation = x_violation(&lines.x, x);
+    out
+}
+
+/// The bounds on `u` at `x` and the `x`-only row that `x` violates: [`u_bounds`] without the
+/// rows that set the bounds, faster.
+#[inline]
+pub fn u_range(lines: &Lines, x: f64) -> (f64, f64, Option<(usize, f64)>) {
+    let (lo, hi) = extremes(lines, x);
+    (lo, hi, x_violation(&lines.x, x))
+}
+
+/// The `x`-only row that `x` violates beyond round-off (relative 1e-12 of the terms), and by
+/// how much (in `ṡ²`).
+#[inline]
+fn x_violation(b: &XBounds, x: f64) -> Option<(usize, f64)> {
+    if let Some(k) = b.fails() {
         Some((k, f64::INFINITY))
     } else if x - b.hi > 1e-12 * (x.abs() + b.hi.abs()) {
         b.hi_row().map(|k| (k, x - b.hi))
@@ -253,8 +267,7 @@ pub fn u_bounds(lines: &Lines, x: f64) -> UBounds {
         b.lo_row().map(|k| (k, b.lo - x))
     } else {
         None
-    };
-    out
+    }
 }
 
 /// Outcome of [`x_interval`] when no `x` is feasible: the row that fails.
@@ -274,6 +287,43 @@ struct Gap {
     right: Option<(Line, Line)>,
     lo_row: Option<usize>,
     hi_row: Option<usize>,
+}
+
+/// The largest lower line and the smallest upper one at `x` (α and β, infinite where a side
+/// has none), in four independent running extremes (the lines' order does not change them;
+/// one running extreme would make every line wait for the one before).
+#[inline]
+fn extremes(lines: &Lines, x: f64) -> (f64, f64) {
+    let (mut alpha, mut beta) = ([f64::NEG_INFINITY; 4], [f64::INFINITY; 4]);
+    for chunk in lines.lower {
+        let mut fours = chunk.chunks_exact(4);
+        for four in &mut fours {
+            for j in 0..4 {
+                let u = four[j].at(x);
+                alpha[j] = if u > alpha[j] { u } else { alpha[j] };
+            }
+        }
+        for (j, line) in fours.remainder().iter().enumerate() {
+            let u = line.at(x);
+            alpha[j] = if u > alpha[j] { u } else { alpha[j] };
+        }
+    }
+    for chunk in lines.upper {
+        let mut fours = chunk.chunks_exact(4);
+        for four in &mut fours {
+            for j in 0..4 {
+                let u = four[j].at(x);
+                beta[j] = if u < beta[j] { u } else { beta[j] };
+            }
+        }
+        for (j, line) in fours.remainder().iter().enumerate() {
+            let u = line.at(x);
+            beta[j] = if u < beta[j] { u } else { beta[j] };
+        }
+    }
+    let max = |a: f64, b: f64| if a > b { a } else { b };
+    let min = |a: f64, b: f64| if a < b { a } else { b };
+    (max(max(alpha[0], alpha[1]), max(alpha[2], alpha[3])), min(min(beta[0], beta[1]), min(beta[2], beta[3])))
 }
 
 fn gap(lines: &Lines, x: f64) -> Gap {
@@ -414,6 +464,12 @@ fn bisect(lines: &Lines, mut inside: f64, mut outside: f64) -> f64 {
 
 /// From `start`, moves towards `limit` (left if `leftwards`) until the gap closes.
 fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool) -> Result<f64, Infeasible> {
+    // Most solves end where they start: decided on the extremes alone when the gap is closed
+    // even without the active lines' terms in its round-off scale (see `gap`).
+    let (alpha, beta) = extremes(lines, start);
+    if alpha - beta <= 1e-12 * (1.0 + alpha.abs().min(1e300) + beta.abs().min(1e300)) {
+        return Ok(start);
+    }
     let mut x = start;
     let mut previous = start;
     for _ in 0..200 {

@@ -3,6 +3,7 @@
 //! constant on a window around each such point (`active_windows` finds them).
 
 use crate::rows::RowTable;
+use crate::stages::StageLines;
 
 /// Half-width of the window around an active dynamic singularity on which `s̈` is held
 /// constant, as a fraction of the path length.
@@ -16,7 +17,7 @@ pub const SINGULAR_WINDOW: f64 = 0.01;
 ///
 /// Only rows continuous in `s` are examined, and no window may contain a discontinuity of the
 /// rows (grid indices `discontinuities`): a jump of the rows is not a singularity.
-pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64], discontinuities: &[usize]) -> Vec<(usize, usize)> {
+pub(crate) fn active_windows(table: &RowTable, compiled: &StageLines, grid: &[f64], x: &[f64], u: &[f64], discontinuities: &[usize]) -> Vec<(usize, usize)> {
     let n = grid.len() - 1;
     let half = SINGULAR_WINDOW * (grid[n] - grid[0]);
     let mut windows: Vec<(usize, usize)> = Vec::new();
@@ -29,9 +30,16 @@ pub(crate) fn active_windows(table: &RowTable, grid: &[f64], x: &[f64], u: &[f64
         }
     };
     // Point-major, as the table is stored.
+    let mut same_before = true;
     for i in 0..n {
+        // Both tests below need a row whose a (zero for an x-only row) has opposite signs at i
+        // and i + 1, or at i − 1 and i + 1: then the points do not all file the row alike.
+        let same = compiled.same_signs_as_next(i);
+        if std::mem::replace(&mut same_before, same) && same {
+            continue;
+        }
         let (before, here, after) = (table.at(i.saturating_sub(1)), table.at(i), table.at(i + 1));
-        // Both tests below need a sign change of the raw a (most rows have none).
+        // Of those, the rows whose raw a changes sign.
         let changes = before.iter().zip(here).zip(after).zip(&table.continuous).enumerate().filter(|(_, (((b, h), a), &continuous))| {
             continuous && (h.a * a.a < 0.0 || (i > 0 && b.a * a.a < 0.0))
         });

@@ -25,7 +25,7 @@
 //! ([`crate::singularity`]).
 
 use crate::error::RetimeError;
-use crate::feasible::{u_bounds, x_interval, x_upper, Infeasible, Line, LineBuffer, Lines, Row, X_CAP};
+use crate::feasible::{u_bounds, u_range, x_interval, x_upper, Infeasible, Line, LineBuffer, Lines, Row, X_CAP};
 use crate::rows::RowTable;
 use crate::stages::StageLines;
 
@@ -226,7 +226,7 @@ pub fn solve(
     let between = between.as_ref();
     let compiled = StageLines::new(table, grid);
     let first = solve_on_nodes(table, &compiled, grid, &all, x_start, x_end, method, between, discontinuities)?;
-    let windows = crate::singularity::active_windows(table, grid, &first.x, &first.u, discontinuities);
+    let windows = crate::singularity::active_windows(table, &compiled, grid, &first.x, &first.u, discontinuities);
     if windows.is_empty() {
         return Ok(first);
     }
@@ -520,16 +520,17 @@ fn nearest_zero(b: crate::feasible::UBounds) -> f64 {
 /// (`rows`) include `lo ≤ x_next ≤ hi`: the largest `s̈` and the `ṡ²` it reaches, or the row
 /// that makes the stage infeasible.
 fn step(lines: &Lines, x: f64, delta: f64, lo: f64, hi: f64) -> Result<(f64, f64), Option<usize>> {
-    let b = u_bounds(lines, x);
-    let close = (b.lo - b.hi).abs() <= 1e-9 * b.lo.abs().max(b.hi.abs()).max(1e-12);
-    if b.is_empty() && !(b.x_violation.is_none() && close) {
+    let (b_lo, b_hi, x_violation) = u_range(lines, x);
+    let close = (b_lo - b_hi).abs() <= 1e-9 * b_lo.abs().max(b_hi.abs()).max(1e-12);
+    if (x_violation.is_some() || b_lo > b_hi) && !(x_violation.is_none() && close) {
         // Round-off at the edge of the controllable set: take the bound that keeps the
         // next point reachable, and let verification judge.
-        if b.hi.is_nan() || b.lo.is_nan() || (b.lo - b.hi) > 1e-6 * (1.0 + b.lo.abs()) {
+        if b_hi.is_nan() || b_lo.is_nan() || (b_lo - b_hi) > 1e-6 * (1.0 + b_lo.abs()) {
+            let b = u_bounds(lines, x);
             return Err(b.x_violation.map(|v| v.0).or(b.hi_row).or(b.lo_row));
         }
     }
-    let u = if b.hi.is_finite() { b.hi } else { (hi - x) / (2.0 * delta) };
+    let u = if b_hi.is_finite() { b_hi } else { (hi - x) / (2.0 * delta) };
     let x_next = (x + 2.0 * delta * u).clamp(lo, hi).max(0.0);
     Ok(((x_next - x) / (2.0 * delta), x_next))
 }

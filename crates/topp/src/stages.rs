@@ -5,16 +5,16 @@
 //! go over fewer lines (the rows that bound `ṡ²` alone fold into one interval per point) and
 //! neither copy, sort nor divide.
 
-use crate::feasible::{bounds_x_only, Line, Lines, XBounds};
+use crate::feasible::{bounds_x_only, Line, Lines, Row, XBounds};
 use crate::rows::RowTable;
 use crate::spare;
 
-/// One compiled row set: lines `start..split` bound `u` from below, `split..end` from above.
+/// One compiled row set: lines `lower.0..lower.1` of the lower table bound `u` from below,
+/// `upper.0..upper.1` of the upper table from above.
 #[derive(Clone, Copy, Debug)]
 struct Span {
-    start: u32,
-    split: u32,
-    end: u32,
+    lower: (u32, u32),
+    upper: (u32, u32),
 }
 
 /// The rows of segment `i` other than point `i`'s: those of point `i + 1` and of the middle
@@ -26,14 +26,18 @@ struct SegmentRows {
     /// Bounds on `x_i` alone (end and middle rows whose `a` cancels once shifted, and rows
     /// that nothing satisfies).
     x: XBounds,
-    mid: XBounds,
+    /// The middle's bounds on `ṡ²` as lines in `(u, x_i)` (`x_i + Δ u` within them), if any.
+    mid: [Option<Line>; 2],
+    /// `−1 / 2Δ`, the slope of the lines of the end's bounds on `ṡ²`.
+    end_slope: f64,
 }
 
 /// Every point's and every segment's rows, compiled (see the module doc). Row numbers follow
 /// the solver's stage numbering: point `i`'s rows `0..m`, point `i + 1`'s `m..2m`, the
 /// middle's `2m..2m + m_mid`, then `ṡ²` at `i + 1` above its bound, and below.
 pub struct StageLines {
-    lines: Vec<Line>,
+    lower: Vec<Line>,
+    upper: Vec<Line>,
     points: Vec<(Span, XBounds)>,
     segments: Vec<SegmentRows>,
     delta: Vec<f64>,
@@ -43,7 +47,8 @@ pub struct StageLines {
 
 impl Drop for StageLines {
     fn drop(&mut self) {
-        spare::keep(std::mem::take(&mut self.lines));
+        spare::keep(std::mem::take(&mut self.lower));
+        spare::keep(std::mem::take(&mut self.upper));
         spare::keep(std::mem::take(&mut self.points));
         spare::keep(std::mem::take(&mut self.segments));
         spare::keep(std::mem::take(&mut self.delta));
@@ -54,56 +59,70 @@ impl StageLines {
     pub fn new(table: &RowTable, grid: &[f64]) -> StageLines {
         let (m, m_mid) = (table.m, table.m_mid);
         let n = grid.len() - 1;
-        let mut lines = spare::take((n + 1) * m + n * (m + m_mid));
+        // Room for every line on either side: no set outgrows it.
+        let room = (n + 1) * m + n * (m + m_mid);
+        let (mut lower, mut upper) = (spare::take(room), spare::take(room));
         let mut points = spare::take(n + 1);
-        let mut upper = Vec::with_capacity(m + m_mid);
+        let mut delta = spare::take(n);
+        delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
         for i in 0..=n {
+            let mut filing = Filing::new(&mut lower, &mut upper);
             let mut x = XBounds::ALL;
-            let mut filing = Filing::new(&mut lines, &mut upper);
             for (k, r) in table.at(i).iter().enumerate() {
-                if bounds_x_only(r) {
-                    x.add(r, k);
-                } else {
-                    filing.push(Line::of(r, k), r.a < 0.0);
-                }
+                filing.file(r, k, &mut x);
             }
             points.push((filing.span(), x));
         }
-        let mut delta = spare::take(n);
-        delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
         let mut segments = spare::take(n);
         for (i, &d) in delta.iter().enumerate() {
-            // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, `points[i + 1]`),
-            // the middle's bound it there; a shifted row whose a cancels bounds x_i alone, and
-            // a row that nothing satisfies fails the stage.
-            let mut mid = XBounds::ALL;
-            for (k, r) in table.mid_at(i).iter().enumerate() {
-                if bounds_x_only(r) {
-                    mid.add(r, 2 * m + k);
-                }
-            }
-            let mut x = XBounds::failing(&[&points[i + 1].1.numbered_from(m), &mid]);
-            let mut filing = Filing::new(&mut lines, &mut upper);
-            for (rows, first, shift) in [(table.at(i + 1), m, d), (table.mid_at(i), 2 * m, 0.5 * d)] {
-                for (k, r) in rows.iter().enumerate() {
-                    if bounds_x_only(r) {
-                        continue;
-                    }
-                    let r = r.shifted(shift);
-                    if bounds_x_only(&r) {
-                        x.add(&r, first + k);
-                    } else {
-                        filing.push(Line::of(&r, first + k), r.a < 0.0);
-                    }
-                }
-            }
-            segments.push(SegmentRows { lines: filing.span(), x, mid });
+            segments.push(Self::segment(table, i, d, &points[i + 1].1, &mut lower, &mut upper));
         }
-        StageLines { lines, points, segments, delta, m, m_mid }
+        StageLines { lower, upper, points, segments, delta, m, m_mid }
+    }
+
+    /// Whether points `i` and `i + 1` file the same rows as lower lines (`a < 0`), and the same
+    /// as upper ones (`a > 0`): then no row's `a` changes sign between them, beyond `x`-only
+    /// rows ([`bounds_x_only`]) that stay so.
+    pub fn same_signs_as_next(&self, i: usize) -> bool {
+        let (here, next) = (self.points[i].0, self.points[i + 1].0);
+        let same = |lines: &[Line], (a, a_end): (u32, u32), (b, b_end): (u32, u32)| {
+            a_end - a == b_end - b && lines[a as usize..a_end as usize].iter().zip(&lines[b as usize..]).all(|(a, b)| a.row == b.row)
+        };
+        same(&self.lower, here.lower, next.lower) && same(&self.upper, here.upper, next.upper)
+    }
+
+    /// Segment `i` (length `d`, `end`: the end point's own bounds), its lines filed at the
+    /// ends of `lower` and `upper`.
+    fn segment(table: &RowTable, i: usize, d: f64, end: &XBounds, lower: &mut Vec<Line>, upper: &mut Vec<Line>) -> SegmentRows {
+        let (m, m_mid) = (table.m, table.m_mid);
+        // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, `end`), the middle's
+        // bound it there; a shifted row whose a cancels bounds x_i alone, and a row that
+        // nothing satisfies fails the stage.
+        let mut filing = Filing::new(lower, upper);
+        let mut x = XBounds::ALL;
+        for (k, r) in table.at(i + 1).iter().enumerate() {
+            if !bounds_x_only(r) {
+                filing.file(&r.shifted(d), m + k, &mut x);
+            }
+        }
+        let mut mid = XBounds::ALL;
+        for (k, r) in table.mid_at(i).iter().enumerate() {
+            if bounds_x_only(r) {
+                mid.add(r, 2 * m + k);
+            } else {
+                filing.file(&r.shifted(0.5 * d), 2 * m + k, &mut x);
+            }
+        }
+        let x = XBounds::failing(&[&end.numbered_from(m), &mid]).and(&x);
+        // ṡ² at the middle, x + Δ u, within the middle's bounds.
+        let beyond = (2 * m + m_mid) as u32;
+        let row = |r: Option<usize>| r.map_or(beyond, |k| k as u32);
+        let mid_line = |bound: f64, r: Option<usize>| bound.is_finite().then(|| Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
+        SegmentRows { lines: filing.span(), x, mid: [mid_line(mid.lo, mid.lo_row()), mid_line(mid.hi, mid.hi_row())], end_slope: -0.5 / d }
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
-        (&self.lines[span.start as usize..span.split as usize], &self.lines[span.split as usize..span.end as usize])
+        (&self.lower[span.lower.0 as usize..span.lower.1 as usize], &self.upper[span.upper.0 as usize..span.upper.1 as usize])
     }
 
     /// Point `i`'s rows.
@@ -129,57 +148,63 @@ impl StageLines {
         let (bottom, bottom_row) = if next.lo > lo { (next.lo, next.lo_row()) } else { (lo, None) };
         let row = |r: Option<usize>, otherwise: u32| r.map_or(otherwise, |k| k as u32);
         let [lower, upper] = ends;
-        lower[0] = Line { slope: -0.5 / d, intercept: bottom / (2.0 * d), row: row(bottom_row, beyond + 1) };
-        upper[0] = Line { slope: -0.5 / d, intercept: top / (2.0 * d), row: row(top_row, beyond) };
+        lower[0] = Line { slope: segment.end_slope, intercept: bottom / (2.0 * d), row: row(bottom_row, beyond + 1) };
+        upper[0] = Line { slope: segment.end_slope, intercept: top / (2.0 * d), row: row(top_row, beyond) };
         let (mut n_lower, mut n_upper) = (1, 1);
-        if segment.mid.lo > f64::NEG_INFINITY {
-            lower[1] = Line { slope: -1.0 / d, intercept: segment.mid.lo / d, row: row(segment.mid.lo_row(), beyond) };
+        if let Some(line) = segment.mid[0] {
+            lower[1] = line;
             n_lower = 2;
         }
-        if segment.mid.hi < f64::INFINITY {
-            upper[1] = Line { slope: -1.0 / d, intercept: segment.mid.hi / d, row: row(segment.mid.hi_row(), beyond) };
+        if let Some(line) = segment.mid[1] {
+            upper[1] = line;
             n_upper = 2;
         }
         Lines { lower: [p_lower, s_lower, &lower[..n_lower]], upper: [p_upper, s_upper, &upper[..n_upper]], x: x.and(&segment.x) }
     }
 }
 
-/// One set's lines being filed at the end of the table: the lower ones there as they come,
-/// the upper ones after them once all are in (kept aside meanwhile).
+/// One set's lines being filed at the ends of the lower and the upper table.
 struct Filing<'a> {
-    lines: &'a mut Vec<Line>,
+    lower: &'a mut Vec<Line>,
     upper: &'a mut Vec<Line>,
-    start: usize,
+    start: (usize, usize),
 }
 
 impl<'a> Filing<'a> {
-    fn new(lines: &'a mut Vec<Line>, upper: &'a mut Vec<Line>) -> Filing<'a> {
-        upper.clear();
-        let start = lines.len();
-        Filing { lines, upper, start }
+    fn new(lower: &'a mut Vec<Line>, upper: &'a mut Vec<Line>) -> Filing<'a> {
+        let start = (lower.len(), upper.len());
+        Filing { lower, upper, start }
     }
 
     #[inline]
     fn push(&mut self, line: Line, lower: bool) {
         if lower {
-            self.lines.push(line);
+            self.lower.push(line);
         } else {
             self.upper.push(line);
         }
     }
 
-    /// The set's span, once its upper lines are in place.
+    /// Files row `r` (number `row`): as a line, or into `x` if it bounds `x` alone.
+    #[inline]
+    fn file(&mut self, r: &Row, row: usize, x: &mut XBounds) {
+        if bounds_x_only(r) {
+            x.add(r, row);
+        } else {
+            self.push(Line::of(r, row), r.a < 0.0);
+        }
+    }
+
+    /// The set's span.
     fn span(self) -> Span {
-        let lower_end = self.lines.len();
-        self.lines.extend_from_slice(self.upper);
-        Span { start: self.start as u32, split: lower_end as u32, end: self.lines.len() as u32 }
+        Span { lower: (self.start.0 as u32, self.lower.len() as u32), upper: (self.start.1 as u32, self.upper.len() as u32) }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::feasible::{u_bounds, x_interval, LineBuffer, Row};
+    use crate::feasible::{u_bounds, x_interval, LineBuffer};
 
     /// The stage as the solver assembled it before: point `i`'s rows, point `i + 1`'s and the
     /// middle's shifted, and the bounds on `ṡ²` at `i + 1`, compiled as they come.
@@ -246,6 +271,15 @@ mod tests {
                 assert!(close(want.0, got.0) && close(want.1, got.1), "point {i}: {want:?} vs {got:?}");
             }
         }
+        // Points that file their rows alike are those whose rows' a (0 if x-only) keep their signs.
+        let sign = |r: &Row| if bounds_x_only(r) { 0.0 } else { r.a.signum() };
+        let mut differ = 0;
+        for i in 0..points - 1 {
+            let same = table.at(i).iter().zip(table.at(i + 1)).all(|(r, next)| sign(r) == sign(next));
+            assert_eq!(compiled.same_signs_as_next(i), same, "point {i}");
+            differ += usize::from(!same);
+        }
+        assert!(differ > 5 && differ < points - 5, "{differ}");
         // Most stages are feasible; the failing row at point 23 fails the stages next to it.
         assert!(checked > 60, "{checked}");
         let mut ends = [[Line::default(); 2]; 2];
