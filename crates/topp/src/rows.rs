@@ -6,27 +6,44 @@ use crate::path::SampledPath;
 use crate::spare;
 
 /// The rows of `families` (`m` per point in all; at segment middles, `on_grid` false, only those
-/// of the families that ask for them) at every point of `path`, point-major. Each point's rows
-/// are written in a small buffer and copied once into the table, taken unfilled from the spares.
+/// of the families that ask for them) at every point of `path`, point-major, written in place
+/// in a table taken from the spares (each point's rows cleared as they are added).
 fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize, on_grid: bool) -> Vec<Row> {
     let n = path.s.len();
     let mut rows = spare::take(n * m);
-    let mut point_rows = vec![Row::default(); m];
+    // The families that write rows here, with their number of rows.
+    let mut writing: Vec<(usize, &mut Box<dyn ConstraintFamily>)> =
+        families.iter_mut().filter(|f| on_grid || f.on_segment_midpoints()).map(|f| (f.rows_per_point(), f)).collect();
     for i in 0..n {
+        rows.resize((i + 1) * m, Row::default());
+        let point_rows = &mut rows[i * m..];
         let mut point = path.point(i);
         if !on_grid {
             point.index = None;
         }
-        point_rows.fill(Row::default());
         let mut offset = 0;
-        for f in families.iter_mut().filter(|f| on_grid || f.on_segment_midpoints()) {
-            let k = f.rows_per_point();
-            f.rows(&point, &mut point_rows[offset..offset + k]);
-            offset += k;
+        for (k, f) in writing.iter_mut() {
+            f.rows(&point, &mut point_rows[offset..offset + *k]);
+            offset += *k;
         }
-        rows.extend_from_slice(&point_rows);
     }
     rows
+}
+
+/// The index of the first row with a non-finite entry. All rows are first summed as `v − v`
+/// (0 if `v` is finite, NaN if not) in independent sums, which vectorise; only a NaN sum
+/// searches.
+fn first_non_finite(rows: &[Row]) -> Option<usize> {
+    let mut sums = [0.0f64; 4];
+    for chunk in rows.chunks(4) {
+        for (sum, r) in sums.iter_mut().zip(chunk) {
+            *sum += (r.a - r.a) + (r.b - r.b) + (r.c - r.c);
+        }
+    }
+    if sums.iter().sum::<f64>() == 0.0 {
+        return None;
+    }
+    rows.iter().position(|r| !(r.a.is_finite() && r.b.is_finite() && r.c.is_finite()))
 }
 
 /// Whether segment `i` is clear of the jumps of the rows (`breaks`: grid indices where the rows
@@ -160,15 +177,13 @@ impl RowTable {
 
     /// The first non-finite entry, as (grid index, row).
     pub fn first_non_finite(&self) -> Option<(usize, usize)> {
-        let finite = |r: &Row| r.a.is_finite() && r.b.is_finite() && r.c.is_finite();
-        let k = self.rows.iter().position(|r| !finite(r))?;
+        let k = first_non_finite(&self.rows)?;
         Some((k / self.m.max(1), k % self.m.max(1)))
     }
 
     /// The first non-finite midpoint row, as (segment, midpoint row).
     pub fn first_non_finite_mid(&self) -> Option<(usize, usize)> {
-        let finite = |r: &Row| r.a.is_finite() && r.b.is_finite() && r.c.is_finite();
-        let k = self.mid.iter().position(|r| !finite(r))?;
+        let k = first_non_finite(&self.mid)?;
         Some((k / self.m_mid.max(1), k % self.m_mid.max(1)))
     }
 }
@@ -183,6 +198,27 @@ mod tests {
         let mut table = RowTable::of_rows(1, rows, 0, Vec::new());
         table.continuous = vec![continuous];
         table
+    }
+
+    #[test]
+    fn the_first_non_finite_row_is_found_wherever_it_is() {
+        let rows: Vec<Row> = (0..23).map(|k| Row::new(k as f64, -1e300, 1e-300)).collect();
+        assert_eq!(first_non_finite(&rows), None);
+        assert_eq!(first_non_finite(&[]), None);
+        // Every position (inside the blocks of four and in the remainder), every entry, NaN and
+        // both infinities; the first of two is the one reported.
+        for k in 0..rows.len() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for entry in 0..3 {
+                    let mut broken = rows.clone();
+                    let r = &mut broken[k];
+                    *[&mut r.a, &mut r.b, &mut r.c][entry] = bad;
+                    assert_eq!(first_non_finite(&broken), Some(k), "{k} {entry} {bad}");
+                    broken[22].c = f64::NAN;
+                    assert_eq!(first_non_finite(&broken), Some(k));
+                }
+            }
+        }
     }
 
     #[test]
