@@ -13,6 +13,14 @@ pub trait Path: Send + Sync {
     fn s_end(&self) -> f64;
     /// `q(s)`, `q_s(s)`, `q_ss(s)` into the slices (lengths nq, nv, nv).
     fn eval(&self, s: f64, q: &mut [f64], qs: &mut [f64], qss: &mut [f64]);
+    /// [`Path::eval`] at every `s` of `ss` (ascending for speed, any order allowed), into the
+    /// slices row-major (`ss.len()` rows of nq, nv, nv).
+    fn eval_many(&self, ss: &[f64], q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
+        let (nq, nv) = (self.nq(), self.nv());
+        for (((&s, q), qs), qss) in ss.iter().zip(q.chunks_exact_mut(nq)).zip(qs.chunks_exact_mut(nv)).zip(qss.chunks_exact_mut(nv)) {
+            self.eval(s, q, qs, qss);
+        }
+    }
 }
 
 /// A joint-space cubic-spline path through waypoints.
@@ -55,6 +63,9 @@ impl Path for SplinePath {
     fn eval(&self, s: f64, q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
         self.spline.eval(s, q, qs, qss);
     }
+    fn eval_many(&self, ss: &[f64], q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
+        self.spline.eval_many(ss, q, qs, qss);
+    }
 }
 
 /// A path evaluated at one point, as constraint families see it.
@@ -94,9 +105,7 @@ impl SampledPath {
         s.extend_from_slice(grid);
         let (q, qs, qss) = (spare::filled(n * nq, 0.0), spare::filled(n * nv, 0.0), spare::filled(n * nv, 0.0));
         let mut out = SampledPath { nq, nv, s, q, qs, qss };
-        for (i, &s) in grid.iter().enumerate() {
-            path.eval(s, &mut out.q[i * nq..(i + 1) * nq], &mut out.qs[i * nv..(i + 1) * nv], &mut out.qss[i * nv..(i + 1) * nv]);
-        }
+        path.eval_many(grid, &mut out.q, &mut out.qs, &mut out.qss);
         out
     }
 

@@ -98,7 +98,27 @@ impl CubicSpline {
     /// `y(s)`, `y'(s)` and `y''(s)` into the three slices (length `dim`).
     #[inline]
     pub fn eval(&self, s: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
-        let i = self.segment(s);
+        self.eval_on(self.segment(s), s, y, dy, ddy);
+    }
+
+    /// [`CubicSpline::eval`] at every `s` of `ss` into the slices (`ss.len()` rows of `dim`,
+    /// row-major), finding the segments in one sweep where `ss` ascends.
+    pub fn eval_many(&self, ss: &[f64], y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
+        let (dim, last) = (self.dim, self.knots.len() - 2);
+        let mut i = 0;
+        for (((&s, y), dy), ddy) in ss.iter().zip(y.chunks_exact_mut(dim)).zip(dy.chunks_exact_mut(dim)).zip(ddy.chunks_exact_mut(dim)) {
+            if s < self.knots[i] {
+                i = self.segment(s);
+            }
+            while i < last && self.knots[i + 1] <= s {
+                i += 1;
+            }
+            self.eval_on(i, s, y, dy, ddy);
+        }
+    }
+
+    #[inline]
+    fn eval_on(&self, i: usize, s: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
         let d = s - self.knots[i];
         let coeffs = &self.coeffs[i * self.dim * 4..(i + 1) * self.dim * 4];
         for (((c, y), dy), ddy) in coeffs.chunks_exact(4).zip(&mut y[..self.dim]).zip(&mut dy[..self.dim]).zip(&mut ddy[..self.dim]) {
@@ -231,6 +251,26 @@ mod tests {
             assert!((a[0] - f(s)).abs() < 1e-12);
             assert!((b[0] - (-2.0 + s + 0.9 * s * s)).abs() < 1e-11);
             assert!((c[0] - (1.0 + 1.8 * s)).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn eval_many_equals_eval_in_any_order() {
+        let x = [0.0, 0.4, 1.1, 1.5, 2.7, 3.0];
+        let y: Vec<f64> = x.iter().flat_map(|&s: &f64| [s.sin(), s * s, -s]).collect();
+        let spline = CubicSpline::new(&x, &y, 3, &BoundaryCondition::NotAKnot).unwrap();
+        // Ascending with the knots themselves and both ends extrapolated, then shuffled.
+        let mut ss: Vec<f64> = (-3..=33).map(|k| k as f64 * 0.1).chain(x).collect();
+        ss.sort_by(f64::total_cmp);
+        let shuffled: Vec<f64> = (0..ss.len()).map(|k| ss[(k * 17) % ss.len()]).collect();
+        for ss in [ss, shuffled] {
+            let (mut q, mut qs, mut qss) = (vec![0.0; 3 * ss.len()], vec![0.0; 3 * ss.len()], vec![0.0; 3 * ss.len()]);
+            spline.eval_many(&ss, &mut q, &mut qs, &mut qss);
+            for (i, &s) in ss.iter().enumerate() {
+                let (mut a, mut b, mut c) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+                spline.eval(s, &mut a, &mut b, &mut c);
+                assert_eq!((&q[3 * i..3 * i + 3], &qs[3 * i..3 * i + 3], &qss[3 * i..3 * i + 3]), (&a[..], &b[..], &c[..]), "s = {s}");
+            }
         }
     }
 
