@@ -80,9 +80,8 @@ impl ConstraintFamily for JointVelocity {
         format!("velocity[{}]", self.names[k])
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        for (j, row) in out.iter_mut().enumerate() {
-            let v = self.vmax[j];
-            *row = if v.is_finite() { Row::new(0.0, p.qs[j] * p.qs[j], -v * v) } else { Row::new(0.0, 0.0, -1.0) };
+        for ((row, &v), &qs) in out.iter_mut().zip(&self.vmax).zip(p.qs) {
+            *row = if v.is_finite() { Row::new(0.0, qs * qs, -v * v) } else { Row::new(0.0, 0.0, -1.0) };
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
@@ -117,15 +116,13 @@ impl ConstraintFamily for JointAcceleration {
         format!("acceleration[{}]{}", self.names[k / 2], if k % 2 == 0 { " (upper)" } else { " (lower)" })
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        for (j, &a) in self.amax.iter().enumerate() {
-            let (qs, qss) = (p.qs[j], p.qss[j]);
-            if a.is_finite() {
-                out[2 * j] = Row::new(qs, qss, -a);
-                out[2 * j + 1] = Row::new(-qs, -qss, -a);
+        for ((pair, &a), (&qs, &qss)) in out.chunks_exact_mut(2).zip(&self.amax).zip(p.qs.iter().zip(p.qss)) {
+            let (upper, lower) = if a.is_finite() {
+                (Row::new(qs, qss, -a), Row::new(-qs, -qss, -a))
             } else {
-                out[2 * j] = Row::new(0.0, 0.0, -1.0);
-                out[2 * j + 1] = Row::new(0.0, 0.0, -1.0);
-            }
+                (Row::new(0.0, 0.0, -1.0), Row::new(0.0, 0.0, -1.0))
+            };
+            (pair[0], pair[1]) = (upper, lower);
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
