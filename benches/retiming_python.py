@@ -79,16 +79,26 @@ def copp_call(ss, wp, n, vmax):
 
 
 def median_ms(f, cases, n, vmax, repeat=3):
-    times, durations = [], []
+    (result,) = side_by_side([(f, repeat)], cases, n, vmax)
+    return result
+
+
+def side_by_side(solvers, cases, n, vmax):
+    """Per solver `(f, repeat)`: the median over the cases of the best of `repeat` calls (ms),
+    and the durations. The solvers take turns on each case, so that all of them see the same
+    state of a shared, noisy machine."""
+    times = [[] for _ in solvers]
+    durations = [[] for _ in solvers]
     for ss, wp in cases:
-        best = np.inf
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            d = f(ss, wp, n, vmax)
-            best = min(best, time.perf_counter() - t0)
-        times.append(best)
-        durations.append(d)
-    return 1e3 * float(np.median(times)), np.array(durations)
+        for k, (f, repeat) in enumerate(solvers):
+            best = np.inf
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                d = f(ss, wp, n, vmax)
+                best = min(best, time.perf_counter() - t0)
+            times[k].append(best)
+            durations[k].append(d)
+    return [(1e3 * float(np.median(t)), np.array(d)) for t, d in zip(times, durations)]
 
 
 def main():
@@ -101,14 +111,16 @@ def main():
         have_copp = False
     print(f"{'N':>6s} {'ours ms':>9s} {'µs/point':>9s} {'toppra ms':>10s} {'ratio':>6s} {'copp ms':>8s} {'ratio':>6s}  duration vs toppra / copp")
     for n in (100, 1000, 10000):
+        median_ms(ours, cases, n, vmax, repeat=1)  # warm-up (buffers sized for this grid)
         faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-        t_ours, d_ours = median_ms(ours, cases, n, vmax)
-        faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / (3 * len(cases))
-        t_toppra, d_toppra = median_ms(toppra_call, cases, n, vmax, repeat=1)
+        median_ms(ours, cases, n, vmax, repeat=1)
+        faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / len(cases)
+        solvers = [(ours, 3), (toppra_call, 3 if n <= 1000 else 1)] + ([(copp_call, 3)] if have_copp else [])
+        (t_ours, d_ours), (t_toppra, d_toppra), *copp = side_by_side(solvers, cases, n, vmax)
         line = f"{n:6d} {t_ours:9.3f} {1e3 * t_ours / n:9.3f} {t_toppra:10.2f} {t_toppra / t_ours:6.0f}"
         rel_t = np.max(np.abs(d_ours / d_toppra - 1))
         if have_copp:
-            t_copp, d_copp = median_ms(copp_call, cases, n, vmax)
+            ((t_copp, d_copp),) = copp
             line += f" {t_copp:8.3f} {t_copp / t_ours:6.1f}  {rel_t:.1e} / {np.max(np.abs(d_ours / d_copp - 1)):.1e}"
         else:
             line += f" {'-':>8s} {'-':>6s}  {rel_t:.1e}"
@@ -118,9 +130,8 @@ def main():
     print(f"{'N':>6s} {'ms':>9s} {'µs/point':>9s} {'toppra/ours':>12s}  {'linear':>17s}  {'constant':>17s}  {'toppra':>17s}")
     _, reference = median_ms(ours_linear, cases, 10000, vmax, repeat=1)
     for n in (100, 1000):
-        t_linear, d_linear = median_ms(ours_linear, cases, n, vmax)
+        (t_linear, d_linear), (t_toppra, d_toppra) = side_by_side([(ours_linear, 3), (toppra_call, 3)], cases, n, vmax)
         _, d_constant = median_ms(ours, cases, n, vmax, repeat=1)
-        t_toppra, d_toppra = median_ms(toppra_call, cases, n, vmax, repeat=1)
         errors = [np.abs(d / reference - 1) for d in (d_linear, d_constant, d_toppra)]
         columns = "  ".join(f"{np.median(e):8.1e}/{e.max():8.1e}" for e in errors)
         print(f"{n:6d} {t_linear:9.3f} {1e3 * t_linear / n:9.3f} {t_toppra / t_linear:12.0f}  {columns}")
