@@ -17,8 +17,8 @@ pub trait Path: Send + Sync {
     /// slices row-major (`ss.len()` rows of nq, nv, nv).
     fn eval_many(&self, ss: &[f64], q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
         let (nq, nv) = (self.nq(), self.nv());
-        for (((&s, q), qs), qss) in ss.iter().zip(q.chunks_exact_mut(nq)).zip(qs.chunks_exact_mut(nv)).zip(qss.chunks_exact_mut(nv)) {
-            self.eval(s, q, qs, qss);
+        for (i, &s) in ss.iter().enumerate() {
+            self.eval(s, &mut q[i * nq..(i + 1) * nq], &mut qs[i * nv..(i + 1) * nv], &mut qss[i * nv..(i + 1) * nv]);
         }
     }
 }
