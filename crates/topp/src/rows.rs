@@ -30,14 +30,14 @@ fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize
     rows
 }
 
-/// The index of the first row with a non-finite entry. All rows are first summed as `v − v`
+/// The index of the first row with a non-finite entry. All entries are first summed as `0 v`
 /// (0 if `v` is finite, NaN if not) in independent sums, which vectorise; only a NaN sum
 /// searches.
 fn first_non_finite(rows: &[Row]) -> Option<usize> {
     let mut sums = [0.0f64; 4];
     for chunk in rows.chunks(4) {
         for (sum, r) in sums.iter_mut().zip(chunk) {
-            *sum += (r.a - r.a) + (r.b - r.b) + (r.c - r.c);
+            *sum += 0.0 * r.a + 0.0 * r.b + 0.0 * r.c;
         }
     }
     if sums.iter().sum::<f64>() == 0.0 {

@@ -114,8 +114,7 @@ mod tests {
         let medium_address = medium.as_ptr();
         keep(medium);
         // The smallest that fits.
-        assert_eq!(take::<f64>(50).as_ptr(), medium_address);
-        assert_eq!(take::<f64>(50).as_ptr(), address);
-        assert_eq!(take::<f64>(5).capacity(), 10);
+        let (first, second, third): (Vec<f64>, Vec<f64>, Vec<f64>) = (take(50), take(50), take(5));
+        assert_eq!((first.as_ptr(), second.as_ptr(), third.capacity()), (medium_address, address, 10));
     }
 }
