@@ -221,34 +221,20 @@ impl UBounds {
     }
 }
 
-/// Bounds on `u` at `x`.
-#[inline]
+/// Bounds on `u` at `x`, with the rows that set them (the first lines to reach them).
 pub fn u_bounds(lines: &Lines, x: f64) -> UBounds {
-    let mut out = UBounds { lo: f64::NEG_INFINITY, hi: f64::INFINITY, lo_row: None, hi_row: None, x_violation: None };
-    let (mut lo_row, mut hi_row) = (NO_ROW, NO_ROW);
-    for chunk in lines.upper {
-        for line in chunk {
-            let u = line.at(x);
-            if u < out.hi {
-                (out.hi, hi_row) = (u, line.row);
-            }
-        }
+    let (lo, hi) = extremes(lines, x);
+    UBounds {
+        lo,
+        hi,
+        lo_row: first_at(&lines.lower, x, lo).and_then(|line| row_of(line.row)),
+        hi_row: first_at(&lines.upper, x, hi).and_then(|line| row_of(line.row)),
+        x_violation: x_violation(&lines.x, x),
     }
-    for chunk in lines.lower {
-        for line in chunk {
-            let u = line.at(x);
-            if u > out.lo {
-                (out.lo, lo_row) = (u, line.row);
-            }
-        }
-    }
-    (out.lo_row, out.hi_row) = (row_of(lo_row), row_of(hi_row));
-    out.x_violation = x_violation(&lines.x, x);
-    out
 }
 
 /// The bounds on `u` at `x` and the `x`-only row that `x` violates: [`u_bounds`] without the
-/// rows that set the bounds, faster.
+/// rows that set the bounds (which take another pass).
 #[inline]
 pub fn u_range(lines: &Lines, x: f64) -> (f64, f64, Option<(usize, f64)>) {
     let (lo, hi) = extremes(lines, x);
@@ -326,39 +312,40 @@ fn extremes(lines: &Lines, x: f64) -> (f64, f64) {
     (max(max(alpha[0], alpha[1]), max(alpha[2], alpha[3])), min(min(beta[0], beta[1]), min(beta[2], beta[3])))
 }
 
+/// The first of `sets`' lines whose value at `x` is `value`: the first to reach an extreme of
+/// [`extremes`] (none for an infinite one).
+fn first_at<'a>(sets: &[&'a [Line]; 3], x: f64, value: f64) -> Option<&'a Line> {
+    if !value.is_finite() {
+        return None;
+    }
+    sets.iter().flat_map(|set| set.iter()).find(|line| line.at(x) == value)
+}
+
+/// The round-off scale of the gap `α − β` from the values alone (without the active lines'
+/// terms, which [`gap`] adds: a gap closed on this scale is closed on that one).
+#[inline]
+fn value_scale(alpha: f64, beta: f64) -> f64 {
+    1.0 + alpha.abs().min(1e300) + beta.abs().min(1e300)
+}
+
 fn gap(lines: &Lines, x: f64) -> Gap {
-    // The extremes first, with selects rather than branches: most calls need no more.
-    let none = Line { slope: 0.0, intercept: 0.0, row: NO_ROW };
-    let (mut alpha, mut beta, mut a_line, mut b_line) = (f64::NEG_INFINITY, f64::INFINITY, &none, &none);
-    for chunk in lines.lower {
-        for line in chunk {
-            let u = line.at(x);
-            let higher = u > alpha;
-            alpha = if higher { u } else { alpha };
-            a_line = if higher { line } else { a_line };
-        }
-    }
-    for chunk in lines.upper {
-        for line in chunk {
-            let u = line.at(x);
-            let lower = u < beta;
-            beta = if lower { u } else { beta };
-            b_line = if lower { line } else { b_line };
-        }
-    }
-    let both = alpha.is_finite() && beta.is_finite();
+    let (alpha, beta) = extremes(lines, x);
+    let (a_line, b_line) = (first_at(&lines.lower, x, alpha), first_at(&lines.upper, x, beta));
     // Round-off scales with the terms of the active lines, not only their values (a steep
     // line's value at x cancels a large slope · x against a large intercept).
-    let terms = if both { a_line.intercept.abs() + b_line.intercept.abs() } else { 0.0 };
+    let terms = match (a_line, b_line) {
+        (Some(a), Some(b)) => a.intercept.abs() + b.intercept.abs(),
+        _ => 0.0,
+    };
     let mut gap = Gap {
         h: alpha - beta,
-        scale: 1.0 + alpha.abs().min(1e300) + beta.abs().min(1e300) + terms.min(1e300),
+        scale: value_scale(alpha, beta) + terms.min(1e300),
         left: None,
         right: None,
-        lo_row: if alpha.is_finite() { row_of(a_line.row) } else { None },
-        hi_row: if beta.is_finite() { row_of(b_line.row) } else { None },
+        lo_row: a_line.and_then(|line| row_of(line.row)),
+        hi_row: b_line.and_then(|line| row_of(line.row)),
     };
-    if both && gap.h > 1e-12 * gap.scale {
+    if a_line.is_some() && b_line.is_some() && gap.h > 1e-12 * gap.scale {
         let ((al, ar), (bl, br)) = active_lines(lines, x, alpha, beta);
         (gap.left, gap.right) = (Some((al, bl)), Some((ar, br)));
         (gap.lo_row, gap.hi_row) = (row_of(al.row), row_of(bl.row));
@@ -467,7 +454,7 @@ fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool) -> Result<f64,
     // Most solves end where they start: decided on the extremes alone when the gap is closed
     // even without the active lines' terms in its round-off scale (see `gap`).
     let (alpha, beta) = extremes(lines, start);
-    if alpha - beta <= 1e-12 * (1.0 + alpha.abs().min(1e300) + beta.abs().min(1e300)) {
+    if alpha - beta <= 1e-12 * value_scale(alpha, beta) {
         return Ok(start);
     }
     let mut x = start;

@@ -317,7 +317,8 @@ fn solve_on_nodes(
             let lines = stage.fill_backward(between, i, hi[next]);
             let top_v = (mvc[i] - hi[next]) / (2.0 * delta);
             let v = x_upper(&lines, -hi[next] / (2.0 * delta), top_v).ok().filter(|&v| v < top_v)?;
-            let k = 2.0 * nearest_zero(u_bounds(&lines, v)) / delta;
+            let (u_lo, u_hi, _) = u_range(&lines, v);
+            let k = 2.0 * nearest_zero(u_lo, u_hi) / delta;
             let top = hi[next] + 2.0 * delta * v;
             (!leaves_rows_inside(stage, between, i, top, -v, k)).then_some((top, k))
         };
@@ -336,9 +337,9 @@ fn solve_on_nodes(
                 x_upper(&lines, 0.0, mvc[i]).map(|top| (0.0, top))
             };
             if let (Some(_), Ok((_, top))) = (single, bounds) {
-                let b = u_bounds(&lines, top);
+                let (_, u_hi, _) = u_range(&lines, top);
                 // Within round-off of the terms (hi at i + 1 may be 0, at a rest end).
-                reaches_next = b.hi.is_finite() && top + 2.0 * (grid[next] - grid[i]) * b.hi >= hi[next] - 1e-9 * hi[next].max(top);
+                reaches_next = u_hi.is_finite() && top + 2.0 * (grid[next] - grid[i]) * u_hi >= hi[next] - 1e-9 * hi[next].max(top);
             }
             bounds
         });
@@ -474,10 +475,10 @@ fn linear_step(stage: &mut Stage, between: &Between, at: &Segment) -> Result<(f6
     }
     let backward = 0.5 * at.slope * delta;
     let with_slope = |lines: &Lines, ui: f64| {
-        let b = u_bounds(lines, ui);
+        let (lo, hi, _) = u_range(lines, ui);
         // At a vertex the interval is a point, up to round-off.
-        let tolerance = 1e-6 * (b.lo.abs() + b.hi.abs()) + 1e-15;
-        let w = if b.lo - tolerance <= backward && backward <= b.hi + tolerance { backward } else { nearest_zero(b) };
+        let tolerance = 1e-6 * (lo.abs() + hi.abs()) + 1e-15;
+        let w = if lo - tolerance <= backward && backward <= hi + tolerance { backward } else { nearest_zero(lo, hi) };
         (ui, 2.0 * w / delta)
     };
     let (u_lo, u_hi) = ((at.lo_next - x) / (2.0 * delta), (at.hi_next - x) / (2.0 * delta));
@@ -507,12 +508,12 @@ fn linear_step(stage: &mut Stage, between: &Between, at: &Segment) -> Result<(f6
     Ok((ui, k))
 }
 
-/// The value nearest zero in the bounds' interval (its middle if round-off left it empty).
-fn nearest_zero(b: crate::feasible::UBounds) -> f64 {
-    if b.lo > b.hi {
-        0.5 * (b.lo + b.hi)
+/// The value nearest zero in `[lo, hi]` (its middle if round-off left it empty).
+fn nearest_zero(lo: f64, hi: f64) -> f64 {
+    if lo > hi {
+        0.5 * (lo + hi)
     } else {
-        0.0f64.clamp(b.lo, b.hi)
+        0.0f64.clamp(lo, hi)
     }
 }
 

@@ -176,22 +176,15 @@ impl<'a> Filing<'a> {
         Filing { lower, upper, start }
     }
 
-    #[inline]
-    fn push(&mut self, line: Line, lower: bool) {
-        if lower {
-            self.lower.push(line);
-        } else {
-            self.upper.push(line);
-        }
-    }
-
     /// Files row `r` (number `row`): as a line, or into `x` if it bounds `x` alone.
     #[inline]
     fn file(&mut self, r: &Row, row: usize, x: &mut XBounds) {
         if bounds_x_only(r) {
             x.add(r, row);
+        } else if r.a < 0.0 {
+            self.lower.push(Line::of(r, row));
         } else {
-            self.push(Line::of(r, row), r.a < 0.0);
+            self.upper.push(Line::of(r, row));
         }
     }
 
