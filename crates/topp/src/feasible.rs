@@ -151,12 +151,13 @@ impl XBounds {
 }
 
 /// A row set compiled for the LPs: the lower bounds on `u` (rows with `a < 0`: `u ≥ line`),
-/// the upper ones (`a > 0`: `u ≤ line`), each in up to three slices, and the `x`-only rows.
+/// the upper ones (`a > 0`: `u ≤ line`), each in two slices (a stage's own lines and the
+/// bounds on `ṡ²` at its end), and the `x`-only rows.
 /// No division is left for the LPs to do.
 #[derive(Clone, Copy, Debug)]
 pub struct Lines<'a> {
-    pub lower: [&'a [Line]; 3],
-    pub upper: [&'a [Line]; 3],
+    pub lower: [&'a [Line]; 2],
+    pub upper: [&'a [Line]; 2],
     pub x: XBounds,
 }
 
@@ -188,7 +189,7 @@ impl LineBuffer {
 
     /// The lines, as the LPs take them.
     pub fn lines(&self) -> Lines<'_> {
-        Lines { lower: [&self.lower, &[], &[]], upper: [&self.upper, &[], &[]], x: self.x }
+        Lines { lower: [&self.lower, &[]], upper: [&self.upper, &[]], x: self.x }
     }
 }
 
@@ -314,7 +315,7 @@ fn extremes(lines: &Lines, x: f64) -> (f64, f64) {
 
 /// The first of `sets`' lines whose value at `x` is `value`: the first to reach an extreme of
 /// [`extremes`] (none for an infinite one).
-fn first_at<'a>(sets: &[&'a [Line]; 3], x: f64, value: f64) -> Option<&'a Line> {
+fn first_at<'a>(sets: &[&'a [Line]; 2], x: f64, value: f64) -> Option<&'a Line> {
     if !value.is_finite() {
         return None;
     }

@@ -23,8 +23,8 @@ struct Span {
 #[derive(Clone, Copy, Debug)]
 struct SegmentRows {
     lines: Span,
-    /// Bounds on `x_i` alone (end and middle rows whose `a` cancels once shifted, and rows
-    /// that nothing satisfies).
+    /// Bounds on `x_i` alone: end and middle rows whose `a` cancels once shifted, and the
+    /// middle's rows that nothing satisfies (the end's are in its point's own bounds).
     x: XBounds,
     /// The middle's bounds on `ṡ²` as lines in `(u, x_i)` (`x_i + Δ u` within them), if any.
     mid: [Option<Line>; 2],
@@ -63,8 +63,11 @@ impl StageLines {
         let room = (n + 1) * m + n * (m + m_mid);
         let (mut lower, mut upper) = (spare::take(room), spare::take(room));
         let mut points = spare::take(n + 1);
+        let mut segments = spare::take(n);
         let mut delta = spare::take(n);
         delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
+        // Point i's lines, then segment i's right after them: a stage's lines on either side
+        // are one slice.
         for i in 0..=n {
             let mut filing = Filing::new(&mut lower, &mut upper);
             let mut x = XBounds::ALL;
@@ -72,10 +75,9 @@ impl StageLines {
                 filing.file(r, k, &mut x);
             }
             points.push((filing.span(), x));
-        }
-        let mut segments = spare::take(n);
-        for (i, &d) in delta.iter().enumerate() {
-            segments.push(Self::segment(table, i, d, &points[i + 1].1, &mut lower, &mut upper));
+            if i < n {
+                segments.push(Self::segment(table, i, delta[i], &mut lower, &mut upper));
+            }
         }
         StageLines { lower, upper, points, segments, delta, m, m_mid }
     }
@@ -91,13 +93,13 @@ impl StageLines {
         same(&self.lower, here.lower, next.lower) && same(&self.upper, here.upper, next.upper)
     }
 
-    /// Segment `i` (length `d`, `end`: the end point's own bounds), its lines filed at the
-    /// ends of `lower` and `upper`.
-    fn segment(table: &RowTable, i: usize, d: f64, end: &XBounds, lower: &mut Vec<Line>, upper: &mut Vec<Line>) -> SegmentRows {
+    /// Segment `i` (length `d`), its lines filed at the ends of `lower` and `upper`.
+    fn segment(table: &RowTable, i: usize, d: f64, lower: &mut Vec<Line>, upper: &mut Vec<Line>) -> SegmentRows {
         let (m, m_mid) = (table.m, table.m_mid);
-        // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, `end`), the middle's
-        // bound it there; a shifted row whose a cancels bounds x_i alone, and a row that
-        // nothing satisfies fails the stage.
+        // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, which the stage takes
+        // from the point, filed after this segment), the middle's bound it there; a shifted
+        // row whose a cancels bounds x_i alone, and a row that nothing satisfies fails the
+        // stage.
         let mut filing = Filing::new(lower, upper);
         let mut x = XBounds::ALL;
         for (k, r) in table.at(i + 1).iter().enumerate() {
@@ -113,7 +115,7 @@ impl StageLines {
                 filing.file(&r.shifted(0.5 * d), 2 * m + k, &mut x);
             }
         }
-        let x = XBounds::failing(&[&end.numbered_from(m), &mid]).and(&x);
+        let x = XBounds::failing(&[&mid]).and(&x);
         // ṡ² at the middle, x + Δ u, within the middle's bounds.
         let beyond = (2 * m + m_mid) as u32;
         let row = |r: Option<usize>| r.map_or(beyond, |k| k as u32);
@@ -129,7 +131,7 @@ impl StageLines {
     pub fn point(&self, i: usize) -> Lines<'_> {
         let (span, x) = self.points[i];
         let (lower, upper) = self.slices(span);
-        Lines { lower: [lower, &[], &[]], upper: [upper, &[], &[]], x }
+        Lines { lower: [lower, &[]], upper: [upper, &[]], x }
     }
 
     /// The stage of segment `i` with constant `s̈`, in `(u, x_i)`: point `i`'s rows, those of
@@ -139,7 +141,9 @@ impl StageLines {
         let (point, x) = self.points[i];
         let segment = &self.segments[i];
         let next = &self.points[i + 1].1.numbered_from(self.m);
-        let ((p_lower, p_upper), (s_lower, s_upper)) = (self.slices(point), self.slices(segment.lines));
+        // Segment i's lines follow point i's in both tables.
+        debug_assert!(point.lower.1 == segment.lines.lower.0 && point.upper.1 == segment.lines.upper.0);
+        let (lower_lines, upper_lines) = self.slices(Span { lower: (point.lower.0, segment.lines.lower.1), upper: (point.upper.0, segment.lines.upper.1) });
         let d = self.delta[i];
         let beyond = (2 * self.m + self.m_mid) as u32;
         // ṡ² at the end: x + 2 Δ u within [lo, hi] and the end's own bounds; at the middle,
@@ -159,7 +163,9 @@ impl StageLines {
             upper[1] = line;
             n_upper = 2;
         }
-        Lines { lower: [p_lower, s_lower, &lower[..n_lower]], upper: [p_upper, s_upper, &upper[..n_upper]], x: x.and(&segment.x) }
+        // A row of point i + 1 that nothing satisfies fails the stage, before the segment's.
+        let x = x.and(&XBounds::failing(&[next]).and(&segment.x));
+        Lines { lower: [lower_lines, &lower[..n_lower]], upper: [upper_lines, &upper[..n_upper]], x }
     }
 }
 
