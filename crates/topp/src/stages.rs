@@ -75,8 +75,8 @@ impl StageLines {
                 filing.file(r, k, &mut x);
             }
             points.push((filing.span(), x));
-            if i < n {
-                segments.push(Self::segment(table, i, delta[i], &mut lower, &mut upper));
+            if let Some(&d) = delta.get(i) {
+                segments.push(Self::segment(table, i, d, &mut lower, &mut upper));
             }
         }
         StageLines { lower, upper, points, segments, delta, m, m_mid }
