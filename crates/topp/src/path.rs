@@ -11,7 +11,7 @@ pub trait Path: Send + Sync {
     fn nv(&self) -> usize;
     fn s_start(&self) -> f64;
     fn s_end(&self) -> f64;
-    /// `q(s)`, `q_s(s)`, `q_ss(s)` into the slices (lengths nq, nv, nv).
+    /// `q(s)`, `q_s(s)`, `q_ss(s)` into the slices (lengths nq, nv, nv), every entry written.
     fn eval(&self, s: f64, q: &mut [f64], qs: &mut [f64], qss: &mut [f64]);
     /// [`Path::eval`] at every `s` of `ss` (ascending for speed, any order allowed), into the
     /// slices row-major (`ss.len()` rows of nq, nv, nv).
@@ -103,7 +103,8 @@ impl SampledPath {
         let (nq, nv, n) = (path.nq(), path.nv(), grid.len());
         let mut s = spare::take(n);
         s.extend_from_slice(grid);
-        let (q, qs, qss) = (spare::filled(n * nq, 0.0), spare::filled(n * nv, 0.0), spare::filled(n * nv, 0.0));
+        // Written in full by `eval_many`.
+        let (q, qs, qss) = (spare::reused(n * nq, 0.0), spare::reused(n * nv, 0.0), spare::reused(n * nv, 0.0));
         let mut out = SampledPath { nq, nv, s, q, qs, qss };
         path.eval_many(grid, &mut out.q, &mut out.qs, &mut out.qss);
         out

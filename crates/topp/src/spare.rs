@@ -17,31 +17,32 @@ thread_local! {
     static SPARES: RefCell<Vec<(Box<dyn Any>, usize)>> = const { RefCell::new(Vec::new()) };
 }
 
-/// An empty buffer with room for `len` elements: the smallest kept one that is large enough,
-/// if any.
-pub(crate) fn take<T: 'static>(len: usize) -> Vec<T> {
-    let kept = SPARES
+/// The smallest kept buffer with room for `len` elements, as it was kept.
+fn kept<T: 'static>(len: usize) -> Option<Vec<T>> {
+    SPARES
         .try_with(|spares| {
             let mut spares = spares.borrow_mut();
             let fit = (0..spares.len())
                 .filter(|&k| spares[k].0.downcast_ref::<Vec<T>>().is_some_and(|v| v.capacity() >= len))
                 .min_by_key(|&k| spares[k].1)?;
-            spares.swap_remove(fit).0.downcast::<Vec<T>>().ok()
+            spares.swap_remove(fit).0.downcast::<Vec<T>>().ok().map(|buffer| *buffer)
         })
         .ok()
-        .flatten();
-    match kept {
-        Some(mut buffer) => {
-            buffer.clear();
-            *buffer
-        }
-        None => Vec::with_capacity(len),
-    }
+        .flatten()
 }
 
-/// `len` copies of `value` in a kept buffer if one is large enough.
-pub(crate) fn filled<T: Clone + 'static>(len: usize, value: T) -> Vec<T> {
-    let mut buffer = take(len);
+/// An empty buffer with room for `len` elements: the smallest kept one that is large enough,
+/// if any.
+pub(crate) fn take<T: 'static>(len: usize) -> Vec<T> {
+    let mut buffer = kept(len).unwrap_or_else(|| Vec::with_capacity(len));
+    buffer.clear();
+    buffer
+}
+
+/// `len` elements, for a table that is written in full before it is read: a kept buffer
+/// with what it held (`value` past its length), so that one as long is not written twice.
+pub(crate) fn reused<T: Clone + 'static>(len: usize, value: T) -> Vec<T> {
+    let mut buffer = kept(len).unwrap_or_else(|| Vec::with_capacity(len));
     buffer.resize(len, value);
     buffer
 }
@@ -81,9 +82,20 @@ mod tests {
         // Another type does not take it; the same type does, cleared.
         let other: Vec<u64> = take(10);
         assert_ne!(other.as_ptr() as usize, address as usize);
-        let again: Vec<f64> = filled(800, 0.0);
+        let again: Vec<f64> = take(800);
         assert_eq!(again.as_ptr(), address, "the kept buffer is reused");
-        assert!(again.len() == 800 && again.iter().all(|&v| v == 0.0));
+        assert!(again.is_empty());
+        // Reused as it was: what it held, and the value given past that.
+        keep(again);
+        let mut refilled: Vec<f64> = reused(1000, 0.0);
+        assert_eq!(refilled.as_ptr(), address);
+        assert!(refilled.len() == 1000 && refilled.iter().all(|&v| v == 0.0), "a cleared buffer holds nothing");
+        refilled.truncate(600);
+        refilled.fill(3.0);
+        keep(refilled);
+        let again: Vec<f64> = reused(900, -1.0);
+        assert_eq!(again.as_ptr(), address);
+        assert!(again[..600].iter().all(|&v| v == 3.0) && again[600..].iter().all(|&v| v == -1.0));
         // Too small a buffer is not taken.
         keep(again);
         let larger: Vec<f64> = take(5000);
