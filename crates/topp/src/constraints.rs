@@ -24,7 +24,8 @@ pub trait ConstraintFamily: Send {
     fn rows_per_point(&self) -> usize;
     /// A label for row `k`, naming the joint or contact it comes from.
     fn row_label(&self, k: usize) -> String;
-    /// The rows at `point` into `out` (length `rows_per_point`).
+    /// The rows at `point` into `out` (length `rows_per_point`), every one of them: `out` may
+    /// hold rows of an earlier solve.
     fn rows(&mut self, point: &PathPoint, out: &mut [Row]);
     /// Judges the retimed state `ṡ = sd`, `s̈ = sdd` at `point`.
     fn check(&mut self, point: &PathPoint, sd: f64, sdd: f64) -> Check;

@@ -7,16 +7,14 @@ use crate::spare;
 
 /// The rows of `families` (`m` per point in all; at segment middles, `on_grid` false, only those
 /// of the families that ask for them) at every point of `path`, point-major, written in place
-/// in a table taken from the spares (each point's rows cleared as they are added).
+/// in a table reused from the spares (the families write every row).
 fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize, on_grid: bool) -> Vec<Row> {
     let n = path.s.len();
-    let mut rows = spare::take(n * m);
+    let mut rows = spare::reused(n * m, Row::default());
     // The families that write rows here, with their number of rows.
     let mut writing: Vec<(usize, &mut Box<dyn ConstraintFamily>)> =
         families.iter_mut().filter(|f| on_grid || f.on_segment_midpoints()).map(|f| (f.rows_per_point(), f)).collect();
-    for i in 0..n {
-        rows.resize((i + 1) * m, Row::default());
-        let point_rows = &mut rows[i * m..];
+    for (i, point_rows) in rows.chunks_exact_mut(m.max(1)).enumerate() {
         let mut point = path.point(i);
         if !on_grid {
             point.index = None;
