@@ -28,15 +28,19 @@ fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize
     rows
 }
 
-/// The index of the first row with a non-finite entry. All entries are first summed as `0 v`
-/// (0 if `v` is finite, NaN if not) in independent sums, which vectorise; only a NaN sum
-/// searches.
+/// The index of the first row with a non-finite entry. Every row is first summed as
+/// `0 (a + b + c)` (0 if its entries are finite, NaN if not, or if their sum overflows) in
+/// independent sums, which vectorise; only a NaN sum searches.
 fn first_non_finite(rows: &[Row]) -> Option<usize> {
     let mut sums = [0.0f64; 4];
-    for chunk in rows.chunks(4) {
-        for (sum, r) in sums.iter_mut().zip(chunk) {
-            *sum += 0.0 * r.a + 0.0 * r.b + 0.0 * r.c;
+    let mut fours = rows.chunks_exact(4);
+    for four in &mut fours {
+        for (sum, r) in sums.iter_mut().zip(four) {
+            *sum += 0.0 * (r.a + r.b + r.c);
         }
+    }
+    for r in fours.remainder() {
+        sums[0] += 0.0 * (r.a + r.b + r.c);
     }
     if sums.iter().sum::<f64>() == 0.0 {
         return None;
@@ -202,6 +206,8 @@ mod tests {
     fn the_first_non_finite_row_is_found_wherever_it_is() {
         let rows: Vec<Row> = (0..23).map(|k| Row::new(k as f64, -1e300, 1e-300)).collect();
         assert_eq!(first_non_finite(&rows), None);
+        // Finite entries whose sum overflows are finite.
+        assert_eq!(first_non_finite(&[Row::new(1.5e308, 1.5e308, 0.0); 9]), None);
         assert_eq!(first_non_finite(&[]), None);
         // Every position (inside the blocks of four and in the remainder), every entry, NaN and
         // both infinities; the first of two is the one reported.
