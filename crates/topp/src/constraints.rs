@@ -61,12 +61,15 @@ fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), String> {
 pub struct JointVelocity {
     vmax: Vec<f64>,
     names: Vec<String>,
+    /// Per joint, the row's `c` and whether it has one (`−v_max²`, or `−1` for no limit).
+    terms: Vec<(f64, bool)>,
 }
 
 impl JointVelocity {
     pub fn new(vmax: Vec<f64>, names: Vec<String>) -> Result<Self, String> {
         check_limits("velocity", &vmax, names.len())?;
-        Ok(JointVelocity { vmax, names })
+        let terms = vmax.iter().map(|&v| if v.is_finite() { (-v * v, true) } else { (-1.0, false) }).collect();
+        Ok(JointVelocity { vmax, names, terms })
     }
 }
 
@@ -81,8 +84,8 @@ impl ConstraintFamily for JointVelocity {
         format!("velocity[{}]", self.names[k])
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        for ((row, &v), &qs) in out.iter_mut().zip(&self.vmax).zip(p.qs) {
-            *row = if v.is_finite() { Row::new(0.0, qs * qs, -v * v) } else { Row::new(0.0, 0.0, -1.0) };
+        for ((row, &(c, limited)), &qs) in out.iter_mut().zip(&self.terms).zip(p.qs) {
+            *row = Row::new(0.0, if limited { qs * qs } else { 0.0 }, c);
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
@@ -97,12 +100,15 @@ impl ConstraintFamily for JointVelocity {
 pub struct JointAcceleration {
     amax: Vec<f64>,
     names: Vec<String>,
+    /// Per joint, the rows' `c` and whether they have one (`−a_max`, or `−1` for no limit).
+    terms: Vec<(f64, bool)>,
 }
 
 impl JointAcceleration {
     pub fn new(amax: Vec<f64>, names: Vec<String>) -> Result<Self, String> {
         check_limits("acceleration", &amax, names.len())?;
-        Ok(JointAcceleration { amax, names })
+        let terms = amax.iter().map(|&a| if a.is_finite() { (-a, true) } else { (-1.0, false) }).collect();
+        Ok(JointAcceleration { amax, names, terms })
     }
 }
 
@@ -117,13 +123,9 @@ impl ConstraintFamily for JointAcceleration {
         format!("acceleration[{}]{}", self.names[k / 2], if k % 2 == 0 { " (upper)" } else { " (lower)" })
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        for ((pair, &a), (&qs, &qss)) in out.chunks_exact_mut(2).zip(&self.amax).zip(p.qs.iter().zip(p.qss)) {
-            let (upper, lower) = if a.is_finite() {
-                (Row::new(qs, qss, -a), Row::new(-qs, -qss, -a))
-            } else {
-                (Row::new(0.0, 0.0, -1.0), Row::new(0.0, 0.0, -1.0))
-            };
-            (pair[0], pair[1]) = (upper, lower);
+        for ((pair, &(c, limited)), (&qs, &qss)) in out.chunks_exact_mut(2).zip(&self.terms).zip(p.qs.iter().zip(p.qss)) {
+            let (a, b) = if limited { (qs, qss) } else { (0.0, 0.0) };
+            (pair[0], pair[1]) = (Row::new(a, b, c), Row::new(-a, -b, c));
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
