@@ -7,16 +7,13 @@ use crate::spare;
 
 /// The rows of `families` (`m` per point in all; at segment middles, `on_grid` false, only those
 /// of the families that ask for them) at every point of `path`, point-major, written in place
-/// in a table reused from the spares (the families write every row); with the index of the
-/// first row that is not finite, looked for where a point's rows are summed as NaN right after
-/// they are written, while they are in cache.
-fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize, on_grid: bool) -> (Vec<Row>, Option<usize>) {
+/// in a table reused from the spares (the families write every row).
+fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize, on_grid: bool) -> Vec<Row> {
     let n = path.s.len();
     let mut rows = spare::reused(n * m, Row::default());
     // The families that write rows here, with their number of rows.
     let mut writing: Vec<(usize, &mut Box<dyn ConstraintFamily>)> =
         families.iter_mut().filter(|f| on_grid || f.on_segment_midpoints()).map(|f| (f.rows_per_point(), f)).collect();
-    let mut bad = None;
     for (i, point_rows) in rows.chunks_exact_mut(m.max(1)).enumerate() {
         let mut point = path.point(i);
         if !on_grid {
@@ -27,17 +24,14 @@ fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize
             f.rows(&point, &mut point_rows[offset..offset + *k]);
             offset += *k;
         }
-        if bad.is_none() {
-            bad = first_non_finite(point_rows).map(|k| i * m + k);
-        }
     }
-    (rows, bad)
+    rows
 }
 
-/// Whether every entry of `rows` is finite. Every row is summed as `0 (a + b + c)` (0 if its
-/// entries are finite, NaN if not, or if their sum overflows) in independent sums, which
-/// vectorise; a NaN sum searches.
-fn all_finite(rows: &[Row]) -> bool {
+/// The index of the first row with a non-finite entry. Every row is first summed as
+/// `0 (a + b + c)` (0 if its entries are finite, NaN if not, or if their sum overflows) in
+/// independent sums, which vectorise; only a NaN sum searches.
+fn first_non_finite(rows: &[Row]) -> Option<usize> {
     let mut sums = [0.0f64; 4];
     let mut fours = rows.chunks_exact(4);
     for four in &mut fours {
@@ -48,12 +42,7 @@ fn all_finite(rows: &[Row]) -> bool {
     for r in fours.remainder() {
         sums[0] += 0.0 * (r.a + r.b + r.c);
     }
-    sums.iter().sum::<f64>() == 0.0 || rows.iter().all(|r| r.a.is_finite() && r.b.is_finite() && r.c.is_finite())
-}
-
-/// The index of the first row with a non-finite entry.
-fn first_non_finite(rows: &[Row]) -> Option<usize> {
-    if all_finite(rows) {
+    if sums.iter().sum::<f64>() == 0.0 {
         return None;
     }
     rows.iter().position(|r| !(r.a.is_finite() && r.b.is_finite() && r.c.is_finite()))
@@ -79,8 +68,6 @@ pub struct RowTable {
     labels: Vec<String>,
     /// Per row of a point: whether it is continuous in `s` ([`ConstraintFamily::rows_continuous`]).
     pub continuous: Vec<bool>,
-    /// The first row with a non-finite entry, and the first midpoint row, as built.
-    non_finite: (Option<usize>, Option<usize>),
 }
 
 /// The buffers go back to the spares for the next table.
@@ -105,14 +92,14 @@ impl RowTable {
             continuous.extend(std::iter::repeat_n(f.rows_continuous(), f.rows_per_point()));
             start += f.rows_per_point();
         }
-        let (rows, bad) = fill(path, families, m, true);
+        let rows = fill(path, families, m, true);
         let m_mid: usize = families.iter().filter(|f| f.on_segment_midpoints()).map(|f| f.rows_per_point()).sum();
         let mut mid_labels = Vec::with_capacity(m_mid);
         for f in families.iter().filter(|f| f.on_segment_midpoints()) {
             mid_labels.extend((0..f.rows_per_point()).map(|k| format!("{} (between grid points)", f.row_label(k))));
         }
-        let (mid, bad_mid) = fill(midpoints, families, m_mid, false);
-        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous, non_finite: (bad, bad_mid) }
+        let mid = fill(midpoints, families, m_mid, false);
+        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous }
     }
 
     /// The midpoint rows of segment `i`, in `(s̈, ṡ²)` at the segment's middle.
@@ -187,19 +174,18 @@ impl RowTable {
     pub(crate) fn of_rows(m: usize, rows: Vec<Row>, m_mid: usize, mid: Vec<Row>) -> RowTable {
         let labels = (0..m).map(|k| format!("r{k}")).collect();
         let mid_labels = (0..m_mid).map(|k| format!("mid{k}")).collect();
-        let non_finite = (first_non_finite(&rows), first_non_finite(&mid));
-        RowTable { m, rows, m_mid, mid, mid_labels, families: Vec::new(), labels, continuous: vec![true; m], non_finite }
+        RowTable { m, rows, m_mid, mid, mid_labels, families: Vec::new(), labels, continuous: vec![true; m] }
     }
 
-    /// The first row with a non-finite entry as the families wrote it, as (grid index, row).
+    /// The first non-finite entry, as (grid index, row).
     pub fn first_non_finite(&self) -> Option<(usize, usize)> {
-        let k = self.non_finite.0?;
+        let k = first_non_finite(&self.rows)?;
         Some((k / self.m.max(1), k % self.m.max(1)))
     }
 
-    /// The first non-finite midpoint row as the families wrote it, as (segment, midpoint row).
+    /// The first non-finite midpoint row, as (segment, midpoint row).
     pub fn first_non_finite_mid(&self) -> Option<(usize, usize)> {
-        let k = self.non_finite.1?;
+        let k = first_non_finite(&self.mid)?;
         Some((k / self.m_mid.max(1), k % self.m_mid.max(1)))
     }
 }
