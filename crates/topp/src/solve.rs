@@ -555,13 +555,14 @@ fn classify_switch_points(table: &RowTable, compiled: &StageLines, grid: &[f64],
         // One switch point per contact arc, at its middle.
         let k = (start + i) / 2;
         let rows = table.at(k);
-        let b = u_bounds(&compiled.point(k), mvc[k]);
-        let direct = rows.iter().any(|r| crate::feasible::bounds_x_only(r) && r.b > 0.0 && (r.b * mvc[k] + r.c).abs() <= 1e-9 * r.c.abs().max(1e-12));
+        // A curve set by a bound on ṡ² alone (a velocity limit) is touched, not switched at.
+        let direct = || rows.iter().any(|r| crate::feasible::bounds_x_only(r) && r.b > 0.0 && (r.b * mvc[k] + r.c).abs() <= 1e-9 * r.c.abs().max(1e-12));
         let kind = if discontinuities.iter().any(|&d| (start.saturating_sub(1)..=i + 1).contains(&d)) {
             Some(SwitchKind::Discontinuous)
-        } else if direct {
+        } else if direct() {
             None
         } else {
+            let b = u_bounds(&compiled.point(k), mvc[k]);
             let small = |r: Option<usize>| {
                 r.is_some_and(|r| {
                     let row = &rows[r];
