@@ -183,7 +183,7 @@ impl LineBuffer {
         self.upper.clear();
         self.x = XBounds::ALL;
         for (k, r) in rows.iter().enumerate() {
-            push(r, k, &mut self.lower, &mut self.upper, &mut self.x);
+            file(r, k, &mut self.lower, &mut self.upper, &mut self.x);
         }
     }
 
@@ -195,7 +195,7 @@ impl LineBuffer {
 
 /// Files row `r` (number `row`) as a lower or upper line, or into the `x` bounds.
 #[inline]
-fn push(r: &Row, row: usize, lower: &mut Vec<Line>, upper: &mut Vec<Line>, x: &mut XBounds) {
+pub(crate) fn file(r: &Row, row: usize, lower: &mut Vec<Line>, upper: &mut Vec<Line>, x: &mut XBounds) {
     if bounds_x_only(r) {
         x.add(r, row);
     } else if r.a < 0.0 {
@@ -281,36 +281,28 @@ struct Gap {
 /// one running extreme would make every line wait for the one before).
 #[inline]
 fn extremes(lines: &Lines, x: f64) -> (f64, f64) {
-    let (mut alpha, mut beta) = ([f64::NEG_INFINITY; 4], [f64::INFINITY; 4]);
-    for chunk in lines.lower {
-        let mut fours = chunk.chunks_exact(4);
-        for four in &mut fours {
-            for j in 0..4 {
-                let u = four[j].at(x);
-                alpha[j] = if u > alpha[j] { u } else { alpha[j] };
-            }
-        }
-        for (j, line) in fours.remainder().iter().enumerate() {
-            let u = line.at(x);
-            alpha[j] = if u > alpha[j] { u } else { alpha[j] };
-        }
-    }
-    for chunk in lines.upper {
-        let mut fours = chunk.chunks_exact(4);
-        for four in &mut fours {
-            for j in 0..4 {
-                let u = four[j].at(x);
-                beta[j] = if u < beta[j] { u } else { beta[j] };
-            }
-        }
-        for (j, line) in fours.remainder().iter().enumerate() {
-            let u = line.at(x);
-            beta[j] = if u < beta[j] { u } else { beta[j] };
-        }
-    }
     let max = |a: f64, b: f64| if a > b { a } else { b };
     let min = |a: f64, b: f64| if a < b { a } else { b };
-    (max(max(alpha[0], alpha[1]), max(alpha[2], alpha[3])), min(min(beta[0], beta[1]), min(beta[2], beta[3])))
+    (extreme(&lines.lower, x, f64::NEG_INFINITY, max), extreme(&lines.upper, x, f64::INFINITY, min))
+}
+
+/// The extreme (`pick` of two) of `sets`' lines at `x`, `none` if there are none, in four
+/// independent chains.
+#[inline(always)]
+fn extreme(sets: &[&[Line]; 2], x: f64, none: f64, pick: impl Fn(f64, f64) -> f64) -> f64 {
+    let mut chains = [none; 4];
+    for set in sets {
+        let mut fours = set.chunks_exact(4);
+        for four in &mut fours {
+            for (chain, line) in chains.iter_mut().zip(four) {
+                *chain = pick(line.at(x), *chain);
+            }
+        }
+        for (chain, line) in chains.iter_mut().zip(fours.remainder()) {
+            *chain = pick(line.at(x), *chain);
+        }
+    }
+    pick(pick(chains[0], chains[1]), pick(chains[2], chains[3]))
 }
 
 /// The first of `sets`' lines whose value at `x` is `value`: the first to reach an extreme of

@@ -5,7 +5,7 @@
 //! go over fewer lines (the rows that bound `ṡ²` alone fold into one interval per point) and
 //! neither copy, sort nor divide.
 
-use crate::feasible::{bounds_x_only, Line, Lines, Row, XBounds};
+use crate::feasible::{self, bounds_x_only, Line, Lines, Row, XBounds};
 use crate::rows::RowTable;
 use crate::spare;
 
@@ -185,13 +185,7 @@ impl<'a> Filing<'a> {
     /// Files row `r` (number `row`): as a line, or into `x` if it bounds `x` alone.
     #[inline]
     fn file(&mut self, r: &Row, row: usize, x: &mut XBounds) {
-        if bounds_x_only(r) {
-            x.add(r, row);
-        } else if r.a < 0.0 {
-            self.lower.push(Line::of(r, row));
-        } else {
-            self.upper.push(Line::of(r, row));
-        }
+        feasible::file(r, row, self.lower, self.upper, x);
     }
 
     /// The set's span.
