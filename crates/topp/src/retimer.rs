@@ -90,22 +90,6 @@ impl Retimer {
             }
         }
         let table = self.rows();
-        if let Some((i, k)) = table.first_non_finite() {
-            return Err(RetimeError::Infeasible {
-                s: self.grid[i],
-                index: i,
-                constraint: table.label(k).to_string(),
-                detail: ": its row is not finite".into(),
-            });
-        }
-        if let Some((i, k)) = table.first_non_finite_mid() {
-            return Err(RetimeError::Infeasible {
-                s: 0.5 * (self.grid[i] + self.grid[i + 1]),
-                index: i,
-                constraint: table.mid_label(k).to_string(),
-                detail: ": its row is not finite".into(),
-            });
-        }
         let discontinuities: Vec<usize> = self
             .families
             .iter()

@@ -221,10 +221,15 @@ pub fn solve(
     scheme: Scheme,
     discontinuities: &[usize],
 ) -> Result<Profile, RetimeError> {
+    let compiled = StageLines::new(table, grid);
+    if !compiled.maybe_finite() {
+        if let Some(e) = non_finite(table, grid) {
+            return Err(e);
+        }
+    }
     let all: Vec<usize> = (0..grid.len()).collect();
     let between = (scheme == Scheme::LinearSdd).then(|| Between::new(table, discontinuities));
     let between = between.as_ref();
-    let compiled = StageLines::new(table, grid);
     let first = solve_on_nodes(table, &compiled, grid, &all, x_start, x_end, method, between, discontinuities)?;
     let windows = crate::singularity::active_windows(table, &compiled, grid, &first.x, &first.u, discontinuities);
     if windows.is_empty() {
@@ -239,6 +244,17 @@ pub fn solve(
     }
     profile.switch_points.sort_by_key(|p| p.index);
     Ok(profile)
+}
+
+/// The first row of `table` with an entry that is not finite, as an error: on the grid first,
+/// then at the segment middles.
+fn non_finite(table: &RowTable, grid: &[f64]) -> Option<RetimeError> {
+    let error = |s: f64, index: usize, constraint: &str| RetimeError::Infeasible { s, index, constraint: constraint.to_string(), detail: ": its row is not finite".into() };
+    if let Some((i, k)) = table.first_non_finite() {
+        return Some(error(grid[i], i, table.label(k)));
+    }
+    let (i, k) = table.first_non_finite_mid()?;
+    Some(error(0.5 * (grid[i] + grid[i + 1]), i, table.mid_label(k)))
 }
 
 /// The solver on a subset of the grid points (`nodes`, ascending, from 0 to N): between two

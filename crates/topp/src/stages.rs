@@ -5,7 +5,7 @@
 //! go over fewer lines (the rows that bound `ṡ²` alone fold into one interval per point) and
 //! neither copy, sort nor divide.
 
-use crate::feasible::{self, bounds_x_only, Line, Lines, Row, XBounds};
+use crate::feasible::{self, file_line, Line, Lines, Row, XBounds};
 use crate::rows::RowTable;
 use crate::spare;
 
@@ -43,6 +43,24 @@ pub struct StageLines {
     delta: Vec<f64>,
     m: usize,
     m_mid: usize,
+    /// No row's magnitude, nor their sum, overflowed (see [`StageLines::maybe_finite`]).
+    finite: bool,
+}
+
+/// Point `i + 1`'s lines and bounds, filed in the pass over its rows for segment `i`.
+struct Next {
+    lower: Vec<Line>,
+    upper: Vec<Line>,
+    x: XBounds,
+}
+
+/// [`feasible::bounds_x_only`], adding `|a| + |b| + |c|` to `size` (finite if the row is,
+/// unless it overflows) from the same absolute values.
+#[inline(always)]
+fn x_only_adding(r: &Row, size: &mut f64) -> bool {
+    let (a, bc) = (r.a.abs(), r.b.abs() + r.c.abs());
+    *size += a + bc;
+    a <= 1e-12 * bc
 }
 
 impl Drop for StageLines {
@@ -66,25 +84,39 @@ impl StageLines {
         let mut segments = spare::take(n);
         let mut delta = spare::take(n);
         delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
-        // Point i's lines, then segment i's right after them: a stage's lines on either side
-        // are one slice.
-        for i in 0..=n {
-            let mut filing = Filing::new(&mut lower, &mut upper);
-            let mut x = XBounds::ALL;
-            for (k, r) in table.at(i).iter().enumerate() {
-                filing.file(r, k, &mut x);
-            }
-            points.push((filing.span(), x));
-            if let Some(&d) = delta.get(i) {
-                segments.push(Self::segment(table, i, d, &mut lower, &mut upper));
+        // Point i + 1's lines, held while segment i's are filed after point i's: a stage's
+        // lines on either side are one slice.
+        let mut next = Next { lower: Vec::with_capacity(m), upper: Vec::with_capacity(m), x: XBounds::ALL };
+        let mut size = 0.0;
+        let mut filing = Filing::new(&mut lower, &mut upper);
+        let mut x = XBounds::ALL;
+        for (k, r) in table.at(0).iter().enumerate() {
+            if x_only_adding(r, &mut size) {
+                x.add(r, k);
+            } else {
+                filing.line(r, k);
             }
         }
-        StageLines { lower, upper, points, segments, delta, m, m_mid }
+        points.push((filing.span(), x));
+        for (i, &d) in delta.iter().enumerate() {
+            segments.push(Self::segment(table, i, d, &mut lower, &mut upper, &mut next, &mut size));
+            let filing = Filing::new(&mut lower, &mut upper);
+            filing.lower.extend_from_slice(&next.lower);
+            filing.upper.extend_from_slice(&next.upper);
+            points.push((filing.span(), next.x));
+        }
+        StageLines { lower, upper, points, segments, delta, m, m_mid, finite: size.is_finite() }
+    }
+
+    /// Whether every row of the table is finite; if not, some row may not be (a sum of
+    /// magnitudes overflowed, or one entry is not finite).
+    pub fn maybe_finite(&self) -> bool {
+        self.finite
     }
 
     /// Whether points `i` and `i + 1` file the same rows as lower lines (`a < 0`), and the same
     /// as upper ones (`a > 0`): then no row's `a` changes sign between them, beyond `x`-only
-    /// rows ([`bounds_x_only`]) that stay so.
+    /// rows ([`feasible::bounds_x_only`]) that stay so.
     pub fn same_signs_as_next(&self, i: usize) -> bool {
         let (here, next) = (self.points[i].0, self.points[i + 1].0);
         let same = |lines: &[Line], (a, a_end): (u32, u32), (b, b_end): (u32, u32)| {
@@ -93,23 +125,28 @@ impl StageLines {
         same(&self.lower, here.lower, next.lower) && same(&self.upper, here.upper, next.upper)
     }
 
-    /// Segment `i` (length `d`), its lines filed at the ends of `lower` and `upper`.
-    fn segment(table: &RowTable, i: usize, d: f64, lower: &mut Vec<Line>, upper: &mut Vec<Line>) -> SegmentRows {
+    /// Segment `i` (length `d`), its lines filed at the ends of `lower` and `upper`; point
+    /// `i + 1`'s own lines and bounds, from the same pass over its rows, into `next`. Adds the
+    /// magnitudes of point `i + 1`'s and the middle's rows to `size`.
+    fn segment(table: &RowTable, i: usize, d: f64, lower: &mut Vec<Line>, upper: &mut Vec<Line>, next: &mut Next, size: &mut f64) -> SegmentRows {
         let (m, m_mid) = (table.m, table.m_mid);
         // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, which the stage takes
-        // from the point, filed after this segment), the middle's bound it there; a shifted
-        // row whose a cancels bounds x_i alone, and a row that nothing satisfies fails the
-        // stage.
+        // from the point), the middle's bound it there; a shifted row whose a cancels bounds
+        // x_i alone, and a row that nothing satisfies fails the stage.
         let mut filing = Filing::new(lower, upper);
         let mut x = XBounds::ALL;
+        (next.lower.clear(), next.upper.clear(), next.x = XBounds::ALL);
         for (k, r) in table.at(i + 1).iter().enumerate() {
-            if !bounds_x_only(r) {
+            if x_only_adding(r, size) {
+                next.x.add(r, k);
+            } else {
+                file_line(r, k, &mut next.lower, &mut next.upper);
                 filing.file(&r.shifted(d), m + k, &mut x);
             }
         }
         let mut mid = XBounds::ALL;
         for (k, r) in table.mid_at(i).iter().enumerate() {
-            if bounds_x_only(r) {
+            if x_only_adding(r, size) {
                 mid.add(r, 2 * m + k);
             } else {
                 filing.file(&r.shifted(0.5 * d), 2 * m + k, &mut x);
@@ -188,6 +225,12 @@ impl<'a> Filing<'a> {
         feasible::file(r, row, self.lower, self.upper, x);
     }
 
+    /// Files row `r` (number `row`, not `x`-only) as a line.
+    #[inline]
+    fn line(&mut self, r: &Row, row: usize) {
+        file_line(r, row, self.lower, self.upper);
+    }
+
     /// The set's span.
     fn span(self) -> Span {
         Span { lower: (self.start.0 as u32, self.lower.len() as u32), upper: (self.start.1 as u32, self.upper.len() as u32) }
@@ -197,7 +240,7 @@ impl<'a> Filing<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::feasible::{u_bounds, x_interval, LineBuffer};
+    use crate::feasible::{bounds_x_only, u_bounds, x_interval, LineBuffer};
 
     /// The stage as the solver assembled it before: point `i`'s rows, point `i + 1`'s and the
     /// middle's shifted, and the bounds on `ṡ²` at `i + 1`, compiled as they come.

@@ -58,8 +58,14 @@ fn both_solvers_agree_and_nonzero_boundary_velocities_work() {
     assert!((a.time_at(2.0) - a.duration()).abs() < 1e-12);
 }
 
-/// Two rows per point, the second NaN at grid point 37 (a family whose model fails there).
-struct Broken;
+/// Two rows per point, the second with a bad entry (`a`, `b` or `c`: `bad`) at grid point `at`
+/// (a family whose model fails there); or, with `middle`, at the middle of segment `at`.
+struct Broken {
+    at: usize,
+    entry: usize,
+    bad: f64,
+    middle: bool,
+}
 
 impl topp::ConstraintFamily for Broken {
     fn name(&self) -> &str {
@@ -73,22 +79,42 @@ impl topp::ConstraintFamily for Broken {
     }
     fn rows(&mut self, p: &topp::PathPoint, out: &mut [topp::Row]) {
         out[0] = topp::Row::new(1.0, 0.0, -1.0);
-        out[1] = topp::Row::new(1.0, 0.0, if p.index == Some(37) { f64::NAN } else { -1.0 });
+        let mut entries = [1.0, 0.0, -1.0];
+        // Midpoints have no index: they are found by s, on the uniform grid of 100 segments
+        // over s ∈ [0, 2].
+        let here = if self.middle { p.index.is_none() && (p.s * 50.0 - 0.5 - self.at as f64).abs() < 1e-6 } else { p.index == Some(self.at) };
+        if here {
+            entries[self.entry] = self.bad;
+        }
+        out[1] = topp::Row::new(entries[0], entries[1], entries[2]);
     }
     fn check(&mut self, _: &topp::PathPoint, _: f64, _: f64) -> topp::Check {
         topp::Check::Unavailable
+    }
+    fn on_segment_midpoints(&self) -> bool {
+        self.middle
     }
 }
 
 #[test]
 fn a_non_finite_row_is_named_where_it_is() {
-    let mut r = retimer(100);
-    r.add(Box::new(Broken));
-    match r.solve(0.0, 0.0, Method::Mvc) {
-        Err(RetimeError::Infeasible { index, constraint, detail, .. }) => {
-            assert_eq!((index, constraint.as_str()), (37, "broken[1]"));
-            assert!(detail.contains("not finite"), "{detail}");
+    // Every entry, NaN and both infinities, at the first, an inner and the last grid point and
+    // at a segment's middle.
+    for (at, middle) in [(37, false), (0, false), (100, false), (37, true), (0, true), (99, true)] {
+        for entry in 0..3 {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut r = retimer(100);
+                r.add(Box::new(Broken { at, entry, bad, middle }));
+                let case = format!("entry {entry} = {bad} at {at} (middle: {middle})");
+                match r.solve(0.0, 0.0, Method::Mvc) {
+                    Err(RetimeError::Infeasible { index, constraint, detail, .. }) => {
+                        let label = if middle { "broken[1] (between grid points)" } else { "broken[1]" };
+                        assert_eq!((index, constraint.as_str()), (at, label), "{case}");
+                        assert!(detail.contains("not finite"), "{case}: {detail}");
+                    }
+                    other => panic!("{case}: expected a non-finite row, got {other:?}"),
+                }
+            }
         }
-        other => panic!("expected a non-finite row, got {other:?}"),
     }
 }
