@@ -20,8 +20,9 @@ pub enum BoundaryCondition {
 pub struct CubicSpline {
     knots: Vec<f64>,
     dim: usize,
-    /// Per segment and coordinate the coefficients `[c0, c1, c2, c3]` of
-    /// `y = c0 + c1 d + c2 d² + c3 d³`, `d = s - s_i`; index `(segment * dim + j) * 4`.
+    /// Per segment the coefficients `c0, c1, c2, c3` of `y = c0 + c1 d + c2 d² + c3 d³`,
+    /// `d = s - s_i`, each for every coordinate in turn: `c_p` of coordinate `j` at index
+    /// `(segment * 4 + p) * dim + j` (so that an evaluation runs over the coordinates).
     coeffs: Vec<f64>,
 }
 
@@ -67,11 +68,11 @@ impl CubicSpline {
                 let h = knots[i + 1] - knots[i];
                 let d = (column[i + 1] - column[i]) / h;
                 let (m0, m1) = (slopes[i], slopes[i + 1]);
-                let k = (i * dim + j) * 4;
+                let k = i * 4 * dim + j;
                 coeffs[k] = column[i];
-                coeffs[k + 1] = m0;
-                coeffs[k + 2] = (3.0 * d - 2.0 * m0 - m1) / h;
-                coeffs[k + 3] = (m0 + m1 - 2.0 * d) / (h * h);
+                coeffs[k + dim] = m0;
+                coeffs[k + 2 * dim] = (3.0 * d - 2.0 * m0 - m1) / h;
+                coeffs[k + 3 * dim] = (m0 + m1 - 2.0 * d) / (h * h);
             }
         }
         Ok(CubicSpline { knots: knots.to_vec(), dim, coeffs })
@@ -117,14 +118,17 @@ impl CubicSpline {
         }
     }
 
-    #[inline]
+    /// Segment `i`'s cubics at `s`, over the coordinates (two at a time where they vectorise).
+    #[inline(always)]
     fn eval_on(&self, i: usize, s: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
-        let d = s - self.knots[i];
-        let coeffs = &self.coeffs[i * self.dim * 4..(i + 1) * self.dim * 4];
-        for (((c, y), dy), ddy) in coeffs.chunks_exact(4).zip(&mut y[..self.dim]).zip(&mut dy[..self.dim]).zip(&mut ddy[..self.dim]) {
-            *y = c[0] + d * (c[1] + d * (c[2] + d * c[3]));
-            *dy = c[1] + d * (2.0 * c[2] + 3.0 * d * c[3]);
-            *ddy = 2.0 * c[2] + 6.0 * d * c[3];
+        let (d, dim) = (s - self.knots[i], self.dim);
+        let coeffs = &self.coeffs[i * 4 * dim..(i + 1) * 4 * dim];
+        let (c0, c1, c2, c3) = (&coeffs[..dim], &coeffs[dim..2 * dim], &coeffs[2 * dim..3 * dim], &coeffs[3 * dim..]);
+        let outputs = y[..dim].iter_mut().zip(&mut dy[..dim]).zip(&mut ddy[..dim]);
+        for ((((y, dy), ddy), (c0, c1)), (c2, c3)) in outputs.zip(c0.iter().zip(c1)).zip(c2.iter().zip(c3)) {
+            *y = c0 + d * (c1 + d * (c2 + d * c3));
+            *dy = c1 + d * (2.0 * c2 + 3.0 * d * c3);
+            *ddy = 2.0 * c2 + 6.0 * d * c3;
         }
     }
 }
