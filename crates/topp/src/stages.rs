@@ -54,6 +54,14 @@ struct Next {
     x: XBounds,
 }
 
+impl Next {
+    fn clear(&mut self) {
+        self.lower.clear();
+        self.upper.clear();
+        self.x = XBounds::ALL;
+    }
+}
+
 /// [`feasible::bounds_x_only`], adding `|a| + |b| + |c|` to `size` (finite if the row is,
 /// unless it overflows) from the same absolute values.
 #[inline(always)]
@@ -135,7 +143,7 @@ impl StageLines {
         // x_i alone, and a row that nothing satisfies fails the stage.
         let mut filing = Filing::new(lower, upper);
         let mut x = XBounds::ALL;
-        (next.lower.clear(), next.upper.clear(), next.x = XBounds::ALL);
+        next.clear();
         for (k, r) in table.at(i + 1).iter().enumerate() {
             if x_only_adding(r, size) {
                 next.x.add(r, k);
