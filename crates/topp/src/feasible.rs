@@ -198,15 +198,7 @@ impl LineBuffer {
 pub(crate) fn file(r: &Row, row: usize, lower: &mut Vec<Line>, upper: &mut Vec<Line>, x: &mut XBounds) {
     if bounds_x_only(r) {
         x.add(r, row);
-    } else {
-        file_line(r, row, lower, upper);
-    }
-}
-
-/// Files row `r` (number `row`, not `x`-only) as a lower line (`a < 0`) or an upper one.
-#[inline(always)]
-pub(crate) fn file_line(r: &Row, row: usize, lower: &mut Vec<Line>, upper: &mut Vec<Line>) {
-    if r.a < 0.0 {
+    } else if r.a < 0.0 {
         lower.push(Line::of(r, row));
     } else {
         upper.push(Line::of(r, row));

@@ -5,7 +5,7 @@
 //! go over fewer lines (the rows that bound `ṡ²` alone fold into one interval per point) and
 //! neither copy, sort nor divide.
 
-use crate::feasible::{self, file_line, Line, Lines, Row, XBounds};
+use crate::feasible::{bounds_x_only, Line, Lines, Row, XBounds};
 use crate::rows::RowTable;
 use crate::spare;
 
@@ -47,22 +47,7 @@ pub struct StageLines {
     finite: bool,
 }
 
-/// Point `i + 1`'s lines and bounds, filed in the pass over its rows for segment `i`.
-struct Next {
-    lower: Vec<Line>,
-    upper: Vec<Line>,
-    x: XBounds,
-}
-
-impl Next {
-    fn clear(&mut self) {
-        self.lower.clear();
-        self.upper.clear();
-        self.x = XBounds::ALL;
-    }
-}
-
-/// [`feasible::bounds_x_only`], adding `|a| + |b| + |c|` to `size` (finite if the row is,
+/// [`bounds_x_only`], adding `|a| + |b| + |c|` to `size` (finite if the row is,
 /// unless it overflows) from the same absolute values.
 #[inline(always)]
 fn x_only_adding(r: &Row, size: &mut f64) -> bool {
@@ -87,32 +72,36 @@ impl StageLines {
         let n = grid.len() - 1;
         // Room for every line on either side: no set outgrows it.
         let room = (n + 1) * m + n * (m + m_mid);
-        let (mut lower, mut upper) = (spare::take(room), spare::take(room));
+        let (mut lower, mut upper) = (spare::reused(room, Line::default()), spare::reused(room, Line::default()));
         let mut points = spare::take(n + 1);
         let mut segments = spare::take(n);
         let mut delta = spare::take(n);
         delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
+        let mut filed = Sides::new(&mut lower, &mut upper);
         // Point i + 1's lines, held while segment i's are filed after point i's: a stage's
         // lines on either side are one slice.
-        let mut next = Next { lower: Vec::with_capacity(m), upper: Vec::with_capacity(m), x: XBounds::ALL };
+        let (mut next_lower, mut next_upper) = (vec![Line::default(); m], vec![Line::default(); m]);
         let mut size = 0.0;
-        let mut filing = Filing::new(&mut lower, &mut upper);
+        let start = filed.len;
         let mut x = XBounds::ALL;
         for (k, r) in table.at(0).iter().enumerate() {
             if x_only_adding(r, &mut size) {
                 x.add(r, k);
             } else {
-                filing.line(r, k);
+                filed.line(r, k);
             }
         }
-        points.push((filing.span(), x));
+        points.push((filed.span(start), x));
         for (i, &d) in delta.iter().enumerate() {
-            segments.push(Self::segment(table, i, d, &mut lower, &mut upper, &mut next, &mut size));
-            let filing = Filing::new(&mut lower, &mut upper);
-            filing.lower.extend_from_slice(&next.lower);
-            filing.upper.extend_from_slice(&next.upper);
-            points.push((filing.span(), next.x));
+            let mut next = Sides::new(&mut next_lower, &mut next_upper);
+            let (segment, next_x) = Self::segment(table, i, d, &mut filed, &mut next, &mut size);
+            segments.push(segment);
+            let start = filed.len;
+            filed.append(&next);
+            points.push((filed.span(start), next_x));
         }
+        // The tables keep their room (and their length) past the lines filed: the spares hand
+        // them back to the next compile as they are.
         StageLines { lower, upper, points, segments, delta, m, m_mid, finite: size.is_finite() }
     }
 
@@ -124,7 +113,7 @@ impl StageLines {
 
     /// Whether points `i` and `i + 1` file the same rows as lower lines (`a < 0`), and the same
     /// as upper ones (`a > 0`): then no row's `a` changes sign between them, beyond `x`-only
-    /// rows ([`feasible::bounds_x_only`]) that stay so.
+    /// rows ([`bounds_x_only`]) that stay so.
     pub fn same_signs_as_next(&self, i: usize) -> bool {
         let (here, next) = (self.points[i].0, self.points[i + 1].0);
         let same = |lines: &[Line], (a, a_end): (u32, u32), (b, b_end): (u32, u32)| {
@@ -133,23 +122,22 @@ impl StageLines {
         same(&self.lower, here.lower, next.lower) && same(&self.upper, here.upper, next.upper)
     }
 
-    /// Segment `i` (length `d`), its lines filed at the ends of `lower` and `upper`; point
-    /// `i + 1`'s own lines and bounds, from the same pass over its rows, into `next`. Adds the
-    /// magnitudes of point `i + 1`'s and the middle's rows to `size`.
-    fn segment(table: &RowTable, i: usize, d: f64, lower: &mut Vec<Line>, upper: &mut Vec<Line>, next: &mut Next, size: &mut f64) -> SegmentRows {
+    /// Segment `i` (length `d`), its lines filed after those in `filed`; point `i + 1`'s own
+    /// lines, from the same pass over its rows, into `next`, and its bounds (returned). Adds
+    /// the magnitudes of point `i + 1`'s and the middle's rows to `size`.
+    fn segment(table: &RowTable, i: usize, d: f64, filed: &mut Sides, next: &mut Sides, size: &mut f64) -> (SegmentRows, XBounds) {
         let (m, m_mid) = (table.m, table.m_mid);
         // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, which the stage takes
         // from the point), the middle's bound it there; a shifted row whose a cancels bounds
         // x_i alone, and a row that nothing satisfies fails the stage.
-        let mut filing = Filing::new(lower, upper);
-        let mut x = XBounds::ALL;
-        next.clear();
+        let start = filed.len;
+        let (mut x, mut next_x) = (XBounds::ALL, XBounds::ALL);
         for (k, r) in table.at(i + 1).iter().enumerate() {
             if x_only_adding(r, size) {
-                next.x.add(r, k);
+                next_x.add(r, k);
             } else {
-                file_line(r, k, &mut next.lower, &mut next.upper);
-                filing.file(&r.shifted(d), m + k, &mut x);
+                next.line(r, k);
+                filed.file(&r.shifted(d), m + k, &mut x);
             }
         }
         let mut mid = XBounds::ALL;
@@ -157,7 +145,7 @@ impl StageLines {
             if x_only_adding(r, size) {
                 mid.add(r, 2 * m + k);
             } else {
-                filing.file(&r.shifted(0.5 * d), 2 * m + k, &mut x);
+                filed.file(&r.shifted(0.5 * d), 2 * m + k, &mut x);
             }
         }
         let x = XBounds::failing(&[&mid]).and(&x);
@@ -165,7 +153,8 @@ impl StageLines {
         let beyond = (2 * m + m_mid) as u32;
         let row = |r: Option<usize>| r.map_or(beyond, |k| k as u32);
         let mid_line = |bound: f64, r: Option<usize>| bound.is_finite().then(|| Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
-        SegmentRows { lines: filing.span(), x, mid: [mid_line(mid.lo, mid.lo_row()), mid_line(mid.hi, mid.hi_row())], end_slope: -0.5 / d }
+        let mid = [mid_line(mid.lo, mid.lo_row()), mid_line(mid.hi, mid.hi_row())];
+        (SegmentRows { lines: filed.span(start), x, mid, end_slope: -0.5 / d }, next_x)
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
@@ -214,41 +203,60 @@ impl StageLines {
     }
 }
 
-/// One set's lines being filed at the ends of the lower and the upper table.
-struct Filing<'a> {
-    lower: &'a mut Vec<Line>,
-    upper: &'a mut Vec<Line>,
-    start: (usize, usize),
+/// Lines being filed into a lower and an upper table, sized beforehand for all of them, and
+/// how many each holds.
+struct Sides<'a> {
+    lower: &'a mut [Line],
+    upper: &'a mut [Line],
+    len: (usize, usize),
 }
 
-impl<'a> Filing<'a> {
-    fn new(lower: &'a mut Vec<Line>, upper: &'a mut Vec<Line>) -> Filing<'a> {
-        let start = (lower.len(), upper.len());
-        Filing { lower, upper, start }
+impl<'a> Sides<'a> {
+    fn new(lower: &'a mut [Line], upper: &'a mut [Line]) -> Sides<'a> {
+        Sides { lower, upper, len: (0, 0) }
+    }
+
+    /// Files row `r` (number `row`, not `x`-only) as a lower line (`a < 0`) or an upper one.
+    #[inline(always)]
+    fn line(&mut self, r: &Row, row: usize) {
+        let line = Line::of(r, row);
+        if r.a < 0.0 {
+            self.lower[self.len.0] = line;
+            self.len.0 += 1;
+        } else {
+            self.upper[self.len.1] = line;
+            self.len.1 += 1;
+        }
     }
 
     /// Files row `r` (number `row`): as a line, or into `x` if it bounds `x` alone.
-    #[inline]
+    #[inline(always)]
     fn file(&mut self, r: &Row, row: usize, x: &mut XBounds) {
-        feasible::file(r, row, self.lower, self.upper, x);
+        if bounds_x_only(r) {
+            x.add(r, row);
+        } else {
+            self.line(r, row);
+        }
     }
 
-    /// Files row `r` (number `row`, not `x`-only) as a line.
-    #[inline]
-    fn line(&mut self, r: &Row, row: usize) {
-        file_line(r, row, self.lower, self.upper);
+    /// Files the lines of `other` after these.
+    fn append(&mut self, other: &Sides) {
+        let (lower, upper) = other.len;
+        self.lower[self.len.0..self.len.0 + lower].copy_from_slice(&other.lower[..lower]);
+        self.upper[self.len.1..self.len.1 + upper].copy_from_slice(&other.upper[..upper]);
+        self.len = (self.len.0 + lower, self.len.1 + upper);
     }
 
-    /// The set's span.
-    fn span(self) -> Span {
-        Span { lower: (self.start.0 as u32, self.lower.len() as u32), upper: (self.start.1 as u32, self.upper.len() as u32) }
+    /// The span of the lines filed since the lengths were `start`.
+    fn span(&self, start: (usize, usize)) -> Span {
+        Span { lower: (start.0 as u32, self.len.0 as u32), upper: (start.1 as u32, self.len.1 as u32) }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::feasible::{bounds_x_only, u_bounds, x_interval, LineBuffer};
+    use crate::feasible::{u_bounds, x_interval, LineBuffer};
 
     /// The stage as the solver assembled it before: point `i`'s rows, point `i + 1`'s and the
     /// middle's shifted, and the bounds on `ṡ²` at `i + 1`, compiled as they come.
