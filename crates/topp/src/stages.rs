@@ -47,13 +47,12 @@ pub struct StageLines {
     finite: bool,
 }
 
-/// [`bounds_x_only`], adding `|a| + |b| + |c|` to `size` (finite if the row is,
-/// unless it overflows) from the same absolute values.
+/// [`bounds_x_only`], and whether `|a| + |b| + |c|` is finite (it is if the row is, unless it
+/// overflows), from the same absolute values.
 #[inline(always)]
-fn x_only_adding(r: &Row, size: &mut f64) -> bool {
+fn x_only_finite(r: &Row) -> (bool, bool) {
     let (a, bc) = (r.a.abs(), r.b.abs() + r.c.abs());
-    *size += a + bc;
-    a <= 1e-12 * bc
+    (a <= 1e-12 * bc, a + bc < f64::INFINITY)
 }
 
 impl Drop for StageLines {
@@ -81,11 +80,13 @@ impl StageLines {
         // Point i + 1's lines, held while segment i's are filed after point i's: a stage's
         // lines on either side are one slice.
         let (mut next_lower, mut next_upper) = (vec![Line::default(); m], vec![Line::default(); m]);
-        let mut size = 0.0;
+        let mut finite = true;
         let start = filed.len;
         let mut x = XBounds::ALL;
         for (k, r) in table.at(0).iter().enumerate() {
-            if x_only_adding(r, &mut size) {
+            let (x_only, row_finite) = x_only_finite(r);
+            finite &= row_finite;
+            if x_only {
                 x.add(r, k);
             } else {
                 filed.line(r, k);
@@ -94,7 +95,8 @@ impl StageLines {
         points.push((filed.span(start), x));
         for (i, &d) in delta.iter().enumerate() {
             let mut next = Sides::new(&mut next_lower, &mut next_upper);
-            let (segment, next_x) = Self::segment(table, i, d, &mut filed, &mut next, &mut size);
+            let (segment, next_x, rows_finite) = Self::segment(table, i, d, &mut filed, &mut next);
+            finite &= rows_finite;
             segments.push(segment);
             let start = filed.len;
             filed.append(&next);
@@ -102,7 +104,7 @@ impl StageLines {
         }
         // The tables keep their room (and their length) past the lines filed: the spares hand
         // them back to the next compile as they are.
-        StageLines { lower, upper, points, segments, delta, m, m_mid, finite: size.is_finite() }
+        StageLines { lower, upper, points, segments, delta, m, m_mid, finite }
     }
 
     /// Whether every row of the table is finite; if not, some row may not be (a sum of
@@ -124,16 +126,20 @@ impl StageLines {
 
     /// Segment `i` (length `d`), its lines filed after those in `filed`; point `i + 1`'s own
     /// lines, from the same pass over its rows, into `next`, and its bounds (returned). Adds
-    /// the magnitudes of point `i + 1`'s and the middle's rows to `size`.
-    fn segment(table: &RowTable, i: usize, d: f64, filed: &mut Sides, next: &mut Sides, size: &mut f64) -> (SegmentRows, XBounds) {
+    /// whether point `i + 1`'s and the middle's rows may all be finite (see
+    /// [`StageLines::maybe_finite`]).
+    fn segment(table: &RowTable, i: usize, d: f64, filed: &mut Sides, next: &mut Sides) -> (SegmentRows, XBounds, bool) {
         let (m, m_mid) = (table.m, table.m_mid);
         // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, which the stage takes
         // from the point), the middle's bound it there; a shifted row whose a cancels bounds
         // x_i alone, and a row that nothing satisfies fails the stage.
         let start = filed.len;
         let (mut x, mut next_x) = (XBounds::ALL, XBounds::ALL);
+        let mut finite = true;
         for (k, r) in table.at(i + 1).iter().enumerate() {
-            if x_only_adding(r, size) {
+            let (x_only, row_finite) = x_only_finite(r);
+            finite &= row_finite;
+            if x_only {
                 next_x.add(r, k);
             } else {
                 next.line(r, k);
@@ -142,7 +148,9 @@ impl StageLines {
         }
         let mut mid = XBounds::ALL;
         for (k, r) in table.mid_at(i).iter().enumerate() {
-            if x_only_adding(r, size) {
+            let (x_only, row_finite) = x_only_finite(r);
+            finite &= row_finite;
+            if x_only {
                 mid.add(r, 2 * m + k);
             } else {
                 filed.file(&r.shifted(0.5 * d), 2 * m + k, &mut x);
@@ -154,7 +162,7 @@ impl StageLines {
         let row = |r: Option<usize>| r.map_or(beyond, |k| k as u32);
         let mid_line = |bound: f64, r: Option<usize>| bound.is_finite().then(|| Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
         let mid = [mid_line(mid.lo, mid.lo_row()), mid_line(mid.hi, mid.hi_row())];
-        (SegmentRows { lines: filed.span(start), x, mid, end_slope: -0.5 / d }, next_x)
+        (SegmentRows { lines: filed.span(start), x, mid, end_slope: -0.5 / d }, next_x, finite)
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
