@@ -123,10 +123,17 @@ impl Stage<'_> {
     /// rows take `s̈` and `ṡ²` where they sit (`u ∓ slope Δ / 2` at the ends, `ṡ²` below the
     /// chord by `slope Δ² / 4` at the middle), and the rows interpolated to the middle hold
     /// there too ([`Stage::fill_forward`]).
+    #[inline(always)]
     fn fill(&mut self, i0: usize, i1: usize, lo: f64, hi: f64, slope: Option<(f64, &Between)>) -> Lines<'_> {
         if slope.is_none() && i1 == i0 + 1 {
             return self.compiled.stage(i0, lo, hi, &mut self.ends);
         }
+        self.assemble(i0, i1, lo, hi, slope)
+    }
+
+    /// [`Stage::fill`] for a window or a sloped segment: the rows assembled and compiled here.
+    #[inline(never)]
+    fn assemble(&mut self, i0: usize, i1: usize, lo: f64, hi: f64, slope: Option<(f64, &Between)>) -> Lines<'_> {
         let (table, grid) = (self.table, self.grid);
         let delta = grid[i1] - grid[i0];
         self.rows.clear();

@@ -179,6 +179,7 @@ impl StageLines {
     /// The stage of segment `i` with constant `s̈`, in `(u, x_i)`: point `i`'s rows, those of
     /// point `i + 1` and of the middle, and `lo ≤ x_{i+1} ≤ hi`. `ends` holds the lines of the
     /// `ṡ²` bounds at the end and the middle (lower ones, upper ones).
+    #[inline(always)]
     pub fn stage<'a>(&'a self, i: usize, lo: f64, hi: f64, ends: &'a mut [[Line; 2]; 2]) -> Lines<'a> {
         let (point, x) = self.points[i];
         let segment = &self.segments[i];
