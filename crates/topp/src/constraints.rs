@@ -2,7 +2,7 @@
 //! `a s̈ + b ṡ² + c ≤ 0`, and that check a retimed state against their limits.
 
 use crate::feasible::Row;
-use crate::path::PathPoint;
+use crate::path::{PathPoint, SampledPath};
 
 /// How a family judges a retimed state `(s, ṡ, s̈)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,6 +27,23 @@ pub trait ConstraintFamily: Send {
     /// The rows at `point` into `out` (length `rows_per_point`), every one of them: `out` may
     /// hold rows of an earlier solve.
     fn rows(&mut self, point: &PathPoint, out: &mut [Row]);
+    /// [`ConstraintFamily::rows`] at every point of `path`: point `i`'s into
+    /// `out[i * stride + offset..][..rows_per_point]` (`out` holds `stride` rows per point).
+    /// `on_grid`: the points are the grid points, with their indices; otherwise segment
+    /// middles, without. The default goes point by point; a family may do all at once.
+    fn rows_along(&mut self, path: &SampledPath, on_grid: bool, out: &mut [Row], stride: usize, offset: usize) {
+        let k = self.rows_per_point();
+        if k == 0 {
+            return;
+        }
+        for (i, point_rows) in out.chunks_exact_mut(stride).enumerate() {
+            let mut point = path.point(i);
+            if !on_grid {
+                point.index = None;
+            }
+            self.rows(&point, &mut point_rows[offset..offset + k]);
+        }
+    }
     /// Judges the retimed state `ṡ = sd`, `s̈ = sdd` at `point`.
     fn check(&mut self, point: &PathPoint, sd: f64, sdd: f64) -> Check;
     /// Whether the solver should also hold these rows at the middle of every segment (cheap
@@ -84,8 +101,12 @@ impl ConstraintFamily for JointVelocity {
         format!("velocity[{}]", self.names[k])
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        for ((row, &(c, limited)), &qs) in out.iter_mut().zip(&self.terms).zip(p.qs) {
-            *row = Row::new(0.0, if limited { qs * qs } else { 0.0 }, c);
+        velocity_rows(&self.terms, p.qs, out);
+    }
+    fn rows_along(&mut self, path: &SampledPath, _on_grid: bool, out: &mut [Row], stride: usize, offset: usize) {
+        let k = self.terms.len();
+        for (point_rows, qs) in out.chunks_exact_mut(stride.max(1)).zip(path.qs.chunks_exact(path.nv.max(1))) {
+            velocity_rows(&self.terms, qs, &mut point_rows[offset..offset + k]);
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
@@ -93,6 +114,23 @@ impl ConstraintFamily for JointVelocity {
     }
     fn on_segment_midpoints(&self) -> bool {
         true
+    }
+}
+
+/// One point's velocity rows from `q_s` (see [`JointVelocity`]).
+#[inline]
+fn velocity_rows(terms: &[(f64, bool)], qs: &[f64], out: &mut [Row]) {
+    for ((row, &(c, limited)), &qs) in out.iter_mut().zip(terms).zip(qs) {
+        *row = Row::new(0.0, if limited { qs * qs } else { 0.0 }, c);
+    }
+}
+
+/// One point's acceleration rows from `q_s` and `q_ss` (see [`JointAcceleration`]).
+#[inline]
+fn acceleration_rows(terms: &[(f64, bool)], qs: &[f64], qss: &[f64], out: &mut [Row]) {
+    for ((pair, &(c, limited)), (&qs, &qss)) in out.chunks_exact_mut(2).zip(terms).zip(qs.iter().zip(qss)) {
+        let (a, b) = if limited { (qs, qss) } else { (0.0, 0.0) };
+        (pair[0], pair[1]) = (Row::new(a, b, c), Row::new(-a, -b, c));
     }
 }
 
@@ -123,9 +161,13 @@ impl ConstraintFamily for JointAcceleration {
         format!("acceleration[{}]{}", self.names[k / 2], if k % 2 == 0 { " (upper)" } else { " (lower)" })
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        for ((pair, &(c, limited)), (&qs, &qss)) in out.chunks_exact_mut(2).zip(&self.terms).zip(p.qs.iter().zip(p.qss)) {
-            let (a, b) = if limited { (qs, qss) } else { (0.0, 0.0) };
-            (pair[0], pair[1]) = (Row::new(a, b, c), Row::new(-a, -b, c));
+        acceleration_rows(&self.terms, p.qs, p.qss, out);
+    }
+    fn rows_along(&mut self, path: &SampledPath, _on_grid: bool, out: &mut [Row], stride: usize, offset: usize) {
+        let (k, nv) = (2 * self.terms.len(), path.nv.max(1));
+        let derivatives = path.qs.chunks_exact(nv).zip(path.qss.chunks_exact(nv));
+        for (point_rows, (qs, qss)) in out.chunks_exact_mut(stride.max(1)).zip(derivatives) {
+            acceleration_rows(&self.terms, qs, qss, &mut point_rows[offset..offset + k]);
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
@@ -232,6 +274,48 @@ impl ConstraintFamily for FixedVelocity {
         match self.velocity_at(p.s) {
             Some(v) if v > 0.0 => Check::Ratio(1.0 + (sd - v).abs() / v),
             _ => Check::Unavailable,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::SplinePath;
+    use crate::spline::BoundaryCondition;
+
+    /// The rows of a family point by point, as the default [`ConstraintFamily::rows_along`]
+    /// writes them, into a table of `stride` rows per point from `offset`.
+    fn point_by_point(f: &mut dyn ConstraintFamily, path: &SampledPath, on_grid: bool, stride: usize, offset: usize) -> Vec<Row> {
+        let mut out = vec![Row::new(7.0, 7.0, 7.0); path.s.len() * stride];
+        for (i, rows) in out.chunks_exact_mut(stride).enumerate() {
+            let mut point = path.point(i);
+            if !on_grid {
+                point.index = None;
+            }
+            f.rows(&point, &mut rows[offset..offset + f.rows_per_point()]);
+        }
+        out
+    }
+
+    #[test]
+    fn velocity_and_acceleration_rows_along_a_path_equal_their_rows_point_by_point() {
+        let waypoints = [0.0, 0.3, -1.0, 0.5, 0.2, 2.0, -0.4, 0.1, 1.5];
+        let path = SplinePath::new(&[0.0, 0.4, 1.0], &waypoints, 3, &BoundaryCondition::NotAKnot).unwrap();
+        let sampled = SampledPath::new(&path, &[0.0, 0.1, 0.25, 0.5, 0.8, 1.0]);
+        let names: Vec<String> = ["a", "b", "c"].iter().map(|s| s.to_string()).collect();
+        // The middle joint unlimited.
+        let limits = vec![1.5, f64::INFINITY, 2.0];
+        let families: Vec<Box<dyn ConstraintFamily>> =
+            vec![Box::new(JointVelocity::new(limits.clone(), names.clone()).unwrap()), Box::new(JointAcceleration::new(limits, names).unwrap())];
+        for mut f in families {
+            let (stride, offset) = (f.rows_per_point() + 3, 2);
+            for on_grid in [true, false] {
+                let want = point_by_point(f.as_mut(), &sampled, on_grid, stride, offset);
+                let mut got = vec![Row::new(7.0, 7.0, 7.0); want.len()];
+                f.rows_along(&sampled, on_grid, &mut got, stride, offset);
+                assert_eq!(got, want, "{} (on the grid: {on_grid})", f.name());
+            }
         }
     }
 }

@@ -11,19 +11,10 @@ use crate::spare;
 fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize, on_grid: bool) -> Vec<Row> {
     let n = path.s.len();
     let mut rows = spare::reused(n * m, Row::default());
-    // The families that write rows here, with their number of rows.
-    let mut writing: Vec<(usize, &mut Box<dyn ConstraintFamily>)> =
-        families.iter_mut().filter(|f| on_grid || f.on_segment_midpoints()).map(|f| (f.rows_per_point(), f)).collect();
-    for (i, point_rows) in rows.chunks_exact_mut(m.max(1)).enumerate() {
-        let mut point = path.point(i);
-        if !on_grid {
-            point.index = None;
-        }
-        let mut offset = 0;
-        for (k, f) in writing.iter_mut() {
-            f.rows(&point, &mut point_rows[offset..offset + *k]);
-            offset += *k;
-        }
+    let mut offset = 0;
+    for f in families.iter_mut().filter(|f| on_grid || f.on_segment_midpoints()) {
+        f.rows_along(path, on_grid, &mut rows, m, offset);
+        offset += f.rows_per_point();
     }
     rows
 }
