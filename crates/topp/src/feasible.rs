@@ -443,6 +443,7 @@ fn bisect(lines: &Lines, mut inside: f64, mut outside: f64) -> f64 {
 }
 
 /// From `start`, moves towards `limit` (left if `leftwards`) until the gap closes.
+#[inline(always)]
 fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool) -> Result<f64, Infeasible> {
     // Most solves end where they start: decided on the extremes alone when the gap is closed
     // even without the active lines' terms in its round-off scale (see `gap`).
@@ -450,6 +451,12 @@ fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool) -> Result<f64,
     if alpha - beta <= 1e-12 * value_scale(alpha, beta) {
         return Ok(start);
     }
+    walk(lines, start, limit, leftwards)
+}
+
+/// [`newton`] from a `start` where the gap is open.
+#[inline(never)]
+fn walk(lines: &Lines, start: f64, limit: f64, leftwards: bool) -> Result<f64, Infeasible> {
     let mut x = start;
     let mut previous = start;
     for _ in 0..200 {
