@@ -105,17 +105,36 @@ impl CubicSpline {
     /// [`CubicSpline::eval`] at every `s` of `ss` into the slices (`ss.len()` rows of `dim`,
     /// row-major), finding the segments in one sweep where `ss` ascends.
     pub fn eval_many(&self, ss: &[f64], y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
-        let (dim, last) = (self.dim, self.knots.len() - 2);
-        let mut i = 0;
-        for (((&s, y), dy), ddy) in ss.iter().zip(y.chunks_exact_mut(dim)).zip(dy.chunks_exact_mut(dim)).zip(ddy.chunks_exact_mut(dim)) {
-            if s < self.knots[i] {
-                i = self.segment(s);
+        let dim = self.dim;
+        let (mut i, mut start) = (0, 0);
+        while start < ss.len() {
+            // The run of points from `start` in one segment.
+            i = self.sweep(i, ss[start]);
+            let end = start + 1 + ss[start + 1..].iter().take_while(|&&s| self.sweep(i, s) == i).count();
+            let coeffs = &self.coeffs[i * 4 * dim..(i + 1) * 4 * dim];
+            let (c0, c1, c2, c3) = (&coeffs[..dim], &coeffs[dim..2 * dim], &coeffs[2 * dim..3 * dim], &coeffs[3 * dim..]);
+            let outputs = y[start * dim..end * dim].chunks_exact_mut(dim).zip(dy[start * dim..end * dim].chunks_exact_mut(dim)).zip(ddy[start * dim..end * dim].chunks_exact_mut(dim));
+            for (&s, ((y, dy), ddy)) in ss[start..end].iter().zip(outputs) {
+                let d = s - self.knots[i];
+                for j in 0..dim {
+                    y[j] = c0[j] + d * (c1[j] + d * (c2[j] + d * c3[j]));
+                    dy[j] = c1[j] + d * (2.0 * c2[j] + 3.0 * d * c3[j]);
+                    ddy[j] = 2.0 * c2[j] + 6.0 * d * c3[j];
+                }
             }
-            while i < last && self.knots[i + 1] <= s {
-                i += 1;
-            }
-            self.eval_on(i, s, y, dy, ddy);
+            start = end;
         }
+    }
+
+    /// The segment of `s` in a sweep that was at segment `i`: onwards while `s` ascends.
+    #[inline]
+    fn sweep(&self, i: usize, s: f64) -> usize {
+        let last = self.knots.len() - 2;
+        let mut i = if s < self.knots[i] { self.segment(s) } else { i };
+        while i < last && self.knots[i + 1] <= s {
+            i += 1;
+        }
+        i
     }
 
     /// Segment `i`'s cubics at `s`, over the coordinates (two at a time where they vectorise).
