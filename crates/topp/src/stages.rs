@@ -47,12 +47,12 @@ pub struct StageLines {
     finite: bool,
 }
 
-/// [`bounds_x_only`], and whether `|a| + |b| + |c|` is finite (it is if the row is, unless it
-/// overflows), from the same absolute values.
+/// [`bounds_x_only`], and `|a| + |b| + |c|` from the same absolute values (finite if the row
+/// is, unless it overflows).
 #[inline(always)]
-fn x_only_finite(r: &Row) -> (bool, bool) {
+fn x_only_magnitude(r: &Row) -> (bool, f64) {
     let (a, bc) = (r.a.abs(), r.b.abs() + r.c.abs());
-    (a <= 1e-12 * bc, a + bc < f64::INFINITY)
+    (a <= 1e-12 * bc, a + bc)
 }
 
 impl Drop for StageLines {
@@ -84,8 +84,8 @@ impl StageLines {
         let start = filed.len;
         let mut x = XBounds::ALL;
         for (k, r) in table.at(0).iter().enumerate() {
-            let (x_only, row_finite) = x_only_finite(r);
-            finite &= row_finite;
+            let (x_only, magnitude) = x_only_magnitude(r);
+            finite &= magnitude < f64::INFINITY;
             if x_only {
                 x.add(r, k);
             } else {
@@ -125,9 +125,9 @@ impl StageLines {
     }
 
     /// Segment `i` (length `d`), its lines filed after those in `filed`; point `i + 1`'s own
-    /// lines, from the same pass over its rows, into `next`, and its bounds (returned). Adds
-    /// whether point `i + 1`'s and the middle's rows may all be finite (see
-    /// [`StageLines::maybe_finite`]).
+    /// lines, from the same pass over its rows, into `next`, and its bounds (returned); and
+    /// whether point `i + 1`'s and the middle's rows may all be finite: the sum of their
+    /// magnitudes is (see [`StageLines::maybe_finite`]).
     fn segment(table: &RowTable, i: usize, d: f64, filed: &mut Sides, next: &mut Sides) -> (SegmentRows, XBounds, bool) {
         let (m, m_mid) = (table.m, table.m_mid);
         // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, which the stage takes
@@ -135,10 +135,10 @@ impl StageLines {
         // x_i alone, and a row that nothing satisfies fails the stage.
         let start = filed.len;
         let (mut x, mut next_x) = (XBounds::ALL, XBounds::ALL);
-        let mut finite = true;
+        let mut size = 0.0;
         for (k, r) in table.at(i + 1).iter().enumerate() {
-            let (x_only, row_finite) = x_only_finite(r);
-            finite &= row_finite;
+            let (x_only, magnitude) = x_only_magnitude(r);
+            size += magnitude;
             if x_only {
                 next_x.add(r, k);
             } else {
@@ -148,8 +148,8 @@ impl StageLines {
         }
         let mut mid = XBounds::ALL;
         for (k, r) in table.mid_at(i).iter().enumerate() {
-            let (x_only, row_finite) = x_only_finite(r);
-            finite &= row_finite;
+            let (x_only, magnitude) = x_only_magnitude(r);
+            size += magnitude;
             if x_only {
                 mid.add(r, 2 * m + k);
             } else {
@@ -162,7 +162,7 @@ impl StageLines {
         let row = |r: Option<usize>| r.map_or(beyond, |k| k as u32);
         let mid_line = |bound: f64, r: Option<usize>| bound.is_finite().then(|| Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
         let mid = [mid_line(mid.lo, mid.lo_row()), mid_line(mid.hi, mid.hi_row())];
-        (SegmentRows { lines: filed.span(start), x, mid, end_slope: -0.5 / d }, next_x, finite)
+        (SegmentRows { lines: filed.span(start), x, mid, end_slope: -0.5 / d }, next_x, size < f64::INFINITY)
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
