@@ -331,6 +331,13 @@ fn solve_on_nodes(
     for w in nodes.windows(2).rev() {
         let (i, next) = (w[0], w[1]);
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
+        if between.is_none() {
+            // Constant s̈: the stage's controllable interval below the curve, nothing else.
+            let lines = stage.fill(i, next, floor, hi[next], None);
+            let bounds = if method == Method::Reachability { x_interval(&lines, 0.0, mvc[i]) } else { x_upper(&lines, 0.0, mvc[i]).map(|top| (0.0, top)) };
+            (lo[i], hi[i]) = bounds.map_err(|e| infeasible(i, e, true, ""))?;
+            continue;
+        }
         let single = between.filter(|b| next == i + 1 && b.smooth[i]);
         // The sloped stage: the largest ṡ² at i from which s̈ (any slope) reaches hi at i + 1,
         // if it keeps within the rows between grid points (as the forward pass requires) and
