@@ -39,6 +39,9 @@ pub struct StageLines {
     lower: Vec<Line>,
     upper: Vec<Line>,
     points: Vec<(Span, XBounds)>,
+    /// Per point, the rows it files as lower lines and as upper ones, as bits (exact where a
+    /// point has at most 64 rows; see [`StageLines::same_signs_as_next`]).
+    filed_rows: Vec<[u64; 2]>,
     segments: Vec<SegmentRows>,
     delta: Vec<f64>,
     m: usize,
@@ -60,6 +63,7 @@ impl Drop for StageLines {
         spare::keep(std::mem::take(&mut self.lower));
         spare::keep(std::mem::take(&mut self.upper));
         spare::keep(std::mem::take(&mut self.points));
+        spare::keep(std::mem::take(&mut self.filed_rows));
         spare::keep(std::mem::take(&mut self.segments));
         spare::keep(std::mem::take(&mut self.delta));
     }
@@ -73,6 +77,7 @@ impl StageLines {
         let room = (n + 1) * m + n * (m + m_mid);
         let (mut lower, mut upper) = (spare::reused(room, Line::default()), spare::reused(room, Line::default()));
         let mut points = spare::take(n + 1);
+        let mut filed_rows = spare::take(n + 1);
         let mut segments = spare::take(n);
         let mut delta = spare::take(n);
         delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
@@ -93,18 +98,19 @@ impl StageLines {
             }
         }
         points.push((filed.span(start), x));
+        filed_rows.push(filed.rows_since(start));
         for (i, &d) in delta.iter().enumerate() {
             let mut next = Sides::new(&mut next_lower, &mut next_upper);
             let (segment, next_x, rows_finite) = Self::segment(table, i, d, &mut filed, &mut next);
             finite &= rows_finite;
             segments.push(segment);
             let start = filed.len;
-            filed.append(&next);
+            filed_rows.push(filed.append(&next));
             points.push((filed.span(start), next_x));
         }
         // The tables keep their room (and their length) past the lines filed: the spares hand
         // them back to the next compile as they are.
-        StageLines { lower, upper, points, segments, delta, m, m_mid, finite }
+        StageLines { lower, upper, points, filed_rows, segments, delta, m, m_mid, finite }
     }
 
     /// Whether every row of the table is finite; if not, some row may not be (a sum of
@@ -115,8 +121,12 @@ impl StageLines {
 
     /// Whether points `i` and `i + 1` file the same rows as lower lines (`a < 0`), and the same
     /// as upper ones (`a > 0`): then no row's `a` changes sign between them, beyond `x`-only
-    /// rows ([`bounds_x_only`]) that stay so.
+    /// rows ([`bounds_x_only`]) that stay so. Up to 64 rows a point, from the rows' bits
+    /// noted as the lines are filed; past that, row by row.
     pub fn same_signs_as_next(&self, i: usize) -> bool {
+        if self.m <= 64 {
+            return self.filed_rows[i] == self.filed_rows[i + 1];
+        }
         let (here, next) = (self.points[i].0, self.points[i + 1].0);
         let same = |lines: &[Line], (a, a_end): (u32, u32), (b, b_end): (u32, u32)| {
             a_end - a == b_end - b && lines[a as usize..a_end as usize].iter().zip(&lines[b as usize..]).all(|(a, b)| a.row == b.row)
@@ -248,12 +258,26 @@ impl<'a> Sides<'a> {
         }
     }
 
-    /// Files the lines of `other` after these.
-    fn append(&mut self, other: &Sides) {
+    /// Files the lines of `other` after these; the rows they come from, as bits.
+    fn append(&mut self, other: &Sides) -> [u64; 2] {
         let (lower, upper) = other.len;
-        self.lower[self.len.0..self.len.0 + lower].copy_from_slice(&other.lower[..lower]);
-        self.upper[self.len.1..self.len.1 + upper].copy_from_slice(&other.upper[..upper]);
+        let copy = |to: &mut [Line], from: &[Line]| {
+            let mut bits = 0u64;
+            for (to, from) in to.iter_mut().zip(from) {
+                *to = *from;
+                bits |= 1u64.wrapping_shl(from.row);
+            }
+            bits
+        };
+        let bits = [copy(&mut self.lower[self.len.0..self.len.0 + lower], &other.lower[..lower]), copy(&mut self.upper[self.len.1..self.len.1 + upper], &other.upper[..upper])];
         self.len = (self.len.0 + lower, self.len.1 + upper);
+        bits
+    }
+
+    /// The rows of the lines filed since the lengths were `start`, as bits.
+    fn rows_since(&self, start: (usize, usize)) -> [u64; 2] {
+        let bits = |lines: &[Line]| lines.iter().fold(0u64, |bits, line| bits | 1u64.wrapping_shl(line.row));
+        [bits(&self.lower[start.0..self.len.0]), bits(&self.upper[start.1..self.len.1])]
     }
 
     /// The span of the lines filed since the lengths were `start`.
@@ -276,6 +300,28 @@ mod tests {
         rows.push(Row::new(2.0 * d, 1.0, -hi));
         rows.push(Row::new(-2.0 * d, -1.0, lo));
         LineBuffer::of(&rows)
+    }
+
+    #[test]
+    fn points_file_alike_where_no_row_changes_sides_with_few_rows_and_many() {
+        // Rows whose a changes sign (or becomes an x-only row) at chosen points, one of them
+        // past the 64th row in the wide table.
+        for (m, moving) in [(7, [1, 5]), (70, [3, 66])] {
+            let points = 12;
+            let class = |i: usize, k: usize| match (k == moving[0], k == moving[1]) {
+                (true, _) => [1.0, -1.0, 0.0][(i / 3) % 3],
+                (_, true) => [1.0, 1.0, -1.0, -1.0, 0.0, 1.0][i % 6],
+                _ => if k % 2 == 0 { 1.0 } else { -1.0 },
+            };
+            let rows = (0..points).flat_map(|i| (0..m).map(move |k| Row::new(class(i, k), 0.5, -1.0))).collect();
+            let table = RowTable::of_rows(m, rows, 0, Vec::new());
+            let grid: Vec<f64> = (0..points).map(|i| i as f64 * 0.1).collect();
+            let compiled = StageLines::new(&table, &grid);
+            for i in 0..points - 1 {
+                let same = (0..m).all(|k| class(i, k) == class(i + 1, k));
+                assert_eq!(compiled.same_signs_as_next(i), same, "m = {m}, point {i}");
+            }
+        }
     }
 
     #[test]
