@@ -34,7 +34,15 @@ impl Row {
 /// a joint whose `q_s` crosses zero at a grid point gives such rows).
 #[inline]
 pub fn bounds_x_only(r: &Row) -> bool {
-    r.a.abs() <= 1e-12 * (r.b.abs() + r.c.abs())
+    x_only_magnitude(r).0
+}
+
+/// [`bounds_x_only`], and `|a| + |b| + |c|` from the same absolute values (finite if the row
+/// is, unless it overflows).
+#[inline(always)]
+pub(crate) fn x_only_magnitude(r: &Row) -> (bool, f64) {
+    let (a, bc) = (r.a.abs(), r.b.abs() + r.c.abs());
+    (a <= 1e-12 * bc, a + bc)
 }
 
 /// Upper bound on `ṡ²` where no constraint gives one (`ṡ` up to 10⁶ per unit of `s`).
@@ -182,8 +190,9 @@ impl LineBuffer {
         self.lower.clear();
         self.upper.clear();
         self.x = XBounds::ALL;
+        let (lower, upper) = (&mut self.lower, &mut self.upper);
         for (k, r) in rows.iter().enumerate() {
-            file(r, k, &mut self.lower, &mut self.upper, &mut self.x);
+            file(r, k, &mut self.x, |is_lower, line| if is_lower { lower.push(line) } else { upper.push(line) });
         }
     }
 
@@ -193,15 +202,14 @@ impl LineBuffer {
     }
 }
 
-/// Files row `r` (number `row`) as a lower or upper line, or into the `x` bounds.
-#[inline]
-pub(crate) fn file(r: &Row, row: usize, lower: &mut Vec<Line>, upper: &mut Vec<Line>, x: &mut XBounds) {
+/// Files row `r` (number `row`) into the `x` bounds if it bounds `x` alone, else hands it to
+/// `put` as a line, lower (`a < 0`, `true`) or upper.
+#[inline(always)]
+pub(crate) fn file(r: &Row, row: usize, x: &mut XBounds, put: impl FnOnce(bool, Line)) {
     if bounds_x_only(r) {
         x.add(r, row);
-    } else if r.a < 0.0 {
-        lower.push(Line::of(r, row));
     } else {
-        upper.push(Line::of(r, row));
+        put(r.a < 0.0, Line::of(r, row));
     }
 }
 

@@ -333,9 +333,7 @@ fn solve_on_nodes(
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
         if between.is_none() {
             // Constant s̈: the stage's controllable interval below the curve, nothing else.
-            let lines = stage.fill(i, next, floor, hi[next], None);
-            let bounds = if method == Method::Reachability { x_interval(&lines, 0.0, mvc[i]) } else { x_upper(&lines, 0.0, mvc[i]).map(|top| (0.0, top)) };
-            (lo[i], hi[i]) = bounds.map_err(|e| infeasible(i, e, true, ""))?;
+            (lo[i], hi[i]) = controllable(&stage.fill(i, next, floor, hi[next], None), mvc[i], method).map_err(|e| infeasible(i, e, true, ""))?;
             continue;
         }
         let single = between.filter(|b| next == i + 1 && b.smooth[i]);
@@ -361,11 +359,7 @@ fn solve_on_nodes(
         let mut reaches_next = true;
         let constant = (first.is_none() || method == Method::Reachability).then(|| {
             let lines = stage.fill(i, next, floor, hi[next], None);
-            let bounds = if method == Method::Reachability {
-                x_interval(&lines, 0.0, mvc[i])
-            } else {
-                x_upper(&lines, 0.0, mvc[i]).map(|top| (0.0, top))
-            };
+            let bounds = controllable(&lines, mvc[i], method);
             if let (Some(_), Ok((_, top))) = (single, bounds) {
                 let (_, u_hi, _) = u_range(&lines, top);
                 // Within round-off of the terms (hi at i + 1 may be 0, at a rest end).
@@ -436,6 +430,17 @@ fn solve_on_nodes(
     }
     let switch_points = classify_switch_points(table, compiled, grid, &x, &mvc, discontinuities);
     Ok(Profile { grid: grid.to_vec(), x, u, slope, mvc, switch_points })
+}
+
+/// The `ṡ²` interval at a stage's start from which its end is reached, below `cap`: the
+/// least and the largest for reachability, `0` and the largest for the MVC method.
+#[inline(always)]
+fn controllable(lines: &Lines, cap: f64, method: Method) -> Result<(f64, f64), Infeasible> {
+    if method == Method::Reachability {
+        x_interval(lines, 0.0, cap)
+    } else {
+        x_upper(lines, 0.0, cap).map(|top| (0.0, top))
+    }
 }
 
 /// Whether segment `i`, entered at `ṡ² = x` with mean `s̈` `u` and slope `slope`, leaves its

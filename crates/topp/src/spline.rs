@@ -111,16 +111,10 @@ impl CubicSpline {
             // The run of points from `start` in one segment.
             i = self.sweep(i, ss[start]);
             let end = start + 1 + ss[start + 1..].iter().take_while(|&&s| self.sweep(i, s) == i).count();
-            let coeffs = &self.coeffs[i * 4 * dim..(i + 1) * 4 * dim];
-            let (c0, c1, c2, c3) = (&coeffs[..dim], &coeffs[dim..2 * dim], &coeffs[2 * dim..3 * dim], &coeffs[3 * dim..]);
+            let powers = self.powers(i);
             let outputs = y[start * dim..end * dim].chunks_exact_mut(dim).zip(dy[start * dim..end * dim].chunks_exact_mut(dim)).zip(ddy[start * dim..end * dim].chunks_exact_mut(dim));
             for (&s, ((y, dy), ddy)) in ss[start..end].iter().zip(outputs) {
-                let d = s - self.knots[i];
-                for j in 0..dim {
-                    y[j] = c0[j] + d * (c1[j] + d * (c2[j] + d * c3[j]));
-                    dy[j] = c1[j] + d * (2.0 * c2[j] + 3.0 * d * c3[j]);
-                    ddy[j] = 2.0 * c2[j] + 6.0 * d * c3[j];
-                }
+                cubics(powers, s - self.knots[i], y, dy, ddy);
             }
             start = end;
         }
@@ -137,18 +131,31 @@ impl CubicSpline {
         i
     }
 
-    /// Segment `i`'s cubics at `s`, over the coordinates (two at a time where they vectorise).
+    /// Segment `i`'s cubics at `s`.
     #[inline(always)]
     fn eval_on(&self, i: usize, s: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
-        let (d, dim) = (s - self.knots[i], self.dim);
+        let dim = self.dim;
+        cubics(self.powers(i), s - self.knots[i], &mut y[..dim], &mut dy[..dim], &mut ddy[..dim]);
+    }
+
+    /// Segment `i`'s coefficients of `d⁰, d¹, d², d³`, each for every coordinate.
+    #[inline(always)]
+    fn powers(&self, i: usize) -> [&[f64]; 4] {
+        let dim = self.dim;
         let coeffs = &self.coeffs[i * 4 * dim..(i + 1) * 4 * dim];
-        let (c0, c1, c2, c3) = (&coeffs[..dim], &coeffs[dim..2 * dim], &coeffs[2 * dim..3 * dim], &coeffs[3 * dim..]);
-        let outputs = y[..dim].iter_mut().zip(&mut dy[..dim]).zip(&mut ddy[..dim]);
-        for ((((y, dy), ddy), (c0, c1)), (c2, c3)) in outputs.zip(c0.iter().zip(c1)).zip(c2.iter().zip(c3)) {
-            *y = c0 + d * (c1 + d * (c2 + d * c3));
-            *dy = c1 + d * (2.0 * c2 + 3.0 * d * c3);
-            *ddy = 2.0 * c2 + 6.0 * d * c3;
-        }
+        [&coeffs[..dim], &coeffs[dim..2 * dim], &coeffs[2 * dim..3 * dim], &coeffs[3 * dim..]]
+    }
+}
+
+/// The cubics with coefficients `c` (see [`CubicSpline::powers`]) at `d` from their knot, with
+/// their first and second derivatives, over the coordinates (two at a time where they vectorise).
+#[inline(always)]
+fn cubics(c: [&[f64]; 4], d: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
+    let [c0, c1, c2, c3] = c;
+    for j in 0..c0.len() {
+        y[j] = c0[j] + d * (c1[j] + d * (c2[j] + d * c3[j]));
+        dy[j] = c1[j] + d * (2.0 * c2[j] + 3.0 * d * c3[j]);
+        ddy[j] = 2.0 * c2[j] + 6.0 * d * c3[j];
     }
 }
 

@@ -5,7 +5,7 @@
 //! go over fewer lines (the rows that bound `ṡ²` alone fold into one interval per point) and
 //! neither copy, sort nor divide.
 
-use crate::feasible::{bounds_x_only, Line, Lines, Row, XBounds};
+use crate::feasible::{self, x_only_magnitude, Line, Lines, Row, XBounds};
 use crate::rows::RowTable;
 use crate::spare;
 
@@ -50,13 +50,6 @@ pub struct StageLines {
     finite: bool,
 }
 
-/// [`bounds_x_only`], and `|a| + |b| + |c|` from the same absolute values (finite if the row
-/// is, unless it overflows).
-#[inline(always)]
-fn x_only_magnitude(r: &Row) -> (bool, f64) {
-    let (a, bc) = (r.a.abs(), r.b.abs() + r.c.abs());
-    (a <= 1e-12 * bc, a + bc)
-}
 
 impl Drop for StageLines {
     fn drop(&mut self) {
@@ -82,23 +75,26 @@ impl StageLines {
         let mut delta = spare::take(n);
         delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
         let mut filed = Sides::new(&mut lower, &mut upper);
-        // Point i + 1's lines, held while segment i's are filed after point i's: a stage's
-        // lines on either side are one slice.
+        // Every point's lines are held apart, then appended: point i + 1's while segment i's
+        // are filed after point i's, so that a stage's lines on either side are one slice.
         let (mut next_lower, mut next_upper) = (vec![Line::default(); m], vec![Line::default(); m]);
-        let mut finite = true;
-        let start = filed.len;
-        let mut x = XBounds::ALL;
+        let (mut x, mut size) = (XBounds::ALL, 0.0);
+        let mut first = Sides::new(&mut next_lower, &mut next_upper);
+        // As point i + 1's rows in `segment`, spelt out there too: that loop also files the
+        // segment's lines in the same branch (through a shared helper it ran 2 % more
+        // instructions a call).
         for (k, r) in table.at(0).iter().enumerate() {
             let (x_only, magnitude) = x_only_magnitude(r);
-            finite &= magnitude < f64::INFINITY;
+            size += magnitude;
             if x_only {
                 x.add(r, k);
             } else {
-                filed.line(r, k);
+                first.line(r, k);
             }
         }
-        points.push((filed.span(start), x));
-        filed_rows.push(filed.rows_since(start));
+        let mut finite = size < f64::INFINITY;
+        filed_rows.push(filed.append(&first));
+        points.push((filed.span((0, 0)), x));
         for (i, &d) in delta.iter().enumerate() {
             let mut next = Sides::new(&mut next_lower, &mut next_upper);
             let (segment, next_x, rows_finite) = Self::segment(table, i, d, &mut filed, &mut next);
@@ -121,7 +117,7 @@ impl StageLines {
 
     /// Whether points `i` and `i + 1` file the same rows as lower lines (`a < 0`), and the same
     /// as upper ones (`a > 0`): then no row's `a` changes sign between them, beyond `x`-only
-    /// rows ([`bounds_x_only`]) that stay so. Up to 64 rows a point, from the rows' bits
+    /// rows ([`feasible::bounds_x_only`]) that stay so. Up to 64 rows a point, from the rows' bits
     /// noted as the lines are filed; past that, row by row.
     pub fn same_signs_as_next(&self, i: usize) -> bool {
         if self.m <= 64 {
@@ -235,11 +231,10 @@ impl<'a> Sides<'a> {
         Sides { lower, upper, len: (0, 0) }
     }
 
-    /// Files row `r` (number `row`, not `x`-only) as a lower line (`a < 0`) or an upper one.
+    /// Files `line` as a lower one or an upper one.
     #[inline(always)]
-    fn line(&mut self, r: &Row, row: usize) {
-        let line = Line::of(r, row);
-        if r.a < 0.0 {
+    fn put(&mut self, lower: bool, line: Line) {
+        if lower {
             self.lower[self.len.0] = line;
             self.len.0 += 1;
         } else {
@@ -248,14 +243,16 @@ impl<'a> Sides<'a> {
         }
     }
 
+    /// Files row `r` (number `row`, not `x`-only) as a lower line (`a < 0`) or an upper one.
+    #[inline(always)]
+    fn line(&mut self, r: &Row, row: usize) {
+        self.put(r.a < 0.0, Line::of(r, row));
+    }
+
     /// Files row `r` (number `row`): as a line, or into `x` if it bounds `x` alone.
     #[inline(always)]
     fn file(&mut self, r: &Row, row: usize, x: &mut XBounds) {
-        if bounds_x_only(r) {
-            x.add(r, row);
-        } else {
-            self.line(r, row);
-        }
+        feasible::file(r, row, x, |lower, line| self.put(lower, line));
     }
 
     /// Files the lines of `other` after these; the rows they come from, as bits.
@@ -274,12 +271,6 @@ impl<'a> Sides<'a> {
         bits
     }
 
-    /// The rows of the lines filed since the lengths were `start`, as bits.
-    fn rows_since(&self, start: (usize, usize)) -> [u64; 2] {
-        let bits = |lines: &[Line]| lines.iter().fold(0u64, |bits, line| bits | 1u64.wrapping_shl(line.row));
-        [bits(&self.lower[start.0..self.len.0]), bits(&self.upper[start.1..self.len.1])]
-    }
-
     /// The span of the lines filed since the lengths were `start`.
     fn span(&self, start: (usize, usize)) -> Span {
         Span { lower: (start.0 as u32, self.len.0 as u32), upper: (start.1 as u32, self.len.1 as u32) }
@@ -289,7 +280,7 @@ impl<'a> Sides<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::feasible::{u_bounds, x_interval, LineBuffer};
+    use crate::feasible::{bounds_x_only, u_bounds, x_interval, LineBuffer};
 
     /// The stage as the solver assembled it before: point `i`'s rows, point `i + 1`'s and the
     /// middle's shifted, and the bounds on `ṡ²` at `i + 1`, compiled as they come.
@@ -311,7 +302,7 @@ mod tests {
             let class = |i: usize, k: usize| match (k == moving[0], k == moving[1]) {
                 (true, _) => [1.0, -1.0, 0.0][(i / 3) % 3],
                 (_, true) => [1.0, 1.0, -1.0, -1.0, 0.0, 1.0][i % 6],
-                _ => if k % 2 == 0 { 1.0 } else { -1.0 },
+                _ => [1.0, -1.0][k % 2],
             };
             let rows = (0..points).flat_map(|i| (0..m).map(move |k| Row::new(class(i, k), 0.5, -1.0))).collect();
             let table = RowTable::of_rows(m, rows, 0, Vec::new());
