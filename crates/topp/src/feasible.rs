@@ -169,6 +169,16 @@ pub struct Lines<'a> {
     pub x: XBounds,
 }
 
+impl<'a> Lines<'a> {
+    /// These lines without the first ones of `first` on either side: a stage's lines without
+    /// those of its point, which come first.
+    pub fn after(&self, first: &Lines) -> Lines<'a> {
+        let (lower, upper) = (first.lower[0].len(), first.upper[0].len());
+        debug_assert!(first.lower[1].is_empty() && first.upper[1].is_empty());
+        Lines { lower: [&self.lower[0][lower..], self.lower[1]], upper: [&self.upper[0][upper..], self.upper[1]], x: self.x }
+    }
+}
+
 /// Compiled lines of one row set, owned (see [`Lines`]).
 #[derive(Clone, Debug, Default)]
 pub struct LineBuffer {
@@ -250,6 +260,12 @@ pub fn u_range(lines: &Lines, x: f64) -> (f64, f64, Option<(usize, f64)>) {
     (lo, hi, x_violation(&lines.x, x))
 }
 
+/// [`u_range`] where the bounds on `u` at `x` are known (the `(α, β)` an LP noted there).
+#[inline]
+pub fn u_range_with(lines: &Lines, x: f64, (lo, hi): Extremes) -> (f64, f64, Option<(usize, f64)>) {
+    (lo, hi, x_violation(&lines.x, x))
+}
+
 /// The `x`-only row that `x` violates beyond round-off (relative 1e-12 of the terms), and by
 /// how much (in `ṡ²`).
 #[inline]
@@ -284,11 +300,14 @@ struct Gap {
     hi_row: Option<usize>,
 }
 
+/// `(α, β)` at some `x`: the largest lower line there and the smallest upper one ([`extremes`]).
+pub type Extremes = (f64, f64);
+
 /// The largest lower line and the smallest upper one at `x` (α and β, infinite where a side
 /// has none), in four independent running extremes (the lines' order does not change them;
 /// one running extreme would make every line wait for the one before).
 #[inline]
-fn extremes(lines: &Lines, x: f64) -> (f64, f64) {
+pub fn extremes(lines: &Lines, x: f64) -> Extremes {
     let max = |a: f64, b: f64| if a > b { a } else { b };
     let min = |a: f64, b: f64| if a < b { a } else { b };
     (extreme(&lines.lower, x, f64::NEG_INFINITY, max), extreme(&lines.upper, x, f64::INFINITY, min))
@@ -330,7 +349,11 @@ fn value_scale(alpha: f64, beta: f64) -> f64 {
 }
 
 fn gap(lines: &Lines, x: f64) -> Gap {
-    let (alpha, beta) = extremes(lines, x);
+    gap_from(lines, x, extremes(lines, x))
+}
+
+/// [`gap`] from the extremes `(α, β)` at `x`.
+fn gap_from(lines: &Lines, x: f64, (alpha, beta): Extremes) -> Gap {
     let (a_line, b_line) = (first_at(&lines.lower, x, alpha), first_at(&lines.upper, x, beta));
     // Round-off scales with the terms of the active lines, not only their values (a steep
     // line's value at x cancels a large slope · x against a large intercept).
@@ -396,20 +419,42 @@ fn meet(alpha: Line, beta: Line) -> f64 {
 /// `α(x) ≤ β(x)`. Exact up to round-off: Newton's method on the convex gap `α − β` moves from
 /// line intersection to line intersection and stops after finitely many steps.
 pub fn x_interval(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
-    let (lo, top) = x_bounds_and_top(lines, x_min, x_max)?;
-    let bottom = newton(lines, lo, top, false)?;
-    Ok((bottom, top))
+    x_interval_noting(lines, x_min, x_max, |x| extremes(lines, x)).map(|(interval, _)| interval)
 }
 
 /// The largest feasible `x` within `[x_min, x_max]` (the upper end of [`x_interval`], at about
 /// half its cost).
 pub fn x_upper(lines: &Lines, x_min: f64, x_max: f64) -> Result<f64, Infeasible> {
-    x_bounds_and_top(lines, x_min, x_max).map(|(_, top)| top)
+    x_upper_noting(lines, x_min, x_max, |x| extremes(lines, x)).map(|(top, _)| top)
 }
 
-/// The direct bounds' lower end, and the largest feasible `x`.
-fn x_bounds_and_top(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
-    let b = &lines.x;
+/// [`x_upper`], and `(α, β)` at the top if the search ended where it started (most do), for
+/// a later LP at the same `x`. `extremes_at` gives `(α, β)` of `lines` at the start, as
+/// [`extremes`] does (a caller that knows part of them adds the rest).
+#[inline(always)]
+pub fn x_upper_noting(lines: &Lines, x_min: f64, x_max: f64, extremes_at: impl FnOnce(f64) -> Extremes) -> Result<(f64, Option<Extremes>), Infeasible> {
+    x_bounds_and_top(lines, x_min, x_max, extremes_at).map(|(_, top, at_top)| (top, at_top))
+}
+
+/// [`x_interval`], with the top's `(α, β)` as in [`x_upper_noting`].
+#[inline(always)]
+pub fn x_interval_noting(lines: &Lines, x_min: f64, x_max: f64, extremes_at: impl FnOnce(f64) -> Extremes) -> Result<((f64, f64), Option<Extremes>), Infeasible> {
+    let (lo, top, at_top) = x_bounds_and_top(lines, x_min, x_max, extremes_at)?;
+    let bottom = newton(lines, lo, top, false, extremes(lines, lo))?.0;
+    Ok(((bottom, top), at_top))
+}
+
+/// The direct bounds' lower end, the largest feasible `x`, and `(α, β)` there if the search
+/// ended at its start.
+#[inline(always)]
+fn x_bounds_and_top(lines: &Lines, x_min: f64, x_max: f64, extremes_at: impl FnOnce(f64) -> Extremes) -> Result<(f64, f64, Option<Extremes>), Infeasible> {
+    let (lo, hi) = direct_bounds(&lines.x, x_min, x_max)?;
+    let (top, at_top) = newton(lines, hi, lo, true, extremes_at(hi))?;
+    Ok((lo, top, at_top))
+}
+
+/// `[x_min, x_max]` (and `x ≤` [`X_CAP`]) within the bounds on `x` alone.
+fn direct_bounds(b: &XBounds, x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
     if let Some(k) = b.fails() {
         return Err(Infeasible { row: Some(k) });
     }
@@ -429,7 +474,7 @@ fn x_bounds_and_top(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, f64),
             return Err(Infeasible { row: hi_row.or(lo_row) });
         }
     }
-    Ok((lo, newton(lines, hi, lo, true)?))
+    Ok((lo, hi))
 }
 
 /// The boundary between a feasible `inside` and an infeasible `outside` (either order on the
@@ -450,25 +495,25 @@ fn bisect(lines: &Lines, mut inside: f64, mut outside: f64) -> f64 {
     inside
 }
 
-/// From `start`, moves towards `limit` (left if `leftwards`) until the gap closes.
+/// From `start`, moves towards `limit` (left if `leftwards`) until the gap closes; `(α, β)`
+/// are the extremes at `start`, returned with the result if it is `start`.
 #[inline(always)]
-fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool) -> Result<f64, Infeasible> {
+fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool, (alpha, beta): Extremes) -> Result<(f64, Option<Extremes>), Infeasible> {
     // Most solves end where they start: decided on the extremes alone when the gap is closed
     // even without the active lines' terms in its round-off scale (see `gap`).
-    let (alpha, beta) = extremes(lines, start);
     if alpha - beta <= 1e-12 * value_scale(alpha, beta) {
-        return Ok(start);
+        return Ok((start, Some((alpha, beta))));
     }
-    walk(lines, start, limit, leftwards)
+    walk(lines, start, limit, leftwards, (alpha, beta)).map(|x| (x, None))
 }
 
-/// [`newton`] from a `start` where the gap is open.
+/// [`newton`] from a `start` where the gap is open (`(α, β)` there).
 #[inline(never)]
-fn walk(lines: &Lines, start: f64, limit: f64, leftwards: bool) -> Result<f64, Infeasible> {
+fn walk(lines: &Lines, start: f64, limit: f64, leftwards: bool, at_start: Extremes) -> Result<f64, Infeasible> {
     let mut x = start;
     let mut previous = start;
-    for _ in 0..200 {
-        let g = gap(lines, x);
+    for k in 0..200 {
+        let g = if k == 0 { gap_from(lines, x, at_start) } else { gap(lines, x) };
         if g.h <= 1e-12 * g.scale {
             // In exact arithmetic a step lands on the boundary or outside; landing well inside
             // means round-off overshot it (near-vertical lines): bisect back to it.

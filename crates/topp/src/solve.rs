@@ -25,7 +25,7 @@
 //! ([`crate::singularity`]).
 
 use crate::error::RetimeError;
-use crate::feasible::{u_bounds, u_range, x_interval, x_upper, Infeasible, Line, LineBuffer, Lines, Row, X_CAP};
+use crate::feasible::{extremes, Extremes, u_bounds, u_range, u_range_with, x_interval, x_interval_noting, x_upper, x_upper_noting, Infeasible, Line, LineBuffer, Lines, Row, X_CAP};
 use crate::rows::RowTable;
 use crate::stages::StageLines;
 
@@ -307,8 +307,12 @@ fn solve_on_nodes(
     };
     // Maximum velocity curve, and the least ṡ² the end point allows (for the end velocity).
     let mut mvc = vec![0.0; n + 1];
+    // (α, β) of point i's lines on the curve where its LP ended at its start (most do): the
+    // stage from point i starts there in the backward pass, and needs only its other lines.
+    let mut at_mvc = vec![None; n];
     for i in 0..n {
-        mvc[i] = x_upper(&compiled.point(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""))?;
+        let point = compiled.point(i);
+        (mvc[i], at_mvc[i]) = x_upper_noting(&point, 0.0, f64::INFINITY, |x| extremes(&point, x)).map_err(|e| infeasible(i, e, false, ""))?;
     }
     let (least_end, mvc_end) = x_interval(&compiled.point(n), 0.0, f64::INFINITY).map_err(|e| infeasible(n, e, false, ""))?;
     mvc[n] = mvc_end;
@@ -326,6 +330,9 @@ fn solve_on_nodes(
     // Per segment (linear s̈): whether its bound came from the sloped stage, a deceleration
     // onto hi at i + 1, rather than from the constant-s̈ one.
     let mut pinned = vec![false; n];
+    // (α, β) of stage i's lines at hi[i] where its LP ended at its start: the forward step
+    // from there needs no other.
+    let mut at_hi = vec![None; n];
     hi[n] = x_end;
     lo[n] = x_end;
     for w in nodes.windows(2).rev() {
@@ -333,7 +340,15 @@ fn solve_on_nodes(
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
         if between.is_none() {
             // Constant s̈: the stage's controllable interval below the curve, nothing else.
-            (lo[i], hi[i]) = controllable(&stage.fill(i, next, floor, hi[next], None), mvc[i], method).map_err(|e| infeasible(i, e, true, ""))?;
+            let lines = stage.fill(i, next, floor, hi[next], None);
+            let extremes_at = |x: f64| match at_mvc[i] {
+                Some((alpha, beta)) if x == mvc[i] && next == i + 1 => {
+                    let (a, b) = extremes(&lines.after(&compiled.point(i)), x);
+                    (if a > alpha { a } else { alpha }, if b < beta { b } else { beta })
+                }
+                _ => extremes(&lines, x),
+            };
+            ((lo[i], hi[i]), at_hi[i]) = controllable(&lines, mvc[i], method, extremes_at).map_err(|e| infeasible(i, e, true, ""))?;
             continue;
         }
         let single = between.filter(|b| next == i + 1 && b.smooth[i]);
@@ -359,7 +374,7 @@ fn solve_on_nodes(
         let mut reaches_next = true;
         let constant = (first.is_none() || method == Method::Reachability).then(|| {
             let lines = stage.fill(i, next, floor, hi[next], None);
-            let bounds = controllable(&lines, mvc[i], method);
+            let bounds = controllable(&lines, mvc[i], method, |x| extremes(&lines, x)).map(|(bounds, _)| bounds);
             if let (Some(_), Ok((_, top))) = (single, bounds) {
                 let (_, u_hi, _) = u_range(&lines, top);
                 // Within round-off of the terms (hi at i + 1 may be 0, at a rest end).
@@ -413,7 +428,8 @@ fn solve_on_nodes(
             slope[i] = k;
             (ui, (x[i] + 2.0 * delta * ui).clamp(lo[next], hi[next]).max(0.0))
         } else {
-            step(&stage.fill(i, next, floor, hi[next], None), x[i], delta, lo[next], hi[next]).map_err(|row| infeasible(i, Infeasible { row }, true, ""))?
+            let known = at_hi[i].filter(|_| x[i] == hi[i]);
+            step(&stage.fill(i, next, floor, hi[next], None), x[i], delta, lo[next], hi[next], known).map_err(|row| infeasible(i, Infeasible { row }, true, ""))?
         };
         x[next] = x_next;
         // Inside a window: ṡ² linear in s, one s̈.
@@ -433,13 +449,15 @@ fn solve_on_nodes(
 }
 
 /// The `ṡ²` interval at a stage's start from which its end is reached, below `cap`: the
-/// least and the largest for reachability, `0` and the largest for the MVC method.
+/// least and the largest for reachability, `0` and the largest for the MVC method; and
+/// `(α, β)` at the largest if the LP ended where it started (`extremes_at` as in
+/// [`x_upper_noting`]).
 #[inline(always)]
-fn controllable(lines: &Lines, cap: f64, method: Method) -> Result<(f64, f64), Infeasible> {
+fn controllable(lines: &Lines, cap: f64, method: Method, extremes_at: impl FnOnce(f64) -> Extremes) -> Result<((f64, f64), Option<Extremes>), Infeasible> {
     if method == Method::Reachability {
-        x_interval(lines, 0.0, cap)
+        x_interval_noting(lines, 0.0, cap, extremes_at)
     } else {
-        x_upper(lines, 0.0, cap).map(|top| (0.0, top))
+        x_upper_noting(lines, 0.0, cap, extremes_at).map(|(top, at_top)| ((0.0, top), at_top))
     }
 }
 
@@ -525,7 +543,7 @@ fn linear_step(stage: &mut Stage, between: &Between, at: &Segment) -> Result<(f6
             // feasible mean s̈, the backward pass's stage's (a sloped one, or the constant-s̈
             // one), which holds from any ṡ² up to hi.
             let lines = stage.fill(i, i + 1, at.floor, at.hi_next, at.pinned.then_some((at.slope, between)));
-            let (held, _) = step(&lines, x, delta, at.lo_next, at.hi_next).map_err(|_| e)?;
+            let (held, _) = step(&lines, x, delta, at.lo_next, at.hi_next, None).map_err(|_| e)?;
             let lines = stage.fill_forward(between, i, x);
             match x_upper(&lines, held, u_hi) {
                 Ok(ui) => with_slope(&lines, ui),
@@ -536,7 +554,7 @@ fn linear_step(stage: &mut Stage, between: &Between, at: &Segment) -> Result<(f6
     // A jump of s̈ spread over the segment (a switch inside it) leaves the rows between grid
     // points by O(Δ) (the products a(s) s̈(s)): there s̈ is held constant.
     if k != 0.0 && leaves_rows_inside(stage, between, i, x, ui, k) {
-        if let Ok((held, _)) = step(&stage.fill(i, i + 1, at.floor, at.hi_next, None), x, delta, at.lo_next, at.hi_next) {
+        if let Ok((held, _)) = step(&stage.fill(i, i + 1, at.floor, at.hi_next, None), x, delta, at.lo_next, at.hi_next, None) {
             return Ok((held, 0.0));
         }
     }
@@ -554,9 +572,12 @@ fn nearest_zero(lo: f64, hi: f64) -> f64 {
 
 /// One forward step from `ṡ² = x` over a window of length `delta` with one `s̈`, whose rows
 /// (`rows`) include `lo ≤ x_next ≤ hi`: the largest `s̈` and the `ṡ²` it reaches, or the row
-/// that makes the stage infeasible.
-fn step(lines: &Lines, x: f64, delta: f64, lo: f64, hi: f64) -> Result<(f64, f64), Option<usize>> {
-    let (b_lo, b_hi, x_violation) = u_range(lines, x);
+/// that makes the stage infeasible. `known`: the bounds on `s̈` at `x`, if an LP noted them.
+fn step(lines: &Lines, x: f64, delta: f64, lo: f64, hi: f64, known: Option<Extremes>) -> Result<(f64, f64), Option<usize>> {
+    let (b_lo, b_hi, x_violation) = match known {
+        Some(bounds) => u_range_with(lines, x, bounds),
+        None => u_range(lines, x),
+    };
     let close = (b_lo - b_hi).abs() <= 1e-9 * b_lo.abs().max(b_hi.abs()).max(1e-12);
     if (x_violation.is_some() || b_lo > b_hi) && !(x_violation.is_none() && close) {
         // Round-off at the edge of the controllable set: take the bound that keeps the
