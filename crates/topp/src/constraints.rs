@@ -2,7 +2,7 @@
 //! `a s̈ + b ṡ² + c ≤ 0`, and that check a retimed state against their limits.
 
 use crate::feasible::Row;
-use crate::path::{PathPoint, SampledPath};
+use crate::path::{PathPoint, Reads, SampledPath};
 
 /// How a family judges a retimed state `(s, ṡ, s̈)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,6 +46,12 @@ pub trait ConstraintFamily: Send {
     }
     /// Judges the retimed state `ṡ = sd`, `s̈ = sdd` at `point`.
     fn check(&mut self, point: &PathPoint, sd: f64, sdd: f64) -> Check;
+    /// What the rows read of their points besides `q_s`: the path sampled for the rows
+    /// evaluates nothing else that no family reads (`q` and `q_ss` are empty then). The
+    /// default reads everything; [`ConstraintFamily::check`] is always given everything.
+    fn reads(&self) -> Reads {
+        Reads::ALL
+    }
     /// Whether the solver should also hold these rows at the middle of every segment (cheap
     /// rows whose limit would otherwise be overshot between grid points at second order).
     fn on_segment_midpoints(&self) -> bool {
@@ -112,6 +118,9 @@ impl ConstraintFamily for JointVelocity {
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
         Check::Ratio(self.vmax.iter().zip(p.qs).map(|(v, qs)| (sd * qs).abs() / v).fold(0.0, f64::max))
     }
+    fn reads(&self) -> Reads {
+        Reads::QS
+    }
     fn on_segment_midpoints(&self) -> bool {
         true
     }
@@ -174,6 +183,9 @@ impl ConstraintFamily for JointAcceleration {
         let ratio = (0..self.amax.len()).map(|j| (p.qs[j] * sdd + p.qss[j] * sd * sd).abs() / self.amax[j]).fold(0.0, f64::max);
         Check::Ratio(ratio)
     }
+    fn reads(&self) -> Reads {
+        Reads { q: false, qss: true }
+    }
 }
 
 /// User rows given as arrays on the grid: `a, b, c` of shape `(N + 1, m)`, row-major.
@@ -220,6 +232,9 @@ impl ConstraintFamily for GridRows {
         Check::Residual(
             (0..self.m).map(|k| self.a[i * self.m + k] * sdd + self.b[i * self.m + k] * x + self.c[i * self.m + k]).fold(f64::NEG_INFINITY, f64::max),
         )
+    }
+    fn reads(&self) -> Reads {
+        Reads::QS
     }
 }
 
@@ -275,6 +290,9 @@ impl ConstraintFamily for FixedVelocity {
             Some(v) if v > 0.0 => Check::Ratio(1.0 + (sd - v).abs() / v),
             _ => Check::Unavailable,
         }
+    }
+    fn reads(&self) -> Reads {
+        Reads::QS
     }
 }
 

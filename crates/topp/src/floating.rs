@@ -209,6 +209,16 @@ mod tests {
     }
 
     #[test]
+    fn sampled_for_q_s_alone_the_path_holds_the_same_q_s() {
+        use crate::path::{Reads, SampledPath};
+        let p = path();
+        let grid = [0.0, 0.3, 0.9, 1.3];
+        let (full, part) = (SampledPath::new(&p, &grid), SampledPath::reading(&p, &grid, Reads::QS));
+        assert_eq!(full.qs, part.qs);
+        assert!(part.q.is_empty() && part.qss.is_empty() && part.point(2).q.is_empty() && part.point(2).qs == full.point(2).qs);
+    }
+
+    #[test]
     fn rejects_bad_quaternions() {
         let wp = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
         assert!(matches!(FloatingPath::new(&[0.0, 1.0], &wp, 7, &BoundaryCondition::NotAKnot), Err(PathError::Quaternion { index: 0, .. })));

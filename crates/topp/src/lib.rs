@@ -47,7 +47,7 @@ pub use constraints::{Check, ConstraintFamily, FixedVelocity, GridRows, JointAcc
 pub use error::{PathError, RetimeError};
 pub use feasible::Row;
 pub use floating::FloatingPath;
-pub use path::{Path, PathPoint, SampledPath, SplinePath};
+pub use path::{Path, PathPoint, Reads, SampledPath, SplinePath};
 pub use retimer::{FamilyReport, Retimer};
 pub use solve::{Method, Profile, Scheme, SwitchKind, SwitchPoint};
 pub use spline::{BoundaryCondition, CubicSpline};

@@ -14,12 +14,36 @@ pub trait Path: Send + Sync {
     /// `q(s)`, `q_s(s)`, `q_ss(s)` into the slices (lengths nq, nv, nv), every entry written.
     fn eval(&self, s: f64, q: &mut [f64], qs: &mut [f64], qss: &mut [f64]);
     /// [`Path::eval`] at every `s` of `ss` (ascending for speed, any order allowed), into the
-    /// slices row-major (`ss.len()` rows of nq, nv, nv).
+    /// slices row-major (`ss.len()` rows of nq, nv, nv). `q` or `qss` may be empty: then they
+    /// are not wanted (a path may skip them).
     fn eval_many(&self, ss: &[f64], q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
         let (nq, nv) = (self.nq(), self.nv());
+        let (mut q_unwanted, mut qss_unwanted) = (vec![0.0; nq], vec![0.0; nv]);
         for (i, &s) in ss.iter().enumerate() {
-            self.eval(s, &mut q[i * nq..(i + 1) * nq], &mut qs[i * nv..(i + 1) * nv], &mut qss[i * nv..(i + 1) * nv]);
+            let q = if q.is_empty() { &mut q_unwanted[..] } else { &mut q[i * nq..(i + 1) * nq] };
+            let qss = if qss.is_empty() { &mut qss_unwanted[..] } else { &mut qss[i * nv..(i + 1) * nv] };
+            self.eval(s, q, &mut qs[i * nv..(i + 1) * nv], qss);
         }
+    }
+}
+
+/// The parts of a path point that a family's rows read besides `q_s` (which a sampled path
+/// always holds): a path sampled for rows that read neither holds neither.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reads {
+    pub q: bool,
+    pub qss: bool,
+}
+
+impl Reads {
+    /// `q`, `q_s` and `q_ss`.
+    pub const ALL: Reads = Reads { q: true, qss: true };
+    /// `q_s` alone.
+    pub const QS: Reads = Reads { q: false, qss: false };
+
+    /// What either reads.
+    pub fn or(self, other: Reads) -> Reads {
+        Reads { q: self.q || other.q, qss: self.qss || other.qss }
     }
 }
 
@@ -74,12 +98,15 @@ pub struct PathPoint<'a> {
     /// Grid index, or `None` off the grid (verification between grid points).
     pub index: Option<usize>,
     pub s: f64,
+    /// Empty if no family at this point reads it ([`Reads`]).
     pub q: &'a [f64],
     pub qs: &'a [f64],
+    /// Empty if no family at this point reads it ([`Reads`]).
     pub qss: &'a [f64],
 }
 
-/// A path sampled on a grid: `q`, `q_s`, `q_ss` at every grid point, row-major.
+/// A path sampled on a grid: `q`, `q_s`, `q_ss` at every grid point, row-major (`q` and `q_ss`
+/// empty where not read, see [`SampledPath::reading`]).
 #[derive(Clone, Debug)]
 pub struct SampledPath {
     pub nq: usize,
@@ -99,25 +126,35 @@ impl Drop for SampledPath {
 }
 
 impl SampledPath {
+    /// `path` at every point of `grid`, in full.
     pub fn new(path: &dyn Path, grid: &[f64]) -> SampledPath {
+        SampledPath::reading(path, grid, Reads::ALL)
+    }
+
+    /// `path` at every point of `grid`: `q_s`, and what `reads` asks for.
+    pub fn reading(path: &dyn Path, grid: &[f64], reads: Reads) -> SampledPath {
         let (nq, nv, n) = (path.nq(), path.nv(), grid.len());
         let mut s = spare::take(n);
         s.extend_from_slice(grid);
         // Written in full by `eval_many`.
-        let (q, qs, qss) = (spare::reused(n * nq, 0.0), spare::reused(n * nv, 0.0), spare::reused(n * nv, 0.0));
-        let mut out = SampledPath { nq, nv, s, q, qs, qss };
+        let q = if reads.q { spare::reused(n * nq, 0.0) } else { Vec::new() };
+        let qss = if reads.qss { spare::reused(n * nv, 0.0) } else { Vec::new() };
+        let mut out = SampledPath { nq, nv, s, q, qs: spare::reused(n * nv, 0.0), qss };
         path.eval_many(grid, &mut out.q, &mut out.qs, &mut out.qss);
         out
     }
 
     pub fn point(&self, i: usize) -> PathPoint<'_> {
-        PathPoint {
-            index: Some(i),
-            s: self.s[i],
-            q: &self.q[i * self.nq..(i + 1) * self.nq],
-            qs: &self.qs[i * self.nv..(i + 1) * self.nv],
-            qss: &self.qss[i * self.nv..(i + 1) * self.nv],
-        }
+        PathPoint { index: Some(i), s: self.s[i], q: row(&self.q, i, self.nq), qs: row(&self.qs, i, self.nv), qss: row(&self.qss, i, self.nv) }
+    }
+}
+
+/// Row `i` of `values` (rows of `width`), or nothing if `values` is empty (not read).
+fn row(values: &[f64], i: usize, width: usize) -> &[f64] {
+    if values.is_empty() {
+        &[]
+    } else {
+        &values[i * width..(i + 1) * width]
     }
 }
 

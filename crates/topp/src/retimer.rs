@@ -2,7 +2,7 @@
 
 use crate::constraints::{Check, ConstraintFamily, FixedVelocity};
 use crate::error::RetimeError;
-use crate::path::{check_grid, uniform_grid, Path, PathPoint, SampledPath};
+use crate::path::{check_grid, uniform_grid, Path, PathPoint, Reads, SampledPath};
 use crate::rows::RowTable;
 use crate::solve::{solve, Method, Scheme};
 use crate::trajectory::Timing;
@@ -74,11 +74,12 @@ impl Retimer {
         Ok(())
     }
 
-    /// The row table of all families on the grid.
+    /// The row table of all families on the grid (the path sampled for what they read).
     pub fn rows(&mut self) -> RowTable {
-        let sampled = SampledPath::new(self.path.as_ref(), &self.grid);
+        let reads = |on_midpoints: bool| self.families.iter().filter(|f| !on_midpoints || f.on_segment_midpoints()).fold(Reads::QS, |r, f| r.or(f.reads()));
+        let sampled = SampledPath::reading(self.path.as_ref(), &self.grid, reads(false));
         let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-        let midpoints = SampledPath::new(self.path.as_ref(), &middles);
+        let midpoints = SampledPath::reading(self.path.as_ref(), &middles, reads(true));
         RowTable::build(&sampled, &midpoints, &mut self.families)
     }
 

@@ -103,8 +103,19 @@ impl CubicSpline {
     }
 
     /// [`CubicSpline::eval`] at every `s` of `ss` into the slices (`ss.len()` rows of `dim`,
-    /// row-major), finding the segments in one sweep where `ss` ascends.
+    /// row-major), finding the segments in one sweep where `ss` ascends. `y` or `ddy` may be
+    /// empty: then they are not evaluated.
     pub fn eval_many(&self, ss: &[f64], y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
+        match (y.is_empty(), ddy.is_empty()) {
+            (false, false) => self.eval_many_of::<true, true>(ss, y, dy, ddy),
+            (false, true) => self.eval_many_of::<true, false>(ss, y, dy, ddy),
+            (true, false) => self.eval_many_of::<false, true>(ss, y, dy, ddy),
+            (true, true) => self.eval_many_of::<false, false>(ss, y, dy, ddy),
+        }
+    }
+
+    /// [`CubicSpline::eval_many`] of `y` if `Y`, `y'`, and `y''` if `DDY`.
+    fn eval_many_of<const Y: bool, const DDY: bool>(&self, ss: &[f64], y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
         let dim = self.dim;
         let (mut i, mut start) = (0, 0);
         while start < ss.len() {
@@ -112,9 +123,11 @@ impl CubicSpline {
             i = self.sweep(i, ss[start]);
             let end = start + 1 + ss[start + 1..].iter().take_while(|&&s| self.sweep(i, s) == i).count();
             let powers = self.powers(i);
-            let outputs = y[start * dim..end * dim].chunks_exact_mut(dim).zip(dy[start * dim..end * dim].chunks_exact_mut(dim)).zip(ddy[start * dim..end * dim].chunks_exact_mut(dim));
-            for (&s, ((y, dy), ddy)) in ss[start..end].iter().zip(outputs) {
-                cubics(powers, s - self.knots[i], y, dy, ddy);
+            for (k, (&s, dy)) in ss[start..end].iter().zip(dy[start * dim..end * dim].chunks_exact_mut(dim)).enumerate() {
+                let at = (start + k) * dim;
+                let y = if Y { &mut y[at..at + dim] } else { &mut [] };
+                let ddy = if DDY { &mut ddy[at..at + dim] } else { &mut [] };
+                cubics::<Y, DDY>(powers, s - self.knots[i], y, dy, ddy);
             }
             start = end;
         }
@@ -135,7 +148,7 @@ impl CubicSpline {
     #[inline(always)]
     fn eval_on(&self, i: usize, s: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
         let dim = self.dim;
-        cubics(self.powers(i), s - self.knots[i], &mut y[..dim], &mut dy[..dim], &mut ddy[..dim]);
+        cubics::<true, true>(self.powers(i), s - self.knots[i], &mut y[..dim], &mut dy[..dim], &mut ddy[..dim]);
     }
 
     /// Segment `i`'s coefficients of `d⁰, d¹, d², d³`, each for every coordinate.
@@ -147,15 +160,20 @@ impl CubicSpline {
     }
 }
 
-/// The cubics with coefficients `c` (see [`CubicSpline::powers`]) at `d` from their knot, with
-/// their first and second derivatives, over the coordinates (two at a time where they vectorise).
+/// The cubics with coefficients `c` (see [`CubicSpline::powers`]) at `d` from their knot (into
+/// `y` if `Y`), with their first derivatives and (into `ddy` if `DDY`) their second, over the
+/// coordinates (two at a time where they vectorise).
 #[inline(always)]
-fn cubics(c: [&[f64]; 4], d: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
+fn cubics<const Y: bool, const DDY: bool>(c: [&[f64]; 4], d: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
     let [c0, c1, c2, c3] = c;
     for j in 0..c0.len() {
-        y[j] = c0[j] + d * (c1[j] + d * (c2[j] + d * c3[j]));
+        if Y {
+            y[j] = c0[j] + d * (c1[j] + d * (c2[j] + d * c3[j]));
+        }
         dy[j] = c1[j] + d * (2.0 * c2[j] + 3.0 * d * c3[j]);
-        ddy[j] = 2.0 * c2[j] + 6.0 * d * c3[j];
+        if DDY {
+            ddy[j] = 2.0 * c2[j] + 6.0 * d * c3[j];
+        }
     }
 }
 
@@ -300,6 +318,13 @@ mod tests {
                 let (mut a, mut b, mut c) = ([0.0; 3], [0.0; 3], [0.0; 3]);
                 spline.eval(s, &mut a, &mut b, &mut c);
                 assert_eq!((&q[3 * i..3 * i + 3], &qs[3 * i..3 * i + 3], &qss[3 * i..3 * i + 3]), (&a[..], &b[..], &c[..]), "s = {s}");
+            }
+            // Without y, or y'', or both: the same y' (and y'').
+            for (with_y, with_ddy) in [(false, true), (true, false), (false, false)] {
+                let (mut y, mut dy, mut ddy) = (vec![0.0; if with_y { q.len() } else { 0 }], vec![0.0; qs.len()], vec![0.0; if with_ddy { qss.len() } else { 0 }]);
+                spline.eval_many(&ss, &mut y, &mut dy, &mut ddy);
+                assert_eq!(dy, qs);
+                assert!(if with_y { y == q } else { y.is_empty() } && if with_ddy { ddy == qss } else { ddy.is_empty() });
             }
         }
     }
