@@ -303,6 +303,12 @@ struct Gap {
 /// `(α, β)` at some `x`: the largest lower line there and the smallest upper one ([`extremes`]).
 pub type Extremes = (f64, f64);
 
+/// The extremes of two sets of lines together, from each set's at the same `x`.
+#[inline]
+pub fn together((alpha, beta): Extremes, (a, b): Extremes) -> Extremes {
+    (if a > alpha { a } else { alpha }, if b < beta { b } else { beta })
+}
+
 /// The largest lower line and the smallest upper one at `x` (α and β, infinite where a side
 /// has none), in four independent running extremes (the lines' order does not change them;
 /// one running extreme would make every line wait for the one before).

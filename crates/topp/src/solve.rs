@@ -25,7 +25,7 @@
 //! ([`crate::singularity`]).
 
 use crate::error::RetimeError;
-use crate::feasible::{extremes, Extremes, u_bounds, u_range, u_range_with, x_interval, x_interval_noting, x_upper, x_upper_noting, Infeasible, Line, LineBuffer, Lines, Row, X_CAP};
+use crate::feasible::{extremes, together, u_bounds, u_range, u_range_with, x_interval, x_interval_noting, x_upper, x_upper_noting, Extremes, Infeasible, Line, LineBuffer, Lines, Row, X_CAP};
 use crate::rows::RowTable;
 use crate::stages::StageLines;
 
@@ -342,10 +342,7 @@ fn solve_on_nodes(
             // Constant s̈: the stage's controllable interval below the curve, nothing else.
             let lines = stage.fill(i, next, floor, hi[next], None);
             let extremes_at = |x: f64| match at_mvc[i] {
-                Some((alpha, beta)) if x == mvc[i] && next == i + 1 => {
-                    let (a, b) = extremes(&lines.after(&compiled.point(i)), x);
-                    (if a > alpha { a } else { alpha }, if b < beta { b } else { beta })
-                }
+                Some(point) if x == mvc[i] && next == i + 1 => together(point, extremes(&lines.after(&compiled.point(i)), x)),
                 _ => extremes(&lines, x),
             };
             ((lo[i], hi[i]), at_hi[i]) = controllable(&lines, mvc[i], method, extremes_at).map_err(|e| infeasible(i, e, true, ""))?;

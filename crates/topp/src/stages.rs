@@ -280,7 +280,7 @@ impl<'a> Sides<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::feasible::{bounds_x_only, extremes, u_bounds, x_interval, LineBuffer};
+    use crate::feasible::{bounds_x_only, extremes, together, u_bounds, x_interval, LineBuffer};
 
     /// The stage as the solver assembled it before: point `i`'s rows, point `i + 1`'s and the
     /// middle's shifted, and the bounds on `ṡ²` at `i + 1`, compiled as they come.
@@ -357,8 +357,9 @@ mod tests {
                             assert!(close(want.lo, got.lo) && close(want.hi, got.hi), "segment {i} at {x}: {want:?} vs {got:?}");
                             assert_eq!(want.x_violation.is_some(), got.x_violation.is_some(), "segment {i} at {x}");
                             // The stage's extremes from its point's and the rest's, to the bit.
-                            let ((alpha, beta), (a, b)) = (extremes(&compiled.point(i), x), extremes(&stage.after(&compiled.point(i)), x));
-                            assert_eq!(extremes(&stage, x), (alpha.max(a), beta.min(b)), "segment {i} at {x}");
+                            let (point, rest) = (extremes(&compiled.point(i), x), extremes(&stage.after(&compiled.point(i)), x));
+                            assert_eq!(extremes(&stage, x), together(point, rest), "segment {i} at {x}");
+                            assert_eq!(together(point, rest), (point.0.max(rest.0), point.1.min(rest.1)));
                         }
                         checked += 1;
                     }
