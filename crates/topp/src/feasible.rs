@@ -256,8 +256,7 @@ pub fn u_bounds(lines: &Lines, x: f64) -> UBounds {
 /// rows that set the bounds (which take another pass).
 #[inline]
 pub fn u_range(lines: &Lines, x: f64) -> (f64, f64, Option<(usize, f64)>) {
-    let (lo, hi) = extremes(lines, x);
-    (lo, hi, x_violation(&lines.x, x))
+    u_range_with(lines, x, extremes(lines, x))
 }
 
 /// [`u_range`] where the bounds on `u` at `x` are known (the `(α, β)` an LP noted there).
@@ -306,7 +305,27 @@ pub type Extremes = (f64, f64);
 /// The extremes of two sets of lines together, from each set's at the same `x`.
 #[inline]
 pub fn together((alpha, beta): Extremes, (a, b): Extremes) -> Extremes {
-    (if a > alpha { a } else { alpha }, if b < beta { b } else { beta })
+    (max(a, alpha), min(b, beta))
+}
+
+/// The larger of two values, `b` if they do not compare (a NaN line never wins).
+#[inline(always)]
+fn max(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The smaller of two values, `b` if they do not compare.
+#[inline(always)]
+fn min(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
 }
 
 /// The largest lower line and the smallest upper one at `x` (α and β, infinite where a side
@@ -314,8 +333,6 @@ pub fn together((alpha, beta): Extremes, (a, b): Extremes) -> Extremes {
 /// one running extreme would make every line wait for the one before).
 #[inline]
 pub fn extremes(lines: &Lines, x: f64) -> Extremes {
-    let max = |a: f64, b: f64| if a > b { a } else { b };
-    let min = |a: f64, b: f64| if a < b { a } else { b };
     (extreme(&lines.lower, x, f64::NEG_INFINITY, max), extreme(&lines.upper, x, f64::INFINITY, min))
 }
 
