@@ -159,23 +159,25 @@ impl XBounds {
 }
 
 /// A row set compiled for the LPs: the lower bounds on `u` (rows with `a < 0`: `u ≥ line`),
-/// the upper ones (`a > 0`: `u ≤ line`), each in two slices (a stage's own lines and the
-/// bounds on `ṡ²` at its end), and the `x`-only rows.
+/// the upper ones (`a > 0`: `u ≤ line`), and the `x`-only rows.
 /// No division is left for the LPs to do.
 #[derive(Clone, Copy, Debug)]
 pub struct Lines<'a> {
-    pub lower: [&'a [Line]; 2],
-    pub upper: [&'a [Line]; 2],
+    pub lower: &'a [Line],
+    pub upper: &'a [Line],
     pub x: XBounds,
 }
 
 impl<'a> Lines<'a> {
-    /// These lines without the first ones of `first` on either side: a stage's lines without
-    /// those of its point, which come first.
-    pub fn after(&self, first: &Lines) -> Lines<'a> {
-        let (lower, upper) = (first.lower[0].len(), first.upper[0].len());
-        debug_assert!(first.lower[1].is_empty() && first.upper[1].is_empty());
-        Lines { lower: [&self.lower[0][lower..], self.lower[1]], upper: [&self.upper[0][upper..], self.upper[1]], x: self.x }
+    /// These lines without the first `lower` lower ones and `upper` upper ones: a stage's
+    /// lines without those of its point, which come first ([`Lines::sizes`] of the point).
+    pub fn after(&self, (lower, upper): (usize, usize)) -> Lines<'a> {
+        Lines { lower: &self.lower[lower..], upper: &self.upper[upper..], x: self.x }
+    }
+
+    /// How many lower lines and upper ones there are.
+    pub fn sizes(&self) -> (usize, usize) {
+        (self.lower.len(), self.upper.len())
     }
 }
 
@@ -208,7 +210,7 @@ impl LineBuffer {
 
     /// The lines, as the LPs take them.
     pub fn lines(&self) -> Lines<'_> {
-        Lines { lower: [&self.lower, &[]], upper: [&self.upper, &[]], x: self.x }
+        Lines { lower: &self.lower, upper: &self.upper, x: self.x }
     }
 }
 
@@ -246,8 +248,8 @@ pub fn u_bounds(lines: &Lines, x: f64) -> UBounds {
     UBounds {
         lo,
         hi,
-        lo_row: first_at(&lines.lower, x, lo).and_then(|line| row_of(line.row)),
-        hi_row: first_at(&lines.upper, x, hi).and_then(|line| row_of(line.row)),
+        lo_row: first_at(lines.lower, x, lo).and_then(|line| row_of(line.row)),
+        hi_row: first_at(lines.upper, x, hi).and_then(|line| row_of(line.row)),
         x_violation: x_violation(&lines.x, x),
     }
 }
@@ -333,35 +335,33 @@ fn min(a: f64, b: f64) -> f64 {
 /// one running extreme would make every line wait for the one before).
 #[inline]
 pub fn extremes(lines: &Lines, x: f64) -> Extremes {
-    (extreme(&lines.lower, x, f64::NEG_INFINITY, max), extreme(&lines.upper, x, f64::INFINITY, min))
+    (extreme(lines.lower, x, f64::NEG_INFINITY, max), extreme(lines.upper, x, f64::INFINITY, min))
 }
 
-/// The extreme (`pick` of two) of `sets`' lines at `x`, `none` if there are none, in four
+/// The extreme (`pick` of two) of `set`'s lines at `x`, `none` if there are none, in four
 /// independent chains.
 #[inline(always)]
-fn extreme(sets: &[&[Line]; 2], x: f64, none: f64, pick: impl Fn(f64, f64) -> f64) -> f64 {
+fn extreme(set: &[Line], x: f64, none: f64, pick: impl Fn(f64, f64) -> f64) -> f64 {
     let mut chains = [none; 4];
-    for set in sets {
-        let mut fours = set.chunks_exact(4);
-        for four in &mut fours {
-            for (chain, line) in chains.iter_mut().zip(four) {
-                *chain = pick(line.at(x), *chain);
-            }
-        }
-        for (chain, line) in chains.iter_mut().zip(fours.remainder()) {
+    let mut fours = set.chunks_exact(4);
+    for four in &mut fours {
+        for (chain, line) in chains.iter_mut().zip(four) {
             *chain = pick(line.at(x), *chain);
         }
+    }
+    for (chain, line) in chains.iter_mut().zip(fours.remainder()) {
+        *chain = pick(line.at(x), *chain);
     }
     pick(pick(chains[0], chains[1]), pick(chains[2], chains[3]))
 }
 
-/// The first of `sets`' lines whose value at `x` is `value`: the first to reach an extreme of
+/// The first of `set`'s lines whose value at `x` is `value`: the first to reach an extreme of
 /// [`extremes`] (none for an infinite one).
-fn first_at<'a>(sets: &[&'a [Line]; 2], x: f64, value: f64) -> Option<&'a Line> {
+fn first_at(set: &[Line], x: f64, value: f64) -> Option<&Line> {
     if !value.is_finite() {
         return None;
     }
-    sets.iter().flat_map(|set| set.iter()).find(|line| line.at(x) == value)
+    set.iter().find(|line| line.at(x) == value)
 }
 
 /// The round-off scale of the gap `α − β` from the values alone (without the active lines'
@@ -377,7 +377,7 @@ fn gap(lines: &Lines, x: f64) -> Gap {
 
 /// [`gap`] from the extremes `(α, β)` at `x`.
 fn gap_from(lines: &Lines, x: f64, (alpha, beta): Extremes) -> Gap {
-    let (a_line, b_line) = (first_at(&lines.lower, x, alpha), first_at(&lines.upper, x, beta));
+    let (a_line, b_line) = (first_at(lines.lower, x, alpha), first_at(lines.upper, x, beta));
     // Round-off scales with the terms of the active lines, not only their values (a steep
     // line's value at x cancels a large slope · x against a large intercept).
     let terms = match (a_line, b_line) {
@@ -407,25 +407,21 @@ fn active_lines(lines: &Lines, x: f64, alpha: f64, beta: f64) -> ((Line, Line), 
     let (mut al, mut ar, mut bl, mut br) = (none, none, none, none);
     let tie = |u: f64| 1e-13 * (1.0 + u.abs());
     // α is a max of lines: left of x the smallest active slope holds, right the largest.
-    for chunk in lines.lower {
-        for line in chunk.iter().filter(|l| l.at(x) >= alpha - tie(alpha)) {
-            if al.row == NO_ROW || line.slope < al.slope {
-                al = *line;
-            }
-            if ar.row == NO_ROW || line.slope > ar.slope {
-                ar = *line;
-            }
+    for line in lines.lower.iter().filter(|l| l.at(x) >= alpha - tie(alpha)) {
+        if al.row == NO_ROW || line.slope < al.slope {
+            al = *line;
+        }
+        if ar.row == NO_ROW || line.slope > ar.slope {
+            ar = *line;
         }
     }
     // β is a min of lines: left of x the largest active slope holds, right the smallest.
-    for chunk in lines.upper {
-        for line in chunk.iter().filter(|l| l.at(x) <= beta + tie(beta)) {
-            if bl.row == NO_ROW || line.slope > bl.slope {
-                bl = *line;
-            }
-            if br.row == NO_ROW || line.slope < br.slope {
-                br = *line;
-            }
+    for line in lines.upper.iter().filter(|l| l.at(x) <= beta + tie(beta)) {
+        if bl.row == NO_ROW || line.slope > bl.slope {
+            bl = *line;
+        }
+        if br.row == NO_ROW || line.slope < br.slope {
+            br = *line;
         }
     }
     ((al, ar), (bl, br))

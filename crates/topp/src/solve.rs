@@ -25,7 +25,7 @@
 //! ([`crate::singularity`]).
 
 use crate::error::RetimeError;
-use crate::feasible::{extremes, together, u_bounds, u_range, u_range_with, x_interval, x_interval_noting, x_upper, x_upper_noting, Extremes, Infeasible, Line, LineBuffer, Lines, Row, X_CAP};
+use crate::feasible::{extremes, together, u_bounds, u_range, u_range_with, x_interval, x_interval_noting, x_upper, x_upper_noting, Extremes, Infeasible, LineBuffer, Lines, Row, X_CAP};
 use crate::rows::RowTable;
 use crate::stages::StageLines;
 
@@ -108,10 +108,9 @@ impl Profile {
 struct Stage<'t> {
     table: &'t RowTable,
     grid: &'t [f64],
-    compiled: &'t StageLines,
+    compiled: &'t mut StageLines,
     rows: Vec<Row>,
     lines: LineBuffer,
-    ends: [[Line; 2]; 2],
 }
 
 impl Stage<'_> {
@@ -126,7 +125,7 @@ impl Stage<'_> {
     #[inline(always)]
     fn fill(&mut self, i0: usize, i1: usize, lo: f64, hi: f64, slope: Option<(f64, &Between)>) -> Lines<'_> {
         if slope.is_none() && i1 == i0 + 1 {
-            return self.compiled.stage(i0, lo, hi, &mut self.ends);
+            return self.compiled.stage(i0, lo, hi);
         }
         self.assemble(i0, i1, lo, hi, slope)
     }
@@ -228,7 +227,7 @@ pub fn solve(
     scheme: Scheme,
     discontinuities: &[usize],
 ) -> Result<Profile, RetimeError> {
-    let compiled = StageLines::new(table, grid);
+    let mut compiled = StageLines::new(table, grid);
     if !compiled.maybe_finite() {
         if let Some(e) = non_finite(table, grid) {
             return Err(e);
@@ -237,13 +236,13 @@ pub fn solve(
     let all: Vec<usize> = (0..grid.len()).collect();
     let between = (scheme == Scheme::LinearSdd).then(|| Between::new(table, discontinuities));
     let between = between.as_ref();
-    let first = solve_on_nodes(table, &compiled, grid, &all, x_start, x_end, method, between, discontinuities)?;
+    let first = solve_on_nodes(table, &mut compiled, grid, &all, x_start, x_end, method, between, discontinuities)?;
     let windows = crate::singularity::active_windows(table, &compiled, grid, &first.x, &first.u, discontinuities);
     if windows.is_empty() {
         return Ok(first);
     }
     let nodes: Vec<usize> = all.into_iter().filter(|&i| !windows.iter().any(|&(a, b)| a < i && i < b)).collect();
-    let mut profile = solve_on_nodes(table, &compiled, grid, &nodes, x_start, x_end, method, between, discontinuities)?;
+    let mut profile = solve_on_nodes(table, &mut compiled, grid, &nodes, x_start, x_end, method, between, discontinuities)?;
     for &(a, b) in &windows {
         let at = grid.partition_point(|&g| g < 0.5 * (grid[a] + grid[b])).clamp(a, b);
         profile.switch_points.retain(|p| p.index <= a || p.index >= b);
@@ -270,7 +269,7 @@ fn non_finite(table: &RowTable, grid: &[f64]) -> Option<RetimeError> {
 #[allow(clippy::too_many_arguments)]
 fn solve_on_nodes(
     table: &RowTable,
-    compiled: &StageLines,
+    compiled: &mut StageLines,
     grid: &[f64],
     nodes: &[usize],
     x_start: f64,
@@ -283,7 +282,7 @@ fn solve_on_nodes(
     let m = table.m;
     let widest = nodes.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(1);
     let rows = Vec::with_capacity((widest + 2) * m + widest * table.m_mid + 3);
-    let mut stage = Stage { table, grid, compiled, rows, lines: LineBuffer::default(), ends: [[Line::default(); 2]; 2] };
+    let mut stage = Stage { table, grid, compiled, rows, lines: LineBuffer::default() };
     let infeasible = |i: usize, e: Infeasible, rows_per_stage: bool, detail: &str| {
         // A row violated at rest (ṡ = s̈ = 0) at this point or the next is the plainest cause.
         let at_rest = |p: usize| table.at(p).iter().enumerate().filter(|(_, r)| r.c > 0.0).max_by(|a, b| a.1.c.total_cmp(&b.1.c));
@@ -311,10 +310,10 @@ fn solve_on_nodes(
     // stage from point i starts there in the backward pass, and needs only its other lines.
     let mut at_mvc = vec![None; n];
     for i in 0..n {
-        let point = compiled.point(i);
+        let point = stage.compiled.point(i);
         (mvc[i], at_mvc[i]) = x_upper_noting(&point, 0.0, f64::INFINITY, |x| extremes(&point, x)).map_err(|e| infeasible(i, e, false, ""))?;
     }
-    let (least_end, mvc_end) = x_interval(&compiled.point(n), 0.0, f64::INFINITY).map_err(|e| infeasible(n, e, false, ""))?;
+    let (least_end, mvc_end) = x_interval(&stage.compiled.point(n), 0.0, f64::INFINITY).map_err(|e| infeasible(n, e, false, ""))?;
     mvc[n] = mvc_end;
     let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-12);
     let fits = |x: f64, lo: f64, hi: f64| (x >= lo || close(x, lo)) && (x <= hi || close(x, hi));
@@ -340,9 +339,10 @@ fn solve_on_nodes(
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
         if between.is_none() {
             // Constant s̈: the stage's controllable interval below the curve, nothing else.
+            let point = stage.compiled.point_sizes(i);
             let lines = stage.fill(i, next, floor, hi[next], None);
             let extremes_at = |x: f64| match at_mvc[i] {
-                Some(point) if x == mvc[i] && next == i + 1 => together(point, extremes(&lines.after(&compiled.point(i)), x)),
+                Some(at_point) if x == mvc[i] && next == i + 1 => together(at_point, extremes(&lines.after(point), x)),
                 _ => extremes(&lines, x),
             };
             ((lo[i], hi[i]), at_hi[i]) = controllable(&lines, mvc[i], method, extremes_at).map_err(|e| infeasible(i, e, true, ""))?;
@@ -441,7 +441,7 @@ fn solve_on_nodes(
     if let Some(i) = x.iter().position(|&v| v >= X_CAP * (1.0 - 1e-9)) {
         return Err(RetimeError::Unbounded { s: grid[i], index: i });
     }
-    let switch_points = classify_switch_points(table, compiled, grid, &x, &mvc, discontinuities);
+    let switch_points = classify_switch_points(table, stage.compiled, grid, &x, &mvc, discontinuities);
     Ok(Profile { grid: grid.to_vec(), x, u, slope, mvc, switch_points })
 }
 

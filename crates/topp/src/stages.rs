@@ -18,16 +18,19 @@ struct Span {
 }
 
 /// The rows of segment `i` other than point `i`'s: those of point `i + 1` and of the middle
-/// with `a ≠ 0` as lines in the segment's `(u, x_i)`, and the middle's with `a = 0`, which
-/// bound `ṡ²` there (point `i + 1`'s bound it at the end: its own bounds).
+/// with `a ≠ 0` as lines in the segment's `(u, x_i)`, then on either side the line of a bound
+/// on `ṡ²` at the end (`x_i + 2 Δ u`, written by [`StageLines::stage`]) and that of the
+/// middle's rows with `a = 0`, which bound `ṡ²` there (`x_i + Δ u`), if they do (point
+/// `i + 1`'s bound it at the end: its own bounds).
 #[derive(Clone, Copy, Debug)]
 struct SegmentRows {
     lines: Span,
-    /// Bounds on `x_i` alone: end and middle rows whose `a` cancels once shifted, and the
-    /// middle's rows that nothing satisfies (the end's are in its point's own bounds).
+    /// The line of the bound on `ṡ²` at the end, lower and upper: the first after the rows'.
+    ends: (u32, u32),
+    /// The stage's bounds on `x_i` alone: point `i`'s, end and middle rows whose `a` cancels
+    /// once shifted, and the first of point `i + 1`'s and the middle's rows that nothing
+    /// satisfies.
     x: XBounds,
-    /// The middle's bounds on `ṡ²` as lines in `(u, x_i)` (`x_i + Δ u` within them), if any.
-    mid: [Option<Line>; 2],
     /// `−1 / 2Δ`, the slope of the lines of the end's bounds on `ṡ²`.
     end_slope: f64,
 }
@@ -67,7 +70,7 @@ impl StageLines {
         let (m, m_mid) = (table.m, table.m_mid);
         let n = grid.len() - 1;
         // Room for every line on either side: no set outgrows it.
-        let room = (n + 1) * m + n * (m + m_mid);
+        let room = (n + 1) * m + n * (m + m_mid + 2);
         let (mut lower, mut upper) = (spare::reused(room, Line::default()), spare::reused(room, Line::default()));
         let mut points = spare::take(n + 1);
         let mut filed_rows = spare::take(n + 1);
@@ -97,8 +100,10 @@ impl StageLines {
         points.push((filed.span((0, 0)), x));
         for (i, &d) in delta.iter().enumerate() {
             let mut next = Sides::new(&mut next_lower, &mut next_upper);
-            let (segment, next_x, rows_finite) = Self::segment(table, i, d, &mut filed, &mut next);
+            let (mut segment, next_x, rows_finite) = Self::segment(table, i, d, &mut filed, &mut next);
             finite &= rows_finite;
+            // A row of point i + 1 that nothing satisfies fails the stage, before the segment's.
+            segment.x = points[i].1.and(&XBounds::failing(&[&next_x.numbered_from(m)]).and(&segment.x));
             segments.push(segment);
             let start = filed.len;
             filed_rows.push(filed.append(&next));
@@ -163,12 +168,19 @@ impl StageLines {
             }
         }
         let x = XBounds::failing(&[&mid]).and(&x);
-        // ṡ² at the middle, x + Δ u, within the middle's bounds.
+        // Room for the end's bounds on ṡ², then ṡ² at the middle, x + Δ u, within the
+        // middle's bounds.
+        let ends = (filed.len.0 as u32, filed.len.1 as u32);
+        filed.put(true, Line::default());
+        filed.put(false, Line::default());
         let beyond = (2 * m + m_mid) as u32;
         let row = |r: Option<usize>| r.map_or(beyond, |k| k as u32);
-        let mid_line = |bound: f64, r: Option<usize>| bound.is_finite().then(|| Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
-        let mid = [mid_line(mid.lo, mid.lo_row()), mid_line(mid.hi, mid.hi_row())];
-        (SegmentRows { lines: filed.span(start), x, mid, end_slope: -0.5 / d }, next_x, size < f64::INFINITY)
+        for (lower, bound, r) in [(true, mid.lo, mid.lo_row()), (false, mid.hi, mid.hi_row())] {
+            if bound.is_finite() {
+                filed.put(lower, Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
+            }
+        }
+        (SegmentRows { lines: filed.span(start), ends, x, end_slope: -0.5 / d }, next_x, size < f64::INFINITY)
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
@@ -179,42 +191,35 @@ impl StageLines {
     pub fn point(&self, i: usize) -> Lines<'_> {
         let (span, x) = self.points[i];
         let (lower, upper) = self.slices(span);
-        Lines { lower: [lower, &[]], upper: [upper, &[]], x }
+        Lines { lower, upper, x }
+    }
+
+    /// How many lower lines and upper ones point `i` has (a stage's first ones).
+    pub fn point_sizes(&self, i: usize) -> (usize, usize) {
+        let Span { lower, upper } = self.points[i].0;
+        ((lower.1 - lower.0) as usize, (upper.1 - upper.0) as usize)
     }
 
     /// The stage of segment `i` with constant `s̈`, in `(u, x_i)`: point `i`'s rows, those of
-    /// point `i + 1` and of the middle, and `lo ≤ x_{i+1} ≤ hi`. `ends` holds the lines of the
-    /// `ṡ²` bounds at the end and the middle (lower ones, upper ones).
+    /// point `i + 1` and of the middle, and `lo ≤ x_{i+1} ≤ hi` (whose lines are written
+    /// in the segment's room for them).
     #[inline(always)]
-    pub fn stage<'a>(&'a self, i: usize, lo: f64, hi: f64, ends: &'a mut [[Line; 2]; 2]) -> Lines<'a> {
-        let (point, x) = self.points[i];
-        let segment = &self.segments[i];
+    pub fn stage(&mut self, i: usize, lo: f64, hi: f64) -> Lines<'_> {
+        let point = self.points[i].0;
+        let segment = self.segments[i];
         let next = &self.points[i + 1].1.numbered_from(self.m);
         // Segment i's lines follow point i's in both tables.
         debug_assert!(point.lower.1 == segment.lines.lower.0 && point.upper.1 == segment.lines.upper.0);
-        let (lower_lines, upper_lines) = self.slices(Span { lower: (point.lower.0, segment.lines.lower.1), upper: (point.upper.0, segment.lines.upper.1) });
         let d = self.delta[i];
         let beyond = (2 * self.m + self.m_mid) as u32;
-        // ṡ² at the end: x + 2 Δ u within [lo, hi] and the end's own bounds; at the middle,
-        // x + Δ u within the middle's.
+        // ṡ² at the end: x + 2 Δ u within [lo, hi] and the end's own bounds.
         let (top, top_row) = if next.hi < hi { (next.hi, next.hi_row()) } else { (hi, None) };
         let (bottom, bottom_row) = if next.lo > lo { (next.lo, next.lo_row()) } else { (lo, None) };
         let row = |r: Option<usize>, otherwise: u32| r.map_or(otherwise, |k| k as u32);
-        let [lower, upper] = ends;
-        lower[0] = Line { slope: segment.end_slope, intercept: bottom / (2.0 * d), row: row(bottom_row, beyond + 1) };
-        upper[0] = Line { slope: segment.end_slope, intercept: top / (2.0 * d), row: row(top_row, beyond) };
-        let (mut n_lower, mut n_upper) = (1, 1);
-        if let Some(line) = segment.mid[0] {
-            lower[1] = line;
-            n_lower = 2;
-        }
-        if let Some(line) = segment.mid[1] {
-            upper[1] = line;
-            n_upper = 2;
-        }
-        // A row of point i + 1 that nothing satisfies fails the stage, before the segment's.
-        let x = x.and(&XBounds::failing(&[next]).and(&segment.x));
-        Lines { lower: [lower_lines, &lower[..n_lower]], upper: [upper_lines, &upper[..n_upper]], x }
+        self.lower[segment.ends.0 as usize] = Line { slope: segment.end_slope, intercept: bottom / (2.0 * d), row: row(bottom_row, beyond + 1) };
+        self.upper[segment.ends.1 as usize] = Line { slope: segment.end_slope, intercept: top / (2.0 * d), row: row(top_row, beyond) };
+        let (lower, upper) = self.slices(Span { lower: (point.lower.0, segment.lines.lower.1), upper: (point.upper.0, segment.lines.upper.1) });
+        Lines { lower, upper, x: segment.x }
     }
 }
 
@@ -340,14 +345,16 @@ mod tests {
         let mid = (0..points - 1).flat_map(|_| [Row::new(0.0, 0.4 + uniform().abs(), -3.0), Row::new(uniform(), 0.3, -1.0)]).collect();
         let table = RowTable::of_rows(m, rows, m_mid, mid);
         let grid: Vec<f64> = (0..points).map(|i| i as f64 * d).collect();
-        let compiled = StageLines::new(&table, &grid);
+        let mut compiled = StageLines::new(&table, &grid);
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()));
         let mut checked = 0;
         for i in 0..points - 1 {
             for (lo, hi) in [(0.0, 1e3), (0.0, 0.8), (0.3, 0.3), (0.0, 0.0)] {
                 let reference = assembled(&table, d, i, lo, hi);
-                let mut ends = [[Line::default(); 2]; 2];
-                let stage = compiled.stage(i, lo, hi, &mut ends);
+                let own = compiled.point(i);
+                let (own_lower, own_upper, own_x) = (own.lower.to_vec(), own.upper.to_vec(), own.x);
+                let own = Lines { lower: &own_lower, upper: &own_upper, x: own_x };
+                let stage = compiled.stage(i, lo, hi);
                 let (want, got) = (x_interval(&reference.lines(), 0.0, 1e3), x_interval(&stage, 0.0, 1e3));
                 match (want, got) {
                     (Ok(want), Ok(got)) => {
@@ -357,7 +364,7 @@ mod tests {
                             assert!(close(want.lo, got.lo) && close(want.hi, got.hi), "segment {i} at {x}: {want:?} vs {got:?}");
                             assert_eq!(want.x_violation.is_some(), got.x_violation.is_some(), "segment {i} at {x}");
                             // The stage's extremes from its point's and the rest's, to the bit.
-                            let (point, rest) = (extremes(&compiled.point(i), x), extremes(&stage.after(&compiled.point(i)), x));
+                            let (point, rest) = (extremes(&own, x), extremes(&stage.after(own.sizes()), x));
                             assert_eq!(extremes(&stage, x), together(point, rest), "segment {i} at {x}");
                             assert_eq!(together(point, rest), (point.0.max(rest.0), point.1.min(rest.1)));
                         }
@@ -384,8 +391,7 @@ mod tests {
         assert!(differ > 5 && differ < points - 5, "{differ}");
         // Most stages are feasible; the failing row at point 23 fails the stages next to it.
         assert!(checked > 60, "{checked}");
-        let mut ends = [[Line::default(); 2]; 2];
-        assert_eq!(x_interval(&compiled.stage(22, 0.0, 1e3, &mut ends), 0.0, 1e3).unwrap_err().row, Some(m + 6));
+        assert_eq!(x_interval(&compiled.stage(22, 0.0, 1e3), 0.0, 1e3).unwrap_err().row, Some(m + 6));
         assert_eq!(x_interval(&compiled.point(23), 0.0, 1e3).unwrap_err().row, Some(6));
     }
 }
