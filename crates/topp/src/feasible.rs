@@ -532,7 +532,14 @@ fn walk(lines: &Lines, start: f64, limit: f64, leftwards: bool, at_start: Extrem
     let mut x = start;
     let mut previous = start;
     for k in 0..200 {
-        let g = if k == 0 { gap_from(lines, x, at_start) } else { gap(lines, x) };
+        let at_x = if k == 0 { at_start } else { extremes(lines, x) };
+        // Closed on the scale of the values alone, and not by much: closed and not overshot
+        // on the larger scale of `gap` too, which is not needed then.
+        let (h, scale) = (at_x.0 - at_x.1, value_scale(at_x.0, at_x.1));
+        if k > 0 && h <= 1e-12 * scale && h >= -1e-9 * scale {
+            return Ok(x);
+        }
+        let g = gap_from(lines, x, at_x);
         if g.h <= 1e-12 * g.scale {
             // In exact arithmetic a step lands on the boundary or outside; landing well inside
             // means round-off overshot it (near-vertical lines): bisect back to it.
