@@ -200,7 +200,8 @@ class Retimer:
         """The ZMP in the support polygon of the active contacts (both phases' at a switch)."""
     def row_table(self) -> dict:
         """All rows as the solver sees them: ``a``, ``b``, ``c`` of shape ``(N + 1, m)`` and
-        ``labels``."""
+        ``labels`` (the rows of families that bound ``ṡ²`` alone, such as velocity limits,
+        first; then the others, in the order they were added)."""
     def fix_velocity(self, s_start: float, s_end: float, sd: float) -> None:
         """Forces ``ṡ = sd`` on ``[s_start, s_end]``."""
     def solve(self, sd_start: float = 0.0, sd_end: float = 0.0, method: Literal["mvc", "ra"] = "mvc", sdd: Literal["constant", "linear"] = "constant") -> Retimed:

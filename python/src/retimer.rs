@@ -213,7 +213,8 @@ impl Retimer {
     }
 
     /// All rows on the grid: a dict with `a`, `b`, `c` of shape `(N + 1, m)` and `labels`
-    /// (m names), as the solver sees them (`a s̈ + b ṡ² + c ≤ 0`).
+    /// (m names), as the solver sees them (`a s̈ + b ṡ² + c ≤ 0`; the families that bound `ṡ²`
+    /// alone first, see `topp::rows::RowTable::build`).
     fn row_table<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let table = self.lock().rows();
         let (n, m) = (table.rows.len() / table.m.max(1), table.m);

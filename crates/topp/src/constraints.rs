@@ -68,6 +68,11 @@ pub trait ConstraintFamily: Send {
     fn rows_continuous(&self) -> bool {
         true
     }
+    /// Whether every row has `a = 0` exactly, bounding `ṡ²` alone (velocity limits, fixed
+    /// velocities): the solver then files them as such without testing them.
+    fn rows_bound_x_only(&self) -> bool {
+        false
+    }
 }
 
 fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), String> {
@@ -122,6 +127,9 @@ impl ConstraintFamily for JointVelocity {
         Reads::QS
     }
     fn on_segment_midpoints(&self) -> bool {
+        true
+    }
+    fn rows_bound_x_only(&self) -> bool {
         true
     }
 }
@@ -284,6 +292,9 @@ impl ConstraintFamily for FixedVelocity {
     /// The rows change at the window edges.
     fn rows_continuous(&self) -> bool {
         false
+    }
+    fn rows_bound_x_only(&self) -> bool {
+        true
     }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
         match self.velocity_at(p.s) {

@@ -5,14 +5,19 @@ use crate::feasible::Row;
 use crate::path::SampledPath;
 use crate::spare;
 
-/// The rows of `families` (`m` per point in all; at segment middles, `on_grid` false, only those
-/// of the families that ask for them) at every point of `path`, point-major, written in place
-/// in a table reused from the spares (the families write every row).
-fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], m: usize, on_grid: bool) -> Vec<Row> {
+/// The rows of `families` in the `order` given (`m` per point in all; at segment middles,
+/// `on_grid` false, only those of the families that ask for them) at every point of `path`,
+/// point-major, written in place in a table reused from the spares (the families write every
+/// row).
+fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], order: &[usize], m: usize, on_grid: bool) -> Vec<Row> {
     let n = path.s.len();
     let mut rows = spare::reused(n * m, Row::default());
     let mut offset = 0;
-    for f in families.iter_mut().filter(|f| on_grid || f.on_segment_midpoints()) {
+    for &k in order {
+        let f = &mut families[k];
+        if !(on_grid || f.on_segment_midpoints()) {
+            continue;
+        }
         f.rows_along(path, on_grid, &mut rows, m, offset);
         offset += f.rows_per_point();
     }
@@ -59,6 +64,10 @@ pub struct RowTable {
     labels: Vec<String>,
     /// Per row of a point: whether it is continuous in `s` ([`ConstraintFamily::rows_continuous`]).
     pub continuous: Vec<bool>,
+    /// How many of a point's rows, and of a midpoint's, come first from families whose rows
+    /// all bound `ṡ²` alone ([`ConstraintFamily::rows_bound_x_only`]).
+    pub x_only: usize,
+    pub mid_x_only: usize,
 }
 
 /// The buffers go back to the spares for the next table.
@@ -70,27 +79,32 @@ impl Drop for RowTable {
 }
 
 impl RowTable {
-    /// Evaluates every family at every grid point of `path`.
+    /// Evaluates every family at every grid point of `path`: the families whose rows bound `ṡ²`
+    /// alone first, then the others, each in the order given.
     pub fn build(path: &SampledPath, midpoints: &SampledPath, families: &mut [Box<dyn ConstraintFamily>]) -> RowTable {
-        let m: usize = families.iter().map(|f| f.rows_per_point()).sum();
+        let mut order: Vec<usize> = (0..families.len()).collect();
+        order.sort_by_key(|&k| !families[k].rows_bound_x_only());
+        let rows_of = |on_grid: bool, x_only: bool| {
+            order.iter().map(|&k| &families[k]).filter(|f| (on_grid || f.on_segment_midpoints()) && (!x_only || f.rows_bound_x_only())).map(|f| f.rows_per_point()).sum()
+        };
+        let (m, m_mid, x_only, mid_x_only) = (rows_of(true, false), rows_of(false, false), rows_of(true, true), rows_of(false, true));
         let mut names = Vec::with_capacity(families.len());
         let mut labels = Vec::with_capacity(m);
         let mut continuous = Vec::with_capacity(m);
+        let mut mid_labels = Vec::with_capacity(m_mid);
         let mut start = 0;
-        for f in families.iter() {
+        for f in order.iter().map(|&k| &families[k]) {
             names.push((f.name().to_string(), start));
             labels.extend((0..f.rows_per_point()).map(|k| f.row_label(k)));
             continuous.extend(std::iter::repeat_n(f.rows_continuous(), f.rows_per_point()));
+            if f.on_segment_midpoints() {
+                mid_labels.extend((0..f.rows_per_point()).map(|k| format!("{} (between grid points)", f.row_label(k))));
+            }
             start += f.rows_per_point();
         }
-        let rows = fill(path, families, m, true);
-        let m_mid: usize = families.iter().filter(|f| f.on_segment_midpoints()).map(|f| f.rows_per_point()).sum();
-        let mut mid_labels = Vec::with_capacity(m_mid);
-        for f in families.iter().filter(|f| f.on_segment_midpoints()) {
-            mid_labels.extend((0..f.rows_per_point()).map(|k| format!("{} (between grid points)", f.row_label(k))));
-        }
-        let mid = fill(midpoints, families, m_mid, false);
-        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous }
+        let rows = fill(path, families, &order, m, true);
+        let mid = fill(midpoints, families, &order, m_mid, false);
+        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous, x_only, mid_x_only }
     }
 
     /// The midpoint rows of segment `i`, in `(s̈, ṡ²)` at the segment's middle.
@@ -165,7 +179,7 @@ impl RowTable {
     pub(crate) fn of_rows(m: usize, rows: Vec<Row>, m_mid: usize, mid: Vec<Row>) -> RowTable {
         let labels = (0..m).map(|k| format!("r{k}")).collect();
         let mid_labels = (0..m_mid).map(|k| format!("mid{k}")).collect();
-        RowTable { m, rows, m_mid, mid, mid_labels, families: Vec::new(), labels, continuous: vec![true; m] }
+        RowTable { m, rows, m_mid, mid, mid_labels, families: Vec::new(), labels, continuous: vec![true; m], x_only: 0, mid_x_only: 0 }
     }
 
     /// The first non-finite entry, as (grid index, row).

@@ -86,7 +86,9 @@ impl StageLines {
         // As point i + 1's rows in `segment`, spelt out there too: that loop also files the
         // segment's lines in the same branch (through a shared helper it ran 2 % more
         // instructions a call).
-        for (k, r) in table.at(0).iter().enumerate() {
+        let (declared, rows) = table.at(0).split_at(table.x_only);
+        size += file_x_only(declared, 0, &mut x);
+        for (k, r) in (table.x_only..).zip(rows) {
             let (x_only, magnitude) = x_only_magnitude(r);
             size += magnitude;
             if x_only {
@@ -147,7 +149,9 @@ impl StageLines {
         let start = filed.len;
         let (mut x, mut next_x) = (XBounds::ALL, XBounds::ALL);
         let mut size = 0.0;
-        for (k, r) in table.at(i + 1).iter().enumerate() {
+        let (declared, rows) = table.at(i + 1).split_at(table.x_only);
+        size += file_x_only(declared, 0, &mut next_x);
+        for (k, r) in (table.x_only..).zip(rows) {
             let (x_only, magnitude) = x_only_magnitude(r);
             size += magnitude;
             if x_only {
@@ -158,13 +162,15 @@ impl StageLines {
             }
         }
         let mut mid = XBounds::ALL;
-        for (k, r) in table.mid_at(i).iter().enumerate() {
+        let (declared, rows) = table.mid_at(i).split_at(table.mid_x_only);
+        size += file_x_only(declared, 2 * m, &mut mid);
+        for (k, r) in (2 * m + table.mid_x_only..).zip(rows) {
             let (x_only, magnitude) = x_only_magnitude(r);
             size += magnitude;
             if x_only {
-                mid.add(r, 2 * m + k);
+                mid.add(r, k);
             } else {
-                filed.file(&r.shifted(0.5 * d), 2 * m + k, &mut x);
+                filed.file(&r.shifted(0.5 * d), k, &mut x);
             }
         }
         let x = XBounds::failing(&[&mid]).and(&x);
@@ -221,6 +227,20 @@ impl StageLines {
         let (lower, upper) = self.slices(Span { lower: (point.lower.0, segment.lines.lower.1), upper: (point.upper.0, segment.lines.upper.1) });
         Lines { lower, upper, x: segment.x }
     }
+}
+
+/// Files rows that bound `x` alone by their family's word (`a = 0`,
+/// [`crate::ConstraintFamily::rows_bound_x_only`]) into `x`, numbered from `first`; the sum of
+/// their magnitudes (see [`StageLines::maybe_finite`]).
+#[inline(always)]
+fn file_x_only(rows: &[Row], first: usize, x: &mut XBounds) -> f64 {
+    let mut size = 0.0;
+    for (k, r) in (first..).zip(rows) {
+        debug_assert!(r.a == 0.0 || !r.a.is_finite(), "a row said to bound ṡ² alone has a = {}", r.a);
+        size += r.b.abs() + r.c.abs();
+        x.add(r, k);
+    }
+    size
 }
 
 /// Lines being filed into a lower and an upper table, sized beforehand for all of them, and

@@ -59,12 +59,14 @@ fn both_solvers_agree_and_nonzero_boundary_velocities_work() {
 }
 
 /// Two rows per point, the second with a bad entry (`a`, `b` or `c`: `bad`) at grid point `at`
-/// (a family whose model fails there); or, with `middle`, at the middle of segment `at`.
+/// (a family whose model fails there); or, with `middle`, at the middle of segment `at`. With
+/// `x_only`, rows that bound `ṡ²` alone (`a = 0`), declared so.
 struct Broken {
     at: usize,
     entry: usize,
     bad: f64,
     middle: bool,
+    x_only: bool,
 }
 
 impl topp::ConstraintFamily for Broken {
@@ -78,8 +80,8 @@ impl topp::ConstraintFamily for Broken {
         format!("broken[{k}]")
     }
     fn rows(&mut self, p: &topp::PathPoint, out: &mut [topp::Row]) {
-        out[0] = topp::Row::new(1.0, 0.0, -1.0);
-        let mut entries = [1.0, 0.0, -1.0];
+        let mut entries = if self.x_only { [0.0, 1.0, -4.0] } else { [1.0, 0.0, -1.0] };
+        out[0] = topp::Row::new(entries[0], entries[1], entries[2]);
         // Midpoints have no index: they are found by s, on the uniform grid of 100 segments
         // over s ∈ [0, 2].
         let here = if self.middle { p.index.is_none() && (p.s * 50.0 - 0.5 - self.at as f64).abs() < 1e-6 } else { p.index == Some(self.at) };
@@ -94,18 +96,22 @@ impl topp::ConstraintFamily for Broken {
     fn on_segment_midpoints(&self) -> bool {
         self.middle
     }
+    fn rows_bound_x_only(&self) -> bool {
+        self.x_only
+    }
 }
 
 #[test]
 fn a_non_finite_row_is_named_where_it_is() {
     // Every entry, NaN and both infinities, at the first, an inner and the last grid point and
     // at a segment's middle.
+    // Rows declared to bound ṡ² alone (filed without a test of their a) are checked too.
     for (at, middle) in [(37, false), (0, false), (100, false), (37, true), (0, true), (99, true)] {
-        for entry in 0..3 {
+        for (entry, x_only) in [(0, false), (1, false), (2, false), (1, true), (2, true)] {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let mut r = retimer(100);
-                r.add(Box::new(Broken { at, entry, bad, middle }));
-                let case = format!("entry {entry} = {bad} at {at} (middle: {middle})");
+                r.add(Box::new(Broken { at, entry, bad, middle, x_only }));
+                let case = format!("entry {entry} = {bad} at {at} (middle: {middle}, x-only: {x_only})");
                 match r.solve(0.0, 0.0, Method::Mvc) {
                     Err(RetimeError::Infeasible { index, constraint, detail, .. }) => {
                         let label = if middle { "broken[1] (between grid points)" } else { "broken[1]" };
@@ -117,4 +123,30 @@ fn a_non_finite_row_is_named_where_it_is() {
             }
         }
     }
+}
+
+#[test]
+fn the_order_of_the_families_changes_nothing() {
+    // The row table files the families whose rows bound ṡ² alone first: the same profile, bit
+    // for bit, and the same row named when infeasible, whatever order they came in.
+    let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 0.5, 2.0], 1, &BoundaryCondition::NotAKnot).unwrap());
+    let velocity = || Box::new(JointVelocity::new(vec![1.0], vec!["elbow".into()]).unwrap());
+    let acceleration = || Box::new(JointAcceleration::new(vec![2.0], vec!["elbow".into()]).unwrap());
+    let forced = || Box::new(FixedVelocity::new(vec![(1.2, 1.5, 5.0)]).unwrap());
+    let mut solved = Vec::new();
+    for acceleration_first in [false, true] {
+        let mut r = Retimer::uniform(path.clone(), 300).unwrap();
+        if acceleration_first {
+            r.add(acceleration());
+            r.add(velocity());
+        } else {
+            r.add(velocity());
+            r.add(acceleration());
+        }
+        let timing = r.solve(0.1, 0.2, Method::Mvc).unwrap();
+        r.add(forced());
+        let err = r.solve(0.0, 0.0, Method::Mvc).unwrap_err().to_string();
+        solved.push((timing.sd.clone(), timing.profile.u.clone(), err));
+    }
+    assert_eq!(solved[0], solved[1]);
 }
