@@ -24,6 +24,7 @@ struct Span {
 /// `i + 1`'s bound it at the end: its own bounds).
 #[derive(Clone, Copy, Debug)]
 struct SegmentRows {
+    /// The segment's lines; once filed, the stage's (point `i`'s, then the segment's).
     lines: Span,
     /// The line of the bound on `ṡ²` at the end, lower and upper: the first after the rows'.
     ends: (u32, u32),
@@ -31,8 +32,13 @@ struct SegmentRows {
     /// once shifted, and the first of point `i + 1`'s and the middle's rows that nothing
     /// satisfies.
     x: XBounds,
-    /// `−1 / 2Δ`, the slope of the lines of the end's bounds on `ṡ²`.
+    /// `−1 / 2Δ`, the slope of the lines of the end's bounds on `ṡ²`, and `2Δ`.
     end_slope: f64,
+    twice_delta: f64,
+    /// Point `i + 1`'s own lower and upper bounds on `ṡ²`, with their rows in the stage's
+    /// numbering (the end's bounds' rows where there are none).
+    next_lo: (f64, u32),
+    next_hi: (f64, u32),
 }
 
 /// Every point's and every segment's rows, compiled (see the module doc). Row numbers follow
@@ -46,9 +52,9 @@ pub struct StageLines {
     /// point has at most 64 rows; see [`StageLines::same_signs_as_next`]).
     filed_rows: Vec<[u64; 2]>,
     segments: Vec<SegmentRows>,
-    delta: Vec<f64>,
     m: usize,
-    m_mid: usize,
+    /// The row number of the bound on `ṡ²` at a stage's end from above (`+ 1`: from below).
+    beyond: u32,
     /// No row's magnitude, nor their sum, overflowed (see [`StageLines::maybe_finite`]).
     finite: bool,
 }
@@ -61,7 +67,6 @@ impl Drop for StageLines {
         spare::keep(std::mem::take(&mut self.points));
         spare::keep(std::mem::take(&mut self.filed_rows));
         spare::keep(std::mem::take(&mut self.segments));
-        spare::keep(std::mem::take(&mut self.delta));
     }
 }
 
@@ -75,8 +80,6 @@ impl StageLines {
         let mut points = spare::take(n + 1);
         let mut filed_rows = spare::take(n + 1);
         let mut segments = spare::take(n);
-        let mut delta = spare::take(n);
-        delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
         let mut filed = Sides::new(&mut lower, &mut upper);
         // Every point's lines are held apart, then appended: point i + 1's while segment i's
         // are filed after point i's, so that a stage's lines on either side are one slice.
@@ -98,22 +101,34 @@ impl StageLines {
             }
         }
         let mut finite = size < f64::INFINITY;
+        let beyond = (2 * m + m_mid) as u32;
         filed_rows.push(filed.append(&first));
         points.push((filed.span((0, 0)), x));
+        let mut delta: Vec<f64> = spare::take(n);
+        delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
         for (i, &d) in delta.iter().enumerate() {
             let mut next = Sides::new(&mut next_lower, &mut next_upper);
             let (mut segment, next_x, rows_finite) = Self::segment(table, i, d, &mut filed, &mut next);
             finite &= rows_finite;
             // A row of point i + 1 that nothing satisfies fails the stage, before the segment's.
-            segment.x = points[i].1.and(&XBounds::failing(&[&next_x.numbered_from(m)]).and(&segment.x));
+            let (point, point_x) = points[i];
+            let next_rows = next_x.numbered_from(m);
+            segment.x = point_x.and(&XBounds::failing(&[&next_rows]).and(&segment.x));
+            let row = |r: Option<usize>, otherwise: u32| r.map_or(otherwise, |k| k as u32);
+            segment.next_lo = (next_rows.lo, row(next_rows.lo_row(), beyond + 1));
+            segment.next_hi = (next_rows.hi, row(next_rows.hi_row(), beyond));
+            // Segment i's lines follow point i's in both tables.
+            debug_assert!(point.lower.1 == segment.lines.lower.0 && point.upper.1 == segment.lines.upper.0);
+            segment.lines = Span { lower: (point.lower.0, segment.lines.lower.1), upper: (point.upper.0, segment.lines.upper.1) };
             segments.push(segment);
             let start = filed.len;
             filed_rows.push(filed.append(&next));
             points.push((filed.span(start), next_x));
         }
+        spare::keep(delta);
         // The tables keep their room (and their length) past the lines filed: the spares hand
         // them back to the next compile as they are.
-        StageLines { lower, upper, points, filed_rows, segments, delta, m, m_mid, finite }
+        StageLines { lower, upper, points, filed_rows, segments, m, beyond, finite }
     }
 
     /// Whether every row of the table is finite; if not, some row may not be (a sum of
@@ -186,7 +201,8 @@ impl StageLines {
                 filed.put(lower, Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
             }
         }
-        (SegmentRows { lines: filed.span(start), ends, x, end_slope: -0.5 / d }, next_x, size < f64::INFINITY)
+        let none = (f64::NAN, u32::MAX);
+        (SegmentRows { lines: filed.span(start), ends, x, end_slope: -0.5 / d, twice_delta: 2.0 * d, next_lo: none, next_hi: none }, next_x, size < f64::INFINITY)
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
@@ -211,21 +227,16 @@ impl StageLines {
     /// in the segment's room for them).
     #[inline(always)]
     pub fn stage(&mut self, i: usize, lo: f64, hi: f64) -> Lines<'_> {
-        let point = self.points[i].0;
-        let segment = self.segments[i];
-        let next = &self.points[i + 1].1.numbered_from(self.m);
-        // Segment i's lines follow point i's in both tables.
-        debug_assert!(point.lower.1 == segment.lines.lower.0 && point.upper.1 == segment.lines.upper.0);
-        let d = self.delta[i];
-        let beyond = (2 * self.m + self.m_mid) as u32;
+        let segment = &self.segments[i];
         // ṡ² at the end: x + 2 Δ u within [lo, hi] and the end's own bounds.
-        let (top, top_row) = if next.hi < hi { (next.hi, next.hi_row()) } else { (hi, None) };
-        let (bottom, bottom_row) = if next.lo > lo { (next.lo, next.lo_row()) } else { (lo, None) };
-        let row = |r: Option<usize>, otherwise: u32| r.map_or(otherwise, |k| k as u32);
-        self.lower[segment.ends.0 as usize] = Line { slope: segment.end_slope, intercept: bottom / (2.0 * d), row: row(bottom_row, beyond + 1) };
-        self.upper[segment.ends.1 as usize] = Line { slope: segment.end_slope, intercept: top / (2.0 * d), row: row(top_row, beyond) };
-        let (lower, upper) = self.slices(Span { lower: (point.lower.0, segment.lines.lower.1), upper: (point.upper.0, segment.lines.upper.1) });
-        Lines { lower, upper, x: segment.x }
+        let (top, top_row) = if segment.next_hi.0 < hi { segment.next_hi } else { (hi, self.beyond) };
+        let (bottom, bottom_row) = if segment.next_lo.0 > lo { segment.next_lo } else { (lo, self.beyond + 1) };
+        let (slope, twice) = (segment.end_slope, segment.twice_delta);
+        let (ends, span, x) = (segment.ends, segment.lines, segment.x);
+        self.lower[ends.0 as usize] = Line { slope, intercept: bottom / twice, row: bottom_row };
+        self.upper[ends.1 as usize] = Line { slope, intercept: top / twice, row: top_row };
+        let (lower, upper) = self.slices(span);
+        Lines { lower, upper, x }
     }
 }
 
