@@ -168,19 +168,6 @@ pub struct Lines<'a> {
     pub x: XBounds,
 }
 
-impl<'a> Lines<'a> {
-    /// These lines without the first `lower` lower ones and `upper` upper ones: a stage's
-    /// lines without those of its point, which come first ([`Lines::sizes`] of the point).
-    pub fn after(&self, (lower, upper): (usize, usize)) -> Lines<'a> {
-        Lines { lower: &self.lower[lower..], upper: &self.upper[upper..], x: self.x }
-    }
-
-    /// How many lower lines and upper ones there are.
-    pub fn sizes(&self) -> (usize, usize) {
-        (self.lower.len(), self.upper.len())
-    }
-}
-
 /// Compiled lines of one row set, owned (see [`Lines`]).
 #[derive(Clone, Debug, Default)]
 pub struct LineBuffer {
@@ -303,12 +290,6 @@ struct Gap {
 
 /// `(α, β)` at some `x`: the largest lower line there and the smallest upper one ([`extremes`]).
 pub type Extremes = (f64, f64);
-
-/// The extremes of two sets of lines together, from each set's at the same `x`.
-#[inline]
-pub fn together((alpha, beta): Extremes, (a, b): Extremes) -> Extremes {
-    (max(a, alpha), min(b, beta))
-}
 
 /// The larger of two values, `b` if they do not compare (a NaN line never wins).
 #[inline(always)]
@@ -438,27 +419,26 @@ fn meet(alpha: Line, beta: Line) -> f64 {
 /// `α(x) ≤ β(x)`. Exact up to round-off: Newton's method on the convex gap `α − β` moves from
 /// line intersection to line intersection and stops after finitely many steps.
 pub fn x_interval(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, f64), Infeasible> {
-    x_interval_noting(lines, x_min, x_max, |x| extremes(lines, x)).map(|(interval, _)| interval)
+    x_interval_noting(lines, x_min, x_max).map(|(interval, _)| interval)
 }
 
 /// The largest feasible `x` within `[x_min, x_max]` (the upper end of [`x_interval`], at about
 /// half its cost).
 pub fn x_upper(lines: &Lines, x_min: f64, x_max: f64) -> Result<f64, Infeasible> {
-    x_upper_noting(lines, x_min, x_max, |x| extremes(lines, x)).map(|(top, _)| top)
+    x_upper_noting(lines, x_min, x_max).map(|(top, _)| top)
 }
 
 /// [`x_upper`], and `(α, β)` at the top if the search ended where it started (most do), for
-/// a later LP at the same `x`. `extremes_at` gives `(α, β)` of `lines` at the start, as
-/// [`extremes`] does (a caller that knows part of them adds the rest).
+/// a later LP at the same `x`.
 #[inline(always)]
-pub fn x_upper_noting(lines: &Lines, x_min: f64, x_max: f64, extremes_at: impl FnOnce(f64) -> Extremes) -> Result<(f64, Option<Extremes>), Infeasible> {
-    x_bounds_and_top(lines, x_min, x_max, extremes_at).map(|(_, top, at_top)| (top, at_top))
+pub fn x_upper_noting(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, Option<Extremes>), Infeasible> {
+    x_bounds_and_top(lines, x_min, x_max).map(|(_, top, at_top)| (top, at_top))
 }
 
 /// [`x_interval`], with the top's `(α, β)` as in [`x_upper_noting`].
 #[inline(always)]
-pub fn x_interval_noting(lines: &Lines, x_min: f64, x_max: f64, extremes_at: impl FnOnce(f64) -> Extremes) -> Result<((f64, f64), Option<Extremes>), Infeasible> {
-    let (lo, top, at_top) = x_bounds_and_top(lines, x_min, x_max, extremes_at)?;
+pub fn x_interval_noting(lines: &Lines, x_min: f64, x_max: f64) -> Result<((f64, f64), Option<Extremes>), Infeasible> {
+    let (lo, top, at_top) = x_bounds_and_top(lines, x_min, x_max)?;
     let bottom = newton(lines, lo, top, false, extremes(lines, lo))?.0;
     Ok(((bottom, top), at_top))
 }
@@ -466,9 +446,9 @@ pub fn x_interval_noting(lines: &Lines, x_min: f64, x_max: f64, extremes_at: imp
 /// The direct bounds' lower end, the largest feasible `x`, and `(α, β)` there if the search
 /// ended at its start.
 #[inline(always)]
-fn x_bounds_and_top(lines: &Lines, x_min: f64, x_max: f64, extremes_at: impl FnOnce(f64) -> Extremes) -> Result<(f64, f64, Option<Extremes>), Infeasible> {
+fn x_bounds_and_top(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, f64, Option<Extremes>), Infeasible> {
     let (lo, hi) = direct_bounds(&lines.x, x_min, x_max)?;
-    let (top, at_top) = newton(lines, hi, lo, true, extremes_at(hi))?;
+    let (top, at_top) = newton(lines, hi, lo, true, extremes(lines, hi))?;
     Ok((lo, top, at_top))
 }
 

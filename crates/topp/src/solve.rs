@@ -25,7 +25,7 @@
 //! ([`crate::singularity`]).
 
 use crate::error::RetimeError;
-use crate::feasible::{extremes, together, u_bounds, u_range, u_range_with, x_interval, x_interval_noting, x_upper, x_upper_noting, Extremes, Infeasible, LineBuffer, Lines, Row, X_CAP};
+use crate::feasible::{u_bounds, u_range, u_range_with, x_interval, x_interval_noting, x_upper, x_upper_noting, Extremes, Infeasible, LineBuffer, Lines, Row, X_CAP};
 use crate::rows::RowTable;
 use crate::stages::StageLines;
 
@@ -304,22 +304,27 @@ fn solve_on_nodes(
         };
         RetimeError::Infeasible { s: grid[i], index: i, constraint, detail: detail.to_string() }
     };
-    // Maximum velocity curve, and the least ṡ² the end point allows (for the end velocity).
-    let mut mvc = vec![0.0; n + 1];
-    // (α, β) of point i's lines on the curve where its LP ended at its start (most do): the
-    // stage from point i starts there in the backward pass, and needs only its other lines.
-    let mut at_mvc = vec![None; n];
-    for i in 0..n {
-        let point = stage.compiled.point(i);
-        (mvc[i], at_mvc[i]) = x_upper_noting(&point, 0.0, f64::INFINITY, |x| extremes(&point, x)).map_err(|e| infeasible(i, e, false, ""))?;
+    // Maximum velocity curve: each point's own LP. With constant s̈ most points take it from
+    // the backward pass instead (a stage that holds at its point's own bound on ṡ² puts the
+    // curve there); the others after it. Either way a failure is reported as the curve's
+    // first: at the first point whose own rows fail, if one does.
+    let point_mvc = |compiled: &StageLines, i: usize| x_upper(&compiled.point(i), 0.0, f64::INFINITY).map_err(|e| infeasible(i, e, false, ""));
+    let curve_later = between.is_none();
+    let first_failing = |compiled: &StageLines, e: RetimeError| if curve_later { (0..n).find_map(|i| point_mvc(compiled, i).err()).unwrap_or(e) } else { e };
+    let mut mvc = vec![f64::NAN; n + 1];
+    if !curve_later {
+        for (i, cap) in mvc[..n].iter_mut().enumerate() {
+            *cap = point_mvc(stage.compiled, i)?;
+        }
     }
-    let (least_end, mvc_end) = x_interval(&stage.compiled.point(n), 0.0, f64::INFINITY).map_err(|e| infeasible(n, e, false, ""))?;
+    // The least ṡ² the end point allows (for the end velocity).
+    let (least_end, mvc_end) = x_interval(&stage.compiled.point(n), 0.0, f64::INFINITY).map_err(|e| first_failing(stage.compiled, infeasible(n, e, false, "")))?;
     mvc[n] = mvc_end;
     let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-12);
     let fits = |x: f64, lo: f64, hi: f64| (x >= lo || close(x, lo)) && (x <= hi || close(x, hi));
     if !fits(x_end, least_end, mvc[n]) {
         let why = format!(": ṡ(end) = {} is outside [{}, {}]", x_end.sqrt(), least_end.sqrt(), mvc[n].sqrt());
-        return Err(infeasible(n, Infeasible { row: None }, false, &why));
+        return Err(first_failing(stage.compiled, infeasible(n, Infeasible { row: None }, false, &why)));
     }
     // Backward pass: the largest (and, for reachability, the least) ṡ² from which the end can
     // still be reached.
@@ -338,14 +343,20 @@ fn solve_on_nodes(
         let (i, next) = (w[0], w[1]);
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
         if between.is_none() {
-            // Constant s̈: the stage's controllable interval below the curve, nothing else.
-            let point = stage.compiled.point_sizes(i);
+            // Constant s̈: the stage's controllable interval, nothing else. Where it holds at
+            // the point's own bound on ṡ², so does the point: the curve is there.
+            let own = stage.compiled.point(i).x.hi;
             let lines = stage.fill(i, next, floor, hi[next], None);
-            let extremes_at = |x: f64| match at_mvc[i] {
-                Some(at_point) if x == mvc[i] && next == i + 1 => together(at_point, extremes(&lines.after(point), x)),
-                _ => extremes(&lines, x),
-            };
-            ((lo[i], hi[i]), at_hi[i]) = controllable(&lines, mvc[i], method, extremes_at).map_err(|e| infeasible(i, e, true, ""))?;
+            let start = lines.x.hi;
+            match controllable(&lines, f64::INFINITY, method) {
+                Ok(((bottom, top), at_top)) => {
+                    ((lo[i], hi[i]), at_hi[i]) = ((bottom, top), at_top);
+                    if at_top.is_some() && start == own {
+                        mvc[i] = top;
+                    }
+                }
+                Err(e) => return Err(first_failing(stage.compiled, infeasible(i, e, true, ""))),
+            }
             continue;
         }
         let single = between.filter(|b| next == i + 1 && b.smooth[i]);
@@ -371,7 +382,7 @@ fn solve_on_nodes(
         let mut reaches_next = true;
         let constant = (first.is_none() || method == Method::Reachability).then(|| {
             let lines = stage.fill(i, next, floor, hi[next], None);
-            let bounds = controllable(&lines, mvc[i], method, |x| extremes(&lines, x)).map(|(bounds, _)| bounds);
+            let bounds = controllable(&lines, mvc[i], method).map(|(bounds, _)| bounds);
             if let (Some(_), Ok((_, top))) = (single, bounds) {
                 let (_, u_hi, _) = u_range(&lines, top);
                 // Within round-off of the terms (hi at i + 1 may be 0, at a rest end).
@@ -405,6 +416,9 @@ fn solve_on_nodes(
             (Some(Err(e)), _) => return Err(infeasible(i, e, true, "")),
             (None, _) => return Err(infeasible(i, Infeasible { row: None }, true, "")),
         };
+    }
+    for (i, cap) in mvc[..n].iter_mut().enumerate().filter(|(_, cap)| cap.is_nan()) {
+        *cap = point_mvc(stage.compiled, i).map_err(|e| first_failing(stage.compiled, e))?;
     }
     if !fits(x_start, lo[0], hi[0]) {
         let why = format!(": ṡ(start) = {} is outside the reachable [{}, {}]", x_start.sqrt(), lo[0].sqrt(), hi[0].sqrt());
@@ -447,14 +461,13 @@ fn solve_on_nodes(
 
 /// The `ṡ²` interval at a stage's start from which its end is reached, below `cap`: the
 /// least and the largest for reachability, `0` and the largest for the MVC method; and
-/// `(α, β)` at the largest if the LP ended where it started (`extremes_at` as in
-/// [`x_upper_noting`]).
+/// `(α, β)` at the largest if the LP ended where it started.
 #[inline(always)]
-fn controllable(lines: &Lines, cap: f64, method: Method, extremes_at: impl FnOnce(f64) -> Extremes) -> Result<((f64, f64), Option<Extremes>), Infeasible> {
+fn controllable(lines: &Lines, cap: f64, method: Method) -> Result<((f64, f64), Option<Extremes>), Infeasible> {
     if method == Method::Reachability {
-        x_interval_noting(lines, 0.0, cap, extremes_at)
+        x_interval_noting(lines, 0.0, cap)
     } else {
-        x_upper_noting(lines, 0.0, cap, extremes_at).map(|(top, at_top)| ((0.0, top), at_top))
+        x_upper_noting(lines, 0.0, cap).map(|(top, at_top)| ((0.0, top), at_top))
     }
 }
 

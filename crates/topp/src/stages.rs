@@ -216,11 +216,6 @@ impl StageLines {
         Lines { lower, upper, x }
     }
 
-    /// How many lower lines and upper ones point `i` has (a stage's first ones).
-    pub fn point_sizes(&self, i: usize) -> (usize, usize) {
-        let Span { lower, upper } = self.points[i].0;
-        ((lower.1 - lower.0) as usize, (upper.1 - upper.0) as usize)
-    }
 
     /// The stage of segment `i` with constant `s̈`, in `(u, x_i)`: point `i`'s rows, those of
     /// point `i + 1` and of the middle, and `lo ≤ x_{i+1} ≤ hi` (whose lines are written
@@ -316,7 +311,7 @@ impl<'a> Sides<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::feasible::{bounds_x_only, extremes, together, u_bounds, x_interval, LineBuffer};
+    use crate::feasible::{bounds_x_only, u_bounds, x_interval, LineBuffer};
 
     /// The stage as the solver assembled it before: point `i`'s rows, point `i + 1`'s and the
     /// middle's shifted, and the bounds on `ṡ²` at `i + 1`, compiled as they come.
@@ -382,9 +377,6 @@ mod tests {
         for i in 0..points - 1 {
             for (lo, hi) in [(0.0, 1e3), (0.0, 0.8), (0.3, 0.3), (0.0, 0.0)] {
                 let reference = assembled(&table, d, i, lo, hi);
-                let own = compiled.point(i);
-                let (own_lower, own_upper, own_x) = (own.lower.to_vec(), own.upper.to_vec(), own.x);
-                let own = Lines { lower: &own_lower, upper: &own_upper, x: own_x };
                 let stage = compiled.stage(i, lo, hi);
                 let (want, got) = (x_interval(&reference.lines(), 0.0, 1e3), x_interval(&stage, 0.0, 1e3));
                 match (want, got) {
@@ -394,10 +386,6 @@ mod tests {
                             let (want, got) = (u_bounds(&reference.lines(), x), u_bounds(&stage, x));
                             assert!(close(want.lo, got.lo) && close(want.hi, got.hi), "segment {i} at {x}: {want:?} vs {got:?}");
                             assert_eq!(want.x_violation.is_some(), got.x_violation.is_some(), "segment {i} at {x}");
-                            // The stage's extremes from its point's and the rest's, to the bit.
-                            let (point, rest) = (extremes(&own, x), extremes(&stage.after(own.sizes()), x));
-                            assert_eq!(extremes(&stage, x), together(point, rest), "segment {i} at {x}");
-                            assert_eq!(together(point, rest), (point.0.max(rest.0), point.1.min(rest.1)));
                         }
                         checked += 1;
                     }

@@ -150,3 +150,22 @@ fn the_order_of_the_families_changes_nothing() {
     }
     assert_eq!(solved[0], solved[1]);
 }
+
+#[test]
+fn of_several_points_that_fail_at_rest_the_first_is_named() {
+    // A user row `c > 0` (no ṡ, s̈ satisfies it) at grid points 30 and 70: the solvers find
+    // point 70 first going backwards, yet name point 30, the first along the path.
+    let points = 101;
+    let c: Vec<f64> = (0..points).map(|i| if i == 30 || i == 70 { 0.5 } else { -1.0 }).collect();
+    for method in [Method::Mvc, Method::Reachability] {
+        for scheme in [topp::Scheme::ConstantSdd, topp::Scheme::LinearSdd] {
+            let mut r = retimer(points - 1);
+            r.set_scheme(scheme);
+            r.add(Box::new(topp::GridRows::new("user".into(), points, vec![0.0; points], vec![0.0; points], c.clone()).unwrap()));
+            match r.solve(0.0, 0.0, method) {
+                Err(RetimeError::Infeasible { index, constraint, .. }) => assert_eq!((index, constraint.as_str()), (30, "user[0]"), "{method:?} {scheme:?}"),
+                other => panic!("{method:?} {scheme:?}: expected infeasible, got {other:?}"),
+            }
+        }
+    }
+}
