@@ -344,14 +344,22 @@ fn solve_on_nodes(
         let floor = if method == Method::Reachability { lo[next] } else { 0.0 };
         if between.is_none() {
             // Constant s̈: the stage's controllable interval, nothing else. Where it holds at
-            // the point's own bound on ṡ², so does the point: the curve is there.
+            // the point's own bound on ṡ², so does the point: the curve is there. Where the
+            // next point's did not, the curve is likely below that bound here too (rows with
+            // a ≠ 0 set it): found first, it is where the stage's search starts.
             let own = stage.compiled.point(i).x.hi;
+            let cap = if next < n && mvc[next].is_nan() {
+                mvc[i] = point_mvc(stage.compiled, i).map_err(|e| first_failing(stage.compiled, e))?;
+                mvc[i]
+            } else {
+                f64::INFINITY
+            };
             let lines = stage.fill(i, next, floor, hi[next], None);
             let start = lines.x.hi;
-            match controllable(&lines, f64::INFINITY, method) {
+            match controllable(&lines, cap, method) {
                 Ok(((bottom, top), at_top)) => {
                     ((lo[i], hi[i]), at_hi[i]) = ((bottom, top), at_top);
-                    if at_top.is_some() && start == own {
+                    if at_top.is_some() && start == own && mvc[i].is_nan() {
                         mvc[i] = top;
                     }
                 }
