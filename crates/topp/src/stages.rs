@@ -59,7 +59,6 @@ pub struct StageLines {
     finite: bool,
 }
 
-
 impl Drop for StageLines {
     fn drop(&mut self) {
         spare::keep(std::mem::take(&mut self.lower));
@@ -201,6 +200,8 @@ impl StageLines {
                 filed.put(lower, Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
             }
         }
+        // Set by the caller, which has point i's span and bounds (finished here, the segment's
+        // loops ran 1.2 % more instructions a call).
         let none = (f64::NAN, u32::MAX);
         (SegmentRows { lines: filed.span(start), ends, x, end_slope: -0.5 / d, twice_delta: 2.0 * d, next_lo: none, next_hi: none }, next_x, size < f64::INFINITY)
     }
@@ -215,7 +216,6 @@ impl StageLines {
         let (lower, upper) = self.slices(span);
         Lines { lower, upper, x }
     }
-
 
     /// The stage of segment `i` with constant `s̈`, in `(u, x_i)`: point `i`'s rows, those of
     /// point `i + 1` and of the middle, and `lo ≤ x_{i+1} ≤ hi` (whose lines are written
