@@ -1,7 +1,7 @@
 //! Constraint families: objects that turn a path point into canonical rows
 //! `a s̈ + b ṡ² + c ≤ 0`, and that check a retimed state against their limits.
 
-use crate::feasible::Row;
+use crate::feasible::{Row, XBounds};
 use crate::path::{PathPoint, Reads, SampledPath};
 
 /// How a family judges a retimed state `(s, ṡ, s̈)`.
@@ -69,9 +69,28 @@ pub trait ConstraintFamily: Send {
         true
     }
     /// Whether every row has `a = 0` exactly, bounding `ṡ²` alone (velocity limits, fixed
-    /// velocities): the solver then files them as such without testing them.
+    /// velocities): the solver then files them as such without testing them, from
+    /// [`ConstraintFamily::x_only_rows_along`].
     fn rows_bound_x_only(&self) -> bool {
         false
+    }
+    /// For a family whose rows bound `ṡ²` alone: [`ConstraintFamily::rows_along`], and each
+    /// point's rows folded into `bounds[i]` (numbered from `offset`, the family's first row
+    /// within a point) as [`XBounds::add`] folds them one by one, in order; `false` if some
+    /// row may not be finite (the sum of the magnitudes of the rows' entries is not). The
+    /// default writes the rows, then folds them.
+    fn x_only_rows_along(&mut self, path: &SampledPath, on_grid: bool, out: &mut [Row], stride: usize, offset: usize, bounds: &mut [XBounds]) -> bool {
+        self.rows_along(path, on_grid, out, stride, offset);
+        let k = self.rows_per_point();
+        let mut size = 0.0;
+        for (point_rows, bounds) in out.chunks_exact(stride.max(1)).zip(bounds) {
+            for (row, r) in (offset..).zip(&point_rows[offset..offset + k]) {
+                debug_assert!(r.a == 0.0 || !r.a.is_finite(), "a row said to bound ṡ² alone has a = {}", r.a);
+                size += r.b.abs() + r.c.abs();
+                bounds.add(r, row);
+            }
+        }
+        size < f64::INFINITY
     }
 }
 
@@ -89,14 +108,36 @@ fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), String> {
 pub struct JointVelocity {
     vmax: Vec<f64>,
     names: Vec<String>,
-    /// Per joint, the row's `c` and whether it has one (`−v_max²`, or `−1` for no limit).
-    terms: Vec<(f64, bool)>,
+    terms: Vec<VelocityTerm>,
+}
+
+/// What one joint's velocity row is made of.
+#[derive(Clone, Copy)]
+struct VelocityTerm {
+    /// `−v_max²`, or `−1` for no limit.
+    c: f64,
+    /// The bits of `q_s²` that `b` keeps: all of them, or none for no limit (`b = 0`,
+    /// whatever `q_s` is).
+    keep: u64,
+    /// `1 / v_max²` (0 for no limit): of a point's rows, the one with the least bound is the
+    /// one with the largest `q_s² / v_max²`.
+    inverse_square: f64,
+}
+
+impl VelocityTerm {
+    #[inline(always)]
+    fn row(&self, qs: f64) -> Row {
+        Row::new(0.0, f64::from_bits((qs * qs).to_bits() & self.keep), self.c)
+    }
 }
 
 impl JointVelocity {
     pub fn new(vmax: Vec<f64>, names: Vec<String>) -> Result<Self, String> {
         check_limits("velocity", &vmax, names.len())?;
-        let terms = vmax.iter().map(|&v| if v.is_finite() { (-v * v, true) } else { (-1.0, false) }).collect();
+        let terms = vmax
+            .iter()
+            .map(|&v| if v.is_finite() { VelocityTerm { c: -v * v, keep: u64::MAX, inverse_square: 1.0 / (v * v) } } else { VelocityTerm { c: -1.0, keep: 0, inverse_square: 0.0 } })
+            .collect();
         Ok(JointVelocity { vmax, names, terms })
     }
 }
@@ -132,13 +173,42 @@ impl ConstraintFamily for JointVelocity {
     fn rows_bound_x_only(&self) -> bool {
         true
     }
+    /// The rows, and per point only the row of the joint with the largest `q_s² / v_max²`
+    /// folded: its bound `v_max² / q_s²` is the least, found with one division. (Where two
+    /// joints' bounds are within a few units of round-off of each other, the one folded may
+    /// be either.)
+    fn x_only_rows_along(&mut self, path: &SampledPath, _on_grid: bool, out: &mut [Row], stride: usize, offset: usize, bounds: &mut [XBounds]) -> bool {
+        let terms = &self.terms[..];
+        let k = terms.len();
+        // |c| of every row, summed once: the rows' magnitudes are finite if their b are.
+        let mut size = terms.iter().map(|t| t.c.abs()).sum::<f64>();
+        let points = out.chunks_exact_mut(stride.max(1)).zip(path.qs.chunks_exact(path.nv.max(1))).zip(bounds);
+        for ((point_rows, qs), bounds) in points {
+            let (rows, qs) = (&mut point_rows[offset..offset + k], &qs[..k]);
+            // The first joint whose q_s² / v_max² is the largest (a NaN one never is).
+            let (mut largest, mut binding) = (-1.0, 0);
+            for j in 0..k {
+                let row = terms[j].row(qs[j]);
+                rows[j] = row;
+                size += row.b;
+                let ratio = row.b * terms[j].inverse_square;
+                if ratio > largest {
+                    (largest, binding) = (ratio, j);
+                }
+            }
+            if k > 0 {
+                bounds.add(&rows[binding], offset + binding);
+            }
+        }
+        size < f64::INFINITY
+    }
 }
 
 /// One point's velocity rows from `q_s` (see [`JointVelocity`]).
 #[inline]
-fn velocity_rows(terms: &[(f64, bool)], qs: &[f64], out: &mut [Row]) {
-    for ((row, &(c, limited)), &qs) in out.iter_mut().zip(terms).zip(qs) {
-        *row = Row::new(0.0, if limited { qs * qs } else { 0.0 }, c);
+fn velocity_rows(terms: &[VelocityTerm], qs: &[f64], out: &mut [Row]) {
+    for ((row, term), &qs) in out.iter_mut().zip(terms).zip(qs) {
+        *row = term.row(qs);
     }
 }
 
@@ -344,6 +414,63 @@ mod tests {
                 let mut got = vec![Row::new(7.0, 7.0, 7.0); want.len()];
                 f.rows_along(&sampled, on_grid, &mut got, stride, offset);
                 assert_eq!(got, want, "{} (on the grid: {on_grid})", f.name());
+            }
+        }
+    }
+
+    #[test]
+    fn velocity_rows_fold_as_they_do_one_by_one() {
+        // Seeded q_s of four joints (the third unlimited, the first and last with one limit),
+        // with exact ties, zeros, a NaN and an infinity among them, folded into bounds that
+        // an earlier family set at some points.
+        let mut state = 3u64;
+        let mut uniform = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        let points = 400;
+        let mut qs: Vec<f64> = (0..4 * points).map(|_| uniform()).collect();
+        for i in 0..points {
+            match i % 7 {
+                0 => qs[4 * i + 3] = qs[4 * i],
+                1 => qs[4 * i + 3] = -qs[4 * i],
+                2 => qs[4 * i..4 * i + 4].fill(0.0),
+                3 => qs[4 * i + 1] = 0.0,
+                _ => {}
+            }
+        }
+        let names: Vec<String> = (0..4).map(|j| format!("q{j}")).collect();
+        let mut family = JointVelocity::new(vec![1.5, 2.5, f64::INFINITY, 1.5], names).unwrap();
+        let earlier = |i: usize| {
+            let mut bounds = XBounds::ALL;
+            if i % 3 == 0 {
+                bounds.add(&Row::new(0.0, 1.0, -0.4 - 0.01 * (i % 11) as f64), 0);
+            }
+            bounds
+        };
+        for bad in [None, Some(f64::NAN), Some(f64::INFINITY)] {
+            let mut qs = qs.clone();
+            if let Some(v) = bad {
+                qs[4 * 123 + 1] = v;
+            }
+            let sampled = SampledPath { nq: 4, nv: 4, s: (0..points).map(|i| i as f64).collect(), q: Vec::new(), qs, qss: Vec::new() };
+            let (stride, offset) = (6, 1);
+            let mut want_rows = vec![Row::new(7.0, 7.0, 7.0); points * stride];
+            family.rows_along(&sampled, true, &mut want_rows, stride, offset);
+            let mut got_rows = vec![Row::new(7.0, 7.0, 7.0); points * stride];
+            let mut got: Vec<XBounds> = (0..points).map(earlier).collect();
+            let finite = family.x_only_rows_along(&sampled, true, &mut got_rows, stride, offset, &mut got);
+            let bits = |rows: &[Row]| rows.iter().flat_map(|r| [r.a.to_bits(), r.b.to_bits(), r.c.to_bits()]).collect::<Vec<_>>();
+            assert!(bits(&got_rows) == bits(&want_rows), "the rows differ ({bad:?})");
+            assert_eq!(finite, bad.is_none());
+            for (i, got) in got.iter().enumerate() {
+                let mut want = earlier(i);
+                for (k, r) in want_rows[i * stride + offset..][..4].iter().enumerate() {
+                    want.add(r, offset + k);
+                }
+                let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+                assert!(same(got.hi, want.hi) && same(got.lo, want.lo), "point {i}: {got:?} vs {want:?}");
+                assert_eq!((got.hi_row(), got.lo_row(), got.fails()), (want.hi_row(), want.lo_row(), want.fails()), "point {i}");
             }
         }
     }

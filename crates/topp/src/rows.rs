@@ -1,27 +1,37 @@
 //! The row table: every family's rows at every grid point, contiguous per point.
 
 use crate::constraints::ConstraintFamily;
-use crate::feasible::Row;
+use crate::feasible::{Row, XBounds};
 use crate::path::SampledPath;
 use crate::spare;
 
 /// The rows of `families` in the `order` given (`m` per point in all; at segment middles,
 /// `on_grid` false, only those of the families that ask for them) at every point of `path`,
 /// point-major, written in place in a table reused from the spares (the families write every
-/// row).
-fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], order: &[usize], m: usize, on_grid: bool) -> Vec<Row> {
+/// row); the rows of the families whose rows bound `ṡ²` alone folded per point; and whether
+/// those may all be finite.
+fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], order: &[usize], m: usize, on_grid: bool) -> (Vec<Row>, Vec<XBounds>, bool) {
     let n = path.s.len();
     let mut rows = spare::reused(n * m, Row::default());
+    let mut folded = spare::take(n);
+    let mut finite = true;
     let mut offset = 0;
     for &k in order {
         let f = &mut families[k];
         if !(on_grid || f.on_segment_midpoints()) {
             continue;
         }
-        f.rows_along(path, on_grid, &mut rows, m, offset);
+        if f.rows_bound_x_only() {
+            if folded.is_empty() {
+                folded.resize(n, XBounds::ALL);
+            }
+            finite &= f.x_only_rows_along(path, on_grid, &mut rows, m, offset, &mut folded);
+        } else {
+            f.rows_along(path, on_grid, &mut rows, m, offset);
+        }
         offset += f.rows_per_point();
     }
-    rows
+    (rows, folded, finite)
 }
 
 /// The index of the first row with a non-finite entry. Every row is first summed as
@@ -68,6 +78,11 @@ pub struct RowTable {
     /// all bound `ṡ²` alone ([`ConstraintFamily::rows_bound_x_only`]).
     pub x_only: usize,
     pub mid_x_only: usize,
+    /// Those rows folded, per point and per midpoint (empty if there are none), and whether
+    /// they may all be finite (see [`ConstraintFamily::x_only_rows_along`]).
+    x_only_bounds: Vec<XBounds>,
+    mid_x_only_bounds: Vec<XBounds>,
+    pub x_only_finite: bool,
 }
 
 /// The buffers go back to the spares for the next table.
@@ -75,6 +90,8 @@ impl Drop for RowTable {
     fn drop(&mut self) {
         spare::keep(std::mem::take(&mut self.rows));
         spare::keep(std::mem::take(&mut self.mid));
+        spare::keep(std::mem::take(&mut self.x_only_bounds));
+        spare::keep(std::mem::take(&mut self.mid_x_only_bounds));
     }
 }
 
@@ -102,9 +119,23 @@ impl RowTable {
             }
             start += f.rows_per_point();
         }
-        let rows = fill(path, families, &order, m, true);
-        let mid = fill(midpoints, families, &order, m_mid, false);
-        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous, x_only, mid_x_only }
+        let (rows, x_only_bounds, finite) = fill(path, families, &order, m, true);
+        let (mid, mid_x_only_bounds, mid_finite) = fill(midpoints, families, &order, m_mid, false);
+        let x_only_finite = finite && mid_finite;
+        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous, x_only, mid_x_only, x_only_bounds, mid_x_only_bounds, x_only_finite }
+    }
+
+    /// Point `i`'s rows that bound `ṡ²` alone by their family's word, folded (the first
+    /// [`RowTable::x_only`] rows).
+    #[inline]
+    pub fn x_only_bounds(&self, i: usize) -> XBounds {
+        self.x_only_bounds.get(i).copied().unwrap_or(XBounds::ALL)
+    }
+
+    /// [`RowTable::x_only_bounds`] at the middle of segment `i`.
+    #[inline]
+    pub fn mid_x_only_bounds(&self, i: usize) -> XBounds {
+        self.mid_x_only_bounds.get(i).copied().unwrap_or(XBounds::ALL)
     }
 
     /// The midpoint rows of segment `i`, in `(s̈, ṡ²)` at the segment's middle.
@@ -179,7 +210,8 @@ impl RowTable {
     pub(crate) fn of_rows(m: usize, rows: Vec<Row>, m_mid: usize, mid: Vec<Row>) -> RowTable {
         let labels = (0..m).map(|k| format!("r{k}")).collect();
         let mid_labels = (0..m_mid).map(|k| format!("mid{k}")).collect();
-        RowTable { m, rows, m_mid, mid, mid_labels, families: Vec::new(), labels, continuous: vec![true; m], x_only: 0, mid_x_only: 0 }
+        let (x_only_bounds, mid_x_only_bounds) = (Vec::new(), Vec::new());
+        RowTable { m, rows, m_mid, mid, mid_labels, families: Vec::new(), labels, continuous: vec![true; m], x_only: 0, mid_x_only: 0, x_only_bounds, mid_x_only_bounds, x_only_finite: true }
     }
 
     /// The first non-finite entry, as (grid index, row).

@@ -83,14 +83,13 @@ impl StageLines {
         // Every point's lines are held apart, then appended: point i + 1's while segment i's
         // are filed after point i's, so that a stage's lines on either side are one slice.
         let (mut next_lower, mut next_upper) = (vec![Line::default(); m], vec![Line::default(); m]);
-        let (mut x, mut size) = (XBounds::ALL, 0.0);
+        // The rows that bound ṡ² alone by their family's word come first, folded.
+        let (mut x, mut size) = (table.x_only_bounds(0), 0.0);
         let mut first = Sides::new(&mut next_lower, &mut next_upper);
         // As point i + 1's rows in `segment`, spelt out there too: that loop also files the
         // segment's lines in the same branch (through a shared helper it ran 2 % more
         // instructions a call).
-        let (declared, rows) = table.at(0).split_at(table.x_only);
-        size += file_x_only(declared, 0, &mut x);
-        for (k, r) in (table.x_only..).zip(rows) {
+        for (k, r) in (table.x_only..).zip(&table.at(0)[table.x_only..]) {
             let (x_only, magnitude) = x_only_magnitude(r);
             size += magnitude;
             if x_only {
@@ -99,7 +98,7 @@ impl StageLines {
                 first.line(r, k);
             }
         }
-        let mut finite = size < f64::INFINITY;
+        let mut finite = size < f64::INFINITY && table.x_only_finite;
         let beyond = (2 * m + m_mid) as u32;
         filed_rows.push(filed.append(&first));
         points.push((filed.span((0, 0)), x));
@@ -161,11 +160,9 @@ impl StageLines {
         // from the point), the middle's bound it there; a shifted row whose a cancels bounds
         // x_i alone, and a row that nothing satisfies fails the stage.
         let start = filed.len;
-        let (mut x, mut next_x) = (XBounds::ALL, XBounds::ALL);
+        let (mut x, mut next_x) = (XBounds::ALL, table.x_only_bounds(i + 1));
         let mut size = 0.0;
-        let (declared, rows) = table.at(i + 1).split_at(table.x_only);
-        size += file_x_only(declared, 0, &mut next_x);
-        for (k, r) in (table.x_only..).zip(rows) {
+        for (k, r) in (table.x_only..).zip(&table.at(i + 1)[table.x_only..]) {
             let (x_only, magnitude) = x_only_magnitude(r);
             size += magnitude;
             if x_only {
@@ -175,10 +172,8 @@ impl StageLines {
                 filed.file(&r.shifted(d), m + k, &mut x);
             }
         }
-        let mut mid = XBounds::ALL;
-        let (declared, rows) = table.mid_at(i).split_at(table.mid_x_only);
-        size += file_x_only(declared, 2 * m, &mut mid);
-        for (k, r) in (2 * m + table.mid_x_only..).zip(rows) {
+        let mut mid = table.mid_x_only_bounds(i).numbered_from(2 * m);
+        for (k, r) in (2 * m + table.mid_x_only..).zip(&table.mid_at(i)[table.mid_x_only..]) {
             let (x_only, magnitude) = x_only_magnitude(r);
             size += magnitude;
             if x_only {
@@ -233,20 +228,6 @@ impl StageLines {
         let (lower, upper) = self.slices(span);
         Lines { lower, upper, x }
     }
-}
-
-/// Files rows that bound `x` alone by their family's word (`a = 0`,
-/// [`crate::ConstraintFamily::rows_bound_x_only`]) into `x`, numbered from `first`; the sum of
-/// their magnitudes (see [`StageLines::maybe_finite`]).
-#[inline(always)]
-fn file_x_only(rows: &[Row], first: usize, x: &mut XBounds) -> f64 {
-    let mut size = 0.0;
-    for (k, r) in (first..).zip(rows) {
-        debug_assert!(r.a == 0.0 || !r.a.is_finite(), "a row said to bound ṡ² alone has a = {}", r.a);
-        size += r.b.abs() + r.c.abs();
-        x.add(r, k);
-    }
-    size
 }
 
 /// Lines being filed into a lower and an upper table, sized beforehand for all of them, and
