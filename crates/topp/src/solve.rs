@@ -347,7 +347,7 @@ fn solve_on_nodes(
             // the point's own bound on ṡ², so does the point: the curve is there. Where the
             // next point's did not, the curve is likely below that bound here too (rows with
             // a ≠ 0 set it): found first, it is where the stage's search starts.
-            let own = stage.compiled.point(i).x.hi;
+            let own = stage.compiled.point_x(i).hi;
             let cap = if next < n && mvc[next].is_nan() {
                 mvc[i] = point_mvc(stage.compiled, i).map_err(|e| first_failing(stage.compiled, e))?;
                 mvc[i]

@@ -39,6 +39,9 @@ struct SegmentRows {
     /// numbering (the end's bounds' rows where there are none).
     next_lo: (f64, u32),
     next_hi: (f64, u32),
+    /// The `lo ≤ x_{i+1} ≤ hi` (their bits) whose lines the room at `ends` holds, if any: the
+    /// forward pass asks for the stage that the backward pass left.
+    written: Option<(u64, u64)>,
 }
 
 /// Every point's and every segment's rows, compiled (see the module doc). Row numbers follow
@@ -198,7 +201,8 @@ impl StageLines {
         // Set by the caller, which has point i's span and bounds (finished here, the segment's
         // loops ran 1.2 % more instructions a call).
         let none = (f64::NAN, u32::MAX);
-        (SegmentRows { lines: filed.span(start), ends, x, end_slope: -0.5 / d, twice_delta: 2.0 * d, next_lo: none, next_hi: none }, next_x, size < f64::INFINITY)
+        let written = None;
+        (SegmentRows { lines: filed.span(start), ends, x, end_slope: -0.5 / d, twice_delta: 2.0 * d, next_lo: none, next_hi: none, written }, next_x, size < f64::INFINITY)
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
@@ -212,19 +216,28 @@ impl StageLines {
         Lines { lower, upper, x }
     }
 
+    /// Point `i`'s bounds on `ṡ²` from its rows that bound it alone.
+    pub fn point_x(&self, i: usize) -> XBounds {
+        self.points[i].1
+    }
+
     /// The stage of segment `i` with constant `s̈`, in `(u, x_i)`: point `i`'s rows, those of
     /// point `i + 1` and of the middle, and `lo ≤ x_{i+1} ≤ hi` (whose lines are written
     /// in the segment's room for them).
     #[inline(always)]
     pub fn stage(&mut self, i: usize, lo: f64, hi: f64) -> Lines<'_> {
-        let segment = &self.segments[i];
-        // ṡ² at the end: x + 2 Δ u within [lo, hi] and the end's own bounds.
-        let (top, top_row) = if segment.next_hi.0 < hi { segment.next_hi } else { (hi, self.beyond) };
-        let (bottom, bottom_row) = if segment.next_lo.0 > lo { segment.next_lo } else { (lo, self.beyond + 1) };
-        let (slope, twice) = (segment.end_slope, segment.twice_delta);
-        let (ends, span, x) = (segment.ends, segment.lines, segment.x);
-        self.lower[ends.0 as usize] = Line { slope, intercept: bottom / twice, row: bottom_row };
-        self.upper[ends.1 as usize] = Line { slope, intercept: top / twice, row: top_row };
+        let segment = &mut self.segments[i];
+        let asked = Some((lo.to_bits(), hi.to_bits()));
+        if segment.written != asked {
+            // ṡ² at the end: x + 2 Δ u within [lo, hi] and the end's own bounds.
+            let (top, top_row) = if segment.next_hi.0 < hi { segment.next_hi } else { (hi, self.beyond) };
+            let (bottom, bottom_row) = if segment.next_lo.0 > lo { segment.next_lo } else { (lo, self.beyond + 1) };
+            let (slope, twice, ends) = (segment.end_slope, segment.twice_delta, segment.ends);
+            segment.written = asked;
+            self.lower[ends.0 as usize] = Line { slope, intercept: bottom / twice, row: bottom_row };
+            self.upper[ends.1 as usize] = Line { slope, intercept: top / twice, row: top_row };
+        }
+        let (span, x) = (self.segments[i].lines, self.segments[i].x);
         let (lower, upper) = self.slices(span);
         Lines { lower, upper, x }
     }
