@@ -7,6 +7,11 @@ toppra and copp, on seeded random 7-DoF Panda paths, in one run on this machine.
 Prints the median ms per call for N = 100, 1000, 10000 with velocity + acceleration limits,
 and the ratios toppra / kinoretime and copp / kinoretime (> 1: kinoretime faster). Beware copp's
 names: its `a` is ṡ² (our x) and its `b` is s̈ (our u).
+
+Each solver warms up on each path (untimed calls for WARM_UP seconds) before its timed calls:
+after other work this machine runs the next few milliseconds of a call slowly (a 0.3 ms call
+takes 0.44 ms right after a toppra call, and about 2 ms pass before calls are back to their
+speed), which a best of three short calls does not absorb. `--cold` times without it.
 """
 
 import logging
@@ -29,6 +34,8 @@ from conftest import urdf_path  # noqa: E402
 
 logging.disable(logging.CRITICAL)
 AMAX = np.array([15, 7.5, 10, 12.5, 15, 20, 20.0])
+# Untimed calls of each solver on each path before its timed ones (s); 0 with `--cold`.
+WARM_UP = 0.0 if "--cold" in sys.argv else 3e-3
 
 
 def paths(count, seed=0):
@@ -85,12 +92,15 @@ def median_ms(f, cases, n, vmax, repeat=3):
 
 def side_by_side(solvers, cases, n, vmax):
     """Per solver `(f, repeat)`: the median over the cases of the best of `repeat` calls (ms),
-    and the durations. The solvers take turns on each case, so that all of them see the same
-    state of a shared, noisy machine."""
+    after calls for `WARM_UP` seconds, and the durations. The solvers take turns on each case,
+    so that all of them see the same state of a shared, noisy machine."""
     times = [[] for _ in solvers]
     durations = [[] for _ in solvers]
     for ss, wp in cases:
         for k, (f, repeat) in enumerate(solvers):
+            warm = time.perf_counter() + WARM_UP
+            while time.perf_counter() < warm:
+                f(ss, wp, n, vmax)
             best = np.inf
             for _ in range(repeat):
                 t0 = time.perf_counter()
@@ -103,6 +113,7 @@ def side_by_side(solvers, cases, n, vmax):
 
 def main():
     vmax, cases = paths(20)
+    print(f"warm-up: {1e3 * WARM_UP:g} ms of untimed calls per solver and path" + (" (--cold)" if WARM_UP == 0 else ""))
     try:
         import copp_py  # noqa: F401
 

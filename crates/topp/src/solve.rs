@@ -52,7 +52,8 @@ pub enum Scheme {
     ConstantSdd,
     /// `s̈` linear in `s` on each segment: durations of second order; rows hold at grid points
     /// and segment middles, and at the quarter points to within 1e-4 of their terms. About
-    /// 3 times the solve of [`Scheme::ConstantSdd`] (2.4 times the whole call with the rows).
+    /// 4 times the solve of [`Scheme::ConstantSdd`] (3.5 times the whole call with the rows at
+    /// N = 1000).
     LinearSdd,
 }
 
