@@ -11,8 +11,12 @@ fn dynamics(c: &mut Criterion) {
     for (name, model) in robots::bench_models() {
         let mut data = rbd::Data::new(&model);
         let q = rbd::random_configuration(&model, 7);
-        let v: Vec<f64> = (0..model.nv()).map(|i| ((i * 37 % 11) as f64 - 5.0) * 0.1).collect();
-        let a: Vec<f64> = (0..model.nv()).map(|i| ((i * 17 % 13) as f64 - 6.0) * 0.1).collect();
+        let v: Vec<f64> = (0..model.nv())
+            .map(|i| ((i * 37 % 11) as f64 - 5.0) * 0.1)
+            .collect();
+        let a: Vec<f64> = (0..model.nv())
+            .map(|i| ((i * 17 % 13) as f64 - 6.0) * 0.1)
+            .collect();
         let q = q.as_slice();
         let last_frame = model.frames().len() - 1;
         c.bench_function(&format!("{name}/fk"), |b| {
@@ -20,7 +24,14 @@ fn dynamics(c: &mut Criterion) {
         });
         c.bench_function(&format!("{name}/rnea"), |b| {
             b.iter(|| {
-                rbd::rnea(&model, &mut data, black_box(q), black_box(&v), black_box(&a)).unwrap();
+                rbd::rnea(
+                    &model,
+                    &mut data,
+                    black_box(q),
+                    black_box(&v),
+                    black_box(&a),
+                )
+                .unwrap();
             })
         });
         c.bench_function(&format!("{name}/crba"), |b| {
@@ -36,7 +47,12 @@ fn dynamics(c: &mut Criterion) {
         c.bench_function(&format!("{name}/frame_jacobian"), |b| {
             rbd::compute_joint_jacobians(&model, &mut data, q).unwrap();
             b.iter(|| {
-                rbd::frame_jacobian(&model, &mut data, black_box(last_frame), rbd::Reference::WorldAligned);
+                rbd::frame_jacobian(
+                    &model,
+                    &mut data,
+                    black_box(last_frame),
+                    rbd::Reference::WorldAligned,
+                );
             })
         });
         c.bench_function(&format!("{name}/com_jacobian"), |b| {
@@ -49,7 +65,9 @@ fn dynamics(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    config = Criterion::default()
+        .warm_up_time(std::time::Duration::from_millis(500))
+        .measurement_time(std::time::Duration::from_secs(2));
     targets = dynamics
 }
 criterion_main!(benches);

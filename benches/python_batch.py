@@ -17,7 +17,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "python" / "tests"))
+sys.path.insert(
+    0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "python" / "tests")
+)
 from conftest import Pair  # noqa: E402
 
 
@@ -33,7 +35,10 @@ def best_of(f, repeat=7):
 def main(n=1000):
     import pinocchio as pin
 
-    print(f"{'robot':6s} {'algorithm':5s} {'batch':>8s} {'our loop':>9s} {'pin loop':>9s} {'batch/pin':>9s}  (µs per state)")
+    print(
+        f"{'robot':6s} {'algorithm':5s} {'batch':>8s} {'our loop':>9s} {'pin loop':>9s}"
+        f" {'batch/pin':>9s}  (µs per state)"
+    )
     for name in ("talos", "panda"):
         pair = Pair(name)
         rng = np.random.default_rng(0)
@@ -42,13 +47,26 @@ def main(n=1000):
         Qp = np.array([pair.to_pin_q(q) for q in Q])
         r, m, d = pair.robot, pair.model, pair.data
         for algo, ours_batch, ours_one, theirs in (
-            ("rnea", lambda: r.rnea(Q, V, A), lambda i: r.rnea(Q[i], V[i], A[i]), lambda i: pin.rnea(m, d, Qp[i], V[i], A[i])),
-            ("crba", lambda: r.mass_matrix(Q), lambda i: r.mass_matrix(Q[i]), lambda i: pin.crba(m, d, Qp[i])),
+            (
+                "rnea",
+                lambda: r.rnea(Q, V, A),
+                lambda i: r.rnea(Q[i], V[i], A[i]),
+                lambda i: pin.rnea(m, d, Qp[i], V[i], A[i]),
+            ),
+            (
+                "crba",
+                lambda: r.mass_matrix(Q),
+                lambda i: r.mass_matrix(Q[i]),
+                lambda i: pin.crba(m, d, Qp[i]),
+            ),
         ):
             batch = best_of(ours_batch) / n * 1e6
             loop = best_of(lambda: [ours_one(i) for i in range(n)]) / n * 1e6
             pin_loop = best_of(lambda: [theirs(i) for i in range(n)]) / n * 1e6
-            print(f"{name:6s} {algo:5s} {batch:8.2f} {loop:9.2f} {pin_loop:9.2f} {batch / pin_loop:9.2f}")
+            print(
+                f"{name:6s} {algo:5s} {batch:8.2f} {loop:9.2f} {pin_loop:9.2f}"
+                f" {batch / pin_loop:9.2f}"
+            )
 
 
 if __name__ == "__main__":

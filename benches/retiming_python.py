@@ -43,7 +43,9 @@ def paths(count, seed=0):
     lo, hi = robot.lower_position_limit[:7], robot.upper_position_limit[:7]
     mid, half = (lo + hi) / 2, (hi - lo) / 2 * 0.8
     rng = np.random.default_rng(seed)
-    return robot.velocity_limit[:7], [(np.linspace(0, 1, 5), mid + half * rng.uniform(-1, 1, (5, 7))) for _ in range(count)]
+    return robot.velocity_limit[:7], [
+        (np.linspace(0, 1, 5), mid + half * rng.uniform(-1, 1, (5, 7))) for _ in range(count)
+    ]
 
 
 def ours(ss, wp, n, vmax, sdd="constant"):
@@ -63,8 +65,13 @@ def toppra_call(ss, wp, n, vmax):
     import toppra.constraint as constraint
 
     path = ta.SplineInterpolator(ss, wp, bc_type="not-a-knot")
-    cons = [constraint.JointVelocityConstraint(np.c_[-vmax, vmax]), constraint.JointAccelerationConstraint(np.c_[-AMAX, AMAX])]
-    instance = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel")
+    cons = [
+        constraint.JointVelocityConstraint(np.c_[-vmax, vmax]),
+        constraint.JointAccelerationConstraint(np.c_[-AMAX, AMAX]),
+    ]
+    instance = algo.TOPPRA(
+        cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel"
+    )
     return instance.compute_trajectory(0, 0).duration
 
 
@@ -79,7 +86,9 @@ def copp_call(ss, wp, n, vmax):
     robot.set_q(spline(grid), spline(grid, 1), spline(grid, 2), 0)
     robot.add_velocity_limits(vmax, -vmax, start_idx_s=0)
     robot.add_acceleration_limits(AMAX, -AMAX, start_idx_s=0)
-    problem = copp.solver.topp2_ra.Problem(robot.constraints, idx_s_interval=(0, n), a_boundary=(0.0, 0.0))
+    problem = copp.solver.topp2_ra.Problem(
+        robot.constraints, idx_s_interval=(0, n), a_boundary=(0.0, 0.0)
+    )
     x = np.maximum(copp.solver.topp2_ra.solve(problem), 0.0)
     sd = np.sqrt(x)
     return float(np.sum(2 * np.diff(grid) / (sd[:-1] + sd[1:])))
@@ -113,39 +122,59 @@ def side_by_side(solvers, cases, n, vmax):
 
 def main():
     vmax, cases = paths(20)
-    print(f"warm-up: {1e3 * WARM_UP:g} ms of untimed calls per solver and path" + (" (--cold)" if WARM_UP == 0 else ""))
+    print(
+        f"warm-up: {1e3 * WARM_UP:g} ms of untimed calls per solver and path"
+        + (" (--cold)" if WARM_UP == 0 else "")
+    )
     try:
         import copp_py  # noqa: F401
 
         have_copp = True
     except ImportError:
         have_copp = False
-    print(f"{'N':>6s} {'ours ms':>9s} {'µs/point':>9s} {'toppra ms':>10s} {'ratio':>6s} {'copp ms':>8s} {'ratio':>6s}  duration vs toppra / copp")
+    print(
+        f"{'N':>6s} {'ours ms':>9s} {'µs/point':>9s} {'toppra ms':>10s} {'ratio':>6s}"
+        f" {'copp ms':>8s} {'ratio':>6s}  duration vs toppra / copp"
+    )
     for n in (100, 1000, 10000):
         median_ms(ours, cases, n, vmax, repeat=1)  # warm-up (buffers sized for this grid)
         faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
         median_ms(ours, cases, n, vmax, repeat=1)
         faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / len(cases)
-        solvers = [(ours, 3), (toppra_call, 3 if n <= 1000 else 1)] + ([(copp_call, 3)] if have_copp else [])
+        solvers = [(ours, 3), (toppra_call, 3 if n <= 1000 else 1)] + (
+            [(copp_call, 3)] if have_copp else []
+        )
         (t_ours, d_ours), (t_toppra, d_toppra), *copp = side_by_side(solvers, cases, n, vmax)
-        line = f"{n:6d} {t_ours:9.3f} {1e3 * t_ours / n:9.3f} {t_toppra:10.2f} {t_toppra / t_ours:6.0f}"
+        line = (
+            f"{n:6d} {t_ours:9.3f} {1e3 * t_ours / n:9.3f}"
+            f" {t_toppra:10.2f} {t_toppra / t_ours:6.0f}"
+        )
         rel_t = np.max(np.abs(d_ours / d_toppra - 1))
         if have_copp:
             ((t_copp, d_copp),) = copp
-            line += f" {t_copp:8.3f} {t_copp / t_ours:6.1f}  {rel_t:.1e} / {np.max(np.abs(d_ours / d_copp - 1)):.1e}"
+            rel_c = np.max(np.abs(d_ours / d_copp - 1))
+            line += f" {t_copp:8.3f} {t_copp / t_ours:6.1f}  {rel_t:.1e} / {rel_c:.1e}"
         else:
             line += f" {'-':>8s} {'-':>6s}  {rel_t:.1e}"
         print(line + f"  ({faults:.0f} page faults per call of ours)")
     print("\nWith linear s̈ per segment (sdd='linear', second order): the whole call, and how far")
     print("each duration is from the linear-s̈ value at N = 10000 (median / worst over the paths).")
-    print(f"{'N':>6s} {'ms':>9s} {'µs/point':>9s} {'toppra/ours':>12s}  {'linear':>17s}  {'constant':>17s}  {'toppra':>17s}")
+    print(
+        f"{'N':>6s} {'ms':>9s} {'µs/point':>9s} {'toppra/ours':>12s}  {'linear':>17s} "
+        f" {'constant':>17s}  {'toppra':>17s}"
+    )
     _, reference = median_ms(ours_linear, cases, 10000, vmax, repeat=1)
     for n in (100, 1000):
-        (t_linear, d_linear), (t_toppra, d_toppra) = side_by_side([(ours_linear, 3), (toppra_call, 3)], cases, n, vmax)
+        (t_linear, d_linear), (t_toppra, d_toppra) = side_by_side(
+            [(ours_linear, 3), (toppra_call, 3)], cases, n, vmax
+        )
         _, d_constant = median_ms(ours, cases, n, vmax, repeat=1)
         errors = [np.abs(d / reference - 1) for d in (d_linear, d_constant, d_toppra)]
         columns = "  ".join(f"{np.median(e):8.1e}/{e.max():8.1e}" for e in errors)
-        print(f"{n:6d} {t_linear:9.3f} {1e3 * t_linear / n:9.3f} {t_toppra / t_linear:12.0f}  {columns}")
+        print(
+            f"{n:6d} {t_linear:9.3f} {1e3 * t_linear / n:9.3f} {t_toppra / t_linear:12.0f} "
+            f" {columns}"
+        )
 
 
 if __name__ == "__main__":

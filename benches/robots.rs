@@ -11,7 +11,9 @@ pub fn robots_dir() -> Option<PathBuf> {
     let out = std::process::Command::new("python3")
         .args([
             "-c",
-            "import sys,pathlib\nfor p in map(pathlib.Path, sys.path):\n    d = p / 'cmeel.prefix/share/example-robot-data/robots'\n    if d.is_dir(): print(d); break",
+            "import sys,pathlib\nfor p in map(pathlib.Path, sys.path):\n    d = p / \
+                'cmeel.prefix/share/example-robot-data/robots'\n    if d.is_dir(): print(d); \
+                break",
         ])
         .output()
         .ok()?;
@@ -23,11 +25,17 @@ pub fn robots_dir() -> Option<PathBuf> {
 #[allow(dead_code)] // not every bench target uses it
 pub fn bench_models() -> Vec<(&'static str, rbd::Model)> {
     let Some(dir) = robots_dir() else {
-        eprintln!("example-robot-data not found: pip install example-robot-data, or set KINORETIME_ROBOTS");
+        eprintln!(
+            "example-robot-data not found: pip install example-robot-data, or set \
+            KINORETIME_ROBOTS"
+        );
         return Vec::new();
     };
     let load = |rel: &str, floating_base: bool| {
-        let options = rbd::UrdfOptions { floating_base, ..Default::default() };
+        let options = rbd::UrdfOptions {
+            floating_base,
+            ..Default::default()
+        };
         rbd::model_from_urdf_file(dir.join(rel), options).expect("example-robot-data URDF loads")
     };
     vec![

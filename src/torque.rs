@@ -1,4 +1,4 @@
-//! Joint torque limits of a fixed-base robot as canonical rows (`../METHOD.md` §2):
+//! Joint torque limits of a fixed-base robot as canonical rows (`docs/method.md` §2):
 //! `τ = A s̈ + B ṡ² + G` with `A = ID(q, 0, q_s) − g`, `B = ID(q, q_s, q_ss) − g`,
 //! `G = ID(q, 0, 0)`: three RNEA calls per path point, no mass matrix.
 
@@ -23,16 +23,35 @@ impl TorqueLimits {
     /// fixed-base `model`.
     pub fn new(model: Arc<Model>, tau_max: Vec<f64>) -> Result<TorqueLimits, String> {
         if model.is_floating() {
-            return Err("torque limits of a floating-base robot need contact forces: use the contact-stability rows".into());
+            return Err(
+                "torque limits of a floating-base robot need contact forces: use the \
+                contact-stability rows"
+                    .into(),
+            );
         }
         if tau_max.len() != model.nv() {
-            return Err(format!("tau_max has {} values for {} joints", tau_max.len(), model.nv()));
+            return Err(format!(
+                "tau_max has {} values for {} joints",
+                tau_max.len(),
+                model.nv()
+            ));
         }
         if let Some(j) = tau_max.iter().position(|t| t.is_nan() || *t <= 0.0) {
-            return Err(format!("tau_max[{j}] = {} must be positive (inf for none)", tau_max[j]));
+            return Err(format!(
+                "tau_max[{j}] = {} must be positive (inf for none)",
+                tau_max[j]
+            ));
         }
         let nv = model.nv();
-        Ok(TorqueLimits { data: Data::new(&model), model, tau_max, zeros: vec![0.0; nv], a: vec![0.0; nv], b: vec![0.0; nv], g: vec![0.0; nv] })
+        Ok(TorqueLimits {
+            data: Data::new(&model),
+            model,
+            tau_max,
+            zeros: vec![0.0; nv],
+            a: vec![0.0; nv],
+            b: vec![0.0; nv],
+            g: vec![0.0; nv],
+        })
     }
 }
 
@@ -45,16 +64,24 @@ impl ConstraintFamily for TorqueLimits {
     }
     fn row_label(&self, k: usize) -> String {
         let name = self.model.joint_names()[self.model.joint_of_velocity_index()[k / 2] - 1];
-        format!("torque[{name}]{}", if k % 2 == 0 { " (upper)" } else { " (lower)" })
+        format!(
+            "torque[{name}]{}",
+            if k.is_multiple_of(2) {
+                " (upper)"
+            } else {
+                " (lower)"
+            }
+        )
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
         let (m, d) = (&*self.model, &mut self.data);
         // The path was checked against the model when the family was added, so these succeed;
         // a failure would leave non-finite rows that the solver reports by name.
-        let mut evaluate = |v: &[f64], a: &[f64], out: &mut Vec<f64>| match rbd::rnea(m, d, p.q, v, a) {
-            Ok(t) => out.copy_from_slice(t.as_slice()),
-            Err(_) => out.iter_mut().for_each(|x| *x = f64::NAN),
-        };
+        let mut evaluate =
+            |v: &[f64], a: &[f64], out: &mut Vec<f64>| match rbd::rnea(m, d, p.q, v, a) {
+                Ok(t) => out.copy_from_slice(t.as_slice()),
+                Err(_) => out.iter_mut().for_each(|x| *x = f64::NAN),
+            };
         evaluate(&self.zeros, &self.zeros, &mut self.g);
         evaluate(&self.zeros, p.qs, &mut self.a);
         evaluate(p.qs, p.qss, &mut self.b);
@@ -76,7 +103,12 @@ impl ConstraintFamily for TorqueLimits {
             self.b[j] = sdd * p.qs[j] + sd * sd * p.qss[j];
         }
         match rbd::rnea(&self.model, &mut self.data, p.q, &self.a, &self.b) {
-            Ok(tau) => Check::Ratio(tau.iter().zip(&self.tau_max).map(|(t, l)| t.abs() / l).fold(0.0, f64::max)),
+            Ok(tau) => Check::Ratio(
+                tau.iter()
+                    .zip(&self.tau_max)
+                    .map(|(t, l)| t.abs() / l)
+                    .fold(0.0, f64::max),
+            ),
             Err(_) => Check::Ratio(f64::NAN),
         }
     }

@@ -1,4 +1,4 @@
-//! The torque rows are the identity τ = A s̈ + B ṡ² + G of METHOD.md §2: for any (s̈, ṡ²) the
+//! The torque rows are the identity τ = A s̈ + B ṡ² + G of docs/method.md §2: for any (s̈, ṡ²) the
 //! row values equal ±RNEA(q, ṡ q_s, s̈ q_s + ṡ² q_ss) ∓ τ_max.
 
 use kinoretime::TorqueLimits;
@@ -8,14 +8,18 @@ use topp::{ConstraintFamily, PathPoint, Row};
 fn arm() -> rbd::Model {
     let link = |name: &str, m: f64, z: f64| {
         format!(
-            r#"<link name="{name}"><inertial><origin xyz="0.05 0.02 {z}" rpy="0.1 0.2 0.3"/><mass value="{m}"/>
-               <inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.03" iyz="0.002" izz="0.025"/></inertial></link>"#
+            r#"<link name="{name}"><inertial><origin xyz="0.05 0.02 {z}" rpy="0.1 0.2 0.3"/>
+                <mass value="{m}"/>
+               <inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.03" iyz="0.002" izz="0.025"/>
+               </inertial></link>"#
         )
     };
     let joint = |name: &str, parent: &str, child: &str, axis: &str, z: f64| {
         format!(
-            r#"<joint name="{name}" type="revolute"><origin xyz="0 0.1 {z}" rpy="0.3 0 0.2"/><parent link="{parent}"/>
-               <child link="{child}"/><axis xyz="{axis}"/><limit lower="-3" upper="3" effort="50" velocity="3"/></joint>"#
+            r#"<joint name="{name}" type="revolute"><origin xyz="0 0.1 {z}" rpy="0.3 0 0.2"/>
+                <parent link="{parent}"/>
+               <child link="{child}"/><axis xyz="{axis}"/>
+               <limit lower="-3" upper="3" effort="50" velocity="3"/></joint>"#
         )
     };
     let xml = format!(
@@ -37,7 +41,13 @@ fn rows_reproduce_inverse_dynamics() {
     let mut family = TorqueLimits::new(model.clone(), tau_max.clone()).unwrap();
     let mut data = rbd::Data::new(&model);
     let (q, qs, qss) = ([0.3, -0.7, 1.1], [0.5, -1.2, 0.8], [-0.4, 0.9, 2.0]);
-    let point = PathPoint { index: Some(0), s: 0.0, q: &q, qs: &qs, qss: &qss };
+    let point = PathPoint {
+        index: Some(0),
+        s: 0.0,
+        q: &q,
+        qs: &qs,
+        qss: &qss,
+    };
     let mut rows = vec![Row::default(); family.rows_per_point()];
     family.rows(&point, &mut rows);
     for (u, x) in [(0.0, 0.0), (1.3, 0.4), (-2.0, 3.0)] {
@@ -55,7 +65,14 @@ fn rows_reproduce_inverse_dynamics() {
 
 #[test]
 fn floating_base_and_bad_limits_are_refused() {
-    let floating = rbd::model_from_urdf_str("<robot name='b'><link name='a'/></robot>", rbd::UrdfOptions { floating_base: true, ..Default::default() }).unwrap();
+    let floating = rbd::model_from_urdf_str(
+        "<robot name='b'><link name='a'/></robot>",
+        rbd::UrdfOptions {
+            floating_base: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert!(TorqueLimits::new(Arc::new(floating), vec![1.0; 6]).is_err());
     let model = Arc::new(arm());
     assert!(TorqueLimits::new(model.clone(), vec![1.0, 2.0]).is_err());

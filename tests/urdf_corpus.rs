@@ -5,7 +5,9 @@ use rbd::{model_from_urdf_file, MimicPolicy, ModelError, UrdfOptions};
 use std::path::PathBuf;
 
 fn corpus(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/urdf").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/urdf")
+        .join(name)
 }
 
 fn load(name: &str) -> Result<rbd::Model, ModelError> {
@@ -15,25 +17,71 @@ fn load(name: &str) -> Result<rbd::Model, ModelError> {
 #[test]
 fn each_broken_urdf_gives_its_error() {
     use ModelError as E;
-    let cases: Vec<(&str, fn(&ModelError) -> bool)> = vec![
-        ("malformed_xml.urdf", |e| matches!(e, E::Parse(m) if m.contains("XML"))),
+    type Expected = fn(&ModelError) -> bool;
+    let cases: Vec<(&str, Expected)> = vec![
+        (
+            "malformed_xml.urdf",
+            |e| matches!(e, E::Parse(m) if m.contains("XML")),
+        ),
         ("not_xml.urdf", |e| matches!(e, E::Parse(_))),
         ("no_links.urdf", |e| matches!(e, E::Empty | E::Parse(_))),
-        ("dangling_child.urdf", |e| matches!(e, E::DanglingLink { joint, role: "child", link } if joint == "j1" && link == "forearm")),
-        ("duplicate_link.urdf", |e| matches!(e, E::Duplicate { kind: "link", name } if name == "base")),
-        ("duplicate_joint.urdf", |e| matches!(e, E::Duplicate { kind: "joint", name } if name == "j")),
+        ("dangling_child.urdf", |e| {
+            matches!(e, E::DanglingLink { joint, role: "child", link }
+                    if joint == "j1" && link == "forearm")
+        }),
+        (
+            "duplicate_link.urdf",
+            |e| matches!(e, E::Duplicate { kind: "link", name } if name == "base"),
+        ),
+        (
+            "duplicate_joint.urdf",
+            |e| matches!(e, E::Duplicate { kind: "joint", name } if name == "j"),
+        ),
         ("cycle.urdf", |e| matches!(e, E::Cycle(_))),
-        ("two_parents.urdf", |e| matches!(e, E::SeveralParents { link, .. } if link == "a")),
-        ("several_roots.urdf", |e| matches!(e, E::SeveralRoots(names) if names.contains("base") && names.contains("other"))),
-        ("nan_origin.urdf", |e| matches!(e, E::NonFinite { element, field: "origin xyz", .. } if element == "joint 'elbow'")),
-        ("infinite_mass.urdf", |e| matches!(e, E::NonFinite { element, field: "mass", .. } if element == "link 'arm'")),
-        ("negative_mass.urdf", |e| matches!(e, E::NegativeMass { link, mass } if link == "arm" && *mass == -2.0)),
-        ("inertia_triangle.urdf", |e| matches!(e, E::NonPhysicalInertia { link, reason } if link == "arm" && reason.contains("triangle"))),
-        ("inertia_negative.urdf", |e| matches!(e, E::NonPhysicalInertia { link, reason } if link == "arm" && reason.contains("negative"))),
-        ("zero_axis.urdf", |e| matches!(e, E::ZeroAxis { joint } if joint == "wrist")),
-        ("inverted_limits.urdf", |e| matches!(e, E::InvertedLimits { joint, .. } if joint == "knee")),
-        ("planar_joint.urdf", |e| matches!(e, E::UnsupportedJoint { joint, kind } if joint == "slide" && kind == "planar")),
-        ("mimic_unknown_master.urdf", |e| matches!(e, E::UnknownMimicMaster { joint, master } if joint == "j2" && master == "ghost")),
+        (
+            "two_parents.urdf",
+            |e| matches!(e, E::SeveralParents { link, .. } if link == "a"),
+        ),
+        ("several_roots.urdf", |e| {
+            matches!(e, E::SeveralRoots(names)
+                    if names.contains("base") && names.contains("other"))
+        }),
+        ("nan_origin.urdf", |e| {
+            matches!(e, E::NonFinite { element, field: "origin xyz", .. }
+                    if element == "joint 'elbow'")
+        }),
+        (
+            "infinite_mass.urdf",
+            |e| matches!(e, E::NonFinite { element, field: "mass", .. } if element == "link 'arm'"),
+        ),
+        (
+            "negative_mass.urdf",
+            |e| matches!(e, E::NegativeMass { link, mass } if link == "arm" && *mass == -2.0),
+        ),
+        ("inertia_triangle.urdf", |e| {
+            matches!(e, E::NonPhysicalInertia { link, reason }
+                    if link == "arm" && reason.contains("triangle"))
+        }),
+        ("inertia_negative.urdf", |e| {
+            matches!(e, E::NonPhysicalInertia { link, reason }
+                    if link == "arm" && reason.contains("negative"))
+        }),
+        (
+            "zero_axis.urdf",
+            |e| matches!(e, E::ZeroAxis { joint } if joint == "wrist"),
+        ),
+        (
+            "inverted_limits.urdf",
+            |e| matches!(e, E::InvertedLimits { joint, .. } if joint == "knee"),
+        ),
+        ("planar_joint.urdf", |e| {
+            matches!(e, E::UnsupportedJoint { joint, kind }
+                    if joint == "slide" && kind == "planar")
+        }),
+        ("mimic_unknown_master.urdf", |e| {
+            matches!(e, E::UnknownMimicMaster { joint, master }
+                    if joint == "j2" && master == "ghost")
+        }),
     ];
     for (file, expected) in cases {
         match load(file) {
@@ -46,7 +94,10 @@ fn each_broken_urdf_gives_its_error() {
 #[test]
 fn missing_file_names_the_path() {
     let err = load("does_not_exist.urdf").unwrap_err();
-    assert!(matches!(&err, ModelError::Io { path, .. } if path.ends_with("does_not_exist.urdf")), "{err:?}");
+    assert!(
+        matches!(&err, ModelError::Io { path, .. } if path.ends_with("does_not_exist.urdf")),
+        "{err:?}"
+    );
 }
 
 #[test]
@@ -54,16 +105,32 @@ fn mimic_joints_follow_the_policy() {
     let model = load("mimic.urdf").unwrap();
     let j2 = &model.joints()[model.joint_id("j2").unwrap()];
     let mimic = j2.mimic.as_ref().unwrap();
-    assert_eq!((mimic.master.as_str(), mimic.multiplier, mimic.offset), ("j1", -2.0, 0.1));
-    assert_eq!(model.nv(), 2, "an independent mimic joint keeps its own degree of freedom");
-    let strict = UrdfOptions { mimic: MimicPolicy::Error, ..Default::default() };
+    assert_eq!(
+        (mimic.master.as_str(), mimic.multiplier, mimic.offset),
+        ("j1", -2.0, 0.1)
+    );
+    assert_eq!(
+        model.nv(),
+        2,
+        "an independent mimic joint keeps its own degree of freedom"
+    );
+    let strict = UrdfOptions {
+        mimic: MimicPolicy::Error,
+        ..Default::default()
+    };
     let err = model_from_urdf_file(corpus("mimic.urdf"), strict).unwrap_err();
-    assert!(matches!(&err, ModelError::Mimic { joint, master } if joint == "j2" && master == "j1"), "{err:?}");
+    assert!(
+        matches!(&err, ModelError::Mimic { joint, master } if joint == "j2" && master == "j1"),
+        "{err:?}"
+    );
 }
 
 #[test]
 fn nonphysical_inertia_can_be_accepted_as_given() {
-    let lenient = UrdfOptions { allow_nonphysical_inertia: true, ..Default::default() };
+    let lenient = UrdfOptions {
+        allow_nonphysical_inertia: true,
+        ..Default::default()
+    };
     let model = model_from_urdf_file(corpus("inertia_triangle.urdf"), lenient).unwrap();
     assert_eq!(model.total_mass(), 1.0);
 }
@@ -79,10 +146,18 @@ fn loose_urdf_loads_with_the_documented_defaults() {
     assert_eq!(model.effort_limit()[0], f64::INFINITY);
     // Continuous joint: unbounded position, its own velocity and effort limits.
     assert_eq!(model.lower_position_limit()[1], f64::NEG_INFINITY);
-    assert_eq!((model.velocity_limit()[1], model.effort_limit()[1]), (4.0, 3.0));
+    assert_eq!(
+        (model.velocity_limit()[1], model.effort_limit()[1]),
+        (4.0, 3.0)
+    );
     assert!(model.joints()[2].continuous);
     // The axis "0 2 0" is normalised.
-    assert_eq!(model.joints()[1].kind, rbd::JointKind::Revolute { axis: nalgebra::Vector3::y() });
+    assert_eq!(
+        model.joints()[1].kind,
+        rbd::JointKind::Revolute {
+            axis: nalgebra::Vector3::y()
+        }
+    );
     // Base without <inertial> is massless (and fixed to the universe); the fixed tool link
     // is kept as a frame on the wheel joint.
     assert_eq!(model.total_mass(), 2.5);
@@ -90,7 +165,10 @@ fn loose_urdf_loads_with_the_documented_defaults() {
     assert_eq!(names, ["base", "arm", "wheel", "tool"]);
     let tool = &model.frames()[3];
     assert_eq!(tool.joint, 2);
-    assert_eq!(tool.placement.translation, nalgebra::Vector3::new(0.1, 0.0, 0.0));
+    assert_eq!(
+        tool.placement.translation,
+        nalgebra::Vector3::new(0.1, 0.0, 0.0)
+    );
 }
 
 #[test]
@@ -106,7 +184,8 @@ fn garbage_strings_never_panic() {
         "<?xml version='1.0'?><robot name='x'><link name='a'/></robot>",
     ];
     for xml in inputs {
-        let result = std::panic::catch_unwind(|| rbd::model_from_urdf_str(xml, UrdfOptions::default()));
+        let result =
+            std::panic::catch_unwind(|| rbd::model_from_urdf_str(xml, UrdfOptions::default()));
         assert!(result.is_ok(), "panicked on {xml:?}");
     }
 }

@@ -19,7 +19,6 @@ Sources of each figure (also in the URDF's header comment):
   single support of this motion.
 """
 
-import math
 import pathlib
 
 H, M = 1.51, 39.0
@@ -60,8 +59,10 @@ def inertial(segment, axis="z", down=True):
         ixx = longitudinal
         xyz[0] = c
     return (
-        f'    <inertial><origin xyz="{xyz[0]:.5f} {xyz[1]:.5f} {xyz[2]:.5f}"/><mass value="{m:.5f}"/>\n'
-        f'      <inertia ixx="{ixx:.6f}" ixy="0" ixz="0" iyy="{iyy:.6f}" iyz="0" izz="{izz:.6f}"/></inertial>\n'
+        f'    <inertial><origin xyz="{xyz[0]:.5f} {xyz[1]:.5f} {xyz[2]:.5f}"/>'
+        f'<mass value="{m:.5f}"/>\n'
+        f'      <inertia ixx="{ixx:.6f}" ixy="0" ixz="0"'
+        f' iyy="{iyy:.6f}" iyz="0" izz="{izz:.6f}"/></inertial>\n'
     )
 
 
@@ -80,7 +81,8 @@ def joint(name, parent, child, xyz, axis, lower, upper, effort, velocity, kind="
     joints.append(
         f'  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>\n'
         f'    <origin xyz="{xyz[0]:.5f} {xyz[1]:.5f} {xyz[2]:.5f}"/><axis xyz="{axis}"/>\n'
-        f'    <limit lower="{lower:.4f}" upper="{upper:.4f}" effort="{effort}" velocity="{velocity}"/></joint>\n'
+        f'    <limit lower="{lower:.4f}" upper="{upper:.4f}"'
+        f' effort="{effort}" velocity="{velocity}"/></joint>\n'
     )
 
 
@@ -107,35 +109,115 @@ for side, sign in (("L", 1), ("R", -1)):
     # Arm: shoulder pitch-roll-yaw, elbow, wrist yaw-pitch-roll, gripper.
     p = f"{side}_"
     link(p + "shoulder_p_link")
-    joint(p + "SHOULDER_P", "torso_link", p + "shoulder_p_link", (0, sign * 0.195, shoulder_z), "0 1 0", -3.0, 1.5, 40, 5)
+    joint(
+        p + "SHOULDER_P",
+        "torso_link",
+        p + "shoulder_p_link",
+        (0, sign * 0.195, shoulder_z),
+        "0 1 0",
+        -3.0,
+        1.5,
+        40,
+        5,
+    )
     link(p + "shoulder_r_link")
     lo, hi = (-0.2, 1.6) if sign > 0 else (-1.6, 0.2)
-    joint(p + "SHOULDER_R", p + "shoulder_p_link", p + "shoulder_r_link", (0, 0, 0), "1 0 0", lo, hi, 40, 5)
+    joint(
+        p + "SHOULDER_R",
+        p + "shoulder_p_link",
+        p + "shoulder_r_link",
+        (0, 0, 0),
+        "1 0 0",
+        lo,
+        hi,
+        40,
+        5,
+    )
     link(p + "upper_arm_link", inertial("upper_arm"))
-    joint(p + "SHOULDER_Y", p + "shoulder_r_link", p + "upper_arm_link", (0, 0, 0), "0 0 1", -1.5, 1.5, 20, 5)
+    joint(
+        p + "SHOULDER_Y",
+        p + "shoulder_r_link",
+        p + "upper_arm_link",
+        (0, 0, 0),
+        "0 0 1",
+        -1.5,
+        1.5,
+        20,
+        5,
+    )
     link(p + "forearm_link", inertial("forearm"))
-    joint(p + "ELBOW_P", p + "upper_arm_link", p + "forearm_link", (0, 0, -length("upper_arm")), "0 1 0", -2.3, 0.0, 30, 5)
+    joint(
+        p + "ELBOW_P",
+        p + "upper_arm_link",
+        p + "forearm_link",
+        (0, 0, -length("upper_arm")),
+        "0 1 0",
+        -2.3,
+        0.0,
+        30,
+        5,
+    )
     link(p + "wrist_y_link")
-    joint(p + "WRIST_Y", p + "forearm_link", p + "wrist_y_link", (0, 0, -length("forearm")), "0 0 1", -1.5, 1.5, 10, 6)
+    joint(
+        p + "WRIST_Y",
+        p + "forearm_link",
+        p + "wrist_y_link",
+        (0, 0, -length("forearm")),
+        "0 0 1",
+        -1.5,
+        1.5,
+        10,
+        6,
+    )
     link(p + "wrist_p_link")
-    joint(p + "WRIST_P", p + "wrist_y_link", p + "wrist_p_link", (0, 0, 0), "0 1 0", -1.2, 1.2, 10, 6)
+    joint(
+        p + "WRIST_P", p + "wrist_y_link", p + "wrist_p_link", (0, 0, 0), "0 1 0", -1.2, 1.2, 10, 6
+    )
     link(p + "hand_link", inertial("hand"))
     joint(p + "WRIST_R", p + "wrist_p_link", p + "hand_link", (0, 0, 0), "1 0 0", -1.2, 1.2, 10, 6)
-    link(p + "gripper_link", '    <inertial><origin xyz="0 0 -0.04"/><mass value="0.05"/>\n      <inertia ixx="2e-5" ixy="0" ixz="0" iyy="2e-5" iyz="0" izz="1e-5"/></inertial>\n')
+    link(
+        p + "gripper_link",
+        '    <inertial><origin xyz="0 0 -0.04"/><mass value="0.05"/>\n'
+        '      <inertia ixx="2e-5" ixy="0" ixz="0" iyy="2e-5" iyz="0" izz="1e-5"/></inertial>\n',
+    )
     joint(p + "HAND", p + "hand_link", p + "gripper_link", (0, 0, -0.06), "0 1 0", 0.0, 1.0, 5, 2)
     # Leg: hip yaw-roll-pitch, knee, ankle pitch-roll, sole frame.
     link(p + "hip_y_link")
-    joint(p + "HIP_Y", "base_link", p + "hip_y_link", (0, sign * 0.09, 0), "0 0 1", -0.8, 0.8, 50, 6)
+    joint(
+        p + "HIP_Y", "base_link", p + "hip_y_link", (0, sign * 0.09, 0), "0 0 1", -0.8, 0.8, 50, 6
+    )
     link(p + "hip_r_link")
     joint(p + "HIP_R", p + "hip_y_link", p + "hip_r_link", (0, 0, 0), "1 0 0", -0.8, 0.8, 100, 6)
     link(p + "thigh_link", inertial("thigh"))
     joint(p + "HIP_P", p + "hip_r_link", p + "thigh_link", (0, 0, 0), "0 1 0", -2.0, 0.6, 200, 6)
     link(p + "shank_link", inertial("shank"))
-    joint(p + "KNEE_P", p + "thigh_link", p + "shank_link", (0, 0, -length("thigh")), "0 1 0", 0.0, 2.4, 200, 6)
+    joint(
+        p + "KNEE_P",
+        p + "thigh_link",
+        p + "shank_link",
+        (0, 0, -length("thigh")),
+        "0 1 0",
+        0.0,
+        2.4,
+        200,
+        6,
+    )
     link(p + "ankle_p_link")
-    joint(p + "ANKLE_P", p + "shank_link", p + "ankle_p_link", (0, 0, -length("shank")), "0 1 0", -1.0, 0.8, 120, 6)
+    joint(
+        p + "ANKLE_P",
+        p + "shank_link",
+        p + "ankle_p_link",
+        (0, 0, -length("shank")),
+        "0 1 0",
+        -1.0,
+        0.8,
+        120,
+        6,
+    )
     foot = inertial("foot", axis="x", down=False).replace('xyz="0.07', 'xyz="0.03')
-    foot = foot.replace('<origin xyz="', '<origin xyz="').replace(' 0.00000"/><mass', f' {-ANKLE_HEIGHT / 2:.5f}"/><mass')
+    foot = foot.replace('<origin xyz="', '<origin xyz="').replace(
+        ' 0.00000"/><mass', f' {-ANKLE_HEIGHT / 2:.5f}"/><mass'
+    )
     link(p + "foot_link", foot)
     joint(p + "ANKLE_R", p + "ankle_p_link", p + "foot_link", (0, 0, 0), "1 0 0", -0.6, 0.6, 60, 6)
     link(p + "sole_link")
@@ -143,9 +225,12 @@ for side, sign in (("L", 1), ("R", -1)):
 
 header = __doc__.replace("--", "- ")
 OUT.write_text(
-    '<?xml version="1.0"?>\n<!-- kino4: an HRP-4-sized humanoid bundled with kinoretime. Generated by tools/make_kino4.py.\n'
+    '<?xml version="1.0"?>\n<!-- kino4: an HRP-4-sized humanoid bundled with kinoretime.'
+    " Generated by tools/make_kino4.py.\n"
     + header
-    + f"Hip height at full extension: {hip_height:.3f} m. Sole corners in the sole frames: x in [{SOLE[0]}, {SOLE[1]}], y in [-{SOLE[2]}, {SOLE[2]}].\n-->\n"
+    + f"Hip height at full extension: {hip_height:.3f} m."
+    f" Sole corners in the sole frames: x in [{SOLE[0]}, {SOLE[1]}],"
+    f" y in [-{SOLE[2]}, {SOLE[2]}].\n-->\n"
     + '<robot name="kino4">\n'
     + "".join(links)
     + "".join(joints)

@@ -20,5 +20,18 @@ from ._native import (
     stepping_motion,
 )
 
-__all__ = ["Contact", "ContactSchedule", "InfeasibleError", "KinoretimeError", "Path", "Retimed", "Retimer", "Robot", "UrdfError", "admissible_polygon", "force_model", "stepping_motion"]
+__all__ = [
+    "Contact",
+    "ContactSchedule",
+    "InfeasibleError",
+    "KinoretimeError",
+    "Path",
+    "Retimed",
+    "Retimer",
+    "Robot",
+    "UrdfError",
+    "admissible_polygon",
+    "force_model",
+    "stepping_motion",
+]
 __version__ = "0.1.0"

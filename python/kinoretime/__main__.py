@@ -19,8 +19,12 @@ def demo(args) -> int:
     robots = [r.strip() for r in args.robots.split(",") if r.strip()]
     unknown = [r for r in robots if r not in experiment.HUMANOIDS]
     if unknown:
-        raise ValueError(f"unknown robot {', '.join(unknown)}: choose from {', '.join(experiment.HUMANOIDS)}")
-    records, details = experiment.run(robots=robots, segments=args.gridpoints, moves=args.moves, chunk=args.chunk, sdd=args.sdd)
+        raise ValueError(
+            f"unknown robot {', '.join(unknown)}: choose from {', '.join(experiment.HUMANOIDS)}"
+        )
+    records, details = experiment.run(
+        robots=robots, segments=args.gridpoints, moves=args.moves, chunk=args.chunk, sdd=args.sdd
+    )
     print(f"total {time.perf_counter() - started:.1f} s")
     if args.out:
         out = pathlib.Path(args.out)
@@ -48,8 +52,14 @@ def _figures(out, details, figures):
         for (set_name, mode, windows), (record, (result, report), _) in d["results"].items():
             tag = f"{name}_{set_name}_{mode}_{'windows' if windows else 'through'}"
             window = experiment.PARAMETER_SETS[set_name]["window"] if windows else None
-            title = f"{name} {set_name} {mode}, {'disabled windows' if windows else 'through the switches'}: {record['reference_duration']:.1f} s -> {record['duration']:.2f} s"
-            figures.phase_plane(out / f"phase_{tag}.png", result, ref.duration, ref.switches, window, title)
+            how = "disabled windows" if windows else "through the switches"
+            title = (
+                f"{name} {set_name} {mode}, {how}: "
+                f"{record['reference_duration']:.1f} s -> {record['duration']:.2f} s"
+            )
+            figures.phase_plane(
+                out / f"phase_{tag}.png", result, ref.duration, ref.switches, window, title
+            )
             if mode == "exact":
                 figures.zmp_path(out / f"zmp_{tag}.png", report["series"], ref, title)
                 figures.torque_ratio(out / f"torque_{tag}.png", report["series"], title)
@@ -83,8 +93,13 @@ def retime(args) -> int:
     mode = config.get("mode", "exact")
     schedule = None
     if "schedule" in config:
-        contacts = {k: kr.Contact(c["frame"], c["points"], mu=c.get("mu", 0.8), f_min=c.get("f_min", 0.0)) for k, c in config["contacts"].items()}
-        schedule = kr.ContactSchedule([(a, b, [contacts[c] for c in names]) for a, b, names in config["schedule"]])
+        contacts = {
+            k: kr.Contact(c["frame"], c["points"], mu=c.get("mu", 0.8), f_min=c.get("f_min", 0.0))
+            for k, c in config["contacts"].items()
+        }
+        schedule = kr.ContactSchedule(
+            [(a, b, [contacts[c] for c in names]) for a, b, names in config["schedule"]]
+        )
         retimer.contact_stability(robot, schedule, tau, mode=mode)
     elif not floating:
         retimer.torque_limits(robot, tau)
@@ -98,26 +113,48 @@ def retime(args) -> int:
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     np.savez(out / "retimed.npz", t=ts, q=qs, qd=qd, qdd=qdd)
-    report = {"reference_duration": float(t[-1] - t[0]), "duration": result.duration, "verify": {k: float(v) for k, v in result.verify(dt).items()}}
+    report = {
+        "reference_duration": float(t[-1] - t[0]),
+        "duration": result.duration,
+        "verify": {k: float(v) for k, v in result.verify(dt).items()},
+    }
     if schedule is not None:
-        contact = result.verify_contacts(robot, schedule, tau, dt=dt, disc_radius=config.get("zmp_disc"))
+        contact = result.verify_contacts(
+            robot, schedule, tau, dt=dt, disc_radius=config.get("zmp_disc")
+        )
         report["contacts"] = {k: float(v) for k, v in contact.items() if k != "series"}
     (out / "report.json").write_text(json.dumps(report, indent=1))
-    print(f"{report['reference_duration']:.3f} s -> {result.duration:.3f} s; wrote {out / 'retimed.npz'} and {out / 'report.json'}")
+    print(
+        f"{report['reference_duration']:.3f} s -> {result.duration:.3f} s;"
+        f" wrote {out / 'retimed.npz'} and {out / 'report.json'}"
+    )
     return 0
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m kinoretime")
     sub = parser.add_subparsers(dest="command", required=True)
-    d = sub.add_parser("demo", help="the paper's experiment on the bundled humanoid (and G1, TALOS)")
+    d = sub.add_parser(
+        "demo", help="the paper's experiment on the bundled humanoid (and G1, TALOS)"
+    )
     d.add_argument("--out", help="write results.json and the figures here")
-    d.add_argument("--robots", default="kino4", help="comma-separated: kino4 (bundled), g1, talos (need example-robot-data)")
+    d.add_argument(
+        "--robots",
+        default="kino4",
+        help="comma-separated: kino4 (bundled), g1, talos (need example-robot-data)",
+    )
     d.add_argument("--gridpoints", type=int, default=1000)
-    d.add_argument("--moves", type=int, default=9, help="moves of the stepping sequence (9: all, 53.1 s)")
+    d.add_argument(
+        "--moves", type=int, default=9, help="moves of the stepping sequence (9: all, 53.1 s)"
+    )
     d.add_argument("--chunk", type=float, default=5.9, help="seconds per move")
     d.add_argument("--no-figures", action="store_true")
-    d.add_argument("--sdd", choices=("constant", "linear"), default="constant", help="s̈ per segment: constant (first order) or linear (second order)")
+    d.add_argument(
+        "--sdd",
+        choices=("constant", "linear"),
+        default="constant",
+        help="s̈ per segment: constant (first order) or linear (second order)",
+    )
     r = sub.add_parser("retime", help="retime a motion file (CSV or NPZ) with a JSON config")
     r.add_argument("motion")
     r.add_argument("--config", required=True)
@@ -129,7 +166,9 @@ def main(argv=None) -> int:
     except Exception as err:  # a clean message, not a traceback, for the command line
         from ._native import KinoretimeError
 
-        if isinstance(err, (KinoretimeError, ValueError, KeyError, RuntimeError, FileNotFoundError)):
+        if isinstance(
+            err, (KinoretimeError, ValueError, KeyError, RuntimeError, FileNotFoundError)
+        ):
             print(f"error: {err}", file=sys.stderr)
             return 1
         raise

@@ -107,7 +107,9 @@ class Robot:
         for the frame's own axes."""
     def frame_velocity(self, q: ArrayLike, v: ArrayLike, frame: str) -> FloatArray:
         """(6,) world-aligned twist of the frame origin."""
-    def frame_acceleration(self, q: ArrayLike, v: ArrayLike, a: ArrayLike, frame: str) -> FloatArray:
+    def frame_acceleration(
+        self, q: ArrayLike, v: ArrayLike, a: ArrayLike, frame: str
+    ) -> FloatArray:
         """(6,) world-aligned classical acceleration of the frame origin."""
     def base_wrench(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
         """(6,) base rows of RNEA as a world ``[force; moment]`` at the world origin: the
@@ -122,7 +124,9 @@ class Path:
     def cubic_spline(
         ss: ArrayLike,
         waypoints: ArrayLike,
-        bc_type: Union[None, Literal["not-a-knot", "natural", "clamped"], Tuple[ArrayLike, ArrayLike]] = None,
+        bc_type: Union[
+            None, Literal["not-a-knot", "natural", "clamped"], Tuple[ArrayLike, ArrayLike]
+        ] = None,
         robot: Optional[Robot] = None,
     ) -> Path:
         """The spline through ``(ss[i], waypoints[i])`` (``waypoints`` of shape ``(n, nq)``),
@@ -192,11 +196,22 @@ class Retimer:
     ) -> None:
         """The ZMP in contiguous ``(s_start, s_end, vertices)`` polygons (world ``xy``)."""
     def zmp_disc(
-        self, robot: Robot, radius: float, edges: int = 16, mode: Literal["exact", "paper"] = "exact", floor_height: float = 0.0
+        self,
+        robot: Robot,
+        radius: float,
+        edges: int = 16,
+        mode: Literal["exact", "paper"] = "exact",
+        floor_height: float = 0.0,
     ) -> None:
         """The ZMP in the disc of ``radius`` around the reference centre of mass's ground
         projection (an inscribed regular polygon of ``edges`` sides)."""
-    def zmp_support(self, robot: Robot, schedule: ContactSchedule, mode: Literal["exact", "paper"] = "exact", floor_height: float = 0.0) -> None:
+    def zmp_support(
+        self,
+        robot: Robot,
+        schedule: ContactSchedule,
+        mode: Literal["exact", "paper"] = "exact",
+        floor_height: float = 0.0,
+    ) -> None:
         """The ZMP in the support polygon of the active contacts (both phases' at a switch)."""
     def row_table(self) -> dict:
         """All rows as the solver sees them: ``a``, ``b``, ``c`` of shape ``(N + 1, m)`` and
@@ -204,7 +219,13 @@ class Retimer:
         first; then the others, in the order they were added)."""
     def fix_velocity(self, s_start: float, s_end: float, sd: float) -> None:
         """Forces ``ṡ = sd`` on ``[s_start, s_end]``."""
-    def solve(self, sd_start: float = 0.0, sd_end: float = 0.0, method: Literal["mvc", "ra"] = "mvc", sdd: Literal["constant", "linear"] = "constant") -> Retimed:
+    def solve(
+        self,
+        sd_start: float = 0.0,
+        sd_end: float = 0.0,
+        method: Literal["mvc", "ra"] = "mvc",
+        sdd: Literal["constant", "linear"] = "constant",
+    ) -> Retimed:
         """The time-optimal timing; raises ``InfeasibleError``. ``sdd``: constant ``s̈`` per
         segment (first order) or linear in ``s`` (second order in the duration)."""
 
@@ -265,7 +286,9 @@ class Contact:
     """Contact points fixed on a robot frame (frame coordinates, m) with friction coefficient
     ``mu`` and minimum normal force ``f_min`` (N) per point; floor normal world z."""
 
-    def __init__(self, frame: str, points: ArrayLike, mu: float = 0.8, f_min: float = 0.0) -> None: ...
+    def __init__(
+        self, frame: str, points: ArrayLike, mu: float = 0.8, f_min: float = 0.0
+    ) -> None: ...
     @property
     def frame(self) -> str: ...
     @property
@@ -286,11 +309,23 @@ class ContactSchedule:
     def switches(self) -> list[float]: ...
 
 def force_model(
-    robot: Robot, contacts: Sequence[Contact], q: ArrayLike, qs: ArrayLike, qss: ArrayLike, samples: Literal["paper", "extended"] = "paper"
+    robot: Robot,
+    contacts: Sequence[Contact],
+    q: ArrayLike,
+    qs: ArrayLike,
+    qss: ArrayLike,
+    samples: Literal["paper", "extended"] = "paper",
 ) -> Optional[Tuple[list, list, list]]:
     """The paper mode's force model ``(F1, F0, Fm)`` at one path point, each ``(k, 3)``."""
 
-def admissible_polygon(robot: Robot, contacts: Sequence[Contact], tau_max: ArrayLike, q: ArrayLike, qs: ArrayLike, qss: ArrayLike) -> list:
+def admissible_polygon(
+    robot: Robot,
+    contacts: Sequence[Contact],
+    tau_max: ArrayLike,
+    q: ArrayLike,
+    qs: ArrayLike,
+    qss: ArrayLike,
+) -> list:
     """The exact admissible polygon in ``(s̈, ṡ²)`` at one path point (counter-clockwise)."""
 
 def stepping_motion(

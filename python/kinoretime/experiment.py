@@ -70,7 +70,9 @@ def _crouch(hip: str, knee: str, ankle: str, sides=("L", "R"), angle=0.3) -> dic
 def kino4() -> Humanoid:
     """The bundled HRP-4-sized humanoid (`data/kino4.urdf`, made by `tools/make_kino4.py`)."""
     posture = _crouch("{}_HIP_P", "{}_KNEE_P", "{}_ANKLE_P")
-    posture.update({"L_SHOULDER_R": 0.2, "R_SHOULDER_R": -0.2, "L_ELBOW_P": -0.5, "R_ELBOW_P": -0.5})
+    posture.update(
+        {"L_SHOULDER_R": 0.2, "R_SHOULDER_R": -0.2, "L_ELBOW_P": -0.5, "R_ELBOW_P": -0.5}
+    )
     return Humanoid(
         name="kino4",
         urdf=bundled_urdf(),
@@ -117,13 +119,20 @@ def g1() -> Humanoid:
         urdf=str(root / "g1_description/urdf/g1_29dof_rev_1_0.urdf"),
         left="left_ankle_roll_link",
         right="right_ankle_roll_link",
-        corners=[[-0.05, 0.025, -0.03], [-0.05, -0.025, -0.03], [0.12, 0.03, -0.03], [0.12, -0.03, -0.03]],
+        corners=[
+            [-0.05, 0.025, -0.03],
+            [-0.05, -0.025, -0.03],
+            [0.12, 0.03, -0.03],
+            [0.12, -0.03, -0.03],
+        ],
         sole_center=(0.035, 0.0, -0.03),
         sole_height=0.03,
         stance_width=0.16,
         com_inset=0.015,
         com_height=0.64,
-        posture=_crouch("{}_hip_pitch_joint", "{}_knee_joint", "{}_ankle_pitch_joint", sides=("left", "right")),
+        posture=_crouch(
+            "{}_hip_pitch_joint", "{}_knee_joint", "{}_ankle_pitch_joint", sides=("left", "right")
+        ),
     )
 
 
@@ -165,8 +174,13 @@ class Reference:
 
     def schedule(self, mu: float, f_min: float) -> kr.ContactSchedule:
         h = self.humanoid
-        feet = {"left": kr.Contact(h.left, h.corners, mu=mu, f_min=f_min), "right": kr.Contact(h.right, h.corners, mu=mu, f_min=f_min)}
-        return kr.ContactSchedule([(a, b, [feet[c] for c in contacts]) for a, b, contacts in self.motion["phases"]])
+        feet = {
+            "left": kr.Contact(h.left, h.corners, mu=mu, f_min=f_min),
+            "right": kr.Contact(h.right, h.corners, mu=mu, f_min=f_min),
+        }
+        return kr.ContactSchedule(
+            [(a, b, [feet[c] for c in contacts]) for a, b, contacts in self.motion["phases"]]
+        )
 
     @property
     def switches(self) -> list:
@@ -184,11 +198,23 @@ def reference(humanoid: Humanoid, moves: int = 9, chunk: float = 5.9, dt: float 
     robot = humanoid.load()
     h = humanoid
     motion = kr.stepping_motion(
-        robot, h.left, h.right, list(h.sole_center), h.stance_width, h.com_inset, h.com_height,
-        chunk=chunk, dt=dt, moves=moves, q0=h.start(robot), sole_height=h.sole_height,
+        robot,
+        h.left,
+        h.right,
+        list(h.sole_center),
+        h.stance_width,
+        h.com_inset,
+        h.com_height,
+        chunk=chunk,
+        dt=dt,
+        moves=moves,
+        q0=h.start(robot),
+        sole_height=h.sole_height,
     )
     path = kr.Path.from_samples(motion["t"], motion["q"], robot=robot)
-    return Reference(humanoid, robot, motion, path, float(motion["t"][-1]), time.perf_counter() - started)
+    return Reference(
+        humanoid, robot, motion, path, float(motion["t"][-1]), time.perf_counter() - started
+    )
 
 
 def binding(retimer: kr.Retimer, result) -> list:
@@ -199,21 +225,32 @@ def binding(retimer: kr.Retimer, result) -> list:
     x = result.sd**2
     u = np.append(result.sdd_start, result.sdd_end[-1])
     values = table["a"] * u[:, None] + table["b"] * x[:, None] + table["c"]
-    scale = np.maximum.reduce([np.abs(table["a"]) * (1 + abs(u[:, None])), np.abs(table["b"]) * (1 + x[:, None]), np.abs(table["c"]), np.full(values.shape, 1e-12)])
+    scale = np.maximum.reduce(
+        [
+            np.abs(table["a"]) * (1 + abs(u[:, None])),
+            np.abs(table["b"]) * (1 + x[:, None]),
+            np.abs(table["c"]),
+            np.full(values.shape, 1e-12),
+        ]
+    )
     active = values / scale > -1e-6
     families = {}
     grid = result.grid
     for i, k in zip(*np.nonzero(active)):
         # Joint rows keep their joint ("torque[L_KNEE_P]"); contact and ZMP rows their family.
         base = table["labels"][k].split(" (")[0]
-        family = base if base.startswith(("torque", "velocity", "acceleration")) else base.split("[")[0]
+        family = (
+            base if base.startswith(("torque", "velocity", "acceleration")) else base.split("[")[0]
+        )
         entry = families.setdefault(family, [0, grid[i], grid[i]])
         entry[0] += 1
         entry[2] = grid[i]
     return sorted(((f, c, a, b) for f, (c, a, b) in families.items()), key=lambda e: -e[1])
 
 
-def check_reference(ref: Reference, params: dict, mode: str = "exact", segments: int = 1000) -> dict:
+def check_reference(
+    ref: Reference, params: dict, mode: str = "exact", segments: int = 1000
+) -> dict:
     """Is the reference feasible at rest (every row's constant term ≤ 0) and at its own timing
     (ṡ = 1, verified by the exact contact-force check)?"""
     schedule = ref.schedule(params["mu"], params["f_min"])
@@ -230,10 +267,24 @@ def check_reference(ref: Reference, params: dict, mode: str = "exact", segments:
         return dict(static=worst_static <= 1e-9, at_own_timing=False, detail=str(err))
     report = timing.verify_contacts(ref.robot, schedule, tau, dt=0.05, disc_radius=params["radius"])
     ok = report["grid_margin"] >= -1e-6 and report["grid_zmp_margin"] >= -1e-6
-    return dict(static=worst_static <= 1e-9, at_own_timing=bool(ok), margin=report["margin"], zmp_margin=report["zmp_margin"], torque_ratio=report["torque_ratio"])
+    return dict(
+        static=worst_static <= 1e-9,
+        at_own_timing=bool(ok),
+        margin=report["margin"],
+        zmp_margin=report["zmp_margin"],
+        torque_ratio=report["torque_ratio"],
+    )
 
 
-def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: int = 1000, verify_dt: float = 0.02, sdd: str = "constant") -> tuple[dict, object, kr.Retimer]:
+def retime(
+    ref: Reference,
+    set_name: str,
+    mode: str,
+    windows: bool,
+    segments: int = 1000,
+    verify_dt: float = 0.02,
+    sdd: str = "constant",
+) -> tuple[dict, object, kr.Retimer]:
     """One retiming of the experiment: a results.json record, the result and its retimer.
     `sdd` is `Retimer.solve`'s (constant or linear s̈ per segment).
 
@@ -268,7 +319,9 @@ def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: in
         samples, paper_samples_error = "extended", str(err)
         retimer, stats, result, rows_seconds, solve_seconds = attempt(samples)
     checked = time.perf_counter()
-    report = result.verify_contacts(ref.robot, schedule, tau, dt=verify_dt, disc_radius=params["radius"])
+    report = result.verify_contacts(
+        ref.robot, schedule, tau, dt=verify_dt, disc_radius=params["radius"]
+    )
     verify_seconds = time.perf_counter() - checked
     # Verified: at every grid point a contact force exists (friction, f_min, torques) and the
     # exact ZMP (angular momentum included) is in the disc, to 1e-6.
@@ -295,34 +348,64 @@ def retime(ref: Reference, set_name: str, mode: str, windows: bool, segments: in
         torque_ratio=report["torque_ratio"],
         zmp_margin=report["zmp_margin"],
         grid_zmp_margin=report["grid_zmp_margin"],
-        binding=[dict(constraint=f, points=c, s_first=a, s_last=b) for f, c, a, b in binding(retimer, result)[:4]],
+        binding=[
+            dict(constraint=f, points=c, s_first=a, s_last=b)
+            for f, c, a, b in binding(retimer, result)[:4]
+        ],
         row_stats=stats,
     )
     return record, (result, report), retimer
 
 
-def run(robots=("kino4",), sets=("P1", "P2"), modes=("paper", "exact"), windows=(True, False), segments: int = 1000, moves: int = 9, chunk: float = 5.9, log=print, sdd: str = "constant") -> tuple[list, dict]:
+def run(
+    robots=("kino4",),
+    sets=("P1", "P2"),
+    modes=("paper", "exact"),
+    windows=(True, False),
+    segments: int = 1000,
+    moves: int = 9,
+    chunk: float = 5.9,
+    log=print,
+    sdd: str = "constant",
+) -> tuple[list, dict]:
     """The whole experiment; returns the records and, per robot, the reference and the results
     (for the figures)."""
     records, details = [], {}
     for name in robots:
         ref = reference(HUMANOIDS[name](), moves=moves, chunk=chunk)
-        log(f"{name}: reference motion of {ref.duration:.1f} s ({len(ref.motion['t'])} IK samples, worst foot error {ref.motion['foot_error']:.1e} m) in {ref.seconds:.2f} s")
+        log(
+            f"{name}: reference motion of {ref.duration:.1f} s ({len(ref.motion['t'])} IK samples,"
+            f" worst foot error {ref.motion['foot_error']:.1e} m)"
+            f" in {ref.seconds:.2f} s"
+        )
         checks = {}
         for set_name in sets:
             try:
                 checks[set_name] = check_reference(ref, PARAMETER_SETS[set_name], segments=segments)
             except kr.InfeasibleError as err:
                 log(f"  reference under {set_name}: infeasible, skipped: {err}")
-                records.append(dict(robot=name, set=set_name, reference_duration=ref.duration, verified=False, error=str(err)))
+                records.append(
+                    dict(
+                        robot=name,
+                        set=set_name,
+                        reference_duration=ref.duration,
+                        verified=False,
+                        error=str(err),
+                    )
+                )
                 continue
             check = checks[set_name]
-            log(f"  reference under {set_name}: statically feasible {check['static']}, feasible at its own timing {check['at_own_timing']}")
+            log(
+                f"  reference under {set_name}: statically feasible {check['static']},"
+                f" feasible at its own timing {check['at_own_timing']}"
+            )
         details[name] = dict(reference=ref, results={}, checks=checks)
         for set_name in checks:
             for mode in modes:
                 for w in windows:
-                    record, result, retimer = retime(ref, set_name, mode, w, segments=segments, sdd=sdd)
+                    record, result, retimer = retime(
+                        ref, set_name, mode, w, segments=segments, sdd=sdd
+                    )
                     records.append(record)
                     details[name]["results"][set_name, mode, w] = (record, result, retimer)
                     log(format_record(record))
@@ -331,9 +414,15 @@ def run(robots=("kino4",), sets=("P1", "P2"), modes=("paper", "exact"), windows=
 
 def format_record(r: dict) -> str:
     bind = ", ".join(b["constraint"] for b in r["binding"][:2])
-    note = "  (paper's samples infeasible: extended samples)" if r.get("paper_samples_error") else ""
+    note = (
+        "  (paper's samples infeasible: extended samples)" if r.get("paper_samples_error") else ""
+    )
     return (
         f"  {r['robot']:6s} {r['set']} {r['mode']:5s} windows={'on ' if r['windows'] else 'off'} "
-        f"{r['reference_duration']:5.1f} s -> {r['duration']:6.2f} s  x{r['speedup']:4.2f} (paper x{r['paper_speedup']:.1f})  "
-        f"rows+solve {r['solve_seconds']:.2f} s  verified {r['verified']} (margin {r['grid_margin']:.1e}, zmp {r['grid_zmp_margin'] * 1e3:.2f} mm)  binds: {bind}{note}"
+        f"{r['reference_duration']:5.1f} s -> {r['duration']:6.2f} s  x{r['speedup']:4.2f}"
+        f" (paper x{r['paper_speedup']:.1f})  "
+        f"rows+solve {r['solve_seconds']:.2f} s "
+        f" verified {r['verified']} (margin {r['grid_margin']:.1e},"
+        f" zmp {r['grid_zmp_margin'] * 1e3:.2f} mm) "
+        f" binds: {bind}{note}"
     )

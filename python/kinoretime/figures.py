@@ -22,7 +22,14 @@ def _save(plt, fig, path: pathlib.Path):
     plt.close(fig)
 
 
-def phase_plane(path: pathlib.Path, result, reference_duration: float, switches, window: float | None, title: str):
+def phase_plane(
+    path: pathlib.Path,
+    result,
+    reference_duration: float,
+    switches,
+    window: float | None,
+    title: str,
+):
     """The paper's Fig. 1: maximum velocity curve, the reference ṡ = 1, the retimed profile,
     disabled windows shaded, switch points and MVC discontinuities (support switches) marked."""
     plt = _pyplot()
@@ -35,10 +42,23 @@ def phase_plane(path: pathlib.Path, result, reference_duration: float, switches,
     for k, sw in enumerate(switches):
         ax.axvline(sw, color="k", lw=0.6, ls=":", label="support switch" if k == 0 else None)
         if window:
-            ax.axvspan(sw - window / 2, sw + window / 2, color="orange", alpha=0.25, label="disabled window" if k == 0 else None)
+            ax.axvspan(
+                sw - window / 2,
+                sw + window / 2,
+                color="orange",
+                alpha=0.25,
+                label="disabled window" if k == 0 else None,
+            )
     points = result.switch_points
     if points:
-        ax.scatter([p[0] for p in points], [p[1] for p in points], s=12, color="k", zorder=5, label="switch points")
+        ax.scatter(
+            [p[0] for p in points],
+            [p[1] for p in points],
+            s=12,
+            color="k",
+            zorder=5,
+            label="switch points",
+        )
     ax.set_ylim(0, top)
     ax.set_xlim(0, reference_duration)
     ax.set_xlabel("s (reference time, s)")
@@ -55,7 +75,7 @@ def zmp_path(path: pathlib.Path, series: dict, reference, title: str):
     h = reference.humanoid
     robot = reference.robot
     corners = np.array(h.corners)[[0, 2, 3, 1, 0]]
-    for k, (a, b, contacts) in enumerate(reference.motion["phases"]):
+    for a, b, contacts in reference.motion["phases"]:
         q = reference.path.eval(np.array([0.5 * (a + b)]))[0]
         for c in contacts:
             frame = h.left if c == "left" else h.right
@@ -78,7 +98,9 @@ def torque_ratio(path: pathlib.Path, series: dict, title: str):
     contact-force margin, along the retimed motion."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(10, 3.5))
-    ax.plot(series["t"], series["torque_ratio"], color="tab:purple", lw=1, label="worst |τ| / τ_max")
+    ax.plot(
+        series["t"], series["torque_ratio"], color="tab:purple", lw=1, label="worst |τ| / τ_max"
+    )
     ax.plot(series["t"], series["margin"], color="tab:green", lw=1, label="contact-force margin")
     ax.axhline(1.0, color="tab:red", lw=0.8, ls="--", label="limit")
     ax.axhline(0.0, color="k", lw=0.5)

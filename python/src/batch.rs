@@ -15,7 +15,11 @@ fn worker_threads() -> usize {
         std::env::var("KINORETIME_NUM_THREADS")
             .ok()
             .and_then(|s| s.parse().ok())
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()).min(8))
+            .unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map_or(1, |n| n.get())
+                    .min(8)
+            })
             .max(1)
     })
 }
@@ -26,7 +30,11 @@ pub struct DataPool(std::sync::Mutex<Vec<Data>>);
 
 impl DataPool {
     fn take(&self, model: &Model) -> Data {
-        self.0.lock().ok().and_then(|mut v| v.pop()).unwrap_or_else(|| Data::new(model))
+        self.0
+            .lock()
+            .ok()
+            .and_then(|mut v| v.pop())
+            .unwrap_or_else(|| Data::new(model))
     }
 
     fn give_back(&self, data: Data) {
@@ -68,16 +76,31 @@ impl Input {
         };
         if let Some(i) = values.iter().position(|x| !x.is_finite()) {
             let (row, col) = (i / width.max(1), i % width.max(1));
-            let at = if batch.is_some() { format!("[{row}, {col}]") } else { format!("[{col}]") };
-            return Err(PyValueError::new_err(format!("{name}{at} is not finite ({})", values[i])));
+            let at = if batch.is_some() {
+                format!("[{row}, {col}]")
+            } else {
+                format!("[{col}]")
+            };
+            return Err(PyValueError::new_err(format!(
+                "{name}{at} is not finite ({})",
+                values[i]
+            )));
         }
-        Ok(Input { values, batch, width })
+        Ok(Input {
+            values,
+            batch,
+            width,
+        })
     }
 
     /// A zero input matching the batch of `like`.
     pub fn zeros(like: &Input, width: usize) -> Input {
         let rows = like.batch.unwrap_or(1);
-        Input { values: vec![0.0; rows * width], batch: like.batch, width }
+        Input {
+            values: vec![0.0; rows * width],
+            batch: like.batch,
+            width,
+        }
     }
 
     pub fn row(&self, i: usize) -> &[f64] {
@@ -137,11 +160,17 @@ where
                 .enumerate()
                 .map(|(c, chunk)| scope.spawn(move || run_chunk(c * chunk_rows, chunk)))
                 .collect();
-            handles.into_iter().try_for_each(|h| h.join().expect("batch worker panicked"))
+            handles
+                .into_iter()
+                .try_for_each(|h| h.join().expect("batch worker panicked"))
         })
     });
     if let Err((row, e)) = result {
-        let at = if batch.is_some() { format!("state {row}: ") } else { String::new() };
+        let at = if batch.is_some() {
+            format!("state {row}: ")
+        } else {
+            String::new()
+        };
         return Err(PyValueError::new_err(format!("{at}{e}")));
     }
     let mut shape: Vec<usize> = batch.into_iter().collect();

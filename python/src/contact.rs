@@ -33,17 +33,30 @@ impl Contact {
         for (k, p) in points.iter().enumerate() {
             match p.as_slice() {
                 [x, y, z] if [x, y, z].iter().all(|v| v.is_finite()) => pts.push([*x, *y, *z]),
-                _ => return Err(PyValueError::new_err(format!("contact '{frame}': point {k} must be 3 finite numbers, got {p:?}"))),
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "contact '{frame}': point {k} must be 3 finite numbers, got {p:?}"
+                    )))
+                }
             }
         }
         if pts.is_empty() {
-            return Err(PyValueError::new_err(format!("contact '{frame}' needs at least one point")));
+            return Err(PyValueError::new_err(format!(
+                "contact '{frame}' needs at least one point"
+            )));
         }
         let valid = mu.is_finite() && mu > 0.0 && f_min.is_finite() && f_min >= 0.0;
         if !valid {
-            return Err(PyValueError::new_err(format!("contact '{frame}': need mu > 0 and f_min ≥ 0, got {mu} and {f_min}")));
+            return Err(PyValueError::new_err(format!(
+                "contact '{frame}': need mu > 0 and f_min ≥ 0, got {mu} and {f_min}"
+            )));
         }
-        Ok(Contact { frame, points: pts, mu, f_min })
+        Ok(Contact {
+            frame,
+            points: pts,
+            mu,
+            f_min,
+        })
     }
 
     /// The points, shape `(k, 3)`, in the frame's coordinates.
@@ -53,13 +66,28 @@ impl Contact {
     }
 
     fn __repr__(&self) -> String {
-        format!("Contact('{}', {} points, mu={}, f_min={})", self.frame, self.points.len(), self.mu, self.f_min)
+        format!(
+            "Contact('{}', {} points, mu={}, f_min={})",
+            self.frame,
+            self.points.len(),
+            self.mu,
+            self.f_min
+        )
     }
 }
 
 impl Contact {
     fn to_rust(&self, model: &Model) -> Result<contact::Contact, ContactError> {
-        contact::Contact::new(model, &self.frame, self.points.iter().map(|p| Vector3::new(p[0], p[1], p[2])).collect(), self.mu, self.f_min)
+        contact::Contact::new(
+            model,
+            &self.frame,
+            self.points
+                .iter()
+                .map(|p| Vector3::new(p[0], p[1], p[2]))
+                .collect(),
+            self.mu,
+            self.f_min,
+        )
     }
 }
 
@@ -80,7 +108,9 @@ impl ContactSchedule {
         for (a, b, list) in phases {
             let mut ids = Vec::with_capacity(list.len());
             for c in list {
-                let same = |o: &Contact| o.frame == c.frame && o.points == c.points && o.mu == c.mu && o.f_min == c.f_min;
+                let same = |o: &Contact| {
+                    o.frame == c.frame && o.points == c.points && o.mu == c.mu && o.f_min == c.f_min
+                };
                 let id = contacts.iter().position(same).unwrap_or_else(|| {
                     contacts.push((*c).clone());
                     contacts.len() - 1
@@ -89,7 +119,10 @@ impl ContactSchedule {
             }
             out.push((a, b, ids));
         }
-        let schedule = ContactSchedule { contacts, phases: out };
+        let schedule = ContactSchedule {
+            contacts,
+            phases: out,
+        };
         // Validate the phases now (frames are checked against a robot when used).
         schedule.unresolved().map_err(contact_err)?;
         Ok(schedule)
@@ -98,7 +131,18 @@ impl ContactSchedule {
     /// `(s_start, s_end, [frame names])` per phase.
     #[getter]
     fn phases(&self) -> Vec<(f64, f64, Vec<String>)> {
-        self.phases.iter().map(|(a, b, ids)| (*a, *b, ids.iter().map(|&i| self.contacts[i].frame.clone()).collect())).collect()
+        self.phases
+            .iter()
+            .map(|(a, b, ids)| {
+                (
+                    *a,
+                    *b,
+                    ids.iter()
+                        .map(|&i| self.contacts[i].frame.clone())
+                        .collect(),
+                )
+            })
+            .collect()
     }
 
     /// The path parameters where the contact set changes.
@@ -108,25 +152,53 @@ impl ContactSchedule {
     }
 
     fn __repr__(&self) -> String {
-        format!("ContactSchedule({} phases, switches at {:?})", self.phases.len(), self.switches())
+        format!(
+            "ContactSchedule({} phases, switches at {:?})",
+            self.phases.len(),
+            self.switches()
+        )
     }
 }
 
 impl ContactSchedule {
     fn rust_phases(&self) -> Vec<Phase> {
-        self.phases.iter().map(|(a, b, ids)| Phase { s_start: *a, s_end: *b, contacts: ids.clone() }).collect()
+        self.phases
+            .iter()
+            .map(|(a, b, ids)| Phase {
+                s_start: *a,
+                s_end: *b,
+                contacts: ids.clone(),
+            })
+            .collect()
     }
 
     /// The schedule with frames not yet resolved on a robot (for its phase logic).
     fn unresolved(&self) -> Result<contact::ContactSchedule, ContactError> {
-        let contacts = self.contacts.iter().map(|c| contact::Contact { frame_name: c.frame.clone(), frame: 0, points: vec![], mu: c.mu, f_min: c.f_min }).collect();
+        let contacts = self
+            .contacts
+            .iter()
+            .map(|c| contact::Contact {
+                frame_name: c.frame.clone(),
+                frame: 0,
+                points: vec![],
+                mu: c.mu,
+                f_min: c.f_min,
+            })
+            .collect();
         contact::ContactSchedule::new(contacts, self.rust_phases())
     }
 
     /// The schedule with frames resolved on `model`.
     pub fn to_rust(&self, model: &Model) -> PyResult<Arc<contact::ContactSchedule>> {
-        let contacts = self.contacts.iter().map(|c| c.to_rust(model)).collect::<Result<Vec<_>, _>>().map_err(contact_err)?;
-        Ok(Arc::new(contact::ContactSchedule::new(contacts, self.rust_phases()).map_err(contact_err)?))
+        let contacts = self
+            .contacts
+            .iter()
+            .map(|c| c.to_rust(model))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(contact_err)?;
+        Ok(Arc::new(
+            contact::ContactSchedule::new(contacts, self.rust_phases()).map_err(contact_err)?,
+        ))
     }
 }
 
@@ -134,7 +206,12 @@ impl ContactSchedule {
 /// `ValueError` or `KinoretimeError`.
 pub fn contact_err(e: ContactError) -> PyErr {
     match e {
-        ContactError::Infeasible { s, index, ref constraint, .. } => crate::infeasible_error(e.to_string(), s, index, constraint),
+        ContactError::Infeasible {
+            s,
+            index,
+            ref constraint,
+            ..
+        } => crate::infeasible_error(e.to_string(), s, index, constraint),
         ContactError::Input(_) => PyValueError::new_err(e.to_string()),
         ContactError::Solver { .. } => KinoretimeError::new_err(e.to_string()),
     }
@@ -145,7 +222,9 @@ pub fn samples(name: &str) -> PyResult<contact::Samples> {
     match name {
         "paper" => Ok(contact::Samples::Paper),
         "extended" => Ok(contact::Samples::Extended),
-        other => Err(PyValueError::new_err(format!("samples must be 'paper' or 'extended', not '{other}'"))),
+        other => Err(PyValueError::new_err(format!(
+            "samples must be 'paper' or 'extended', not '{other}'"
+        ))),
     }
 }
 
@@ -154,7 +233,9 @@ pub fn mode(name: &str) -> PyResult<contact::Mode> {
     match name {
         "exact" => Ok(contact::Mode::Exact),
         "paper" => Ok(contact::Mode::Paper),
-        other => Err(PyValueError::new_err(format!("mode must be 'exact' or 'paper', not '{other}'"))),
+        other => Err(PyValueError::new_err(format!(
+            "mode must be 'exact' or 'paper', not '{other}'"
+        ))),
     }
 }
 
@@ -166,10 +247,15 @@ pub fn polygons(list: Vec<(f64, f64, Vec<Vec<f64>>)>) -> PyResult<ZmpRegion> {
         for v in vertices {
             match v.as_slice() {
                 [x, y] => pts.push([*x, *y]),
-                _ => return Err(PyValueError::new_err(format!("ZMP polygon {k}: vertices must be (x, y) pairs, got {v:?}"))),
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "ZMP polygon {k}: vertices must be (x, y) pairs, got {v:?}"
+                    )))
+                }
             }
         }
-        let polygon = Polygon::convex_hull(&pts).map_err(|e| PyValueError::new_err(format!("ZMP polygon {k}: {e}")))?;
+        let polygon = Polygon::convex_hull(&pts)
+            .map_err(|e| PyValueError::new_err(format!("ZMP polygon {k}: {e}")))?;
         out.push((a, b, polygon));
     }
     let region = ZmpRegion::Polygons(out);
@@ -178,17 +264,35 @@ pub fn polygons(list: Vec<(f64, f64, Vec<Vec<f64>>)>) -> PyResult<ZmpRegion> {
 }
 
 fn resolve(model: &Model, contacts: &[PyRef<'_, Contact>]) -> PyResult<Vec<contact::Contact>> {
-    contacts.iter().map(|c| c.to_rust(model)).collect::<Result<Vec<_>, _>>().map_err(contact_err)
+    contacts
+        .iter()
+        .map(|c| c.to_rust(model))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(contact_err)
 }
 
-fn state(robot: &crate::robot::Robot, q: Vec<f64>, qs: Vec<f64>, qss: Vec<f64>) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+fn state(
+    robot: &crate::robot::Robot,
+    q: Vec<f64>,
+    qs: Vec<f64>,
+    qss: Vec<f64>,
+) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     let (nq, nv) = (robot.model.nq(), robot.model.nv());
     if q.len() != nq || qs.len() != nv || qss.len() != nv {
-        return Err(PyValueError::new_err(format!("need q of size {nq} and qs, qss of size {nv}; got {}, {}, {}", q.len(), qs.len(), qss.len())));
+        return Err(PyValueError::new_err(format!(
+            "need q of size {nq} and qs, qss of size {nv}; got {}, {}, {}",
+            q.len(),
+            qs.len(),
+            qss.len()
+        )));
     }
-    rbd::check::check_configuration(&robot.model, &q).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    rbd::check::check_configuration(&robot.model, &q)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok((q, qs, qss))
 }
+
+/// Stacked 3-D forces, one per contact point.
+type Forces = Vec<[f64; 3]>;
 
 /// The paper mode's affine force model `f(s̈, ṡ²) = ṡ² F1 + (1 − ṡ²) F0 + s̈ Fm` at one path
 /// point `(q, qs, qss)` with all `contacts` active: `(F1, F0, Fm)`, each `(k, 3)` (world forces
@@ -202,10 +306,18 @@ pub fn force_model(
     qs: Vec<f64>,
     qss: Vec<f64>,
     samples: &str,
-) -> PyResult<Option<(Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>)>> {
+) -> PyResult<Option<(Forces, Forces, Forces)>> {
     let samples = self::samples(samples)?;
     let (q, qs, qss) = state(robot, q, qs, qss)?;
-    let model = contact::force_model_at(&robot.model, resolve(&robot.model, &contacts)?, &q, &qs, &qss, samples).map_err(contact_err)?;
+    let model = contact::force_model_at(
+        &robot.model,
+        resolve(&robot.model, &contacts)?,
+        &q,
+        &qs,
+        &qss,
+        samples,
+    )
+    .map_err(contact_err)?;
     let triples = |f: &[f64]| f.chunks(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>();
     Ok(model.map(|m| (triples(&m.f1), triples(&m.f0), triples(&m.fm))))
 }
@@ -222,5 +334,13 @@ pub fn admissible_polygon(
     qss: Vec<f64>,
 ) -> PyResult<Vec<[f64; 2]>> {
     let (q, qs, qss) = state(robot, q, qs, qss)?;
-    contact::polygon_at(&robot.model, resolve(&robot.model, &contacts)?, &tau_max, &q, &qs, &qss).map_err(contact_err)
+    contact::polygon_at(
+        &robot.model,
+        resolve(&robot.model, &contacts)?,
+        &tau_max,
+        &q,
+        &qs,
+        &qss,
+    )
+    .map_err(contact_err)
 }

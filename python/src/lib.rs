@@ -1,5 +1,8 @@
 //! The `kinoretime._native` extension module. The Python package `kinoretime` re-exports it.
 
+// A Python function's arguments are its keyword arguments: their number is the Python API's.
+#![allow(clippy::too_many_arguments)]
+
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -11,13 +14,24 @@ mod path;
 mod retimer;
 mod robot;
 
-create_exception!(kinoretime, KinoretimeError, PyException, "Base class of kinoretime's errors.");
-create_exception!(kinoretime, UrdfError, KinoretimeError, "A URDF could not be loaded; the message names the element.");
+create_exception!(
+    kinoretime,
+    KinoretimeError,
+    PyException,
+    "Base class of kinoretime's errors."
+);
+create_exception!(
+    kinoretime,
+    UrdfError,
+    KinoretimeError,
+    "A URDF could not be loaded; the message names the element."
+);
 create_exception!(
     kinoretime,
     InfeasibleError,
     KinoretimeError,
-    "No timing satisfies the constraints: `.s`, `.index` (grid index) and `.constraint` (the row) say where and why."
+    "No timing satisfies the constraints: `.s`, `.index` (grid index) and `.constraint` (the row) \
+        say where and why."
 );
 
 /// `InfeasibleError(message)` with `.s`, `.index` and `.constraint` set.

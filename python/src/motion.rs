@@ -22,8 +22,11 @@ use pyo3::types::PyDict;
 /// Returns a dict: `t` (n,), `q` (n, nq), `phases` [(t_start, t_end, ["left", "right"])],
 /// `com` (n, 3) targets, `foot_error` and `com_error` (worst IK residuals, m / rad).
 #[pyfunction]
-#[pyo3(signature = (robot, left_foot, right_foot, sole_center, stance_width, com_inset, com_height, step_length = 0.15, step_height = 0.04, chunk = 5.9, dt = 0.1, moves = 9, q0 = None, sole_height = 0.0))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (
+    robot, left_foot, right_foot, sole_center, stance_width, com_inset, com_height,
+    step_length = 0.15, step_height = 0.04, chunk = 5.9, dt = 0.1, moves = 9, q0 = None,
+    sole_height = 0.0
+))]
 pub fn stepping_motion<'py>(
     py: Python<'py>,
     robot: &crate::robot::Robot,
@@ -42,7 +45,11 @@ pub fn stepping_motion<'py>(
     sole_height: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let model = robot.model.clone();
-    let frame = |name: &str| model.frame_id(name).ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("unknown frame '{name}'")));
+    let frame = |name: &str| {
+        model
+            .frame_id(name)
+            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("unknown frame '{name}'")))
+    };
     let settings = motion::SequenceSettings {
         left_foot: frame(left_foot)?,
         right_foot: frame(right_foot)?,
@@ -63,15 +70,31 @@ pub fn stepping_motion<'py>(
     };
     let nq = model.nq();
     let m = model.clone();
-    let out = py.detach(move || motion::stepping_sequence(m, &q0, &settings)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let out = py
+        .detach(move || motion::stepping_sequence(m, &q0, &settings))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = out.t.len();
     let dict = PyDict::new(py);
     dict.set_item("t", PyArray1::from_vec(py, out.t))?;
-    dict.set_item("q", Array2::from_shape_vec((n, nq), out.q).expect("q shape").into_pyarray(py))?;
+    dict.set_item(
+        "q",
+        Array2::from_shape_vec((n, nq), out.q)
+            .expect("q shape")
+            .into_pyarray(py),
+    )?;
     let names = ["left", "right"];
-    let phases: Vec<(f64, f64, Vec<&str>)> = out.phases.iter().map(|(a, b, c)| (*a, *b, c.iter().map(|&k| names[k]).collect())).collect();
+    let phases: Vec<(f64, f64, Vec<&str>)> = out
+        .phases
+        .iter()
+        .map(|(a, b, c)| (*a, *b, c.iter().map(|&k| names[k]).collect()))
+        .collect();
     dict.set_item("phases", phases)?;
-    dict.set_item("com", Array2::from_shape_vec((n, 3), out.com.concat()).expect("com shape").into_pyarray(py))?;
+    dict.set_item(
+        "com",
+        Array2::from_shape_vec((n, 3), out.com.concat())
+            .expect("com shape")
+            .into_pyarray(py),
+    )?;
     dict.set_item("foot_error", out.foot_error)?;
     dict.set_item("com_error", out.com_error)?;
     Ok(dict)

@@ -15,20 +15,32 @@ pub struct Path {
     waypoints: usize,
 }
 
-fn boundary_condition(bc_type: Option<Bound<'_, PyAny>>, dof: usize) -> PyResult<BoundaryCondition> {
-    let Some(b) = bc_type else { return Ok(BoundaryCondition::NotAKnot) };
+fn boundary_condition(
+    bc_type: Option<Bound<'_, PyAny>>,
+    dof: usize,
+) -> PyResult<BoundaryCondition> {
+    let Some(b) = bc_type else {
+        return Ok(BoundaryCondition::NotAKnot);
+    };
     if let Ok(name) = b.extract::<String>() {
         return match name.as_str() {
             "not-a-knot" => Ok(BoundaryCondition::NotAKnot),
             "natural" => Ok(BoundaryCondition::Natural),
-            "clamped" => Ok(BoundaryCondition::Clamped { start: vec![0.0; dof], end: vec![0.0; dof] }),
+            "clamped" => Ok(BoundaryCondition::Clamped {
+                start: vec![0.0; dof],
+                end: vec![0.0; dof],
+            }),
             other => Err(PyValueError::new_err(format!(
-                "unknown bc_type '{other}': use 'not-a-knot', 'natural', 'clamped' or (start_derivative, end_derivative)"
+                "unknown bc_type '{other}': use 'not-a-knot', 'natural', 'clamped' or \
+                    (start_derivative, end_derivative)"
             ))),
         };
     }
     let (start, end): (Vec<f64>, Vec<f64>) = b.extract().map_err(|_| {
-        PyValueError::new_err("bc_type must be 'not-a-knot', 'natural', 'clamped' or (start_derivative, end_derivative)")
+        PyValueError::new_err(
+            "bc_type must be 'not-a-knot', 'natural', 'clamped' or \
+            (start_derivative, end_derivative)",
+        )
     })?;
     Ok(BoundaryCondition::Clamped { start, end })
 }
@@ -53,12 +65,20 @@ impl Path {
     ) -> PyResult<Path> {
         let n = match ss.shape() {
             [n] => *n,
-            other => return Err(PyValueError::new_err(format!("ss has shape {other:?}, expected (n,)"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "ss has shape {other:?}, expected (n,)"
+                )))
+            }
         };
         let s = Input::read("ss", &ss, n)?;
         let dof = match waypoints.shape() {
             [rows, dof] if *rows == n => *dof,
-            other => return Err(PyValueError::new_err(format!("waypoints has shape {other:?}, expected ({n}, dof)"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "waypoints has shape {other:?}, expected ({n}, dof)"
+                )))
+            }
         };
         let values = Input::read("waypoints", &waypoints, dof)?;
         let bc = boundary_condition(bc_type, dof)?;
@@ -66,16 +86,25 @@ impl Path {
         let inner: Arc<dyn topp::Path> = match robot {
             Some(r) if r.model.is_floating() => {
                 if dof != r.model.nq() {
-                    return Err(PyValueError::new_err(format!("waypoints have {dof} values per row, the robot has nq = {}", r.model.nq())));
+                    return Err(PyValueError::new_err(format!(
+                        "waypoints have {dof} values per row, the robot has nq = {}",
+                        r.model.nq()
+                    )));
                 }
                 Arc::new(FloatingPath::new(&s.values, &values.values, dof, &bc).map_err(error)?)
             }
             Some(r) if dof != r.model.nq() => {
-                return Err(PyValueError::new_err(format!("waypoints have {dof} values per row, the robot has nq = {}", r.model.nq())))
+                return Err(PyValueError::new_err(format!(
+                    "waypoints have {dof} values per row, the robot has nq = {}",
+                    r.model.nq()
+                )))
             }
             _ => Arc::new(SplinePath::new(&s.values, &values.values, dof, &bc).map_err(error)?),
         };
-        Ok(Path { inner, waypoints: n })
+        Ok(Path {
+            inner,
+            waypoints: n,
+        })
     }
 
     /// The path of a time-sampled trajectory `(t_i, q_i)`: `s` is the original time, so the
@@ -83,7 +112,11 @@ impl Path {
     /// quaternion, as in `cubic_spline`.
     #[staticmethod]
     #[pyo3(signature = (t, q, robot = None))]
-    fn from_samples(t: ArrayArg<'_>, q: ArrayArg<'_>, robot: Option<&crate::robot::Robot>) -> PyResult<Path> {
+    fn from_samples(
+        t: ArrayArg<'_>,
+        q: ArrayArg<'_>,
+        robot: Option<&crate::robot::Robot>,
+    ) -> PyResult<Path> {
         Path::cubic_spline(t, q, None, robot)
     }
 
@@ -109,14 +142,28 @@ impl Path {
     /// (result `(dof,)`) or a 1-D array (result `(len(s), dof)`). Outside the range the end
     /// cubics extrapolate.
     #[pyo3(signature = (s, order = 0))]
-    fn eval<'py>(&self, py: Python<'py>, s: ArrayArg<'py>, order: usize) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn eval<'py>(
+        &self,
+        py: Python<'py>,
+        s: ArrayArg<'py>,
+        order: usize,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         if order > 2 {
-            return Err(PyValueError::new_err(format!("order must be 0, 1 or 2, got {order}")));
+            return Err(PyValueError::new_err(format!(
+                "order must be 0, 1 or 2, got {order}"
+            )));
         }
         let (scalar, values) = match s.shape() {
-            [] => (true, vec![*s.as_array().first().expect("a 0-d array has one value")]),
+            [] => (
+                true,
+                vec![*s.as_array().first().expect("a 0-d array has one value")],
+            ),
             [n] => (false, Input::read("s", &s, *n)?.values),
-            other => return Err(PyValueError::new_err(format!("s has shape {other:?}, expected a float or (n,)"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "s has shape {other:?}, expected a float or (n,)"
+                )))
+            }
         };
         if let Some(x) = values.iter().find(|x| !x.is_finite()) {
             return Err(PyValueError::new_err(format!("s = {x} is not finite")));
@@ -128,14 +175,26 @@ impl Path {
         for (k, &x) in values.iter().enumerate() {
             self.inner.eval(x, &mut q, &mut qs, &mut qss);
             let src = [&q, &qs, &qss][order];
-            out.row_mut(k).iter_mut().zip(src.iter()).for_each(|(o, v)| *o = *v);
+            out.row_mut(k)
+                .iter_mut()
+                .zip(src.iter())
+                .for_each(|(o, v)| *o = *v);
         }
         let out = out.into_dyn();
-        Ok(if scalar { out.index_axis_move(Axis(0), 0).into_pyarray(py) } else { out.into_pyarray(py) })
+        Ok(if scalar {
+            out.index_axis_move(Axis(0), 0).into_pyarray(py)
+        } else {
+            out.into_pyarray(py)
+        })
     }
 
     fn __repr__(&self) -> String {
         let (a, b) = (self.inner.s_start(), self.inner.s_end());
-        format!("Path(nq={}, dof={}, s_range=({a}, {b}), waypoints={})", self.inner.nq(), self.inner.nv(), self.waypoints)
+        format!(
+            "Path(nq={}, dof={}, s_range=({a}, {b}), waypoints={})",
+            self.inner.nq(),
+            self.inner.nv(),
+            self.waypoints
+        )
     }
 }

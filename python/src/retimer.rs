@@ -9,7 +9,25 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::{Arc, Mutex};
-use topp::{Check, GridRows, JointAcceleration, JointVelocity, Method, RetimeError, Scheme, Timing};
+use topp::{
+    Check, GridRows, JointAcceleration, JointVelocity, Method, RetimeError, Scheme, Timing,
+};
+
+/// `(s, ṡ, s̈)` arrays, one value per time.
+type Arrays3<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+/// `(t, q, q̇, q̈)`: times and one row per time.
+type Samples<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+);
+/// A ZMP polygon on an interval: `(s_start, s_end, vertices)`.
+type PolygonArg = (f64, f64, Vec<Vec<f64>>);
 
 /// The default of `Retimer.solve(sdd=...)`.
 const DEFAULT_SDD: &str = "constant";
@@ -25,7 +43,11 @@ pub struct Retimer {
 fn flat(arg: &ArrayArg<'_>, name: &str) -> PyResult<Vec<f64>> {
     let values = match arg.shape() {
         [] | [_] => arg.as_array().iter().copied().collect::<Vec<f64>>(),
-        other => return Err(PyValueError::new_err(format!("{name} has shape {other:?}, expected a float or (n,)"))),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "{name} has shape {other:?}, expected a float or (n,)"
+            )))
+        }
     };
     if let Some(x) = values.iter().find(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(format!("{name} = {x} is not finite")));
@@ -35,19 +57,40 @@ fn flat(arg: &ArrayArg<'_>, name: &str) -> PyResult<Vec<f64>> {
 
 fn to_py_err(e: RetimeError) -> PyErr {
     match e {
-        RetimeError::Infeasible { s, index, ref constraint, .. } => crate::infeasible_error(e.to_string(), s, index, constraint),
-        RetimeError::Unbounded { .. } | RetimeError::Input(_) => PyValueError::new_err(e.to_string()),
+        RetimeError::Infeasible {
+            s,
+            index,
+            ref constraint,
+            ..
+        } => crate::infeasible_error(e.to_string(), s, index, constraint),
+        RetimeError::Unbounded { .. } | RetimeError::Input(_) => {
+            PyValueError::new_err(e.to_string())
+        }
     }
 }
 
 impl Retimer {
-    fn add_zmp(&mut self, robot: &crate::robot::Robot, region: contact::ZmpRegion, mode: &str, floor_height: f64) -> PyResult<()> {
+    fn add_zmp(
+        &mut self,
+        robot: &crate::robot::Robot,
+        region: contact::ZmpRegion,
+        mode: &str,
+        floor_height: f64,
+    ) -> PyResult<()> {
         let mode = crate::contact::mode(mode)?;
         let (path, grid) = {
             let r = self.lock();
             (r.path().clone(), r.grid().to_vec())
         };
-        let family = contact::ZmpRows::new(robot.model.clone(), region, mode, floor_height, path.as_ref(), &grid).map_err(crate::contact::contact_err)?;
+        let family = contact::ZmpRows::new(
+            robot.model.clone(),
+            region,
+            mode,
+            floor_height,
+            path.as_ref(),
+            &grid,
+        )
+        .map_err(crate::contact::contact_err)?;
         self.lock().add(Box::new(family));
         Ok(())
     }
@@ -66,7 +109,10 @@ impl Retimer {
         match arg.shape() {
             [] => Ok(vec![*arg.as_array().first().expect("0-d array"); self.dof]),
             [n] if *n == self.dof => Ok(arg.as_array().iter().copied().collect()),
-            other => Err(PyValueError::new_err(format!("{name} has shape {other:?}, expected a float or ({},)", self.dof))),
+            other => Err(PyValueError::new_err(format!(
+                "{name} has shape {other:?}, expected a float or ({},)",
+                self.dof
+            ))),
         }
     }
 }
@@ -81,11 +127,16 @@ impl Retimer {
         let inner = if let Ok(n) = gridpoints.extract::<usize>() {
             topp::Retimer::uniform(p, n)
         } else {
-            let grid: Vec<f64> = gridpoints.extract().map_err(|_| PyValueError::new_err("gridpoints must be an int or a 1-D array of s values"))?;
+            let grid: Vec<f64> = gridpoints.extract().map_err(|_| {
+                PyValueError::new_err("gridpoints must be an int or a 1-D array of s values")
+            })?;
             topp::Retimer::new(p, grid)
         }
         .map_err(to_py_err)?;
-        Ok(Retimer { inner: Arc::new(Mutex::new(inner)), dof: topp::Path::nv(path.inner.as_ref()) })
+        Ok(Retimer {
+            inner: Arc::new(Mutex::new(inner)),
+            dof: topp::Path::nv(path.inner.as_ref()),
+        })
     }
 
     /// The grid (N + 1 values of s).
@@ -105,32 +156,57 @@ impl Retimer {
     /// `|q̈_j| ≤ amax_j`.
     fn joint_acceleration_limits(&mut self, amax: ArrayArg<'_>) -> PyResult<()> {
         let a = self.limits("amax", &amax)?;
-        let family = JointAcceleration::new(a, self.joint_names()).map_err(PyValueError::new_err)?;
+        let family =
+            JointAcceleration::new(a, self.joint_names()).map_err(PyValueError::new_err)?;
         self.lock().add(Box::new(family));
         Ok(())
     }
 
     /// `|τ_j| ≤ tau_max_j` for a fixed-base `robot` whose joints are the path's coordinates
     /// (three RNEA calls per grid point).
-    fn torque_limits(&mut self, robot: &crate::robot::Robot, tau_max: ArrayArg<'_>) -> PyResult<()> {
+    fn torque_limits(
+        &mut self,
+        robot: &crate::robot::Robot,
+        tau_max: ArrayArg<'_>,
+    ) -> PyResult<()> {
         if robot.model.nq() != self.dof {
-            return Err(PyValueError::new_err(format!("the path has {} coordinates but the robot has nq = {}", self.dof, robot.model.nq())));
+            return Err(PyValueError::new_err(format!(
+                "the path has {} coordinates but the robot has nq = {}",
+                self.dof,
+                robot.model.nq()
+            )));
         }
         let t = self.limits("tau_max", &tau_max)?;
-        let family = kinoretime::TorqueLimits::new(robot.model.clone(), t).map_err(PyValueError::new_err)?;
+        let family =
+            kinoretime::TorqueLimits::new(robot.model.clone(), t).map_err(PyValueError::new_err)?;
         self.lock().add(Box::new(family));
         Ok(())
     }
 
     /// User rows `a s̈ + b ṡ² + c ≤ 0` on the grid, each of shape `(N + 1, m)`, named `name`.
-    fn rows(&mut self, a: ArrayArg<'_>, b: ArrayArg<'_>, c: ArrayArg<'_>, name: String) -> PyResult<()> {
+    fn rows(
+        &mut self,
+        a: ArrayArg<'_>,
+        b: ArrayArg<'_>,
+        c: ArrayArg<'_>,
+        name: String,
+    ) -> PyResult<()> {
         let points = self.lock().grid().len();
         let m = match a.shape() {
             [n, m] if *n == points => *m,
-            other => return Err(PyValueError::new_err(format!("a has shape {other:?}, expected ({points}, m)"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "a has shape {other:?}, expected ({points}, m)"
+                )))
+            }
         };
-        let (a, b, c) = (Input::read("a", &a, m)?, Input::read("b", &b, m)?, Input::read("c", &c, m)?);
-        let family = GridRows::new(name, points, a.values, b.values, c.values).map_err(PyValueError::new_err)?;
+        let (a, b, c) = (
+            Input::read("a", &a, m)?,
+            Input::read("b", &b, m)?,
+            Input::read("c", &c, m)?,
+        );
+        let family = GridRows::new(name, points, a.values, b.values, c.values)
+            .map_err(PyValueError::new_err)?;
         self.lock().add(Box::new(family));
         Ok(())
     }
@@ -146,7 +222,9 @@ impl Retimer {
     /// `s̈` from growing past the limits between grid points where the path slows to a stop;
     /// default: on in exact mode, off in paper mode, as in the paper).
     /// Returns what that took (seconds, LPs or QPs).
-    #[pyo3(signature = (robot, schedule, tau_max, mode = "exact", samples = "paper", threads = 0, midpoints = None))]
+    #[pyo3(signature = (
+        robot, schedule, tau_max, mode = "exact", samples = "paper", threads = 0, midpoints = None
+    ))]
     fn contact_stability<'py>(
         &mut self,
         py: Python<'py>,
@@ -168,9 +246,17 @@ impl Retimer {
         };
         let model = robot.model.clone();
         let midpoints = midpoints.unwrap_or(mode == contact::Mode::Exact);
-        let options = contact::StabilityOptions { mode, samples, threads, midpoints, ..Default::default() };
+        let options = contact::StabilityOptions {
+            mode,
+            samples,
+            threads,
+            midpoints,
+            ..Default::default()
+        };
         let family = py
-            .detach(move || contact::ContactStability::new(model, sched, &tau, path.as_ref(), &grid, options))
+            .detach(move || {
+                contact::ContactStability::new(model, sched, &tau, path.as_ref(), &grid, options)
+            })
             .map_err(crate::contact::contact_err)?;
         let st = family.stats.clone();
         self.lock().add(Box::new(family));
@@ -191,7 +277,13 @@ impl Retimer {
     /// used); the floor at height `floor_height`. `mode="exact"`: the wrench from inverse
     /// dynamics, angular momentum included; `"paper"`: link centres of mass as point masses.
     #[pyo3(signature = (robot, polygons, mode = "exact", floor_height = 0.0))]
-    fn zmp(&mut self, robot: &crate::robot::Robot, polygons: Vec<(f64, f64, Vec<Vec<f64>>)>, mode: &str, floor_height: f64) -> PyResult<()> {
+    fn zmp(
+        &mut self,
+        robot: &crate::robot::Robot,
+        polygons: Vec<(f64, f64, Vec<Vec<f64>>)>,
+        mode: &str,
+        floor_height: f64,
+    ) -> PyResult<()> {
         let region = crate::contact::polygons(polygons)?;
         self.add_zmp(robot, region, mode, floor_height)
     }
@@ -200,14 +292,32 @@ impl Retimer {
     /// projection (the paper's balance constraint), as an inscribed regular polygon with
     /// `edges` sides.
     #[pyo3(signature = (robot, radius, edges = 16, mode = "exact", floor_height = 0.0))]
-    fn zmp_disc(&mut self, robot: &crate::robot::Robot, radius: f64, edges: usize, mode: &str, floor_height: f64) -> PyResult<()> {
-        self.add_zmp(robot, contact::ZmpRegion::Disc { radius, edges }, mode, floor_height)
+    fn zmp_disc(
+        &mut self,
+        robot: &crate::robot::Robot,
+        radius: f64,
+        edges: usize,
+        mode: &str,
+        floor_height: f64,
+    ) -> PyResult<()> {
+        self.add_zmp(
+            robot,
+            contact::ZmpRegion::Disc { radius, edges },
+            mode,
+            floor_height,
+        )
     }
 
     /// The ZMP inside the support polygon of the contacts active along `schedule` (the convex
     /// hull of their points, world `xy`; both phases' at a switch).
     #[pyo3(signature = (robot, schedule, mode = "exact", floor_height = 0.0))]
-    fn zmp_support(&mut self, robot: &crate::robot::Robot, schedule: &ContactSchedule, mode: &str, floor_height: f64) -> PyResult<()> {
+    fn zmp_support(
+        &mut self,
+        robot: &crate::robot::Robot,
+        schedule: &ContactSchedule,
+        mode: &str,
+        floor_height: f64,
+    ) -> PyResult<()> {
         let region = contact::ZmpRegion::Support(schedule.to_rust(&robot.model)?);
         self.add_zmp(robot, region, mode, floor_height)
     }
@@ -218,18 +328,28 @@ impl Retimer {
     fn row_table<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let table = self.lock().rows();
         let (n, m) = (table.rows.len() / table.m.max(1), table.m);
-        let pick = |f: fn(&topp::Row) -> f64| Array2::from_shape_vec((n, m), table.rows.iter().map(f).collect()).expect("row table shape");
+        let pick = |f: fn(&topp::Row) -> f64| {
+            Array2::from_shape_vec((n, m), table.rows.iter().map(f).collect())
+                .expect("row table shape")
+        };
         let out = PyDict::new(py);
         out.set_item("a", pick(|r| r.a).into_pyarray(py))?;
         out.set_item("b", pick(|r| r.b).into_pyarray(py))?;
         out.set_item("c", pick(|r| r.c).into_pyarray(py))?;
-        out.set_item("labels", (0..m).map(|k| table.label(k).to_string()).collect::<Vec<_>>())?;
+        out.set_item(
+            "labels",
+            (0..m)
+                .map(|k| table.label(k).to_string())
+                .collect::<Vec<_>>(),
+        )?;
         Ok(out)
     }
 
     /// Forces `ṡ = sd` for `s` in `[s_start, s_end]`.
     fn fix_velocity(&mut self, s_start: f64, s_end: f64, sd: f64) -> PyResult<()> {
-        self.lock().fix_velocity(s_start, s_end, sd).map_err(to_py_err)
+        self.lock()
+            .fix_velocity(s_start, s_end, sd)
+            .map_err(to_py_err)
     }
 
     /// Solves for the time-optimal timing. `method` is `"mvc"` (maximum velocity curve and
@@ -239,16 +359,31 @@ impl Retimer {
     /// in `s` between grid points hold exactly). Raises `InfeasibleError` (with `.s`, `.index`,
     /// `.constraint`) when no timing exists.
     #[pyo3(signature = (sd_start = 0.0, sd_end = 0.0, method = "mvc", sdd = DEFAULT_SDD))]
-    fn solve(&mut self, py: Python<'_>, sd_start: f64, sd_end: f64, method: &str, sdd: &str) -> PyResult<Retimed> {
+    fn solve(
+        &mut self,
+        py: Python<'_>,
+        sd_start: f64,
+        sd_end: f64,
+        method: &str,
+        sdd: &str,
+    ) -> PyResult<Retimed> {
         let method = match method {
             "mvc" => Method::Mvc,
             "ra" => Method::Reachability,
-            other => return Err(PyValueError::new_err(format!("method must be 'mvc' or 'ra', not '{other}'"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "method must be 'mvc' or 'ra', not '{other}'"
+                )))
+            }
         };
         let scheme = match sdd {
             "linear" => Scheme::LinearSdd,
             "constant" => Scheme::ConstantSdd,
-            other => return Err(PyValueError::new_err(format!("sdd must be 'linear' or 'constant', not '{other}'"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "sdd must be 'linear' or 'constant', not '{other}'"
+                )))
+            }
         };
         let inner = self.inner.clone();
         let timing = py
@@ -258,7 +393,10 @@ impl Retimer {
                 retimer.solve(sd_start, sd_end, method)
             })
             .map_err(to_py_err)?;
-        Ok(Retimed { timing: Arc::new(timing), retimer: self.inner.clone() })
+        Ok(Retimed {
+            timing: Arc::new(timing),
+            retimer: self.inner.clone(),
+        })
     }
 }
 
@@ -333,7 +471,7 @@ impl Retimed {
 
     /// `s(t)`: `(s, ṡ, s̈)` at the times `t` (a float or a 1-D array; clamped to
     /// `[0, duration]`).
-    fn state_at<'py>(&self, py: Python<'py>, t: ArrayArg<'py>) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn state_at<'py>(&self, py: Python<'py>, t: ArrayArg<'py>) -> PyResult<Arrays3<'py>> {
         let times = flat(&t, "t")?;
         let states: Vec<topp::PathState> = times.iter().map(|&x| self.timing.state_at(x)).collect();
         Ok((
@@ -344,24 +482,41 @@ impl Retimed {
     }
 
     /// `t(s)`: the time at which the retimed motion passes each path parameter `s`.
-    fn time_at<'py>(&self, py: Python<'py>, s: ArrayArg<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn time_at<'py>(
+        &self,
+        py: Python<'py>,
+        s: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let ss = flat(&s, "s")?;
-        Ok(PyArray1::from_vec(py, ss.iter().map(|&x| self.timing.time_at(x)).collect()))
+        Ok(PyArray1::from_vec(
+            py,
+            ss.iter().map(|&x| self.timing.time_at(x)).collect(),
+        ))
     }
 
     /// `(t, q, qd, qdd)` sampled every `dt` seconds and at the end, composed exactly with the
     /// path.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        dt: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn sample<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Samples<'py>> {
         let times = self.timing.sample_times(dt).map_err(to_py_err)?;
-        let path = self.retimer.lock().unwrap_or_else(|e| e.into_inner()).path().clone();
+        let path = self
+            .retimer
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .path()
+            .clone();
         let (q, qd, qdd) = self.timing.sample(path.as_ref(), &times);
         let (n, nq, nv) = (times.len(), path.nq(), path.nv());
-        let shape = |v: Vec<f64>, w: usize| Array2::from_shape_vec((n, w), v).expect("sample shapes").into_pyarray(py);
-        Ok((PyArray1::from_vec(py, times), shape(q, nq), shape(qd, nv), shape(qdd, nv)))
+        let shape = |v: Vec<f64>, w: usize| {
+            Array2::from_shape_vec((n, w), v)
+                .expect("sample shapes")
+                .into_pyarray(py)
+        };
+        Ok((
+            PyArray1::from_vec(py, times),
+            shape(q, nq),
+            shape(qd, nv),
+            shape(qdd, nv),
+        ))
     }
 
     /// Re-evaluates every constraint family on the trajectory sampled every `dt` (and at the
@@ -371,7 +526,12 @@ impl Retimed {
         let timing = self.timing.clone();
         let retimer = self.retimer.clone();
         let reports = py
-            .detach(move || retimer.lock().unwrap_or_else(|e| e.into_inner()).verify(&timing, dt))
+            .detach(move || {
+                retimer
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .verify(&timing, dt)
+            })
             .map_err(to_py_err)?;
         let out = PyDict::new(py);
         for r in reports {
@@ -388,14 +548,16 @@ impl Retimed {
     /// and at every grid point, solving the exact contact-force problem at each state: a dict
     /// with `margin` (worst margin: ≥ 0 feasible; friction rows slack by margin x weight and
     /// |τ| ≤ (1 − margin) τ_max), `grid_margin` (the same at grid points only), `torque_ratio`
-    /// (worst least max |τ_j| / τ_max,j over feasible forces), `zmp_margin` (worst distance, m,
-    /// of the exact ZMP to the edge of its polygon, positive inside: `polygons` as in
-    /// `Retimer.zmp`, a disc of `disc_radius`, or by default the support polygon of the active
-    /// contacts; the floor at `floor_height`), each with the `s` where it occurs, `grid_zmp_margin` (at grid points only),
-    /// `samples`, and `series`: a dict of arrays per sample time (`t`, `s`, `margin`,
+    /// (worst least max |τ_j| / τ_max,j over feasible forces), `zmp_margin` (worst distance, m, of
+    /// the exact ZMP to the edge of its polygon, positive inside: `polygons` as in `Retimer.zmp`, a
+    /// disc of `disc_radius`, or by default the support polygon of the active contacts; the floor
+    /// at `floor_height`), each with the `s` where it occurs, `grid_zmp_margin` (at grid points
+    /// only), `samples`, and `series`: a dict of arrays per sample time (`t`, `s`, `margin`,
     /// `torque_ratio`, `zmp_x`, `zmp_y`, `zmp_margin`).
-    #[pyo3(signature = (robot, schedule, tau_max, dt = 0.01, polygons = None, disc_radius = None, disc_edges = 16, floor_height = 0.0))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (
+        robot, schedule, tau_max, dt = 0.01, polygons = None, disc_radius = None, disc_edges = 16,
+        floor_height = 0.0
+    ))]
     fn verify_contacts<'py>(
         &self,
         py: Python<'py>,
@@ -403,16 +565,23 @@ impl Retimed {
         schedule: &ContactSchedule,
         tau_max: ArrayArg<'_>,
         dt: f64,
-        polygons: Option<Vec<(f64, f64, Vec<Vec<f64>>)>>,
+        polygons: Option<Vec<PolygonArg>>,
         disc_radius: Option<f64>,
         disc_edges: usize,
         floor_height: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let region = match (polygons, disc_radius) {
-            (Some(_), Some(_)) => return Err(PyValueError::new_err("give polygons or disc_radius, not both")),
+            (Some(_), Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "give polygons or disc_radius, not both",
+                ))
+            }
             (Some(p), None) => Some(crate::contact::polygons(p)?),
             (None, Some(r)) => {
-                let region = contact::ZmpRegion::Disc { radius: r, edges: disc_edges };
+                let region = contact::ZmpRegion::Disc {
+                    radius: r,
+                    edges: disc_edges,
+                };
                 region.validate().map_err(crate::contact::contact_err)?;
                 Some(region)
             }
@@ -420,10 +589,26 @@ impl Retimed {
         };
         let tau: Vec<f64> = tau_max.as_array().iter().copied().collect();
         let sched = schedule.to_rust(&robot.model)?;
-        let path = self.retimer.lock().unwrap_or_else(|e| e.into_inner()).path().clone();
+        let path = self
+            .retimer
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .path()
+            .clone();
         let (model, timing) = (robot.model.clone(), self.timing.clone());
         let r = py
-            .detach(move || contact::verify_contacts(model, sched, &tau, region.as_ref(), floor_height, path.as_ref(), &timing, dt))
+            .detach(move || {
+                contact::verify_contacts(
+                    model,
+                    sched,
+                    &tau,
+                    region.as_ref(),
+                    floor_height,
+                    path.as_ref(),
+                    &timing,
+                    dt,
+                )
+            })
             .map_err(crate::contact::contact_err)?;
         let out = PyDict::new(py);
         out.set_item("margin", r.margin)?;
@@ -438,15 +623,32 @@ impl Retimed {
         out.set_item("samples", r.samples)?;
         let n = r.series.len();
         let series = PyDict::new(py);
-        for (k, name) in ["t", "s", "margin", "torque_ratio", "zmp_x", "zmp_y", "zmp_margin"].iter().enumerate() {
-            series.set_item(*name, PyArray1::from_vec(py, (0..n).map(|i| r.series[i][k]).collect()))?;
+        for (k, name) in [
+            "t",
+            "s",
+            "margin",
+            "torque_ratio",
+            "zmp_x",
+            "zmp_y",
+            "zmp_margin",
+        ]
+        .iter()
+        .enumerate()
+        {
+            series.set_item(
+                *name,
+                PyArray1::from_vec(py, (0..n).map(|i| r.series[i][k]).collect()),
+            )?;
         }
         out.set_item("series", series)?;
         Ok(out)
     }
 
     fn __repr__(&self) -> String {
-        format!("Retimed(duration={:.6}, gridpoints={})", self.timing.duration(), self.timing.t.len())
+        format!(
+            "Retimed(duration={:.6}, gridpoints={})",
+            self.timing.duration(),
+            self.timing.t.len()
+        )
     }
 }
-

@@ -17,13 +17,25 @@ pub struct Robot {
     pool: DataPool,
 }
 
-fn options(floating_base: bool, mimic: &str, allow_nonphysical_inertia: bool) -> PyResult<UrdfOptions> {
+fn options(
+    floating_base: bool,
+    mimic: &str,
+    allow_nonphysical_inertia: bool,
+) -> PyResult<UrdfOptions> {
     let mimic = match mimic {
         "independent" => MimicPolicy::Independent,
         "error" => MimicPolicy::Error,
-        other => return Err(PyValueError::new_err(format!("mimic must be 'independent' or 'error', not '{other}'"))),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "mimic must be 'independent' or 'error', not '{other}'"
+            )))
+        }
     };
-    Ok(UrdfOptions { floating_base, mimic, allow_nonphysical_inertia })
+    Ok(UrdfOptions {
+        floating_base,
+        mimic,
+        allow_nonphysical_inertia,
+    })
 }
 
 fn to_py_err(e: rbd::ModelError) -> PyErr {
@@ -32,7 +44,9 @@ fn to_py_err(e: rbd::ModelError) -> PyErr {
 
 impl Robot {
     fn frame(&self, name: &str) -> PyResult<usize> {
-        self.model.frame_id(name).ok_or_else(|| PyKeyError::new_err(format!("unknown frame '{name}'")))
+        self.model
+            .frame_id(name)
+            .ok_or_else(|| PyKeyError::new_err(format!("unknown frame '{name}'")))
     }
 
     fn q(&self, q: &ArrayArg<'_>) -> PyResult<Input> {
@@ -51,20 +65,46 @@ impl Robot {
     /// Pinocchio does) or `"error"`; `allow_nonphysical_inertia` accepts inertias that violate
     /// positivity or the triangle inequality as given (as Pinocchio does) instead of raising.
     #[staticmethod]
-    #[pyo3(signature = (path, floating_base = false, mimic = "independent", allow_nonphysical_inertia = false))]
-    fn from_urdf(py: Python<'_>, path: std::path::PathBuf, floating_base: bool, mimic: &str, allow_nonphysical_inertia: bool) -> PyResult<Robot> {
+    #[pyo3(signature = (
+        path, floating_base = false, mimic = "independent", allow_nonphysical_inertia = false
+    ))]
+    fn from_urdf(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        floating_base: bool,
+        mimic: &str,
+        allow_nonphysical_inertia: bool,
+    ) -> PyResult<Robot> {
         let opts = options(floating_base, mimic, allow_nonphysical_inertia)?;
-        let model = py.detach(|| rbd::model_from_urdf_file(&path, opts)).map_err(to_py_err)?;
-        Ok(Robot { model: Arc::new(model), pool: DataPool::default() })
+        let model = py
+            .detach(|| rbd::model_from_urdf_file(&path, opts))
+            .map_err(to_py_err)?;
+        Ok(Robot {
+            model: Arc::new(model),
+            pool: DataPool::default(),
+        })
     }
 
     /// Builds a robot from URDF text.
     #[staticmethod]
-    #[pyo3(signature = (xml, floating_base = false, mimic = "independent", allow_nonphysical_inertia = false))]
-    fn from_urdf_string(py: Python<'_>, xml: &str, floating_base: bool, mimic: &str, allow_nonphysical_inertia: bool) -> PyResult<Robot> {
+    #[pyo3(signature = (
+        xml, floating_base = false, mimic = "independent", allow_nonphysical_inertia = false
+    ))]
+    fn from_urdf_string(
+        py: Python<'_>,
+        xml: &str,
+        floating_base: bool,
+        mimic: &str,
+        allow_nonphysical_inertia: bool,
+    ) -> PyResult<Robot> {
         let opts = options(floating_base, mimic, allow_nonphysical_inertia)?;
-        let model = py.detach(|| rbd::model_from_urdf_str(xml, opts)).map_err(to_py_err)?;
-        Ok(Robot { model: Arc::new(model), pool: DataPool::default() })
+        let model = py
+            .detach(|| rbd::model_from_urdf_str(xml, opts))
+            .map_err(to_py_err)?;
+        Ok(Robot {
+            model: Arc::new(model),
+            pool: DataPool::default(),
+        })
     }
 
     #[getter]
@@ -85,7 +125,11 @@ impl Robot {
     }
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.model.joint_names().into_iter().map(String::from).collect()
+        self.model
+            .joint_names()
+            .into_iter()
+            .map(String::from)
+            .collect()
     }
     #[getter]
     fn frame_names(&self) -> Vec<String> {
@@ -119,7 +163,10 @@ impl Robot {
     /// For each joint name, its first index in `q` and in `v`.
     #[getter]
     fn joint_indices(&self) -> Vec<(String, usize, usize)> {
-        self.model.joints()[1..].iter().map(|j| (j.name.clone(), j.idx_q, j.idx_v)).collect()
+        self.model.joints()[1..]
+            .iter()
+            .map(|j| (j.name.clone(), j.idx_q, j.idx_v))
+            .collect()
     }
 
     /// The neutral configuration (zeros, identity base quaternion).
@@ -133,7 +180,13 @@ impl Robot {
     }
 
     /// Inverse dynamics `M a + C v + g` (nv,), gravity included.
-    fn rnea<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, v: ArrayArg<'py>, a: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn rnea<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        v: ArrayArg<'py>,
+        a: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (q, v, a) = (self.q(&q)?, self.v("v", &v)?, self.v("a", &a)?);
         let batch = common_batch(&[("q", &q), ("v", &v), ("a", &a)])?;
         let m = &*self.model;
@@ -144,7 +197,11 @@ impl Robot {
     }
 
     /// Joint-space mass matrix (nv, nv).
-    fn mass_matrix<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = self.q(&q)?;
         let m = &*self.model;
         let nv = m.nv();
@@ -157,7 +214,11 @@ impl Robot {
     }
 
     /// Generalised gravity `g(q)` (nv,).
-    fn gravity<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn gravity<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = self.q(&q)?;
         let m = &*self.model;
         run(py, m, &self.pool, q.batch, &[m.nv()], |d, i, out| {
@@ -167,7 +228,12 @@ impl Robot {
     }
 
     /// Nonlinear effects `C(q, v) v + g(q)` (nv,).
-    fn nonlinear_effects<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, v: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn nonlinear_effects<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        v: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (q, v) = (self.q(&q)?, self.v("v", &v)?);
         let batch = common_batch(&[("q", &q), ("v", &v)])?;
         let m = &*self.model;
@@ -181,7 +247,13 @@ impl Robot {
     /// acom)` with the centre-of-mass velocity and acceleration (zero velocity/acceleration
     /// where not given).
     #[pyo3(signature = (q, v = None, a = None))]
-    fn com<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, v: Option<ArrayArg<'py>>, a: Option<ArrayArg<'py>>) -> PyResult<Py<PyAny>> {
+    fn com<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        v: Option<ArrayArg<'py>>,
+        a: Option<ArrayArg<'py>>,
+    ) -> PyResult<Py<PyAny>> {
         let q = self.q(&q)?;
         let m = &*self.model;
         if v.is_none() && a.is_none() {
@@ -191,8 +263,14 @@ impl Robot {
             })?;
             return Ok(c.into_any().unbind());
         }
-        let v = match &v { Some(v) => self.v("v", v)?, None => Input::zeros(&q, m.nv()) };
-        let a = match &a { Some(a) => self.v("a", a)?, None => Input::zeros(&q, m.nv()) };
+        let v = match &v {
+            Some(v) => self.v("v", v)?,
+            None => Input::zeros(&q, m.nv()),
+        };
+        let a = match &a {
+            Some(a) => self.v("a", a)?,
+            None => Input::zeros(&q, m.nv()),
+        };
         let batch = common_batch(&[("q", &q), ("v", &v), ("a", &a)])?;
         let all = run(py, m, &self.pool, batch, &[3, 3], |d, i, out| {
             rbd::center_of_mass(m, d, q.row(i), Some(v.row(i)), Some(a.row(i)))?;
@@ -201,13 +279,22 @@ impl Robot {
             out[6..].copy_from_slice(d.acom.as_slice());
             Ok(())
         })?;
-        let take = |k: usize| all.call_method1("__getitem__", ((py.Ellipsis(), k, pyo3::types::PySlice::full(py)),));
+        let take = |k: usize| {
+            all.call_method1(
+                "__getitem__",
+                ((py.Ellipsis(), k, pyo3::types::PySlice::full(py)),),
+            )
+        };
         let tuple = pyo3::types::PyTuple::new(py, [take(0)?, take(1)?, take(2)?])?;
         Ok(tuple.into_any().unbind())
     }
 
     /// Centre-of-mass Jacobian (3, nv), world frame.
-    fn com_jacobian<'py>(&self, py: Python<'py>, q: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn com_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = self.q(&q)?;
         let m = &*self.model;
         run(py, m, &self.pool, q.batch, &[3, m.nv()], |d, i, out| {
@@ -218,7 +305,12 @@ impl Robot {
     }
 
     /// Placement of frame `frame` in the world as a 4 x 4 homogeneous matrix.
-    fn frame_placement<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, frame: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn frame_placement<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        frame: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (q, f) = (self.q(&q)?, self.frame(frame)?);
         let m = &*self.model;
         run(py, m, &self.pool, q.batch, &[4, 4], |d, i, out| {
@@ -233,13 +325,22 @@ impl Robot {
     /// origin, or with `point` (coordinates in the frame) the (3, nv) Jacobian of that point.
     /// `local=True` gives the 6 x nv Jacobian in the frame's own axes instead.
     #[pyo3(signature = (q, frame, point = None, local = false))]
-    fn frame_jacobian<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, frame: &str, point: Option<[f64; 3]>, local: bool) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn frame_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        frame: &str,
+        point: Option<[f64; 3]>,
+        local: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (q, f) = (self.q(&q)?, self.frame(frame)?);
         let m = &*self.model;
         let nv = m.nv();
         if let Some(p) = point {
             if local {
-                return Err(PyValueError::new_err("point Jacobians are world-aligned; local=True is not available with point"));
+                return Err(PyValueError::new_err(
+                    "point Jacobians are world-aligned; local=True is not available with point",
+                ));
             }
             let p = Vector3::from(p);
             if !p.iter().all(|x| x.is_finite()) {
@@ -252,7 +353,11 @@ impl Robot {
                 Ok(())
             });
         }
-        let reference = if local { Reference::Local } else { Reference::WorldAligned };
+        let reference = if local {
+            Reference::Local
+        } else {
+            Reference::WorldAligned
+        };
         run(py, m, &self.pool, q.batch, &[6, nv], |d, i, out| {
             rbd::compute_joint_jacobians(m, d, q.row(i))?;
             let j = rbd::frame_jacobian(m, d, f, reference);
@@ -262,42 +367,80 @@ impl Robot {
     }
 
     /// Twist of frame `frame` (6,): `[linear; angular]` velocity of its origin, world-aligned.
-    fn frame_velocity<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, v: ArrayArg<'py>, frame: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn frame_velocity<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        v: ArrayArg<'py>,
+        frame: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (q, v, f) = (self.q(&q)?, self.v("v", &v)?, self.frame(frame)?);
         let batch = common_batch(&[("q", &q), ("v", &v)])?;
         let m = &*self.model;
         let zeros = vec![0.0; m.nv()];
         run(py, m, &self.pool, batch, &[6], |d, i, out| {
             rbd::forward_kinematics_second_order(m, d, q.row(i), v.row(i), &zeros)?;
-            out.copy_from_slice(rbd::frame_velocity(m, d, f, Reference::WorldAligned).to_vector().as_slice());
+            out.copy_from_slice(
+                rbd::frame_velocity(m, d, f, Reference::WorldAligned)
+                    .to_vector()
+                    .as_slice(),
+            );
             Ok(())
         })
     }
 
     /// Classical acceleration of frame `frame` (6,): second derivative of its origin and
     /// angular acceleration, world-aligned.
-    fn frame_acceleration<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, v: ArrayArg<'py>, a: ArrayArg<'py>, frame: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let (q, v, a, f) = (self.q(&q)?, self.v("v", &v)?, self.v("a", &a)?, self.frame(frame)?);
+    fn frame_acceleration<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        v: ArrayArg<'py>,
+        a: ArrayArg<'py>,
+        frame: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (q, v, a, f) = (
+            self.q(&q)?,
+            self.v("v", &v)?,
+            self.v("a", &a)?,
+            self.frame(frame)?,
+        );
         let batch = common_batch(&[("q", &q), ("v", &v), ("a", &a)])?;
         let m = &*self.model;
         run(py, m, &self.pool, batch, &[6], |d, i, out| {
             rbd::forward_kinematics_second_order(m, d, q.row(i), v.row(i), a.row(i))?;
-            out.copy_from_slice(rbd::frame_classical_acceleration(m, d, f, Reference::WorldAligned).to_vector().as_slice());
+            out.copy_from_slice(
+                rbd::frame_classical_acceleration(m, d, f, Reference::WorldAligned)
+                    .to_vector()
+                    .as_slice(),
+            );
             Ok(())
         })
     }
 
     /// Floating-base wrench (6,): the base rows of RNEA as a world-frame `[force; moment]` at
     /// the world origin, the total contact wrench the motion needs.
-    fn base_wrench<'py>(&self, py: Python<'py>, q: ArrayArg<'py>, v: ArrayArg<'py>, a: ArrayArg<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn base_wrench<'py>(
+        &self,
+        py: Python<'py>,
+        q: ArrayArg<'py>,
+        v: ArrayArg<'py>,
+        a: ArrayArg<'py>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         if !self.model.is_floating() {
-            return Err(PyValueError::new_err("base_wrench needs a floating-base robot (floating_base=True)"));
+            return Err(PyValueError::new_err(
+                "base_wrench needs a floating-base robot (floating_base=True)",
+            ));
         }
         let (q, v, a) = (self.q(&q)?, self.v("v", &v)?, self.v("a", &a)?);
         let batch = common_batch(&[("q", &q), ("v", &v), ("a", &a)])?;
         let m = &*self.model;
         run(py, m, &self.pool, batch, &[6], |d, i, out| {
-            out.copy_from_slice(rbd::base_wrench(m, d, q.row(i), v.row(i), a.row(i))?.to_vector().as_slice());
+            out.copy_from_slice(
+                rbd::base_wrench(m, d, q.row(i), v.row(i), a.row(i))?
+                    .to_vector()
+                    .as_slice(),
+            );
             Ok(())
         })
     }

@@ -37,9 +37,8 @@ class Pair:
     """The same URDF loaded by kinoretime and by Pinocchio, with state conversion."""
 
     def __init__(self, name: str):
-        import pinocchio as pin
-
         import kinoretime
+        import pinocchio as pin
 
         path, floating, nonphysical = ROBOTS[name]
         full = str(_robots_dir() / path)
@@ -49,7 +48,9 @@ class Pair:
             full, floating_base=floating, allow_nonphysical_inertia=nonphysical
         )
         self.model = (
-            pin.buildModelFromUrdf(full, pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(full)
+            pin.buildModelFromUrdf(full, pin.JointModelFreeFlyer())
+            if floating
+            else pin.buildModelFromUrdf(full)
         )
         self.data = self.model.createData()
         names = list(self.model.names)[1:]
@@ -75,7 +76,7 @@ class Pair:
     def to_pin_q(self, q: np.ndarray) -> np.ndarray:
         """Our q (continuous joints as one angle) to Pinocchio's ((cos, sin) pairs)."""
         out = np.zeros(self.model.nq)
-        for jid, (idx_q, idx_v) in enumerate(zip(self.model.idx_qs, self.model.idx_vs)):
+        for jid, idx_q in enumerate(self.model.idx_qs):
             if jid == 0:
                 continue
             nq, nv = self.model.nqs[jid], self.model.nvs[jid]

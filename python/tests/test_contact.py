@@ -1,10 +1,9 @@
 """Humanoid constraints (issue 4): ZMP rows, the paper's force model, the exact admissible
 polygon and the verification, against Pinocchio's dynamics and an independent LP (HiGHS)."""
 
+import kinoretime as kr
 import numpy as np
 import pytest
-
-import kinoretime as kr
 
 pin = pytest.importorskip("pinocchio")
 linprog = pytest.importorskip("scipy.optimize").linprog
@@ -84,7 +83,11 @@ def zmp(f, n, z0=0.0):
 
 
 def grid_state(path, s):
-    q, qs, qss = path.eval(np.array([s]), order=0)[0], path.eval(np.array([s]), order=1)[0], path.eval(np.array([s]), order=2)[0]
+    q, qs, qss = (
+        path.eval(np.array([s]), order=0)[0],
+        path.eval(np.array([s]), order=1)[0],
+        path.eval(np.array([s]), order=2)[0],
+    )
     return q, qs, qss
 
 
@@ -123,7 +126,11 @@ def test_zmp_rows_equal_the_zmp_of_the_dynamics(pairs, name, mode):
     retimer = kr.Retimer(path, 10)
     retimer.zmp(pair.robot, [(0.0, 3.0, SQUARE)], mode=mode)
     table = retimer.row_table()
-    edges = [k for k, label in enumerate(table["labels"]) if "polygon edge" in label and "after" not in label][:4]
+    edges = [
+        k
+        for k, label in enumerate(table["labels"])
+        if "polygon edge" in label and "after" not in label
+    ][:4]
     rng = np.random.default_rng(2)
     for i, s in enumerate(retimer.grid):
         q, qs, qss = grid_state(path, s)
@@ -131,7 +138,9 @@ def test_zmp_rows_equal_the_zmp_of_the_dynamics(pairs, name, mode):
             u, x = rng.uniform(-2, 2), rng.uniform(0, 4)
             v, a = np.sqrt(x) * qs, u * qs + x * qss
             if mode == "exact":
-                f, n = PinDynamics(pair, q, []).world_wrench(pin.rnea(pair.model, pair.data, pair.to_pin_q(q), v, a))
+                f, n = PinDynamics(pair, q, []).world_wrench(
+                    pin.rnea(pair.model, pair.data, pair.to_pin_q(q), v, a)
+                )
             else:
                 f, n = point_mass_wrench(pair, q, v, a)
             p = zmp(f, n)
@@ -149,7 +158,13 @@ def test_paper_force_model_carries_the_motion_and_gives_the_rows(pairs, name, sa
     path = sway_path(pair, seed=3)
     retimer = kr.Retimer(path, 8)
     tau_max = pair.robot.effort_limit
-    stats = retimer.contact_stability(pair.robot, kr.ContactSchedule([(0.0, 3.0, contacts)]), tau_max, mode="paper", samples=samples)
+    stats = retimer.contact_stability(
+        pair.robot,
+        kr.ContactSchedule([(0.0, 3.0, contacts)]),
+        tau_max,
+        mode="paper",
+        samples=samples,
+    )
     assert stats["sampled_points"] == 0
     table = retimer.row_table()
     labels = table["labels"]
@@ -171,10 +186,22 @@ def test_paper_force_model_carries_the_motion_and_gives_the_rows(pairs, name, sa
             # Friction rows are T f − t of this force model, row by row.
             for p in range(8):
                 fx, fy, fz = f[3 * p : 3 * p + 3]
-                expected = [fx + fy - 0.8 * fz, fx - fy - 0.8 * fz, -fx + fy - 0.8 * fz, -fx - fy - 0.8 * fz, -fz + 10.0]
+                expected = [
+                    fx + fy - 0.8 * fz,
+                    fx - fy - 0.8 * fz,
+                    -fx + fy - 0.8 * fz,
+                    -fx - fy - 0.8 * fz,
+                    -fz + 10.0,
+                ]
                 contact, corner = contacts[p // 4], p % 4
                 for k, value in enumerate(expected):
-                    what = ["friction (+x+y)", "friction (+x−y)", "friction (−x+y)", "friction (−x−y)", "f_min"][k]
+                    what = [
+                        "friction (+x+y)",
+                        "friction (+x−y)",
+                        "friction (−x+y)",
+                        "friction (−x−y)",
+                        "f_min",
+                    ][k]
                     col = labels.index(f"{what}[{contact.frame} point {corner}]")
                     row = table["a"][i, col] * u + table["b"][i, col] * x + table["c"][i, col]
                     assert abs(row - value) <= 1e-9 * weight
@@ -202,8 +229,21 @@ def force_feasible(dyn, tau, contacts, tau_max, slack=0.0):
     limited[:6] = False
     jca = dyn.jc.T[limited]
     rows = np.vstack([np.array(rows), -jca, jca])
-    rhs = np.concatenate([np.array(rhs), tau_max[limited] - tau[limited], tau_max[limited] + tau[limited]]) + slack
-    res = linprog(np.zeros(3 * k), A_ub=rows, b_ub=rhs, A_eq=dyn.jc[:, :6].T, b_eq=tau[:6], bounds=(None, None), method="highs")
+    rhs = (
+        np.concatenate(
+            [np.array(rhs), tau_max[limited] - tau[limited], tau_max[limited] + tau[limited]]
+        )
+        + slack
+    )
+    res = linprog(
+        np.zeros(3 * k),
+        A_ub=rows,
+        b_ub=rhs,
+        A_eq=dyn.jc[:, :6].T,
+        b_eq=tau[:6],
+        bounds=(None, None),
+        method="highs",
+    )
     return res.status == 0
 
 
@@ -222,7 +262,9 @@ def test_exact_polygon_is_feasible_inside_and_infeasible_outside(pairs, name):
         extent = np.max(np.abs(vertices))
 
         def feasible(u, x):
-            return force_feasible(dyn, dyn.rnea(np.sqrt(max(x, 0.0)) * qs, u * qs + x * qss), contacts, tau_max)
+            return force_feasible(
+                dyn, dyn.rnea(np.sqrt(max(x, 0.0)) * qs, u * qs + x * qss), contacts, tau_max
+            )
 
         for v in vertices:
             # Vertices are feasible up to HiGHS' tolerance (the simplex tightens by ~1e-12).
@@ -251,7 +293,13 @@ def test_retimed_motion_verifies_and_exact_is_not_slower(pairs, name):
     path = sway_path(pair, seed=7)
     tau_max = pair.robot.effort_limit * 0.5
     durations = {}
-    for contact_mode, zmp_mode in [("paper", None), ("exact", None), ("paper", "paper"), ("exact", "paper"), ("exact", "exact")]:
+    for contact_mode, zmp_mode in [
+        ("paper", None),
+        ("exact", None),
+        ("paper", "paper"),
+        ("exact", "paper"),
+        ("exact", "exact"),
+    ]:
         retimer = kr.Retimer(path, 200)
         retimer.contact_stability(pair.robot, schedule, tau_max, mode=contact_mode)
         if zmp_mode:
@@ -284,7 +332,9 @@ def test_support_switch_rows_hold_on_both_sides(pairs):
     for i in range(len(retimer.grid)):
         assert trivial[i, after].all() == (i != at_switch), i
     result = retimer.solve()
-    assert any(kind == "discontinuous" for _, _, kind in result.switch_points) or result.duration > 0
+    assert (
+        any(kind == "discontinuous" for _, _, kind in result.switch_points) or result.duration > 0
+    )
 
 
 def test_bad_contact_input_is_reported(pairs):
@@ -292,9 +342,15 @@ def test_bad_contact_input_is_reported(pairs):
     path = sway_path(pair, seed=9)
     retimer = kr.Retimer(path, 20)
     with pytest.raises(ValueError, match="unknown frame 'nope'"):
-        retimer.contact_stability(pair.robot, kr.ContactSchedule([(0, 3, [kr.Contact("nope", [[0, 0, 0]])])]), pair.robot.effort_limit)
+        retimer.contact_stability(
+            pair.robot,
+            kr.ContactSchedule([(0, 3, [kr.Contact("nope", [[0, 0, 0]])])]),
+            pair.robot.effort_limit,
+        )
     with pytest.raises(ValueError, match="covers"):
-        retimer.contact_stability(pair.robot, kr.ContactSchedule([(0, 2, feet("g1"))]), pair.robot.effort_limit)
+        retimer.contact_stability(
+            pair.robot, kr.ContactSchedule([(0, 2, feet("g1"))]), pair.robot.effort_limit
+        )
     with pytest.raises(ValueError, match="contiguous"):
         kr.ContactSchedule([(0, 1, feet("g1")), (1.5, 3, feet("g1"))])
     with pytest.raises(ValueError, match="mu > 0"):
@@ -304,7 +360,9 @@ def test_bad_contact_input_is_reported(pairs):
     heavy = kr.ContactSchedule([(0, 3, feet("g1", f_min=1e4))])
     for mode in ["exact", "paper"]:
         with pytest.raises(kr.InfeasibleError) as err:
-            kr.Retimer(path, 20).contact_stability(pair.robot, heavy, pair.robot.effort_limit, mode=mode)
+            kr.Retimer(path, 20).contact_stability(
+                pair.robot, heavy, pair.robot.effort_limit, mode=mode
+            )
         assert err.value.s == 0.0 and err.value.index == 0
         assert "left_ankle_roll_link" in err.value.constraint
 

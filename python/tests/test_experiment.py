@@ -4,10 +4,9 @@ import json
 import subprocess
 import sys
 
+import kinoretime as kr
 import numpy as np
 import pytest
-
-import kinoretime as kr
 from kinoretime import experiment
 
 
@@ -22,7 +21,7 @@ def test_ik_keeps_the_feet_in_place_and_reaches_the_com(short_reference):
     robot, h, m = ref.robot, ref.humanoid, ref.motion
     assert m["foot_error"] <= 1e-9 and m["com_error"] <= 1e-7
     left0 = robot.frame_placement(m["q"][0], h.left)
-    for k, t in enumerate(m["t"]):
+    for k in range(len(m["t"])):
         q = m["q"][k]
         # The left foot is the stance foot throughout: it stays put to 1e-9 m.
         assert np.max(np.abs(robot.frame_placement(q, h.left) - left0)) <= 1e-9
@@ -34,7 +33,11 @@ def test_ik_keeps_the_feet_in_place_and_reaches_the_com(short_reference):
     # The right foot is lifted by 4 cm by the end of move 2 and moved forward in move 3.
     right = np.array([robot.frame_placement(q, h.right)[:3, 3] for q in m["q"]])
     lifted = int(np.argmin(np.abs(m["t"] - 4.0)))
-    assert abs(right[lifted, 2] - 0.04) < 1e-9 and abs(right[-1, 0] - 0.15) < 1e-9 and abs(right[-1, 2] - 0.04) < 1e-9
+    assert (
+        abs(right[lifted, 2] - 0.04) < 1e-9
+        and abs(right[-1, 0] - 0.15) < 1e-9
+        and abs(right[-1, 2] - 0.04) < 1e-9
+    )
 
 
 def test_schedule_and_grid_follow_the_moves(short_reference):
@@ -71,19 +74,47 @@ def test_reference_is_feasible_and_retimings_verify(short_reference):
     assert durations["exact", False] <= durations["exact", True] * (1 + 1e-9)
     # With linear s̈ per segment: verified too, and no longer.
     for windows in (True, False):
-        record, _, _ = experiment.retime(ref, "P2", "exact", windows, segments=200, verify_dt=0.05, sdd="linear")
+        record, _, _ = experiment.retime(
+            ref, "P2", "exact", windows, segments=200, verify_dt=0.05, sdd="linear"
+        )
         assert record["verified"] and record["sdd"] == "linear", record
-        assert record["duration"] <= durations["exact", windows] * (1 + 1e-9), (record["duration"], durations["exact", windows])
+        assert record["duration"] <= durations["exact", windows] * (1 + 1e-9), (
+            record["duration"],
+            durations["exact", windows],
+        )
 
 
 def test_demo_command_end_to_end(tmp_path):
     out = tmp_path / "demo"
-    cmd = [sys.executable, "-m", "kinoretime", "demo", "--moves", "2", "--chunk", "2.0", "--gridpoints", "100", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "kinoretime",
+        "demo",
+        "--moves",
+        "2",
+        "--chunk",
+        "2.0",
+        "--gridpoints",
+        "100",
+        "--out",
+        str(out),
+    ]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     records = json.loads((out / "results.json").read_text())
     assert len(records) == 8
-    keys = {"robot", "set", "mode", "windows", "reference_duration", "duration", "speedup", "solve_seconds", "verified"}
+    keys = {
+        "robot",
+        "set",
+        "mode",
+        "windows",
+        "reference_duration",
+        "duration",
+        "speedup",
+        "solve_seconds",
+        "verified",
+    }
     for r in records:
         assert keys <= set(r)
         assert r["duration"] > 0 and r["speedup"] > 1
@@ -98,12 +129,25 @@ def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     config = {
         "urdf": experiment.bundled_urdf(),
         "gridpoints": 200,
-        "contacts": {side: {"frame": frame, "points": h.corners, "mu": 0.8, "f_min": 10.0} for side, frame in (("left", h.left), ("right", h.right))},
+        "contacts": {
+            side: {"frame": frame, "points": h.corners, "mu": 0.8, "f_min": 10.0}
+            for side, frame in (("left", h.left), ("right", h.right))
+        },
         "schedule": ref.motion["phases"],
         "zmp_disc": 0.05,
     }
     (tmp_path / "config.json").write_text(json.dumps(config))
-    cmd = [sys.executable, "-m", "kinoretime", "retime", str(tmp_path / "motion.npz"), "--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
+    cmd = [
+        sys.executable,
+        "-m",
+        "kinoretime",
+        "retime",
+        str(tmp_path / "motion.npz"),
+        "--config",
+        str(tmp_path / "config.json"),
+        "--out",
+        str(tmp_path / "out"),
+    ]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     report = json.loads((tmp_path / "out" / "report.json").read_text())
@@ -131,14 +175,18 @@ def test_paper_experiment_speedups(name):
         durations = {}
         for mode in ("paper", "exact"):
             for windows in (True, False):
-                record, _, _ = experiment.retime(ref, set_name, mode, windows, segments=1000, verify_dt=0.1)
+                record, _, _ = experiment.retime(
+                    ref, set_name, mode, windows, segments=1000, verify_dt=0.1
+                )
                 durations[mode, windows] = record["duration"]
                 assert record["verified_forces"], record
                 if mode == "exact":
                     assert record["verified"], record
                     assert record["speedup"] >= floor, record
         for windows in (True, False):
-            assert durations["exact", windows] <= durations["paper", windows] * (1 + 1e-9), durations
+            assert durations["exact", windows] <= durations["paper", windows] * (1 + 1e-9), (
+                durations
+            )
         for mode in ("paper", "exact"):
             assert durations[mode, False] <= durations[mode, True] * (1 + 1e-9), durations
 
@@ -161,7 +209,9 @@ def test_extended_samples_keep_deceleration_possible():
     found, durations = {}, {}
     for samples in ("paper", "extended"):
         retimer = kr.Retimer(ref.path, ref.grid(1000))
-        retimer.contact_stability(ref.robot, schedule, ref.robot.effort_limit, mode="paper", samples=samples)
+        retimer.contact_stability(
+            ref.robot, schedule, ref.robot.effort_limit, mode="paper", samples=samples
+        )
         found[samples] = no_deceleration_points(retimer)
         retimer.joint_velocity_limits(ref.robot.velocity_limit)
         try:

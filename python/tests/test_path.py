@@ -1,10 +1,9 @@
 """kinoretime.Path against scipy.interpolate.CubicSpline, and its errors."""
 
+import kinoretime
 import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
-
-import kinoretime
 
 
 def random_waypoints(seed, n, dof):
@@ -30,7 +29,9 @@ def test_equals_scipy(n, bc):
         s = np.linspace(ss[0], ss[-1], 101)
         scale = np.abs(wp).max()
         for order in (0, 1, 2):
-            np.testing.assert_allclose(ours.eval(s, order), ref(s, order), rtol=0, atol=1e-11 * scale * (1 + order) * 10)
+            np.testing.assert_allclose(
+                ours.eval(s, order), ref(s, order), rtol=0, atol=1e-11 * scale * (1 + order) * 10
+            )
         assert ours.eval(float(s[7])).shape == (7,)
         assert ours.s_range == (ss[0], ss[-1])
 
@@ -41,7 +42,9 @@ def test_derivatives_match_finite_differences():
     s = np.linspace(ss[0] + 0.01, ss[-1] - 0.01, 50)
     h = 1e-6
     np.testing.assert_allclose(p.eval(s, 1), (p.eval(s + h) - p.eval(s - h)) / (2 * h), atol=1e-7)
-    np.testing.assert_allclose(p.eval(s, 2), (p.eval(s + h, 1) - p.eval(s - h, 1)) / (2 * h), atol=1e-6)
+    np.testing.assert_allclose(
+        p.eval(s, 2), (p.eval(s + h, 1) - p.eval(s - h, 1)) / (2 * h), atol=1e-6
+    )
 
 
 @pytest.mark.parametrize(
@@ -75,7 +78,6 @@ def test_floating_base_path_follows_the_dynamics_velocity_convention():
     from conftest import urdf_path
 
     robot = kinoretime.Robot.from_urdf(str(urdf_path("talos")), floating_base=True)
-    rng = np.random.default_rng(4)
     wp = np.array([robot.random_configuration(k) for k in range(4)])
     wp[:, 7:] = wp[0, 7:] + 0.3 * (wp[:, 7:] - wp[0, 7:])
     rot = [0.0, 0.3, -0.5, 0.9]
@@ -91,8 +93,12 @@ def test_floating_base_path_follows_the_dynamics_velocity_convention():
     np.testing.assert_allclose(np.linalg.norm(q[:, 3:7], axis=1), 1.0, atol=1e-14)
     h = 1e-6
     _, vcom, _ = robot.com(q, qs)
-    np.testing.assert_allclose(vcom, (robot.com(path.eval(s + h)) - robot.com(path.eval(s - h))) / (2 * h), atol=1e-7)
-    np.testing.assert_allclose(qss, (path.eval(s + h, 1) - path.eval(s - h, 1)) / (2 * h), atol=1e-6)
+    np.testing.assert_allclose(
+        vcom, (robot.com(path.eval(s + h)) - robot.com(path.eval(s - h))) / (2 * h), atol=1e-7
+    )
+    np.testing.assert_allclose(
+        qss, (path.eval(s + h, 1) - path.eval(s - h, 1)) / (2 * h), atol=1e-6
+    )
     with pytest.raises(ValueError, match="nq"):
         kinoretime.Path.from_samples(ss, wp[:, :-1], robot=robot)
     bad = wp.copy()

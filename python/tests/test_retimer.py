@@ -1,9 +1,8 @@
 """kinoretime.Retimer: analytic cases, errors, and toppra on random Panda paths."""
 
+import kinoretime
 import numpy as np
 import pytest
-
-import kinoretime
 from conftest import urdf_path
 
 
@@ -100,8 +99,13 @@ def test_velocity_and_acceleration_limits_match_toppra(case):
     ours.joint_acceleration_limits(amax)
     mvc, ra = ours.solve(method="mvc"), ours.solve(method="ra")
     path = ta.SplineInterpolator(ss, wp, bc_type="not-a-knot")
-    cons = [constraint.JointVelocityConstraint(np.c_[-vmax, vmax]), constraint.JointAccelerationConstraint(np.c_[-amax, amax])]
-    instance = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel")
+    cons = [
+        constraint.JointVelocityConstraint(np.c_[-vmax, vmax]),
+        constraint.JointAccelerationConstraint(np.c_[-amax, amax]),
+    ]
+    instance = algo.TOPPRA(
+        cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel"
+    )
     theirs = instance.compute_trajectory(0, 0).duration
     assert mvc.duration == pytest.approx(ra.duration, rel=1e-9)
     assert mvc.duration == pytest.approx(theirs, rel=5e-3)
@@ -115,11 +119,13 @@ def test_linear_sdd_converges_at_second_order():
     (1e-4 worst, 3e-5 typical here); constant s̈ is 2-7e-4 off, always longer."""
     ours, theirs = [], []
     for ss, wp, robot in PANDA_PATHS[:20]:
+
         def solve(n, sdd):
             r = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), n)
             r.joint_velocity_limits(robot.velocity_limit[:7])
             r.joint_acceleration_limits(np.array([15, 7.5, 10, 12.5, 15, 20, 20.0]))
             return r.solve(sdd=sdd).duration
+
         reference = solve(8000, "linear")
         ours.append(solve(1000, "linear") / reference - 1)
         theirs.append(solve(1000, "constant") / reference - 1)
@@ -175,9 +181,13 @@ def test_torque_limits_match_toppra_with_our_dynamics(case):
     path = ta.SplineInterpolator(ss, wp, bc_type="not-a-knot")
     cons = [
         constraint.JointVelocityConstraint(np.c_[-vmax, vmax]),
-        constraint.JointTorqueConstraint(lambda q, v, a: robot.rnea(q, v, a), np.c_[-tau_max, tau_max], np.zeros(9)),
+        constraint.JointTorqueConstraint(
+            lambda q, v, a: robot.rnea(q, v, a), np.c_[-tau_max, tau_max], np.zeros(9)
+        ),
     ]
-    instance = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel")
+    instance = algo.TOPPRA(
+        cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel"
+    )
     trajectory = instance.compute_trajectory(0, 0)
     try:
         mvc, ra = ours.solve(method="mvc"), ours.solve(method="ra")

@@ -2,10 +2,9 @@
 
 import pathlib
 
+import kinoretime
 import numpy as np
 import pytest
-
-import kinoretime
 from conftest import urdf_path
 
 CORPUS = pathlib.Path(__file__).resolve().parents[2] / "tests" / "urdf"
@@ -84,7 +83,9 @@ def test_loose_urdf_documented_defaults():
 
 
 def test_nonphysical_inertia_opt_in():
-    robot = kinoretime.Robot.from_urdf(str(CORPUS / "inertia_triangle.urdf"), allow_nonphysical_inertia=True)
+    robot = kinoretime.Robot.from_urdf(
+        str(CORPUS / "inertia_triangle.urdf"), allow_nonphysical_inertia=True
+    )
     assert robot.total_mass == 1.0
 
 
@@ -112,7 +113,11 @@ def test_batch_equals_loop(talos):
     assert talos.mass_matrix(Q).shape == (200, talos.nv, talos.nv)
     assert talos.frame_placement(Q, "left_sole_link").shape == (200, 4, 4)
     assert talos.frame_jacobian(Q, "left_sole_link").shape == (200, 6, talos.nv)
-    assert talos.frame_jacobian(Q, "left_sole_link", point=[0.1, 0.05, 0]).shape == (200, 3, talos.nv)
+    assert talos.frame_jacobian(Q, "left_sole_link", point=[0.1, 0.05, 0]).shape == (
+        200,
+        3,
+        talos.nv,
+    )
     c, vc, ac = talos.com(Q, V, A)
     assert c.shape == vc.shape == ac.shape == (200, 3)
     assert talos.base_wrench(Q, V, A).shape == (200, 6)
@@ -125,7 +130,9 @@ def test_array_likes_and_types(panda):
     assert panda.gravity(np.zeros(panda.nq, dtype=np.float32)).dtype == np.float64
     # A non-contiguous view is copied, not read with the wrong stride.
     Q = np.asfortranarray(np.tile(panda.random_configuration(1), (5, 1)))
-    np.testing.assert_allclose(panda.gravity(Q)[3], panda.gravity(panda.random_configuration(1)), rtol=0, atol=0)
+    np.testing.assert_allclose(
+        panda.gravity(Q)[3], panda.gravity(panda.random_configuration(1)), rtol=0, atol=0
+    )
     Q2 = np.zeros((panda.nq, 10)).T
     assert panda.gravity(Q2).shape == (10, panda.nv)
 
@@ -135,12 +142,26 @@ def test_array_likes_and_types(panda):
     [
         (lambda r: r.rnea(np.zeros(3), np.zeros(r.nv), np.zeros(r.nv)), r"q has shape \[3\]"),
         (lambda r: r.rnea(r.neutral(), np.zeros(r.nv + 1), np.zeros(r.nv)), "v has shape"),
-        (lambda r: r.rnea(r.neutral(), np.full(r.nv, np.nan), np.zeros(r.nv)), r"v\[0\] is not finite"),
+        (
+            lambda r: r.rnea(r.neutral(), np.full(r.nv, np.nan), np.zeros(r.nv)),
+            r"v\[0\] is not finite",
+        ),
         (lambda r: r.mass_matrix(np.zeros((2, 3, r.nq))), "expected"),
-        (lambda r: r.rnea(np.tile(r.neutral(), (3, 1)), np.zeros((2, r.nv)), np.zeros((3, r.nv))), "batch shape"),
+        (
+            lambda r: r.rnea(
+                np.tile(r.neutral(), (3, 1)), np.zeros((2, r.nv)), np.zeros((3, r.nv))
+            ),
+            "batch shape",
+        ),
         (lambda r: r.mass_matrix(np.r_[np.zeros(6), 2.0, np.zeros(r.nq - 7)]), "quaternion"),
-        (lambda r: r.frame_jacobian(r.neutral(), "left_sole_link", point=[0, np.inf, 0]), "point is not finite"),
-        (lambda r: r.frame_jacobian(r.neutral(), "left_sole_link", point=[0, 0, 0], local=True), "world-aligned"),
+        (
+            lambda r: r.frame_jacobian(r.neutral(), "left_sole_link", point=[0, np.inf, 0]),
+            "point is not finite",
+        ),
+        (
+            lambda r: r.frame_jacobian(r.neutral(), "left_sole_link", point=[0, 0, 0], local=True),
+            "world-aligned",
+        ),
     ],
 )
 def test_bad_input_raises_value_error(talos, call, message):
@@ -186,7 +207,11 @@ def integrate(robot, q, dv):
         if theta < 1e-12:
             V = np.eye(3) + W / 2
         else:
-            V = np.eye(3) + (1 - np.cos(theta)) / theta**2 * W + (theta - np.sin(theta)) / theta**3 * W @ W
+            V = (
+                np.eye(3)
+                + (1 - np.cos(theta)) / theta**2 * W
+                + (theta - np.sin(theta)) / theta**3 * W @ W
+            )
         q[:3] = q[:3] + R.apply(V @ v)
         q[3:7] = (R * Rotation.from_rotvec(w)).as_quat()
         q[7:] += dv[6:]
@@ -215,7 +240,9 @@ def test_jacobians_match_finite_differences(robot_name, talos, panda):
             qp, qm = integrate(robot, q, e), integrate(robot, q, -e)
             Pp, Pm = robot.frame_placement(qp, frame), robot.frame_placement(qm, frame)
             dp[:, k] = (Pp[:3, 3] - Pm[:3, 3]) / (2 * eps)
-            dpp[:, k] = (Pp[:3, :3] @ point + Pp[:3, 3] - Pm[:3, :3] @ point - Pm[:3, 3]) / (2 * eps)
+            dpp[:, k] = (Pp[:3, :3] @ point + Pp[:3, 3] - Pm[:3, :3] @ point - Pm[:3, 3]) / (
+                2 * eps
+            )
             dc[:, k] = (robot.com(qp) - robot.com(qm)) / (2 * eps)
             dR = (Pp[:3, :3] - Pm[:3, :3]) / (2 * eps) @ p0[:3, :3].T
             dw[:, k] = [dR[2, 1], dR[0, 2], dR[1, 0]]
@@ -251,4 +278,6 @@ def test_rnea_mass_matrix_consistency(talos):
         M = talos.mass_matrix(q)
         np.testing.assert_allclose(M, M.T, atol=0)
         assert np.all(np.linalg.eigvalsh(M) > 0)
-        np.testing.assert_allclose(talos.rnea(q, v, a) - talos.nonlinear_effects(q, v), M @ a, atol=1e-10)
+        np.testing.assert_allclose(
+            talos.rnea(q, v, a) - talos.nonlinear_effects(q, v), M @ a, atol=1e-10
+        )

@@ -4,10 +4,9 @@ instance, kinoretime does too. Each is solved with constant and with linear s̈ 
 
 import logging
 
+import kinoretime
 import numpy as np
 import pytest
-
-import kinoretime
 from conftest import urdf_path
 
 INSTANCES = 1000
@@ -26,7 +25,7 @@ def instance(robot, k):
     wp = mid + half * rng.uniform(-1, 1, (5, robot.nq))
     ss = np.linspace(0, rng.uniform(0.5, 3.0), 5)
     tau_max = robot.effort_limit * (0.5 if k % 3 == 0 else 1.0)
-    sd_start, sd_end = (rng.uniform(0, 0.5, 2) if k % 5 == 0 else (0.0, 0.0))
+    sd_start, sd_end = rng.uniform(0, 0.5, 2) if k % 5 == 0 else (0.0, 0.0)
     return ss, wp, tau_max, float(sd_start), float(sd_end)
 
 
@@ -63,8 +62,14 @@ def test_random_instances(batch, panda):
             # toppra must not solve what we call infeasible.
             path = ta.SplineInterpolator(ss, wp, bc_type="not-a-knot")
             cons = [
-                constraint.JointVelocityConstraint(np.c_[-panda.velocity_limit, panda.velocity_limit]),
-                constraint.JointTorqueConstraint(lambda q, v, a: panda.rnea(q, v, a), np.c_[-tau_max, tau_max], np.zeros(panda.nv)),
+                constraint.JointVelocityConstraint(
+                    np.c_[-panda.velocity_limit, panda.velocity_limit]
+                ),
+                constraint.JointTorqueConstraint(
+                    lambda q, v, a: panda.rnea(q, v, a),
+                    np.c_[-tau_max, tau_max],
+                    np.zeros(panda.nv),
+                ),
             ]
             grid = np.linspace(ss[0], ss[-1], n + 1)
             toppra = algo.TOPPRA(cons, path, gridpoints=grid)
@@ -73,15 +78,23 @@ def test_random_instances(batch, panda):
                 # toppra does not check the end point against the constraints: an answer that
                 # breaks a limit at a grid point is not a solution.
                 worst = toppra_worst_ratio(panda, path, grid, sd, sdd, tau_max)
-                assert worst > 1.001, f"instance {k}: toppra solved it (worst ratio {worst}), we said {e}"
+                assert worst > 1.001, (
+                    f"instance {k}: toppra solved it (worst ratio {worst}), we said {e}"
+                )
             continue
         solved += 1
         linear = r.solve(sd_start, sd_end, method=method, sdd="linear")
-        for res in (res, linear):
-            assert np.isfinite(res.duration) and res.duration > 0, k
-            assert np.all(np.isfinite(res.sd)) and np.all(np.isfinite(res.sdd_start)) and np.all(np.isfinite(res.sdd_end)), k
-            assert res.sd[0] == pytest.approx(sd_start, abs=1e-9) and res.sd[-1] == pytest.approx(sd_end, abs=1e-9), k
-            report = res.verify(0.001)
+        for out in (res, linear):
+            assert np.isfinite(out.duration) and out.duration > 0, k
+            assert (
+                np.all(np.isfinite(out.sd))
+                and np.all(np.isfinite(out.sdd_start))
+                and np.all(np.isfinite(out.sdd_end))
+            ), k
+            assert out.sd[0] == pytest.approx(sd_start, abs=1e-9) and out.sd[-1] == pytest.approx(
+                sd_end, abs=1e-9
+            ), k
+            report = out.verify(0.001)
             assert report["torque"] <= 1.001 and report["velocity"] <= 1.001, (k, report)
         # Second order reaches further on the same grid than first order, never less far.
         assert res.duration * (1 - 5e-3) <= linear.duration <= res.duration * (1 + 1e-6), k

@@ -6,7 +6,6 @@ max-norm of Pinocchio's value, per quantity and per state; the bound is 1e-10.
 
 import numpy as np
 import pytest
-
 from conftest import ROBOTS, record, rel_err
 
 STATES = 50
@@ -45,8 +44,11 @@ def test_rnea(case):
 
     pair, Q, V, A = case
     ours = pair.robot.rnea(Q, V, A)
-    errs = [rel_err(ours[i], pin.rnea(pair.model, pair.data, pair.to_pin_q(Q[i]), V[i], A[i])) for i in range(STATES)]
-    assert worst(errs, pair, 'rnea') <= TOL
+    errs = [
+        rel_err(ours[i], pin.rnea(pair.model, pair.data, pair.to_pin_q(Q[i]), V[i], A[i]))
+        for i in range(STATES)
+    ]
+    assert worst(errs, pair, "rnea") <= TOL
 
 
 def test_mass_matrix(case):
@@ -59,7 +61,7 @@ def test_mass_matrix(case):
         ref = pin.crba(pair.model, pair.data, pair.to_pin_q(Q[i]))
         ref = np.triu(ref) + np.triu(ref, 1).T
         errs.append(rel_err(ours[i], ref))
-    assert worst(errs, pair, 'mass matrix') <= TOL
+    assert worst(errs, pair, "mass matrix") <= TOL
 
 
 def test_gravity_and_nonlinear_effects(case):
@@ -73,7 +75,7 @@ def test_gravity_and_nonlinear_effects(case):
         qp = pair.to_pin_q(Q[i])
         eg.append(rel_err(g[i], pin.computeGeneralizedGravity(pair.model, pair.data, qp)))
         en.append(rel_err(nle[i], pin.nonLinearEffects(pair.model, pair.data, qp, V[i])))
-    assert worst(eg, pair, 'gravity') <= TOL and worst(en, pair, 'nonlinear effects') <= TOL
+    assert worst(eg, pair, "gravity") <= TOL and worst(en, pair, "nonlinear effects") <= TOL
 
 
 def test_center_of_mass(case):
@@ -94,7 +96,7 @@ def test_center_of_mass(case):
             rel_err(acom[i], pair.data.acom[0]),
             rel_err(jc[i], pin.jacobianCenterOfMass(pair.model, pair.data, qp)),
         ]
-    assert worst(errs, pair, 'com, vcom, acom, Jcom') <= TOL
+    assert worst(errs, pair, "com, vcom, acom, Jcom") <= TOL
 
 
 def test_every_frame_placement_and_jacobian(case):
@@ -132,10 +134,13 @@ def test_every_frame_placement_and_jacobian(case):
                 rel_err(jl, pin.getFrameJacobian(m, d, fid, pin.LOCAL)),
                 rel_err(jp, Jp),
                 rel_err(vel, pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector),
-                rel_err(acc, pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector),
+                rel_err(
+                    acc,
+                    pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector,
+                ),
             ]
             errs[f] = max(errs.get(f, 0.0), *e)
-    worst(list(errs.values()), pair, 'frames: oMf, J, v, a')
+    worst(list(errs.values()), pair, "frames: oMf, J, v, a")
     bad = {f: e for f, e in errs.items() if e > TOL}
     assert not bad
 
@@ -158,4 +163,4 @@ def test_base_wrench_identity(case):
         force = dhg.linear - mass * g
         ref = np.concatenate([force, dhg.angular + np.cross(c, force)])
         errs.append(rel_err(w[i], ref))
-    assert worst(errs, pair, 'base wrench identity') <= TOL
+    assert worst(errs, pair, "base wrench identity") <= TOL

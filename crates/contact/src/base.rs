@@ -40,7 +40,11 @@ impl BaseSolution {
         let mut diag = [0.0f64; 6];
         for j in 0..6 {
             let col = j * m;
-            let norm = a[col + j..col + m].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let norm = a[col + j..col + m]
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt();
             let alpha = if a[col + j] > 0.0 { -norm } else { norm };
             diag[j] = alpha;
             // v = x − α e_1, normalized; H = I − 2 v vᵀ maps x to α e_1.
@@ -65,7 +69,9 @@ impl BaseSolution {
         }
         self.cols = m;
         self.free = m - 6;
-        self.r11 = std::array::from_fn(|i| std::array::from_fn(|j| if j >= i { a[j * m + i] } else { 0.0 }));
+        self.r11 = std::array::from_fn(|i| {
+            std::array::from_fn(|j| if j >= i { a[j * m + i] } else { 0.0 })
+        });
         // Columns of Q: Q e_c = H_0 (H_1 (⋯ H_5 e_c)).
         self.q1.resize(m * 6, 0.0);
         self.nullspace.resize(m * self.free, 0.0);
@@ -81,11 +87,11 @@ impl BaseSolution {
                     e[r] -= 2.0 * dot * vj[r];
                 }
             }
-            for r in 0..m {
+            for (r, &value) in e.iter().enumerate() {
                 if c < 6 {
-                    self.q1[r * 6 + c] = e[r];
+                    self.q1[r * 6 + c] = value;
                 } else {
-                    self.nullspace[r * self.free + (c - 6)] = e[r];
+                    self.nullspace[r * self.free + (c - 6)] = value;
                 }
             }
         }
@@ -106,7 +112,12 @@ impl BaseSolution {
     /// `f_p + N z` into `out`.
     pub fn with_nullspace(&self, fp: &[f64], z: &[f64], out: &mut Vec<f64>) {
         out.clear();
-        out.extend((0..self.cols).map(|r| fp[r] + (0..self.free).map(|j| self.nullspace[r * self.free + j] * z[j]).sum::<f64>()));
+        out.extend((0..self.cols).map(|r| {
+            fp[r]
+                + (0..self.free)
+                    .map(|j| self.nullspace[r * self.free + j] * z[j])
+                    .sum::<f64>()
+        }));
     }
 
     /// Column `j` of `N` into `out`.

@@ -27,35 +27,69 @@ pub struct Contact {
 
 impl Contact {
     /// A contact of `points` (frame coordinates) on frame `frame` of `model`.
-    pub fn new(model: &Model, frame: &str, points: Vec<Vector3<f64>>, mu: f64, f_min: f64) -> Result<Contact, ContactError> {
-        let id = model.frame_id(frame).ok_or_else(|| ContactError::Input(format!("unknown frame '{frame}'")))?;
+    pub fn new(
+        model: &Model,
+        frame: &str,
+        points: Vec<Vector3<f64>>,
+        mu: f64,
+        f_min: f64,
+    ) -> Result<Contact, ContactError> {
+        let id = model
+            .frame_id(frame)
+            .ok_or_else(|| ContactError::Input(format!("unknown frame '{frame}'")))?;
         if points.is_empty() {
-            return Err(ContactError::Input(format!("contact on '{frame}' has no points")));
+            return Err(ContactError::Input(format!(
+                "contact on '{frame}' has no points"
+            )));
         }
         if points.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
-            return Err(ContactError::Input(format!("contact on '{frame}' has a non-finite point")));
+            return Err(ContactError::Input(format!(
+                "contact on '{frame}' has a non-finite point"
+            )));
         }
         if !(mu.is_finite() && mu > 0.0) {
-            return Err(ContactError::Input(format!("contact on '{frame}': friction coefficient μ = {mu} must be positive")));
+            return Err(ContactError::Input(format!(
+                "contact on '{frame}': friction coefficient μ = {mu} must be positive"
+            )));
         }
         if !(f_min.is_finite() && f_min >= 0.0) {
-            return Err(ContactError::Input(format!("contact on '{frame}': f_min = {f_min} must be finite and ≥ 0")));
+            return Err(ContactError::Input(format!(
+                "contact on '{frame}': f_min = {f_min} must be finite and ≥ 0"
+            )));
         }
-        Ok(Contact { frame_name: frame.to_string(), frame: id, points, mu, f_min })
+        Ok(Contact {
+            frame_name: frame.to_string(),
+            frame: id,
+            points,
+            mu,
+            f_min,
+        })
     }
 
     /// The friction rows `T f_i ≤ t` of one point: `(T, t)` with `T` row-major 5 x 3.
     pub fn friction_rows(&self) -> ([[f64; 3]; ROWS_PER_POINT], [f64; ROWS_PER_POINT]) {
         let mu = self.mu;
         (
-            [[1.0, 1.0, -mu], [1.0, -1.0, -mu], [-1.0, 1.0, -mu], [-1.0, -1.0, -mu], [0.0, 0.0, -1.0]],
+            [
+                [1.0, 1.0, -mu],
+                [1.0, -1.0, -mu],
+                [-1.0, 1.0, -mu],
+                [-1.0, -1.0, -mu],
+                [0.0, 0.0, -1.0],
+            ],
             [0.0, 0.0, 0.0, 0.0, -self.f_min],
         )
     }
 
     /// The name of friction row `k` of point `p`.
     pub fn row_name(&self, p: usize, k: usize) -> String {
-        let what = ["friction (+x+y)", "friction (+x−y)", "friction (−x+y)", "friction (−x−y)", "f_min"][k];
+        let what = [
+            "friction (+x+y)",
+            "friction (+x−y)",
+            "friction (−x+y)",
+            "friction (−x−y)",
+            "f_min",
+        ][k];
         format!("{what}[{} point {p}]", self.frame_name)
     }
 }

@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use rbd::{Data, Force, InputError, Model};
 use std::sync::Arc;
 
-/// A per-thread workspace evaluating one path point at a time (`../METHOD.md` §2):
+/// A per-thread workspace evaluating one path point at a time (`docs/method.md` §2):
 /// `ID(q, ṡ q_s, s̈ q_s + ṡ² q_ss) = a s̈ + b ṡ² + g`, from three RNEA calls.
 pub struct Evaluator {
     model: Arc<Model>,
@@ -49,19 +49,33 @@ impl Evaluator {
     /// The inverse-dynamics and wrench coefficients at `(q, q_s, q_ss)`.
     pub fn evaluate(&mut self, q: &[f64], qs: &[f64], qss: &[f64]) -> Result<(), InputError> {
         let (m, d) = (&*self.model, &mut self.data);
-        self.g.copy_from_slice(rbd::rnea(m, d, q, &self.zeros, &self.zeros)?.as_slice());
-        self.a.copy_from_slice(rbd::rnea(m, d, q, &self.zeros, qs)?.as_slice());
-        self.b.copy_from_slice(rbd::rnea(m, d, q, qs, qss)?.as_slice());
+        self.g
+            .copy_from_slice(rbd::rnea(m, d, q, &self.zeros, &self.zeros)?.as_slice());
+        self.a
+            .copy_from_slice(rbd::rnea(m, d, q, &self.zeros, qs)?.as_slice());
+        self.b
+            .copy_from_slice(rbd::rnea(m, d, q, qs, qss)?.as_slice());
         for j in 0..self.a.len() {
             self.a[j] -= self.g[j];
             self.b[j] -= self.g[j];
         }
         if m.is_floating() {
-            // The free-flyer hangs from the universe: its placement in its parent is its world placement.
+            // The free-flyer hangs from the universe: its placement in its parent is its world
+            // placement.
             let base = d.li_mi[1];
             for (k, v) in [&self.a, &self.b, &self.g].into_iter().enumerate() {
-                let f = base.act_force(&Force { linear: Vector3::new(v[0], v[1], v[2]), angular: Vector3::new(v[3], v[4], v[5]) });
-                self.wrench[k] = [f.linear.x, f.linear.y, f.linear.z, f.angular.x, f.angular.y, f.angular.z];
+                let f = base.act_force(&Force {
+                    linear: Vector3::new(v[0], v[1], v[2]),
+                    angular: Vector3::new(v[3], v[4], v[5]),
+                });
+                self.wrench[k] = [
+                    f.linear.x,
+                    f.linear.y,
+                    f.linear.z,
+                    f.angular.x,
+                    f.angular.y,
+                    f.angular.z,
+                ];
             }
         }
         Ok(())
@@ -74,15 +88,30 @@ impl Evaluator {
         self.g.copy_from_slice(rbd::rnea(m, d, q, v, a)?.as_slice());
         if m.is_floating() {
             let g = &self.g;
-            let f = d.li_mi[1].act_force(&Force { linear: Vector3::new(g[0], g[1], g[2]), angular: Vector3::new(g[3], g[4], g[5]) });
-            self.wrench[2] = [f.linear.x, f.linear.y, f.linear.z, f.angular.x, f.angular.y, f.angular.z];
+            let f = d.li_mi[1].act_force(&Force {
+                linear: Vector3::new(g[0], g[1], g[2]),
+                angular: Vector3::new(g[3], g[4], g[5]),
+            });
+            self.wrench[2] = [
+                f.linear.x,
+                f.linear.y,
+                f.linear.z,
+                f.angular.x,
+                f.angular.y,
+                f.angular.z,
+            ];
         }
         Ok(())
     }
 
     /// The stacked point Jacobians of `contacts` (indices into the schedule) at `q` into
     /// `self.jc`, their world positions into `self.points`; returns the number of points.
-    pub fn contact_jacobian(&mut self, q: &[f64], schedule: &ContactSchedule, contacts: &[usize]) -> Result<usize, InputError> {
+    pub fn contact_jacobian(
+        &mut self,
+        q: &[f64],
+        schedule: &ContactSchedule,
+        contacts: &[usize],
+    ) -> Result<usize, InputError> {
         let (m, d) = (&*self.model, &mut self.data);
         let nv = m.nv();
         rbd::compute_joint_jacobians(m, d, q)?;
@@ -107,7 +136,13 @@ impl Evaluator {
 
     /// Centre of mass (world) at `q`, and per-body masses, centres of mass and their
     /// accelerations at `(q, v, a)` (world; through `rbd::center_of_mass`).
-    pub fn link_coms(&mut self, q: &[f64], v: &[f64], a: &[f64], out: &mut Vec<(f64, Vector3<f64>, Vector3<f64>)>) -> Result<Vector3<f64>, InputError> {
+    pub fn link_coms(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut Vec<(f64, Vector3<f64>, Vector3<f64>)>,
+    ) -> Result<Vector3<f64>, InputError> {
         let (m, d) = (&*self.model, &mut self.data);
         let com = rbd::center_of_mass(m, d, q, Some(v), Some(a))?;
         out.clear();
@@ -122,6 +157,10 @@ impl Evaluator {
 /// `v = ṡ q_s`, `a = s̈ q_s + ṡ² q_ss`.
 pub fn retimed_state(qs: &[f64], qss: &[f64], sd: f64, sdd: f64) -> (Vec<f64>, Vec<f64>) {
     let v = qs.iter().map(|x| sd * x).collect();
-    let a = qs.iter().zip(qss).map(|(x, y)| sdd * x + sd * sd * y).collect();
+    let a = qs
+        .iter()
+        .zip(qss)
+        .map(|(x, y)| sdd * x + sd * sd * y)
+        .collect();
     (v, a)
 }

@@ -8,8 +8,15 @@ pub enum ContactError {
     #[error("bad input: {0}")]
     Input(String),
     /// No contact forces exist at path parameter `s` (grid index `index`).
-    #[error("infeasible at s = {s:.6} (grid index {index}): {constraint} cannot be satisfied{detail}")]
-    Infeasible { s: f64, index: usize, constraint: String, detail: String },
+    #[error(
+        "infeasible at s = {s:.6} (grid index {index}): {constraint} cannot be satisfied{detail}"
+    )]
+    Infeasible {
+        s: f64,
+        index: usize,
+        constraint: String,
+        detail: String,
+    },
     /// Clarabel failed to solve a problem it should solve (a numerical failure).
     #[error("solver failure at s = {s:.6}: {detail}")]
     Solver { s: f64, detail: String },

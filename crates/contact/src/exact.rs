@@ -56,7 +56,13 @@ impl Projector {
     ///
     /// The LP is in `w = (s̈, ṡ², z)` with the forces `f = F_a s̈ + F_b ṡ² + F_g + N z`, the
     /// minimum-norm solutions of the base equations for `A_u`, `B_u`, `G_u` plus the nullspace.
-    pub fn polygon(&mut self, eval: &Evaluator, sys: &PhaseSystem, act: &Actuation, weight: f64) -> Result<Vec<[f64; 2]>, Empty> {
+    pub fn polygon(
+        &mut self,
+        eval: &Evaluator,
+        sys: &PhaseSystem,
+        act: &Actuation,
+        weight: f64,
+    ) -> Result<Vec<[f64; 2]>, Empty> {
         if !self.base.factor(sys) {
             return Err(Empty::Failed);
         }
@@ -112,7 +118,11 @@ impl Projector {
             c[0] = d[0];
             c[1] = d[1];
             lps += 1;
-            let mut status = if first { self.lp.solve(&c, &self.bounds) } else { self.lp.resolve(&c) };
+            let mut status = if first {
+                self.lp.solve(&c, &self.bounds)
+            } else {
+                self.lp.resolve(&c)
+            };
             first = false;
             if status == Status::Failed {
                 // Numerical trouble on the warm path: start over, then fall back on Clarabel.
@@ -120,7 +130,9 @@ impl Projector {
                 status = self.lp.solve(&c, &self.bounds);
                 if status == Status::Failed {
                     let m = self.h.len();
-                    let lp = self.clarabel.get_or_insert_with(|| DenseProblem::new(n, 0, m, None));
+                    let lp = self
+                        .clarabel
+                        .get_or_insert_with(|| DenseProblem::new(n, 0, m, None));
                     if lp.shape() != (n, 0, m) {
                         *lp = DenseProblem::new(n, 0, m, None);
                     }
@@ -147,7 +159,10 @@ impl Projector {
                 vertices.push(v);
             }
         }
-        let extent = vertices.iter().flat_map(|v| v.iter()).fold(1e-9f64, |m, v| m.max(v.abs()));
+        let extent = vertices
+            .iter()
+            .flat_map(|v| v.iter())
+            .fold(1e-9f64, |m, v| m.max(v.abs()));
         let mut done = vec![false; vertices.len()];
         let mut k = 0;
         while vertices.len() >= 2 && vertices.len() < MAX_EDGES && done.iter().any(|d| !d) {

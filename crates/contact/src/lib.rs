@@ -1,4 +1,4 @@
-//! Humanoid constraints for retiming (`../METHOD.md` §2): contacts and contact schedules,
+//! Humanoid constraints for retiming (`docs/method.md` §2): contacts and contact schedules,
 //! contact stability (underactuated torques with frictional contact forces) in the paper's
 //! mode and exactly, ZMP rows in convex polygons, and the exact verification of retimed
 //! states. Families implement [`topp::ConstraintFamily`]; dynamics come from [`rbd`].
@@ -25,10 +25,12 @@ pub mod zmp;
 pub use contact::Contact;
 pub use dynamics::Evaluator;
 pub use error::ContactError;
+pub use paper::ForceModel;
 pub use paper::Samples;
 pub use polygon::{Halfplane, Polygon};
 pub use schedule::{ContactSchedule, Phase};
-pub use paper::ForceModel;
-pub use stability::{force_model_at, polygon_at, ContactStability, StabilityOptions, StabilityStats};
+pub use stability::{
+    force_model_at, polygon_at, ContactStability, StabilityOptions, StabilityStats,
+};
 pub use verify::{verify_contacts, ContactReport, Verifier};
 pub use zmp::{Mode, ZmpRegion, ZmpRows};

@@ -5,7 +5,9 @@
 //! (presolve off, zeros kept); later calls of the same shape only update `A`, `b` and `q`.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 
 /// The outcome of one solve.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,7 +48,15 @@ impl DenseProblem {
     /// A problem with `n` variables, `m_eq` equality and `m_in` inequality rows; `p_diag` the
     /// diagonal of the quadratic cost (`None` for an LP).
     pub fn new(n: usize, m_eq: usize, m_in: usize, p_diag: Option<Vec<f64>>) -> DenseProblem {
-        DenseProblem { n, m_eq, m_in, p_diag, solver: None, values: vec![0.0; n * (m_eq + m_in)], z: vec![0.0; n] }
+        DenseProblem {
+            n,
+            m_eq,
+            m_in,
+            p_diag,
+            solver: None,
+            values: vec![0.0; n * (m_eq + m_in)],
+            z: vec![0.0; n],
+        }
     }
 
     pub fn shape(&self) -> (usize, usize, usize) {
@@ -55,8 +65,15 @@ impl DenseProblem {
 
     /// Solves again with a new cost `q` and the constraints of the last call.
     pub fn resolve(&mut self, q: &[f64]) -> Outcome {
-        let updated = self.solver.as_mut().is_some_and(|s| s.update_q(&q.to_vec()).is_ok());
-        if updated { self.finish() } else { Outcome::Failed }
+        let updated = self
+            .solver
+            .as_mut()
+            .is_some_and(|s| s.update_q(&q.to_vec()).is_ok());
+        if updated {
+            self.finish()
+        } else {
+            Outcome::Failed
+        }
     }
 
     /// Solves with cost `q`, constraint matrix `a` (row-major, `(m_eq + m_in) x n`) and right
@@ -70,7 +87,11 @@ impl DenseProblem {
             }
         }
         let updated = match self.solver.as_mut() {
-            Some(s) => s.update_A(&self.values).is_ok() && s.update_b(&b.to_vec()).is_ok() && s.update_q(&q.to_vec()).is_ok(),
+            Some(s) => {
+                s.update_A(&self.values).is_ok()
+                    && s.update_b(&b.to_vec()).is_ok()
+                    && s.update_q(&q.to_vec()).is_ok()
+            }
             None => false,
         };
         if !updated {
@@ -104,7 +125,9 @@ impl DenseProblem {
                 self.z.copy_from_slice(&solver.solution.x);
                 Outcome::Solved
             }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Outcome::Infeasible,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                Outcome::Infeasible
+            }
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => Outcome::Unbounded,
             _ => Outcome::Failed,
         }
@@ -120,20 +143,40 @@ mod tests {
         // max x + y s.t. x + 2y ≤ 4, 3x + y ≤ 6, x, y ≥ 0: optimum (1.6, 1.2).
         let mut lp = DenseProblem::new(2, 0, 4, None);
         let a = [1.0, 2.0, 3.0, 1.0, -1.0, 0.0, 0.0, -1.0];
-        assert_eq!(lp.solve(&[-1.0, -1.0], &a, &[4.0, 6.0, 0.0, 0.0]), Outcome::Solved);
-        assert!((lp.z[0] - 1.6).abs() < 1e-8 && (lp.z[1] - 1.2).abs() < 1e-8, "{:?}", lp.z);
+        assert_eq!(
+            lp.solve(&[-1.0, -1.0], &a, &[4.0, 6.0, 0.0, 0.0]),
+            Outcome::Solved
+        );
+        assert!(
+            (lp.z[0] - 1.6).abs() < 1e-8 && (lp.z[1] - 1.2).abs() < 1e-8,
+            "{:?}",
+            lp.z
+        );
         // Same shape, new data: max x.
-        assert_eq!(lp.solve(&[-1.0, 0.0], &a, &[4.0, 6.0, 0.0, 0.0]), Outcome::Solved);
+        assert_eq!(
+            lp.solve(&[-1.0, 0.0], &a, &[4.0, 6.0, 0.0, 0.0]),
+            Outcome::Solved
+        );
         assert!((lp.z[0] - 2.0).abs() < 1e-8);
         // Infeasible: x + 2y ≤ −1 with x, y ≥ 0.
         let b = [-1.0, 6.0, 0.0, 0.0];
         assert_eq!(lp.solve(&[-1.0, 0.0], &a, &b), Outcome::Infeasible);
         // Unbounded: max x with only x ≥ 0, y ≥ 0.
         let mut free = DenseProblem::new(2, 0, 2, None);
-        assert_eq!(free.solve(&[-1.0, 0.0], &[-1.0, 0.0, 0.0, -1.0], &[0.0, 0.0]), Outcome::Unbounded);
+        assert_eq!(
+            free.solve(&[-1.0, 0.0], &[-1.0, 0.0, 0.0, -1.0], &[0.0, 0.0]),
+            Outcome::Unbounded
+        );
         // QP: min ½|z|² s.t. z0 + z1 = 2, z0 ≤ 0.5: (0.5, 1.5).
         let mut qp = DenseProblem::new(2, 1, 1, Some(vec![1.0, 1.0]));
-        assert_eq!(qp.solve(&[0.0, 0.0], &[1.0, 1.0, 1.0, 0.0], &[2.0, 0.5]), Outcome::Solved);
-        assert!((qp.z[0] - 0.5).abs() < 1e-8 && (qp.z[1] - 1.5).abs() < 1e-8, "{:?}", qp.z);
+        assert_eq!(
+            qp.solve(&[0.0, 0.0], &[1.0, 1.0, 1.0, 0.0], &[2.0, 0.5]),
+            Outcome::Solved
+        );
+        assert!(
+            (qp.z[0] - 0.5).abs() < 1e-8 && (qp.z[1] - 1.5).abs() < 1e-8,
+            "{:?}",
+            qp.z
+        );
     }
 }

@@ -37,7 +37,9 @@ impl ForceModel {
     /// The force at `(s̈, ṡ²) = (u, x)`.
     pub fn at(&self, u: f64, x: f64, out: &mut Vec<f64>) {
         out.clear();
-        out.extend((0..self.f1.len()).map(|i| x * self.f1[i] + (1.0 - x) * self.f0[i] + u * self.fm[i]));
+        out.extend(
+            (0..self.f1.len()).map(|i| x * self.f1[i] + (1.0 - x) * self.f0[i] + u * self.fm[i]),
+        );
     }
 }
 
@@ -73,12 +75,20 @@ impl Rng {
 impl PaperSolver {
     /// The force model at the point in `eval` for the system `sys`; `None` if no force
     /// distribution meets friction and `f_min` even at random sample points.
-    pub fn force_model(&mut self, eval: &Evaluator, sys: &PhaseSystem, samples: Samples, seed: u64) -> Option<ForceModel> {
+    pub fn force_model(
+        &mut self,
+        eval: &Evaluator,
+        sys: &PhaseSystem,
+        samples: Samples,
+        seed: u64,
+    ) -> Option<ForceModel> {
         let cols = 3 * sys.k;
         if !self.factor(sys) {
             return None;
         }
-        let wrench = |u: f64, x: f64| -> [f64; 6] { std::array::from_fn(|r| eval.a[r] * u + eval.b[r] * x + eval.g[r]) };
+        let wrench = |u: f64, x: f64| -> [f64; 6] {
+            std::array::from_fn(|r| eval.a[r] * u + eval.b[r] * x + eval.g[r])
+        };
         let zero = vec![0.0; cols];
         let f1 = self.solve(sys, &wrench(0.0, 1.0), &[(&zero, 1.0)]);
         let model = f1.and_then(|f1| match samples {
@@ -87,7 +97,12 @@ impl PaperSolver {
                 let f3 = self.solve(sys, &wrench(1.0, 1.0), &[(&zero, 1.0)])?;
                 let f0 = (0..cols).map(|i| 2.0 * f1[i] - f2[i]).collect();
                 let fm = (0..cols).map(|i| f3[i] - f1[i]).collect();
-                Some(ForceModel { f1, f0, fm, sampled: false })
+                Some(ForceModel {
+                    f1,
+                    f0,
+                    fm,
+                    sampled: false,
+                })
             }
             Samples::Extended => {
                 // F0 with T F0 ≤ t (static) and T (2 F1 − F0) ≤ t; Fm with T (F1 ± Fm) ≤ t.
@@ -95,7 +110,12 @@ impl PaperSolver {
                 let f0 = self.solve(sys, &wrench(0.0, 0.0), &[(&zero, 1.0), (&twice, -1.0)])?;
                 let a: [f64; 6] = std::array::from_fn(|r| eval.a[r]);
                 let fm = self.solve(sys, &a, &[(&f1, 1.0), (&f1, -1.0)])?;
-                Some(ForceModel { f1, f0, fm, sampled: false })
+                Some(ForceModel {
+                    f1,
+                    f0,
+                    fm,
+                    sampled: false,
+                })
             }
         });
         model.or_else(|| self.sampled_model(sys, &wrench, seed))
@@ -104,7 +124,12 @@ impl PaperSolver {
     /// The paper's fallback: random points `(ṡ², s̈)` in `(0, 2) x [0, 1]` (the span of its own
     /// samples) until three with a feasible force, not on one line, are found; the affine
     /// model through their three forces.
-    fn sampled_model(&mut self, sys: &PhaseSystem, wrench: &dyn Fn(f64, f64) -> [f64; 6], seed: u64) -> Option<ForceModel> {
+    fn sampled_model(
+        &mut self,
+        sys: &PhaseSystem,
+        wrench: &dyn Fn(f64, f64) -> [f64; 6],
+        seed: u64,
+    ) -> Option<ForceModel> {
         let cols = 3 * sys.k;
         let zero = vec![0.0; cols];
         let mut rng = Rng(seed);
@@ -115,7 +140,8 @@ impl PaperSolver {
                 continue;
             }
             if found.len() == 2 {
-                let area = (found[1].0 - found[0].0) * (u - found[0].1) - (found[1].1 - found[0].1) * (x - found[0].0);
+                let area = (found[1].0 - found[0].0) * (u - found[0].1)
+                    - (found[1].1 - found[0].1) * (x - found[0].0);
                 if area.abs() < 0.02 {
                     continue;
                 }
@@ -133,10 +159,19 @@ impl PaperSolver {
         // f(u, x) = F0 + x D + u Fm through the three points: invert [1 x_k u_k].
         let m = nalgebra::Matrix3::from_fn(|r, c| [1.0, found[r].0, found[r].1][c]);
         let inv = m.try_inverse()?;
-        let combine = |row: usize| -> Vec<f64> { (0..cols).map(|i| (0..3).map(|k| inv[(row, k)] * found[k].2[i]).sum()).collect() };
+        let combine = |row: usize| -> Vec<f64> {
+            (0..cols)
+                .map(|i| (0..3).map(|k| inv[(row, k)] * found[k].2[i]).sum())
+                .collect()
+        };
         let (f0, d, fm) = (combine(0), combine(1), combine(2));
         let f1 = f0.iter().zip(&d).map(|(a, b)| a + b).collect();
-        Some(ForceModel { f1, f0, fm, sampled: true })
+        Some(ForceModel {
+            f1,
+            f0,
+            fm,
+            sampled: true,
+        })
     }
 
     fn factor(&mut self, sys: &PhaseSystem) -> bool {
@@ -145,7 +180,12 @@ impl PaperSolver {
 
     /// The least-norm `F = F_p + N z` with `J_Cuᵀ F = w` and friction at each `(c, σ)`:
     /// `T (c + σ F) ≤ t`. `None` if infeasible.
-    fn solve(&mut self, sys: &PhaseSystem, w: &[f64; 6], pairs: &[(&Vec<f64>, f64)]) -> Option<Vec<f64>> {
+    fn solve(
+        &mut self,
+        sys: &PhaseSystem,
+        w: &[f64; 6],
+        pairs: &[(&Vec<f64>, f64)],
+    ) -> Option<Vec<f64>> {
         let cols = 3 * sys.k;
         let free = cols - 6;
         let mut fp = Vec::with_capacity(cols);
@@ -175,7 +215,14 @@ impl PaperSolver {
         for r in 0..m {
             let i = r / 5;
             for j in 0..free {
-                self.tn.push((0..3).map(|d| self.t_rows[r * cols + 3 * i + d] * self.base.nullspace[(3 * i + d) * free + j]).sum());
+                self.tn.push(
+                    (0..3)
+                        .map(|d| {
+                            self.t_rows[r * cols + 3 * i + d]
+                                * self.base.nullspace[(3 * i + d) * free + j]
+                        })
+                        .sum(),
+                );
             }
         }
         self.a.clear();
@@ -191,7 +238,10 @@ impl PaperSolver {
         let index = match self.problems.iter().position(|(k, _)| *k == key) {
             Some(i) => i,
             None => {
-                self.problems.push((key, DenseProblem::new(free, 0, m * pairs.len(), Some(vec![1.0; free]))));
+                self.problems.push((
+                    key,
+                    DenseProblem::new(free, 0, m * pairs.len(), Some(vec![1.0; free])),
+                ));
                 self.problems.len() - 1
             }
         };
@@ -209,7 +259,14 @@ impl PaperSolver {
 /// The rows of a force model: friction `a = T Fm, b = T (F1 − F0), c = T F0 − t` (5 per point,
 /// into `friction`), and torque `±(A_a − J_Caᵀ Fm, B_a − J_Caᵀ (F1 − F0), G_a − J_Caᵀ F0) − τ_max`
 /// (upper then lower per limited joint, into `torque`).
-pub fn model_rows(eval: &Evaluator, sys: &PhaseSystem, act: &Actuation, model: &ForceModel, friction: &mut [Row], torque: &mut [Row]) {
+pub fn model_rows(
+    eval: &Evaluator,
+    sys: &PhaseSystem,
+    act: &Actuation,
+    model: &ForceModel,
+    friction: &mut [Row],
+    torque: &mut [Row],
+) {
     let cols = 3 * sys.k;
     let diff: Vec<f64> = (0..cols).map(|i| model.f1[i] - model.f0[i]).collect();
     let (mut ta, mut tb, mut tc) = (Vec::new(), Vec::new(), Vec::new());
@@ -219,7 +276,11 @@ pub fn model_rows(eval: &Evaluator, sys: &PhaseSystem, act: &Actuation, model: &
     for i in 0..5 * sys.k {
         // friction_values adds f_min to the last row of each point: T x − t with t = −f_min.
         let fmin_row = i % 5 == 4;
-        let (a, b) = if fmin_row { (ta[i] - sys.f_min[i / 5], tb[i] - sys.f_min[i / 5]) } else { (ta[i], tb[i]) };
+        let (a, b) = if fmin_row {
+            (ta[i] - sys.f_min[i / 5], tb[i] - sys.f_min[i / 5])
+        } else {
+            (ta[i], tb[i])
+        };
         friction[i] = Row::new(a, b, tc[i]);
     }
     for (l, &v) in act.limited.iter().enumerate() {

@@ -10,7 +10,6 @@
 //! cycling), so solutions are feasible for the original rows. `G_B` is refactored (LU with
 //! partial pivoting) at each pivot: `n` is at most a few tens here.
 
-
 /// The outcome of a solve.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
@@ -55,14 +54,15 @@ impl Simplex {
         self.g.clear();
         self.g.extend_from_slice(g);
         self.h.clear();
-        for i in 0..m {
+        for (i, &h_i) in h.iter().enumerate() {
             let row = &mut self.g[i * n..(i + 1) * n];
             let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
             let scale = if norm > 0.0 { 1.0 / norm } else { 1.0 };
             row.iter_mut().for_each(|v| *v *= scale);
-            let hi = h[i] * scale;
+            let hi = h_i * scale;
             // Deterministic tightening in [0, 1e-12 (1 + |h|)] against degeneracy.
-            let jitter = ((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
+            let jitter =
+                ((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
             self.h.push(hi - 1e-12 * (1.0 + hi.abs()) * jitter);
         }
         self.w.resize(n, 0.0);
@@ -84,17 +84,29 @@ impl Simplex {
         let mut perturbed = std::mem::take(&mut self.perturbed);
         perturbed.clear();
         perturbed.extend(c.iter().enumerate().map(|(j, &v)| {
-            let jitter = 0.5 + ((j as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
+            let jitter = 0.5
+                + ((j as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64
+                    / (1u64 << 53) as f64;
             v + if v >= 0.0 { 1.0 } else { -1.0 } * 1e-6 * scale * jitter
         }));
         self.basis.clear();
-        self.basis.extend((0..self.n).map(|j| if perturbed[j] > 0.0 { bounds[j].0 } else { bounds[j].1 }));
+        self.basis.extend((0..self.n).map(|j| {
+            if perturbed[j] > 0.0 {
+                bounds[j].0
+            } else {
+                bounds[j].1
+            }
+        }));
         self.in_basis.clear();
         self.in_basis.resize(self.m, false);
         for &r in &self.basis {
             self.in_basis[r] = true;
         }
-        let status = if self.vertex() { self.dual(&perturbed) } else { Status::Failed };
+        let status = if self.vertex() {
+            self.dual(&perturbed)
+        } else {
+            Status::Failed
+        };
         self.perturbed = perturbed;
         match status {
             Status::Optimal => self.primal(c),
@@ -111,7 +123,8 @@ impl Simplex {
             self.lu.solve(c, &mut self.lambda, true);
             let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
             let dual_feasible = self.lambda.iter().all(|&l| l >= -1e-9 * scale);
-            let primal_feasible = (0..self.m).all(|i| self.in_basis[i] || self.slack(i) >= -FEAS_TOL);
+            let primal_feasible =
+                (0..self.m).all(|i| self.in_basis[i] || self.slack(i) >= -FEAS_TOL);
             let status = if primal_feasible {
                 self.primal(c)
             } else if dual_feasible {
@@ -169,14 +182,24 @@ impl Simplex {
     }
 
     fn slack(&self, i: usize) -> f64 {
-        self.h[i] - self.row(i).iter().zip(&self.w).map(|(a, b)| a * b).sum::<f64>()
+        self.h[i]
+            - self
+                .row(i)
+                .iter()
+                .zip(&self.w)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
     }
 
     /// Dual simplex: keeps `λ ≥ 0` and makes the most violated row active until none is.
     fn dual(&mut self, c: &[f64]) -> Status {
         let (n, m) = (self.n, self.m);
         for _ in 0..20 * (n + m) {
-            let Some((i, worst)) = (0..m).filter(|&i| !self.in_basis[i]).map(|i| (i, self.slack(i))).min_by(|a, b| a.1.total_cmp(&b.1)) else {
+            let Some((i, worst)) = (0..m)
+                .filter(|&i| !self.in_basis[i])
+                .map(|i| (i, self.slack(i)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+            else {
                 return Status::Optimal;
             };
             if worst >= -FEAS_TOL {
@@ -199,7 +222,9 @@ impl Simplex {
                     }
                 }
             }
-            let Some(k) = leave else { return Status::Infeasible };
+            let Some(k) = leave else {
+                return Status::Infeasible;
+            };
             if !self.pivot(k, i) {
                 return Status::Failed;
             }
@@ -224,7 +249,9 @@ impl Simplex {
             } else {
                 candidates.min_by_key(|&k| self.basis[k])
             };
-            let Some(k) = leave else { return Status::Optimal };
+            let Some(k) = leave else {
+                return Status::Optimal;
+            };
             // Direction d with G_B d = −e_k.
             self.rhs.fill(0.0);
             self.rhs[k] = -1.0;
@@ -245,7 +272,9 @@ impl Simplex {
                     }
                 }
             }
-            let Some(i) = enter else { return Status::Unbounded };
+            let Some(i) = enter else {
+                return Status::Unbounded;
+            };
             if !self.pivot(k, i) {
                 return Status::Failed;
             }
@@ -257,7 +286,13 @@ impl Simplex {
 /// Appends the two bound rows `w_j ≤ upper_j` and `−w_j ≤ lower_j` of every variable to `g`
 /// (row-major, width `n`) and `h`, and their indices to `bounds` (the start basis of
 /// [`Simplex::solve`]).
-pub fn push_bounds(g: &mut Vec<f64>, h: &mut Vec<f64>, n: usize, bound: impl Fn(usize) -> (f64, f64), bounds: &mut Vec<(usize, usize)>) {
+pub fn push_bounds(
+    g: &mut Vec<f64>,
+    h: &mut Vec<f64>,
+    n: usize,
+    bound: impl Fn(usize) -> (f64, f64),
+    bounds: &mut Vec<(usize, usize)>,
+) {
     bounds.clear();
     for j in 0..n {
         let (upper, lower) = bound(j);
@@ -371,7 +406,11 @@ impl Lu {
 mod tests {
     use super::*;
 
-    fn boxed(extra: &[(Vec<f64>, f64)], n: usize, big: f64) -> (Vec<f64>, Vec<f64>, Vec<(usize, usize)>) {
+    fn boxed(
+        extra: &[(Vec<f64>, f64)],
+        n: usize,
+        big: f64,
+    ) -> (Vec<f64>, Vec<f64>, Vec<(usize, usize)>) {
         let (mut g, mut h, mut bounds) = (Vec::new(), Vec::new(), Vec::new());
         for (row, b) in extra {
             g.extend_from_slice(row);
@@ -393,20 +432,41 @@ mod tests {
     #[test]
     fn small_lps_with_warm_starts() {
         // max x + y s.t. x + 2y ≤ 4, 3x + y ≤ 6, x, y ≥ 0: (1.6, 1.2).
-        let rows = [(vec![1.0, 2.0], 4.0), (vec![3.0, 1.0], 6.0), (vec![-1.0, 0.0], 0.0), (vec![0.0, -1.0], 0.0)];
+        let rows = [
+            (vec![1.0, 2.0], 4.0),
+            (vec![3.0, 1.0], 6.0),
+            (vec![-1.0, 0.0], 0.0),
+            (vec![0.0, -1.0], 0.0),
+        ];
         let (g, h, bounds) = boxed(&rows, 2, 1e6);
         let mut lp = Simplex::default();
         lp.load(&g, &h, 2);
         assert_eq!(lp.solve(&[1.0, 1.0], &bounds), Status::Optimal);
-        assert!((lp.w[0] - 1.6).abs() < 1e-9 && (lp.w[1] - 1.2).abs() < 1e-9, "{:?}", lp.w);
+        assert!(
+            (lp.w[0] - 1.6).abs() < 1e-9 && (lp.w[1] - 1.2).abs() < 1e-9,
+            "{:?}",
+            lp.w
+        );
         assert_eq!(lp.resolve(&[1.0, 0.0]), Status::Optimal);
-        assert!((lp.w[0] - 2.0).abs() < 1e-9 && lp.w[1].abs() < 1e-9, "{:?}", lp.w);
+        assert!(
+            (lp.w[0] - 2.0).abs() < 1e-9 && lp.w[1].abs() < 1e-9,
+            "{:?}",
+            lp.w
+        );
         assert_eq!(lp.resolve(&[-1.0, -1.0]), Status::Optimal);
         assert!(lp.w[0].abs() < 1e-9 && lp.w[1].abs() < 1e-9);
         assert_eq!(lp.resolve(&[0.0, 1.0]), Status::Optimal);
         assert!((lp.w[1] - 2.0).abs() < 1e-9);
         // Infeasible: x + y ≤ −1 with x, y ≥ 0.
-        let (g, h, bounds) = boxed(&[(vec![1.0, 1.0], -1.0), (vec![-1.0, 0.0], 0.0), (vec![0.0, -1.0], 0.0)], 2, 1e6);
+        let (g, h, bounds) = boxed(
+            &[
+                (vec![1.0, 1.0], -1.0),
+                (vec![-1.0, 0.0], 0.0),
+                (vec![0.0, -1.0], 0.0),
+            ],
+            2,
+            1e6,
+        );
         lp.load(&g, &h, 2);
         assert_eq!(lp.solve(&[1.0, 0.0], &bounds), Status::Infeasible);
     }
@@ -419,7 +479,10 @@ mod tests {
             let rows: Vec<(Vec<f64>, f64)> = (0..9)
                 .map(|k| {
                     let a = k as f64 * 0.7 + t;
-                    (vec![a.cos(), a.sin(), 0.3 * (a * 2.0).sin()], 1.0 + 0.2 * (a + t).cos())
+                    (
+                        vec![a.cos(), a.sin(), 0.3 * (a * 2.0).sin()],
+                        1.0 + 0.2 * (a + t).cos(),
+                    )
                 })
                 .collect();
             let (g, h, bounds) = boxed(&rows, 3, 10.0);
@@ -430,7 +493,10 @@ mod tests {
             cold.load(&g, &h, 3);
             assert_eq!(cold.solve(&c, &bounds), Status::Optimal);
             let value = |w: &[f64]| c.iter().zip(w).map(|(a, b)| a * b).sum::<f64>();
-            assert!((value(&warm.w) - value(&cold.w)).abs() < 1e-9, "step {step}");
+            assert!(
+                (value(&warm.w) - value(&cold.w)).abs() < 1e-9,
+                "step {step}"
+            );
         }
     }
 
@@ -447,7 +513,11 @@ mod tests {
         let mut lp = Simplex::default();
         lp.load(&g, &h, 2);
         assert_eq!(lp.solve(&[0.0, 1.0], &bounds), Status::Optimal);
-        assert!((lp.w[1] - 1.0).abs() < 1e-9 && lp.w[0].abs() < 1e-9, "{:?}", lp.w);
+        assert!(
+            (lp.w[1] - 1.0).abs() < 1e-9 && lp.w[0].abs() < 1e-9,
+            "{:?}",
+            lp.w
+        );
     }
 
     #[test]
@@ -455,11 +525,15 @@ mod tests {
         // 3 variables, 10 random rows plus a box: compare with brute force over all vertices.
         let mut seed = 7u64;
         let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         for _ in 0..50 {
-            let rows: Vec<(Vec<f64>, f64)> = (0..10).map(|_| (vec![rnd(), rnd(), rnd()], 0.5 + rnd().abs())).collect();
+            let rows: Vec<(Vec<f64>, f64)> = (0..10)
+                .map(|_| (vec![rnd(), rnd(), rnd()], 0.5 + rnd().abs()))
+                .collect();
             let (g, h, bounds) = boxed(&rows, 3, 5.0);
             let c = [rnd(), rnd(), rnd()];
             let mut lp = Simplex::default();
@@ -474,14 +548,19 @@ mod tests {
                         let a = nalgebra::Matrix3::from_fn(|r, col| g[[i, j, k][r] * 3 + col]);
                         let Some(inv) = a.try_inverse() else { continue };
                         let w = inv * nalgebra::Vector3::new(h[i], h[j], h[k]);
-                        let feasible = (0..m).all(|r| (0..3).map(|col| g[r * 3 + col] * w[col]).sum::<f64>() <= h[r] + 1e-9);
+                        let feasible = (0..m).all(|r| {
+                            (0..3).map(|col| g[r * 3 + col] * w[col]).sum::<f64>() <= h[r] + 1e-9
+                        });
                         if feasible {
                             best = best.max(c[0] * w[0] + c[1] * w[1] + c[2] * w[2]);
                         }
                     }
                 }
             }
-            assert!((value - best).abs() < 1e-8 * (1.0 + best.abs()), "{value} vs {best}");
+            assert!(
+                (value - best).abs() < 1e-8 * (1.0 + best.abs()),
+                "{value} vs {best}"
+            );
         }
     }
 }

@@ -6,10 +6,10 @@
 //! points. Each point has two blocks of rows: the phase on its left and the phase on its right,
 //! which differ only at a support switch (both must hold there: the state is continuous).
 
+use crate::contact::Contact;
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::exact::{polygon_rows, Empty, Projector, MAX_EDGES};
-use crate::contact::Contact;
 use crate::paper::{model_rows, ForceModel, PaperSolver, Samples};
 use crate::schedule::ContactSchedule;
 use crate::system::{Actuation, PhaseSystem};
@@ -40,7 +40,13 @@ pub struct StabilityOptions {
 
 impl Default for StabilityOptions {
     fn default() -> Self {
-        StabilityOptions { mode: Mode::Exact, samples: Samples::Paper, threads: 0, seed: 0x5EED, midpoints: true }
+        StabilityOptions {
+            mode: Mode::Exact,
+            samples: Samples::Paper,
+            threads: 0,
+            seed: 0x5EED,
+            midpoints: true,
+        }
     }
 }
 
@@ -106,7 +112,13 @@ impl ContactStability {
         let started = Instant::now();
         let act = Actuation::new(&model, tau_max)?;
         if path.nq() != model.nq() || path.nv() != model.nv() {
-            return Err(ContactError::Input(format!("the path has nq = {}, nv = {}; the robot {} and {}", path.nq(), path.nv(), model.nq(), model.nv())));
+            return Err(ContactError::Input(format!(
+                "the path has nq = {}, nv = {}; the robot {} and {}",
+                path.nq(),
+                path.nv(),
+                model.nq(),
+                model.nv()
+            )));
         }
         let tol = 1e-9 * (1.0 + path.s_end().abs());
         if schedule.s_start() > path.s_start() + tol || schedule.s_end() < path.s_end() - tol {
@@ -118,12 +130,20 @@ impl ContactStability {
                 path.s_end()
             )));
         }
-        let offsets: Vec<usize> = schedule.contacts().iter().scan(0, |acc, c| {
-            let start = *acc;
-            *acc += 5 * c.points.len();
-            Some(start)
-        }).collect();
-        let friction_rows = 5 * schedule.contacts().iter().map(|c| c.points.len()).sum::<usize>();
+        let offsets: Vec<usize> = schedule
+            .contacts()
+            .iter()
+            .scan(0, |acc, c| {
+                let start = *acc;
+                *acc += 5 * c.points.len();
+                Some(start)
+            })
+            .collect();
+        let friction_rows = 5 * schedule
+            .contacts()
+            .iter()
+            .map(|c| c.points.len())
+            .sum::<usize>();
         let half = match options.mode {
             Mode::Paper => friction_rows + 2 * act.limited.len(),
             Mode::Exact => MAX_EDGES,
@@ -142,7 +162,9 @@ impl ContactStability {
                         labels.push(format!("torque[{name}] (lower){side}"));
                     }
                 }
-                Mode::Exact => labels.extend((0..half).map(|k| format!("contact stability (exact polygon edge {k}){side}"))),
+                Mode::Exact => labels.extend(
+                    (0..half).map(|k| format!("contact stability (exact polygon edge {k}){side}")),
+                ),
             }
         }
         let threads = match options.threads {
@@ -151,7 +173,10 @@ impl ContactStability {
         }
         .clamp(1, grid.len().max(1));
         let model_weight = model.total_mass() * model.gravity().norm();
-        let mut stats = StabilityStats { threads, ..Default::default() };
+        let mut stats = StabilityStats {
+            threads,
+            ..Default::default()
+        };
         // Rows at the grid points, and (if asked) at the middle of every segment.
         let mut evaluate = |points: &[f64]| -> Result<Vec<Row>, ContactError> {
             let mut rows = vec![Row::new(0.0, 0.0, -1.0); points.len() * 2 * half];
@@ -164,7 +189,8 @@ impl ContactStability {
                     .chunks_mut(chunk * 2 * half)
                     .enumerate()
                     .map(|(c, out)| {
-                        let (model, schedule, act, offsets) = (model.clone(), &schedule, &act, &offsets);
+                        let (model, schedule, act, offsets) =
+                            (model.clone(), &schedule, &act, &offsets);
                         scope.spawn(move || {
                             let (nq, nv) = (model.nq(), model.nv());
                             let mut w = Worker {
@@ -182,13 +208,26 @@ impl ContactStability {
                             };
                             for (j, point) in out.chunks_mut(2 * half).enumerate() {
                                 let i = c * chunk + j;
-                                w.point(i, points[i], path, schedule, act, offsets, friction_rows, &options, point)?;
+                                w.point(
+                                    i,
+                                    points[i],
+                                    path,
+                                    schedule,
+                                    act,
+                                    offsets,
+                                    friction_rows,
+                                    &options,
+                                    point,
+                                )?;
                             }
                             Ok(w)
                         })
                     })
                     .collect();
-                handles.into_iter().map(|h| h.join().expect("a row worker panicked")).collect()
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("a row worker panicked"))
+                    .collect()
             });
             for r in results {
                 let w = r?;
@@ -202,12 +241,26 @@ impl ContactStability {
             Ok(rows)
         };
         let rows = evaluate(grid)?;
-        let middles: Vec<f64> = if options.midpoints { grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect() } else { Vec::new() };
+        let middles: Vec<f64> = if options.midpoints {
+            grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
+        } else {
+            Vec::new()
+        };
         let mid_rows = evaluate(&middles)?;
         stats.seconds = started.elapsed().as_secs_f64();
         let verifier = Verifier::new(model, schedule.clone(), tau_max)?;
         let polygon_rows = options.mode == Mode::Exact;
-        Ok(ContactStability { half, polygon_rows, rows, middles, mid_rows, labels, switches: schedule.switches(), verifier, stats })
+        Ok(ContactStability {
+            half,
+            polygon_rows,
+            rows,
+            middles,
+            mid_rows,
+            labels,
+            switches: schedule.switches(),
+            verifier,
+            stats,
+        })
     }
 
     /// The rows at grid point `i` (both blocks).
@@ -231,34 +284,65 @@ impl Worker {
         out: &mut [Row],
     ) -> Result<(), ContactError> {
         path.eval(s, &mut self.q, &mut self.qs, &mut self.qss);
-        self.eval.evaluate(&self.q, &self.qs, &self.qss).map_err(|e| ContactError::Input(format!("at s = {s}: {e}")))?;
+        self.eval
+            .evaluate(&self.q, &self.qs, &self.qss)
+            .map_err(|e| ContactError::Input(format!("at s = {s}: {e}")))?;
         let (left, right) = schedule.phases_at(s, 1e-9 * (1.0 + s.abs()));
         let half = out.len() / 2;
-        let phases: &[usize] = if schedule.phases()[left].contacts == schedule.phases()[right].contacts { &[left] } else { &[left, right] };
+        let phases: &[usize] =
+            if schedule.phases()[left].contacts == schedule.phases()[right].contacts {
+                &[left]
+            } else {
+                &[left, right]
+            };
         for (side, &phase) in phases.iter().enumerate() {
-            self.sys.load(&mut self.eval, &self.q, schedule, phase, act)?;
+            self.sys
+                .load(&mut self.eval, &self.q, schedule, phase, act)?;
             let block = &mut out[side * half..(side + 1) * half];
-            let names = || schedule.phases()[phase].contacts.iter().map(|&c| schedule.contacts()[c].frame_name.as_str()).collect::<Vec<_>>().join(" + ");
+            let names = || {
+                schedule.phases()[phase]
+                    .contacts
+                    .iter()
+                    .map(|&c| schedule.contacts()[c].frame_name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" + ")
+            };
             match options.mode {
                 Mode::Paper => {
                     let seed = options.seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-                    let model = self.paper.force_model(&self.eval, &self.sys, options.samples, seed).ok_or_else(|| ContactError::Infeasible {
-                        s,
-                        index: i,
-                        constraint: format!("friction and f_min of {}", names()),
-                        detail: ": no force distribution meets them at the sample points, nor at 64 random (ṡ², s̈) in (0, 2) x [0, 1]".into(),
-                    })?;
+                    let model = self
+                        .paper
+                        .force_model(&self.eval, &self.sys, options.samples, seed)
+                        .ok_or_else(|| ContactError::Infeasible {
+                            s,
+                            index: i,
+                            constraint: format!("friction and f_min of {}", names()),
+                            detail:
+                                ": no force distribution meets them at the sample points, nor at \
+                            64 random (ṡ², s̈) in (0, 2) x [0, 1]"
+                                    .into(),
+                        })?;
                     self.sampled += model.sampled as usize;
                     self.friction.clear();
                     self.friction.resize(5 * self.sys.k, Row::default());
                     let (fr, torque) = block.split_at_mut(friction_rows);
-                    model_rows(&self.eval, &self.sys, act, &model, &mut self.friction, torque);
+                    model_rows(
+                        &self.eval,
+                        &self.sys,
+                        act,
+                        &model,
+                        &mut self.friction,
+                        torque,
+                    );
                     for (p, &(c, point)) in self.sys.owner.iter().enumerate() {
                         let at = offsets[c] + 5 * point;
                         fr[at..at + 5].copy_from_slice(&self.friction[5 * p..5 * p + 5]);
                     }
                 }
-                Mode::Exact => match self.projector.polygon(&self.eval, &self.sys, act, self.weight) {
+                Mode::Exact => match self
+                    .projector
+                    .polygon(&self.eval, &self.sys, act, self.weight)
+                {
                     Ok(vertices) => {
                         self.max_edges = self.max_edges.max(vertices.len());
                         polygon_rows(&vertices, block);
@@ -268,11 +352,21 @@ impl Worker {
                             s,
                             index: i,
                             constraint: format!("contact stability on {}", names()),
-                            detail: ": no contact force meets the base equations, friction, f_min and the torque limits at any (ṡ², s̈)".into(),
+                            detail: ": no contact force meets the base equations, friction, f_min \
+                                and the torque limits at any (ṡ², s̈)"
+                                .into(),
                         })
                     }
                     Err(Empty::Failed) => {
-                        return Err(ContactError::Solver { s, detail: format!("the projection LP failed on {} (fewer than three contact points, or numerical trouble)", names()) })
+                        return Err(ContactError::Solver {
+                            s,
+                            detail: format!(
+                                "the projection LP \
+                            failed on {} (fewer than three contact points, or numerical \
+                            trouble)",
+                                names()
+                            ),
+                        })
                     }
                 },
             }
@@ -297,9 +391,13 @@ impl ConstraintFamily for ContactStability {
             Some(i) => out.copy_from_slice(self.rows_at(i)),
             None => {
                 // A segment middle: the rows computed there when the family was built.
-                let k = self.middles.partition_point(|&m| m < p.s - 1e-12 * (1.0 + p.s.abs()));
+                let k = self
+                    .middles
+                    .partition_point(|&m| m < p.s - 1e-12 * (1.0 + p.s.abs()));
                 match self.mid_rows.get(k * width..(k + 1) * width) {
-                    Some(rows) if (self.middles[k] - p.s).abs() <= 1e-9 * (1.0 + p.s.abs()) => out.copy_from_slice(rows),
+                    Some(rows) if (self.middles[k] - p.s).abs() <= 1e-9 * (1.0 + p.s.abs()) => {
+                        out.copy_from_slice(rows)
+                    }
                     _ => out.fill(Row::new(0.0, 0.0, f64::NAN)),
                 }
             }
@@ -326,12 +424,27 @@ impl ConstraintFamily for ContactStability {
 }
 
 /// One point, one contact set: the evaluator and system loaded for `(q, q_s, q_ss)`.
-fn load_point(model: &Arc<Model>, contacts: Vec<Contact>, tau_max: &[f64], q: &[f64], qs: &[f64], qss: &[f64]) -> Result<(Evaluator, PhaseSystem, Actuation), ContactError> {
+fn load_point(
+    model: &Arc<Model>,
+    contacts: Vec<Contact>,
+    tau_max: &[f64],
+    q: &[f64],
+    qs: &[f64],
+    qss: &[f64],
+) -> Result<(Evaluator, PhaseSystem, Actuation), ContactError> {
     let act = Actuation::new(model, tau_max)?;
     let ids = (0..contacts.len()).collect();
-    let schedule = ContactSchedule::new(contacts, vec![crate::schedule::Phase { s_start: 0.0, s_end: 1.0, contacts: ids }])?;
+    let schedule = ContactSchedule::new(
+        contacts,
+        vec![crate::schedule::Phase {
+            s_start: 0.0,
+            s_end: 1.0,
+            contacts: ids,
+        }],
+    )?;
     let mut eval = Evaluator::new(model.clone(), schedule.max_points());
-    eval.evaluate(q, qs, qss).map_err(|e| ContactError::Input(e.to_string()))?;
+    eval.evaluate(q, qs, qss)
+        .map_err(|e| ContactError::Input(e.to_string()))?;
     let mut sys = PhaseSystem::default();
     sys.load(&mut eval, q, &schedule, 0, &act)?;
     Ok((eval, sys, act))
@@ -339,7 +452,14 @@ fn load_point(model: &Arc<Model>, contacts: Vec<Contact>, tau_max: &[f64], q: &[
 
 /// The paper mode's force model at one path point `(q, q_s, q_ss)` with `contacts` all active
 /// (for inspection and tests); `None` if no force distribution meets friction and `f_min`.
-pub fn force_model_at(model: &Arc<Model>, contacts: Vec<Contact>, q: &[f64], qs: &[f64], qss: &[f64], samples: Samples) -> Result<Option<ForceModel>, ContactError> {
+pub fn force_model_at(
+    model: &Arc<Model>,
+    contacts: Vec<Contact>,
+    q: &[f64],
+    qs: &[f64],
+    qss: &[f64],
+    samples: Samples,
+) -> Result<Option<ForceModel>, ContactError> {
     let tau = vec![f64::INFINITY; model.nv()];
     let (eval, sys, _) = load_point(model, contacts, &tau, q, qs, qss)?;
     Ok(PaperSolver::default().force_model(&eval, &sys, samples, StabilityOptions::default().seed))
@@ -347,11 +467,28 @@ pub fn force_model_at(model: &Arc<Model>, contacts: Vec<Contact>, q: &[f64], qs:
 
 /// The exact admissible polygon `(s̈, ṡ²)` at one path point with `contacts` all active:
 /// its counter-clockwise vertices.
-pub fn polygon_at(model: &Arc<Model>, contacts: Vec<Contact>, tau_max: &[f64], q: &[f64], qs: &[f64], qss: &[f64]) -> Result<Vec<[f64; 2]>, ContactError> {
+pub fn polygon_at(
+    model: &Arc<Model>,
+    contacts: Vec<Contact>,
+    tau_max: &[f64],
+    q: &[f64],
+    qs: &[f64],
+    qss: &[f64],
+) -> Result<Vec<[f64; 2]>, ContactError> {
     let (eval, sys, act) = load_point(model, contacts, tau_max, q, qs, qss)?;
     let weight = model.total_mass() * model.gravity().norm();
-    Projector::default().polygon(&eval, &sys, &act, weight).map_err(|e| match e {
-        Empty::Infeasible => ContactError::Infeasible { s: 0.0, index: 0, constraint: "contact stability".into(), detail: ": the polygon is empty".into() },
-        Empty::Failed => ContactError::Solver { s: 0.0, detail: "the projection failed".into() },
-    })
+    Projector::default()
+        .polygon(&eval, &sys, &act, weight)
+        .map_err(|e| match e {
+            Empty::Infeasible => ContactError::Infeasible {
+                s: 0.0,
+                index: 0,
+                constraint: "contact stability".into(),
+                detail: ": the polygon is empty".into(),
+            },
+            Empty::Failed => ContactError::Solver {
+                s: 0.0,
+                detail: "the projection failed".into(),
+            },
+        })
 }

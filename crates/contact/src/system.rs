@@ -23,21 +23,36 @@ impl Actuation {
     /// From limits of size `nv` (the six base entries are ignored) or `nv − 6`.
     pub fn new(model: &Model, tau_max: &[f64]) -> Result<Actuation, ContactError> {
         if !model.is_floating() {
-            return Err(ContactError::Input("contact stability needs a floating-base robot (load it with floating_base=True)".into()));
+            return Err(ContactError::Input(
+                "contact stability needs a floating-base robot (load it with floating_base=True)"
+                    .into(),
+            ));
         }
         let nv = model.nv();
         let offset = match tau_max.len() {
             n if n == nv => 0,
             n if n + 6 == nv => 6,
-            n => return Err(ContactError::Input(format!("tau_max has {n} values; expected nv = {nv} or nv − 6 = {}", nv - 6))),
+            n => {
+                return Err(ContactError::Input(format!(
+                    "tau_max has {n} values; expected nv = {nv} or nv − 6 = {}",
+                    nv - 6
+                )))
+            }
         };
         let joint_of = model.joint_of_velocity_index();
         let names = model.joint_names();
-        let mut act = Actuation { limited: Vec::new(), tau_max: Vec::new(), names: Vec::new() };
+        let mut act = Actuation {
+            limited: Vec::new(),
+            tau_max: Vec::new(),
+            names: Vec::new(),
+        };
         for v in 6..nv {
             let t = tau_max[v - offset];
             if t.is_nan() || t <= 0.0 {
-                return Err(ContactError::Input(format!("tau_max for joint '{}' is {t}; limits must be positive (inf for none)", names[joint_of[v] - 1])));
+                return Err(ContactError::Input(format!(
+                    "tau_max for joint '{}' is {t}; limits must be positive (inf for none)",
+                    names[joint_of[v] - 1]
+                )));
             }
             if t.is_finite() {
                 act.limited.push(v);
@@ -67,9 +82,18 @@ pub struct PhaseSystem {
 
 impl PhaseSystem {
     /// The system of `phase` at configuration `q`; `eval` must hold the point's coefficients.
-    pub fn load(&mut self, eval: &mut Evaluator, q: &[f64], schedule: &ContactSchedule, phase: usize, act: &Actuation) -> Result<(), ContactError> {
+    pub fn load(
+        &mut self,
+        eval: &mut Evaluator,
+        q: &[f64],
+        schedule: &ContactSchedule,
+        phase: usize,
+        act: &Actuation,
+    ) -> Result<(), ContactError> {
         let contacts = &schedule.phases()[phase].contacts;
-        let k = eval.contact_jacobian(q, schedule, contacts).map_err(|e| ContactError::Input(e.to_string()))?;
+        let k = eval
+            .contact_jacobian(q, schedule, contacts)
+            .map_err(|e| ContactError::Input(e.to_string()))?;
         let nv = eval.model().nv();
         let cols = 3 * k;
         self.k = k;
@@ -97,17 +121,34 @@ impl PhaseSystem {
 
     /// Friction rows `T f ≤ t`: appends `5k` rows of width `width` (row-major) with `T` placed
     /// at column `col`, scaled by `scale`; and their right sides (`t`) to `rhs`.
-    pub fn friction_rows(&self, width: usize, col: usize, scale: f64, rows: &mut Vec<f64>, rhs: &mut Vec<f64>) {
+    pub fn friction_rows(
+        &self,
+        width: usize,
+        col: usize,
+        scale: f64,
+        rows: &mut Vec<f64>,
+        rhs: &mut Vec<f64>,
+    ) {
         for i in 0..self.k {
             let mu = self.mu[i];
-            let faces = [[1.0, 1.0, -mu], [1.0, -1.0, -mu], [-1.0, 1.0, -mu], [-1.0, -1.0, -mu], [0.0, 0.0, -1.0]];
+            let faces = [
+                [1.0, 1.0, -mu],
+                [1.0, -1.0, -mu],
+                [-1.0, 1.0, -mu],
+                [-1.0, -1.0, -mu],
+                [0.0, 0.0, -1.0],
+            ];
             for (r, face) in faces.iter().enumerate() {
                 let start = rows.len();
                 rows.resize(start + width, 0.0);
                 for d in 0..3 {
                     rows[start + col + 3 * i + d] = scale * face[d];
                 }
-                rhs.push(if r == ROWS_PER_POINT - 1 { -self.f_min[i] } else { 0.0 });
+                rhs.push(if r == ROWS_PER_POINT - 1 {
+                    -self.f_min[i]
+                } else {
+                    0.0
+                });
             }
         }
     }
@@ -126,13 +167,23 @@ impl PhaseSystem {
         for i in 0..self.k {
             let (fx, fy, fz) = (f[3 * i], f[3 * i + 1], f[3 * i + 2]);
             let mu = self.mu[i];
-            out.extend([fx + fy - mu * fz, fx - fy - mu * fz, -fx + fy - mu * fz, -fx - fy - mu * fz, -fz]);
+            out.extend([
+                fx + fy - mu * fz,
+                fx - fy - mu * fz,
+                -fx + fy - mu * fz,
+                -fx - fy - mu * fz,
+                -fz,
+            ]);
         }
     }
 
     /// `J_Caᵀ f` of limited joint `l`.
     pub fn torque_of(&self, l: usize, f: &[f64]) -> f64 {
         let cols = 3 * self.k;
-        self.jat[l * cols..(l + 1) * cols].iter().zip(f).map(|(j, f)| j * f).sum()
+        self.jat[l * cols..(l + 1) * cols]
+            .iter()
+            .zip(f)
+            .map(|(j, f)| j * f)
+            .sum()
     }
 }

@@ -2,13 +2,13 @@
 //! contact force with the base equations, friction, `f_min` and `|τ| ≤ τ_max`? Solved exactly
 //! (an LP per state, by [`crate::simplex`]), independent of how the rows were built.
 
+use crate::base::BaseSolution;
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
-use crate::base::BaseSolution;
 use crate::lp::{DenseProblem, Outcome};
-use crate::simplex::{push_bounds, Simplex, Status};
 use crate::polygon::Polygon;
 use crate::schedule::ContactSchedule;
+use crate::simplex::{push_bounds, Simplex, Status};
 use crate::system::{Actuation, PhaseSystem};
 use crate::zmp::ZmpRegion;
 use rbd::Model;
@@ -38,7 +38,11 @@ pub struct Verifier {
 const Z_CAP: f64 = 100.0;
 
 impl Verifier {
-    pub fn new(model: Arc<Model>, schedule: Arc<ContactSchedule>, tau_max: &[f64]) -> Result<Verifier, ContactError> {
+    pub fn new(
+        model: Arc<Model>,
+        schedule: Arc<ContactSchedule>,
+        tau_max: &[f64],
+    ) -> Result<Verifier, ContactError> {
         let act = Actuation::new(&model, tau_max)?;
         let weight = model.total_mass() * model.gravity().norm();
         let eval = Evaluator::new(model, schedule.max_points());
@@ -62,7 +66,11 @@ impl Verifier {
     /// The phases active at `s` (both at a support switch).
     fn phases(&self, s: f64) -> Vec<usize> {
         let (l, r) = self.schedule.phases_at(s, 1e-9 * (1.0 + s.abs()));
-        if l == r { vec![l] } else { vec![l, r] }
+        if l == r {
+            vec![l]
+        } else {
+            vec![l, r]
+        }
     }
 
     /// The contact-force margin at `(q, v, a)`: the largest `m` such that some force meets the
@@ -77,17 +85,39 @@ impl Verifier {
     /// equations, friction and `f_min` relaxed by `slack` times the weight (`inf` if none does).
     /// Pass the state's margin violation (`max(0, −margin)`) to judge torques of a state
     /// slightly outside friction.
-    pub fn torque_ratio(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64, slack: f64) -> Result<f64, ContactError> {
+    pub fn torque_ratio(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        s: f64,
+        slack: f64,
+    ) -> Result<f64, ContactError> {
         self.worst(q, v, a, s, false, slack)
     }
 
-    fn worst(&mut self, q: &[f64], v: &[f64], a: &[f64], s: f64, margin: bool, slack: f64) -> Result<f64, ContactError> {
-        self.eval.inverse_dynamics(q, v, a).map_err(|e| ContactError::Input(e.to_string()))?;
+    fn worst(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        s: f64,
+        margin: bool,
+        slack: f64,
+    ) -> Result<f64, ContactError> {
+        self.eval
+            .inverse_dynamics(q, v, a)
+            .map_err(|e| ContactError::Input(e.to_string()))?;
         let mut worst = if margin { f64::INFINITY } else { 0.0f64 };
         for phase in self.phases(s) {
-            self.sys.load(&mut self.eval, q, &self.schedule, phase, &self.act)?;
+            self.sys
+                .load(&mut self.eval, q, &self.schedule, phase, &self.act)?;
             let value = self.solve(margin, slack);
-            worst = if margin { worst.min(value) } else { worst.max(value) };
+            worst = if margin {
+                worst.min(value)
+            } else {
+                worst.max(value)
+            };
         }
         Ok(worst)
     }
@@ -97,7 +127,11 @@ impl Verifier {
     fn solve(&mut self, margin: bool, slack: f64) -> f64 {
         if !self.base.factor(&self.sys) {
             // The contacts cannot carry an arbitrary wrench: no margin, no force.
-            return if margin { f64::NEG_INFINITY } else { f64::INFINITY };
+            return if margin {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            };
         }
         let free = self.base.free;
         let n = free + 1;
@@ -119,7 +153,11 @@ impl Verifier {
         self.sys.friction_values(&self.fp, &mut self.tmp);
         // The torque-ratio LP holds friction up to its slack; 1e-9 of the weight more keeps a
         // state exactly on the friction boundary (margin 0) from reading as infeasible.
-        let slack = if margin { 0.0 } else { (slack + 1e-9) * self.weight };
+        let slack = if margin {
+            0.0
+        } else {
+            (slack + 1e-9) * self.weight
+        };
         h.extend(self.tmp.iter().map(|v| slack - v));
         // τ_l = ID_l − J_l f_p − J_l N z. Margin: ±τ_l ≤ (1 − m) τ_max; ratio: ±τ_l ≤ r τ_max.
         for sign in [1.0, -1.0] {
@@ -137,7 +175,15 @@ impl Verifier {
             }
         }
         let weight = self.weight;
-        let bound = |j: usize| if j < free { (Z_CAP * weight, Z_CAP * weight) } else if margin { (1.0, 1e9) } else { (1e9, 0.0) };
+        let bound = |j: usize| {
+            if j < free {
+                (Z_CAP * weight, Z_CAP * weight)
+            } else if margin {
+                (1.0, 1e9)
+            } else {
+                (1e9, 0.0)
+            }
+        };
         push_bounds(g, h, n, bound, &mut self.bounds);
         let key = (self.sys.k, margin);
         let at = match self.lps.iter().position(|(k, _)| *k == key) {
@@ -175,11 +221,18 @@ impl Verifier {
 
     /// The zero-moment point (world `xy`) of the contact wrench at `(q, v, a)`, angular momentum
     /// included, on the floor at height `z0`; `None` if the normal force is not positive.
-    pub fn zmp(&mut self, q: &[f64], v: &[f64], a: &[f64], z0: f64) -> Result<Option<[f64; 2]>, ContactError> {
-        self.eval.inverse_dynamics(q, v, a).map_err(|e| ContactError::Input(e.to_string()))?;
+    pub fn zmp(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        z0: f64,
+    ) -> Result<Option<[f64; 2]>, ContactError> {
+        self.eval
+            .inverse_dynamics(q, v, a)
+            .map_err(|e| ContactError::Input(e.to_string()))?;
         Ok(crate::zmp::zmp_of(&self.eval.wrench[2], z0))
     }
-
 }
 
 /// The worst figures of a verified trajectory, and where (path parameter `s`).
@@ -200,7 +253,8 @@ pub struct ContactReport {
     pub grid_zmp_margin: f64,
     /// Number of states checked.
     pub samples: usize,
-    /// Per sample time (grid points excluded): `[t, s, margin, torque ratio, zmp x, zmp y, zmp margin]`.
+    /// Per sample time (grid points excluded): `[t, s, margin, torque ratio, zmp x, zmp y, zmp
+    /// margin]`.
     pub series: Vec<[f64; 7]>,
 }
 
@@ -219,8 +273,14 @@ pub fn verify_contacts(
     dt: f64,
 ) -> Result<ContactReport, ContactError> {
     let mut verifier = Verifier::new(model.clone(), schedule, tau_max)?;
-    let times = timing.sample_times(dt).map_err(|e| ContactError::Input(e.to_string()))?;
-    let mut states: Vec<(f64, f64, f64, bool)> = times.iter().map(|&t| timing.state_at(t)).map(|p| (p.s, p.sd, p.sdd, false)).collect();
+    let times = timing
+        .sample_times(dt)
+        .map_err(|e| ContactError::Input(e.to_string()))?;
+    let mut states: Vec<(f64, f64, f64, bool)> = times
+        .iter()
+        .map(|&t| timing.state_at(t))
+        .map(|p| (p.s, p.sd, p.sdd, false))
+        .collect();
     let timed = states.len();
     let profile = &timing.profile;
     for (i, &s) in profile.grid.iter().enumerate() {
@@ -269,7 +329,10 @@ pub fn verify_contacts(
         let point = verifier.zmp(&q, &v, &a, floor)?;
         let polygons: Vec<Polygon> = region.polygons_at(s, &mut region_eval, &q, &mut bodies)?;
         let d = match point {
-            Some(p) => polygons.iter().map(|poly| poly.signed_distance(p)).fold(inf, f64::min),
+            Some(p) => polygons
+                .iter()
+                .map(|poly| poly.signed_distance(p))
+                .fold(inf, f64::min),
             None => f64::NEG_INFINITY,
         };
         if d < r.zmp_margin {

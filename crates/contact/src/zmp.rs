@@ -46,18 +46,25 @@ impl ZmpRegion {
         match self {
             ZmpRegion::Polygons(list) => {
                 if list.is_empty() {
-                    return Err(ContactError::Input("ZMP polygons: the list is empty".into()));
+                    return Err(ContactError::Input(
+                        "ZMP polygons: the list is empty".into(),
+                    ));
                 }
                 for (k, w) in list.windows(2).enumerate() {
                     if (w[0].1 - w[1].0).abs() > 1e-9 * (1.0 + w[0].1.abs()) || w[0].0 >= w[0].1 {
-                        return Err(ContactError::Input(format!("ZMP polygons: interval {k} and {} must be in order and contiguous", k + 1)));
+                        return Err(ContactError::Input(format!(
+                            "ZMP polygons: interval {k} and {} must be in order and contiguous",
+                            k + 1
+                        )));
                     }
                 }
                 Ok(())
             }
             ZmpRegion::Disc { radius, edges } => {
                 if !(radius.is_finite() && *radius > 0.0) || *edges < 3 {
-                    return Err(ContactError::Input(format!("ZMP disc needs radius > 0 and at least 3 edges, got {radius} and {edges}")));
+                    return Err(ContactError::Input(format!(
+                        "ZMP disc needs radius > 0 and at least 3 edges, got {radius} and {edges}"
+                    )));
                 }
                 Ok(())
             }
@@ -84,7 +91,11 @@ impl ZmpRegion {
     /// Where the polygon jumps.
     pub fn boundaries(&self) -> Vec<f64> {
         match self {
-            ZmpRegion::Polygons(list) => list.windows(2).filter(|w| w[0].2 != w[1].2).map(|w| w[0].1).collect(),
+            ZmpRegion::Polygons(list) => list
+                .windows(2)
+                .filter(|w| w[0].2 != w[1].2)
+                .map(|w| w[0].1)
+                .collect(),
             ZmpRegion::Disc { .. } => Vec::new(),
             ZmpRegion::Support(schedule) => schedule.switches(),
         }
@@ -93,13 +104,23 @@ impl ZmpRegion {
     /// The polygons that hold at `s` (two at a boundary) for the configuration `q` there (the
     /// disc follows its centre of mass, the support polygon its contact points). `eval` needs
     /// room for [`ZmpRegion::max_points`] contact points.
-    pub fn polygons_at(&self, s: f64, eval: &mut Evaluator, q: &[f64], bodies: &mut Vec<(f64, Vector3<f64>, Vector3<f64>)>) -> Result<Vec<Polygon>, ContactError> {
+    pub fn polygons_at(
+        &self,
+        s: f64,
+        eval: &mut Evaluator,
+        q: &[f64],
+        bodies: &mut Vec<(f64, Vector3<f64>, Vector3<f64>)>,
+    ) -> Result<Vec<Polygon>, ContactError> {
         let bad = |e: rbd::InputError| ContactError::Input(e.to_string());
         let tol = 1e-9 * (1.0 + s.abs());
         match self {
             ZmpRegion::Polygons(list) => {
                 let (l, r) = intervals_at(list.iter().map(|p| p.1), list.len(), s, tol);
-                Ok(if l == r { vec![list[l].2.clone()] } else { vec![list[l].2.clone(), list[r].2.clone()] })
+                Ok(if l == r {
+                    vec![list[l].2.clone()]
+                } else {
+                    vec![list[l].2.clone(), list[r].2.clone()]
+                })
             }
             ZmpRegion::Disc { radius, edges } => {
                 let zeros = vec![0.0; eval.model().nv()];
@@ -151,17 +172,41 @@ const FZ_FLOOR: f64 = 1e-6;
 
 impl ZmpRows {
     /// ZMP rows of `model` along `path` at `grid`, the floor at height `floor`.
-    pub fn new(model: Arc<Model>, region: ZmpRegion, mode: Mode, floor: f64, path: &dyn Path, grid: &[f64]) -> Result<ZmpRows, ContactError> {
+    pub fn new(
+        model: Arc<Model>,
+        region: ZmpRegion,
+        mode: Mode,
+        floor: f64,
+        path: &dyn Path,
+        grid: &[f64],
+    ) -> Result<ZmpRows, ContactError> {
         if !model.is_floating() {
-            return Err(ContactError::Input("ZMP rows need a floating-base robot (load it with floating_base=True)".into()));
+            return Err(ContactError::Input(
+                "ZMP rows need a floating-base robot (load it with floating_base=True)".into(),
+            ));
         }
         if path.nq() != model.nq() || path.nv() != model.nv() {
-            return Err(ContactError::Input(format!("the path has nq = {}, nv = {}; the robot {} and {}", path.nq(), path.nv(), model.nq(), model.nv())));
+            return Err(ContactError::Input(format!(
+                "the path has nq = {}, nv = {}; the robot {} and {}",
+                path.nq(),
+                path.nv(),
+                model.nq(),
+                model.nv()
+            )));
         }
         region.validate()?;
         let half = region.max_edges() + 1;
         let eval = Evaluator::new(model.clone(), region.max_points());
-        let mut zmp = ZmpRows { model, region, mode, floor, half, rows: Vec::new(), eval, bodies: Vec::new() };
+        let mut zmp = ZmpRows {
+            model,
+            region,
+            mode,
+            floor,
+            half,
+            rows: Vec::new(),
+            eval,
+            bodies: Vec::new(),
+        };
         let sampled = SampledPath::new(path, grid);
         let mut rows = vec![Row::new(0.0, 0.0, -1.0); grid.len() * 2 * half];
         for (i, out) in rows.chunks_mut(2 * half).enumerate() {
@@ -173,7 +218,12 @@ impl ZmpRows {
     }
 
     /// The wrench coefficients `(W_A, W_B, W_G)` at a path point, in the family's mode.
-    pub fn wrench(&mut self, q: &[f64], qs: &[f64], qss: &[f64]) -> Result<[[f64; 6]; 3], ContactError> {
+    pub fn wrench(
+        &mut self,
+        q: &[f64],
+        qs: &[f64],
+        qss: &[f64],
+    ) -> Result<[[f64; 6]; 3], ContactError> {
         let bad = |e: rbd::InputError| ContactError::Input(e.to_string());
         match self.mode {
             Mode::Exact => {
@@ -184,10 +234,14 @@ impl ZmpRows {
                 let g = *self.model.gravity();
                 let mut w = [[0.0; 6]; 3];
                 let zeros = vec![0.0; self.model.nv()];
-                self.eval.link_coms(q, &zeros, qs, &mut self.bodies).map_err(bad)?;
+                self.eval
+                    .link_coms(q, &zeros, qs, &mut self.bodies)
+                    .map_err(bad)?;
                 accumulate(&self.bodies, |_, acc| *acc, &mut w[0]);
                 accumulate(&self.bodies, |_, _| -g, &mut w[2]);
-                self.eval.link_coms(q, qs, qss, &mut self.bodies).map_err(bad)?;
+                self.eval
+                    .link_coms(q, qs, qss, &mut self.bodies)
+                    .map_err(bad)?;
                 accumulate(&self.bodies, |_, acc| *acc, &mut w[1]);
                 Ok(w)
             }
@@ -195,7 +249,12 @@ impl ZmpRows {
     }
 
     /// The contact wrench of the state `(q, v, a)` in the family's mode.
-    pub fn state_wrench(&mut self, q: &[f64], v: &[f64], a: &[f64]) -> Result<[f64; 6], ContactError> {
+    pub fn state_wrench(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+    ) -> Result<[f64; 6], ContactError> {
         let bad = |e: rbd::InputError| ContactError::Input(e.to_string());
         match self.mode {
             Mode::Exact => {
@@ -204,7 +263,9 @@ impl ZmpRows {
             }
             Mode::Paper => {
                 let g = *self.model.gravity();
-                self.eval.link_coms(q, v, a, &mut self.bodies).map_err(bad)?;
+                self.eval
+                    .link_coms(q, v, a, &mut self.bodies)
+                    .map_err(bad)?;
                 let mut w = [0.0; 6];
                 accumulate(&self.bodies, |_, acc| acc - g, &mut w);
                 Ok(w)
@@ -215,7 +276,9 @@ impl ZmpRows {
     fn point_rows(&mut self, p: &PathPoint, out: &mut [Row]) -> Result<(), ContactError> {
         let w = self.wrench(p.q, p.qs, p.qss)?;
         let eps = FZ_FLOOR * self.model.total_mass() * self.model.gravity().norm();
-        let polygons = self.region.polygons_at(p.s, &mut self.eval, p.q, &mut self.bodies)?;
+        let polygons = self
+            .region
+            .polygons_at(p.s, &mut self.eval, p.q, &mut self.bodies)?;
         for (k, polygon) in polygons.iter().enumerate() {
             let rows = &mut out[k * self.half..(k + 1) * self.half];
             for (row, edge) in rows.iter_mut().zip(&polygon.edges) {
@@ -230,7 +293,11 @@ impl ZmpRows {
 }
 
 /// `w += Σ m_i [α_i; r_i × α_i]` with `α_i = f(r_i, r̈_i)`.
-fn accumulate(bodies: &[(f64, Vector3<f64>, Vector3<f64>)], f: impl Fn(&Vector3<f64>, &Vector3<f64>) -> Vector3<f64>, w: &mut [f64; 6]) {
+fn accumulate(
+    bodies: &[(f64, Vector3<f64>, Vector3<f64>)],
+    f: impl Fn(&Vector3<f64>, &Vector3<f64>) -> Vector3<f64>,
+    w: &mut [f64; 6],
+) {
     for (m, r, acc) in bodies {
         let alpha = f(r, acc) * *m;
         let moment = r.cross(&alpha);
@@ -249,9 +316,17 @@ impl ConstraintFamily for ZmpRows {
         2 * self.half
     }
     fn row_label(&self, k: usize) -> String {
-        let side = if k >= self.half { " (after the switch)" } else { "" };
+        let side = if k >= self.half {
+            " (after the switch)"
+        } else {
+            ""
+        };
         let k = k % self.half;
-        if k == self.half - 1 { format!("zmp (normal force > 0){side}") } else { format!("zmp (polygon edge {k}){side}") }
+        if k == self.half - 1 {
+            format!("zmp (normal force > 0){side}")
+        } else {
+            format!("zmp (polygon edge {k}){side}")
+        }
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
         match p.index {
@@ -273,10 +348,22 @@ impl ConstraintFamily for ZmpRows {
     /// The ZMP's distance outside its polygon (m; ≤ 0 inside), in the family's mode.
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
         let (v, a) = crate::dynamics::retimed_state(p.qs, p.qss, sd, sdd);
-        let Ok(w) = self.state_wrench(p.q, &v, &a) else { return Check::Residual(f64::NAN) };
-        let Ok(polygons) = self.region.polygons_at(p.s, &mut self.eval, p.q, &mut self.bodies) else { return Check::Residual(f64::NAN) };
+        let Ok(w) = self.state_wrench(p.q, &v, &a) else {
+            return Check::Residual(f64::NAN);
+        };
+        let Ok(polygons) = self
+            .region
+            .polygons_at(p.s, &mut self.eval, p.q, &mut self.bodies)
+        else {
+            return Check::Residual(f64::NAN);
+        };
         match zmp_of(&w, self.floor) {
-            Some(z) => Check::Residual(polygons.iter().map(|poly| -poly.signed_distance(z)).fold(f64::NEG_INFINITY, f64::max)),
+            Some(z) => Check::Residual(
+                polygons
+                    .iter()
+                    .map(|poly| -poly.signed_distance(z))
+                    .fold(f64::NEG_INFINITY, f64::max),
+            ),
             None => Check::Residual(f64::INFINITY),
         }
     }

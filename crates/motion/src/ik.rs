@@ -93,10 +93,19 @@ pub struct IkReport {
 impl Ik {
     pub fn new(model: Arc<Model>, posture: Vec<f64>) -> Result<Ik, IkError> {
         if !model.is_floating() {
-            return Err(IkError::Input("whole-body IK needs a floating-base robot".into()));
+            return Err(IkError::Input(
+                "whole-body IK needs a floating-base robot".into(),
+            ));
         }
-        rbd::check::check_configuration(&model, &posture).map_err(|e| IkError::Input(e.to_string()))?;
-        Ok(Ik { data: Data::new(&model), model, settings: IkSettings::default(), posture, task_dofs: None })
+        rbd::check::check_configuration(&model, &posture)
+            .map_err(|e| IkError::Input(e.to_string()))?;
+        Ok(Ik {
+            data: Data::new(&model),
+            model,
+            settings: IkSettings::default(),
+            posture,
+            task_dofs: None,
+        })
     }
 
     pub fn model(&self) -> &Model {
@@ -105,13 +114,15 @@ impl Ik {
 
     /// World placement of `frame` at `q`.
     pub fn frame_placement(&mut self, q: &[f64], frame: usize) -> Result<SE3, IkError> {
-        rbd::forward_kinematics(&self.model, &mut self.data, q).map_err(|e| IkError::Input(e.to_string()))?;
+        rbd::forward_kinematics(&self.model, &mut self.data, q)
+            .map_err(|e| IkError::Input(e.to_string()))?;
         Ok(rbd::frame_placement(&self.model, &self.data, frame))
     }
 
     /// Centre of mass at `q`.
     pub fn com(&mut self, q: &[f64]) -> Result<Vector3<f64>, IkError> {
-        rbd::center_of_mass(&self.model, &mut self.data, q, None, None).map_err(|e| IkError::Input(e.to_string()))
+        rbd::center_of_mass(&self.model, &mut self.data, q, None, None)
+            .map_err(|e| IkError::Input(e.to_string()))
     }
 
     /// Moves `q` (size nq) to meet `targets`; errors if the feet or the centre of mass are not
@@ -120,7 +131,11 @@ impl Ik {
         let (m, nv) = (self.model.clone(), self.model.nv());
         let s = self.settings.clone();
         let n1 = 6 * targets.feet.len();
-        let mut report = IkReport { iterations: 0, foot_error: f64::INFINITY, com_error: f64::INFINITY };
+        let mut report = IkReport {
+            iterations: 0,
+            foot_error: f64::INFINITY,
+            com_error: f64::INFINITY,
+        };
         for it in 0..s.max_iterations {
             let bad = |e: rbd::InputError| IkError::Input(e.to_string());
             rbd::compute_joint_jacobians(&m, &mut self.data, q).map_err(bad)?;
@@ -129,7 +144,8 @@ impl Ik {
             let mut e1 = DVector::zeros(n1 + 3);
             for (k, foot) in targets.feet.iter().enumerate() {
                 let current = rbd::frame_placement(&m, &self.data, foot.frame);
-                let jac = rbd::frame_jacobian(&m, &mut self.data, foot.frame, Reference::WorldAligned);
+                let jac =
+                    rbd::frame_jacobian(&m, &mut self.data, foot.frame, Reference::WorldAligned);
                 j1.view_mut((6 * k, 0), (6, nv)).copy_from(jac);
                 let dp = foot.target.translation - current.translation;
                 let dr = rotation_log(&(foot.target.rotation * current.rotation.transpose()));
@@ -167,7 +183,11 @@ impl Ik {
             }
             let foot_error = e1.rows(0, n1).amax();
             let com_error = (targets.com - com).amax();
-            report = IkReport { iterations: it, foot_error, com_error };
+            report = IkReport {
+                iterations: it,
+                foot_error,
+                com_error,
+            };
             if foot_error <= s.foot_tolerance && com_error <= s.com_tolerance && it > 0 {
                 return Ok(report);
             }
@@ -183,7 +203,10 @@ impl Ik {
             let mut dq = prioritized_step(&j1, &e1, &j2, &e2, s.damping);
             for _ in 0..4 {
                 let outward: Vec<usize> = (6..nv)
-                    .filter(|&k| (q[k + 1] <= lo[k + 1] + 1e-12 && dq[k] < 0.0) || (q[k + 1] >= hi[k + 1] - 1e-12 && dq[k] > 0.0))
+                    .filter(|&k| {
+                        (q[k + 1] <= lo[k + 1] + 1e-12 && dq[k] < 0.0)
+                            || (q[k + 1] >= hi[k + 1] - 1e-12 && dq[k] > 0.0)
+                    })
                     .filter(|&k| j1.column(k).amax() > 0.0 || j2.column(k).amax() > 0.0)
                     .collect();
                 if outward.is_empty() {
@@ -204,31 +227,57 @@ impl Ik {
         let (lo, hi) = (m.lower_position_limit(), m.upper_position_limit());
         let names = m.joint_names();
         let joint_of = m.joint_of_velocity_index();
-        let at_limits: Vec<&str> = (7..q.len()).filter(|&k| q[k] <= lo[k] + 1e-9 || q[k] >= hi[k] - 1e-9).map(|k| names[joint_of[k - 1] - 1]).collect();
+        let at_limits: Vec<&str> = (7..q.len())
+            .filter(|&k| q[k] <= lo[k] + 1e-9 || q[k] >= hi[k] - 1e-9)
+            .map(|k| names[joint_of[k - 1] - 1])
+            .collect();
         Err(IkError::NotConverged(format!(
-            "after {} iterations the feet are {:.3e} and the centre of mass {:.3e} from their targets (out of reach?); joints at a limit: {}",
+            "after {} iterations the feet are {:.3e} and the centre of mass {:.3e} from their \
+                targets (out of reach?); joints at a limit: {}",
             s.max_iterations,
             report.foot_error,
             report.com_error,
-            if at_limits.is_empty() { "none".to_string() } else { at_limits.join(", ") }
+            if at_limits.is_empty() {
+                "none".to_string()
+            } else {
+                at_limits.join(", ")
+            }
         )))
     }
 }
 
 /// `dq = J1⁺ e1 + N1 y`, `y` the damped least-squares solution of `J2 N1 y = e2 − J2 J1⁺ e1`.
-fn prioritized_step(j1: &DMatrix<f64>, e1: &DVector<f64>, j2: &DMatrix<f64>, e2: &DVector<f64>, damping: f64) -> DVector<f64> {
+fn prioritized_step(
+    j1: &DMatrix<f64>,
+    e1: &DVector<f64>,
+    j2: &DMatrix<f64>,
+    e2: &DVector<f64>,
+    damping: f64,
+) -> DVector<f64> {
     let nv = j1.ncols();
     let svd = j1.clone().svd(true, true);
     let dq1 = svd.solve(e1, 1e-12).unwrap_or_else(|_| DVector::zeros(nv));
     // Nullspace basis of J1: the right singular vectors beyond its rank, from the full V.
-    let rank = svd.singular_values.iter().filter(|&&x| x > 1e-10 * svd.singular_values.max().max(1e-300)).count();
-    let full = j1.transpose().clone().insert_columns(j1.nrows(), nv, 0.0).qr().q();
+    let rank = svd
+        .singular_values
+        .iter()
+        .filter(|&&x| x > 1e-10 * svd.singular_values.max().max(1e-300))
+        .count();
+    let full = j1
+        .transpose()
+        .clone()
+        .insert_columns(j1.nrows(), nv, 0.0)
+        .qr()
+        .q();
     // Columns of `full` beyond the rank span the complement of J1's row space.
     let n1 = full.columns(rank, nv - rank).into_owned();
     let a = j2 * &n1;
     let rhs = e2 - j2 * &dq1;
     let normal = a.transpose() * &a + DMatrix::identity(nv - rank, nv - rank) * (damping * damping);
-    let y = normal.cholesky().map(|c| c.solve(&(a.transpose() * rhs))).unwrap_or_else(|| DVector::zeros(nv - rank));
+    let y = normal
+        .cholesky()
+        .map(|c| c.solve(&(a.transpose() * rhs)))
+        .unwrap_or_else(|| DVector::zeros(nv - rank));
     dq1 + n1 * y
 }
 

@@ -75,7 +75,13 @@ impl Keyframes<'_> {
         let over_right = [l + c.x, -w + s.com_inset, s.com_height];
         let middle0 = [c.x, 0.0, s.com_height];
         let middle1 = [l + c.x, 0.0, s.com_height];
-        let lerp = |a: [f64; 3], b: [f64; 3]| [blend(a[0], b[0], tau), blend(a[1], b[1], tau), blend(a[2], b[2], tau)];
+        let lerp = |a: [f64; 3], b: [f64; 3]| {
+            [
+                blend(a[0], b[0], tau),
+                blend(a[1], b[1], tau),
+                blend(a[2], b[2], tau),
+            ]
+        };
         let both = vec![0, 1];
         match k {
             0 => (left, right, lerp(middle0, over_left), both),
@@ -114,13 +120,23 @@ impl Keyframes<'_> {
 
 /// Generates the sequence from the initial configuration `q0` (its feet are first brought to
 /// the stance, flat on the floor at z = 0, the base upright, the centre of mass between them).
-pub fn stepping_sequence(model: Arc<Model>, q0: &[f64], settings: &SequenceSettings) -> Result<SteppingMotion, IkError> {
+pub fn stepping_sequence(
+    model: Arc<Model>,
+    q0: &[f64],
+    settings: &SequenceSettings,
+) -> Result<SteppingMotion, IkError> {
     let s = settings;
     if !(s.dt > 0.0 && s.chunk > 0.0 && (s.chunk / s.dt - (s.chunk / s.dt).round()).abs() < 1e-9) {
-        return Err(IkError::Input(format!("dt = {} must divide the chunk duration {}", s.dt, s.chunk)));
+        return Err(IkError::Input(format!(
+            "dt = {} must divide the chunk duration {}",
+            s.dt, s.chunk
+        )));
     }
     if !(1..=9).contains(&s.moves) {
-        return Err(IkError::Input(format!("moves = {} must be between 1 and 9", s.moves)));
+        return Err(IkError::Input(format!(
+            "moves = {} must be between 1 and 9",
+            s.moves
+        )));
     }
     let nq = model.nq();
     // Balance with the legs and the base only: the waist, arms and head keep their posture.
@@ -136,17 +152,40 @@ pub fn stepping_sequence(model: Arc<Model>, q0: &[f64], settings: &SequenceSetti
     let keys = Keyframes { s };
     let mut q = q0.to_vec();
     let steps = (s.moves as f64 * s.chunk / s.dt).round() as usize;
-    let mut out = SteppingMotion { t: Vec::new(), q: Vec::new(), phases: Vec::new(), com: Vec::new(), foot_error: 0.0, com_error: 0.0 };
+    let mut out = SteppingMotion {
+        t: Vec::new(),
+        q: Vec::new(),
+        phases: Vec::new(),
+        com: Vec::new(),
+        foot_error: 0.0,
+        com_error: 0.0,
+    };
     for i in 0..=steps {
         let t = i as f64 * s.dt;
         let (left, right, com, contacts) = keys.at(t.min(s.moves as f64 * s.chunk - 1e-12));
-        let pose = |p: [f64; 3]| SE3::new(Matrix3::identity(), Vector3::new(p[0], p[1], p[2] + s.sole_height));
+        let pose = |p: [f64; 3]| {
+            SE3::new(
+                Matrix3::identity(),
+                Vector3::new(p[0], p[1], p[2] + s.sole_height),
+            )
+        };
         let targets = IkTargets {
-            feet: vec![FootTask { frame: s.left_foot, target: pose(left) }, FootTask { frame: s.right_foot, target: pose(right) }],
+            feet: vec![
+                FootTask {
+                    frame: s.left_foot,
+                    target: pose(left),
+                },
+                FootTask {
+                    frame: s.right_foot,
+                    target: pose(right),
+                },
+            ],
             com: Vector3::new(com[0], com[1], com[2]),
             base_rotation: Matrix3::identity(),
         };
-        let report = ik.solve(&mut q, &targets).map_err(|e| IkError::NotConverged(format!("at t = {t:.2}: {e}")))?;
+        let report = ik
+            .solve(&mut q, &targets)
+            .map_err(|e| IkError::NotConverged(format!("at t = {t:.2}: {e}")))?;
         out.foot_error = out.foot_error.max(report.foot_error);
         out.com_error = out.com_error.max(report.com_error);
         out.t.push(t);

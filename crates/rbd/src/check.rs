@@ -13,7 +13,11 @@ pub fn check_configuration(model: &Model, q: &[f64]) -> Result<(), InputError> {
             let quat = &q[j.idx_q + 3..j.idx_q + 7];
             let norm = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
             if (norm - 1.0).abs() > 1e-6 {
-                return Err(InputError::Quaternion { start: j.idx_q + 3, end: j.idx_q + 7, norm });
+                return Err(InputError::Quaternion {
+                    start: j.idx_q + 3,
+                    end: j.idx_q + 7,
+                    norm,
+                });
             }
         }
     }
@@ -23,10 +27,18 @@ pub fn check_configuration(model: &Model, q: &[f64]) -> Result<(), InputError> {
 /// Checks that `x` has length `n` and finite entries.
 pub fn check_vector(what: &'static str, x: &[f64], n: usize) -> Result<(), InputError> {
     if x.len() != n {
-        return Err(InputError::Length { what, got: x.len(), expected: n });
+        return Err(InputError::Length {
+            what,
+            got: x.len(),
+            expected: n,
+        });
     }
     match x.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(InputError::NonFinite { what, index, value: x[index] }),
+        Some(index) => Err(InputError::NonFinite {
+            what,
+            index,
+            value: x[index],
+        }),
         None => Ok(()),
     }
 }

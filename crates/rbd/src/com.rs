@@ -57,7 +57,11 @@ pub fn center_of_mass(
 
 /// The centre-of-mass Jacobian (3 x nv, world) into `data.com_jacobian`; also sets `data.com`,
 /// the subtree masses and first moments, and the joint Jacobian columns.
-pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d Matrix3xX<f64>, InputError> {
+pub fn com_jacobian<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> Result<&'d Matrix3xX<f64>, InputError> {
     check_configuration(model, q)?;
     update_placements(model, data, q);
     update_joint_jacobians(model, data);
@@ -87,7 +91,8 @@ pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<
         let out = data.com_jacobian.as_mut_slice();
         for k in j.idx_v..j.idx_v + j.nv() {
             let m = motion_column(jac, k);
-            let col = (m.linear * data.subtree_mass[i] + m.angular.cross(&data.subtree_lever[i])) * inv;
+            let col =
+                (m.linear * data.subtree_mass[i] + m.angular.cross(&data.subtree_lever[i])) * inv;
             out[3 * k..3 * k + 3].copy_from_slice(col.as_slice());
         }
     }

@@ -29,8 +29,16 @@ pub fn random_configuration(model: &Model, seed: u64) -> DVector<f64> {
         match j.kind {
             JointKind::Universe => {}
             JointKind::Revolute { .. } | JointKind::Prismatic { .. } => {
-                let default = if matches!(j.kind, JointKind::Revolute { .. }) { std::f64::consts::PI } else { 1.0 };
-                let (l, h) = if lo[i].is_finite() && hi[i].is_finite() { (lo[i], hi[i]) } else { (-default, default) };
+                let default = if matches!(j.kind, JointKind::Revolute { .. }) {
+                    std::f64::consts::PI
+                } else {
+                    1.0
+                };
+                let (l, h) = if lo[i].is_finite() && hi[i].is_finite() {
+                    (lo[i], hi[i])
+                } else {
+                    (-default, default)
+                };
                 q[i] = l + (h - l) * rng.uniform();
             }
             JointKind::FreeFlyer => {

@@ -17,7 +17,11 @@ use nalgebra::DMatrix;
 /// and its six rows of `M` are momenta read off directly, with no products, and the base pose
 /// never enters. Left in `data` (frames of each subtree's root joint): `crba_placements`,
 /// `crba_jacobian`, the composite inertias `ycrb` and `momentum_columns`.
-pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMatrix<f64>, InputError> {
+pub fn crba<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> Result<&'d DMatrix<f64>, InputError> {
     check_configuration(model, q)?;
     let nv = model.nv();
     // Placements, motion subspaces and body inertias in the root joint's frame.
@@ -30,12 +34,20 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
             j.placement_after(&data.crba_placements[j.parent], &q[j.idx_q..])
         };
         for k in 0..j.nv() {
-            let col = if root { j.kind.subspace_column(k) } else { j.subspace_column_in(&placement, k) };
+            let col = if root {
+                j.kind.subspace_column(k)
+            } else {
+                j.subspace_column_in(&placement, k)
+            };
             let c = 6 * (j.idx_v + k);
             jac[c..c + 3].copy_from_slice(col.linear.as_slice());
             jac[c + 3..c + 6].copy_from_slice(col.angular.as_slice());
         }
-        data.ycrb[i] = if root { model.inertias[i] } else { model.centroidal_inertias[i].transformed(&placement) };
+        data.ycrb[i] = if root {
+            model.inertias[i]
+        } else {
+            model.centroidal_inertias[i].transformed(&placement)
+        };
         // Stored last: copied right after it is computed, the value stalls on store forwarding.
         data.crba_placements[i] = placement;
     }
@@ -65,7 +77,10 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
             let first = j.idx_v;
             for (r, k) in dofs.enumerate() {
                 let column = &mut mm[k * nv + first..k * nv + end];
-                for (m, a) in column.iter_mut().zip(ag[6 * first..6 * end].chunks_exact(6)) {
+                for (m, a) in column
+                    .iter_mut()
+                    .zip(ag[6 * first..6 * end].chunks_exact(6))
+                {
                     *m = a[r];
                 }
             }
@@ -85,7 +100,8 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
                 // depth-first order) and, in the same pass, its mirror M(k, c): M is exactly
                 // symmetric and the short loops are not split in two.
                 for (c, a) in (k..end).zip(ag[6 * k..6 * end].chunks_exact(6)) {
-                    let m = (jk[0] * a[0] + jk[2] * a[2] + jk[4] * a[4]) + (jk[1] * a[1] + jk[3] * a[3] + jk[5] * a[5]);
+                    let m = (jk[0] * a[0] + jk[2] * a[2] + jk[4] * a[4])
+                        + (jk[1] * a[1] + jk[3] * a[3] + jk[5] * a[5]);
                     mm[k * nv + c] = m;
                     mm[c * nv + k] = m;
                 }

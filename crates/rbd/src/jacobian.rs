@@ -38,7 +38,10 @@ pub(crate) fn update_joint_jacobians(model: &Model, data: &mut Data) {
 #[inline]
 pub(crate) fn motion_column(jac: &[f64], k: usize) -> Motion {
     let c = &jac[6 * k..6 * k + 6];
-    Motion::new(Vector3::new(c[0], c[1], c[2]), Vector3::new(c[3], c[4], c[5]))
+    Motion::new(
+        Vector3::new(c[0], c[1], c[2]),
+        Vector3::new(c[3], c[4], c[5]),
+    )
 }
 
 /// The 6 x nv Jacobian of frame `frame` (`[linear; angular]` velocity of the frame origin per

@@ -79,9 +79,10 @@ impl JointKind {
             JointKind::Universe => Motion::zero(),
             JointKind::Revolute { axis } => Motion::new(Vector3::zeros(), axis * v[0]),
             JointKind::Prismatic { axis } => Motion::new(axis * v[0], Vector3::zeros()),
-            JointKind::FreeFlyer => {
-                Motion::new(Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5]))
-            }
+            JointKind::FreeFlyer => Motion::new(
+                Vector3::new(v[0], v[1], v[2]),
+                Vector3::new(v[3], v[4], v[5]),
+            ),
         }
     }
 
@@ -162,7 +163,14 @@ pub struct Mimic {
 
 impl Joint {
     /// A joint of `kind` at `placement` in its parent `parent`, with its indices in `q` and `v`.
-    pub fn new(name: String, kind: JointKind, parent: usize, placement: SE3, idx_q: usize, idx_v: usize) -> Joint {
+    pub fn new(
+        name: String,
+        kind: JointKind,
+        parent: usize,
+        placement: SE3,
+        idx_q: usize,
+        idx_v: usize,
+    ) -> Joint {
         let aligned = match kind {
             JointKind::Revolute { axis } => (0..3).find_map(|i| {
                 let others_zero = (0..3).all(|k| k == i || axis[k] == 0.0);
@@ -171,7 +179,18 @@ impl Joint {
             _ => None,
         };
         let translation_only = placement.rotation == Matrix3::identity();
-        Joint { name, kind, parent, placement, idx_q, idx_v, continuous: false, mimic: None, aligned, translation_only }
+        Joint {
+            name,
+            kind,
+            parent,
+            placement,
+            idx_q,
+            idx_v,
+            continuous: false,
+            mimic: None,
+            aligned,
+            translation_only,
+        }
     }
 
     /// Placement `parentMi(q) = placement * M_j(q)` of this joint's frame in its parent's
@@ -211,7 +230,10 @@ impl Joint {
             (JointKind::Prismatic { axis }, _) => return Motion::new(r * axis, Vector3::zeros()),
             _ => return a_m_i.act_motion(&self.kind.subspace_column(k)),
         };
-        Motion { linear: a_m_i.translation.cross(&angular), angular }
+        Motion {
+            linear: a_m_i.translation.cross(&angular),
+            angular,
+        }
     }
 
     /// Placement `aMi = aMparent * parentMi(q)` of this joint's frame in a frame `a`, given
@@ -244,7 +266,10 @@ impl Joint {
     /// The fast path of both: a translation-only origin and a turn `(c, s)` about axis `i`.
     #[inline(always)]
     fn turned_after(&self, a_m_parent: &SE3, i: usize, c: f64, s: f64) -> SE3 {
-        SE3::new(turn_about_axis(&a_m_parent.rotation, i, c, s), a_m_parent.act_point(&self.placement.translation))
+        SE3::new(
+            turn_about_axis(&a_m_parent.rotation, i, c, s),
+            a_m_parent.act_point(&self.placement.translation),
+        )
     }
 
     pub fn nq(&self) -> usize {
@@ -261,7 +286,10 @@ mod tests {
     use crate::spatial::axis_angle;
 
     fn parent() -> SE3 {
-        SE3::new(axis_angle(&Vector3::new(0.3, -1.0, 0.4).normalize(), 1.1), Vector3::new(0.2, -0.5, 0.9))
+        SE3::new(
+            axis_angle(&Vector3::new(0.3, -1.0, 0.4).normalize(), 1.1),
+            Vector3::new(0.2, -0.5, 0.9),
+        )
     }
 
     /// The fast paths (an axis joint at an origin with or without rotation) against the
@@ -270,19 +298,39 @@ mod tests {
     fn fast_placements_equal_the_generic_composition() {
         let origins = [
             SE3::new(nalgebra::Matrix3::identity(), Vector3::new(0.1, 0.0, -0.3)),
-            SE3::new(axis_angle(&Vector3::new(1.0, 2.0, 0.5).normalize(), -0.8), Vector3::new(0.0, 0.25, 0.1)),
+            SE3::new(
+                axis_angle(&Vector3::new(1.0, 2.0, 0.5).normalize(), -0.8),
+                Vector3::new(0.0, 0.25, 0.1),
+            ),
         ];
         for origin in origins {
-            for axis in [Vector3::x(), -Vector3::y(), Vector3::z(), Vector3::new(0.6, 0.0, 0.8)] {
+            for axis in [
+                Vector3::x(),
+                -Vector3::y(),
+                Vector3::z(),
+                Vector3::new(0.6, 0.0, 0.8),
+            ] {
                 let joint = Joint::new("j".into(), JointKind::Revolute { axis }, 1, origin, 0, 0);
                 let q = [0.7];
                 let local = joint.local_placement(&q);
                 let generic = origin.compose(&SE3::new(axis_angle(&axis, q[0]), Vector3::zeros()));
-                assert!((local.rotation - generic.rotation).norm() < 1e-15 && (local.translation - generic.translation).norm() < 1e-15);
+                assert!(
+                    (local.rotation - generic.rotation).norm() < 1e-15
+                        && (local.translation - generic.translation).norm() < 1e-15
+                );
                 let expected = parent().compose(&generic);
-                for placement in [joint.placement_after(&parent(), &q), joint.compose_after(&parent(), &local)] {
-                    assert!((placement.rotation - expected.rotation).norm() < 1e-15, "{axis:?}");
-                    assert!((placement.translation - expected.translation).norm() < 1e-15, "{axis:?}");
+                for placement in [
+                    joint.placement_after(&parent(), &q),
+                    joint.compose_after(&parent(), &local),
+                ] {
+                    assert!(
+                        (placement.rotation - expected.rotation).norm() < 1e-15,
+                        "{axis:?}"
+                    );
+                    assert!(
+                        (placement.translation - expected.translation).norm() < 1e-15,
+                        "{axis:?}"
+                    );
                 }
                 let column = joint.subspace_column_in(&expected, 0);
                 let direct = expected.act_motion(&joint.kind.subspace_column(0));

@@ -47,8 +47,8 @@ pub use error::{InputError, ModelError};
 pub use jacobian::{compute_joint_jacobians, frame_jacobian, point_jacobian};
 pub use joint::{Joint, JointKind, Mimic};
 pub use kinematics::{
-    forward_kinematics, forward_kinematics_second_order, frame_classical_acceleration, frame_placement,
-    frame_velocity, Reference,
+    forward_kinematics, forward_kinematics_second_order, frame_classical_acceleration,
+    frame_placement, frame_velocity, Reference,
 };
 pub use model::{Frame, Model};
 pub use rnea::{base_wrench, gravity, nonlinear_effects, rnea};

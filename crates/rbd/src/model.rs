@@ -134,7 +134,9 @@ impl Model {
     }
     /// True if joint 1 is a free-flyer.
     pub fn is_floating(&self) -> bool {
-        self.joints.get(1).is_some_and(|j| j.kind == JointKind::FreeFlyer)
+        self.joints
+            .get(1)
+            .is_some_and(|j| j.kind == JointKind::FreeFlyer)
     }
     /// Gravity acceleration in the world frame (m/s², default `(0, 0, -9.81)`).
     pub fn gravity(&self) -> &Vector3<f64> {
@@ -169,7 +171,9 @@ impl Model {
     /// One past the last velocity index of the subtree rooted at `joint` (the subtree's
     /// velocity indices are contiguous, from the joint's own first index).
     pub fn subtree_velocity_end(&self, joint: usize) -> usize {
-        self.joints.get(self.subtree_end[joint]).map_or(self.nv, |j| j.idx_v)
+        self.joints
+            .get(self.subtree_end[joint])
+            .map_or(self.nv, |j| j.idx_v)
     }
     /// The velocity indices that move joint `joint` (its own and its ancestors'), ascending.
     pub fn supports(&self, joint: usize) -> &[usize] {
@@ -187,7 +191,9 @@ impl Model {
     pub fn joint_of_velocity_index(&self) -> Vec<usize> {
         let mut out = vec![0; self.nv];
         for (i, j) in self.joints.iter().enumerate().skip(1) {
-            out[j.idx_v..j.idx_v + j.nv()].iter_mut().for_each(|o| *o = i);
+            out[j.idx_v..j.idx_v + j.nv()]
+                .iter_mut()
+                .for_each(|o| *o = i);
         }
         out
     }

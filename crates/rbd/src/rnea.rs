@@ -44,7 +44,8 @@ pub(crate) fn rnea_unchecked(model: &Model, data: &mut Data, q: &[f64], v: &[f64
     for i in (1..model.joints.len()).rev() {
         let j = &model.joints[i];
         let fi = data.f[i];
-        j.kind.project_force(&fi, &mut data.tau.as_mut_slice()[j.idx_v..]);
+        j.kind
+            .project_force(&fi, &mut data.tau.as_mut_slice()[j.idx_v..]);
         if j.parent > 0 {
             let fp = data.li_mi[i].act_force(&fi);
             data.f[j.parent] = data.f[j.parent].add(&fp);
@@ -53,7 +54,11 @@ pub(crate) fn rnea_unchecked(model: &Model, data: &mut Data, q: &[f64], v: &[f64
 }
 
 /// Generalised gravity `g(q)` (size nv), into `data.tau`.
-pub fn gravity<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DVector<f64>, InputError> {
+pub fn gravity<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> Result<&'d DVector<f64>, InputError> {
     check_configuration(model, q)?;
     let zeros = std::mem::take(&mut data.zeros);
     rnea_unchecked(model, data, q, zeros.as_slice(), zeros.as_slice());
@@ -79,7 +84,13 @@ pub fn nonlinear_effects<'d>(
 /// origin, `[force; moment]`. It is the total external (contact) wrench the motion needs and
 /// equals `(m (c̈ − g), L̇_c + c × m (c̈ − g))` with `c` the centre of mass and `L_c` the
 /// angular momentum about it. Errors with [`InputError::NotFloating`] on a fixed-base model.
-pub fn base_wrench(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Result<Force, InputError> {
+pub fn base_wrench(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> Result<Force, InputError> {
     if !model.is_floating() {
         return Err(InputError::NotFloating);
     }

@@ -72,8 +72,19 @@ pub fn rpy_matrix(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
 /// generic product goes through memory).
 #[inline(always)]
 pub fn mul3(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
-    let e = |i: usize, j: usize| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)];
-    Matrix3::new(e(0, 0), e(0, 1), e(0, 2), e(1, 0), e(1, 1), e(1, 2), e(2, 0), e(2, 1), e(2, 2))
+    let e =
+        |i: usize, j: usize| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)];
+    Matrix3::new(
+        e(0, 0),
+        e(0, 1),
+        e(0, 2),
+        e(1, 0),
+        e(1, 1),
+        e(1, 2),
+        e(2, 0),
+        e(2, 1),
+        e(2, 2),
+    )
 }
 
 /// `R S Rᵀ` for a symmetric `S` in 36 multiplications instead of 45: with `σ = S₂₂`,
@@ -114,11 +125,17 @@ impl Default for SE3 {
 
 impl SE3 {
     pub fn identity() -> Self {
-        Self { rotation: Matrix3::identity(), translation: Vector3::zeros() }
+        Self {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
     }
 
     pub fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
-        Self { rotation, translation }
+        Self {
+            rotation,
+            translation,
+        }
     }
 
     /// Composition `self * other` (`aMb * bMc = aMc`).
@@ -134,7 +151,10 @@ impl SE3 {
     #[inline]
     pub fn inverse(&self) -> SE3 {
         let rt = self.rotation.transpose();
-        SE3 { rotation: rt, translation: -(rt * self.translation) }
+        SE3 {
+            rotation: rt,
+            translation: -(rt * self.translation),
+        }
     }
 
     /// Maps a point given in `b` to `a`.
@@ -147,7 +167,10 @@ impl SE3 {
     #[inline]
     pub fn act_motion(&self, m: &Motion) -> Motion {
         let angular = self.rotation * m.angular;
-        Motion { linear: self.rotation * m.linear + self.translation.cross(&angular), angular }
+        Motion {
+            linear: self.rotation * m.linear + self.translation.cross(&angular),
+            angular,
+        }
     }
 
     /// Maps a motion vector expressed in `a` to `b`.
@@ -164,7 +187,10 @@ impl SE3 {
     #[inline]
     pub fn act_force(&self, f: &Force) -> Force {
         let linear = self.rotation * f.linear;
-        Force { linear, angular: self.rotation * f.angular + self.translation.cross(&linear) }
+        Force {
+            linear,
+            angular: self.rotation * f.angular + self.translation.cross(&linear),
+        }
     }
 
     /// Maps a force vector expressed in `a` to `b`.
@@ -196,7 +222,10 @@ pub struct Motion {
 
 impl Motion {
     pub fn zero() -> Self {
-        Self { linear: Vector3::zeros(), angular: Vector3::zeros() }
+        Self {
+            linear: Vector3::zeros(),
+            angular: Vector3::zeros(),
+        }
     }
 
     pub fn new(linear: Vector3<f64>, angular: Vector3<f64>) -> Self {
@@ -216,7 +245,10 @@ impl Motion {
     }
 
     pub fn from_vector(v: &Vector6<f64>) -> Self {
-        Self { linear: Vector3::new(v[0], v[1], v[2]), angular: Vector3::new(v[3], v[4], v[5]) }
+        Self {
+            linear: Vector3::new(v[0], v[1], v[2]),
+            angular: Vector3::new(v[3], v[4], v[5]),
+        }
     }
 
     /// Motion cross product `self × m` (the derivative of `m` in a frame moving with `self`).
@@ -239,12 +271,18 @@ impl Motion {
 
     #[inline]
     pub fn scaled(&self, k: f64) -> Motion {
-        Motion { linear: self.linear * k, angular: self.angular * k }
+        Motion {
+            linear: self.linear * k,
+            angular: self.angular * k,
+        }
     }
 
     #[inline]
     pub fn add(&self, m: &Motion) -> Motion {
-        Motion { linear: self.linear + m.linear, angular: self.angular + m.angular }
+        Motion {
+            linear: self.linear + m.linear,
+            angular: self.angular + m.angular,
+        }
     }
 
     /// Power pairing `self · f` (`linear · f.linear + angular · f.angular`).
@@ -263,12 +301,18 @@ pub struct Force {
 
 impl Force {
     pub fn zero() -> Self {
-        Self { linear: Vector3::zeros(), angular: Vector3::zeros() }
+        Self {
+            linear: Vector3::zeros(),
+            angular: Vector3::zeros(),
+        }
     }
 
     #[inline]
     pub fn add(&self, f: &Force) -> Force {
-        Force { linear: self.linear + f.linear, angular: self.angular + f.angular }
+        Force {
+            linear: self.linear + f.linear,
+            angular: self.angular + f.angular,
+        }
     }
 
     pub fn to_vector(&self) -> Vector6<f64> {
@@ -301,14 +345,22 @@ impl Default for Inertia {
 
 impl Inertia {
     pub fn zero() -> Self {
-        Self { mass: 0.0, lever: Vector3::zeros(), rotational: Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            lever: Vector3::zeros(),
+            rotational: Matrix3::zeros(),
+        }
     }
 
     /// From a mass, a centre of mass and the rotational inertia about the centre of mass, all
     /// in the same frame.
     pub fn from_com(mass: f64, com: Vector3<f64>, inertia_at_com: Matrix3<f64>) -> Self {
         let sc = skew(&com);
-        Self { mass, lever: com * mass, rotational: inertia_at_com - sc * sc * mass }
+        Self {
+            mass,
+            lever: com * mass,
+            rotational: inertia_at_com - sc * sc * mass,
+        }
     }
 
     /// The centre of mass (zero for a massless body).
@@ -354,7 +406,11 @@ impl Inertia {
     #[inline]
     pub fn transformed(&self, a_m_b: &SE3) -> Inertia {
         let r = &a_m_b.rotation;
-        let (tx, ty, tz) = (a_m_b.translation.x, a_m_b.translation.y, a_m_b.translation.z);
+        let (tx, ty, tz) = (
+            a_m_b.translation.x,
+            a_m_b.translation.y,
+            a_m_b.translation.z,
+        );
         let m = self.mass;
         let rh = r * self.lever;
         let (hx, hy, hz) = (rh.x, rh.y, rh.z);
@@ -386,7 +442,11 @@ pub struct CentroidalInertia {
 
 impl From<&Inertia> for CentroidalInertia {
     fn from(inertia: &Inertia) -> Self {
-        Self { mass: inertia.mass, com: inertia.com(), at_com: inertia.inertia_at_com() }
+        Self {
+            mass: inertia.mass,
+            com: inertia.com(),
+            at_com: inertia.inertia_at_com(),
+        }
     }
 }
 
@@ -438,7 +498,10 @@ mod tests {
         let m = Motion::new(Vector3::new(1.0, 2.0, 3.0), Vector3::new(-0.5, 0.4, 0.2));
         let back = x.act_inv_motion(&x.act_motion(&m));
         assert!((back.to_vector() - m.to_vector()).norm() < 1e-14);
-        let f = Force { linear: Vector3::new(0.1, 0.2, 0.3), angular: Vector3::new(1.0, -1.0, 2.0) };
+        let f = Force {
+            linear: Vector3::new(0.1, 0.2, 0.3),
+            angular: Vector3::new(1.0, -1.0, 2.0),
+        };
         let fb = x.act_inv_force(&x.act_force(&f));
         assert!((fb.to_vector() - f.to_vector()).norm() < 1e-14);
         // Power is frame-independent.
@@ -451,7 +514,11 @@ mod tests {
         let ic = Matrix3::new(0.3, 0.01, 0.02, 0.01, 0.2, -0.03, 0.02, -0.03, 0.25);
         let c = Vector3::new(0.05, -0.1, 0.2);
         let inertia = Inertia::from_com(2.5, c, ic);
-        let direct = Inertia::from_com(2.5, x.act_point(&c), x.rotation * ic * x.rotation.transpose());
+        let direct = Inertia::from_com(
+            2.5,
+            x.act_point(&c),
+            x.rotation * ic * x.rotation.transpose(),
+        );
         let moved = inertia.transformed(&x);
         assert!((moved.lever - direct.lever).norm() < 1e-13);
         assert!((moved.rotational - direct.rotational).norm() < 1e-13);

@@ -57,7 +57,8 @@ pub fn model_from_urdf_file(
 /// Reads and validates a URDF document given as a string.
 pub fn model_from_urdf_str(xml: &str, options: UrdfOptions) -> Result<Model, ModelError> {
     let stripped = strip_geometry(xml)?;
-    let robot = urdf_rs::read_from_string(&stripped).map_err(|e| ModelError::Parse(e.to_string()))?;
+    let robot =
+        urdf_rs::read_from_string(&stripped).map_err(|e| ModelError::Parse(e.to_string()))?;
     Builder::new(&robot, options)?.build()
 }
 
@@ -73,7 +74,10 @@ fn strip_geometry(xml: &str) -> Result<String, ModelError> {
     let mut open = Vec::new();
     loop {
         let event = reader.read_event().map_err(|e| {
-            ModelError::Parse(format!("XML error at byte {}: {e}", reader.error_position()))
+            ModelError::Parse(format!(
+                "XML error at byte {}: {e}",
+                reader.error_position()
+            ))
         })?;
         match &event {
             Event::Eof => break,
@@ -100,7 +104,9 @@ fn strip_geometry(xml: &str) -> Result<String, ModelError> {
             _ if depth > 0 => continue,
             _ => {}
         }
-        writer.write_event(event).map_err(|e| ModelError::Parse(e.to_string()))?;
+        writer
+            .write_event(event)
+            .map_err(|e| ModelError::Parse(e.to_string()))?;
     }
     if let Some(tag) = open.last() {
         return Err(ModelError::Parse(format!(
@@ -115,7 +121,11 @@ fn finite(element: &str, field: &'static str, value: f64) -> Result<f64, ModelEr
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(ModelError::NonFinite { element: element.to_string(), field, value })
+        Err(ModelError::NonFinite {
+            element: element.to_string(),
+            field,
+            value,
+        })
     }
 }
 
@@ -137,7 +147,10 @@ fn link_inertia(link: &urdf_rs::Link, check: bool) -> Result<Inertia, ModelError
     let inertial = &link.inertial;
     let mass = finite(&element, "mass", inertial.mass.value)?;
     if mass < 0.0 {
-        return Err(ModelError::NegativeMass { link: link.name.clone(), mass });
+        return Err(ModelError::NegativeMass {
+            link: link.name.clone(),
+            mass,
+        });
     }
     let i = &inertial.inertia;
     let fields = [
@@ -151,7 +164,9 @@ fn link_inertia(link: &urdf_rs::Link, check: bool) -> Result<Inertia, ModelError
     for (field, v) in fields {
         finite(&element, field, v)?;
     }
-    let ic = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let ic = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
     if check {
         check_physical(&link.name, &ic)?;
     }
@@ -166,7 +181,10 @@ fn link_inertia(link: &urdf_rs::Link, check: bool) -> Result<Inertia, ModelError
 fn check_physical(link: &str, ic: &Matrix3<f64>) -> Result<(), ModelError> {
     let tol = 1e-9 * ic.abs().max() + 1e-15;
     let eig = SymmetricEigen::new(*ic).eigenvalues;
-    let err = |reason: String| ModelError::NonPhysicalInertia { link: link.to_string(), reason };
+    let err = |reason: String| ModelError::NonPhysicalInertia {
+        link: link.to_string(),
+        reason,
+    };
     if let Some(&m) = eig.iter().find(|&&m| m < -tol) {
         return Err(err(format!("principal moment {m:.3e} is negative")));
     }
@@ -200,28 +218,41 @@ impl<'a> Builder<'a> {
         let mut link_index = HashMap::new();
         for (i, l) in robot.links.iter().enumerate() {
             if link_index.insert(l.name.as_str(), i).is_some() {
-                return Err(ModelError::Duplicate { kind: "link", name: l.name.clone() });
+                return Err(ModelError::Duplicate {
+                    kind: "link",
+                    name: l.name.clone(),
+                });
             }
         }
         let mut joint_names = HashSet::new();
         for j in &robot.joints {
             if !joint_names.insert(j.name.as_str()) {
-                return Err(ModelError::Duplicate { kind: "joint", name: j.name.clone() });
+                return Err(ModelError::Duplicate {
+                    kind: "joint",
+                    name: j.name.clone(),
+                });
             }
         }
         // Parent/child relations, with joints ordered by name as urdfdom does.
-        let by_name: BTreeMap<&str, usize> =
-            robot.joints.iter().enumerate().map(|(i, j)| (j.name.as_str(), i)).collect();
+        let by_name: BTreeMap<&str, usize> = robot
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| (j.name.as_str(), i))
+            .collect();
         let mut children = vec![Vec::new(); robot.links.len()];
         let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
         for (&name, &ji) in &by_name {
             let j = &robot.joints[ji];
             let lookup = |role: &'static str, link: &str| {
-                link_index.get(link).copied().ok_or_else(|| ModelError::DanglingLink {
-                    joint: name.to_string(),
-                    role,
-                    link: link.to_string(),
-                })
+                link_index
+                    .get(link)
+                    .copied()
+                    .ok_or_else(|| ModelError::DanglingLink {
+                        joint: name.to_string(),
+                        role,
+                        link: link.to_string(),
+                    })
             };
             let parent = lookup("parent", &j.parent.link)?;
             let child = lookup("child", &j.child.link)?;
@@ -235,7 +266,9 @@ impl<'a> Builder<'a> {
             parent_joint[child] = Some(ji);
             children[parent].push(ji);
         }
-        let roots: Vec<usize> = (0..robot.links.len()).filter(|&l| parent_joint[l].is_none()).collect();
+        let roots: Vec<usize> = (0..robot.links.len())
+            .filter(|&l| parent_joint[l].is_none())
+            .collect();
         let root = match roots.as_slice() {
             [r] => *r,
             [] => return Err(ModelError::Cycle(robot.links[0].name.clone())),
@@ -267,11 +300,25 @@ impl<'a> Builder<'a> {
     }
 
     fn build(mut self) -> Result<Model, ModelError> {
-        let universe = Joint::new("universe".into(), JointKind::Universe, 0, SE3::identity(), 0, 0);
+        let universe = Joint::new(
+            "universe".into(),
+            JointKind::Universe,
+            0,
+            SE3::identity(),
+            0,
+            0,
+        );
         self.push_joint(universe, [&[], &[], &[], &[]]);
         let root_joint = if self.options.floating_base {
             let inf = f64::INFINITY;
-            let ff = Joint::new("root_joint".into(), JointKind::FreeFlyer, 0, SE3::identity(), 0, 0);
+            let ff = Joint::new(
+                "root_joint".into(),
+                JointKind::FreeFlyer,
+                0,
+                SE3::identity(),
+                0,
+                0,
+            );
             let lower = [-inf, -inf, -inf, -1.0, -1.0, -1.0, -1.0];
             let upper = [inf, inf, inf, 1.0, 1.0, 1.0, 1.0];
             self.push_joint(ff, [&lower, &upper, &[inf; 6], &[inf; 6]])
@@ -310,9 +357,14 @@ impl<'a> Builder<'a> {
     ) -> Result<(), ModelError> {
         visited[link] = true;
         let l = &self.robot.links[link];
-        let inertia = link_inertia(l, !self.options.allow_nonphysical_inertia)?.transformed(&placement);
+        let inertia =
+            link_inertia(l, !self.options.allow_nonphysical_inertia)?.transformed(&placement);
         self.inertias[joint] = self.inertias[joint].add(&inertia);
-        self.frames.push(Frame { name: l.name.clone(), joint, placement });
+        self.frames.push(Frame {
+            name: l.name.clone(),
+            joint,
+            placement,
+        });
         for ji in self.children[link].clone() {
             let j = &self.robot.joints[ji];
             let child = self.link_index[j.child.link.as_str()];
@@ -342,7 +394,10 @@ impl<'a> Builder<'a> {
     }
 
     /// The joint kind and `[lower, upper, velocity, effort]` limits, or `None` for a fixed joint.
-    fn moving_joint(&self, j: &urdf_rs::Joint) -> Result<Option<(JointKind, [f64; 4])>, ModelError> {
+    fn moving_joint(
+        &self,
+        j: &urdf_rs::Joint,
+    ) -> Result<Option<(JointKind, [f64; 4])>, ModelError> {
         use urdf_rs::JointType as T;
         let element = format!("joint '{}'", j.name);
         let axis = || -> Result<Vector3<f64>, ModelError> {
@@ -353,7 +408,9 @@ impl<'a> Builder<'a> {
             let a = Vector3::new(a[0], a[1], a[2]);
             let n = a.norm();
             if n < 1e-12 {
-                return Err(ModelError::ZeroAxis { joint: j.name.clone() });
+                return Err(ModelError::ZeroAxis {
+                    joint: j.name.clone(),
+                });
             }
             Ok(a / n)
         };
@@ -369,31 +426,56 @@ impl<'a> Builder<'a> {
             }
         };
         let lim = &j.limit;
-        for (field, v) in [("limit lower", lim.lower), ("limit upper", lim.upper), ("limit velocity", lim.velocity), ("limit effort", lim.effort)] {
+        for (field, v) in [
+            ("limit lower", lim.lower),
+            ("limit upper", lim.upper),
+            ("limit velocity", lim.velocity),
+            ("limit effort", lim.effort),
+        ] {
             if v.is_nan() {
-                return Err(ModelError::NonFinite { element: element.clone(), field, value: v });
+                return Err(ModelError::NonFinite {
+                    element: element.clone(),
+                    field,
+                    value: v,
+                });
             }
         }
         let inf = f64::INFINITY;
         let not_given = |v: f64| if v == 0.0 { inf } else { v.abs() };
-        let (lower, upper) = if j.joint_type == T::Continuous || (lim.lower == 0.0 && lim.upper == 0.0) {
-            (-inf, inf)
-        } else if lim.lower > lim.upper {
-            return Err(ModelError::InvertedLimits { joint: j.name.clone(), lower: lim.lower, upper: lim.upper });
-        } else {
-            (lim.lower, lim.upper)
-        };
-        Ok(Some((kind, [lower, upper, not_given(lim.velocity), not_given(lim.effort)])))
+        let (lower, upper) =
+            if j.joint_type == T::Continuous || (lim.lower == 0.0 && lim.upper == 0.0) {
+                (-inf, inf)
+            } else if lim.lower > lim.upper {
+                return Err(ModelError::InvertedLimits {
+                    joint: j.name.clone(),
+                    lower: lim.lower,
+                    upper: lim.upper,
+                });
+            } else {
+                (lim.lower, lim.upper)
+            };
+        Ok(Some((
+            kind,
+            [lower, upper, not_given(lim.velocity), not_given(lim.effort)],
+        )))
     }
 
     fn check_mimic(&self) -> Result<(), ModelError> {
         for j in &self.robot.joints {
             if let Some(m) = &j.mimic {
                 if !self.robot.joints.iter().any(|o| o.name == m.joint) {
-                    return Err(ModelError::UnknownMimicMaster { joint: j.name.clone(), master: m.joint.clone() });
+                    return Err(ModelError::UnknownMimicMaster {
+                        joint: j.name.clone(),
+                        master: m.joint.clone(),
+                    });
                 }
-                if self.options.mimic == MimicPolicy::Error && j.joint_type != urdf_rs::JointType::Fixed {
-                    return Err(ModelError::Mimic { joint: j.name.clone(), master: m.joint.clone() });
+                if self.options.mimic == MimicPolicy::Error
+                    && j.joint_type != urdf_rs::JointType::Fixed
+                {
+                    return Err(ModelError::Mimic {
+                        joint: j.name.clone(),
+                        master: m.joint.clone(),
+                    });
                 }
             }
         }

@@ -31,7 +31,14 @@ pub trait ConstraintFamily: Send {
     /// `out[i * stride + offset..][..rows_per_point]` (`out` holds `stride` rows per point).
     /// `on_grid`: the points are the grid points, with their indices; otherwise segment
     /// middles, without. The default goes point by point; a family may do all at once.
-    fn rows_along(&mut self, path: &SampledPath, on_grid: bool, out: &mut [Row], stride: usize, offset: usize) {
+    fn rows_along(
+        &mut self,
+        path: &SampledPath,
+        on_grid: bool,
+        out: &mut [Row],
+        stride: usize,
+        offset: usize,
+    ) {
         let k = self.rows_per_point();
         if k == 0 {
             return;
@@ -79,13 +86,25 @@ pub trait ConstraintFamily: Send {
     /// within a point) as [`XBounds::add`] folds them one by one, in order; `false` if some
     /// row may not be finite (the sum of the magnitudes of the rows' entries is not). The
     /// default writes the rows, then folds them.
-    fn x_only_rows_along(&mut self, path: &SampledPath, on_grid: bool, out: &mut [Row], stride: usize, offset: usize, bounds: &mut [XBounds]) -> bool {
+    fn x_only_rows_along(
+        &mut self,
+        path: &SampledPath,
+        on_grid: bool,
+        out: &mut [Row],
+        stride: usize,
+        offset: usize,
+        bounds: &mut [XBounds],
+    ) -> bool {
         self.rows_along(path, on_grid, out, stride, offset);
         let k = self.rows_per_point();
         let mut size = 0.0;
         for (point_rows, bounds) in out.chunks_exact(stride.max(1)).zip(bounds) {
             for (row, r) in (offset..).zip(&point_rows[offset..offset + k]) {
-                debug_assert!(r.a == 0.0 || !r.a.is_finite(), "a row said to bound ṡ² alone has a = {}", r.a);
+                debug_assert!(
+                    r.a == 0.0 || !r.a.is_finite(),
+                    "a row said to bound ṡ² alone has a = {}",
+                    r.a
+                );
                 size += r.b.abs() + r.c.abs();
                 bounds.add(r, row);
             }
@@ -96,10 +115,16 @@ pub trait ConstraintFamily: Send {
 
 fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), String> {
     if limits.len() != dof {
-        return Err(format!("{name} limits have {} values for {dof} degrees of freedom", limits.len()));
+        return Err(format!(
+            "{name} limits have {} values for {dof} degrees of freedom",
+            limits.len()
+        ));
     }
     if let Some(i) = limits.iter().position(|v| v.is_nan() || *v <= 0.0) {
-        return Err(format!("{name} limit [{i}] = {} must be positive (inf for none)", limits[i]));
+        return Err(format!(
+            "{name} limit [{i}] = {} must be positive (inf for none)",
+            limits[i]
+        ));
     }
     Ok(())
 }
@@ -136,7 +161,21 @@ impl JointVelocity {
         check_limits("velocity", &vmax, names.len())?;
         let terms = vmax
             .iter()
-            .map(|&v| if v.is_finite() { VelocityTerm { c: -v * v, keep: u64::MAX, inverse_square: 1.0 / (v * v) } } else { VelocityTerm { c: -1.0, keep: 0, inverse_square: 0.0 } })
+            .map(|&v| {
+                if v.is_finite() {
+                    VelocityTerm {
+                        c: -v * v,
+                        keep: u64::MAX,
+                        inverse_square: 1.0 / (v * v),
+                    }
+                } else {
+                    VelocityTerm {
+                        c: -1.0,
+                        keep: 0,
+                        inverse_square: 0.0,
+                    }
+                }
+            })
             .collect();
         Ok(JointVelocity { vmax, names, terms })
     }
@@ -155,14 +194,30 @@ impl ConstraintFamily for JointVelocity {
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
         velocity_rows(&self.terms, p.qs, out);
     }
-    fn rows_along(&mut self, path: &SampledPath, _on_grid: bool, out: &mut [Row], stride: usize, offset: usize) {
+    fn rows_along(
+        &mut self,
+        path: &SampledPath,
+        _on_grid: bool,
+        out: &mut [Row],
+        stride: usize,
+        offset: usize,
+    ) {
         let k = self.terms.len();
-        for (point_rows, qs) in out.chunks_exact_mut(stride.max(1)).zip(path.qs.chunks_exact(path.nv.max(1))) {
+        for (point_rows, qs) in out
+            .chunks_exact_mut(stride.max(1))
+            .zip(path.qs.chunks_exact(path.nv.max(1)))
+        {
             velocity_rows(&self.terms, qs, &mut point_rows[offset..offset + k]);
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
-        Check::Ratio(self.vmax.iter().zip(p.qs).map(|(v, qs)| (sd * qs).abs() / v).fold(0.0, f64::max))
+        Check::Ratio(
+            self.vmax
+                .iter()
+                .zip(p.qs)
+                .map(|(v, qs)| (sd * qs).abs() / v)
+                .fold(0.0, f64::max),
+        )
     }
     fn reads(&self) -> Reads {
         Reads::QS
@@ -177,12 +232,23 @@ impl ConstraintFamily for JointVelocity {
     /// folded: its bound `v_max² / q_s²` is the least, found with one division. (Where two
     /// joints' bounds are within a few units of round-off of each other, the one folded may
     /// be either.)
-    fn x_only_rows_along(&mut self, path: &SampledPath, _on_grid: bool, out: &mut [Row], stride: usize, offset: usize, bounds: &mut [XBounds]) -> bool {
+    fn x_only_rows_along(
+        &mut self,
+        path: &SampledPath,
+        _on_grid: bool,
+        out: &mut [Row],
+        stride: usize,
+        offset: usize,
+        bounds: &mut [XBounds],
+    ) -> bool {
         let terms = &self.terms[..];
         let k = terms.len();
         // |c| of every row, summed once: the rows' magnitudes are finite if their b are.
         let mut size = terms.iter().map(|t| t.c.abs()).sum::<f64>();
-        let points = out.chunks_exact_mut(stride.max(1)).zip(path.qs.chunks_exact(path.nv.max(1))).zip(bounds);
+        let points = out
+            .chunks_exact_mut(stride.max(1))
+            .zip(path.qs.chunks_exact(path.nv.max(1)))
+            .zip(bounds);
         for ((point_rows, qs), bounds) in points {
             let (rows, qs) = (&mut point_rows[offset..offset + k], &qs[..k]);
             // The first joint whose q_s² / v_max² is the largest (a NaN one never is).
@@ -215,7 +281,9 @@ fn velocity_rows(terms: &[VelocityTerm], qs: &[f64], out: &mut [Row]) {
 /// One point's acceleration rows from `q_s` and `q_ss` (see [`JointAcceleration`]).
 #[inline]
 fn acceleration_rows(terms: &[(f64, bool)], qs: &[f64], qss: &[f64], out: &mut [Row]) {
-    for ((pair, &(c, limited)), (&qs, &qss)) in out.chunks_exact_mut(2).zip(terms).zip(qs.iter().zip(qss)) {
+    for ((pair, &(c, limited)), (&qs, &qss)) in
+        out.chunks_exact_mut(2).zip(terms).zip(qs.iter().zip(qss))
+    {
         let (a, b) = if limited { (qs, qss) } else { (0.0, 0.0) };
         (pair[0], pair[1]) = (Row::new(a, b, c), Row::new(-a, -b, c));
     }
@@ -232,7 +300,16 @@ pub struct JointAcceleration {
 impl JointAcceleration {
     pub fn new(amax: Vec<f64>, names: Vec<String>) -> Result<Self, String> {
         check_limits("acceleration", &amax, names.len())?;
-        let terms = amax.iter().map(|&a| if a.is_finite() { (-a, true) } else { (-1.0, false) }).collect();
+        let terms = amax
+            .iter()
+            .map(|&a| {
+                if a.is_finite() {
+                    (-a, true)
+                } else {
+                    (-1.0, false)
+                }
+            })
+            .collect();
         Ok(JointAcceleration { amax, names, terms })
     }
 }
@@ -245,12 +322,27 @@ impl ConstraintFamily for JointAcceleration {
         2 * self.amax.len()
     }
     fn row_label(&self, k: usize) -> String {
-        format!("acceleration[{}]{}", self.names[k / 2], if k % 2 == 0 { " (upper)" } else { " (lower)" })
+        format!(
+            "acceleration[{}]{}",
+            self.names[k / 2],
+            if k.is_multiple_of(2) {
+                " (upper)"
+            } else {
+                " (lower)"
+            }
+        )
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
         acceleration_rows(&self.terms, p.qs, p.qss, out);
     }
-    fn rows_along(&mut self, path: &SampledPath, _on_grid: bool, out: &mut [Row], stride: usize, offset: usize) {
+    fn rows_along(
+        &mut self,
+        path: &SampledPath,
+        _on_grid: bool,
+        out: &mut [Row],
+        stride: usize,
+        offset: usize,
+    ) {
         let (k, nv) = (2 * self.terms.len(), path.nv.max(1));
         let derivatives = path.qs.chunks_exact(nv).zip(path.qss.chunks_exact(nv));
         for (point_rows, (qs, qss)) in out.chunks_exact_mut(stride.max(1)).zip(derivatives) {
@@ -258,11 +350,16 @@ impl ConstraintFamily for JointAcceleration {
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
-        let ratio = (0..self.amax.len()).map(|j| (p.qs[j] * sdd + p.qss[j] * sd * sd).abs() / self.amax[j]).fold(0.0, f64::max);
+        let ratio = (0..self.amax.len())
+            .map(|j| (p.qs[j] * sdd + p.qss[j] * sd * sd).abs() / self.amax[j])
+            .fold(0.0, f64::max);
         Check::Ratio(ratio)
     }
     fn reads(&self) -> Reads {
-        Reads { q: false, qss: true }
+        Reads {
+            q: false,
+            qss: true,
+        }
     }
 }
 
@@ -276,14 +373,35 @@ pub struct GridRows {
 }
 
 impl GridRows {
-    pub fn new(name: String, points: usize, a: Vec<f64>, b: Vec<f64>, c: Vec<f64>) -> Result<Self, String> {
-        if points == 0 || a.len() % points != 0 || a.len() != b.len() || a.len() != c.len() {
-            return Err(format!("rows '{name}': a, b, c must all have shape (N + 1, m) with N + 1 = {points} grid points"));
+    pub fn new(
+        name: String,
+        points: usize,
+        a: Vec<f64>,
+        b: Vec<f64>,
+        c: Vec<f64>,
+    ) -> Result<Self, String> {
+        if points == 0
+            || !a.len().is_multiple_of(points)
+            || a.len() != b.len()
+            || a.len() != c.len()
+        {
+            return Err(format!(
+                "rows '{name}': a, b, c must all have shape (N + 1, m) with N + 1 \
+                = {points} grid points"
+            ));
         }
         if let Some(i) = a.iter().chain(&b).chain(&c).position(|v| !v.is_finite()) {
-            return Err(format!("rows '{name}': entry {i} of a, b, c (concatenated) is not finite"));
+            return Err(format!(
+                "rows '{name}': entry {i} of a, b, c (concatenated) is not finite"
+            ));
         }
-        Ok(GridRows { m: a.len() / points, name, a, b, c })
+        Ok(GridRows {
+            m: a.len() / points,
+            name,
+            a,
+            b,
+            c,
+        })
     }
 }
 
@@ -305,10 +423,18 @@ impl ConstraintFamily for GridRows {
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
-        let Some(i) = p.index else { return Check::Unavailable };
+        let Some(i) = p.index else {
+            return Check::Unavailable;
+        };
         let x = sd * sd;
         Check::Residual(
-            (0..self.m).map(|k| self.a[i * self.m + k] * sdd + self.b[i * self.m + k] * x + self.c[i * self.m + k]).fold(f64::NEG_INFINITY, f64::max),
+            (0..self.m)
+                .map(|k| {
+                    self.a[i * self.m + k] * sdd
+                        + self.b[i * self.m + k] * x
+                        + self.c[i * self.m + k]
+                })
+                .fold(f64::NEG_INFINITY, f64::max),
         )
     }
     fn reads(&self) -> Reads {
@@ -326,14 +452,19 @@ impl FixedVelocity {
     pub fn new(windows: Vec<(f64, f64, f64)>) -> Result<Self, String> {
         for &(a, b, v) in &windows {
             if !(a.is_finite() && b.is_finite() && v.is_finite()) || a > b || v < 0.0 {
-                return Err(format!("fixed-velocity window ({a}, {b}, ṡ = {v}) needs s_start ≤ s_end and ṡ ≥ 0"));
+                return Err(format!(
+                    "fixed-velocity window ({a}, {b}, ṡ = {v}) needs s_start ≤ s_end and ṡ ≥ 0"
+                ));
             }
         }
         Ok(FixedVelocity { windows })
     }
 
     fn velocity_at(&self, s: f64) -> Option<f64> {
-        self.windows.iter().find(|w| w.0 <= s && s <= w.1).map(|w| w.2)
+        self.windows
+            .iter()
+            .find(|w| w.0 <= s && s <= w.1)
+            .map(|w| w.2)
     }
 }
 
@@ -345,7 +476,14 @@ impl ConstraintFamily for FixedVelocity {
         2
     }
     fn row_label(&self, k: usize) -> String {
-        format!("fixed_velocity ({})", if k == 0 { "ṡ at most" } else { "ṡ at least" })
+        format!(
+            "fixed_velocity ({})",
+            if k == 0 {
+                "ṡ at most"
+            } else {
+                "ṡ at least"
+            }
+        )
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
         match self.velocity_at(p.s) {
@@ -385,7 +523,13 @@ mod tests {
 
     /// The rows of a family point by point, as the default [`ConstraintFamily::rows_along`]
     /// writes them, into a table of `stride` rows per point from `offset`.
-    fn point_by_point(f: &mut dyn ConstraintFamily, path: &SampledPath, on_grid: bool, stride: usize, offset: usize) -> Vec<Row> {
+    fn point_by_point(
+        f: &mut dyn ConstraintFamily,
+        path: &SampledPath,
+        on_grid: bool,
+        stride: usize,
+        offset: usize,
+    ) -> Vec<Row> {
         let mut out = vec![Row::new(7.0, 7.0, 7.0); path.s.len() * stride];
         for (i, rows) in out.chunks_exact_mut(stride).enumerate() {
             let mut point = path.point(i);
@@ -400,13 +544,21 @@ mod tests {
     #[test]
     fn velocity_and_acceleration_rows_along_a_path_equal_their_rows_point_by_point() {
         let waypoints = [0.0, 0.3, -1.0, 0.5, 0.2, 2.0, -0.4, 0.1, 1.5];
-        let path = SplinePath::new(&[0.0, 0.4, 1.0], &waypoints, 3, &BoundaryCondition::NotAKnot).unwrap();
+        let path = SplinePath::new(
+            &[0.0, 0.4, 1.0],
+            &waypoints,
+            3,
+            &BoundaryCondition::NotAKnot,
+        )
+        .unwrap();
         let sampled = SampledPath::new(&path, &[0.0, 0.1, 0.25, 0.5, 0.8, 1.0]);
         let names: Vec<String> = ["a", "b", "c"].iter().map(|s| s.to_string()).collect();
         // The middle joint unlimited.
         let limits = vec![1.5, f64::INFINITY, 2.0];
-        let families: Vec<Box<dyn ConstraintFamily>> =
-            vec![Box::new(JointVelocity::new(limits.clone(), names.clone()).unwrap()), Box::new(JointAcceleration::new(limits, names).unwrap())];
+        let families: Vec<Box<dyn ConstraintFamily>> = vec![
+            Box::new(JointVelocity::new(limits.clone(), names.clone()).unwrap()),
+            Box::new(JointAcceleration::new(limits, names).unwrap()),
+        ];
         for mut f in families {
             let (stride, offset) = (f.rows_per_point() + 3, 2);
             for on_grid in [true, false] {
@@ -425,7 +577,9 @@ mod tests {
         // an earlier family set at some points.
         let mut state = 3u64;
         let mut uniform = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
         };
         let points = 400;
@@ -443,7 +597,7 @@ mod tests {
         let mut family = JointVelocity::new(vec![1.5, 2.5, f64::INFINITY, 1.5], names).unwrap();
         let earlier = |i: usize| {
             let mut bounds = XBounds::ALL;
-            if i % 3 == 0 {
+            if i.is_multiple_of(3) {
                 bounds.add(&Row::new(0.0, 1.0, -0.4 - 0.01 * (i % 11) as f64), 0);
             }
             bounds
@@ -453,15 +607,30 @@ mod tests {
             if let Some(v) = bad {
                 qs[4 * 123 + 1] = v;
             }
-            let sampled = SampledPath { nq: 4, nv: 4, s: (0..points).map(|i| i as f64).collect(), q: Vec::new(), qs, qss: Vec::new() };
+            let sampled = SampledPath {
+                nq: 4,
+                nv: 4,
+                s: (0..points).map(|i| i as f64).collect(),
+                q: Vec::new(),
+                qs,
+                qss: Vec::new(),
+            };
             let (stride, offset) = (6, 1);
             let mut want_rows = vec![Row::new(7.0, 7.0, 7.0); points * stride];
             family.rows_along(&sampled, true, &mut want_rows, stride, offset);
             let mut got_rows = vec![Row::new(7.0, 7.0, 7.0); points * stride];
             let mut got: Vec<XBounds> = (0..points).map(earlier).collect();
-            let finite = family.x_only_rows_along(&sampled, true, &mut got_rows, stride, offset, &mut got);
-            let bits = |rows: &[Row]| rows.iter().flat_map(|r| [r.a.to_bits(), r.b.to_bits(), r.c.to_bits()]).collect::<Vec<_>>();
-            assert!(bits(&got_rows) == bits(&want_rows), "the rows differ ({bad:?})");
+            let finite =
+                family.x_only_rows_along(&sampled, true, &mut got_rows, stride, offset, &mut got);
+            let bits = |rows: &[Row]| {
+                rows.iter()
+                    .flat_map(|r| [r.a.to_bits(), r.b.to_bits(), r.c.to_bits()])
+                    .collect::<Vec<_>>()
+            };
+            assert!(
+                bits(&got_rows) == bits(&want_rows),
+                "the rows differ ({bad:?})"
+            );
             assert_eq!(finite, bad.is_none());
             for (i, got) in got.iter().enumerate() {
                 let mut want = earlier(i);
@@ -469,8 +638,15 @@ mod tests {
                     want.add(r, offset + k);
                 }
                 let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
-                assert!(same(got.hi, want.hi) && same(got.lo, want.lo), "point {i}: {got:?} vs {want:?}");
-                assert_eq!((got.hi_row(), got.lo_row(), got.fails()), (want.hi_row(), want.lo_row(), want.fails()), "point {i}");
+                assert!(
+                    same(got.hi, want.hi) && same(got.lo, want.lo),
+                    "point {i}: {got:?} vs {want:?}"
+                );
+                assert_eq!(
+                    (got.hi_row(), got.lo_row(), got.fails()),
+                    (want.hi_row(), want.lo_row(), want.fails()),
+                    "point {i}"
+                );
             }
         }
     }

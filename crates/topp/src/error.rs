@@ -12,7 +12,11 @@ pub enum PathError {
     #[error("{0} is not finite")]
     NonFinite(String),
     #[error("path parameter must increase strictly: s[{index}] = {value} after {previous}")]
-    NotIncreasing { index: usize, previous: f64, value: f64 },
+    NotIncreasing {
+        index: usize,
+        previous: f64,
+        value: f64,
+    },
     #[error("bad quaternion in waypoint {index}: {reason}")]
     Quaternion { index: usize, reason: String },
 }
@@ -21,10 +25,20 @@ pub enum PathError {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum RetimeError {
     /// No feasible `ṡ` at path parameter `s` (grid index `index`), because of `constraint`.
-    #[error("infeasible at s = {s:.6} (grid index {index}): {constraint} cannot be satisfied{detail}")]
-    Infeasible { s: f64, index: usize, constraint: String, detail: String },
+    #[error(
+        "infeasible at s = {s:.6} (grid index {index}): {constraint} cannot be satisfied{detail}"
+    )]
+    Infeasible {
+        s: f64,
+        index: usize,
+        constraint: String,
+        detail: String,
+    },
     /// Nothing bounds `ṡ` near `s`: the profile reached the cap `ṡ = 1e6`.
-    #[error("unbounded at s = {s:.6} (grid index {index}): no constraint limits ṡ there (add velocity or acceleration limits)")]
+    #[error(
+        "unbounded at s = {s:.6} (grid index {index}): no constraint limits ṡ there (add \
+        velocity or acceleration limits)"
+    )]
     Unbounded { s: f64, index: usize },
     #[error("bad input: {0}")]
     Input(String),

@@ -20,7 +20,11 @@ impl Row {
     /// The row for the next grid point, seen from segment `(u, x)` with `x' = x + 2 Δ u`.
     #[inline]
     pub fn shifted(&self, delta: f64) -> Row {
-        Row { a: self.a + 2.0 * delta * self.b, b: self.b, c: self.c }
+        Row {
+            a: self.a + 2.0 * delta * self.b,
+            b: self.b,
+            c: self.c,
+        }
     }
 
     #[inline]
@@ -61,7 +65,11 @@ impl Line {
     #[inline]
     pub fn of(r: &Row, row: usize) -> Line {
         let inverse = -1.0 / r.a;
-        Line { slope: r.b * inverse, intercept: r.c * inverse, row: row as u32 }
+        Line {
+            slope: r.b * inverse,
+            intercept: r.c * inverse,
+            row: row as u32,
+        }
     }
 
     #[inline]
@@ -97,7 +105,13 @@ fn row_of(k: u32) -> Option<usize> {
 
 impl XBounds {
     /// No bound.
-    pub const ALL: XBounds = XBounds { lo: f64::NEG_INFINITY, hi: f64::INFINITY, lo_row: NO_ROW, hi_row: NO_ROW, fails: NO_ROW };
+    pub const ALL: XBounds = XBounds {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+        lo_row: NO_ROW,
+        hi_row: NO_ROW,
+        fails: NO_ROW,
+    };
 
     /// Adds the `x`-only row `r`, number `row` of its set.
     #[inline]
@@ -148,13 +162,31 @@ impl XBounds {
 
     /// The same bounds with their rows numbered from `first` on.
     pub fn numbered_from(&self, first: usize) -> XBounds {
-        let shift = |k: u32| if k == NO_ROW { NO_ROW } else { k + first as u32 };
-        XBounds { lo_row: shift(self.lo_row), hi_row: shift(self.hi_row), fails: shift(self.fails), ..*self }
+        let shift = |k: u32| {
+            if k == NO_ROW {
+                NO_ROW
+            } else {
+                k + first as u32
+            }
+        };
+        XBounds {
+            lo_row: shift(self.lo_row),
+            hi_row: shift(self.hi_row),
+            fails: shift(self.fails),
+            ..*self
+        }
     }
 
     /// No bound, but the first of `sets`' rows that nothing satisfies.
     pub fn failing(sets: &[&XBounds]) -> XBounds {
-        XBounds { fails: sets.iter().map(|b| b.fails).find(|&k| k != NO_ROW).unwrap_or(NO_ROW), ..XBounds::ALL }
+        XBounds {
+            fails: sets
+                .iter()
+                .map(|b| b.fails)
+                .find(|&k| k != NO_ROW)
+                .unwrap_or(NO_ROW),
+            ..XBounds::ALL
+        }
     }
 }
 
@@ -191,13 +223,23 @@ impl LineBuffer {
         self.x = XBounds::ALL;
         let (lower, upper) = (&mut self.lower, &mut self.upper);
         for (k, r) in rows.iter().enumerate() {
-            file(r, k, &mut self.x, |is_lower, line| if is_lower { lower.push(line) } else { upper.push(line) });
+            file(r, k, &mut self.x, |is_lower, line| {
+                if is_lower {
+                    lower.push(line)
+                } else {
+                    upper.push(line)
+                }
+            });
         }
     }
 
     /// The lines, as the LPs take them.
     pub fn lines(&self) -> Lines<'_> {
-        Lines { lower: &self.lower, upper: &self.upper, x: self.x }
+        Lines {
+            lower: &self.lower,
+            upper: &self.upper,
+            x: self.x,
+        }
     }
 }
 
@@ -316,7 +358,10 @@ fn min(a: f64, b: f64) -> f64 {
 /// one running extreme would make every line wait for the one before).
 #[inline]
 pub fn extremes(lines: &Lines, x: f64) -> Extremes {
-    (extreme(lines.lower, x, f64::NEG_INFINITY, max), extreme(lines.upper, x, f64::INFINITY, min))
+    (
+        extreme(lines.lower, x, f64::NEG_INFINITY, max),
+        extreme(lines.upper, x, f64::INFINITY, min),
+    )
 }
 
 /// The extreme (`pick` of two) of `set`'s lines at `x`, `none` if there are none, in four
@@ -358,7 +403,10 @@ fn gap(lines: &Lines, x: f64) -> Gap {
 
 /// [`gap`] from the extremes `(α, β)` at `x`.
 fn gap_from(lines: &Lines, x: f64, (alpha, beta): Extremes) -> Gap {
-    let (a_line, b_line) = (first_at(lines.lower, x, alpha), first_at(lines.upper, x, beta));
+    let (a_line, b_line) = (
+        first_at(lines.lower, x, alpha),
+        first_at(lines.upper, x, beta),
+    );
     // Round-off scales with the terms of the active lines, not only their values (a steep
     // line's value at x cancels a large slope · x against a large intercept).
     let terms = match (a_line, b_line) {
@@ -384,7 +432,11 @@ fn gap_from(lines: &Lines, x: f64, (alpha, beta): Extremes) -> Gap {
 /// The lines within round-off of `alpha` (lower) and of `beta` (upper) at `x` that hold just
 /// left of `x` and just right of it: `((α left, α right), (β left, β right))`.
 fn active_lines(lines: &Lines, x: f64, alpha: f64, beta: f64) -> ((Line, Line), (Line, Line)) {
-    let none = Line { slope: 0.0, intercept: 0.0, row: NO_ROW };
+    let none = Line {
+        slope: 0.0,
+        intercept: 0.0,
+        row: NO_ROW,
+    };
     let (mut al, mut ar, mut bl, mut br) = (none, none, none, none);
     let tie = |u: f64| 1e-13 * (1.0 + u.abs());
     // α is a max of lines: left of x the smallest active slope holds, right the largest.
@@ -431,13 +483,21 @@ pub fn x_upper(lines: &Lines, x_min: f64, x_max: f64) -> Result<f64, Infeasible>
 /// [`x_upper`], and `(α, β)` at the top if the search ended where it started (most do), for
 /// a later LP at the same `x`.
 #[inline(always)]
-pub fn x_upper_noting(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, Option<Extremes>), Infeasible> {
+pub fn x_upper_noting(
+    lines: &Lines,
+    x_min: f64,
+    x_max: f64,
+) -> Result<(f64, Option<Extremes>), Infeasible> {
     x_bounds_and_top(lines, x_min, x_max).map(|(_, top, at_top)| (top, at_top))
 }
 
 /// [`x_interval`], with the top's `(α, β)` as in [`x_upper_noting`].
 #[inline(always)]
-pub fn x_interval_noting(lines: &Lines, x_min: f64, x_max: f64) -> Result<((f64, f64), Option<Extremes>), Infeasible> {
+pub fn x_interval_noting(
+    lines: &Lines,
+    x_min: f64,
+    x_max: f64,
+) -> Result<((f64, f64), Option<Extremes>), Infeasible> {
     let (lo, top, at_top) = x_bounds_and_top(lines, x_min, x_max)?;
     let bottom = newton(lines, lo, top, false, extremes(lines, lo))?.0;
     Ok(((bottom, top), at_top))
@@ -446,7 +506,11 @@ pub fn x_interval_noting(lines: &Lines, x_min: f64, x_max: f64) -> Result<((f64,
 /// The direct bounds' lower end, the largest feasible `x`, and `(α, β)` there if the search
 /// ended at its start.
 #[inline(always)]
-fn x_bounds_and_top(lines: &Lines, x_min: f64, x_max: f64) -> Result<(f64, f64, Option<Extremes>), Infeasible> {
+fn x_bounds_and_top(
+    lines: &Lines,
+    x_min: f64,
+    x_max: f64,
+) -> Result<(f64, f64, Option<Extremes>), Infeasible> {
     let (lo, hi) = direct_bounds(&lines.x, x_min, x_max)?;
     let (top, at_top) = newton(lines, hi, lo, true, extremes(lines, hi))?;
     Ok((lo, top, at_top))
@@ -470,7 +534,9 @@ fn direct_bounds(b: &XBounds, x_min: f64, x_max: f64) -> Result<(f64, f64), Infe
         if lo - hi <= 1e-12 * lo.abs().max(1.0) {
             hi = lo;
         } else {
-            return Err(Infeasible { row: hi_row.or(lo_row) });
+            return Err(Infeasible {
+                row: hi_row.or(lo_row),
+            });
         }
     }
     Ok((lo, hi))
@@ -497,7 +563,13 @@ fn bisect(lines: &Lines, mut inside: f64, mut outside: f64) -> f64 {
 /// From `start`, moves towards `limit` (left if `leftwards`) until the gap closes; `(α, β)`
 /// are the extremes at `start`, returned with the result if it is `start`.
 #[inline(always)]
-fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool, (alpha, beta): Extremes) -> Result<(f64, Option<Extremes>), Infeasible> {
+fn newton(
+    lines: &Lines,
+    start: f64,
+    limit: f64,
+    leftwards: bool,
+    (alpha, beta): Extremes,
+) -> Result<(f64, Option<Extremes>), Infeasible> {
     // Most solves end where they start: decided on the extremes alone when the gap is closed
     // even without the active lines' terms in its round-off scale (see `gap`).
     if alpha - beta <= 1e-12 * value_scale(alpha, beta) {
@@ -508,7 +580,13 @@ fn newton(lines: &Lines, start: f64, limit: f64, leftwards: bool, (alpha, beta):
 
 /// [`newton`] from a `start` where the gap is open (`(α, β)` there).
 #[inline(never)]
-fn walk(lines: &Lines, start: f64, limit: f64, leftwards: bool, at_start: Extremes) -> Result<f64, Infeasible> {
+fn walk(
+    lines: &Lines,
+    start: f64,
+    limit: f64,
+    leftwards: bool,
+    at_start: Extremes,
+) -> Result<f64, Infeasible> {
     let mut x = start;
     let mut previous = start;
     for k in 0..200 {
@@ -539,7 +617,9 @@ fn walk(lines: &Lines, start: f64, limit: f64, leftwards: bool, at_start: Extrem
                 // feasible the boundary lies between it and x: bisect on the exact test.
                 let at_limit = gap(lines, limit);
                 if at_limit.h > 1e-12 * at_limit.scale {
-                    return Err(Infeasible { row: g.hi_row.or(g.lo_row) });
+                    return Err(Infeasible {
+                        row: g.hi_row.or(g.lo_row),
+                    });
                 }
                 return Ok(bisect(lines, limit, x));
             }
@@ -549,7 +629,9 @@ fn walk(lines: &Lines, start: f64, limit: f64, leftwards: bool, at_start: Extrem
     if g.h <= 1e-9 * g.scale {
         Ok(x)
     } else {
-        Err(Infeasible { row: g.hi_row.or(g.lo_row) })
+        Err(Infeasible {
+            row: g.hi_row.or(g.lo_row),
+        })
     }
 }
 
@@ -564,9 +646,17 @@ mod tests {
     #[test]
     fn double_integrator_rows() {
         // |u| ≤ 1, x ≤ 4, plus a row coupling them: u + 0.5 x ≤ 1.5.
-        let rows = [Row::new(1.0, 0.0, -1.0), Row::new(-1.0, 0.0, -1.0), Row::new(0.0, 1.0, -4.0), Row::new(1.0, 0.5, -1.5)];
+        let rows = [
+            Row::new(1.0, 0.0, -1.0),
+            Row::new(-1.0, 0.0, -1.0),
+            Row::new(0.0, 1.0, -4.0),
+            Row::new(1.0, 0.5, -1.5),
+        ];
         // The coupling row gives u ≤ 1.5 − 0.5 x; with u ≥ −1: x ≤ 5, capped by 4.
-        assert_eq!(x_interval(&of(&rows).lines(), 0.0, f64::INFINITY).unwrap(), (0.0, 4.0));
+        assert_eq!(
+            x_interval(&of(&rows).lines(), 0.0, f64::INFINITY).unwrap(),
+            (0.0, 4.0)
+        );
         let b = u_bounds(&of(&rows).lines(), 3.0);
         assert_eq!((b.lo, b.hi), (-1.0, 0.0));
         let rows = [Row::new(1.0, 1.0, -2.0), Row::new(-1.0, 1.0, -2.0)];
@@ -584,7 +674,10 @@ mod tests {
         assert!((lo - 2.0).abs() < 1e-14 && hi == 10.0);
         assert!(x_interval(&of(&rows).lines(), 0.0, 1.5).is_err());
         // c > 0 with a = b = 0.
-        assert_eq!(x_interval(&of(&[Row::new(0.0, 0.0, 1.0)]).lines(), 0.0, 1.0), Err(Infeasible { row: Some(0) }));
+        assert_eq!(
+            x_interval(&of(&[Row::new(0.0, 0.0, 1.0)]).lines(), 0.0, 1.0),
+            Err(Infeasible { row: Some(0) })
+        );
     }
 
     #[test]
@@ -615,13 +708,29 @@ mod tests {
         // Newton stalled there (infeasible at the limit, so reported infeasible).
         let rows = [
             Row::new(1.9169999999999998, 1.9149999999999991, -2.174667061930535),
-            Row::new(-1.9169999999999998, -1.9149999999999991, -1.8253329380694654),
+            Row::new(
+                -1.9169999999999998,
+                -1.9149999999999991,
+                -1.8253329380694654,
+            ),
             Row::new(-1.9180000000000001, 1.9180000000000001, -2.174667061930535),
             Row::new(1.9180000000000001, -1.9180000000000001, -1.8253329380694654),
             Row::new(0.000500000000000167, 1.9164999999999999, -2.174667061930535),
-            Row::new(-0.000500000000000167, -1.9164999999999999, -1.8253329380694654),
-            Row::new(0.001000000000000334, -0.000500000000000167, -0.0873335309652673),
-            Row::new(-0.001000000000000334, -0.000500000000000167, -0.0873335309652673),
+            Row::new(
+                -0.000500000000000167,
+                -1.9164999999999999,
+                -1.8253329380694654,
+            ),
+            Row::new(
+                0.001000000000000334,
+                -0.000500000000000167,
+                -0.0873335309652673,
+            ),
+            Row::new(
+                -0.001000000000000334,
+                -0.000500000000000167,
+                -0.0873335309652673,
+            ),
         ];
         // The answer, from the lines of rows 2 and 4: v − 1.13383 = −3833 v + 4349.33.
         let top = x_upper(&of(&rows).lines(), -87.33353096523814, 1e15).unwrap();
@@ -631,7 +740,9 @@ mod tests {
     #[test]
     fn many_pieces_converge_on_the_exact_breakpoint() {
         // u ≤ 1 − k x / 10 for k = 1..10 and u ≥ −1: x ≤ 20 / k for every k → x ≤ 2.
-        let mut rows: Vec<Row> = (1..=10).map(|k| Row::new(1.0, k as f64 / 10.0, -1.0)).collect();
+        let mut rows: Vec<Row> = (1..=10)
+            .map(|k| Row::new(1.0, k as f64 / 10.0, -1.0))
+            .collect();
         rows.push(Row::new(-1.0, 0.0, -1.0));
         let (_, hi) = x_interval(&of(&rows).lines(), 0.0, f64::INFINITY).unwrap();
         assert!((hi - 2.0).abs() < 1e-14, "{hi}");

@@ -25,18 +25,32 @@ impl FloatingPath {
     /// The path through `waypoints` (row-major, `nq = 7 + joints` values per row) at `ss`.
     /// Quaternions are normalised; every waypoint's rotation must be less than π − 1e-6 away
     /// from the first one.
-    pub fn new(ss: &[f64], waypoints: &[f64], nq: usize, bc: &BoundaryCondition) -> Result<FloatingPath, PathError> {
+    pub fn new(
+        ss: &[f64],
+        waypoints: &[f64],
+        nq: usize,
+        bc: &BoundaryCondition,
+    ) -> Result<FloatingPath, PathError> {
         if nq < 7 || waypoints.len() != ss.len() * nq {
-            return Err(PathError::Shape(format!("floating-base waypoints need rows of nq ≥ 7 values, got {} values for {} points", waypoints.len(), ss.len())));
+            return Err(PathError::Shape(format!(
+                "floating-base waypoints need rows of nq ≥ 7 values, got {} values for {} points",
+                waypoints.len(),
+                ss.len()
+            )));
         }
         let joints = nq - 7;
         let rotation = |i: usize| -> Result<UnitQuaternion<f64>, PathError> {
             let w = &waypoints[i * nq..(i + 1) * nq];
             let norm = (w[3] * w[3] + w[4] * w[4] + w[5] * w[5] + w[6] * w[6]).sqrt();
             if !(norm > 1e-9 && norm.is_finite()) {
-                return Err(PathError::Quaternion { index: i, reason: format!("norm {norm}") });
+                return Err(PathError::Quaternion {
+                    index: i,
+                    reason: format!("norm {norm}"),
+                });
             }
-            Ok(UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w[6], w[3], w[4], w[5])))
+            Ok(UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                w[6], w[3], w[4], w[5],
+            )))
         };
         // Rotations as quaternions: their logarithm stays accurate for small angles (the
         // matrix one, through acos of the trace, loses half the digits there).
@@ -49,7 +63,10 @@ impl FloatingPath {
             if phi.norm() > std::f64::consts::PI - 1e-6 {
                 return Err(PathError::Quaternion {
                     index: i,
-                    reason: format!("rotation {:.3} rad away from the first waypoint's (at most π)", phi.norm()),
+                    reason: format!(
+                        "rotation {:.3} rad away from the first waypoint's (at most π)",
+                        phi.norm()
+                    ),
                 });
             }
             values.extend_from_slice(&w[..3]);
@@ -58,11 +75,17 @@ impl FloatingPath {
         }
         let bc = match bc {
             BoundaryCondition::Clamped { .. } => {
-                return Err(PathError::Shape("clamped end derivatives are not available for floating-base paths".into()))
+                return Err(PathError::Shape(
+                    "clamped end derivatives are not available for floating-base paths".into(),
+                ))
             }
             other => other.clone(),
         };
-        Ok(FloatingPath { spline: CubicSpline::new(ss, &values, dim, &bc)?, r0, joints })
+        Ok(FloatingPath {
+            spline: CubicSpline::new(ss, &values, dim, &bc)?,
+            r0,
+            joints,
+        })
     }
 
     /// From a time-sampled floating-base trajectory: `s` is the original time.
@@ -83,7 +106,12 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 fn coefficients(theta: f64) -> (f64, f64, f64, f64) {
     let t2 = theta * theta;
     if theta < 1e-3 {
-        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0, -1.0 / 12.0 + t2 / 180.0, -1.0 / 60.0 + t2 / 1260.0)
+        (
+            0.5 - t2 / 24.0,
+            1.0 / 6.0 - t2 / 120.0,
+            -1.0 / 12.0 + t2 / 180.0,
+            -1.0 / 60.0 + t2 / 1260.0,
+        )
     } else {
         let (s, c) = theta.sin_cos();
         let a = (1.0 - c) / t2;
@@ -145,7 +173,9 @@ mod tests {
 
     fn path() -> FloatingPath {
         // Three waypoints with base rotations up to ~1.3 rad and two joints.
-        let quat = |axis: Vector3<f64>, angle: f64| UnitQuaternion::from_scaled_axis(axis.normalize() * angle);
+        let quat = |axis: Vector3<f64>, angle: f64| {
+            UnitQuaternion::from_scaled_axis(axis.normalize() * angle)
+        };
         let mut wp = Vec::new();
         for (i, (p, r)) in [
             ([0.0, 0.0, 0.8], quat(Vector3::new(0.0, 0.0, 1.0), 0.2)),
@@ -177,7 +207,8 @@ mod tests {
     fn passes_through_the_waypoints() {
         let p = path();
         let (q, _, _) = state(&p, 1.1);
-        let expected = UnitQuaternion::from_scaled_axis(Vector3::new(-1.0, 0.3, 1.0).normalize() * 1.3);
+        let expected =
+            UnitQuaternion::from_scaled_axis(Vector3::new(-1.0, 0.3, 1.0).normalize() * 1.3);
         assert!((Vector3::new(q[0], q[1], q[2]) - Vector3::new(0.5, 0.2, 0.9)).norm() < 1e-12);
         assert!(rot(&q).angle_to(&expected) < 1e-12);
         assert!((q[8] + 1.2).abs() < 1e-12);
@@ -194,16 +225,33 @@ mod tests {
             let r = rot(&q0);
             // Base linear velocity in the base frame; angular velocity in the base frame at s,
             // from the rotations to s ± h seen from s.
-            let v = r.inverse() * (Vector3::new(qp[0] - qm[0], qp[1] - qm[1], qp[2] - qm[2]) / (2.0 * h));
-            let w = ((r.inverse() * rot(&qp)).scaled_axis() - (r.inverse() * rot(&qm)).scaled_axis()) / (2.0 * h);
+            let v = r.inverse()
+                * (Vector3::new(qp[0] - qm[0], qp[1] - qm[1], qp[2] - qm[2]) / (2.0 * h));
+            let w = ((r.inverse() * rot(&qp)).scaled_axis()
+                - (r.inverse() * rot(&qm)).scaled_axis())
+                / (2.0 * h);
             for k in 0..3 {
-                assert!((qs0[k] - v[k]).abs() < 1e-7, "v {k} at {s}: {} vs {}", qs0[k], v[k]);
-                assert!((qs0[3 + k] - w[k]).abs() < 1e-7, "w {k} at {s}: {} vs {}", qs0[3 + k], w[k]);
+                assert!(
+                    (qs0[k] - v[k]).abs() < 1e-7,
+                    "v {k} at {s}: {} vs {}",
+                    qs0[k],
+                    v[k]
+                );
+                assert!(
+                    (qs0[3 + k] - w[k]).abs() < 1e-7,
+                    "w {k} at {s}: {} vs {}",
+                    qs0[3 + k],
+                    w[k]
+                );
             }
             // q_ss is the s-derivative of the components of q_s.
             for k in 0..8 {
                 let fd = (qsp[k] - qsm[k]) / (2.0 * h);
-                assert!((qss0[k] - fd).abs() < 1e-6, "qss {k} at {s}: {} vs {fd}", qss0[k]);
+                assert!(
+                    (qss0[k] - fd).abs() < 1e-6,
+                    "qss {k} at {s}: {} vs {fd}",
+                    qss0[k]
+                );
             }
         }
     }
@@ -213,14 +261,27 @@ mod tests {
         use crate::path::{Reads, SampledPath};
         let p = path();
         let grid = [0.0, 0.3, 0.9, 1.3];
-        let (full, part) = (SampledPath::new(&p, &grid), SampledPath::reading(&p, &grid, Reads::QS));
+        let (full, part) = (
+            SampledPath::new(&p, &grid),
+            SampledPath::reading(&p, &grid, Reads::QS),
+        );
         assert_eq!(full.qs, part.qs);
-        assert!(part.q.is_empty() && part.qss.is_empty() && part.point(2).q.is_empty() && part.point(2).qs == full.point(2).qs);
+        assert!(
+            part.q.is_empty()
+                && part.qss.is_empty()
+                && part.point(2).q.is_empty()
+                && part.point(2).qs == full.point(2).qs
+        );
     }
 
     #[test]
     fn rejects_bad_quaternions() {
-        let wp = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-        assert!(matches!(FloatingPath::new(&[0.0, 1.0], &wp, 7, &BoundaryCondition::NotAKnot), Err(PathError::Quaternion { index: 0, .. })));
+        let wp = [
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ];
+        assert!(matches!(
+            FloatingPath::new(&[0.0, 1.0], &wp, 7, &BoundaryCondition::NotAKnot),
+            Err(PathError::Quaternion { index: 0, .. })
+        ));
     }
 }

@@ -1,7 +1,7 @@
 //! Time-optimal path parameterization (TOPP) on canonical rows.
 //!
 //! A reference motion is a path `q(s)`; retiming chooses `s(t)`. With `x = ṡ²` and `u = s̈`,
-//! every constraint becomes rows `a(s) u + b(s) x + c(s) ≤ 0` (`../METHOD.md` §1–§4). This
+//! every constraint becomes rows `a(s) u + b(s) x + c(s) ≤ 0` (`docs/method.md` §1, §7, §8). This
 //! crate knows nothing of robots: [`ConstraintFamily`] objects produce rows (joint velocity
 //! and acceleration limits and user arrays here; torques and contacts in crates that know the
 //! dynamics), [`Retimer`] solves for the fastest profile, [`Timing`] turns it into time.
@@ -13,7 +13,9 @@
 //! use topp::{BoundaryCondition, JointAcceleration, JointVelocity, Method, Retimer, SplinePath};
 //!
 //! // A 2-DoF path through three waypoints at s = 0, 0.5, 1.
-//! let path = SplinePath::new(&[0.0, 0.5, 1.0], &[0.0, 0.0, 0.4, -0.2, 1.0, 0.3], 2, &BoundaryCondition::NotAKnot).unwrap();
+//! let waypoints = [0.0, 0.0, 0.4, -0.2, 1.0, 0.3];
+//! let path =
+//!     SplinePath::new(&[0.0, 0.5, 1.0], &waypoints, 2, &BoundaryCondition::NotAKnot).unwrap();
 //! let names = vec!["shoulder".to_string(), "elbow".to_string()];
 //! let mut retimer = Retimer::uniform(Arc::new(path), 1000).unwrap();
 //! retimer.add(Box::new(JointVelocity::new(vec![1.0, 1.5], names.clone()).unwrap()));
@@ -43,7 +45,9 @@ pub mod spline;
 mod stages;
 pub mod trajectory;
 
-pub use constraints::{Check, ConstraintFamily, FixedVelocity, GridRows, JointAcceleration, JointVelocity};
+pub use constraints::{
+    Check, ConstraintFamily, FixedVelocity, GridRows, JointAcceleration, JointVelocity,
+};
 pub use error::{PathError, RetimeError};
 pub use feasible::Row;
 pub use floating::FloatingPath;

@@ -20,8 +20,16 @@ pub trait Path: Send + Sync {
         let (nq, nv) = (self.nq(), self.nv());
         let (mut q_unwanted, mut qss_unwanted) = (vec![0.0; nq], vec![0.0; nv]);
         for (i, &s) in ss.iter().enumerate() {
-            let q = if q.is_empty() { &mut q_unwanted[..] } else { &mut q[i * nq..(i + 1) * nq] };
-            let qss = if qss.is_empty() { &mut qss_unwanted[..] } else { &mut qss[i * nv..(i + 1) * nv] };
+            let q = if q.is_empty() {
+                &mut q_unwanted[..]
+            } else {
+                &mut q[i * nq..(i + 1) * nq]
+            };
+            let qss = if qss.is_empty() {
+                &mut qss_unwanted[..]
+            } else {
+                &mut qss[i * nv..(i + 1) * nv]
+            };
             self.eval(s, q, &mut qs[i * nv..(i + 1) * nv], qss);
         }
     }
@@ -39,11 +47,17 @@ impl Reads {
     /// `q`, `q_s` and `q_ss`.
     pub const ALL: Reads = Reads { q: true, qss: true };
     /// `q_s` alone.
-    pub const QS: Reads = Reads { q: false, qss: false };
+    pub const QS: Reads = Reads {
+        q: false,
+        qss: false,
+    };
 
     /// What either reads.
     pub fn or(self, other: Reads) -> Reads {
-        Reads { q: self.q || other.q, qss: self.qss || other.qss }
+        Reads {
+            q: self.q || other.q,
+            qss: self.qss || other.qss,
+        }
     }
 }
 
@@ -56,8 +70,15 @@ pub struct SplinePath {
 impl SplinePath {
     /// The cubic spline through `(ss[i], waypoints[i])`; `waypoints` is row-major with `dof`
     /// values per row.
-    pub fn new(ss: &[f64], waypoints: &[f64], dof: usize, bc: &BoundaryCondition) -> Result<SplinePath, PathError> {
-        Ok(SplinePath { spline: CubicSpline::new(ss, waypoints, dof, bc)? })
+    pub fn new(
+        ss: &[f64],
+        waypoints: &[f64],
+        dof: usize,
+        bc: &BoundaryCondition,
+    ) -> Result<SplinePath, PathError> {
+        Ok(SplinePath {
+            spline: CubicSpline::new(ss, waypoints, dof, bc)?,
+        })
     }
 
     /// The path of a time-sampled trajectory `(t_i, q_i)`: `s` is the original time, so the
@@ -137,15 +158,36 @@ impl SampledPath {
         let mut s = spare::take(n);
         s.extend_from_slice(grid);
         // Written in full by `eval_many`.
-        let q = if reads.q { spare::reused(n * nq, 0.0) } else { Vec::new() };
-        let qss = if reads.qss { spare::reused(n * nv, 0.0) } else { Vec::new() };
-        let mut out = SampledPath { nq, nv, s, q, qs: spare::reused(n * nv, 0.0), qss };
+        let q = if reads.q {
+            spare::reused(n * nq, 0.0)
+        } else {
+            Vec::new()
+        };
+        let qss = if reads.qss {
+            spare::reused(n * nv, 0.0)
+        } else {
+            Vec::new()
+        };
+        let mut out = SampledPath {
+            nq,
+            nv,
+            s,
+            q,
+            qs: spare::reused(n * nv, 0.0),
+            qss,
+        };
         path.eval_many(grid, &mut out.q, &mut out.qs, &mut out.qss);
         out
     }
 
     pub fn point(&self, i: usize) -> PathPoint<'_> {
-        PathPoint { index: Some(i), s: self.s[i], q: row(&self.q, i, self.nq), qs: row(&self.qs, i, self.nv), qss: row(&self.qss, i, self.nv) }
+        PathPoint {
+            index: Some(i),
+            s: self.s[i],
+            q: row(&self.q, i, self.nq),
+            qs: row(&self.qs, i, self.nv),
+            qss: row(&self.qss, i, self.nv),
+        }
     }
 }
 
@@ -164,7 +206,15 @@ pub fn uniform_grid(path: &dyn Path, n: usize) -> Result<Vec<f64>, PathError> {
         return Err(PathError::Shape("a grid needs at least one segment".into()));
     }
     let (a, b) = (path.s_start(), path.s_end());
-    Ok((0..=n).map(|i| if i == n { b } else { a + (b - a) * i as f64 / n as f64 }).collect())
+    Ok((0..=n)
+        .map(|i| {
+            if i == n {
+                b
+            } else {
+                a + (b - a) * i as f64 / n as f64
+            }
+        })
+        .collect())
 }
 
 /// Checks a user grid: strictly increasing, from `s_start` to `s_end` (to 1e-12 relative).
@@ -176,7 +226,11 @@ pub fn check_grid(path: &dyn Path, grid: &[f64]) -> Result<(), PathError> {
         return Err(PathError::NonFinite(format!("grid[{i}]")));
     }
     if let Some(i) = grid.windows(2).position(|w| w[1] <= w[0]) {
-        return Err(PathError::NotIncreasing { index: i + 1, previous: grid[i], value: grid[i + 1] });
+        return Err(PathError::NotIncreasing {
+            index: i + 1,
+            previous: grid[i],
+            value: grid[i + 1],
+        });
     }
     let (a, b) = (path.s_start(), path.s_end());
     let tol = 1e-12 * (b - a).abs().max(1.0);

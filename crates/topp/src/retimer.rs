@@ -32,7 +32,14 @@ impl Retimer {
     /// A problem on `path` with `grid` (strictly increasing, spanning the path).
     pub fn new(path: Arc<dyn Path>, grid: Vec<f64>) -> Result<Retimer, RetimeError> {
         check_grid(path.as_ref(), &grid).map_err(|e| RetimeError::Input(e.to_string()))?;
-        Ok(Retimer { path, grid, families: Vec::new(), windows: Vec::new(), windows_family: None, scheme: Scheme::default() })
+        Ok(Retimer {
+            path,
+            grid,
+            families: Vec::new(),
+            windows: Vec::new(),
+            windows_family: None,
+            scheme: Scheme::default(),
+        })
     }
 
     /// A problem on `path` with `n` uniform segments.
@@ -76,7 +83,12 @@ impl Retimer {
 
     /// The row table of all families on the grid (the path sampled for what they read).
     pub fn rows(&mut self) -> RowTable {
-        let reads = |on_midpoints: bool| self.families.iter().filter(|f| !on_midpoints || f.on_segment_midpoints()).fold(Reads::QS, |r, f| r.or(f.reads()));
+        let reads = |on_midpoints: bool| {
+            self.families
+                .iter()
+                .filter(|f| !on_midpoints || f.on_segment_midpoints())
+                .fold(Reads::QS, |r, f| r.or(f.reads()))
+        };
         let sampled = SampledPath::reading(self.path.as_ref(), &self.grid, reads(false));
         let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
         let midpoints = SampledPath::reading(self.path.as_ref(), &middles, reads(true));
@@ -84,10 +96,17 @@ impl Retimer {
     }
 
     /// The time-optimal timing from `ṡ(start) = sd_start` to `ṡ(end) = sd_end`.
-    pub fn solve(&mut self, sd_start: f64, sd_end: f64, method: Method) -> Result<Timing, RetimeError> {
+    pub fn solve(
+        &mut self,
+        sd_start: f64,
+        sd_end: f64,
+        method: Method,
+    ) -> Result<Timing, RetimeError> {
         for (name, v) in [("sd_start", sd_start), ("sd_end", sd_end)] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(RetimeError::Input(format!("{name} must be finite and non-negative, got {v}")));
+                return Err(RetimeError::Input(format!(
+                    "{name} must be finite and non-negative, got {v}"
+                )));
             }
         }
         let table = self.rows();
@@ -97,7 +116,15 @@ impl Retimer {
             .flat_map(|f| f.discontinuities())
             .filter_map(|s| self.grid.iter().position(|&g| g >= s))
             .collect();
-        let profile = solve(&table, &self.grid, sd_start * sd_start, sd_end * sd_end, method, self.scheme, &discontinuities)?;
+        let profile = solve(
+            &table,
+            &self.grid,
+            sd_start * sd_start,
+            sd_end * sd_end,
+            method,
+            self.scheme,
+            &discontinuities,
+        )?;
         Timing::new(profile)
     }
 
@@ -108,22 +135,48 @@ impl Retimer {
         times.extend_from_slice(&timing.t);
         let (nq, nv) = (self.path.nq(), self.path.nv());
         let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
-        let mut reports: Vec<FamilyReport> =
-            self.families.iter().map(|f| FamilyReport { family: f.name().to_string(), check: Check::Unavailable, s: 0.0 }).collect();
+        let mut reports: Vec<FamilyReport> = self
+            .families
+            .iter()
+            .map(|f| FamilyReport {
+                family: f.name().to_string(),
+                check: Check::Unavailable,
+                s: 0.0,
+            })
+            .collect();
         let on_grid = times.len() - timing.t.len();
         for (k, &t) in times.iter().enumerate() {
             let (index, st) = if k >= on_grid {
                 // Grid points: the exact stored state (and the incoming segment's s̈ too).
                 let i = k - on_grid;
                 let segments = timing.profile.u.len();
-                let u = if i < segments { timing.profile.sdd_start(i) } else { timing.profile.sdd_end(i - 1) };
-                (Some(i), crate::trajectory::PathState { s: self.grid[i], sd: timing.sd[i], sdd: u })
+                let u = if i < segments {
+                    timing.profile.sdd_start(i)
+                } else {
+                    timing.profile.sdd_end(i - 1)
+                };
+                (
+                    Some(i),
+                    crate::trajectory::PathState {
+                        s: self.grid[i],
+                        sd: timing.sd[i],
+                        sdd: u,
+                    },
+                )
             } else {
                 (None, timing.state_at(t))
             };
             self.path.eval(st.s, &mut q, &mut qs, &mut qss);
-            let point = PathPoint { index, s: st.s, q: &q, qs: &qs, qss: &qss };
-            let incoming = index.filter(|&i| i > 0 && i < timing.profile.u.len()).map(|i| timing.profile.sdd_end(i - 1));
+            let point = PathPoint {
+                index,
+                s: st.s,
+                q: &q,
+                qs: &qs,
+                qss: &qss,
+            };
+            let incoming = index
+                .filter(|&i| i > 0 && i < timing.profile.u.len())
+                .map(|i| timing.profile.sdd_end(i - 1));
             for (f, report) in self.families.iter_mut().zip(reports.iter_mut()) {
                 let mut merge = |check: Check| {
                     if worse(check, report.check) {

@@ -10,7 +10,13 @@ use crate::spare;
 /// point-major, written in place in a table reused from the spares (the families write every
 /// row); the rows of the families whose rows bound `ṡ²` alone folded per point; and whether
 /// those may all be finite.
-fn fill(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>], order: &[usize], m: usize, on_grid: bool) -> (Vec<Row>, Vec<XBounds>, bool) {
+fn fill(
+    path: &SampledPath,
+    families: &mut [Box<dyn ConstraintFamily>],
+    order: &[usize],
+    m: usize,
+    on_grid: bool,
+) -> (Vec<Row>, Vec<XBounds>, bool) {
     let n = path.s.len();
     let mut rows = spare::reused(n * m, Row::default());
     let mut folded = spare::take(n);
@@ -51,7 +57,8 @@ fn first_non_finite(rows: &[Row]) -> Option<usize> {
     if sums.iter().sum::<f64>() == 0.0 {
         return None;
     }
-    rows.iter().position(|r| !(r.a.is_finite() && r.b.is_finite() && r.c.is_finite()))
+    rows.iter()
+        .position(|r| !(r.a.is_finite() && r.b.is_finite() && r.c.is_finite()))
 }
 
 /// Whether segment `i` is clear of the jumps of the rows (`breaks`: grid indices where the rows
@@ -98,13 +105,29 @@ impl Drop for RowTable {
 impl RowTable {
     /// Evaluates every family at every grid point of `path`: the families whose rows bound `ṡ²`
     /// alone first, then the others, each in the order given.
-    pub fn build(path: &SampledPath, midpoints: &SampledPath, families: &mut [Box<dyn ConstraintFamily>]) -> RowTable {
+    pub fn build(
+        path: &SampledPath,
+        midpoints: &SampledPath,
+        families: &mut [Box<dyn ConstraintFamily>],
+    ) -> RowTable {
         let mut order: Vec<usize> = (0..families.len()).collect();
         order.sort_by_key(|&k| !families[k].rows_bound_x_only());
         let rows_of = |on_grid: bool, x_only: bool| {
-            order.iter().map(|&k| &families[k]).filter(|f| (on_grid || f.on_segment_midpoints()) && (!x_only || f.rows_bound_x_only())).map(|f| f.rows_per_point()).sum()
+            order
+                .iter()
+                .map(|&k| &families[k])
+                .filter(|f| {
+                    (on_grid || f.on_segment_midpoints()) && (!x_only || f.rows_bound_x_only())
+                })
+                .map(|f| f.rows_per_point())
+                .sum()
         };
-        let (m, m_mid, x_only, mid_x_only) = (rows_of(true, false), rows_of(false, false), rows_of(true, true), rows_of(false, true));
+        let (m, m_mid, x_only, mid_x_only) = (
+            rows_of(true, false),
+            rows_of(false, false),
+            rows_of(true, true),
+            rows_of(false, true),
+        );
         let mut names = Vec::with_capacity(families.len());
         let mut labels = Vec::with_capacity(m);
         let mut continuous = Vec::with_capacity(m);
@@ -115,14 +138,31 @@ impl RowTable {
             labels.extend((0..f.rows_per_point()).map(|k| f.row_label(k)));
             continuous.extend(std::iter::repeat_n(f.rows_continuous(), f.rows_per_point()));
             if f.on_segment_midpoints() {
-                mid_labels.extend((0..f.rows_per_point()).map(|k| format!("{} (between grid points)", f.row_label(k))));
+                mid_labels.extend(
+                    (0..f.rows_per_point())
+                        .map(|k| format!("{} (between grid points)", f.row_label(k))),
+                );
             }
             start += f.rows_per_point();
         }
         let (rows, x_only_bounds, finite) = fill(path, families, &order, m, true);
         let (mid, mid_x_only_bounds, mid_finite) = fill(midpoints, families, &order, m_mid, false);
         let x_only_finite = finite && mid_finite;
-        RowTable { m, rows, m_mid, mid, mid_labels, families: names, labels, continuous, x_only, mid_x_only, x_only_bounds, mid_x_only_bounds, x_only_finite }
+        RowTable {
+            m,
+            rows,
+            m_mid,
+            mid,
+            mid_labels,
+            families: names,
+            labels,
+            continuous,
+            x_only,
+            mid_x_only,
+            x_only_bounds,
+            mid_x_only_bounds,
+            x_only_finite,
+        }
     }
 
     /// Point `i`'s rows that bound `ṡ²` alone by their family's word, folded (the first
@@ -135,7 +175,10 @@ impl RowTable {
     /// [`RowTable::x_only_bounds`] at the middle of segment `i`.
     #[inline]
     pub fn mid_x_only_bounds(&self, i: usize) -> XBounds {
-        self.mid_x_only_bounds.get(i).copied().unwrap_or(XBounds::ALL)
+        self.mid_x_only_bounds
+            .get(i)
+            .copied()
+            .unwrap_or(XBounds::ALL)
     }
 
     /// The midpoint rows of segment `i`, in `(s̈, ṡ²)` at the segment's middle.
@@ -177,17 +220,31 @@ impl RowTable {
                 continue;
             }
             // The nodes on the segment's side of every jump.
-            let lowest = breaks.iter().filter(|&&d| d < i).map(|&d| d + 1).max().unwrap_or(0);
-            let highest = breaks.iter().filter(|&&d| d > i + 1).map(|&d| d - 1).min().unwrap_or(last);
+            let lowest = breaks
+                .iter()
+                .filter(|&&d| d < i)
+                .map(|&d| d + 1)
+                .max()
+                .unwrap_or(0);
+            let highest = breaks
+                .iter()
+                .filter(|&&d| d > i + 1)
+                .map(|&d| d - 1)
+                .min()
+                .unwrap_or(last);
             let nodes = (highest - lowest + 1).min(4);
             let first = i.saturating_sub(1).clamp(lowest, highest + 1 - nodes);
             let at = |n: usize| (first + n) as f64 - i as f64;
             let mut weights = [0.0; 4];
             for (k, w) in weights.iter_mut().enumerate().take(nodes) {
-                *w = (0..nodes).filter(|&j| j != k).map(|j| (theta - at(j)) / (at(k) - at(j))).product();
+                *w = (0..nodes)
+                    .filter(|&j| j != k)
+                    .map(|j| (theta - at(j)) / (at(k) - at(j)))
+                    .product();
             }
             // Fewer than four nodes have zero weights past the last (read at a valid point).
-            let [p0, p1, p2, p3]: [&[Row]; 4] = std::array::from_fn(|n| self.at((first + n).min(last)));
+            let [p0, p1, p2, p3]: [&[Row]; 4] =
+                std::array::from_fn(|n| self.at((first + n).min(last)));
             let [w0, w1, w2, w3] = weights;
             out.extend((0..m).map(|r| {
                 if self.continuous[r] {
@@ -211,7 +268,21 @@ impl RowTable {
         let labels = (0..m).map(|k| format!("r{k}")).collect();
         let mid_labels = (0..m_mid).map(|k| format!("mid{k}")).collect();
         let (x_only_bounds, mid_x_only_bounds) = (Vec::new(), Vec::new());
-        RowTable { m, rows, m_mid, mid, mid_labels, families: Vec::new(), labels, continuous: vec![true; m], x_only: 0, mid_x_only: 0, x_only_bounds, mid_x_only_bounds, x_only_finite: true }
+        RowTable {
+            m,
+            rows,
+            m_mid,
+            mid,
+            mid_labels,
+            families: Vec::new(),
+            labels,
+            continuous: vec![true; m],
+            x_only: 0,
+            mid_x_only: 0,
+            x_only_bounds,
+            mid_x_only_bounds,
+            x_only_finite: true,
+        }
     }
 
     /// The first non-finite entry, as (grid index, row).
@@ -233,7 +304,10 @@ mod tests {
 
     fn table(points: usize, continuous: bool) -> RowTable {
         // One row per point: a = s³ − s, b = s², c = −1 on s = 0, 0.1, … (cubic in s).
-        let rows = (0..points).map(|i| i as f64 * 0.1).map(|s| Row::new(s * s * s - s, s * s, -1.0)).collect();
+        let rows = (0..points)
+            .map(|i| i as f64 * 0.1)
+            .map(|s| Row::new(s * s * s - s, s * s, -1.0))
+            .collect();
         let mut table = RowTable::of_rows(1, rows, 0, Vec::new());
         table.continuous = vec![continuous];
         table
@@ -241,10 +315,15 @@ mod tests {
 
     #[test]
     fn the_first_non_finite_row_is_found_wherever_it_is() {
-        let rows: Vec<Row> = (0..23).map(|k| Row::new(k as f64, -1e300, 1e-300)).collect();
+        let rows: Vec<Row> = (0..23)
+            .map(|k| Row::new(k as f64, -1e300, 1e-300))
+            .collect();
         assert_eq!(first_non_finite(&rows), None);
         // Finite entries whose sum overflows are finite.
-        assert_eq!(first_non_finite(&[Row::new(1.5e308, 1.5e308, 0.0); 9]), None);
+        assert_eq!(
+            first_non_finite(&[Row::new(1.5e308, 1.5e308, 0.0); 9]),
+            None
+        );
         assert_eq!(first_non_finite(&[]), None);
         // Every position (inside the blocks of four and in the remainder), every entry, NaN and
         // both infinities; the first of two is the one reported.
@@ -268,7 +347,12 @@ mod tests {
         for theta in [0.25, 0.5, 0.75] {
             for (i, r) in t.inside(theta, &[]).iter().enumerate() {
                 let s = (i as f64 + theta) * 0.1;
-                assert!((r.a - (s * s * s - s)).abs() < 1e-15 && (r.b - s * s).abs() < 1e-15 && r.c == -1.0, "{i} {theta}: {r:?}");
+                assert!(
+                    (r.a - (s * s * s - s)).abs() < 1e-15
+                        && (r.b - s * s).abs() < 1e-15
+                        && r.c == -1.0,
+                    "{i} {theta}: {r:?}"
+                );
             }
         }
         // A jump at point 4: segments 3 and 4 hold trivially; the others interpolate from their
@@ -279,6 +363,9 @@ mod tests {
         let s = 0.05;
         assert!((cut[0].a - (s * s * s - s)).abs() < 1e-15, "{:?}", cut[0]);
         // Rows not continuous in s always hold inside.
-        assert!(table(8, false).inside(0.5, &[]).iter().all(|r| *r == Row::new(0.0, 0.0, -1.0)));
+        assert!(table(8, false)
+            .inside(0.5, &[])
+            .iter()
+            .all(|r| *r == Row::new(0.0, 0.0, -1.0)));
     }
 }

@@ -17,7 +17,14 @@ pub const SINGULAR_WINDOW: f64 = 0.01;
 ///
 /// Only rows continuous in `s` are examined, and no window may contain a discontinuity of the
 /// rows (grid indices `discontinuities`): a jump of the rows is not a singularity.
-pub(crate) fn active_windows(table: &RowTable, compiled: &StageLines, grid: &[f64], x: &[f64], u: &[f64], discontinuities: &[usize]) -> Vec<(usize, usize)> {
+pub(crate) fn active_windows(
+    table: &RowTable,
+    compiled: &StageLines,
+    grid: &[f64],
+    x: &[f64],
+    u: &[f64],
+    discontinuities: &[usize],
+) -> Vec<(usize, usize)> {
     let n = grid.len() - 1;
     let half = SINGULAR_WINDOW * (grid[n] - grid[0]);
     let mut windows: Vec<(usize, usize)> = Vec::new();
@@ -40,9 +47,15 @@ pub(crate) fn active_windows(table: &RowTable, compiled: &StageLines, grid: &[f6
         }
         let (before, here, after) = (table.at(i.saturating_sub(1)), table.at(i), table.at(i + 1));
         // Of those, the rows whose raw a changes sign.
-        let changes = before.iter().zip(here).zip(after).zip(&table.continuous).enumerate().filter(|(_, (((b, h), a), &continuous))| {
-            continuous && (h.a * a.a < 0.0 || (i > 0 && b.a * a.a < 0.0))
-        });
+        let changes = before
+            .iter()
+            .zip(here)
+            .zip(after)
+            .zip(&table.continuous)
+            .enumerate()
+            .filter(|(_, (((b, h), a), &continuous))| {
+                continuous && (h.a * a.a < 0.0 || (i > 0 && b.a * a.a < 0.0))
+            });
         for (k, _) in changes {
             let (a0, a1) = (a_of(i, k), a_of(i + 1, k));
             // The singular point s* within [s_i, s_i+1] and the row's cap there.
@@ -69,18 +82,34 @@ pub(crate) fn active_windows(table: &RowTable, compiled: &StageLines, grid: &[f6
             // Only segments whose middle is within half a window of s* count as far ones (a
             // middle ≥ s* − half needs s_{k+1} > s* − half; one ≤ s* + half needs
             // s_k < s* + half), and the near ones are i − 2..=i + 2.
-            let from = grid.partition_point(|&g| g < s_star - half).saturating_sub(1).min(i.saturating_sub(2));
-            let to = grid.partition_point(|&g| g <= s_star + half).max(i + 3).min(n);
+            let from = grid
+                .partition_point(|&g| g < s_star - half)
+                .saturating_sub(1)
+                .min(i.saturating_sub(2));
+            let to = grid
+                .partition_point(|&g| g <= s_star + half)
+                .max(i + 3)
+                .min(n);
             let (near, far) = (from..to).fold((0.0f64, 0.0f64), |(near, far), k| {
                 let d = (0.5 * (grid[k] + grid[k + 1]) - s_star).abs();
-                let near = if k + 2 >= i && k <= i + 2 { near.max(u[k].abs()) } else { near };
-                let far = if d >= 0.5 * half && d <= half { far.max(u[k].abs()) } else { far };
+                let near = if k + 2 >= i && k <= i + 2 {
+                    near.max(u[k].abs())
+                } else {
+                    near
+                };
+                let far = if d >= 0.5 * half && d <= half {
+                    far.max(u[k].abs())
+                } else {
+                    far
+                };
                 (near, far)
             });
             if near <= 2.0 * far + 1e-9 {
                 continue;
             }
-            let first = grid.partition_point(|&g| g <= s_star - half).saturating_sub(1);
+            let first = grid
+                .partition_point(|&g| g <= s_star - half)
+                .saturating_sub(1);
             let last = grid.partition_point(|&g| g < s_star + half).min(n);
             if last > first + 1 && !discontinuities.iter().any(|&d| first <= d && d <= last) {
                 windows.push((first, last));
@@ -98,4 +127,3 @@ pub(crate) fn active_windows(table: &RowTable, compiled: &StageLines, grid: &[f6
     }
     merged
 }
-

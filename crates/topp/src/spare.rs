@@ -23,9 +23,19 @@ fn kept<T: 'static>(len: usize) -> Option<Vec<T>> {
         .try_with(|spares| {
             let mut spares = spares.borrow_mut();
             let fit = (0..spares.len())
-                .filter(|&k| spares[k].0.downcast_ref::<Vec<T>>().is_some_and(|v| v.capacity() >= len))
+                .filter(|&k| {
+                    spares[k]
+                        .0
+                        .downcast_ref::<Vec<T>>()
+                        .is_some_and(|v| v.capacity() >= len)
+                })
                 .min_by_key(|&k| spares[k].1)?;
-            spares.swap_remove(fit).0.downcast::<Vec<T>>().ok().map(|buffer| *buffer)
+            spares
+                .swap_remove(fit)
+                .0
+                .downcast::<Vec<T>>()
+                .ok()
+                .map(|buffer| *buffer)
         })
         .ok()
         .flatten()
@@ -89,7 +99,10 @@ mod tests {
         keep(again);
         let mut refilled: Vec<f64> = reused(1000, 0.0);
         assert_eq!(refilled.as_ptr(), address);
-        assert!(refilled.len() == 1000 && refilled.iter().all(|&v| v == 0.0), "a cleared buffer holds nothing");
+        assert!(
+            refilled.len() == 1000 && refilled.iter().all(|&v| v == 0.0),
+            "a cleared buffer holds nothing"
+        );
         refilled.truncate(600);
         refilled.fill(3.0);
         keep(refilled);
@@ -101,7 +114,15 @@ mod tests {
         let larger: Vec<f64> = take(5000);
         assert_ne!(larger.as_ptr(), address);
         // Nothing beyond the byte budget is kept.
-        let kept = || SPARES.with(|spares| spares.borrow().iter().map(|(_, bytes)| bytes).sum::<usize>());
+        let kept = || {
+            SPARES.with(|spares| {
+                spares
+                    .borrow()
+                    .iter()
+                    .map(|(_, bytes)| bytes)
+                    .sum::<usize>()
+            })
+        };
         let before = kept();
         keep(Vec::<u8>::with_capacity(KEPT_BYTES + 1));
         assert_eq!(kept(), before);
@@ -127,6 +148,9 @@ mod tests {
         keep(medium);
         // The smallest that fits.
         let (first, second, third): (Vec<f64>, Vec<f64>, Vec<f64>) = (take(50), take(50), take(5));
-        assert_eq!((first.as_ptr(), second.as_ptr(), third.capacity()), (medium_address, address, 10));
+        assert_eq!(
+            (first.as_ptr(), second.as_ptr(), third.capacity()),
+            (medium_address, address, 10)
+        );
     }
 }

@@ -28,23 +28,41 @@ pub struct CubicSpline {
 
 impl CubicSpline {
     /// Fits the spline. `values` holds `knots.len()` rows of `dim` values, row-major.
-    pub fn new(knots: &[f64], values: &[f64], dim: usize, bc: &BoundaryCondition) -> Result<CubicSpline, PathError> {
+    pub fn new(
+        knots: &[f64],
+        values: &[f64],
+        dim: usize,
+        bc: &BoundaryCondition,
+    ) -> Result<CubicSpline, PathError> {
         let n = knots.len();
         if n < 2 {
             return Err(PathError::TooFewPoints(n));
         }
         if dim == 0 || values.len() != n * dim {
-            return Err(PathError::Shape(format!("{} values for {n} knots of dimension {dim}", values.len())));
+            return Err(PathError::Shape(format!(
+                "{} values for {n} knots of dimension {dim}",
+                values.len()
+            )));
         }
         if let Some(i) = knots.iter().chain(values).position(|x| !x.is_finite()) {
-            return Err(PathError::NonFinite(if i < n { format!("s[{i}]") } else { format!("waypoint value {}", i - n) }));
+            return Err(PathError::NonFinite(if i < n {
+                format!("s[{i}]")
+            } else {
+                format!("waypoint value {}", i - n)
+            }));
         }
         if let Some(i) = knots.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(PathError::NotIncreasing { index: i + 1, previous: knots[i], value: knots[i + 1] });
+            return Err(PathError::NotIncreasing {
+                index: i + 1,
+                previous: knots[i],
+                value: knots[i + 1],
+            });
         }
         if let BoundaryCondition::Clamped { start, end } = bc {
             if start.len() != dim || end.len() != dim {
-                return Err(PathError::Shape(format!("clamped derivatives need {dim} values at each end")));
+                return Err(PathError::Shape(format!(
+                    "clamped derivatives need {dim} values at each end"
+                )));
             }
             if start.iter().chain(end).any(|x| !x.is_finite()) {
                 return Err(PathError::NonFinite("clamped end derivative".into()));
@@ -75,7 +93,11 @@ impl CubicSpline {
                 coeffs[k + 3 * dim] = (m0 + m1 - 2.0 * d) / (h * h);
             }
         }
-        Ok(CubicSpline { knots: knots.to_vec(), dim, coeffs })
+        Ok(CubicSpline {
+            knots: knots.to_vec(),
+            dim,
+            coeffs,
+        })
     }
 
     pub fn dim(&self) -> usize {
@@ -90,7 +112,9 @@ impl CubicSpline {
     #[inline]
     pub fn segment(&self, s: f64) -> usize {
         let n = self.knots.len();
-        match self.knots[1..n - 1].binary_search_by(|k| k.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less)) {
+        match self.knots[1..n - 1]
+            .binary_search_by(|k| k.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less))
+        {
             Ok(i) => i + 1,
             Err(i) => i,
         }
@@ -115,15 +139,30 @@ impl CubicSpline {
     }
 
     /// [`CubicSpline::eval_many`] of `y` if `Y`, `y'`, and `y''` if `DDY`.
-    fn eval_many_of<const Y: bool, const DDY: bool>(&self, ss: &[f64], y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
+    fn eval_many_of<const Y: bool, const DDY: bool>(
+        &self,
+        ss: &[f64],
+        y: &mut [f64],
+        dy: &mut [f64],
+        ddy: &mut [f64],
+    ) {
         let dim = self.dim;
         let (mut i, mut start) = (0, 0);
         while start < ss.len() {
             // The run of points from `start` in one segment.
             i = self.sweep(i, ss[start]);
-            let end = start + 1 + ss[start + 1..].iter().take_while(|&&s| self.sweep(i, s) == i).count();
+            let end = start
+                + 1
+                + ss[start + 1..]
+                    .iter()
+                    .take_while(|&&s| self.sweep(i, s) == i)
+                    .count();
             let powers = self.powers(i);
-            for (k, (&s, dy)) in ss[start..end].iter().zip(dy[start * dim..end * dim].chunks_exact_mut(dim)).enumerate() {
+            for (k, (&s, dy)) in ss[start..end]
+                .iter()
+                .zip(dy[start * dim..end * dim].chunks_exact_mut(dim))
+                .enumerate()
+            {
                 let at = (start + k) * dim;
                 let y = if Y { &mut y[at..at + dim] } else { &mut [] };
                 let ddy = if DDY { &mut ddy[at..at + dim] } else { &mut [] };
@@ -137,7 +176,11 @@ impl CubicSpline {
     #[inline]
     fn sweep(&self, i: usize, s: f64) -> usize {
         let last = self.knots.len() - 2;
-        let mut i = if s < self.knots[i] { self.segment(s) } else { i };
+        let mut i = if s < self.knots[i] {
+            self.segment(s)
+        } else {
+            i
+        };
         while i < last && self.knots[i + 1] <= s {
             i += 1;
         }
@@ -148,7 +191,13 @@ impl CubicSpline {
     #[inline(always)]
     fn eval_on(&self, i: usize, s: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
         let dim = self.dim;
-        cubics::<true, true>(self.powers(i), s - self.knots[i], &mut y[..dim], &mut dy[..dim], &mut ddy[..dim]);
+        cubics::<true, true>(
+            self.powers(i),
+            s - self.knots[i],
+            &mut y[..dim],
+            &mut dy[..dim],
+            &mut ddy[..dim],
+        );
     }
 
     /// Segment `i`'s coefficients of `d⁰, d¹, d², d³`, each for every coordinate.
@@ -156,7 +205,12 @@ impl CubicSpline {
     fn powers(&self, i: usize) -> [&[f64]; 4] {
         let dim = self.dim;
         let coeffs = &self.coeffs[i * 4 * dim..(i + 1) * 4 * dim];
-        [&coeffs[..dim], &coeffs[dim..2 * dim], &coeffs[2 * dim..3 * dim], &coeffs[3 * dim..]]
+        [
+            &coeffs[..dim],
+            &coeffs[dim..2 * dim],
+            &coeffs[2 * dim..3 * dim],
+            &coeffs[3 * dim..],
+        ]
     }
 }
 
@@ -164,7 +218,13 @@ impl CubicSpline {
 /// `y` if `Y`), with their first derivatives and (into `ddy` if `DDY`) their second, over the
 /// coordinates (two at a time where they vectorise).
 #[inline(always)]
-fn cubics<const Y: bool, const DDY: bool>(c: [&[f64]; 4], d: f64, y: &mut [f64], dy: &mut [f64], ddy: &mut [f64]) {
+fn cubics<const Y: bool, const DDY: bool>(
+    c: [&[f64]; 4],
+    d: f64,
+    y: &mut [f64],
+    dy: &mut [f64],
+    ddy: &mut [f64],
+) {
     let [c0, c1, c2, c3] = c;
     for j in 0..c0.len() {
         if Y {
@@ -194,7 +254,12 @@ struct Tridiagonal {
 
 impl Tridiagonal {
     fn new(n: usize) -> Self {
-        Tridiagonal { lower: vec![0.0; n], main: vec![0.0; n], upper: vec![0.0; n], rhs: vec![0.0; n] }
+        Tridiagonal {
+            lower: vec![0.0; n],
+            main: vec![0.0; n],
+            upper: vec![0.0; n],
+            rhs: vec![0.0; n],
+        }
     }
 
     /// Thomas algorithm, in place; the solution ends in `out`.
@@ -239,7 +304,8 @@ fn solve_slopes(x: &[f64], y: &[f64], bc: Bc, t: &mut Tridiagonal, slopes: &mut 
         slopes[2] = d(1) + c2 * h1;
         return;
     }
-    // Interior rows: h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i d_{i-1} + h_{i-1} d_i).
+    // Interior rows: h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1} = 3 (h_i d_{i-1} +
+    // h_{i-1} d_i).
     for i in 1..n - 1 {
         let (hp, hi) = (h(i - 1), h(i));
         t.lower[i] = hi;
@@ -273,7 +339,8 @@ fn solve_slopes(x: &[f64], y: &[f64], bc: Bc, t: &mut Tridiagonal, slopes: &mut 
             let (hn2, hn3) = (h(n - 2), h(n - 3));
             t.lower[n - 1] = hn2 + hn3;
             t.main[n - 1] = hn3;
-            t.rhs[n - 1] = (hn2 * hn2 * d(n - 3) + (2.0 * (hn3 + hn2) + hn2) * hn3 * d(n - 2)) / (hn3 + hn2);
+            t.rhs[n - 1] =
+                (hn2 * hn2 * d(n - 3) + (2.0 * (hn3 + hn2) + hn2) * hn3 * d(n - 2)) / (hn3 + hn2);
         }
     }
     t.solve(slopes);
@@ -312,19 +379,38 @@ mod tests {
         ss.sort_by(f64::total_cmp);
         let shuffled: Vec<f64> = (0..ss.len()).map(|k| ss[(k * 17) % ss.len()]).collect();
         for ss in [ss, shuffled] {
-            let (mut q, mut qs, mut qss) = (vec![0.0; 3 * ss.len()], vec![0.0; 3 * ss.len()], vec![0.0; 3 * ss.len()]);
+            let (mut q, mut qs, mut qss) = (
+                vec![0.0; 3 * ss.len()],
+                vec![0.0; 3 * ss.len()],
+                vec![0.0; 3 * ss.len()],
+            );
             spline.eval_many(&ss, &mut q, &mut qs, &mut qss);
             for (i, &s) in ss.iter().enumerate() {
                 let (mut a, mut b, mut c) = ([0.0; 3], [0.0; 3], [0.0; 3]);
                 spline.eval(s, &mut a, &mut b, &mut c);
-                assert_eq!((&q[3 * i..3 * i + 3], &qs[3 * i..3 * i + 3], &qss[3 * i..3 * i + 3]), (&a[..], &b[..], &c[..]), "s = {s}");
+                assert_eq!(
+                    (
+                        &q[3 * i..3 * i + 3],
+                        &qs[3 * i..3 * i + 3],
+                        &qss[3 * i..3 * i + 3]
+                    ),
+                    (&a[..], &b[..], &c[..]),
+                    "s = {s}"
+                );
             }
             // Without y, or y'', or both: the same y' (and y'').
             for (with_y, with_ddy) in [(false, true), (true, false), (false, false)] {
-                let (mut y, mut dy, mut ddy) = (vec![0.0; if with_y { q.len() } else { 0 }], vec![0.0; qs.len()], vec![0.0; if with_ddy { qss.len() } else { 0 }]);
+                let (mut y, mut dy, mut ddy) = (
+                    vec![0.0; if with_y { q.len() } else { 0 }],
+                    vec![0.0; qs.len()],
+                    vec![0.0; if with_ddy { qss.len() } else { 0 }],
+                );
                 spline.eval_many(&ss, &mut y, &mut dy, &mut ddy);
                 assert_eq!(dy, qs);
-                assert!(if with_y { y == q } else { y.is_empty() } && if with_ddy { ddy == qss } else { ddy.is_empty() });
+                assert!(
+                    if with_y { y == q } else { y.is_empty() }
+                        && if with_ddy { ddy == qss } else { ddy.is_empty() }
+                );
             }
         }
     }
@@ -339,7 +425,14 @@ mod tests {
             nat.eval(s, &mut a, &mut b, &mut c);
             assert!(c[0].abs() < 1e-12);
         }
-        let cl = fit(&x, &y, BoundaryCondition::Clamped { start: vec![0.5], end: vec![-2.0] });
+        let cl = fit(
+            &x,
+            &y,
+            BoundaryCondition::Clamped {
+                start: vec![0.5],
+                end: vec![-2.0],
+            },
+        );
         cl.eval(0.0, &mut a, &mut b, &mut c);
         assert!((b[0] - 0.5).abs() < 1e-12);
         cl.eval(3.0, &mut a, &mut b, &mut c);
@@ -354,13 +447,26 @@ mod tests {
 
     #[test]
     fn bad_knots_are_errors() {
-        assert!(matches!(CubicSpline::new(&[0.0], &[1.0], 1, &BoundaryCondition::NotAKnot), Err(PathError::TooFewPoints(1))));
         assert!(matches!(
-            CubicSpline::new(&[0.0, 1.0, 1.0], &[1.0, 2.0, 3.0], 1, &BoundaryCondition::NotAKnot),
+            CubicSpline::new(&[0.0], &[1.0], 1, &BoundaryCondition::NotAKnot),
+            Err(PathError::TooFewPoints(1))
+        ));
+        assert!(matches!(
+            CubicSpline::new(
+                &[0.0, 1.0, 1.0],
+                &[1.0, 2.0, 3.0],
+                1,
+                &BoundaryCondition::NotAKnot
+            ),
             Err(PathError::NotIncreasing { index: 2, .. })
         ));
         assert!(matches!(
-            CubicSpline::new(&[0.0, 1.0], &[1.0, f64::NAN], 1, &BoundaryCondition::NotAKnot),
+            CubicSpline::new(
+                &[0.0, 1.0],
+                &[1.0, f64::NAN],
+                1,
+                &BoundaryCondition::NotAKnot
+            ),
             Err(PathError::NonFinite(_))
         ));
     }

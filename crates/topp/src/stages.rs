@@ -78,7 +78,10 @@ impl StageLines {
         let n = grid.len() - 1;
         // Room for every line on either side: no set outgrows it.
         let room = (n + 1) * m + n * (m + m_mid + 2);
-        let (mut lower, mut upper) = (spare::reused(room, Line::default()), spare::reused(room, Line::default()));
+        let (mut lower, mut upper) = (
+            spare::reused(room, Line::default()),
+            spare::reused(room, Line::default()),
+        );
         let mut points = spare::take(n + 1);
         let mut filed_rows = spare::take(n + 1);
         let mut segments = spare::take(n);
@@ -109,7 +112,8 @@ impl StageLines {
         delta.extend(grid.windows(2).map(|w| w[1] - w[0]));
         for (i, &d) in delta.iter().enumerate() {
             let mut next = Sides::new(&mut next_lower, &mut next_upper);
-            let (mut segment, next_x, rows_finite) = Self::segment(table, i, d, &mut filed, &mut next);
+            let (mut segment, next_x, rows_finite) =
+                Self::segment(table, i, d, &mut filed, &mut next);
             finite &= rows_finite;
             // A row of point i + 1 that nothing satisfies fails the stage, before the segment's.
             let (point, point_x) = points[i];
@@ -119,8 +123,13 @@ impl StageLines {
             segment.next_lo = (next_rows.lo, row(next_rows.lo_row(), beyond + 1));
             segment.next_hi = (next_rows.hi, row(next_rows.hi_row(), beyond));
             // Segment i's lines follow point i's in both tables.
-            debug_assert!(point.lower.1 == segment.lines.lower.0 && point.upper.1 == segment.lines.upper.0);
-            segment.lines = Span { lower: (point.lower.0, segment.lines.lower.1), upper: (point.upper.0, segment.lines.upper.1) };
+            debug_assert!(
+                point.lower.1 == segment.lines.lower.0 && point.upper.1 == segment.lines.upper.0
+            );
+            segment.lines = Span {
+                lower: (point.lower.0, segment.lines.lower.1),
+                upper: (point.upper.0, segment.lines.upper.1),
+            };
             segments.push(segment);
             let start = filed.len;
             filed_rows.push(filed.append(&next));
@@ -129,7 +138,16 @@ impl StageLines {
         spare::keep(delta);
         // The tables keep their room (and their length) past the lines filed: the spares hand
         // them back to the next compile as they are.
-        StageLines { lower, upper, points, filed_rows, segments, m, beyond, finite }
+        StageLines {
+            lower,
+            upper,
+            points,
+            filed_rows,
+            segments,
+            m,
+            beyond,
+            finite,
+        }
     }
 
     /// Whether every row of the table is finite; if not, some row may not be (a sum of
@@ -148,7 +166,11 @@ impl StageLines {
         }
         let (here, next) = (self.points[i].0, self.points[i + 1].0);
         let same = |lines: &[Line], (a, a_end): (u32, u32), (b, b_end): (u32, u32)| {
-            a_end - a == b_end - b && lines[a as usize..a_end as usize].iter().zip(&lines[b as usize..]).all(|(a, b)| a.row == b.row)
+            a_end - a == b_end - b
+                && lines[a as usize..a_end as usize]
+                    .iter()
+                    .zip(&lines[b as usize..])
+                    .all(|(a, b)| a.row == b.row)
         };
         same(&self.lower, here.lower, next.lower) && same(&self.upper, here.upper, next.upper)
     }
@@ -157,7 +179,13 @@ impl StageLines {
     /// lines, from the same pass over its rows, into `next`, and its bounds (returned); and
     /// whether point `i + 1`'s and the middle's rows may all be finite: the sum of their
     /// magnitudes is (see [`StageLines::maybe_finite`]).
-    fn segment(table: &RowTable, i: usize, d: f64, filed: &mut Sides, next: &mut Sides) -> (SegmentRows, XBounds, bool) {
+    fn segment(
+        table: &RowTable,
+        i: usize,
+        d: f64,
+        filed: &mut Sides,
+        next: &mut Sides,
+    ) -> (SegmentRows, XBounds, bool) {
         let (m, m_mid) = (table.m, table.m_mid);
         // Point i + 1's rows with a = 0 bound ṡ² there (its own bounds, which the stage takes
         // from the point), the middle's bound it there; a shifted row whose a cancels bounds
@@ -195,18 +223,41 @@ impl StageLines {
         let row = |r: Option<usize>| r.map_or(beyond, |k| k as u32);
         for (lower, bound, r) in [(true, mid.lo, mid.lo_row()), (false, mid.hi, mid.hi_row())] {
             if bound.is_finite() {
-                filed.put(lower, Line { slope: -1.0 / d, intercept: bound / d, row: row(r) });
+                filed.put(
+                    lower,
+                    Line {
+                        slope: -1.0 / d,
+                        intercept: bound / d,
+                        row: row(r),
+                    },
+                );
             }
         }
         // Set by the caller, which has point i's span and bounds (finished here, the segment's
         // loops ran 1.2 % more instructions a call).
         let none = (f64::NAN, u32::MAX);
         let written = None;
-        (SegmentRows { lines: filed.span(start), ends, x, end_slope: -0.5 / d, twice_delta: 2.0 * d, next_lo: none, next_hi: none, written }, next_x, size < f64::INFINITY)
+        (
+            SegmentRows {
+                lines: filed.span(start),
+                ends,
+                x,
+                end_slope: -0.5 / d,
+                twice_delta: 2.0 * d,
+                next_lo: none,
+                next_hi: none,
+                written,
+            },
+            next_x,
+            size < f64::INFINITY,
+        )
     }
 
     fn slices(&self, span: Span) -> (&[Line], &[Line]) {
-        (&self.lower[span.lower.0 as usize..span.lower.1 as usize], &self.upper[span.upper.0 as usize..span.upper.1 as usize])
+        (
+            &self.lower[span.lower.0 as usize..span.lower.1 as usize],
+            &self.upper[span.upper.0 as usize..span.upper.1 as usize],
+        )
     }
 
     /// Point `i`'s rows.
@@ -230,12 +281,28 @@ impl StageLines {
         let asked = Some((lo.to_bits(), hi.to_bits()));
         if segment.written != asked {
             // ṡ² at the end: x + 2 Δ u within [lo, hi] and the end's own bounds.
-            let (top, top_row) = if segment.next_hi.0 < hi { segment.next_hi } else { (hi, self.beyond) };
-            let (bottom, bottom_row) = if segment.next_lo.0 > lo { segment.next_lo } else { (lo, self.beyond + 1) };
+            let (top, top_row) = if segment.next_hi.0 < hi {
+                segment.next_hi
+            } else {
+                (hi, self.beyond)
+            };
+            let (bottom, bottom_row) = if segment.next_lo.0 > lo {
+                segment.next_lo
+            } else {
+                (lo, self.beyond + 1)
+            };
             let (slope, twice, ends) = (segment.end_slope, segment.twice_delta, segment.ends);
             segment.written = asked;
-            self.lower[ends.0 as usize] = Line { slope, intercept: bottom / twice, row: bottom_row };
-            self.upper[ends.1 as usize] = Line { slope, intercept: top / twice, row: top_row };
+            self.lower[ends.0 as usize] = Line {
+                slope,
+                intercept: bottom / twice,
+                row: bottom_row,
+            };
+            self.upper[ends.1 as usize] = Line {
+                slope,
+                intercept: top / twice,
+                row: top_row,
+            };
         }
         let (span, x) = (self.segments[i].lines, self.segments[i].x);
         let (lower, upper) = self.slices(span);
@@ -253,7 +320,11 @@ struct Sides<'a> {
 
 impl<'a> Sides<'a> {
     fn new(lower: &'a mut [Line], upper: &'a mut [Line]) -> Sides<'a> {
-        Sides { lower, upper, len: (0, 0) }
+        Sides {
+            lower,
+            upper,
+            len: (0, 0),
+        }
     }
 
     /// Files `line` as a lower one or an upper one.
@@ -291,14 +362,26 @@ impl<'a> Sides<'a> {
             }
             bits
         };
-        let bits = [copy(&mut self.lower[self.len.0..self.len.0 + lower], &other.lower[..lower]), copy(&mut self.upper[self.len.1..self.len.1 + upper], &other.upper[..upper])];
+        let bits = [
+            copy(
+                &mut self.lower[self.len.0..self.len.0 + lower],
+                &other.lower[..lower],
+            ),
+            copy(
+                &mut self.upper[self.len.1..self.len.1 + upper],
+                &other.upper[..upper],
+            ),
+        ];
         self.len = (self.len.0 + lower, self.len.1 + upper);
         bits
     }
 
     /// The span of the lines filed since the lengths were `start`.
     fn span(&self, start: (usize, usize)) -> Span {
-        Span { lower: (start.0 as u32, self.len.0 as u32), upper: (start.1 as u32, self.len.1 as u32) }
+        Span {
+            lower: (start.0 as u32, self.len.0 as u32),
+            upper: (start.1 as u32, self.len.1 as u32),
+        }
     }
 }
 
@@ -329,7 +412,9 @@ mod tests {
                 (_, true) => [1.0, 1.0, -1.0, -1.0, 0.0, 1.0][i % 6],
                 _ => [1.0, -1.0][k % 2],
             };
-            let rows = (0..points).flat_map(|i| (0..m).map(move |k| Row::new(class(i, k), 0.5, -1.0))).collect();
+            let rows = (0..points)
+                .flat_map(|i| (0..m).map(move |k| Row::new(class(i, k), 0.5, -1.0)))
+                .collect();
             let table = RowTable::of_rows(m, rows, 0, Vec::new());
             let grid: Vec<f64> = (0..points).map(|i| i as f64 * 0.1).collect();
             let compiled = StageLines::new(&table, &grid);
@@ -347,22 +432,47 @@ mod tests {
         // `a = b = 0` rows that hold or fail.
         let mut state = 7u64;
         let mut uniform = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
         let (points, m, m_mid, d) = (40, 7, 2, 0.05);
         let mut rows = Vec::new();
         for i in 0..points {
-            rows.push(Row::new(1.0 + uniform().abs(), uniform(), -2.0 - uniform().abs()));
-            rows.push(Row::new(-1.0 - uniform().abs(), uniform(), -2.0 - uniform().abs()));
+            rows.push(Row::new(
+                1.0 + uniform().abs(),
+                uniform(),
+                -2.0 - uniform().abs(),
+            ));
+            rows.push(Row::new(
+                -1.0 - uniform().abs(),
+                uniform(),
+                -2.0 - uniform().abs(),
+            ));
             rows.push(Row::new(uniform(), uniform(), -1.0 - uniform().abs()));
             rows.push(Row::new(0.0, 0.5 + uniform().abs(), -3.0 - uniform()));
-            rows.push(if i % 9 == 4 { Row::new(0.0, -1.0, 0.2 * uniform().abs()) } else { Row::new(0.0, 0.0, -1.0) });
+            rows.push(if i % 9 == 4 {
+                Row::new(0.0, -1.0, 0.2 * uniform().abs())
+            } else {
+                Row::new(0.0, 0.0, -1.0)
+            });
             // a + 2 d b = 0 on the segment ending here.
             rows.push(Row::new(-2.0 * d * 1.5, 1.5, -2.0 - uniform().abs()));
-            rows.push(if i == 23 { Row::new(0.0, 0.0, 0.5) } else { Row::new(0.0, 0.0, -0.5) });
+            rows.push(if i == 23 {
+                Row::new(0.0, 0.0, 0.5)
+            } else {
+                Row::new(0.0, 0.0, -0.5)
+            });
         }
-        let mid = (0..points - 1).flat_map(|_| [Row::new(0.0, 0.4 + uniform().abs(), -3.0), Row::new(uniform(), 0.3, -1.0)]).collect();
+        let mid = (0..points - 1)
+            .flat_map(|_| {
+                [
+                    Row::new(0.0, 0.4 + uniform().abs(), -3.0),
+                    Row::new(uniform(), 0.3, -1.0),
+                ]
+            })
+            .collect();
         let table = RowTable::of_rows(m, rows, m_mid, mid);
         let grid: Vec<f64> = (0..points).map(|i| i as f64 * d).collect();
         let mut compiled = StageLines::new(&table, &grid);
@@ -372,14 +482,28 @@ mod tests {
             for (lo, hi) in [(0.0, 1e3), (0.0, 0.8), (0.3, 0.3), (0.0, 0.0)] {
                 let reference = assembled(&table, d, i, lo, hi);
                 let stage = compiled.stage(i, lo, hi);
-                let (want, got) = (x_interval(&reference.lines(), 0.0, 1e3), x_interval(&stage, 0.0, 1e3));
+                let (want, got) = (
+                    x_interval(&reference.lines(), 0.0, 1e3),
+                    x_interval(&stage, 0.0, 1e3),
+                );
                 match (want, got) {
                     (Ok(want), Ok(got)) => {
-                        assert!(close(want.0, got.0) && close(want.1, got.1), "segment {i} [{lo}, {hi}]: {want:?} vs {got:?}");
+                        assert!(
+                            close(want.0, got.0) && close(want.1, got.1),
+                            "segment {i} [{lo}, {hi}]: {want:?} vs {got:?}"
+                        );
                         for x in [got.0, 0.5 * (got.0 + got.1), got.1, got.1 + 0.1] {
-                            let (want, got) = (u_bounds(&reference.lines(), x), u_bounds(&stage, x));
-                            assert!(close(want.lo, got.lo) && close(want.hi, got.hi), "segment {i} at {x}: {want:?} vs {got:?}");
-                            assert_eq!(want.x_violation.is_some(), got.x_violation.is_some(), "segment {i} at {x}");
+                            let (want, got) =
+                                (u_bounds(&reference.lines(), x), u_bounds(&stage, x));
+                            assert!(
+                                close(want.lo, got.lo) && close(want.hi, got.hi),
+                                "segment {i} at {x}: {want:?} vs {got:?}"
+                            );
+                            assert_eq!(
+                                want.x_violation.is_some(),
+                                got.x_violation.is_some(),
+                                "segment {i} at {x}"
+                            );
                         }
                         checked += 1;
                     }
@@ -387,24 +511,42 @@ mod tests {
                     _ => panic!("segment {i} [{lo}, {hi}]: {want:?} vs {got:?}"),
                 }
             }
-            let (want, got) = (x_interval(&LineBuffer::of(table.at(i)).lines(), 0.0, 1e3), x_interval(&compiled.point(i), 0.0, 1e3));
+            let (want, got) = (
+                x_interval(&LineBuffer::of(table.at(i)).lines(), 0.0, 1e3),
+                x_interval(&compiled.point(i), 0.0, 1e3),
+            );
             assert_eq!(want.is_ok(), got.is_ok());
             if let (Ok(want), Ok(got)) = (want, got) {
-                assert!(close(want.0, got.0) && close(want.1, got.1), "point {i}: {want:?} vs {got:?}");
+                assert!(
+                    close(want.0, got.0) && close(want.1, got.1),
+                    "point {i}: {want:?} vs {got:?}"
+                );
             }
         }
         // Points that file their rows alike are those whose rows' a (0 if x-only) keep their signs.
         let sign = |r: &Row| if bounds_x_only(r) { 0.0 } else { r.a.signum() };
         let mut differ = 0;
         for i in 0..points - 1 {
-            let same = table.at(i).iter().zip(table.at(i + 1)).all(|(r, next)| sign(r) == sign(next));
+            let same = table
+                .at(i)
+                .iter()
+                .zip(table.at(i + 1))
+                .all(|(r, next)| sign(r) == sign(next));
             assert_eq!(compiled.same_signs_as_next(i), same, "point {i}");
             differ += usize::from(!same);
         }
         assert!(differ > 5 && differ < points - 5, "{differ}");
         // Most stages are feasible; the failing row at point 23 fails the stages next to it.
         assert!(checked > 60, "{checked}");
-        assert_eq!(x_interval(&compiled.stage(22, 0.0, 1e3), 0.0, 1e3).unwrap_err().row, Some(m + 6));
-        assert_eq!(x_interval(&compiled.point(23), 0.0, 1e3).unwrap_err().row, Some(6));
+        assert_eq!(
+            x_interval(&compiled.stage(22, 0.0, 1e3), 0.0, 1e3)
+                .unwrap_err()
+                .row,
+            Some(m + 6)
+        );
+        assert_eq!(
+            x_interval(&compiled.point(23), 0.0, 1e3).unwrap_err().row,
+            Some(6)
+        );
     }
 }

@@ -46,7 +46,14 @@ impl Timing {
                 });
             }
             let delta = profile.grid[i + 1] - profile.grid[i];
-            t[i + 1] = t[i] + time_to(sd[i], profile.sdd_start(i), profile.slope[i], delta, sd[i + 1]);
+            t[i + 1] = t[i]
+                + time_to(
+                    sd[i],
+                    profile.sdd_start(i),
+                    profile.slope[i],
+                    delta,
+                    sd[i + 1],
+                );
         }
         Ok(Timing { profile, t, sd })
     }
@@ -60,14 +67,21 @@ impl Timing {
     pub fn state_at(&self, t: f64) -> PathState {
         let t = t.clamp(0.0, self.duration());
         let n = self.t.len() - 1;
-        let i = match self.t.binary_search_by(|x| x.partial_cmp(&t).unwrap_or(std::cmp::Ordering::Less)) {
+        let i = match self
+            .t
+            .binary_search_by(|x| x.partial_cmp(&t).unwrap_or(std::cmp::Ordering::Less))
+        {
             Ok(i) => i.min(n - 1),
             Err(i) => i.saturating_sub(1).min(n - 1),
         };
         let (start, slope) = (self.profile.sdd_start(i), self.profile.slope[i]);
         let (sigma, sd) = advance(self.sd[i], start, slope, t - self.t[i]);
         let sigma = sigma.min(self.profile.grid[i + 1] - self.profile.grid[i]);
-        PathState { s: self.profile.grid[i] + sigma, sd: sd.max(0.0), sdd: start + slope * sigma }
+        PathState {
+            s: self.profile.grid[i] + sigma,
+            sd: sd.max(0.0),
+            sdd: start + slope * sigma,
+        }
     }
 
     /// `t(s)`: the time at which the retimed motion passes path parameter `s`.
@@ -75,7 +89,9 @@ impl Timing {
         let grid = &self.profile.grid;
         let n = grid.len() - 1;
         let s = s.clamp(grid[0], grid[n]);
-        let i = match grid.binary_search_by(|x| x.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less)) {
+        let i = match grid
+            .binary_search_by(|x| x.partial_cmp(&s).unwrap_or(std::cmp::Ordering::Less))
+        {
             Ok(i) => i.min(n - 1),
             Err(i) => i.saturating_sub(1).min(n - 1),
         };
@@ -88,12 +104,16 @@ impl Timing {
     /// Sampling times `0, dt, 2 dt, …` and the end.
     pub fn sample_times(&self, dt: f64) -> Result<Vec<f64>, RetimeError> {
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(RetimeError::Input(format!("dt must be positive and finite, got {dt}")));
+            return Err(RetimeError::Input(format!(
+                "dt must be positive and finite, got {dt}"
+            )));
         }
         let duration = self.duration();
         let count = (duration / dt).floor() as usize;
         if count > 100_000_000 {
-            return Err(RetimeError::Input(format!("dt = {dt} gives more than 1e8 samples over {duration} s")));
+            return Err(RetimeError::Input(format!(
+                "dt = {dt} gives more than 1e8 samples over {duration} s"
+            )));
         }
         let mut times: Vec<f64> = (0..=count).map(|k| k as f64 * dt).collect();
         if duration - times[count] > 1e-12 * duration.max(1.0) {
@@ -106,7 +126,11 @@ impl Timing {
     /// `q̇ = ṡ q_s` and `q̈ = s̈ q_s + ṡ² q_ss`.
     pub fn sample(&self, path: &dyn Path, times: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let (nq, nv) = (path.nq(), path.nv());
-        let (mut q, mut qd, mut qdd) = (vec![0.0; times.len() * nq], vec![0.0; times.len() * nv], vec![0.0; times.len() * nv]);
+        let (mut q, mut qd, mut qdd) = (
+            vec![0.0; times.len() * nq],
+            vec![0.0; times.len() * nv],
+            vec![0.0; times.len() * nv],
+        );
         let mut qs = vec![0.0; nv];
         let mut qss = vec![0.0; nv];
         for (k, &t) in times.iter().enumerate() {
@@ -124,7 +148,10 @@ impl Timing {
 /// `(σ, ṡ)` after time `tau` on a segment entered with `ṡ = sd` and `s̈ = start + slope σ`.
 fn advance(sd: f64, start: f64, slope: f64, tau: f64) -> (f64, f64) {
     let (k, s, c) = stumpff(slope * tau * tau);
-    (start * tau * tau * c + sd * tau * s, sd * k + start * tau * s)
+    (
+        start * tau * tau * c + sd * tau * s,
+        sd * k + start * tau * s,
+    )
 }
 
 /// The time to advance by `sigma` on a segment entered with `ṡ = sd` and `s̈ = start + slope σ`,
@@ -157,9 +184,14 @@ fn time_to(sd: f64, start: f64, slope: f64, sigma: f64, sd_there: f64) -> f64 {
 /// their series near zero (to round-off for `|z| < 0.05`).
 fn stumpff(z: f64) -> (f64, f64, f64) {
     if z.abs() < 0.05 {
-        let k = 1.0 + z / 2.0 * (1.0 + z / 12.0 * (1.0 + z / 30.0 * (1.0 + z / 56.0 * (1.0 + z / 90.0))));
-        let s = 1.0 + z / 6.0 * (1.0 + z / 20.0 * (1.0 + z / 42.0 * (1.0 + z / 72.0 * (1.0 + z / 110.0))));
-        let c = 0.5 * (1.0 + z / 12.0 * (1.0 + z / 30.0 * (1.0 + z / 56.0 * (1.0 + z / 90.0 * (1.0 + z / 132.0)))));
+        let k = 1.0
+            + z / 2.0 * (1.0 + z / 12.0 * (1.0 + z / 30.0 * (1.0 + z / 56.0 * (1.0 + z / 90.0))));
+        let s = 1.0
+            + z / 6.0 * (1.0 + z / 20.0 * (1.0 + z / 42.0 * (1.0 + z / 72.0 * (1.0 + z / 110.0))));
+        let c = 0.5
+            * (1.0
+                + z / 12.0
+                    * (1.0 + z / 30.0 * (1.0 + z / 56.0 * (1.0 + z / 90.0 * (1.0 + z / 132.0)))));
         (k, s, c)
     } else if z > 0.0 {
         let r = z.sqrt();
@@ -189,14 +221,23 @@ mod tests {
             } else {
                 (1.0, 1.0, 0.5)
             };
-            assert!((k - ek).abs() < 5e-16 && (s - es).abs() < 5e-16 && (c - ec).abs() < 5e-16, "{z}: {k} {s} {c} vs {ek} {es} {ec}");
+            assert!(
+                (k - ek).abs() < 5e-16 && (s - es).abs() < 5e-16 && (c - ec).abs() < 5e-16,
+                "{z}: {k} {s} {c} vs {ek} {es} {ec}"
+            );
         }
     }
 
     #[test]
     fn a_linear_sdd_is_integrated_exactly() {
         // s̈ = u0 + k σ from ṡ = v: compare with a fine RK4 integration of (σ, ṡ).
-        for (v, u0, k) in [(0.7, 0.3, 2.0), (0.7, 0.3, -2.0), (0.0, 1.0, 5.0), (1.2, -0.4, 0.01), (0.5, 0.0, -30.0)] {
+        for (v, u0, k) in [
+            (0.7, 0.3, 2.0),
+            (0.7, 0.3, -2.0),
+            (0.0, 1.0, 5.0),
+            (1.2, -0.4, 0.01),
+            (0.5, 0.0, -30.0),
+        ] {
             let tau = 0.2;
             let (mut s, mut sd) = (0.0f64, v);
             let h = tau / 20000.0;
@@ -210,7 +251,10 @@ mod tests {
                 sd += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
             }
             let (sigma, speed) = advance(v, u0, k, tau);
-            assert!((sigma - s).abs() < 1e-13 && (speed - sd).abs() < 1e-13, "{sigma} {speed} vs {s} {sd}");
+            assert!(
+                (sigma - s).abs() < 1e-13 && (speed - sd).abs() < 1e-13,
+                "{sigma} {speed} vs {s} {sd}"
+            );
             // And back: the time to reach σ.
             let x = v * v + 2.0 * u0 * sigma + k * sigma * sigma;
             assert!((time_to(v, u0, k, sigma, x.sqrt()) - tau).abs() < 1e-13);

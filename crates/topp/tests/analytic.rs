@@ -3,35 +3,62 @@
 //! (first order) and with linear `s̈` (second order).
 
 use std::sync::Arc;
-use topp::{BoundaryCondition, GridRows, JointAcceleration, JointVelocity, Method, Retimer, Scheme, SplinePath, SwitchKind};
+use topp::{
+    BoundaryCondition, GridRows, JointAcceleration, JointVelocity, Method, Retimer, Scheme,
+    SplinePath, SwitchKind,
+};
 
 const SCHEMES: [Scheme; 2] = [Scheme::ConstantSdd, Scheme::LinearSdd];
 
 fn line(length: f64) -> Arc<SplinePath> {
-    Arc::new(SplinePath::new(&[0.0, length], &[0.0, length], 1, &BoundaryCondition::NotAKnot).unwrap())
+    Arc::new(
+        SplinePath::new(
+            &[0.0, length],
+            &[0.0, length],
+            1,
+            &BoundaryCondition::NotAKnot,
+        )
+        .unwrap(),
+    )
 }
 
 fn names(n: usize) -> Vec<String> {
     (0..n).map(|j| format!("j{j}")).collect()
 }
 
-fn solve(path: Arc<SplinePath>, n: usize, vmax: Option<f64>, amax: f64, method: Method, scheme: Scheme) -> topp::Timing {
+fn solve(
+    path: Arc<SplinePath>,
+    n: usize,
+    vmax: Option<f64>,
+    amax: f64,
+    method: Method,
+    scheme: Scheme,
+) -> topp::Timing {
     let mut r = Retimer::uniform(path, n).unwrap();
     r.set_scheme(scheme);
     if let Some(v) = vmax {
         r.add(Box::new(JointVelocity::new(vec![v], names(1)).unwrap()));
     }
-    r.add(Box::new(JointAcceleration::new(vec![amax], names(1)).unwrap()));
+    r.add(Box::new(
+        JointAcceleration::new(vec![amax], names(1)).unwrap(),
+    ));
     r.solve(0.0, 0.0, method).unwrap()
 }
 
 #[test]
 fn double_integrator_bang_bang() {
-    for (method, scheme) in [Method::Mvc, Method::Reachability].into_iter().flat_map(|m| SCHEMES.map(|s| (m, s))) {
+    for (method, scheme) in [Method::Mvc, Method::Reachability]
+        .into_iter()
+        .flat_map(|m| SCHEMES.map(|s| (m, s)))
+    {
         for (length, amax) in [(1.0, 1.0), (2.5, 3.0)] {
             let t = solve(line(length), 1000, None, amax, method, scheme);
             let exact = 2.0 * (length / amax).sqrt();
-            assert!((t.duration() - exact).abs() < 1e-9 * exact, "{method:?} {scheme:?}: {} vs {exact}", t.duration());
+            assert!(
+                (t.duration() - exact).abs() < 1e-9 * exact,
+                "{method:?} {scheme:?}: {} vs {exact}",
+                t.duration()
+            );
         }
     }
 }
@@ -40,9 +67,16 @@ fn double_integrator_bang_bang() {
 fn double_integrator_trapezoid() {
     let (length, vmax, amax) = (2.0, 0.8, 1.5);
     let exact = length / vmax + vmax / amax;
-    for (method, scheme) in [Method::Mvc, Method::Reachability].into_iter().flat_map(|m| SCHEMES.map(|s| (m, s))) {
+    for (method, scheme) in [Method::Mvc, Method::Reachability]
+        .into_iter()
+        .flat_map(|m| SCHEMES.map(|s| (m, s)))
+    {
         let t = solve(line(length), 1000, Some(vmax), amax, method, scheme);
-        assert!((t.duration() - exact).abs() < 1e-6 * exact, "{method:?} {scheme:?}: {} vs {exact}", t.duration());
+        assert!(
+            (t.duration() - exact).abs() < 1e-6 * exact,
+            "{method:?} {scheme:?}: {} vs {exact}",
+            t.duration()
+        );
         assert!(t.sd.iter().all(|&sd| sd <= vmax * (1.0 + 1e-12)));
     }
 }
@@ -52,7 +86,15 @@ fn double_integrator_trapezoid() {
 /// within `1 + over` of the limit at 1 kHz. In joint space two rest-to-rest legs of length 1:
 /// T = 4 / sqrt(2).
 fn rest_point_errors(method: Method, scheme: Scheme, over: f64) -> Vec<f64> {
-    let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 1.0, 0.0], 1, &BoundaryCondition::NotAKnot).unwrap());
+    let path = Arc::new(
+        SplinePath::new(
+            &[0.0, 1.0, 2.0],
+            &[0.0, 1.0, 0.0],
+            1,
+            &BoundaryCondition::NotAKnot,
+        )
+        .unwrap(),
+    );
     let amax: f64 = 2.0;
     let exact = 4.0 / amax.sqrt();
     [250, 1000, 4000]
@@ -60,10 +102,15 @@ fn rest_point_errors(method: Method, scheme: Scheme, over: f64) -> Vec<f64> {
         .map(|&n| {
             let mut r = Retimer::uniform(path.clone(), n).unwrap();
             r.set_scheme(scheme);
-            r.add(Box::new(JointAcceleration::new(vec![amax], names(1)).unwrap()));
+            r.add(Box::new(
+                JointAcceleration::new(vec![amax], names(1)).unwrap(),
+            ));
             let t = r.solve(0.0, 0.0, method).unwrap();
             for report in r.verify(&t, 1e-3).unwrap() {
-                assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + over), "{scheme:?} N = {n}: {report:?}");
+                assert!(
+                    matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + over),
+                    "{scheme:?} N = {n}: {report:?}"
+                );
             }
             (t.duration() - exact) / exact
         })
@@ -81,7 +128,10 @@ fn rest_point_inside_the_path() {
     for method in [Method::Mvc, Method::Reachability] {
         let errors = rest_point_errors(method, Scheme::ConstantSdd, 1e-9);
         assert!(errors.iter().all(|&e| e > 0.0), "{method:?}: {errors:?}");
-        assert!(errors[1] < errors[0] / 3.0 && errors[2] < errors[1] / 3.0 && errors[2] < 3e-4, "{method:?}: {errors:?}");
+        assert!(
+            errors[1] < errors[0] / 3.0 && errors[2] < errors[1] / 3.0 && errors[2] < 3e-4,
+            "{method:?}: {errors:?}"
+        );
     }
 }
 
@@ -92,8 +142,14 @@ fn rest_point_inside_the_path_at_second_order() {
     // 7.9e-8 at N = 4000), within 1e-4 of the rows' terms between grid points.
     for method in [Method::Mvc, Method::Reachability] {
         let errors = rest_point_errors(method, Scheme::LinearSdd, 1e-4);
-        assert!(errors[0].abs() < 1e-4 && errors[1].abs() < 1e-5, "{method:?}: {errors:?}");
-        assert!(errors[1].abs() < errors[0].abs() / 10.0 && errors[2].abs() < errors[1].abs() / 10.0, "{method:?}: not second order: {errors:?}");
+        assert!(
+            errors[0].abs() < 1e-4 && errors[1].abs() < 1e-5,
+            "{method:?}: {errors:?}"
+        );
+        assert!(
+            errors[1].abs() < errors[0].abs() / 10.0 && errors[2].abs() < errors[1].abs() / 10.0,
+            "{method:?}: not second order: {errors:?}"
+        );
     }
 }
 
@@ -104,12 +160,18 @@ fn singular_problem(n: usize) -> Retimer {
     let grid = r.grid().to_vec();
     let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
     for &s in &grid {
-        let (ca, cb, cc) = ((std::f64::consts::PI * s).cos(), 0.5, 0.3 * (2.0 * std::f64::consts::PI * s).sin());
+        let (ca, cb, cc) = (
+            (std::f64::consts::PI * s).cos(),
+            0.5,
+            0.3 * (2.0 * std::f64::consts::PI * s).sin(),
+        );
         a.extend([ca, -ca]);
         b.extend([cb, -cb]);
         c.extend([cc - 1.0, -cc - 1.0]);
     }
-    r.add(Box::new(GridRows::new("singular".into(), grid.len(), a, b, c).unwrap()));
+    r.add(Box::new(
+        GridRows::new("singular".into(), grid.len(), a, b, c).unwrap(),
+    ));
     r
 }
 
@@ -128,7 +190,11 @@ fn dynamic_singularity_keeps_sdd_bounded() {
             r.set_scheme(scheme);
             r.solve(0.0, 0.0, Method::Mvc).unwrap().duration()
         };
-        let (tolerance, between) = if scheme == Scheme::LinearSdd { (1e-4, 1e-7) } else { (1e-3, 1e-9) };
+        let (tolerance, between) = if scheme == Scheme::LinearSdd {
+            (1e-4, 1e-7)
+        } else {
+            (1e-3, 1e-9)
+        };
         let mut largest = Vec::new();
         for n in [1000, 4000, 16000] {
             for method in [Method::Mvc, Method::Reachability] {
@@ -136,19 +202,40 @@ fn dynamic_singularity_keeps_sdd_bounded() {
                 r.set_scheme(scheme);
                 let t = r.solve(0.0, 0.0, method).unwrap();
                 let rel = (t.duration() - reference).abs() / reference;
-                assert!(rel < tolerance, "{method:?} {scheme:?} N = {n}: {} vs {reference} ({rel:.2e})", t.duration());
-                assert!(t.profile.switch_points.iter().any(|p| p.kind == SwitchKind::Singular && (p.s - 0.5).abs() < 0.02), "{:?}", t.profile.switch_points);
+                assert!(
+                    rel < tolerance,
+                    "{method:?} {scheme:?} N = {n}: {} vs {reference} ({rel:.2e})",
+                    t.duration()
+                );
+                assert!(
+                    t.profile
+                        .switch_points
+                        .iter()
+                        .any(|p| p.kind == SwitchKind::Singular && (p.s - 0.5).abs() < 0.02),
+                    "{:?}",
+                    t.profile.switch_points
+                );
                 for report in r.verify(&t, 1e-3).unwrap() {
-                    assert!(matches!(report.check, topp::Check::Residual(v) if v <= between), "{scheme:?} N = {n}: {report:?}");
+                    assert!(
+                        matches!(report.check, topp::Check::Residual(v) if v <= between),
+                        "{scheme:?} N = {n}: {report:?}"
+                    );
                 }
                 let p = &t.profile;
-                let jump = (0..p.u.len() - 1).map(|i| (p.sdd_start(i + 1) - p.sdd_end(i)).abs()).fold(0.0, f64::max);
-                let peak = (0..p.u.len()).map(|i| p.sdd_start(i).abs().max(p.sdd_end(i).abs())).fold(0.0, f64::max);
+                let jump = (0..p.u.len() - 1)
+                    .map(|i| (p.sdd_start(i + 1) - p.sdd_end(i)).abs())
+                    .fold(0.0, f64::max);
+                let peak = (0..p.u.len())
+                    .map(|i| p.sdd_start(i).abs().max(p.sdd_end(i).abs()))
+                    .fold(0.0, f64::max);
                 largest.push((n, jump, peak));
             }
         }
         let (first, last) = (largest[0], largest[largest.len() - 1]);
-        assert!(last.1 <= 1.05 * first.1 && last.2 <= 1.1 * first.2, "{scheme:?}: s̈ grows with N: {largest:?}");
+        assert!(
+            last.1 <= 1.05 * first.1 && last.2 <= 1.1 * first.2,
+            "{scheme:?}: s̈ grows with N: {largest:?}"
+        );
         assert!(last.2 < 20.0, "{largest:?}");
     }
 }
@@ -168,11 +255,20 @@ fn rows_that_jump_are_retimed_straight_through() {
         let a: Vec<f64> = grid.iter().flat_map(|_| [1.0, -1.0]).collect();
         let b = vec![0.0; 2 * grid.len()];
         let c: Vec<f64> = grid.iter().flat_map(|&s| [-limit(s), -limit(s)]).collect();
-        r.add(Box::new(GridRows::new("jump".into(), grid.len(), a, b, c).unwrap()));
-        for (method, scheme) in [Method::Mvc, Method::Reachability].into_iter().flat_map(|m| SCHEMES.map(|s| (m, s))) {
+        r.add(Box::new(
+            GridRows::new("jump".into(), grid.len(), a, b, c).unwrap(),
+        ));
+        for (method, scheme) in [Method::Mvc, Method::Reachability]
+            .into_iter()
+            .flat_map(|m| SCHEMES.map(|s| (m, s)))
+        {
             r.set_scheme(scheme);
             let t = r.solve(0.0, 0.0, method).unwrap();
-            assert!(t.duration() >= exact && t.duration() - exact <= tol * exact, "N = {n} {method:?} {scheme:?}: {} vs {exact}", t.duration());
+            assert!(
+                t.duration() >= exact && t.duration() - exact <= tol * exact,
+                "N = {n} {method:?} {scheme:?}: {} vs {exact}",
+                t.duration()
+            );
         }
     }
 }

@@ -1,13 +1,28 @@
 //! Infeasible problems end in an error that names `s`, the grid index and the row.
 
 use std::sync::Arc;
-use topp::{BoundaryCondition, FixedVelocity, JointAcceleration, JointVelocity, Method, RetimeError, Retimer, SplinePath};
+use topp::{
+    BoundaryCondition, FixedVelocity, JointAcceleration, JointVelocity, Method, RetimeError,
+    Retimer, SplinePath,
+};
 
 fn retimer(n: usize) -> Retimer {
-    let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 0.5, 2.0], 1, &BoundaryCondition::NotAKnot).unwrap());
+    let path = Arc::new(
+        SplinePath::new(
+            &[0.0, 1.0, 2.0],
+            &[0.0, 0.5, 2.0],
+            1,
+            &BoundaryCondition::NotAKnot,
+        )
+        .unwrap(),
+    );
     let mut r = Retimer::uniform(path, n).unwrap();
-    r.add(Box::new(JointVelocity::new(vec![1.0], vec!["elbow".into()]).unwrap()));
-    r.add(Box::new(JointAcceleration::new(vec![2.0], vec!["elbow".into()]).unwrap()));
+    r.add(Box::new(
+        JointVelocity::new(vec![1.0], vec!["elbow".into()]).unwrap(),
+    ));
+    r.add(Box::new(
+        JointAcceleration::new(vec![2.0], vec!["elbow".into()]).unwrap(),
+    ));
     r
 }
 
@@ -17,10 +32,18 @@ fn forced_velocity_above_the_limit_names_the_velocity_row() {
     r.add(Box::new(FixedVelocity::new(vec![(1.2, 1.5, 5.0)]).unwrap()));
     for method in [Method::Mvc, Method::Reachability] {
         match r.solve(0.0, 0.0, method) {
-            Err(RetimeError::Infeasible { s, index, constraint, .. }) => {
+            Err(RetimeError::Infeasible {
+                s,
+                index,
+                constraint,
+                ..
+            }) => {
                 assert!((1.2..=1.5).contains(&s), "{s}");
                 assert_eq!(r.grid()[index], s);
-                assert!(constraint.contains("velocity[elbow]") || constraint.contains("fixed_velocity"), "{constraint}");
+                assert!(
+                    constraint.contains("velocity[elbow]") || constraint.contains("fixed_velocity"),
+                    "{constraint}"
+                );
             }
             other => panic!("{method:?}: expected infeasible, got {other:?}"),
         }
@@ -31,7 +54,11 @@ fn forced_velocity_above_the_limit_names_the_velocity_row() {
 fn boundary_velocity_out_of_reach() {
     let mut r = retimer(200);
     let err = r.solve(0.0, 50.0, Method::Mvc).unwrap_err();
-    assert!(matches!(&err, RetimeError::Infeasible { index: 200, detail, .. } if detail.contains("ṡ(end)")), "{err}");
+    assert!(
+        matches!(&err, RetimeError::Infeasible { index: 200, detail, .. }
+            if detail.contains("ṡ(end)")),
+        "{err}"
+    );
     let err = r.solve(-1.0, 0.0, Method::Mvc).unwrap_err();
     assert!(matches!(err, RetimeError::Input(_)));
 }
@@ -46,7 +73,10 @@ fn both_solvers_agree_and_nonzero_boundary_velocities_work() {
     // Exact at the grid points; between them the velocity bound (linear in ṡ², quadratic in
     // q_s) can be exceeded at second order in the grid step: 2.9e-6 here.
     for report in r.verify(&a, 1e-3).unwrap() {
-        assert!(matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + 1e-5), "{report:?}");
+        assert!(
+            matches!(report.check, topp::Check::Ratio(x) if x <= 1.0 + 1e-5),
+            "{report:?}"
+        );
     }
     // Sampling composes the path exactly: the last sample is the path's end.
     let times = a.sample_times(0.01).unwrap();
@@ -80,11 +110,19 @@ impl topp::ConstraintFamily for Broken {
         format!("broken[{k}]")
     }
     fn rows(&mut self, p: &topp::PathPoint, out: &mut [topp::Row]) {
-        let mut entries = if self.x_only { [0.0, 1.0, -4.0] } else { [1.0, 0.0, -1.0] };
+        let mut entries = if self.x_only {
+            [0.0, 1.0, -4.0]
+        } else {
+            [1.0, 0.0, -1.0]
+        };
         out[0] = topp::Row::new(entries[0], entries[1], entries[2]);
         // Midpoints have no index: they are found by s, on the uniform grid of 100 segments
         // over s ∈ [0, 2].
-        let here = if self.middle { p.index.is_none() && (p.s * 50.0 - 0.5 - self.at as f64).abs() < 1e-6 } else { p.index == Some(self.at) };
+        let here = if self.middle {
+            p.index.is_none() && (p.s * 50.0 - 0.5 - self.at as f64).abs() < 1e-6
+        } else {
+            p.index == Some(self.at)
+        };
         if here {
             entries[self.entry] = self.bad;
         }
@@ -106,15 +144,38 @@ fn a_non_finite_row_is_named_where_it_is() {
     // Every entry, NaN and both infinities, at the first, an inner and the last grid point and
     // at a segment's middle.
     // Rows declared to bound ṡ² alone (filed without a test of their a) are checked too.
-    for (at, middle) in [(37, false), (0, false), (100, false), (37, true), (0, true), (99, true)] {
+    for (at, middle) in [
+        (37, false),
+        (0, false),
+        (100, false),
+        (37, true),
+        (0, true),
+        (99, true),
+    ] {
         for (entry, x_only) in [(0, false), (1, false), (2, false), (1, true), (2, true)] {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let mut r = retimer(100);
-                r.add(Box::new(Broken { at, entry, bad, middle, x_only }));
-                let case = format!("entry {entry} = {bad} at {at} (middle: {middle}, x-only: {x_only})");
+                r.add(Box::new(Broken {
+                    at,
+                    entry,
+                    bad,
+                    middle,
+                    x_only,
+                }));
+                let case =
+                    format!("entry {entry} = {bad} at {at} (middle: {middle}, x-only: {x_only})");
                 match r.solve(0.0, 0.0, Method::Mvc) {
-                    Err(RetimeError::Infeasible { index, constraint, detail, .. }) => {
-                        let label = if middle { "broken[1] (between grid points)" } else { "broken[1]" };
+                    Err(RetimeError::Infeasible {
+                        index,
+                        constraint,
+                        detail,
+                        ..
+                    }) => {
+                        let label = if middle {
+                            "broken[1] (between grid points)"
+                        } else {
+                            "broken[1]"
+                        };
                         assert_eq!((index, constraint.as_str()), (at, label), "{case}");
                         assert!(detail.contains("not finite"), "{case}: {detail}");
                     }
@@ -129,9 +190,18 @@ fn a_non_finite_row_is_named_where_it_is() {
 fn the_order_of_the_families_changes_nothing() {
     // The row table files the families whose rows bound ṡ² alone first: the same profile, bit
     // for bit, and the same row named when infeasible, whatever order they came in.
-    let path = Arc::new(SplinePath::new(&[0.0, 1.0, 2.0], &[0.0, 0.5, 2.0], 1, &BoundaryCondition::NotAKnot).unwrap());
+    let path = Arc::new(
+        SplinePath::new(
+            &[0.0, 1.0, 2.0],
+            &[0.0, 0.5, 2.0],
+            1,
+            &BoundaryCondition::NotAKnot,
+        )
+        .unwrap(),
+    );
     let velocity = || Box::new(JointVelocity::new(vec![1.0], vec!["elbow".into()]).unwrap());
-    let acceleration = || Box::new(JointAcceleration::new(vec![2.0], vec!["elbow".into()]).unwrap());
+    let acceleration =
+        || Box::new(JointAcceleration::new(vec![2.0], vec!["elbow".into()]).unwrap());
     let forced = || Box::new(FixedVelocity::new(vec![(1.2, 1.5, 5.0)]).unwrap());
     let mut solved = Vec::new();
     for acceleration_first in [false, true] {
@@ -156,14 +226,31 @@ fn of_several_points_that_fail_at_rest_the_first_is_named() {
     // A user row `c > 0` (no ṡ, s̈ satisfies it) at grid points 30 and 70: the solvers find
     // point 70 first going backwards, yet name point 30, the first along the path.
     let points = 101;
-    let c: Vec<f64> = (0..points).map(|i| if i == 30 || i == 70 { 0.5 } else { -1.0 }).collect();
+    let c: Vec<f64> = (0..points)
+        .map(|i| if i == 30 || i == 70 { 0.5 } else { -1.0 })
+        .collect();
     for method in [Method::Mvc, Method::Reachability] {
         for scheme in [topp::Scheme::ConstantSdd, topp::Scheme::LinearSdd] {
             let mut r = retimer(points - 1);
             r.set_scheme(scheme);
-            r.add(Box::new(topp::GridRows::new("user".into(), points, vec![0.0; points], vec![0.0; points], c.clone()).unwrap()));
+            r.add(Box::new(
+                topp::GridRows::new(
+                    "user".into(),
+                    points,
+                    vec![0.0; points],
+                    vec![0.0; points],
+                    c.clone(),
+                )
+                .unwrap(),
+            ));
             match r.solve(0.0, 0.0, method) {
-                Err(RetimeError::Infeasible { index, constraint, .. }) => assert_eq!((index, constraint.as_str()), (30, "user[0]"), "{method:?} {scheme:?}"),
+                Err(RetimeError::Infeasible {
+                    index, constraint, ..
+                }) => assert_eq!(
+                    (index, constraint.as_str()),
+                    (30, "user[0]"),
+                    "{method:?} {scheme:?}"
+                ),
                 other => panic!("{method:?} {scheme:?}: expected infeasible, got {other:?}"),
             }
         }

@@ -2,27 +2,47 @@
 //! their lines) without clearing them: it must give the same answer whatever ran before.
 
 use std::sync::Arc;
-use topp::{BoundaryCondition, GridRows, JointAcceleration, JointVelocity, Method, Retimer, SplinePath};
+use topp::{
+    BoundaryCondition, GridRows, JointAcceleration, JointVelocity, Method, Retimer, SplinePath,
+};
 
 /// A 2-DoF path with velocity and acceleration limits on `n` segments.
 fn limited(n: usize) -> Retimer {
-    let path = Arc::new(SplinePath::new(&[0.0, 0.5, 1.0], &[0.0, 1.0, 0.4, -0.3, 1.0, 0.2], 2, &BoundaryCondition::NotAKnot).unwrap());
+    let path = Arc::new(
+        SplinePath::new(
+            &[0.0, 0.5, 1.0],
+            &[0.0, 1.0, 0.4, -0.3, 1.0, 0.2],
+            2,
+            &BoundaryCondition::NotAKnot,
+        )
+        .unwrap(),
+    );
     let mut r = Retimer::uniform(path, n).unwrap();
     let names = vec!["a".to_string(), "b".to_string()];
-    r.add(Box::new(JointVelocity::new(vec![1.5, 2.0], names.clone()).unwrap()));
-    r.add(Box::new(JointAcceleration::new(vec![4.0, 3.0], names).unwrap()));
+    r.add(Box::new(
+        JointVelocity::new(vec![1.5, 2.0], names.clone()).unwrap(),
+    ));
+    r.add(Box::new(
+        JointAcceleration::new(vec![4.0, 3.0], names).unwrap(),
+    ));
     r
 }
 
 /// A 1-DoF path with many user rows (a larger table per point) on `n` segments.
 fn wide(n: usize) -> Retimer {
-    let path = Arc::new(SplinePath::new(&[0.0, 1.0], &[0.0, 2.0], 1, &BoundaryCondition::NotAKnot).unwrap());
+    let path = Arc::new(
+        SplinePath::new(&[0.0, 1.0], &[0.0, 2.0], 1, &BoundaryCondition::NotAKnot).unwrap(),
+    );
     let mut r = Retimer::uniform(path, n).unwrap();
     let (m, points) = (9, n + 1);
-    let a = (0..points * m).map(|k| if k % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    let a = (0..points * m)
+        .map(|k| if k % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
     let b = (0..points * m).map(|k| 0.1 * (k % m) as f64).collect();
     let c = (0..points * m).map(|k| -3.0 - (k % 5) as f64).collect();
-    r.add(Box::new(GridRows::new("user".into(), points, a, b, c).unwrap()));
+    r.add(Box::new(
+        GridRows::new("user".into(), points, a, b, c).unwrap(),
+    ));
     r
 }
 
@@ -36,7 +56,11 @@ fn a_solve_is_the_same_whatever_ran_before_on_its_thread() {
             limited(k).solve(0.0, 50.0, Method::Mvc).unwrap_err();
         }
         let again = limited(n).solve(0.0, 0.0, Method::Mvc).unwrap();
-        assert_eq!(first.duration().to_bits(), again.duration().to_bits(), "N = {n}");
+        assert_eq!(
+            first.duration().to_bits(),
+            again.duration().to_bits(),
+            "N = {n}"
+        );
         assert_eq!(first.sd, again.sd, "N = {n}");
         assert_eq!(first.profile.mvc, again.profile.mvc, "N = {n}");
     }
