@@ -1,5 +1,6 @@
-//! The two solvers on a row table: the maximum velocity curve with switch points and
-//! integration (`Method::Mvc`), and reachability analysis (`Method::Reachability`).
+//! The solver on a row table (`docs/method.md` §7): a backward pass of two-variable LPs, one
+//! per stage, then a greedy forward pass of the largest `s̈`. Both [`Method`]s run these
+//! passes; they differ in what the backward pass keeps.
 //!
 //! Both work on one of two discretisations ([`Scheme`]); `ṡ²` is `x_i` at grid point `i`.
 //!
@@ -35,13 +36,16 @@ use crate::stages::StageLines;
 /// Which solver to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Method {
-    /// Maximum velocity curve, backward integration of minimum deceleration from the end and
-    /// from every point of the curve (the lower envelope of the switch-point profiles), then
-    /// forward integration of maximum acceleration.
+    /// The backward pass keeps only the largest `ṡ²` of each stage from which the rest of the
+    /// path can be passed, capped by the maximum velocity curve (each point's own largest
+    /// `ṡ²`): the discrete form of integrating the least `s̈` backward from the end and from
+    /// every point of the curve and taking their lower envelope. The curve is reported, and
+    /// switch points are classified on it.
     #[default]
     Mvc,
-    /// Reachability analysis (TOPP-RA): controllable sets by a backward pass of two-variable
-    /// LPs, then a greedy forward pass.
+    /// Reachability analysis (TOPP-RA): the backward pass keeps each stage's whole
+    /// controllable interval `[lo, hi]` of `ṡ²`. The same profile as [`Method::Mvc`] (both
+    /// are tested against a plain reference solver), with one more LP per stage.
     Reachability,
 }
 
@@ -479,11 +483,9 @@ fn solve_on_nodes(
     lo[n] = x_end;
     for w in nodes.windows(2).rev() {
         let (i, next) = (w[0], w[1]);
-        let floor = if method == Method::Reachability {
-            lo[next]
-        } else {
-            0.0
-        };
+        // The least ṡ² the next point must keep: its controllable set's for reachability; for
+        // the curve method 0 inside the path and ṡ(end)² at the end.
+        let floor = lo[next];
         if between.is_none() {
             // Constant s̈: the stage's controllable interval, nothing else. Where it holds at
             // the point's own bound on ṡ², so does the point: the curve is there. Where the
@@ -600,11 +602,7 @@ fn solve_on_nodes(
     for w in nodes.windows(2) {
         let (i, next) = (w[0], w[1]);
         let delta = grid[next] - grid[i];
-        let floor = if method == Method::Reachability {
-            lo[next]
-        } else {
-            0.0
-        };
+        let floor = lo[next];
         let (ui, x_next) = if let Some(between) = between.filter(|b| next == i + 1 && b.smooth[i]) {
             let at = Segment {
                 i,

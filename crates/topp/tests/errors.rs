@@ -256,3 +256,29 @@ fn of_several_points_that_fail_at_rest_the_first_is_named() {
         }
     }
 }
+
+/// An end velocity within the end point's limits that the acceleration limit cannot reach
+/// from rest: both methods say so (the curve method used to end on it by breaking the
+/// acceleration limit on the last segment).
+#[test]
+fn end_velocity_out_of_acceleration_reach_is_infeasible_for_both_methods() {
+    let path = SplinePath::new(&[0.0, 1.0], &[0.0, 1.0], 1, &BoundaryCondition::NotAKnot);
+    let mut r = Retimer::uniform(Arc::new(path.unwrap()), 100).unwrap();
+    r.add(Box::new(
+        JointAcceleration::new(vec![1.0], vec!["elbow".into()]).unwrap(),
+    ));
+    r.add(Box::new(
+        JointVelocity::new(vec![10.0], vec!["elbow".into()]).unwrap(),
+    ));
+    // From rest, ṡ² reaches at most 2 a s = 2 at s = 1: ṡ(end) = 1.5 is out of reach.
+    assert!(r.solve(0.0, 1.4, Method::Mvc).is_ok());
+    for method in [Method::Mvc, Method::Reachability] {
+        match r.solve(0.0, 1.5, method) {
+            Err(RetimeError::Infeasible { .. }) => {}
+            other => panic!(
+                "{method:?}: expected infeasible, got {:?}",
+                other.map(|t| t.sd)
+            ),
+        }
+    }
+}
