@@ -1,9 +1,33 @@
-"""Shared fixtures: example-robot-data models loaded both by kinoretime and by Pinocchio."""
+"""Shared fixtures: example-robot-data models loaded both by kinoretime and by Pinocchio.
 
+The peers the tests compare with (Pinocchio, example-robot-data, toppra, scipy's HiGHS,
+matplotlib) are test dependencies (`pip install "./python[test]"`): a missing one fails the
+tests that need it, it does not skip them. `KINORETIME_ALLOW_MISSING_PEERS=1` skips instead,
+for a quick run on a machine without them.
+"""
+
+import importlib
+import os
 import pathlib
 
 import numpy as np
 import pytest
+
+
+def missing(what: str):
+    """A missing test dependency: a failure, or a skip where the run allows it."""
+    message = f'{what} is not installed: pip install "./python[test]"'
+    if os.environ.get("KINORETIME_ALLOW_MISSING_PEERS") == "1":
+        pytest.skip(message, allow_module_level=True)
+    pytest.fail(message, pytrace=False)
+
+
+def require(module: str):
+    """The test dependency `module`, imported; see `missing`."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        missing(module)
 
 
 def _robots_dir() -> pathlib.Path:
@@ -13,7 +37,7 @@ def _robots_dir() -> pathlib.Path:
         d = p / "cmeel.prefix/share/example-robot-data/robots"
         if d.is_dir():
             return d
-    pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+    missing("example-robot-data")
 
 
 # name -> (relative URDF path, floating base, URDF has non-physical inertias)
@@ -121,7 +145,7 @@ def rel_err(ours, ref) -> float:
 
 @pytest.fixture(scope="session")
 def pairs():
-    pytest.importorskip("pinocchio")
+    require("pinocchio")
     cache = {}
 
     def get(name):

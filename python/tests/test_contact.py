@@ -4,9 +4,10 @@ polygon and the verification, against Pinocchio's dynamics and an independent LP
 import kinoretime as kr
 import numpy as np
 import pytest
+from conftest import require
 
-pin = pytest.importorskip("pinocchio")
-linprog = pytest.importorskip("scipy.optimize").linprog
+pin = require("pinocchio")
+linprog = require("scipy.optimize").linprog
 
 #: sole frames and corners (frame coordinates) of the two humanoids
 FEET = {
@@ -332,9 +333,13 @@ def test_support_switch_rows_hold_on_both_sides(pairs):
     for i in range(len(retimer.grid)):
         assert trivial[i, after].all() == (i != at_switch), i
     result = retimer.solve()
-    assert (
-        any(kind == "discontinuous" for _, _, kind in result.switch_points) or result.duration > 0
-    )
+    # The motion passes the switch at the switch: its state there, with the s̈ of the segment
+    # before and of the one after, satisfies both phases' rows.
+    i = at_switch
+    for u in (result.sdd_end[i - 1], result.sdd_start[i]):
+        values = table["a"][i] * u + table["b"][i] * result.sd[i] ** 2 + table["c"][i]
+        for block in (after, ~after):
+            assert values[block].max() <= 1e-9 * np.abs(table["c"][i][block]).max(), values
 
 
 def test_bad_contact_input_is_reported(pairs):
@@ -383,3 +388,27 @@ def test_zmp_in_the_support_polygon(pairs, name):
     result = retimer.solve()
     report = result.verify_contacts(pair.robot, schedule, np.full(pair.robot.nv, np.inf))
     assert report["grid_zmp_margin"] >= -1e-9, report
+
+
+@pytest.mark.parametrize("mode", ["exact", "paper"])
+def test_rows_and_retiming_do_not_depend_on_the_thread_count(pairs, mode):
+    """Rows are built in parallel over grid points: 1, 2 and 4 threads give the same rows and
+    the same retiming, bit for bit."""
+    pair = pairs("g1")
+    schedule = kr.ContactSchedule([(0.0, 1.5, feet("g1")), (1.5, 3.0, feet("g1", mu=0.6))])
+    path = sway_path(pair, seed=12)
+    tables, durations = [], []
+    for threads in (1, 2, 4):
+        retimer = kr.Retimer(path, np.unique(np.r_[np.linspace(0, 3, 61), 1.5]))
+        retimer.contact_stability(
+            pair.robot, schedule, pair.robot.effort_limit, mode=mode, threads=threads
+        )
+        retimer.zmp_disc(pair.robot, radius=0.05)
+        table = retimer.row_table()
+        tables.append(np.stack([table["a"], table["b"], table["c"]]))
+        result = retimer.solve()
+        durations.append((result.duration, result.sd.copy()))
+    for table, (duration, sd) in zip(tables[1:], durations[1:]):
+        np.testing.assert_array_equal(table, tables[0])
+        assert duration == durations[0][0]
+        np.testing.assert_array_equal(sd, durations[0][1])

@@ -7,6 +7,7 @@ import sys
 import kinoretime as kr
 import numpy as np
 import pytest
+from conftest import missing, require
 from kinoretime import experiment
 
 
@@ -115,10 +116,23 @@ def test_demo_command_end_to_end(tmp_path):
         "solve_seconds",
         "verified",
     }
+    by = {}
     for r in records:
         assert keys <= set(r)
-        assert r["duration"] > 0 and r["speedup"] > 1
-    pytest.importorskip("matplotlib")
+        assert r["speedup"] == pytest.approx(r["reference_duration"] / r["duration"], rel=1e-12)
+        # Every result's contact forces verify at the grid points (margin ≥ −1e-6); exact mode's
+        # ZMP too (paper mode's point-mass ZMP leaves the disc: the README's table says by how
+        # much).
+        assert r["verified_forces"] and r["grid_margin"] >= -1e-6, r
+        if r["mode"] == "exact":
+            assert r["verified"] and r["grid_zmp_margin"] >= -1e-9, r
+        by[r["set"], r["mode"], r["windows"]] = r["duration"]
+    for parameters in ("P1", "P2"):
+        for mode in ("paper", "exact"):
+            # Through the switches is never slower than with the windows.
+            assert by[parameters, mode, False] <= by[parameters, mode, True] * (1 + 1e-9)
+        assert by[parameters, "exact", False] < by[parameters, "exact", True]
+    require("matplotlib")
     assert (out / "phase_kino4_P1_exact_windows.png").stat().st_size > 1000
 
 
@@ -168,7 +182,7 @@ def test_paper_experiment_speedups(name):
     4.3x faster than the reference, verified; exact mode no slower than paper mode; through
     the switches no slower than with the disabled windows."""
     if name == "g1" and experiment.example_robot_data_dir() is None:
-        pytest.skip("example-robot-data is not installed")
+        missing("example-robot-data")
     ref = experiment.reference(experiment.HUMANOIDS[name]())
     assert ref.motion["foot_error"] <= 1e-9
     for set_name, floor in [("P1", 53.0 / 24.0), ("P2", 53.0 / 12.3)]:

@@ -3,11 +3,26 @@
 import kinoretime
 import numpy as np
 import pytest
-from conftest import urdf_path
+from conftest import require, urdf_path
 
 
 def line(length):
     return kinoretime.Path.cubic_spline(np.array([0.0, length]), np.array([[0.0], [length]]))
+
+
+#: Sampled at 1 kHz, between grid points included, the output exceeds no limit by more than this
+#: (relative), the README's figure.
+OVERSHOOT = 3.4e-4
+
+#: Durations against toppra's with its interpolation discretisation (the same as ours): never
+#: shorter, and at most this much longer (ours also holds the velocity limits at segment
+#: middles), the README's figure.
+TOPPRA_LONGER = 5e-5
+
+
+def toppra_interpolation(ta):
+    """toppra's interpolation discretisation: rows at both ends of each segment, as ours."""
+    return {"discretization_scheme": ta.constraint.DiscretizationType.Interpolation}
 
 
 def check_linear_sdd(retimer, constant, families):
@@ -18,7 +33,7 @@ def check_linear_sdd(retimer, constant, families):
     assert mvc.duration == pytest.approx(ra.duration, rel=1e-9)
     assert constant.duration * (1 - 5e-3) <= mvc.duration <= constant.duration * (1 + 1e-6)
     report = mvc.verify(0.001)
-    assert all(report[f] <= 1.001 for f in families), report
+    assert all(report[f] <= 1 + OVERSHOOT for f in families), report
     return mvc
 
 
@@ -86,7 +101,7 @@ PANDA_PATHS = list(panda_paths(100))
 @pytest.mark.parametrize("case", range(100))
 def test_velocity_and_acceleration_limits_match_toppra(case):
     """100 seeded 7-DoF Panda paths (5 waypoints in 80 % of the joint range), N = 1000."""
-    ta = pytest.importorskip("toppra")
+    ta = require("toppra")
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
@@ -101,16 +116,16 @@ def test_velocity_and_acceleration_limits_match_toppra(case):
     path = ta.SplineInterpolator(ss, wp, bc_type="not-a-knot")
     cons = [
         constraint.JointVelocityConstraint(np.c_[-vmax, vmax]),
-        constraint.JointAccelerationConstraint(np.c_[-amax, amax]),
+        constraint.JointAccelerationConstraint(np.c_[-amax, amax], **toppra_interpolation(ta)),
     ]
     instance = algo.TOPPRA(
         cons, path, gridpoints=np.linspace(0, 1, n + 1), parametrizer="ParametrizeConstAccel"
     )
     theirs = instance.compute_trajectory(0, 0).duration
     assert mvc.duration == pytest.approx(ra.duration, rel=1e-9)
-    assert mvc.duration == pytest.approx(theirs, rel=5e-3)
+    assert 1 - 1e-9 <= mvc.duration / theirs <= 1 + TOPPRA_LONGER, (mvc.duration, theirs)
     report = mvc.verify(0.001)
-    assert report["acceleration"] <= 1.001 and report["velocity"] <= 1.001
+    assert report["acceleration"] <= 1 + OVERSHOOT and report["velocity"] <= 1 + OVERSHOOT
     check_linear_sdd(ours, mvc, ["acceleration", "velocity"])
 
 
@@ -131,6 +146,45 @@ def test_linear_sdd_converges_at_second_order():
         theirs.append(solve(1000, "constant") / reference - 1)
     assert max(map(abs, ours)) < 2e-4, ours
     assert min(theirs) > 0 and np.median(np.abs(ours)) < np.median(theirs) / 4, (ours, theirs)
+
+
+#: Overshoot between grid points on uneven grids of 1000 segments (the README's figures): steps
+#: growing smoothly 2000-fold (s = u²), and random steps varying 10-fold from one to the next.
+UNEVEN_OVERSHOOT = {"smooth": 7e-4, "random": 2.5e-3}
+
+
+def test_linear_sdd_on_uneven_grids():
+    """On uneven grids linear s̈ keeps its properties: never longer than constant s̈, both
+    solvers agree, within 3e-4 of the converged duration (uniform N = 8000; 2.7e-4 worst on
+    the random grids, 1.5e-4 on the smooth ones); between grid points the limits are exceeded
+    by more than on uniform grids (UNEVEN_OVERSHOOT)."""
+    rng = np.random.default_rng(21)
+    for ss, wp, robot in PANDA_PATHS[:5]:
+        limits = robot.velocity_limit[:7], np.array([15, 7.5, 10, 12.5, 15, 20, 20.0])
+
+        def retimer(grid):
+            r = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), grid)
+            r.joint_velocity_limits(limits[0])
+            r.joint_acceleration_limits(limits[1])
+            return r
+
+        reference = retimer(8000).solve(sdd="linear").duration
+        steps = rng.uniform(0.1, 1.0, 1000)
+        grids = {
+            "smooth": np.linspace(0, 1, 1001) ** 2,
+            "random": np.r_[0, np.cumsum(steps) / steps.sum()],
+        }
+        for kind, grid in grids.items():
+            grid[-1] = 1.0
+            r = retimer(grid)
+            constant = r.solve()
+            mvc, ra = r.solve(method="mvc", sdd="linear"), r.solve(method="ra", sdd="linear")
+            assert mvc.duration == pytest.approx(ra.duration, rel=1e-9)
+            assert mvc.duration <= constant.duration * (1 + 1e-6)
+            assert abs(mvc.duration / reference - 1) < 3e-4, (kind, mvc.duration, reference)
+            for result in (constant, mvc):
+                report = result.verify(0.001)
+                assert max(report.values()) <= 1 + UNEVEN_OVERSHOOT[kind], (kind, report)
 
 
 def test_linear_sdd_timing_is_exact():
@@ -167,7 +221,7 @@ PANDA9_PATHS = list(panda9_paths(100, seed=3))
 
 @pytest.mark.parametrize("case", range(100))
 def test_torque_limits_match_toppra_with_our_dynamics(case):
-    ta = pytest.importorskip("toppra")
+    ta = require("toppra")
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
@@ -182,7 +236,10 @@ def test_torque_limits_match_toppra_with_our_dynamics(case):
     cons = [
         constraint.JointVelocityConstraint(np.c_[-vmax, vmax]),
         constraint.JointTorqueConstraint(
-            lambda q, v, a: robot.rnea(q, v, a), np.c_[-tau_max, tau_max], np.zeros(9)
+            lambda q, v, a: robot.rnea(q, v, a),
+            np.c_[-tau_max, tau_max],
+            np.zeros(9),
+            **toppra_interpolation(ta),
         ),
     ]
     instance = algo.TOPPRA(
@@ -199,9 +256,9 @@ def test_torque_limits_match_toppra_with_our_dynamics(case):
     assert trajectory is not None
     theirs = trajectory.duration
     assert mvc.duration == pytest.approx(ra.duration, rel=1e-9)
-    assert mvc.duration == pytest.approx(theirs, rel=5e-3)
+    assert 1 - 1e-9 <= mvc.duration / theirs <= 1 + TOPPRA_LONGER, (mvc.duration, theirs)
     report = mvc.verify(0.001)
-    assert report["torque"] <= 1.001 and report["velocity"] <= 1.001
+    assert report["torque"] <= 1 + OVERSHOOT and report["velocity"] <= 1 + OVERSHOOT
     check_linear_sdd(ours, mvc, ["torque", "velocity"])
 
 

@@ -7,7 +7,7 @@ import logging
 import kinoretime
 import numpy as np
 import pytest
-from conftest import urdf_path
+from conftest import require, urdf_path
 
 INSTANCES = 1000
 BATCHES = 10
@@ -40,7 +40,7 @@ def toppra_worst_ratio(robot, path, grid, sd, sdd, tau_max):
 
 @pytest.mark.parametrize("batch", range(BATCHES))
 def test_random_instances(batch, panda):
-    ta = pytest.importorskip("toppra")
+    ta = require("toppra")
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
@@ -95,7 +95,10 @@ def test_random_instances(batch, panda):
                 sd_end, abs=1e-9
             ), k
             report = out.verify(0.001)
-            assert report["torque"] <= 1.001 and report["velocity"] <= 1.001, (k, report)
-        # Second order reaches further on the same grid than first order, never less far.
-        assert res.duration * (1 - 5e-3) <= linear.duration <= res.duration * (1 + 1e-6), k
+            # The README's figures: 1.00064 for torques, 1.00034 for velocities.
+            assert report["torque"] <= 1 + 6.4e-4, (k, report)
+            assert report["velocity"] <= 1 + 3.4e-4, (k, report)
+        # Second order reaches further on the same grid than first order, never less far (the
+        # README's figure: up to 1.01 % shorter).
+        assert res.duration * (1 - 1.01e-2) <= linear.duration <= res.duration * (1 + 1e-6), k
     assert solved + infeasible == INSTANCES // BATCHES

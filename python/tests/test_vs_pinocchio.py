@@ -12,15 +12,25 @@ STATES = 50
 TOL = 1e-10
 
 
+def states(pair):
+    """STATES seeded random states of `pair` as arrays (Q, V, A)."""
+    rng = np.random.default_rng(12345)
+    drawn = [pair.rng_state(rng) for _ in range(STATES)]
+    return tuple(np.array([d[k] for d in drawn]) for k in range(3))
+
+
 @pytest.fixture(scope="module", params=sorted(ROBOTS))
 def case(request, pairs):
     pair = pairs(request.param)
-    rng = np.random.default_rng(12345)
-    states = [pair.rng_state(rng) for _ in range(STATES)]
-    Q = np.array([s[0] for s in states])
-    V = np.array([s[1] for s in states])
-    A = np.array([s[2] for s in states])
-    return pair, Q, V, A
+    return (pair, *states(pair))
+
+
+@pytest.fixture(
+    scope="module", params=sorted(r for r, (_, floating, _) in ROBOTS.items() if floating)
+)
+def floating_case(request, pairs):
+    pair = pairs(request.param)
+    return (pair, *states(pair))
 
 
 def worst(values, pair=None, quantity=None):
@@ -145,13 +155,11 @@ def test_every_frame_placement_and_jacobian(case):
     assert not bad
 
 
-def test_base_wrench_identity(case):
+def test_base_wrench_identity(floating_case):
     """Base rows of RNEA in the world frame equal (M (c̈ - g), L̇_c + c × M (c̈ - g))."""
     import pinocchio as pin
 
-    pair, Q, V, A = case
-    if not pair.floating:
-        pytest.skip("fixed-base robot")
+    pair, Q, V, A = floating_case
     w = pair.robot.base_wrench(Q, V, A)
     mass = pair.robot.total_mass
     g = np.array([0, 0, -9.81])
