@@ -173,13 +173,11 @@ fn bad_sequence_settings_are_refused() {
         matches!(&e, IkError::Input(m) if m.contains("must divide")),
         "{e}"
     );
-    let mut s = settings(&model, 0);
-    let e = stepping_sequence(model.clone(), &q0, &s).unwrap_err();
+    let e = stepping_sequence(model.clone(), &q0, &settings(&model, 0)).unwrap_err();
     assert!(
         matches!(&e, IkError::Input(m) if m.contains("moves = 0")),
         "{e}"
     );
-    s.moves = 3;
     let fixed = rbd::model_from_urdf_file(
         concat!(
             env!("CARGO_MANIFEST_DIR"),
