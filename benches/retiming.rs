@@ -36,10 +36,12 @@ fn problem(n: usize) -> Retimer {
             names.clone(),
         )
         .unwrap(),
-    ));
+    ))
+    .unwrap();
     r.add(Box::new(
         JointAcceleration::new(vec![15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0], names).unwrap(),
-    ));
+    ))
+    .unwrap();
     r
 }
 
@@ -90,11 +92,13 @@ fn retiming(c: &mut Criterion) {
                 model.joint_names().iter().map(|s| s.to_string()).collect(),
             )
             .unwrap(),
-        ));
+        ))
+        .unwrap();
         r.add(Box::new(
             kinoretime::TorqueLimits::new(model.clone(), model.effort_limit().as_slice().to_vec())
                 .unwrap(),
-        ));
+        ))
+        .unwrap();
         c.bench_function(&format!("{name} vel+torque/N=1000/rows"), |b| {
             b.iter(|| black_box(r.rows()))
         });

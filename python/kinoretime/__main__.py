@@ -61,9 +61,25 @@ def _figures(out, details, figures):
                 out / f"phase_{tag}.png", result, ref.duration, ref.switches, window, title
             )
             if mode == "exact":
-                figures.zmp_path(out / f"zmp_{tag}.png", report["series"], ref, title)
-                figures.torque_ratio(out / f"torque_{tag}.png", report["series"], title)
+                figures.zmp_path(out / f"zmp_{tag}.png", report.series, ref, title)
+                figures.torque_ratio(out / f"torque_{tag}.png", report.series, title)
     print(f"wrote figures to {out}")
+
+
+#: The keys of a `retime` config (a typo is an error, not a silent default).
+CONFIG_KEYS = {
+    "urdf",
+    "floating_base",
+    "gridpoints",
+    "velocity_scale",
+    "torque_scale",
+    "contacts",
+    "schedule",
+    "zmp_disc",
+    "mode",
+    "windows",
+    "sdd",
+}
 
 
 def retime(args) -> int:
@@ -76,6 +92,18 @@ def retime(args) -> int:
     import kinoretime as kr
 
     config = json.loads(pathlib.Path(args.config).read_text())
+    unknown = sorted(set(config) - CONFIG_KEYS)
+    if unknown:
+        raise ValueError(
+            f"{args.config}: unknown config keys {unknown}; known: {sorted(CONFIG_KEYS)}"
+        )
+    contact_keys = {"frame", "points", "mu", "f_min"}
+    for name, c in config.get("contacts", {}).items():
+        if set(c) - contact_keys:
+            raise ValueError(
+                f"{args.config}: contact '{name}' has unknown keys {sorted(set(c) - contact_keys)}"
+                f"; known: {sorted(contact_keys)}"
+            )
     base = pathlib.Path(args.config).parent
     motion = pathlib.Path(args.motion)
     if motion.suffix == ".npz":
@@ -87,8 +115,6 @@ def retime(args) -> int:
     floating = bool(config.get("floating_base", True))
     robot = kr.Robot.from_urdf(str(base / config["urdf"]), floating_base=floating)
     path = kr.Path.from_samples(t, q, robot=robot)
-    retimer = kr.Retimer(path, int(config.get("gridpoints", 1000)))
-    retimer.joint_velocity_limits(robot.velocity_limit * float(config.get("velocity_scale", 1.0)))
     tau = robot.effort_limit * float(config.get("torque_scale", 1.0))
     mode = config.get("mode", "exact")
     schedule = None
@@ -100,6 +126,13 @@ def retime(args) -> int:
         schedule = kr.ContactSchedule(
             [(a, b, [contacts[c] for c in names]) for a, b, names in config["schedule"]]
         )
+    # Uniform segments, and the support switches as grid points.
+    grid = np.linspace(t[0], t[-1], int(config.get("gridpoints", 1000)) + 1)
+    if schedule is not None:
+        grid = np.unique(np.r_[grid, schedule.switches])
+    retimer = kr.Retimer(path, grid)
+    retimer.joint_velocity_limits(robot.velocity_limit * float(config.get("velocity_scale", 1.0)))
+    if schedule is not None:
         retimer.contact_stability(robot, schedule, tau, mode=mode)
     elif not floating:
         retimer.torque_limits(robot, tau)
@@ -122,7 +155,7 @@ def retime(args) -> int:
         contact = result.verify_contacts(
             robot, schedule, tau, dt=dt, disc_radius=config.get("zmp_disc")
         )
-        report["contacts"] = {k: float(v) for k, v in contact.items() if k != "series"}
+        report["contacts"] = contact.as_dict()
     (out / "report.json").write_text(json.dumps(report, indent=1))
     print(
         f"{report['reference_duration']:.3f} s -> {result.duration:.3f} s;"

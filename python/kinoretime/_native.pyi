@@ -157,6 +157,85 @@ class InfeasibleError(KinoretimeError):
     constraint: str
     """The row that cannot be satisfied, e.g. ``"velocity[q3]"``."""
 
+class UnboundedError(KinoretimeError):
+    """No constraint limits the speed somewhere on the path (add velocity or acceleration
+    limits)."""
+
+    s: float
+    """Path parameter where ``ṡ`` reaches its cap."""
+    index: int
+    """Grid index there."""
+
+class StabilityStats:
+    """What building contact-stability rows took."""
+
+    seconds: float
+    threads: int
+    lps: int
+    """Exact mode: LPs solved."""
+    max_edges: int
+    """Exact mode: the most polygon edges at one point."""
+    lp_fallbacks: int
+    """Exact mode: LPs the warm-started simplex failed on numerically (solved again)."""
+    qps: int
+    """Paper mode: QPs solved."""
+    qps_skipped: int
+    """Paper mode: sample points whose least-norm force needed no QP."""
+    sampled_points: int
+    """Paper mode: points whose force model fell back to random samples."""
+    def as_dict(self) -> dict[str, float]:
+        """The fields as a dict (for JSON)."""
+
+class RowTable:
+    """Every row on the grid as the solver sees them: ``a s̈ + b ṡ² + c ≤ 0``."""
+
+    a: FloatArray
+    """``(N + 1, m)``."""
+    b: FloatArray
+    """``(N + 1, m)``."""
+    c: FloatArray
+    """``(N + 1, m)``."""
+    labels: list[str]
+    """The ``m`` rows' names: the families that bound ``ṡ²`` alone (velocity limits) first,
+    then the others in the order they were added."""
+
+class ContactSeries:
+    """Per sample time (grid points excluded), arrays of the same length."""
+
+    t: FloatArray
+    s: FloatArray
+    margin: FloatArray
+    torque_ratio: FloatArray
+    zmp_x: FloatArray
+    """Exact ZMP, world ``x`` (m)."""
+    zmp_y: FloatArray
+    zmp_margin: FloatArray
+    """Distance (m) of the ZMP to the edge of its polygon, positive inside."""
+
+class ContactReport:
+    """The exact contact-force check of a retimed humanoid motion: each worst value over the
+    samples and grid points, with the ``s`` where it occurs."""
+
+    margin: float
+    """Worst contact-force margin, ≥ 0 feasible: friction rows slack by ``margin`` times the
+    weight and ``|τ| ≤ (1 − margin) τ_max``."""
+    margin_s: float
+    grid_margin: float
+    """The same at the grid points only."""
+    grid_margin_s: float
+    torque_ratio: float
+    """Worst least ``max_j |τ_j| / τ_max,j`` over the feasible forces."""
+    torque_ratio_s: float
+    zmp_margin: float
+    """Worst distance (m) of the exact ZMP to the edge of its polygon, positive inside."""
+    zmp_margin_s: float
+    grid_zmp_margin: float
+    samples: int
+    """States checked."""
+    series: ContactSeries
+    def as_dict(self) -> dict[str, float]:
+        """The scalar fields as a dict (for JSON; ``series`` left out)."""
+
 class Retimer:
     """A time-optimal retiming problem on ``path`` with ``gridpoints`` uniform segments (an int)
     or an explicit increasing grid spanning the path."""
@@ -181,7 +260,7 @@ class Retimer:
         samples: Literal["paper", "extended"] = "paper",
         threads: int = 0,
         midpoints: Optional[bool] = None,
-    ) -> dict[str, float]:
+    ) -> StabilityStats:
         """Underactuated torques with frictional contact forces along the schedule, for a
         floating-base ``robot``; ``tau_max`` of size nv (base entries ignored) or nv − 6.
         ``"exact"``: the admissible polygon per grid point; ``"paper"``: the paper's force model
@@ -213,10 +292,8 @@ class Retimer:
         floor_height: float = 0.0,
     ) -> None:
         """The ZMP in the support polygon of the active contacts (both phases' at a switch)."""
-    def row_table(self) -> dict:
-        """All rows as the solver sees them: ``a``, ``b``, ``c`` of shape ``(N + 1, m)`` and
-        ``labels`` (the rows of families that bound ``ṡ²`` alone, such as velocity limits,
-        first; then the others, in the order they were added)."""
+    def row_table(self) -> RowTable:
+        """All rows as the solver sees them."""
     def fix_velocity(self, s_start: float, s_end: float, sd: float) -> None:
         """Forces ``ṡ = sd`` on ``[s_start, s_end]``."""
     def solve(
@@ -264,8 +341,9 @@ class Retimed:
     def sample(self, dt: float) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``(t, q, qd, qdd)`` every ``dt`` and at the end, composed exactly with the path."""
     def verify(self, dt: float) -> dict[str, float]:
-        """Worst ratio to its limit per constraint family over the sampled trajectory (for
-        user rows: the worst row value, ≤ 0 when satisfied)."""
+        """Worst ratio to its limit per constraint family (by name) over the sampled trajectory
+        (for user rows: the worst row value, ≤ 0 when satisfied). Raises ``ValueError`` if
+        families were added to the retimer after this solve."""
     def verify_contacts(
         self,
         robot: Robot,
@@ -276,11 +354,8 @@ class Retimed:
         disc_radius: Optional[float] = None,
         disc_edges: int = 16,
         floor_height: float = 0.0,
-    ) -> dict:
-        """The exact contact-force check at every sample and grid point: ``margin`` (≥ 0
-        feasible), ``grid_margin``, ``torque_ratio``, ``zmp_margin`` (m, positive inside),
-        ``grid_zmp_margin``, each worst with its ``*_s``; ``samples``; ``series`` (arrays per
-        sample time)."""
+    ) -> ContactReport:
+        """The exact contact-force check at every sample and grid point."""
 
 class Contact:
     """Contact points fixed on a robot frame (frame coordinates, m) with friction coefficient
@@ -292,7 +367,8 @@ class Contact:
     @property
     def frame(self) -> str: ...
     @property
-    def points(self) -> list[Tuple[float, float, float]]: ...
+    def points(self) -> FloatArray:
+        """``(k, 3)``, frame coordinates (m)."""
     @property
     def mu(self) -> float: ...
     @property
@@ -315,8 +391,9 @@ def force_model(
     qs: ArrayLike,
     qss: ArrayLike,
     samples: Literal["paper", "extended"] = "paper",
-) -> Optional[Tuple[list, list, list]]:
-    """The paper mode's force model ``(F1, F0, Fm)`` at one path point, each ``(k, 3)``."""
+) -> Optional[Tuple[FloatArray, FloatArray, FloatArray]]:
+    """The paper mode's force model ``(F1, F0, Fm)`` at one path point, each ``(k, 3)``; ``None``
+    if no force meets friction and ``f_min``."""
 
 def admissible_polygon(
     robot: Robot,
@@ -325,8 +402,9 @@ def admissible_polygon(
     q: ArrayLike,
     qs: ArrayLike,
     qss: ArrayLike,
-) -> list:
-    """The exact admissible polygon in ``(s̈, ṡ²)`` at one path point (counter-clockwise)."""
+) -> FloatArray:
+    """The exact admissible polygon in ``(s̈, ṡ²)`` at one path point: counter-clockwise
+    vertices, ``(V, 2)``."""
 
 def stepping_motion(
     robot: Robot,

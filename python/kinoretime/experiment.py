@@ -224,12 +224,12 @@ def binding(retimer: kr.Retimer, result) -> list:
     table = retimer.row_table()
     x = result.sd**2
     u = np.append(result.sdd_start, result.sdd_end[-1])
-    values = table["a"] * u[:, None] + table["b"] * x[:, None] + table["c"]
+    values = table.a * u[:, None] + table.b * x[:, None] + table.c
     scale = np.maximum.reduce(
         [
-            np.abs(table["a"]) * (1 + abs(u[:, None])),
-            np.abs(table["b"]) * (1 + x[:, None]),
-            np.abs(table["c"]),
+            np.abs(table.a) * (1 + abs(u[:, None])),
+            np.abs(table.b) * (1 + x[:, None]),
+            np.abs(table.c),
             np.full(values.shape, 1e-12),
         ]
     )
@@ -238,7 +238,7 @@ def binding(retimer: kr.Retimer, result) -> list:
     grid = result.grid
     for i, k in zip(*np.nonzero(active)):
         # Joint rows keep their joint ("torque[L_KNEE_P]"); contact and ZMP rows their family.
-        base = table["labels"][k].split(" (")[0]
+        base = table.labels[k].split(" (")[0]
         family = (
             base if base.startswith(("torque", "velocity", "acceleration")) else base.split("[")[0]
         )
@@ -259,20 +259,20 @@ def check_reference(
     retimer.contact_stability(ref.robot, schedule, tau, mode=mode)
     retimer.zmp_disc(ref.robot, params["radius"], mode=mode)
     table = retimer.row_table()
-    worst_static = float(np.max(table["c"]))
+    worst_static = float(np.max(table.c))
     retimer.fix_velocity(0.0, ref.duration, 1.0)
     try:
         timing = retimer.solve(sd_start=1.0, sd_end=1.0)
     except kr.InfeasibleError as err:
         return dict(static=worst_static <= 1e-9, at_own_timing=False, detail=str(err))
     report = timing.verify_contacts(ref.robot, schedule, tau, dt=0.05, disc_radius=params["radius"])
-    ok = report["grid_margin"] >= -1e-6 and report["grid_zmp_margin"] >= -1e-6
+    ok = report.grid_margin >= -1e-6 and report.grid_zmp_margin >= -1e-6
     return dict(
         static=worst_static <= 1e-9,
         at_own_timing=bool(ok),
-        margin=report["margin"],
-        zmp_margin=report["zmp_margin"],
-        torque_ratio=report["torque_ratio"],
+        margin=report.margin,
+        zmp_margin=report.zmp_margin,
+        torque_ratio=report.torque_ratio,
     )
 
 
@@ -325,7 +325,7 @@ def retime(
     verify_seconds = time.perf_counter() - checked
     # Verified: at every grid point a contact force exists (friction, f_min, torques) and the
     # exact ZMP (angular momentum included) is in the disc, to 1e-6.
-    verified = report["grid_margin"] >= -1e-6 and report["grid_zmp_margin"] >= -1e-6
+    verified = report.grid_margin >= -1e-6 and report.grid_zmp_margin >= -1e-6
     record = dict(
         robot=ref.humanoid.name,
         set=set_name,
@@ -342,17 +342,17 @@ def retime(
         rows_seconds=rows_seconds,
         verify_seconds=verify_seconds,
         verified=bool(verified),
-        verified_forces=bool(report["grid_margin"] >= -1e-6),
-        margin=report["margin"],
-        grid_margin=report["grid_margin"],
-        torque_ratio=report["torque_ratio"],
-        zmp_margin=report["zmp_margin"],
-        grid_zmp_margin=report["grid_zmp_margin"],
+        verified_forces=bool(report.grid_margin >= -1e-6),
+        margin=report.margin,
+        grid_margin=report.grid_margin,
+        torque_ratio=report.torque_ratio,
+        zmp_margin=report.zmp_margin,
+        grid_zmp_margin=report.grid_zmp_margin,
         binding=[
             dict(constraint=f, points=c, s_first=a, s_last=b)
             for f, c, a, b in binding(retimer, result)[:4]
         ],
-        row_stats=stats,
+        row_stats=stats.as_dict(),
     )
     return record, (result, report), retimer
 

@@ -84,7 +84,7 @@ def zmp_path(path: pathlib.Path, series: dict, reference, title: str):
             ax.plot(pts[:, 0], pts[:, 1], color="gray", lw=0.8)
     com = reference.motion["com"]
     ax.plot(com[:, 0], com[:, 1], color="tab:green", lw=1, label="reference COM")
-    ax.plot(series["zmp_x"], series["zmp_y"], color="tab:blue", lw=0.8, label="retimed ZMP (exact)")
+    ax.plot(series.zmp_x, series.zmp_y, color="tab:blue", lw=0.8, label="retimed ZMP (exact)")
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -98,10 +98,8 @@ def torque_ratio(path: pathlib.Path, series: dict, title: str):
     contact-force margin, along the retimed motion."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(10, 3.5))
-    ax.plot(
-        series["t"], series["torque_ratio"], color="tab:purple", lw=1, label="worst |τ| / τ_max"
-    )
-    ax.plot(series["t"], series["margin"], color="tab:green", lw=1, label="contact-force margin")
+    ax.plot(series.t, series.torque_ratio, color="tab:purple", lw=1, label="worst |τ| / τ_max")
+    ax.plot(series.t, series.margin, color="tab:green", lw=1, label="contact-force margin")
     ax.axhline(1.0, color="tab:red", lw=0.8, ls="--", label="limit")
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("t (s)")

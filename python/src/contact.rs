@@ -4,7 +4,9 @@
 use crate::KinoretimeError;
 use contact::{ContactError, Phase, Polygon, ZmpRegion};
 use nalgebra::Vector3;
-use pyo3::exceptions::PyValueError;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2};
+use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use rbd::Model;
 use std::sync::Arc;
@@ -61,8 +63,8 @@ impl Contact {
 
     /// The points, shape `(k, 3)`, in the frame's coordinates.
     #[getter]
-    fn points(&self) -> Vec<[f64; 3]> {
-        self.points.clone()
+    fn points<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.points)
     }
 
     fn __repr__(&self) -> String {
@@ -213,6 +215,7 @@ pub fn contact_err(e: ContactError) -> PyErr {
             ..
         } => crate::infeasible_error(e.to_string(), s, index, constraint),
         ContactError::Input(_) => PyValueError::new_err(e.to_string()),
+        ContactError::UnknownFrame(_) => PyKeyError::new_err(e.to_string()),
         ContactError::Solver { .. } => KinoretimeError::new_err(e.to_string()),
     }
 }
@@ -291,22 +294,31 @@ fn state(
     Ok((q, qs, qss))
 }
 
-/// Stacked 3-D forces, one per contact point.
-type Forces = Vec<[f64; 3]>;
+/// `(k, n)` rows as a numpy array.
+fn rows<'py, const N: usize>(py: Python<'py>, values: &[[f64; N]]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = values.iter().flatten().copied().collect();
+    Array2::from_shape_vec((values.len(), N), flat)
+        .expect("rows of N values")
+        .into_pyarray(py)
+}
+
+/// Stacked 3-D forces, `(k, 3)`: one row per contact point.
+type Forces<'py> = Bound<'py, PyArray2<f64>>;
 
 /// The paper mode's affine force model `f(s̈, ṡ²) = ṡ² F1 + (1 − ṡ²) F0 + s̈ Fm` at one path
 /// point `(q, qs, qss)` with all `contacts` active: `(F1, F0, Fm)`, each `(k, 3)` (world forces
 /// on the robot, point by point), or `None` if no force meets friction and `f_min`.
 #[pyfunction]
 #[pyo3(signature = (robot, contacts, q, qs, qss, samples = "paper"))]
-pub fn force_model(
+pub fn force_model<'py>(
+    py: Python<'py>,
     robot: &crate::robot::Robot,
     contacts: Vec<PyRef<'_, Contact>>,
     q: Vec<f64>,
     qs: Vec<f64>,
     qss: Vec<f64>,
     samples: &str,
-) -> PyResult<Option<(Forces, Forces, Forces)>> {
+) -> PyResult<Option<(Forces<'py>, Forces<'py>, Forces<'py>)>> {
     let samples = self::samples(samples)?;
     let (q, qs, qss) = state(robot, q, qs, qss)?;
     let model = contact::force_model_at(
@@ -318,23 +330,27 @@ pub fn force_model(
         samples,
     )
     .map_err(contact_err)?;
-    let triples = |f: &[f64]| f.chunks(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>();
+    let triples = |f: &[f64]| {
+        let points: Vec<[f64; 3]> = f.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+        rows(py, &points)
+    };
     Ok(model.map(|m| (triples(&m.f1), triples(&m.f0), triples(&m.fm))))
 }
 
 /// The exact admissible polygon in `(s̈, ṡ²)` at one path point with all `contacts` active
 /// and torque limits `tau_max`: counter-clockwise vertices, `(V, 2)`.
 #[pyfunction]
-pub fn admissible_polygon(
+pub fn admissible_polygon<'py>(
+    py: Python<'py>,
     robot: &crate::robot::Robot,
     contacts: Vec<PyRef<'_, Contact>>,
     tau_max: Vec<f64>,
     q: Vec<f64>,
     qs: Vec<f64>,
     qss: Vec<f64>,
-) -> PyResult<Vec<[f64; 2]>> {
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (q, qs, qss) = state(robot, q, qs, qss)?;
-    contact::polygon_at(
+    let vertices = contact::polygon_at(
         &robot.model,
         resolve(&robot.model, &contacts)?,
         &tau_max,
@@ -342,5 +358,6 @@ pub fn admissible_polygon(
         &qs,
         &qss,
     )
-    .map_err(contact_err)
+    .map_err(contact_err)?;
+    Ok(rows(py, &vertices))
 }

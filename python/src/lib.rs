@@ -11,6 +11,7 @@ mod batch;
 mod contact;
 mod motion;
 mod path;
+mod results;
 mod retimer;
 mod robot;
 
@@ -34,6 +35,24 @@ create_exception!(
         say where and why."
 );
 
+create_exception!(
+    kinoretime,
+    UnboundedError,
+    KinoretimeError,
+    "No constraint limits the speed somewhere on the path: `.s` and `.index` say where."
+);
+
+/// `UnboundedError(message)` with `.s` and `.index` set.
+pub(crate) fn unbounded_error(message: String, s: f64, index: usize) -> PyErr {
+    let err = UnboundedError::new_err(message);
+    Python::attach(|py| {
+        let value = err.value(py);
+        let _ = value.setattr("s", s);
+        let _ = value.setattr("index", index);
+    });
+    err
+}
+
 /// `InfeasibleError(message)` with `.s`, `.index` and `.constraint` set.
 pub(crate) fn infeasible_error(message: String, s: f64, index: usize, constraint: &str) -> PyErr {
     let err = InfeasibleError::new_err(message);
@@ -52,12 +71,17 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<path::Path>()?;
     m.add_class::<retimer::Retimer>()?;
     m.add_class::<retimer::Retimed>()?;
+    m.add_class::<results::StabilityStats>()?;
+    m.add_class::<results::RowTable>()?;
+    m.add_class::<results::ContactReport>()?;
+    m.add_class::<results::ContactSeries>()?;
     m.add_class::<contact::Contact>()?;
     m.add_class::<contact::ContactSchedule>()?;
     m.add_function(wrap_pyfunction!(contact::force_model, m)?)?;
     m.add_function(wrap_pyfunction!(contact::admissible_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(motion::stepping_motion, m)?)?;
     m.add("InfeasibleError", m.py().get_type::<InfeasibleError>())?;
+    m.add("UnboundedError", m.py().get_type::<UnboundedError>())?;
     m.add("KinoretimeError", m.py().get_type::<KinoretimeError>())?;
     m.add("UrdfError", m.py().get_type::<UrdfError>())?;
     Ok(())

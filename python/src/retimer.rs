@@ -63,9 +63,8 @@ fn to_py_err(e: RetimeError) -> PyErr {
             ref constraint,
             ..
         } => crate::infeasible_error(e.to_string(), s, index, constraint),
-        RetimeError::Unbounded { .. } | RetimeError::Input(_) => {
-            PyValueError::new_err(e.to_string())
-        }
+        RetimeError::Unbounded { s, index } => crate::unbounded_error(e.to_string(), s, index),
+        RetimeError::Input(_) => PyValueError::new_err(e.to_string()),
     }
 }
 
@@ -91,7 +90,7 @@ impl Retimer {
             &grid,
         )
         .map_err(crate::contact::contact_err)?;
-        self.lock().add(Box::new(family));
+        self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }
 
@@ -149,7 +148,7 @@ impl Retimer {
     fn joint_velocity_limits(&mut self, vmax: ArrayArg<'_>) -> PyResult<()> {
         let v = self.limits("vmax", &vmax)?;
         let family = JointVelocity::new(v, self.joint_names()).map_err(PyValueError::new_err)?;
-        self.lock().add(Box::new(family));
+        self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }
 
@@ -158,7 +157,7 @@ impl Retimer {
         let a = self.limits("amax", &amax)?;
         let family =
             JointAcceleration::new(a, self.joint_names()).map_err(PyValueError::new_err)?;
-        self.lock().add(Box::new(family));
+        self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }
 
@@ -179,7 +178,7 @@ impl Retimer {
         let t = self.limits("tau_max", &tau_max)?;
         let family =
             kinoretime::TorqueLimits::new(robot.model.clone(), t).map_err(PyValueError::new_err)?;
-        self.lock().add(Box::new(family));
+        self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }
 
@@ -205,9 +204,10 @@ impl Retimer {
             Input::read("b", &b, m)?,
             Input::read("c", &c, m)?,
         );
-        let family = GridRows::new(name, points, a.values, b.values, c.values)
+        let grid = self.lock().grid().to_vec();
+        let family = GridRows::new(name, &grid, a.values, b.values, c.values)
             .map_err(PyValueError::new_err)?;
-        self.lock().add(Box::new(family));
+        self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }
 
@@ -235,7 +235,7 @@ impl Retimer {
         samples: &str,
         threads: usize,
         midpoints: Option<bool>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<crate::results::StabilityStats> {
         let mode = crate::contact::mode(mode)?;
         let samples = crate::contact::samples(samples)?;
         let tau: Vec<f64> = tau_max.as_array().iter().copied().collect();
@@ -259,17 +259,17 @@ impl Retimer {
             })
             .map_err(crate::contact::contact_err)?;
         let st = family.stats.clone();
-        self.lock().add(Box::new(family));
-        let out = PyDict::new(py);
-        out.set_item("seconds", st.seconds)?;
-        out.set_item("threads", st.threads)?;
-        out.set_item("lps", st.lps)?;
-        out.set_item("max_edges", st.max_edges)?;
-        out.set_item("lp_fallbacks", st.lp_fallbacks)?;
-        out.set_item("qps", st.qps)?;
-        out.set_item("qps_skipped", st.skipped)?;
-        out.set_item("sampled_points", st.sampled_points)?;
-        Ok(out)
+        self.lock().add(Box::new(family)).map_err(to_py_err)?;
+        Ok(crate::results::StabilityStats {
+            seconds: st.seconds,
+            threads: st.threads,
+            lps: st.lps,
+            max_edges: st.max_edges,
+            lp_fallbacks: st.lp_fallbacks,
+            qps: st.qps,
+            qps_skipped: st.skipped,
+            sampled_points: st.sampled_points,
+        })
     }
 
     /// The ZMP of a floating-base `robot` inside `polygons`, a list of contiguous
@@ -322,27 +322,21 @@ impl Retimer {
         self.add_zmp(robot, region, mode, floor_height)
     }
 
-    /// All rows on the grid: a dict with `a`, `b`, `c` of shape `(N + 1, m)` and `labels`
-    /// (m names), as the solver sees them (`a s̈ + b ṡ² + c ≤ 0`; the families that bound `ṡ²`
-    /// alone first, see `topp::rows::RowTable::build`).
-    fn row_table<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// All rows on the grid, as the solver sees them (`a s̈ + b ṡ² + c ≤ 0`; the families that
+    /// bound `ṡ²` alone first).
+    fn row_table(&mut self, py: Python<'_>) -> PyResult<crate::results::RowTable> {
         let table = self.lock().rows();
         let (n, m) = (table.rows.len() / table.m.max(1), table.m);
         let pick = |f: fn(&topp::Row) -> f64| {
             Array2::from_shape_vec((n, m), table.rows.iter().map(f).collect())
                 .expect("row table shape")
         };
-        let out = PyDict::new(py);
-        out.set_item("a", pick(|r| r.a).into_pyarray(py))?;
-        out.set_item("b", pick(|r| r.b).into_pyarray(py))?;
-        out.set_item("c", pick(|r| r.c).into_pyarray(py))?;
-        out.set_item(
-            "labels",
-            (0..m)
-                .map(|k| table.label(k).to_string())
-                .collect::<Vec<_>>(),
-        )?;
-        Ok(out)
+        Ok(crate::results::RowTable {
+            a: pick(|r| r.a).into_pyarray(py).unbind(),
+            b: pick(|r| r.b).into_pyarray(py).unbind(),
+            c: pick(|r| r.c).into_pyarray(py).unbind(),
+            labels: (0..m).map(|k| table.label(k).to_string()).collect(),
+        })
     }
 
     /// Forces `ṡ = sd` for `s` in `[s_start, s_end]`.
@@ -390,12 +384,15 @@ impl Retimer {
             .detach(move || {
                 let mut retimer = inner.lock().unwrap_or_else(|e| e.into_inner());
                 retimer.set_scheme(scheme);
-                retimer.solve(sd_start, sd_end, method)
+                let timing = retimer.solve(sd_start, sd_end, method);
+                timing.map(|t| (t, retimer.revision()))
             })
             .map_err(to_py_err)?;
+        let (timing, revision) = timing;
         Ok(Retimed {
             timing: Arc::new(timing),
             retimer: self.inner.clone(),
+            revision,
         })
     }
 }
@@ -405,6 +402,8 @@ impl Retimer {
 pub struct Retimed {
     timing: Arc<Timing>,
     retimer: Arc<Mutex<topp::Retimer>>,
+    /// The retimer's revision at the solve: `verify` checks the constraints of the solve.
+    revision: u64,
 }
 
 #[pymethods]
@@ -525,12 +524,18 @@ impl Retimed {
     fn verify<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
         let timing = self.timing.clone();
         let retimer = self.retimer.clone();
+        let revision = self.revision;
         let reports = py
             .detach(move || {
-                retimer
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .verify(&timing, dt)
+                let mut retimer = retimer.lock().unwrap_or_else(|e| e.into_inner());
+                if retimer.revision() != revision {
+                    return Err(RetimeError::Input(
+                        "constraints were added to the retimer after this solve: solve again \
+                         to verify against them"
+                            .into(),
+                    ));
+                }
+                retimer.verify(&timing, dt)
             })
             .map_err(to_py_err)?;
         let out = PyDict::new(py);
@@ -545,15 +550,10 @@ impl Retimed {
     }
 
     /// Verifies the retimed motion of a floating-base `robot` against `schedule` at every `dt`
-    /// and at every grid point, solving the exact contact-force problem at each state: a dict
-    /// with `margin` (worst margin: ≥ 0 feasible; friction rows slack by margin x weight and
-    /// |τ| ≤ (1 − margin) τ_max), `grid_margin` (the same at grid points only), `torque_ratio`
-    /// (worst least max |τ_j| / τ_max,j over feasible forces), `zmp_margin` (worst distance, m, of
-    /// the exact ZMP to the edge of its polygon, positive inside: `polygons` as in `Retimer.zmp`, a
-    /// disc of `disc_radius`, or by default the support polygon of the active contacts; the floor
-    /// at `floor_height`), each with the `s` where it occurs, `grid_zmp_margin` (at grid points
-    /// only), `samples`, and `series`: a dict of arrays per sample time (`t`, `s`, `margin`,
-    /// `torque_ratio`, `zmp_x`, `zmp_y`, `zmp_margin`).
+    /// and at every grid point, solving the exact contact-force problem at each state (a
+    /// `ContactReport`). The ZMP is judged in `polygons` (as in `Retimer.zmp`), in a disc of
+    /// `disc_radius`, or by default in the support polygon of the active contacts; the floor
+    /// at `floor_height`.
     #[pyo3(signature = (
         robot, schedule, tau_max, dt = 0.01, polygons = None, disc_radius = None, disc_edges = 16,
         floor_height = 0.0
@@ -569,7 +569,7 @@ impl Retimed {
         disc_radius: Option<f64>,
         disc_edges: usize,
         floor_height: f64,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<crate::results::ContactReport> {
         let region = match (polygons, disc_radius) {
             (Some(_), Some(_)) => {
                 return Err(PyValueError::new_err(
@@ -610,38 +610,29 @@ impl Retimed {
                 )
             })
             .map_err(crate::contact::contact_err)?;
-        let out = PyDict::new(py);
-        out.set_item("margin", r.margin)?;
-        out.set_item("margin_s", r.margin_s)?;
-        out.set_item("grid_margin", r.grid_margin)?;
-        out.set_item("grid_margin_s", r.grid_margin_s)?;
-        out.set_item("torque_ratio", r.torque_ratio)?;
-        out.set_item("torque_ratio_s", r.torque_ratio_s)?;
-        out.set_item("zmp_margin", r.zmp_margin)?;
-        out.set_item("zmp_margin_s", r.zmp_margin_s)?;
-        out.set_item("grid_zmp_margin", r.grid_zmp_margin)?;
-        out.set_item("samples", r.samples)?;
-        let n = r.series.len();
-        let series = PyDict::new(py);
-        for (k, name) in [
-            "t",
-            "s",
-            "margin",
-            "torque_ratio",
-            "zmp_x",
-            "zmp_y",
-            "zmp_margin",
-        ]
-        .iter()
-        .enumerate()
-        {
-            series.set_item(
-                *name,
-                PyArray1::from_vec(py, (0..n).map(|i| r.series[i][k]).collect()),
-            )?;
-        }
-        out.set_item("series", series)?;
-        Ok(out)
+        let column = |k: usize| PyArray1::from_iter(py, r.series.iter().map(|row| row[k])).unbind();
+        let series = crate::results::ContactSeries {
+            t: column(0),
+            s: column(1),
+            margin: column(2),
+            torque_ratio: column(3),
+            zmp_x: column(4),
+            zmp_y: column(5),
+            zmp_margin: column(6),
+        };
+        Ok(crate::results::ContactReport {
+            margin: r.margin,
+            margin_s: r.margin_s,
+            grid_margin: r.grid_margin,
+            grid_margin_s: r.grid_margin_s,
+            torque_ratio: r.torque_ratio,
+            torque_ratio_s: r.torque_ratio_s,
+            zmp_margin: r.zmp_margin,
+            zmp_margin_s: r.zmp_margin_s,
+            grid_zmp_margin: r.grid_zmp_margin,
+            samples: r.samples,
+            series: Py::new(py, series)?,
+        })
     }
 
     fn __repr__(&self) -> String {

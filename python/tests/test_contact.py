@@ -129,7 +129,7 @@ def test_zmp_rows_equal_the_zmp_of_the_dynamics(pairs, name, mode):
     table = retimer.row_table()
     edges = [
         k
-        for k, label in enumerate(table["labels"])
+        for k, label in enumerate(table.labels)
         if "polygon edge" in label and "after" not in label
     ][:4]
     rng = np.random.default_rng(2)
@@ -145,7 +145,7 @@ def test_zmp_rows_equal_the_zmp_of_the_dynamics(pairs, name, mode):
             else:
                 f, n = point_mass_wrench(pair, q, v, a)
             p = zmp(f, n)
-            rows = table["a"][i, edges] * u + table["b"][i, edges] * x + table["c"][i, edges]
+            rows = table.a[i, edges] * u + table.b[i, edges] * x + table.c[i, edges]
             expected = sorted(f[2] * (np.dot(nrm, p) - d) for nrm, d in EDGES)
             scale = abs(f[2]) * 0.2
             assert np.max(np.abs(np.sort(rows) - expected)) <= 1e-9 * scale, (rows, expected)
@@ -166,9 +166,9 @@ def test_paper_force_model_carries_the_motion_and_gives_the_rows(pairs, name, sa
         mode="paper",
         samples=samples,
     )
-    assert stats["sampled_points"] == 0
+    assert stats.sampled_points == 0
     table = retimer.row_table()
-    labels = table["labels"]
+    labels = table.labels
     rng = np.random.default_rng(4)
     weight = pair.robot.total_mass * 9.81
     limited = [j for j in range(6, pair.robot.nv) if np.isfinite(tau_max[j])]
@@ -204,14 +204,14 @@ def test_paper_force_model_carries_the_motion_and_gives_the_rows(pairs, name, sa
                         "f_min",
                     ][k]
                     col = labels.index(f"{what}[{contact.frame} point {corner}]")
-                    row = table["a"][i, col] * u + table["b"][i, col] * x + table["c"][i, col]
+                    row = table.a[i, col] * u + table.b[i, col] * x + table.c[i, col]
                     assert abs(row - value) <= 1e-9 * weight
             # Torque rows: ±(ID_a − J_Caᵀ f) − τ_max.
             actuated = tau - dyn.jc.T @ f
             names = pair.robot.joint_names
             for j in limited[:6]:
                 col = labels.index(f"torque[{names[j - 5]}] (upper)")
-                row = table["a"][i, col] * u + table["b"][i, col] * x + table["c"][i, col]
+                row = table.a[i, col] * u + table.b[i, col] * x + table.c[i, col]
                 assert abs(row - (actuated[j] - tau_max[j])) <= 1e-9 * max(1.0, abs(tau_max[j]))
 
 
@@ -309,10 +309,10 @@ def test_retimed_motion_verifies_and_exact_is_not_slower(pairs, name):
         result = retimer.solve()
         durations[contact_mode, zmp_mode] = result.duration
         report = result.verify_contacts(pair.robot, schedule, tau_max, dt=0.01, disc_radius=0.03)
-        assert report["grid_margin"] >= -1e-6, (contact_mode, report)
-        assert report["torque_ratio"] <= 1 + 1e-6, report
+        assert report.grid_margin >= -1e-6, (contact_mode, report)
+        assert report.torque_ratio <= 1 + 1e-6, report
         if zmp_mode == "exact":
-            assert report["grid_zmp_margin"] >= -1e-9, report
+            assert report.grid_zmp_margin >= -1e-9, report
     assert durations["exact", None] <= durations["paper", None] * (1 + 1e-9), durations
     assert durations["exact", "paper"] <= durations["paper", "paper"] * (1 + 1e-9), durations
 
@@ -327,8 +327,8 @@ def test_support_switch_rows_hold_on_both_sides(pairs):
     retimer = kr.Retimer(path, 20)
     retimer.contact_stability(pair.robot, schedule, pair.robot.effort_limit, mode="paper")
     table = retimer.row_table()
-    after = np.array(["after the switch" in label for label in table["labels"]])
-    trivial = (table["a"] == 0) & (table["b"] == 0) & (table["c"] == -1)
+    after = np.array(["after the switch" in label for label in table.labels])
+    trivial = (table.a == 0) & (table.b == 0) & (table.c == -1)
     at_switch = int(np.argmin(np.abs(retimer.grid - 1.5)))
     for i in range(len(retimer.grid)):
         assert trivial[i, after].all() == (i != at_switch), i
@@ -337,16 +337,16 @@ def test_support_switch_rows_hold_on_both_sides(pairs):
     # before and of the one after, satisfies both phases' rows.
     i = at_switch
     for u in (result.sdd_end[i - 1], result.sdd_start[i]):
-        values = table["a"][i] * u + table["b"][i] * result.sd[i] ** 2 + table["c"][i]
+        values = table.a[i] * u + table.b[i] * result.sd[i] ** 2 + table.c[i]
         for block in (after, ~after):
-            assert values[block].max() <= 1e-9 * np.abs(table["c"][i][block]).max(), values
+            assert values[block].max() <= 1e-9 * np.abs(table.c[i][block]).max(), values
 
 
 def test_bad_contact_input_is_reported(pairs):
     pair = pairs("g1")
     path = sway_path(pair, seed=9)
     retimer = kr.Retimer(path, 20)
-    with pytest.raises(ValueError, match="unknown frame 'nope'"):
+    with pytest.raises(KeyError, match="unknown frame 'nope'"):
         retimer.contact_stability(
             pair.robot,
             kr.ContactSchedule([(0, 3, [kr.Contact("nope", [[0, 0, 0]])])]),
@@ -370,6 +370,23 @@ def test_bad_contact_input_is_reported(pairs):
             )
         assert err.value.s == 0.0 and err.value.index == 0
         assert "left_ankle_roll_link" in err.value.constraint
+    # A support switch that is not a grid point (1.5 on a grid of 0.4 steps).
+    switching = kr.ContactSchedule([(0, 1.5, feet("g1")), (1.5, 3, feet("g1", mu=0.5))])
+    off = kr.Retimer(path, np.linspace(0, 3, 8))
+    off.contact_stability(pair.robot, switching, pair.robot.effort_limit, mode="paper")
+    with pytest.raises(ValueError, match="switches at s = 1.5, which is not a grid point"):
+        off.solve()
+
+
+def test_contact_results_are_arrays(pairs):
+    pair = pairs("g1")
+    contacts = feet("g1")
+    assert contacts[0].points.shape == (4, 3) and contacts[0].points.dtype == np.float64
+    q, qs, qss = grid_state(sway_path(pair, seed=13), 1.0)
+    vertices = kr.admissible_polygon(pair.robot, contacts, pair.robot.effort_limit, q, qs, qss)
+    assert vertices.ndim == 2 and vertices.shape[1] == 2
+    f1, f0, fm = kr.force_model(pair.robot, contacts, q, qs, qss)
+    assert f1.shape == f0.shape == fm.shape == (8, 3)
 
 
 @pytest.mark.parametrize("name", HUMANOIDS)
@@ -383,11 +400,11 @@ def test_zmp_in_the_support_polygon(pairs, name):
     retimer = kr.Retimer(path, 100)
     retimer.zmp_support(pair.robot, schedule)
     retimer.joint_velocity_limits(pair.robot.velocity_limit)
-    labels = retimer.row_table()["labels"]
+    labels = retimer.row_table().labels
     assert sum("polygon edge" in label and "after" not in label for label in labels) == 8
     result = retimer.solve()
     report = result.verify_contacts(pair.robot, schedule, np.full(pair.robot.nv, np.inf))
-    assert report["grid_zmp_margin"] >= -1e-9, report
+    assert report.grid_zmp_margin >= -1e-9, report
 
 
 @pytest.mark.parametrize("mode", ["exact", "paper"])
@@ -405,7 +422,7 @@ def test_rows_and_retiming_do_not_depend_on_the_thread_count(pairs, mode):
         )
         retimer.zmp_disc(pair.robot, radius=0.05)
         table = retimer.row_table()
-        tables.append(np.stack([table["a"], table["b"], table["c"]]))
+        tables.append(np.stack([table.a, table.b, table.c]))
         result = retimer.solve()
         durations.append((result.duration, result.sd.copy()))
     for table, (duration, sd) in zip(tables[1:], durations[1:]):

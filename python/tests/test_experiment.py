@@ -174,6 +174,11 @@ def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     bad_cmd = [*cmd[:6], str(tmp_path / "bad.json"), *cmd[7:]]
     bad = subprocess.run(bad_cmd, capture_output=True, text=True, timeout=600)
     assert bad.returncode == 1 and bad.stderr.startswith("error:"), bad.stderr
+    # So is a misspelt key.
+    (tmp_path / "typo.json").write_text(json.dumps({**config, "gridpoint": 100}))
+    typo_cmd = [*cmd[:6], str(tmp_path / "typo.json"), *cmd[7:]]
+    typo = subprocess.run(typo_cmd, capture_output=True, text=True, timeout=600)
+    assert typo.returncode == 1 and "unknown config keys ['gridpoint']" in typo.stderr, typo.stderr
 
 
 @pytest.mark.parametrize("name", ["kino4", "g1"])
@@ -208,7 +213,7 @@ def test_paper_experiment_speedups(name):
 def no_deceleration_points(retimer):
     """Grid points where, at ṡ = 1, the rows allow no s̈ < 0."""
     table = retimer.row_table()
-    a, b, c = table["a"], table["b"], table["c"]
+    a, b, c = table.a, table.b, table.c
     lower = np.where(a < -1e-12, (-b - c) / np.where(a < -1e-12, a, 1.0), -np.inf).max(axis=1)
     return int(np.sum(lower > -1e-9))
 

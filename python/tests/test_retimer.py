@@ -276,8 +276,25 @@ def test_torque_limits_errors():
 def test_unbounded_problem_is_an_error():
     r = kinoretime.Retimer(line(1.0), 10)
     r.joint_velocity_limits(np.inf)
-    with pytest.raises(ValueError, match="unbounded at s = .*no constraint limits"):
+    with pytest.raises(kinoretime.UnboundedError, match="unbounded at s = .*no constraint limits"):
         r.solve()
+    try:
+        r.solve()
+    except kinoretime.UnboundedError as e:
+        assert 0 <= e.s <= 1 and r.grid[e.index] == e.s
+
+
+def test_families_are_named_once_and_verified_as_solved():
+    r = kinoretime.Retimer(line(1.0), 10)
+    r.joint_acceleration_limits(2.0)
+    with pytest.raises(ValueError, match="'acceleration' is already added"):
+        r.joint_acceleration_limits(3.0)
+    result = r.solve()
+    assert set(result.verify(0.01)) == {"acceleration"}
+    r.joint_velocity_limits(0.5)
+    with pytest.raises(ValueError, match="added to the retimer after this solve"):
+        result.verify(0.01)
+    assert set(r.solve().verify(0.01)) == {"acceleration", "velocity"}
 
 
 def test_explicit_grid_and_its_errors():

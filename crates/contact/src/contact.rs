@@ -36,7 +36,7 @@ impl Contact {
     ) -> Result<Contact, ContactError> {
         let id = model
             .frame_id(frame)
-            .ok_or_else(|| ContactError::Input(format!("unknown frame '{frame}'")))?;
+            .ok_or_else(|| ContactError::UnknownFrame(frame.to_string()))?;
         if points.is_empty() {
             return Err(ContactError::Input(format!(
                 "contact on '{frame}' has no points"

@@ -7,6 +7,9 @@ use thiserror::Error;
 pub enum ContactError {
     #[error("bad input: {0}")]
     Input(String),
+    /// A contact names a frame the robot does not have.
+    #[error("unknown frame '{0}'")]
+    UnknownFrame(String),
     /// No contact forces exist at path parameter `s` (grid index `index`).
     #[error(
         "infeasible at s = {s:.6} (grid index {index}): {constraint} cannot be satisfied{detail}"

@@ -78,6 +78,8 @@ pub struct ContactStability {
     mid_rows: Vec<Row>,
     labels: Vec<String>,
     switches: Vec<f64>,
+    /// The grid the rows were computed on.
+    grid: Vec<f64>,
     verifier: Verifier,
     pub stats: StabilityStats,
 }
@@ -258,6 +260,7 @@ impl ContactStability {
             mid_rows,
             labels,
             switches: schedule.switches(),
+            grid: grid.to_vec(),
             verifier,
             stats,
         })
@@ -378,6 +381,9 @@ impl Worker {
 impl ConstraintFamily for ContactStability {
     fn name(&self) -> &str {
         "contact stability"
+    }
+    fn grid(&self) -> Option<&[f64]> {
+        Some(&self.grid)
     }
     fn rows_per_point(&self) -> usize {
         2 * self.half

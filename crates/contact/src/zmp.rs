@@ -163,6 +163,8 @@ pub struct ZmpRows {
     floor: f64,
     half: usize,
     rows: Vec<Row>,
+    /// The grid the rows were computed on.
+    grid: Vec<f64>,
     eval: Evaluator,
     bodies: Vec<(f64, Vector3<f64>, Vector3<f64>)>,
 }
@@ -204,6 +206,7 @@ impl ZmpRows {
             floor,
             half,
             rows: Vec::new(),
+            grid: grid.to_vec(),
             eval,
             bodies: Vec::new(),
         };
@@ -311,6 +314,9 @@ fn accumulate(
 impl ConstraintFamily for ZmpRows {
     fn name(&self) -> &str {
         "zmp"
+    }
+    fn grid(&self) -> Option<&[f64]> {
+        Some(&self.grid)
     }
     fn rows_per_point(&self) -> usize {
         2 * self.half

@@ -190,7 +190,7 @@ fn retiming_the_slide_is_bang_bang_at_the_analytic_bound() {
             &grid,
             options,
         );
-        retimer.add(Box::new(family.unwrap()));
+        retimer.add(Box::new(family.unwrap())).unwrap();
         let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
         let expected = duration(bound(0.8, 10.0));
         // Paper mode's fixed force model is conservative: never faster than exact.
@@ -209,7 +209,7 @@ fn retiming_the_slide_is_bang_bang_at_the_analytic_bound() {
         edges: 4,
     };
     let rows = ZmpRows::new(model.clone(), disc, Mode::Exact, 0.0, path.as_ref(), &grid).unwrap();
-    retimer.add(Box::new(rows));
+    retimer.add(Box::new(rows)).unwrap();
     let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
     // A square inscribed in the disc, with a vertex on +x: its reach along x is d.
     let expected = duration(d * G / (HEIGHT * TRAVEL));

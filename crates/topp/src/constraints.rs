@@ -64,8 +64,15 @@ pub trait ConstraintFamily: Send {
     fn on_segment_midpoints(&self) -> bool {
         false
     }
+    /// The grid the rows were computed on or given for, for a family that holds rows made
+    /// before the solve (user arrays, contact and ZMP rows); `None` (the default) for a family
+    /// that evaluates whatever point it is handed. [`crate::Retimer::add`] refuses a family
+    /// whose grid is not the retimer's.
+    fn grid(&self) -> Option<&[f64]> {
+        None
+    }
     /// Path parameters where the rows jump (contact switches); the solver treats them as
-    /// discontinuities.
+    /// discontinuities. Each must be a grid point.
     fn discontinuities(&self) -> Vec<f64> {
         Vec::new()
     }
@@ -366,6 +373,7 @@ impl ConstraintFamily for JointAcceleration {
 /// User rows given as arrays on the grid: `a, b, c` of shape `(N + 1, m)`, row-major.
 pub struct GridRows {
     name: String,
+    grid: Vec<f64>,
     m: usize,
     a: Vec<f64>,
     b: Vec<f64>,
@@ -373,13 +381,16 @@ pub struct GridRows {
 }
 
 impl GridRows {
+    /// The rows at the points of `grid` (the retimer's: [`crate::Retimer::add`] refuses any
+    /// other).
     pub fn new(
         name: String,
-        points: usize,
+        grid: &[f64],
         a: Vec<f64>,
         b: Vec<f64>,
         c: Vec<f64>,
     ) -> Result<Self, String> {
+        let points = grid.len();
         if points == 0
             || !a.len().is_multiple_of(points)
             || a.len() != b.len()
@@ -397,6 +408,7 @@ impl GridRows {
         }
         Ok(GridRows {
             m: a.len() / points,
+            grid: grid.to_vec(),
             name,
             a,
             b,
@@ -408,6 +420,9 @@ impl GridRows {
 impl ConstraintFamily for GridRows {
     fn name(&self) -> &str {
         &self.name
+    }
+    fn grid(&self) -> Option<&[f64]> {
+        Some(&self.grid)
     }
     fn rows_per_point(&self) -> usize {
         self.m

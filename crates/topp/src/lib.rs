@@ -18,8 +18,10 @@
 //!     SplinePath::new(&[0.0, 0.5, 1.0], &waypoints, 2, &BoundaryCondition::NotAKnot).unwrap();
 //! let names = vec!["shoulder".to_string(), "elbow".to_string()];
 //! let mut retimer = Retimer::uniform(Arc::new(path), 1000).unwrap();
-//! retimer.add(Box::new(JointVelocity::new(vec![1.0, 1.5], names.clone()).unwrap()));
-//! retimer.add(Box::new(JointAcceleration::new(vec![4.0, 4.0], names).unwrap()));
+//! let velocity = JointVelocity::new(vec![1.0, 1.5], names.clone()).unwrap();
+//! let acceleration = JointAcceleration::new(vec![4.0, 4.0], names).unwrap();
+//! retimer.add(Box::new(velocity)).unwrap();
+//! retimer.add(Box::new(acceleration)).unwrap();
 //! let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
 //! let times = timing.sample_times(0.001).unwrap();
 //! let (q, qd, qdd) = timing.sample(retimer.path().as_ref(), &times);

@@ -17,6 +17,7 @@ pub struct Retimer {
     windows: Vec<(f64, f64, f64)>,
     windows_family: Option<usize>,
     scheme: Scheme,
+    revision: u64,
 }
 
 /// The worst check of one family over a sampled trajectory.
@@ -39,6 +40,7 @@ impl Retimer {
             windows: Vec::new(),
             windows_family: None,
             scheme: Scheme::default(),
+            revision: 0,
         })
     }
 
@@ -61,8 +63,35 @@ impl Retimer {
         self.scheme = scheme;
     }
 
-    pub fn add(&mut self, family: Box<dyn ConstraintFamily>) {
+    /// Adds a constraint family. Refused: a family whose name another one has (reports are
+    /// by name), or whose rows were made on another grid ([`ConstraintFamily::grid`]).
+    pub fn add(&mut self, family: Box<dyn ConstraintFamily>) -> Result<(), RetimeError> {
+        let name = family.name();
+        if self.families.iter().any(|f| f.name() == name) {
+            return Err(RetimeError::Input(format!(
+                "a constraint family named '{name}' is already added"
+            )));
+        }
+        if let Some(grid) = family.grid() {
+            if grid != self.grid.as_slice() {
+                return Err(RetimeError::Input(format!(
+                    "the rows of '{name}' were made on a grid of {} points that is not this \
+                     retimer's ({} points): make them on retimer.grid()",
+                    grid.len(),
+                    self.grid.len()
+                )));
+            }
+        }
         self.families.push(family);
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Counts the changes to the constraints (families added, windows fixed): a timing solved
+    /// at one revision is verified against the constraints it was solved for only while the
+    /// revision is unchanged.
+    pub fn revision(&self) -> u64 {
+        self.revision
     }
 
     /// Forces `ṡ = sd` on `[s_start, s_end]` (one [`FixedVelocity`] family holds all windows).
@@ -71,6 +100,7 @@ impl Retimer {
         windows.push((s_start, s_end, sd));
         let family = Box::new(FixedVelocity::new(windows.clone()).map_err(RetimeError::Input)?);
         self.windows = windows;
+        self.revision += 1;
         match self.windows_family {
             Some(k) => self.families[k] = family,
             None => {
@@ -109,13 +139,26 @@ impl Retimer {
                 )));
             }
         }
+        // Where the rows jump (support switches): grid points, so that the state there meets
+        // the rows of both sides.
+        let mut discontinuities = Vec::new();
+        for family in &self.families {
+            for s in family.discontinuities() {
+                let tolerance = 1e-9 * (1.0 + s.abs());
+                let at = self.grid.partition_point(|&g| g < s - tolerance);
+                match self.grid.get(at) {
+                    Some(&g) if (g - s).abs() <= tolerance => discontinuities.push(at),
+                    _ => {
+                        return Err(RetimeError::Input(format!(
+                            "'{}' switches at s = {s}, which is not a grid point: put its \
+                             switches on the grid",
+                            family.name()
+                        )))
+                    }
+                }
+            }
+        }
         let table = self.rows();
-        let discontinuities: Vec<usize> = self
-            .families
-            .iter()
-            .flat_map(|f| f.discontinuities())
-            .filter_map(|s| self.grid.iter().position(|&g| g >= s))
-            .collect();
         let profile = solve(
             &table,
             &self.grid,

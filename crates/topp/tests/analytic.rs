@@ -37,11 +37,13 @@ fn solve(
     let mut r = Retimer::uniform(path, n).unwrap();
     r.set_scheme(scheme);
     if let Some(v) = vmax {
-        r.add(Box::new(JointVelocity::new(vec![v], names(1)).unwrap()));
+        r.add(Box::new(JointVelocity::new(vec![v], names(1)).unwrap()))
+            .unwrap();
     }
     r.add(Box::new(
         JointAcceleration::new(vec![amax], names(1)).unwrap(),
-    ));
+    ))
+    .unwrap();
     r.solve(0.0, 0.0, method).unwrap()
 }
 
@@ -104,7 +106,8 @@ fn rest_point_errors(method: Method, scheme: Scheme, over: f64) -> Vec<f64> {
             r.set_scheme(scheme);
             r.add(Box::new(
                 JointAcceleration::new(vec![amax], names(1)).unwrap(),
-            ));
+            ))
+            .unwrap();
             let t = r.solve(0.0, 0.0, method).unwrap();
             for report in r.verify(&t, 1e-3).unwrap() {
                 assert!(
@@ -170,8 +173,9 @@ fn singular_problem(n: usize) -> Retimer {
         c.extend([cc - 1.0, -cc - 1.0]);
     }
     r.add(Box::new(
-        GridRows::new("singular".into(), grid.len(), a, b, c).unwrap(),
-    ));
+        GridRows::new("singular".into(), &grid, a, b, c).unwrap(),
+    ))
+    .unwrap();
     r
 }
 
@@ -256,8 +260,9 @@ fn rows_that_jump_are_retimed_straight_through() {
         let b = vec![0.0; 2 * grid.len()];
         let c: Vec<f64> = grid.iter().flat_map(|&s| [-limit(s), -limit(s)]).collect();
         r.add(Box::new(
-            GridRows::new("jump".into(), grid.len(), a, b, c).unwrap(),
-        ));
+            GridRows::new("jump".into(), &grid, a, b, c).unwrap(),
+        ))
+        .unwrap();
         for (method, scheme) in [Method::Mvc, Method::Reachability]
             .into_iter()
             .flat_map(|m| SCHEMES.map(|s| (m, s)))

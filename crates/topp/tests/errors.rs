@@ -19,17 +19,20 @@ fn retimer(n: usize) -> Retimer {
     let mut r = Retimer::uniform(path, n).unwrap();
     r.add(Box::new(
         JointVelocity::new(vec![1.0], vec!["elbow".into()]).unwrap(),
-    ));
+    ))
+    .unwrap();
     r.add(Box::new(
         JointAcceleration::new(vec![2.0], vec!["elbow".into()]).unwrap(),
-    ));
+    ))
+    .unwrap();
     r
 }
 
 #[test]
 fn forced_velocity_above_the_limit_names_the_velocity_row() {
     let mut r = retimer(200);
-    r.add(Box::new(FixedVelocity::new(vec![(1.2, 1.5, 5.0)]).unwrap()));
+    r.add(Box::new(FixedVelocity::new(vec![(1.2, 1.5, 5.0)]).unwrap()))
+        .unwrap();
     for method in [Method::Mvc, Method::Reachability] {
         match r.solve(0.0, 0.0, method) {
             Err(RetimeError::Infeasible {
@@ -161,7 +164,8 @@ fn a_non_finite_row_is_named_where_it_is() {
                     bad,
                     middle,
                     x_only,
-                }));
+                }))
+                .unwrap();
                 let case =
                     format!("entry {entry} = {bad} at {at} (middle: {middle}, x-only: {x_only})");
                 match r.solve(0.0, 0.0, Method::Mvc) {
@@ -207,14 +211,14 @@ fn the_order_of_the_families_changes_nothing() {
     for acceleration_first in [false, true] {
         let mut r = Retimer::uniform(path.clone(), 300).unwrap();
         if acceleration_first {
-            r.add(acceleration());
-            r.add(velocity());
+            r.add(acceleration()).unwrap();
+            r.add(velocity()).unwrap();
         } else {
-            r.add(velocity());
-            r.add(acceleration());
+            r.add(velocity()).unwrap();
+            r.add(acceleration()).unwrap();
         }
         let timing = r.solve(0.1, 0.2, Method::Mvc).unwrap();
-        r.add(forced());
+        r.add(forced()).unwrap();
         let err = r.solve(0.0, 0.0, Method::Mvc).unwrap_err().to_string();
         solved.push((timing.sd.clone(), timing.profile.u.clone(), err));
     }
@@ -233,16 +237,18 @@ fn of_several_points_that_fail_at_rest_the_first_is_named() {
         for scheme in [topp::Scheme::ConstantSdd, topp::Scheme::LinearSdd] {
             let mut r = retimer(points - 1);
             r.set_scheme(scheme);
+            let grid = r.grid().to_vec();
             r.add(Box::new(
                 topp::GridRows::new(
                     "user".into(),
-                    points,
+                    &grid,
                     vec![0.0; points],
                     vec![0.0; points],
                     c.clone(),
                 )
                 .unwrap(),
-            ));
+            ))
+            .unwrap();
             match r.solve(0.0, 0.0, method) {
                 Err(RetimeError::Infeasible {
                     index, constraint, ..
@@ -266,10 +272,12 @@ fn end_velocity_out_of_acceleration_reach_is_infeasible_for_both_methods() {
     let mut r = Retimer::uniform(Arc::new(path.unwrap()), 100).unwrap();
     r.add(Box::new(
         JointAcceleration::new(vec![1.0], vec!["elbow".into()]).unwrap(),
-    ));
+    ))
+    .unwrap();
     r.add(Box::new(
         JointVelocity::new(vec![10.0], vec!["elbow".into()]).unwrap(),
-    ));
+    ))
+    .unwrap();
     // From rest, ṡ² reaches at most 2 a s = 2 at s = 1: ṡ(end) = 1.5 is out of reach.
     assert!(r.solve(0.0, 1.4, Method::Mvc).is_ok());
     for method in [Method::Mvc, Method::Reachability] {
@@ -281,4 +289,27 @@ fn end_velocity_out_of_acceleration_reach_is_infeasible_for_both_methods() {
             ),
         }
     }
+}
+
+/// A family whose name is taken, or whose rows were made on another grid, is refused.
+#[test]
+fn families_with_a_taken_name_or_another_grid_are_refused() {
+    let mut r = retimer(10);
+    let again = JointVelocity::new(vec![2.0], vec!["elbow".into()]).unwrap();
+    let e = r.add(Box::new(again)).unwrap_err();
+    assert!(
+        matches!(&e, RetimeError::Input(m) if m.contains("'velocity' is already")),
+        "{e}"
+    );
+    let other: Vec<f64> = (0..=20).map(|i| i as f64 / 10.0).collect();
+    let zeros = vec![0.0; other.len()];
+    let rows = topp::GridRows::new("user".into(), &other, zeros.clone(), zeros.clone(), zeros);
+    let e = r.add(Box::new(rows.unwrap())).unwrap_err();
+    assert!(
+        matches!(&e, RetimeError::Input(m) if m.contains("21 points")),
+        "{e}"
+    );
+    let before = r.revision();
+    r.fix_velocity(0.5, 0.6, 0.1).unwrap();
+    assert!(r.revision() > before);
 }

@@ -108,8 +108,8 @@ fn fast(p: &Problem, method: Method) -> Result<topp::Timing, RetimeError> {
     let mut retimer = Retimer::new(Arc::new(path.unwrap()), p.grid.clone()).unwrap();
     let flat = |f: fn(&Row) -> f64| p.rows.iter().flatten().map(f).collect::<Vec<f64>>();
     let (a, b, c) = (flat(|r| r.a), flat(|r| r.b), flat(|r| r.c));
-    let family = GridRows::new("random".into(), p.grid.len(), a, b, c).unwrap();
-    retimer.add(Box::new(family));
+    let family = GridRows::new("random".into(), &p.grid, a, b, c).unwrap();
+    retimer.add(Box::new(family)).unwrap();
     retimer.solve(p.x_start.sqrt(), p.x_end.sqrt(), method)
 }
 

@@ -21,10 +21,12 @@ fn limited(n: usize) -> Retimer {
     let names = vec!["a".to_string(), "b".to_string()];
     r.add(Box::new(
         JointVelocity::new(vec![1.5, 2.0], names.clone()).unwrap(),
-    ));
+    ))
+    .unwrap();
     r.add(Box::new(
         JointAcceleration::new(vec![4.0, 3.0], names).unwrap(),
-    ));
+    ))
+    .unwrap();
     r
 }
 
@@ -41,8 +43,9 @@ fn wide(n: usize) -> Retimer {
     let b = (0..points * m).map(|k| 0.1 * (k % m) as f64).collect();
     let c = (0..points * m).map(|k| -3.0 - (k % 5) as f64).collect();
     r.add(Box::new(
-        GridRows::new("user".into(), points, a, b, c).unwrap(),
-    ));
+        GridRows::new("user".into(), r.grid(), a, b, c).unwrap(),
+    ))
+    .unwrap();
     r
 }
 

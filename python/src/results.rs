@@ -1,0 +1,150 @@
+//! Typed results handed to Python: read-only attributes, arrays as numpy arrays.
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// What building contact-stability rows took (`Retimer.contact_stability`).
+#[pyclass(module = "kinoretime._native", frozen, get_all)]
+pub struct StabilityStats {
+    /// Wall time of the rows (s).
+    pub seconds: f64,
+    /// Worker threads used.
+    pub threads: usize,
+    /// Exact mode: LPs solved, the most polygon edges at one point, and LPs the warm-started
+    /// simplex failed on numerically (solved again cold, or by Clarabel).
+    pub lps: usize,
+    pub max_edges: usize,
+    pub lp_fallbacks: usize,
+    /// Paper mode: QPs solved, sample points whose least-norm force needed no QP, and points
+    /// whose force model fell back to random samples.
+    pub qps: usize,
+    pub qps_skipped: usize,
+    pub sampled_points: usize,
+}
+
+#[pymethods]
+impl StabilityStats {
+    /// The fields as a dict (for JSON).
+    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        out.set_item("seconds", self.seconds)?;
+        for (name, value) in [
+            ("threads", self.threads),
+            ("lps", self.lps),
+            ("max_edges", self.max_edges),
+            ("lp_fallbacks", self.lp_fallbacks),
+            ("qps", self.qps),
+            ("qps_skipped", self.qps_skipped),
+            ("sampled_points", self.sampled_points),
+        ] {
+            out.set_item(name, value)?;
+        }
+        Ok(out)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "StabilityStats(seconds={:.3}, threads={}, lps={}, max_edges={}, lp_fallbacks={}, \
+             qps={}, qps_skipped={}, sampled_points={})",
+            self.seconds,
+            self.threads,
+            self.lps,
+            self.max_edges,
+            self.lp_fallbacks,
+            self.qps,
+            self.qps_skipped,
+            self.sampled_points
+        )
+    }
+}
+
+/// Every row on the grid, as the solver sees them: `a s̈ + b ṡ² + c ≤ 0`.
+#[pyclass(module = "kinoretime._native", frozen, get_all)]
+pub struct RowTable {
+    /// `(N + 1, m)` each: row `k` at grid point `i` is `a[i, k] s̈ + b[i, k] ṡ² + c[i, k] ≤ 0`.
+    pub a: Py<PyArray2<f64>>,
+    pub b: Py<PyArray2<f64>>,
+    pub c: Py<PyArray2<f64>>,
+    /// The `m` rows' names (family and joint or contact), the families that bound `ṡ²` alone
+    /// first.
+    pub labels: Vec<String>,
+}
+
+#[pymethods]
+impl RowTable {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let shape = self.a.bind(py).dims();
+        format!("RowTable(points={}, rows={})", shape[0], shape[1])
+    }
+}
+
+/// The verification series of a humanoid retiming, one value per sample time (grid points
+/// excluded).
+#[pyclass(module = "kinoretime._native", frozen, get_all)]
+pub struct ContactSeries {
+    /// Time (s) and path parameter.
+    pub t: Py<PyArray1<f64>>,
+    pub s: Py<PyArray1<f64>>,
+    /// Contact-force margin (≥ 0 feasible) and least worst torque ratio.
+    pub margin: Py<PyArray1<f64>>,
+    pub torque_ratio: Py<PyArray1<f64>>,
+    /// The exact ZMP (world, m) and its distance to the edge of its polygon (positive inside).
+    pub zmp_x: Py<PyArray1<f64>>,
+    pub zmp_y: Py<PyArray1<f64>>,
+    pub zmp_margin: Py<PyArray1<f64>>,
+}
+
+/// The exact verification of a humanoid retiming (`Retimed.verify_contacts`): each worst value
+/// over the sampled states and the grid points, with the `s` where it occurs.
+#[pyclass(module = "kinoretime._native", frozen, get_all)]
+pub struct ContactReport {
+    /// Worst contact-force margin: ≥ 0 is feasible (friction rows slack by margin × weight,
+    /// `|τ| ≤ (1 − margin) τ_max`); `grid_margin` at the grid points only.
+    pub margin: f64,
+    pub margin_s: f64,
+    pub grid_margin: f64,
+    pub grid_margin_s: f64,
+    /// Worst least `max_j |τ_j| / τ_max,j` over the feasible forces.
+    pub torque_ratio: f64,
+    pub torque_ratio_s: f64,
+    /// Worst distance (m) of the exact ZMP to the edge of its polygon, positive inside;
+    /// `grid_zmp_margin` at the grid points only.
+    pub zmp_margin: f64,
+    pub zmp_margin_s: f64,
+    pub grid_zmp_margin: f64,
+    /// Number of states checked.
+    pub samples: usize,
+    pub series: Py<ContactSeries>,
+}
+
+#[pymethods]
+impl ContactReport {
+    /// The scalar fields as a dict (for JSON; `series` left out).
+    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        for (name, value) in [
+            ("margin", self.margin),
+            ("margin_s", self.margin_s),
+            ("grid_margin", self.grid_margin),
+            ("grid_margin_s", self.grid_margin_s),
+            ("torque_ratio", self.torque_ratio),
+            ("torque_ratio_s", self.torque_ratio_s),
+            ("zmp_margin", self.zmp_margin),
+            ("zmp_margin_s", self.zmp_margin_s),
+            ("grid_zmp_margin", self.grid_zmp_margin),
+        ] {
+            out.set_item(name, value)?;
+        }
+        out.set_item("samples", self.samples)?;
+        Ok(out)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ContactReport(grid_margin={:.3e}, margin={:.3e}, torque_ratio={:.4}, \
+             zmp_margin={:.3e}, samples={})",
+            self.grid_margin, self.margin, self.torque_ratio, self.zmp_margin, self.samples
+        )
+    }
+}
