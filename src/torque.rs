@@ -1,6 +1,6 @@
 //! Joint torque limits of a fixed-base robot as canonical rows (`docs/method.md` §2):
-//! `τ = A s̈ + B ṡ² + G` with `A = ID(q, 0, q_s) − g`, `B = ID(q, q_s, q_ss) − g`,
-//! `G = ID(q, 0, 0)`: three RNEA calls per path point, no mass matrix.
+//! `τ = A s̈ + B ṡ² + G` from [`rbd::path_inverse_dynamics`] (three RNEA passes per path
+//! point, no mass matrix), two rows `±(A, B, G) − (0, 0, τ_max)` per limited joint.
 
 use rbd::{Data, Model};
 use std::sync::Arc;
@@ -11,7 +11,6 @@ pub struct TorqueLimits {
     model: Arc<Model>,
     data: Data,
     tau_max: Vec<f64>,
-    zeros: Vec<f64>,
     /// Scratch: A, B and G of the current point.
     a: Vec<f64>,
     b: Vec<f64>,
@@ -47,7 +46,6 @@ impl TorqueLimits {
             data: Data::new(&model),
             model,
             tau_max,
-            zeros: vec![0.0; nv],
             a: vec![0.0; nv],
             b: vec![0.0; nv],
             g: vec![0.0; nv],
@@ -77,16 +75,12 @@ impl ConstraintFamily for TorqueLimits {
         let (m, d) = (&*self.model, &mut self.data);
         // The path was checked against the model when the family was added, so these succeed;
         // a failure would leave non-finite rows that the solver reports by name.
-        let mut evaluate =
-            |v: &[f64], a: &[f64], out: &mut Vec<f64>| match rbd::rnea(m, d, p.q, v, a) {
-                Ok(t) => out.copy_from_slice(t.as_slice()),
-                Err(_) => out.iter_mut().for_each(|x| *x = f64::NAN),
-            };
-        evaluate(&self.zeros, &self.zeros, &mut self.g);
-        evaluate(&self.zeros, p.qs, &mut self.a);
-        evaluate(p.qs, p.qss, &mut self.b);
+        let coefficients = [&mut self.a[..], &mut self.b[..], &mut self.g[..]];
+        if rbd::path_inverse_dynamics(m, d, p.q, p.qs, p.qss, coefficients).is_err() {
+            self.g.fill(f64::NAN);
+        }
         for (j, &limit) in self.tau_max.iter().enumerate() {
-            let (a, b, c) = (self.a[j] - self.g[j], self.b[j] - self.g[j], self.g[j]);
+            let (a, b, c) = (self.a[j], self.b[j], self.g[j]);
             if limit.is_finite() {
                 out[2 * j] = Row::new(a, b, c - limit);
                 out[2 * j + 1] = Row::new(-a, -b, -c - limit);

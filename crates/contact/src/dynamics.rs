@@ -7,11 +7,10 @@ use rbd::{Data, Force, InputError, Model};
 use std::sync::Arc;
 
 /// A per-thread workspace evaluating one path point at a time (`docs/method.md` §2):
-/// `ID(q, ṡ q_s, s̈ q_s + ṡ² q_ss) = a s̈ + b ṡ² + g`, from three RNEA calls.
+/// `ID(q, ṡ q_s, s̈ q_s + ṡ² q_ss) = a s̈ + b ṡ² + g`, from [`rbd::path_inverse_dynamics`].
 pub struct Evaluator {
     model: Arc<Model>,
     data: Data,
-    zeros: Vec<f64>,
     /// Inverse-dynamics coefficients (size nv; the six base rows first, in the base frame).
     pub a: Vec<f64>,
     pub b: Vec<f64>,
@@ -31,7 +30,6 @@ impl Evaluator {
         let nv = model.nv();
         Evaluator {
             data: Data::new(&model),
-            zeros: vec![0.0; nv],
             a: vec![0.0; nv],
             b: vec![0.0; nv],
             g: vec![0.0; nv],
@@ -49,16 +47,8 @@ impl Evaluator {
     /// The inverse-dynamics and wrench coefficients at `(q, q_s, q_ss)`.
     pub fn evaluate(&mut self, q: &[f64], qs: &[f64], qss: &[f64]) -> Result<(), InputError> {
         let (m, d) = (&*self.model, &mut self.data);
-        self.g
-            .copy_from_slice(rbd::rnea(m, d, q, &self.zeros, &self.zeros)?.as_slice());
-        self.a
-            .copy_from_slice(rbd::rnea(m, d, q, &self.zeros, qs)?.as_slice());
-        self.b
-            .copy_from_slice(rbd::rnea(m, d, q, qs, qss)?.as_slice());
-        for j in 0..self.a.len() {
-            self.a[j] -= self.g[j];
-            self.b[j] -= self.g[j];
-        }
+        let coefficients = [&mut self.a[..], &mut self.b[..], &mut self.g[..]];
+        rbd::path_inverse_dynamics(m, d, q, qs, qss, coefficients)?;
         if m.is_floating() {
             // The free-flyer hangs from the universe: its placement in its parent is its world
             // placement.

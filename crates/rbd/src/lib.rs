@@ -51,6 +51,6 @@ pub use kinematics::{
     frame_placement, frame_velocity, Reference,
 };
 pub use model::{Frame, Model};
-pub use rnea::{base_wrench, gravity, nonlinear_effects, rnea};
+pub use rnea::{base_wrench, gravity, nonlinear_effects, path_inverse_dynamics, rnea};
 pub use spatial::{Force, Inertia, Motion, SE3};
 pub use urdf::{model_from_urdf_file, model_from_urdf_str, MimicPolicy, UrdfOptions};

@@ -53,6 +53,46 @@ pub(crate) fn rnea_unchecked(model: &Model, data: &mut Data, q: &[f64], v: &[f64
     }
 }
 
+/// Inverse dynamics along a path, affine in its `(s̈, ṡ²)` (`docs/method.md` §2). With
+/// `v = q_s ṡ` and `a = q_s s̈ + q_ss ṡ²`, `rnea(q, v, a) = A s̈ + B ṡ² + G` exactly, where
+/// `G = ID(q, 0, 0)`, `A = ID(q, 0, q_s) − G` and `B = ID(q, q_s, q_ss) − G` (`C(q, v) v` is
+/// quadratic in `v`): three RNEA passes, no mass matrix. Writes `A`, `B`, `G` into
+/// `coefficients` (each of size nv, in [`rnea`]'s convention); leaves `data` as after
+/// `rnea(q, q_s, q_ss)`.
+pub fn path_inverse_dynamics(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qs: &[f64],
+    qss: &[f64],
+    coefficients: [&mut [f64]; 3],
+) -> Result<(), InputError> {
+    check_state(model, q, qs, qss)?;
+    let [a, b, g] = coefficients;
+    for (what, out) in [("A", &*a), ("B", &*b), ("G", &*g)] {
+        if out.len() != model.nv() {
+            return Err(InputError::Length {
+                what,
+                got: out.len(),
+                expected: model.nv(),
+            });
+        }
+    }
+    let zeros = std::mem::take(&mut data.zeros);
+    rnea_unchecked(model, data, q, zeros.as_slice(), zeros.as_slice());
+    g.copy_from_slice(data.tau.as_slice());
+    rnea_unchecked(model, data, q, zeros.as_slice(), qs);
+    a.copy_from_slice(data.tau.as_slice());
+    data.zeros = zeros;
+    rnea_unchecked(model, data, q, qs, qss);
+    b.copy_from_slice(data.tau.as_slice());
+    for j in 0..g.len() {
+        a[j] -= g[j];
+        b[j] -= g[j];
+    }
+    Ok(())
+}
+
 /// Generalised gravity `g(q)` (size nv), into `data.tau`.
 pub fn gravity<'d>(
     model: &Model,
