@@ -7,10 +7,11 @@ use contact::{
     Contact, ContactSchedule, ContactStability, Mode, Phase, StabilityOptions, ZmpRegion, ZmpRows,
 };
 use criterion::{criterion_group, criterion_main, Criterion};
+use kinoretime::FloatingPath;
 use nalgebra::Vector3;
 use std::hint::black_box;
 use std::sync::Arc;
-use topp::{FloatingPath, Path};
+use topp::Path;
 
 mod robots;
 

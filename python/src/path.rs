@@ -1,12 +1,13 @@
 //! `kinoretime.Path`: a geometric path `q(s)` with exact derivatives.
 
 use crate::batch::{ArrayArg, Input};
+use kinoretime::FloatingPath;
 use numpy::ndarray::{Array2, Axis};
 use numpy::{IntoPyArray, PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Arc;
-use topp::{BoundaryCondition, FloatingPath, SplinePath};
+use topp::{BoundaryCondition, SplinePath};
 
 /// A path `q(s)` through waypoints: joint space, or a floating base (quaternion part on SO(3)).
 #[pyclass(module = "kinoretime._native", frozen)]

@@ -15,7 +15,7 @@ use contact::{
 };
 use nalgebra::Vector3;
 use std::sync::Arc;
-use topp::{BoundaryCondition, FloatingPath, Method, Retimer};
+use topp::{Method, Path, Retimer};
 
 const MASS: f64 = 10.0;
 const HEIGHT: f64 = 0.5;
@@ -56,10 +56,32 @@ fn state(s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     (q, qs, vec![0.0; 6])
 }
 
-fn path() -> FloatingPath {
-    let (q0, q1) = (state(0.0).0, state(1.0).0);
-    let waypoints: Vec<f64> = q0.iter().chain(&q1).copied().collect();
-    FloatingPath::new(&[0.0, 1.0], &waypoints, 7, &BoundaryCondition::NotAKnot).unwrap()
+/// The slide as a path: free-flyer `q` (nq = 7), base velocity in the base frame (nv = 6).
+struct Slide;
+
+impl Path for Slide {
+    fn nq(&self) -> usize {
+        7
+    }
+    fn nv(&self) -> usize {
+        6
+    }
+    fn s_start(&self) -> f64 {
+        0.0
+    }
+    fn s_end(&self) -> f64 {
+        1.0
+    }
+    fn eval(&self, s: f64, q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
+        let (at, at_s, at_ss) = state(s);
+        q.copy_from_slice(&at);
+        qs.copy_from_slice(&at_s);
+        qss.copy_from_slice(&at_ss);
+    }
+}
+
+fn path() -> Slide {
+    Slide
 }
 
 /// The bound on `|s̈|` from `f_min` and from friction.

@@ -36,7 +36,6 @@
 pub mod constraints;
 pub mod error;
 pub mod feasible;
-pub mod floating;
 pub mod path;
 pub mod retimer;
 pub mod rows;
@@ -52,7 +51,6 @@ pub use constraints::{
 };
 pub use error::{PathError, RetimeError};
 pub use feasible::Row;
-pub use floating::FloatingPath;
 pub use path::{Path, PathPoint, Reads, SampledPath, SplinePath};
 pub use retimer::{FamilyReport, Retimer};
 pub use solve::{Method, Profile, Scheme, SwitchKind, SwitchPoint};

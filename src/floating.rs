@@ -7,10 +7,8 @@
 //! `φ_i = log(R_0ᵀ R_i)`. Then `ω = J_r(φ) φ'` (the right Jacobian of SO(3)),
 //! `v = Rᵀ p'`, and their `s`-derivatives are exact.
 
-use crate::error::PathError;
-use crate::path::Path;
-use crate::spline::{BoundaryCondition, CubicSpline};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use topp::{BoundaryCondition, CubicSpline, Path, PathError};
 
 /// A floating-base path through configurations `[p, quaternion (x, y, z, w), joints]`.
 #[derive(Clone, Debug)]
@@ -258,7 +256,7 @@ mod tests {
 
     #[test]
     fn sampled_for_q_s_alone_the_path_holds_the_same_q_s() {
-        use crate::path::{Reads, SampledPath};
+        use topp::{Reads, SampledPath};
         let p = path();
         let grid = [0.0, 0.3, 0.9, 1.3];
         let (full, part) = (
