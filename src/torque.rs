@@ -4,7 +4,7 @@
 
 use rbd::{Data, Model};
 use std::sync::Arc;
-use topp::{Check, ConstraintFamily, PathPoint, Row};
+use topp::{Check, ConstraintFamily, PathPoint, RetimeError, Row};
 
 /// `|τ_j| ≤ τ_max,j` along the path, two rows per joint.
 pub struct TorqueLimits {
@@ -20,26 +20,26 @@ pub struct TorqueLimits {
 impl TorqueLimits {
     /// Torque limits `tau_max` (N·m or N, one per velocity coordinate, `inf` for none) of a
     /// fixed-base `model`.
-    pub fn new(model: Arc<Model>, tau_max: Vec<f64>) -> Result<TorqueLimits, String> {
+    pub fn new(model: Arc<Model>, tau_max: Vec<f64>) -> Result<TorqueLimits, RetimeError> {
         if model.is_floating() {
-            return Err(
+            return Err(RetimeError::Input(
                 "torque limits of a floating-base robot need contact forces: use the \
                 contact-stability rows"
                     .into(),
-            );
+            ));
         }
         if tau_max.len() != model.nv() {
-            return Err(format!(
+            return Err(RetimeError::Input(format!(
                 "tau_max has {} values for {} joints",
                 tau_max.len(),
                 model.nv()
-            ));
+            )));
         }
         if let Some(j) = tau_max.iter().position(|t| t.is_nan() || *t <= 0.0) {
-            return Err(format!(
+            return Err(RetimeError::Input(format!(
                 "tau_max[{j}] = {} must be positive (inf for none)",
                 tau_max[j]
-            ));
+            )));
         }
         let nv = model.nv();
         Ok(TorqueLimits {

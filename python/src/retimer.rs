@@ -147,7 +147,7 @@ impl Retimer {
     /// `|q̇_j| ≤ vmax_j` (a float for all joints, or one per joint; inf for none).
     fn joint_velocity_limits(&mut self, vmax: ArrayArg<'_>) -> PyResult<()> {
         let v = self.limits("vmax", &vmax)?;
-        let family = JointVelocity::new(v, self.joint_names()).map_err(PyValueError::new_err)?;
+        let family = JointVelocity::new(v, self.joint_names()).map_err(to_py_err)?;
         self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }
@@ -155,8 +155,7 @@ impl Retimer {
     /// `|q̈_j| ≤ amax_j`.
     fn joint_acceleration_limits(&mut self, amax: ArrayArg<'_>) -> PyResult<()> {
         let a = self.limits("amax", &amax)?;
-        let family =
-            JointAcceleration::new(a, self.joint_names()).map_err(PyValueError::new_err)?;
+        let family = JointAcceleration::new(a, self.joint_names()).map_err(to_py_err)?;
         self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }
@@ -176,8 +175,7 @@ impl Retimer {
             )));
         }
         let t = self.limits("tau_max", &tau_max)?;
-        let family =
-            kinoretime::TorqueLimits::new(robot.model.clone(), t).map_err(PyValueError::new_err)?;
+        let family = kinoretime::TorqueLimits::new(robot.model.clone(), t).map_err(to_py_err)?;
         self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }
@@ -205,8 +203,7 @@ impl Retimer {
             Input::read("c", &c, m)?,
         );
         let grid = self.lock().grid().to_vec();
-        let family = GridRows::new(name, &grid, a.values, b.values, c.values)
-            .map_err(PyValueError::new_err)?;
+        let family = GridRows::new(name, &grid, a.values, b.values, c.values).map_err(to_py_err)?;
         self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }

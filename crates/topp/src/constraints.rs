@@ -1,6 +1,7 @@
 //! Constraint families: objects that turn a path point into canonical rows
 //! `a s̈ + b ṡ² + c ≤ 0`, and that check a retimed state against their limits.
 
+use crate::error::RetimeError;
 use crate::feasible::{Row, XBounds};
 use crate::path::{PathPoint, Reads, SampledPath};
 
@@ -120,18 +121,18 @@ pub trait ConstraintFamily: Send {
     }
 }
 
-fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), String> {
+fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), RetimeError> {
     if limits.len() != dof {
-        return Err(format!(
+        return Err(RetimeError::Input(format!(
             "{name} limits have {} values for {dof} degrees of freedom",
             limits.len()
-        ));
+        )));
     }
     if let Some(i) = limits.iter().position(|v| v.is_nan() || *v <= 0.0) {
-        return Err(format!(
+        return Err(RetimeError::Input(format!(
             "{name} limit [{i}] = {} must be positive (inf for none)",
             limits[i]
-        ));
+        )));
     }
     Ok(())
 }
@@ -164,7 +165,7 @@ impl VelocityTerm {
 }
 
 impl JointVelocity {
-    pub fn new(vmax: Vec<f64>, names: Vec<String>) -> Result<Self, String> {
+    pub fn new(vmax: Vec<f64>, names: Vec<String>) -> Result<Self, RetimeError> {
         check_limits("velocity", &vmax, names.len())?;
         let terms = vmax
             .iter()
@@ -305,7 +306,7 @@ pub struct JointAcceleration {
 }
 
 impl JointAcceleration {
-    pub fn new(amax: Vec<f64>, names: Vec<String>) -> Result<Self, String> {
+    pub fn new(amax: Vec<f64>, names: Vec<String>) -> Result<Self, RetimeError> {
         check_limits("acceleration", &amax, names.len())?;
         let terms = amax
             .iter()
@@ -389,22 +390,22 @@ impl GridRows {
         a: Vec<f64>,
         b: Vec<f64>,
         c: Vec<f64>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, RetimeError> {
         let points = grid.len();
         if points == 0
             || !a.len().is_multiple_of(points)
             || a.len() != b.len()
             || a.len() != c.len()
         {
-            return Err(format!(
+            return Err(RetimeError::Input(format!(
                 "rows '{name}': a, b, c must all have shape (N + 1, m) with N + 1 \
                 = {points} grid points"
-            ));
+            )));
         }
         if let Some(i) = a.iter().chain(&b).chain(&c).position(|v| !v.is_finite()) {
-            return Err(format!(
+            return Err(RetimeError::Input(format!(
                 "rows '{name}': entry {i} of a, b, c (concatenated) is not finite"
-            ));
+            )));
         }
         Ok(GridRows {
             m: a.len() / points,
@@ -464,12 +465,12 @@ pub struct FixedVelocity {
 }
 
 impl FixedVelocity {
-    pub fn new(windows: Vec<(f64, f64, f64)>) -> Result<Self, String> {
+    pub fn new(windows: Vec<(f64, f64, f64)>) -> Result<Self, RetimeError> {
         for &(a, b, v) in &windows {
             if !(a.is_finite() && b.is_finite() && v.is_finite()) || a > b || v < 0.0 {
-                return Err(format!(
+                return Err(RetimeError::Input(format!(
                     "fixed-velocity window ({a}, {b}, ṡ = {v}) needs s_start ≤ s_end and ṡ ≥ 0"
-                ));
+                )));
             }
         }
         Ok(FixedVelocity { windows })

@@ -98,7 +98,7 @@ impl Retimer {
     pub fn fix_velocity(&mut self, s_start: f64, s_end: f64, sd: f64) -> Result<(), RetimeError> {
         let mut windows = self.windows.clone();
         windows.push((s_start, s_end, sd));
-        let family = Box::new(FixedVelocity::new(windows.clone()).map_err(RetimeError::Input)?);
+        let family = Box::new(FixedVelocity::new(windows.clone())?);
         self.windows = windows;
         self.revision += 1;
         match self.windows_family {
