@@ -7,20 +7,20 @@
 //! floor exerts on the robot, stacked point by point; point Jacobians are world-aligned;
 //! rows are in `(s̈, ṡ²)`: `a s̈ + b ṡ² + c ≤ 0`.
 
-pub mod base;
-pub mod contact;
-pub mod dynamics;
-pub mod error;
+mod base;
+mod contact;
+mod dynamics;
+mod error;
 pub mod exact;
-pub mod lp;
-pub mod paper;
-pub mod polygon;
-pub mod schedule;
-pub mod simplex;
-pub mod stability;
-pub mod system;
-pub mod verify;
-pub mod zmp;
+mod lp;
+mod paper;
+mod polygon;
+mod schedule;
+mod simplex;
+mod stability;
+mod system;
+mod verify;
+mod zmp;
 
 pub use contact::Contact;
 pub use dynamics::Evaluator;

@@ -63,19 +63,6 @@ impl DenseProblem {
         (self.n, self.m_eq, self.m_in)
     }
 
-    /// Solves again with a new cost `q` and the constraints of the last call.
-    pub fn resolve(&mut self, q: &[f64]) -> Outcome {
-        let updated = self
-            .solver
-            .as_mut()
-            .is_some_and(|s| s.update_q(&q.to_vec()).is_ok());
-        if updated {
-            self.finish()
-        } else {
-            Outcome::Failed
-        }
-    }
-
     /// Solves with cost `q`, constraint matrix `a` (row-major, `(m_eq + m_in) x n`) and right
     /// side `b`; the solution is in `self.z` when the outcome is [`Outcome::Solved`].
     pub fn solve(&mut self, q: &[f64], a: &[f64], b: &[f64]) -> Outcome {

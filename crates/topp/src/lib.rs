@@ -33,18 +33,18 @@
 //! # let _ = (qd, qdd);
 //! ```
 
-pub mod constraints;
-pub mod error;
+mod constraints;
+mod error;
 pub mod feasible;
-pub mod path;
-pub mod retimer;
-pub mod rows;
-pub mod singularity;
-pub mod solve;
+mod path;
+mod retimer;
+mod rows;
+mod singularity;
+mod solve;
 mod spare;
-pub mod spline;
+mod spline;
 mod stages;
-pub mod trajectory;
+mod trajectory;
 
 pub use constraints::{
     Check, ConstraintFamily, FixedVelocity, GridRows, JointAcceleration, JointVelocity,
@@ -53,6 +53,7 @@ pub use error::{PathError, RetimeError};
 pub use feasible::Row;
 pub use path::{Path, PathPoint, Reads, SampledPath, SplinePath};
 pub use retimer::{FamilyReport, Retimer};
+pub use rows::RowTable;
 pub use solve::{Method, Profile, Scheme, SwitchKind, SwitchPoint};
 pub use spline::{BoundaryCondition, CubicSpline};
 pub use trajectory::{PathState, Timing};
