@@ -266,6 +266,7 @@ impl Stage<'_> {
 }
 
 /// Solves for the time-optimal profile from `ṡ(start)² = x_start` to `ṡ(end)² = x_end`.
+///
 /// Dynamic singularities: where a row's `a` changes sign and its `ṡ²` cap there binds the profile,
 /// the time-optimal `s̈` grows without bound (like `|s − s*|^(k−1)`, `0 < k < 1`). There the
 /// profile is solved again with `s̈` held constant on a window of half-width
