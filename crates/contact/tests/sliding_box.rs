@@ -48,6 +48,16 @@ fn contact(model: &rbd::Model, mu: f64, f_min: f64) -> Contact {
     Contact::new(model, "box", corners(), mu, f_min).unwrap()
 }
 
+/// The box on its four corners (μ = 0.8, f_min = 10 N) along the whole slide.
+fn standing(model: &rbd::Model) -> Arc<ContactSchedule> {
+    let phase = Phase {
+        s_start: 0.0,
+        s_end: 1.0,
+        contacts: vec![0],
+    };
+    Arc::new(ContactSchedule::new(vec![contact(model, 0.8, 10.0)], vec![phase]).unwrap())
+}
+
 /// `(q, q_s, q_ss)` of the sliding path at `s`.
 fn state(s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let q = vec![TRAVEL * s, 0.0, HEIGHT, 0.0, 0.0, 0.0, 1.0];
@@ -78,10 +88,6 @@ impl Path for Slide {
         qs.copy_from_slice(&at_s);
         qss.copy_from_slice(&at_ss);
     }
-}
-
-fn path() -> Slide {
-    Slide
 }
 
 /// The bound on `|s̈|` from `f_min` and from friction.
@@ -139,13 +145,7 @@ fn exact_polygon_is_the_analytic_band() {
 fn verification_margin_changes_sign_at_the_bound() {
     let model = model();
     let tau = vec![f64::INFINITY; model.nv()];
-    let c = contact(&model, 0.8, 10.0);
-    let phase = Phase {
-        s_start: 0.0,
-        s_end: 1.0,
-        contacts: vec![0],
-    };
-    let schedule = Arc::new(ContactSchedule::new(vec![c], vec![phase]).unwrap());
+    let schedule = standing(&model);
     let mut verifier = Verifier::new(model.clone(), schedule, &tau).unwrap();
     let (q, qs, _) = state(0.5);
     let u = bound(0.8, 10.0);
@@ -188,14 +188,8 @@ fn paper_force_model_carries_the_base_equations() {
 fn retiming_the_slide_is_bang_bang_at_the_analytic_bound() {
     let model = model();
     let tau = vec![f64::INFINITY; model.nv()];
-    let path = Arc::new(path());
-    let c = contact(&model, 0.8, 10.0);
-    let phase = Phase {
-        s_start: 0.0,
-        s_end: 1.0,
-        contacts: vec![0],
-    };
-    let schedule = Arc::new(ContactSchedule::new(vec![c], vec![phase]).unwrap());
+    let path = Arc::new(Slide);
+    let schedule = standing(&model);
     let duration = |u: f64| 2.0 / u.sqrt();
     for mode in [Mode::Exact, Mode::Paper] {
         let mut retimer = Retimer::uniform(path.clone(), 200).unwrap();
