@@ -93,7 +93,8 @@ pub trait ConstraintFamily: Send {
     /// point's rows folded into `bounds[i]` (numbered from `offset`, the family's first row
     /// within a point) as [`XBounds::add`] folds them one by one, in order; `false` if some
     /// row may not be finite (the sum of the magnitudes of the rows' entries is not). The
-    /// default writes the rows, then folds them.
+    /// default writes the rows, then folds them; a family overrides it only for speed, and
+    /// is tested against the default (as [`JointVelocity`] is).
     fn x_only_rows_along(
         &mut self,
         path: &SampledPath,
@@ -149,9 +150,8 @@ pub struct JointVelocity {
 struct VelocityTerm {
     /// `−v_max²`, or `−1` for no limit.
     c: f64,
-    /// The bits of `q_s²` that `b` keeps: all of them, or none for no limit (`b = 0`,
-    /// whatever `q_s` is).
-    keep: u64,
+    /// Whether the joint has a limit: `b = q_s²` if so, else `b = 0` whatever `q_s` is.
+    limited: bool,
     /// `1 / v_max²` (0 for no limit): of a point's rows, the one with the least bound is the
     /// one with the largest `q_s² / v_max²`.
     inverse_square: f64,
@@ -160,7 +160,7 @@ struct VelocityTerm {
 impl VelocityTerm {
     #[inline(always)]
     fn row(&self, qs: f64) -> Row {
-        Row::new(0.0, f64::from_bits((qs * qs).to_bits() & self.keep), self.c)
+        Row::new(0.0, if self.limited { qs * qs } else { 0.0 }, self.c)
     }
 }
 
@@ -173,13 +173,13 @@ impl JointVelocity {
                 if v.is_finite() {
                     VelocityTerm {
                         c: -v * v,
-                        keep: u64::MAX,
+                        limited: true,
                         inverse_square: 1.0 / (v * v),
                     }
                 } else {
                     VelocityTerm {
                         c: -1.0,
-                        keep: 0,
+                        limited: false,
                         inverse_square: 0.0,
                     }
                 }
@@ -239,7 +239,9 @@ impl ConstraintFamily for JointVelocity {
     /// The rows, and per point only the row of the joint with the largest `q_s² / v_max²`
     /// folded: its bound `v_max² / q_s²` is the least, found with one division. (Where two
     /// joints' bounds are within a few units of round-off of each other, the one folded may
-    /// be either.)
+    /// be either.) Rows written and folded in one pass take 0.4 times the instructions of
+    /// the default, 13 % of a whole 7-DoF velocity and acceleration call at N = 1000
+    /// (callgrind; `docs/performance.md`).
     fn x_only_rows_along(
         &mut self,
         path: &SampledPath,
