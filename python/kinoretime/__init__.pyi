@@ -10,6 +10,7 @@ from ._native import Retimer as Retimer
 from ._native import Robot as Robot
 from ._native import RowTable as RowTable
 from ._native import StabilityStats as StabilityStats
+from ._native import SteppingMotion as SteppingMotion
 from ._native import UnboundedError as UnboundedError
 from ._native import UrdfError as UrdfError
 from ._native import admissible_polygon as admissible_polygon

@@ -1,7 +1,7 @@
 """Type stubs of kinoretime's Rust extension module."""
 
 from os import PathLike
-from typing import Literal, Optional, Sequence, Tuple, Union, overload
+from typing import Any, Literal, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -421,6 +421,22 @@ def stepping_motion(
     moves: int = 9,
     q0: Optional[ArrayLike] = None,
     sole_height: float = 0.0,
-) -> dict:
-    """The paper's stepping sequence by whole-body IK: ``t``, ``q``, ``phases``, ``com``,
-    ``foot_error``, ``com_error``."""
+) -> SteppingMotion:
+    """The paper's stepping sequence by whole-body IK."""
+
+class SteppingMotion:
+    """A whole-body stepping motion from :func:`stepping_motion`."""
+
+    t: FloatArray
+    """Sample times (s), ``(n,)``."""
+    q: FloatArray
+    """Configurations, ``(n, nq)``."""
+    phases: list[tuple[float, float, list[str]]]
+    """Support phases ``(t_start, t_end, feet)``, feet ``"left"`` and ``"right"``."""
+    com: FloatArray
+    """Centre-of-mass targets (world, m), ``(n, 3)``."""
+    foot_error: float
+    """Worst sole IK residual (m / rad)."""
+    com_error: float
+    """Worst centre-of-mass IK residual (m)."""
+    def as_dict(self) -> dict[str, Any]: ...

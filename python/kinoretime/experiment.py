@@ -179,12 +179,12 @@ class Reference:
             "right": kr.Contact(h.right, h.corners, mu=mu, f_min=f_min),
         }
         return kr.ContactSchedule(
-            [(a, b, [feet[c] for c in contacts]) for a, b, contacts in self.motion["phases"]]
+            [(a, b, [feet[c] for c in contacts]) for a, b, contacts in self.motion.phases]
         )
 
     @property
     def switches(self) -> list:
-        phases = self.motion["phases"]
+        phases = self.motion.phases
         return [phases[k][1] for k in range(len(phases) - 1)]
 
     def grid(self, segments: int) -> np.ndarray:
@@ -211,9 +211,9 @@ def reference(humanoid: Humanoid, moves: int = 9, chunk: float = 5.9, dt: float 
         q0=h.start(robot),
         sole_height=h.sole_height,
     )
-    path = kr.Path.from_samples(motion["t"], motion["q"], robot=robot)
+    path = kr.Path.from_samples(motion.t, motion.q, robot=robot)
     return Reference(
-        humanoid, robot, motion, path, float(motion["t"][-1]), time.perf_counter() - started
+        humanoid, robot, motion, path, float(motion.t[-1]), time.perf_counter() - started
     )
 
 
@@ -374,8 +374,8 @@ def run(
     for name in robots:
         ref = reference(HUMANOIDS[name](), moves=moves, chunk=chunk)
         log(
-            f"{name}: reference motion of {ref.duration:.1f} s ({len(ref.motion['t'])} IK samples,"
-            f" worst foot error {ref.motion['foot_error']:.1e} m)"
+            f"{name}: reference motion of {ref.duration:.1f} s ({len(ref.motion.t)} IK samples,"
+            f" worst foot error {ref.motion.foot_error:.1e} m)"
             f" in {ref.seconds:.2f} s"
         )
         checks = {}

@@ -75,14 +75,14 @@ def zmp_path(path: pathlib.Path, series: dict, reference, title: str):
     h = reference.humanoid
     robot = reference.robot
     corners = np.array(h.corners)[[0, 2, 3, 1, 0]]
-    for a, b, contacts in reference.motion["phases"]:
+    for a, b, contacts in reference.motion.phases:
         q = reference.path.eval(np.array([0.5 * (a + b)]))[0]
         for c in contacts:
             frame = h.left if c == "left" else h.right
             m = robot.frame_placement(q, frame)
             pts = (m[:3, :3] @ corners.T).T + m[:3, 3]
             ax.plot(pts[:, 0], pts[:, 1], color="gray", lw=0.8)
-    com = reference.motion["com"]
+    com = reference.motion.com
     ax.plot(com[:, 0], com[:, 1], color="tab:green", lw=1, label="reference COM")
     ax.plot(series.zmp_x, series.zmp_y, color="tab:blue", lw=0.8, label="retimed ZMP (exact)")
     ax.set_aspect("equal")

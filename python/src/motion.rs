@@ -4,7 +4,6 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 
 /// The paper's quasi-static stepping sequence for a floating-base `robot`: centre of mass
 /// over the left foot; right foot lifted by `step_height`, moved `step_length` forward and
@@ -19,8 +18,9 @@ use pyo3::types::PyDict;
 /// centres); in single support the centre of mass stands `com_inset` from the stance sole's
 /// centre toward the other foot, at `com_height`. `moves < 9` generates the first moves only.
 ///
-/// Returns a dict: `t` (n,), `q` (n, nq), `phases` [(t_start, t_end, ["left", "right"])],
-/// `com` (n, 3) targets, `foot_error` and `com_error` (worst IK residuals, m / rad).
+/// Returns a [`crate::results::SteppingMotion`]: `t` (n,), `q` (n, nq), `phases`
+/// [(t_start, t_end, ["left", "right"])], `com` (n, 3) targets, `foot_error` and `com_error`
+/// (worst IK residuals, m / rad).
 #[pyfunction]
 #[pyo3(signature = (
     robot, left_foot, right_foot, sole_center, stance_width, com_inset, com_height,
@@ -43,7 +43,7 @@ pub fn stepping_motion<'py>(
     moves: usize,
     q0: Option<Vec<f64>>,
     sole_height: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, crate::results::SteppingMotion>> {
     let model = robot.model.clone();
     let frame = |name: &str| {
         model
@@ -74,28 +74,23 @@ pub fn stepping_motion<'py>(
         .detach(move || motion::stepping_sequence(m, &q0, &settings))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = out.t.len();
-    let dict = PyDict::new(py);
-    dict.set_item("t", PyArray1::from_vec(py, out.t))?;
-    dict.set_item(
-        "q",
-        Array2::from_shape_vec((n, nq), out.q)
-            .expect("q shape")
-            .into_pyarray(py),
-    )?;
     let names = ["left", "right"];
-    let phases: Vec<(f64, f64, Vec<&str>)> = out
+    let phases = out
         .phases
         .iter()
-        .map(|(a, b, c)| (*a, *b, c.iter().map(|&k| names[k]).collect()))
+        .map(|(a, b, c)| (*a, *b, c.iter().map(|&k| names[k].to_string()).collect()))
         .collect();
-    dict.set_item("phases", phases)?;
-    dict.set_item(
-        "com",
-        Array2::from_shape_vec((n, 3), out.com.concat())
-            .expect("com shape")
-            .into_pyarray(py),
-    )?;
-    dict.set_item("foot_error", out.foot_error)?;
-    dict.set_item("com_error", out.com_error)?;
-    Ok(dict)
+    let com = Array2::from_shape_vec((n, 3), out.com.concat()).expect("com shape");
+    let motion = crate::results::SteppingMotion {
+        t: PyArray1::from_vec(py, out.t).unbind(),
+        q: Array2::from_shape_vec((n, nq), out.q)
+            .expect("q shape")
+            .into_pyarray(py)
+            .unbind(),
+        phases,
+        com: com.into_pyarray(py).unbind(),
+        foot_error: out.foot_error,
+        com_error: out.com_error,
+    };
+    Bound::new(py, motion)
 }

@@ -148,3 +148,45 @@ impl ContactReport {
         )
     }
 }
+
+/// A whole-body stepping motion from `stepping_motion`: the IK samples and their contact
+/// schedule.
+#[pyclass(module = "kinoretime._native", frozen, get_all)]
+pub struct SteppingMotion {
+    /// Sample times (s), `(n,)`, and configurations, `(n, nq)`.
+    pub t: Py<PyArray1<f64>>,
+    pub q: Py<PyArray2<f64>>,
+    /// The support phases `(t_start, t_end, feet)`, `feet` a list of `"left"` and `"right"`.
+    pub phases: Vec<(f64, f64, Vec<String>)>,
+    /// The centre-of-mass target at each sample (world, m), `(n, 3)`.
+    pub com: Py<PyArray2<f64>>,
+    /// Worst IK residuals over the samples: the soles' (m / rad) and the centre of mass's (m).
+    pub foot_error: f64,
+    pub com_error: f64,
+}
+
+#[pymethods]
+impl SteppingMotion {
+    /// The fields as a dict.
+    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        out.set_item("t", self.t.bind(py))?;
+        out.set_item("q", self.q.bind(py))?;
+        out.set_item("phases", self.phases.clone())?;
+        out.set_item("com", self.com.bind(py))?;
+        out.set_item("foot_error", self.foot_error)?;
+        out.set_item("com_error", self.com_error)?;
+        Ok(out)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let t = self.t.bind(py).readonly();
+        let t = t.as_slice().unwrap_or(&[]);
+        format!(
+            "SteppingMotion(samples={}, duration={:.3}, phases={})",
+            t.len(),
+            t.last().copied().unwrap_or(0.0),
+            self.phases.len()
+        )
+    }
+}

@@ -20,20 +20,23 @@ def short_reference():
 def test_ik_keeps_the_feet_in_place_and_reaches_the_com(short_reference):
     ref = short_reference
     robot, h, m = ref.robot, ref.humanoid, ref.motion
-    assert m["foot_error"] <= 1e-9 and m["com_error"] <= 1e-7
-    left0 = robot.frame_placement(m["q"][0], h.left)
-    for k in range(len(m["t"])):
-        q = m["q"][k]
+    fields = {"t", "q", "phases", "com", "foot_error", "com_error"}
+    assert isinstance(m, kr.SteppingMotion) and set(m.as_dict()) == fields
+    assert m.q.shape == (len(m.t), robot.nq) and m.com.shape == (len(m.t), 3)
+    assert m.foot_error <= 1e-9 and m.com_error <= 1e-7
+    left0 = robot.frame_placement(m.q[0], h.left)
+    for k in range(len(m.t)):
+        q = m.q[k]
         # The left foot is the stance foot throughout: it stays put to 1e-9 m.
         assert np.max(np.abs(robot.frame_placement(q, h.left) - left0)) <= 1e-9
-        assert np.max(np.abs(robot.com(q) - m["com"][k])) <= 1e-7
+        assert np.max(np.abs(robot.com(q) - m.com[k])) <= 1e-7
         lo, hi = robot.lower_position_limit, robot.upper_position_limit
         assert np.all(q[7:] >= lo[7:] - 1e-12) and np.all(q[7:] <= hi[7:] + 1e-12)
         # The base stays upright (quaternion close to identity).
         assert abs(abs(q[6]) - 1) < 1e-3
     # The right foot is lifted by 4 cm by the end of move 2 and moved forward in move 3.
-    right = np.array([robot.frame_placement(q, h.right)[:3, 3] for q in m["q"]])
-    lifted = int(np.argmin(np.abs(m["t"] - 4.0)))
+    right = np.array([robot.frame_placement(q, h.right)[:3, 3] for q in m.q])
+    lifted = int(np.argmin(np.abs(m.t - 4.0)))
     assert (
         abs(right[lifted, 2] - 0.04) < 1e-9
         and abs(right[-1, 0] - 0.15) < 1e-9
@@ -43,7 +46,7 @@ def test_ik_keeps_the_feet_in_place_and_reaches_the_com(short_reference):
 
 def test_schedule_and_grid_follow_the_moves(short_reference):
     ref = short_reference
-    assert ref.motion["phases"] == [(0.0, 2.0, ["left", "right"]), (2.0, 6.0, ["left"])]
+    assert ref.motion.phases == [(0.0, 2.0, ["left", "right"]), (2.0, 6.0, ["left"])]
     assert ref.switches == [2.0]
     grid = ref.grid(7)
     assert 2.0 in grid and grid[0] == 0 and grid[-1] == ref.duration
@@ -138,7 +141,7 @@ def test_demo_command_end_to_end(tmp_path):
 
 def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     ref = short_reference
-    np.savez(tmp_path / "motion.npz", t=ref.motion["t"], q=ref.motion["q"])
+    np.savez(tmp_path / "motion.npz", t=ref.motion.t, q=ref.motion.q)
     h = ref.humanoid
     config = {
         "urdf": experiment.bundled_urdf(),
@@ -147,7 +150,7 @@ def test_retime_command_on_a_user_motion(tmp_path, short_reference):
             side: {"frame": frame, "points": h.corners, "mu": 0.8, "f_min": 10.0}
             for side, frame in (("left", h.left), ("right", h.right))
         },
-        "schedule": ref.motion["phases"],
+        "schedule": ref.motion.phases,
         "zmp_disc": 0.05,
     }
     (tmp_path / "config.json").write_text(json.dumps(config))
@@ -189,7 +192,7 @@ def test_paper_experiment_speedups(name):
     if name == "g1" and experiment.example_robot_data_dir() is None:
         missing("example-robot-data")
     ref = experiment.reference(experiment.HUMANOIDS[name]())
-    assert ref.motion["foot_error"] <= 1e-9
+    assert ref.motion.foot_error <= 1e-9
     for set_name, floor in [("P1", 53.0 / 24.0), ("P2", 53.0 / 12.3)]:
         durations = {}
         for mode in ("paper", "exact"):

@@ -25,21 +25,22 @@
 //! assert!((tau[0] - 2.0 * 9.81 * 0.5f64.sin()).abs() < 1e-12);
 //! ```
 
-pub mod check;
-pub mod com;
-pub mod configuration;
-pub mod crba;
-pub mod data;
-pub mod error;
-pub mod jacobian;
-pub mod joint;
-pub mod kinematics;
-pub mod model;
-pub mod rnea;
-pub mod spatial;
-pub mod urdf;
+mod check;
+mod com;
+mod configuration;
+mod crba;
+mod data;
+mod error;
+mod jacobian;
+mod joint;
+mod kinematics;
+mod model;
+mod rnea;
+mod spatial;
+mod urdf;
 
 pub use com::{center_of_mass, com_jacobian};
+pub use check::check_configuration;
 pub use configuration::{neutral, random_configuration};
 pub use crba::crba;
 pub use data::Data;
