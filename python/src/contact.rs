@@ -289,8 +289,7 @@ fn state(
             qss.len()
         )));
     }
-    rbd::check_configuration(&robot.model, &q)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    rbd::check_configuration(&robot.model, &q).map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok((q, qs, qss))
 }
 

@@ -97,8 +97,7 @@ impl Ik {
                 "whole-body IK needs a floating-base robot".into(),
             ));
         }
-        rbd::check_configuration(&model, &posture)
-            .map_err(|e| IkError::Input(e.to_string()))?;
+        rbd::check_configuration(&model, &posture).map_err(|e| IkError::Input(e.to_string()))?;
         Ok(Ik {
             data: Data::new(&model),
             model,

@@ -39,8 +39,8 @@ mod rnea;
 mod spatial;
 mod urdf;
 
-pub use com::{center_of_mass, com_jacobian};
 pub use check::check_configuration;
+pub use com::{center_of_mass, com_jacobian};
 pub use configuration::{neutral, random_configuration};
 pub use crba::crba;
 pub use data::Data;
