@@ -19,7 +19,7 @@ use crate::rows::RowTable;
 
 /// The rows of every segment at its middle ([`RowTable::inside`]), and which segments are
 /// clear of the jumps of the rows (`s̈` stays constant on the others).
-pub(crate) struct Between {
+pub(super) struct Between {
     m: usize,
     half: Vec<Row>,
     smooth: Vec<bool>,
@@ -92,8 +92,9 @@ pub(super) fn backward(
         // the least ṡ² (reachability).
         let decelerating = next < n && slope[next].is_some();
         let along = if decelerating { sloped(stage) } else { None };
-        // The constant-s̈ stage, and whether its top reaches hi at the next point (where it
-        // does not, no deceleration starts here and the sloped stage cannot do better).
+        // The constant-s̈ stage, and whether its top reaches hi at the next point: elsewhere
+        // the sloped stage is tried only where that happens (a deceleration starts) or where
+        // the constant stage fails.
         let mut reaches_next = true;
         let constant = (along.is_none() || p.method == Method::Reachability).then(|| {
             let lines = stage.fill(i, next, lo_next, hi_next);
