@@ -2,6 +2,7 @@ from ._native import Contact as Contact
 from ._native import ContactReport as ContactReport
 from ._native import ContactSchedule as ContactSchedule
 from ._native import ContactSeries as ContactSeries
+from ._native import FeedForward as FeedForward
 from ._native import InfeasibleError as InfeasibleError
 from ._native import KinoretimeError as KinoretimeError
 from ._native import Path as Path

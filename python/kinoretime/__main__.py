@@ -142,10 +142,17 @@ def retime(args) -> int:
         retimer.fix_velocity(a, b, 1.0)
     result = retimer.solve(sdd=config.get("sdd", "constant"))
     dt = float(args.dt)
-    ts, qs, qd, qdd = result.sample(dt)
+    # The samples with their feed-forward: torques (and contact forces with a schedule).
+    if schedule is not None:
+        arrays = result.feedforward(robot, schedule, tau, dt=dt).as_dict()
+    elif not floating:
+        arrays = result.feedforward(robot, dt=dt).as_dict()
+    else:
+        ts, qs, qd, qdd = result.sample(dt)
+        arrays = {"t": ts, "q": qs, "qd": qd, "qdd": qdd}
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    np.savez(out / "retimed.npz", t=ts, q=qs, qd=qd, qdd=qdd)
+    np.savez(out / "retimed.npz", **arrays)
     report = {
         "reference_duration": float(t[-1] - t[0]),
         "duration": result.duration,

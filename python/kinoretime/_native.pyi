@@ -356,6 +356,40 @@ class Retimed:
         floor_height: float = 0.0,
     ) -> ContactReport:
         """The exact contact-force check at every sample and grid point."""
+    def feedforward(
+        self,
+        robot: Robot,
+        schedule: Optional[ContactSchedule] = None,
+        tau_max: Optional[ArrayLike] = None,
+        dt: float = 0.001,
+    ) -> FeedForward:
+        """The samples every ``dt`` with the torques (and, floating base with ``schedule`` and
+        ``tau_max``, the contact forces of the largest margin) that produce them."""
+
+class FeedForward:
+    """The feed-forward of a retimed motion, one row per sample (``Retimed.feedforward``)."""
+
+    t: FloatArray
+    """Sample times (s), ``(n,)``."""
+    q: FloatArray
+    """Configurations, ``(n, nq)``."""
+    qd: FloatArray
+    """Velocities, ``(n, nv)``."""
+    qdd: FloatArray
+    """Accelerations, ``(n, nv)``."""
+    tau: FloatArray
+    """Actuated joint torques (N·m or N): ``(n, nv - 6)`` floating base, ``(n, nv)`` fixed."""
+    forces: Optional[FloatArray]
+    """Floating base: the force on the robot at each contact point (world, N), ``(n, k, 3)``,
+    zero at inactive points."""
+    points: Optional[list[str]]
+    """The ``k`` contact points' labels, ``frame[index]``."""
+    residual: Optional[FloatArray]
+    """Norm of the base equations' residual (N and N·m), ``(n,)``."""
+    margin: Optional[FloatArray]
+    """Contact-force margin of the forces, ``(n,)``: ≥ 0 feasible, negative where no force
+    meets every row (the least violating forces are given)."""
+    def as_dict(self) -> dict[str, Any]: ...
 
 class Contact:
     """Contact points fixed on a robot frame (frame coordinates, m) with friction coefficient

@@ -76,6 +76,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<results::ContactReport>()?;
     m.add_class::<results::ContactSeries>()?;
     m.add_class::<results::SteppingMotion>()?;
+    m.add_class::<results::FeedForward>()?;
     m.add_class::<contact::Contact>()?;
     m.add_class::<contact::ContactSchedule>()?;
     m.add_function(wrap_pyfunction!(contact::force_model, m)?)?;

@@ -1,6 +1,6 @@
 //! Typed results handed to Python: read-only attributes, arrays as numpy arrays.
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -188,5 +188,55 @@ impl SteppingMotion {
             t.last().copied().unwrap_or(0.0),
             self.phases.len()
         )
+    }
+}
+
+/// The feed-forward of a retimed motion (`Retimed.feedforward`), one row per sample.
+#[pyclass(module = "kinoretime._native", frozen, get_all)]
+pub struct FeedForward {
+    /// Sample times (s), `(n,)`; configurations `(n, nq)`, velocities and accelerations
+    /// `(n, nv)` (Pinocchio's conventions).
+    pub t: Py<PyArray1<f64>>,
+    pub q: Py<PyArray2<f64>>,
+    pub qd: Py<PyArray2<f64>>,
+    pub qdd: Py<PyArray2<f64>>,
+    /// Actuated joint torques (N·m or N): `(n, nv − 6)` for a floating base, `(n, nv)` fixed.
+    pub tau: Py<PyArray2<f64>>,
+    /// Floating base only (`None` otherwise): the force on the robot at each contact point
+    /// (world frame, N), `(n, k, 3)`, zero at inactive points; the points' labels
+    /// (`frame[index]`, the schedule's contacts in order); the norm of the base equations'
+    /// residual (N and N·m), `(n,)`; and the forces' contact-force margin, `(n,)`: ≥ 0 where
+    /// they meet friction, `f_min` and `|τ| ≤ (1 − margin) τ_max`, negative where no force
+    /// does (the least violating ones are given), `-inf` where none is within the LP's bounds.
+    pub forces: Option<Py<PyArray3<f64>>>,
+    pub points: Option<Vec<String>>,
+    pub residual: Option<Py<PyArray1<f64>>>,
+    pub margin: Option<Py<PyArray1<f64>>>,
+}
+
+#[pymethods]
+impl FeedForward {
+    /// The arrays as a dict (the floating-base ones only where present), e.g. for `np.savez`.
+    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        out.set_item("t", self.t.bind(py))?;
+        out.set_item("q", self.q.bind(py))?;
+        out.set_item("qd", self.qd.bind(py))?;
+        out.set_item("qdd", self.qdd.bind(py))?;
+        out.set_item("tau", self.tau.bind(py))?;
+        if let (Some(f), Some(p), Some(r), Some(m)) =
+            (&self.forces, &self.points, &self.residual, &self.margin)
+        {
+            out.set_item("forces", f.bind(py))?;
+            out.set_item("points", p.clone())?;
+            out.set_item("residual", r.bind(py))?;
+            out.set_item("margin", m.bind(py))?;
+        }
+        Ok(out)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let n = self.t.bind(py).len();
+        format!("FeedForward(samples={n})")
     }
 }

@@ -515,6 +515,129 @@ impl Retimed {
         ))
     }
 
+    /// The feed-forward of the retimed motion sampled every `dt` (from 0 to the end, the last
+    /// sample at the end): `t`, `q`, `qd`, `qdd`, and `tau`, the actuated joints' torques. For a
+    /// floating-base robot (`schedule` and `tau_max` required) the contact forces come from the
+    /// LP of the largest contact-force margin (friction, `f_min`, `|τ| ≤ (1 − margin) τ_max`)
+    /// and `tau` is what they leave of the inverse dynamics; for a fixed base (no schedule)
+    /// `tau` is the inverse dynamics.
+    #[pyo3(signature = (robot, schedule = None, tau_max = None, dt = 0.001))]
+    fn feedforward(
+        &self,
+        py: Python<'_>,
+        robot: &crate::robot::Robot,
+        schedule: Option<&ContactSchedule>,
+        tau_max: Option<ArrayArg<'_>>,
+        dt: f64,
+    ) -> PyResult<crate::results::FeedForward> {
+        let path = self
+            .retimer
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .path()
+            .clone();
+        let model = robot.model.clone();
+        let (nq, nv) = (model.nq(), model.nv());
+        if path.nq() != nq || path.nv() != nv {
+            return Err(PyValueError::new_err(format!(
+                "the retimed path has nq = {}, nv = {}; the robot {nq} and {nv}",
+                path.nq(),
+                path.nv()
+            )));
+        }
+        let timing = self.timing.clone();
+        let samples = |py: Python<'_>, t: &[f64], q: Vec<f64>, v: Vec<f64>, a: Vec<f64>| {
+            let n = t.len();
+            let shape = |x: Vec<f64>, w: usize| {
+                Array2::from_shape_vec((n, w), x)
+                    .expect("sample shapes")
+                    .into_pyarray(py)
+                    .unbind()
+            };
+            (
+                PyArray1::from_slice(py, t).unbind(),
+                shape(q, nq),
+                shape(v, nv),
+                shape(a, nv),
+            )
+        };
+        if !model.is_floating() {
+            if schedule.is_some() {
+                return Err(PyValueError::new_err(
+                    "a contact schedule needs a floating-base robot (load it with \
+                     floating_base=True)",
+                ));
+            }
+            let t = timing.sample_times(dt).map_err(to_py_err)?;
+            let (q, v, a) = timing.sample(path.as_ref(), &t);
+            let tau = py
+                .detach(|| {
+                    let mut data = rbd::Data::new(&model);
+                    let mut tau = Vec::with_capacity(t.len() * nv);
+                    for k in 0..t.len() {
+                        let (q, v, a) =
+                            (&q[k * nq..][..nq], &v[k * nv..][..nv], &a[k * nv..][..nv]);
+                        tau.extend_from_slice(rbd::rnea(&model, &mut data, q, v, a)?.as_slice());
+                    }
+                    Ok::<_, rbd::InputError>(tau)
+                })
+                .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            let tau = Array2::from_shape_vec((t.len(), nv), tau).expect("tau shape");
+            let (t, q, qd, qdd) = samples(py, &t, q, v, a);
+            return Ok(crate::results::FeedForward {
+                t,
+                q,
+                qd,
+                qdd,
+                tau: tau.into_pyarray(py).unbind(),
+                forces: None,
+                points: None,
+                residual: None,
+                margin: None,
+            });
+        }
+        let (Some(schedule), Some(tau_max)) = (schedule, tau_max) else {
+            return Err(PyValueError::new_err(
+                "a floating-base robot's feed-forward needs its contact schedule and tau_max",
+            ));
+        };
+        let tau_max: Vec<f64> = tau_max.as_array().iter().copied().collect();
+        let sched = schedule.to_rust(&model)?;
+        let points = contact::point_labels(&sched);
+        let series = py
+            .detach(|| contact::feedforward(model, sched, &tau_max, path.as_ref(), &timing, dt))
+            .map_err(crate::contact::contact_err)?;
+        let (n, k) = (series.t.len(), points.len());
+        let tau: Vec<f64> = series
+            .samples
+            .iter()
+            .flat_map(|f| f.tau.iter().copied())
+            .collect();
+        let forces: Vec<f64> = series
+            .samples
+            .iter()
+            .flat_map(|f| f.forces.iter().flatten().copied())
+            .collect();
+        let column = |f: fn(&contact::FeedForward) -> f64| {
+            PyArray1::from_iter(py, series.samples.iter().map(f)).unbind()
+        };
+        let (residual, margin) = (column(|f| f.residual), column(|f| f.margin));
+        let tau = Array2::from_shape_vec((n, nv - 6), tau).expect("tau shape");
+        let forces = numpy::ndarray::Array3::from_shape_vec((n, k, 3), forces).expect("shape");
+        let (t, q, qd, qdd) = samples(py, &series.t, series.q, series.v, series.a);
+        Ok(crate::results::FeedForward {
+            t,
+            q,
+            qd,
+            qdd,
+            tau: tau.into_pyarray(py).unbind(),
+            forces: Some(forces.into_pyarray(py).unbind()),
+            points: Some(points),
+            residual: Some(residual),
+            margin: Some(margin),
+        })
+    }
+
     /// Re-evaluates every constraint family on the trajectory sampled every `dt` (and at the
     /// grid points): a dict of family name to its worst ratio |quantity| / limit (or, for
     /// user rows, the worst row value, ≤ 0 when satisfied).

@@ -171,7 +171,15 @@ def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     assert report["duration"] < report["reference_duration"]
     assert report["contacts"]["grid_margin"] >= -1e-6
     retimed = np.load(tmp_path / "out" / "retimed.npz")
-    assert retimed["q"].shape[1] == ref.robot.nq
+    n, nv = len(retimed["t"]), ref.robot.nv
+    assert retimed["q"].shape == (n, ref.robot.nq) and retimed["qdd"].shape == (n, nv)
+    # The feed-forward: torques, the forces at the 8 sole corners, their residual and margin.
+    assert retimed["tau"].shape == (n, nv - 6) and retimed["forces"].shape == (n, 8, 3)
+    assert list(retimed["points"]) == [f"{h.left}[{k}]" for k in range(4)] + [
+        f"{h.right}[{k}]" for k in range(4)
+    ]
+    weight = ref.robot.total_mass * 9.81
+    assert retimed["residual"].max() <= 1e-9 * weight and retimed["margin"].min() >= -1e-3
     # A bad config is a clean error, not a traceback.
     (tmp_path / "bad.json").write_text(json.dumps({**config, "urdf": "missing.urdf"}))
     bad_cmd = [*cmd[:6], str(tmp_path / "bad.json"), *cmd[7:]]

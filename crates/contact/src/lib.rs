@@ -32,5 +32,8 @@ pub use schedule::{ContactSchedule, Phase};
 pub use stability::{
     force_model_at, polygon_at, ContactStability, StabilityOptions, StabilityStats,
 };
-pub use verify::{verify_contacts, ContactReport, Verifier};
+pub use verify::{
+    feedforward, point_labels, verify_contacts, ContactReport, FeedForward, FeedForwardSeries,
+    Verifier,
+};
 pub use zmp::{Mode, ZmpRegion, ZmpRows};

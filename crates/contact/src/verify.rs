@@ -28,6 +28,9 @@ pub struct Verifier {
     lps: Vec<((usize, bool), Simplex)>,
     bounds: Vec<(usize, usize)>,
     fp: Vec<f64>,
+    /// The nullspace coordinates of the last LP's forces (`f = f_p + N z`; zeros if none).
+    z: Vec<f64>,
+    force: Vec<f64>,
     column: Vec<f64>,
     tmp: Vec<f64>,
     a: Vec<f64>,
@@ -56,6 +59,8 @@ impl Verifier {
             lps: Vec::new(),
             bounds: Vec::new(),
             fp: Vec::new(),
+            z: Vec::new(),
+            force: Vec::new(),
             column: Vec::new(),
             tmp: Vec::new(),
             a: Vec::new(),
@@ -127,6 +132,7 @@ impl Verifier {
     fn solve(&mut self, margin: bool, slack: f64) -> f64 {
         if !self.base.factor(&self.sys) {
             // The contacts cannot carry an arbitrary wrench: no margin, no force.
+            self.fp.clear();
             return if margin {
                 f64::NEG_INFINITY
             } else {
@@ -201,8 +207,13 @@ impl Verifier {
         if status == Status::Failed {
             status = lp.solve(&c, &self.bounds);
         }
+        self.z.clear();
+        self.z.resize(free, 0.0);
         match status {
-            Status::Optimal => lp.w[free],
+            Status::Optimal => {
+                self.z.copy_from_slice(&lp.w[..free]);
+                lp.w[free]
+            }
             Status::Infeasible if margin => f64::NEG_INFINITY,
             Status::Infeasible => f64::INFINITY,
             // Numerical trouble in the simplex: the same LP on Clarabel.
@@ -211,11 +222,72 @@ impl Verifier {
                 let cost: Vec<f64> = c.iter().map(|v| -v).collect();
                 let mut fallback = DenseProblem::new(n, 0, m, None);
                 match fallback.solve(&cost, &self.a, &self.b) {
-                    Outcome::Solved => fallback.z[free],
+                    Outcome::Solved => {
+                        self.z.copy_from_slice(&fallback.z[..free]);
+                        fallback.z[free]
+                    }
                     _ if margin => f64::NEG_INFINITY,
                     _ => f64::INFINITY,
                 }
             }
+        }
+    }
+
+    /// The feed-forward of the state `(q, v, a)` at `s`: the contact forces of the largest
+    /// margin ([`Verifier::margin`]'s LP) and the joint torques they leave. At a support
+    /// switch, the phase with the larger margin.
+    pub fn feedforward(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        s: f64,
+    ) -> Result<FeedForward, ContactError> {
+        self.eval
+            .inverse_dynamics(q, v, a)
+            .map_err(|e| ContactError::Input(e.to_string()))?;
+        let mut best: Option<FeedForward> = None;
+        for phase in self.phases(s) {
+            self.sys
+                .load(&mut self.eval, q, &self.schedule, phase, &self.act)?;
+            let margin = self.solve(true, 0.0);
+            let this = self.loaded_feedforward(margin);
+            if best.as_ref().is_none_or(|b| this.margin > b.margin) {
+                best = Some(this);
+            }
+        }
+        best.ok_or_else(|| ContactError::Input(format!("no contact phase at s = {s}")))
+    }
+
+    /// The forces of the last LP of the loaded phase (none if the base equations could not
+    /// be factored, margin −∞), the torques they leave and the base residual.
+    fn loaded_feedforward(&mut self, margin: f64) -> FeedForward {
+        let nv = self.eval.model().nv();
+        let cols = 3 * self.sys.k;
+        if self.fp.len() == cols {
+            self.base.with_nullspace(&self.fp, &self.z, &mut self.force);
+        } else {
+            self.force.clear();
+        }
+        self.force.resize(cols, 0.0);
+        let (g, jc, f) = (&self.eval.g, &self.eval.jc, &self.force);
+        // (J_Cᵀ f)_v: the generalised force of the contact forces on velocity index v.
+        let applied = |v: usize| (0..cols).map(|c| jc[c * nv + v] * f[c]).sum::<f64>();
+        let tau = (6..nv).map(|v| g[v] - applied(v)).collect();
+        let residual = (0..6)
+            .map(|r| (g[r] - applied(r)).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let offsets = point_offsets(&self.schedule);
+        let mut forces = vec![[0.0; 3]; offsets[offsets.len() - 1]];
+        for (i, &(contact, point)) in self.sys.owner.iter().enumerate() {
+            forces[offsets[contact] + point] = [f[3 * i], f[3 * i + 1], f[3 * i + 2]];
+        }
+        FeedForward {
+            tau,
+            forces,
+            residual,
+            margin,
         }
     }
 
@@ -233,6 +305,99 @@ impl Verifier {
             .map_err(|e| ContactError::Input(e.to_string()))?;
         Ok(crate::zmp::zmp_of(&self.eval.wrench[2], z0))
     }
+}
+
+/// The feed-forward of one retimed state ([`Verifier::feedforward`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FeedForward {
+    /// Torques of the actuated joints (velocity indices `6..nv`, in order; N·m or N).
+    pub tau: Vec<f64>,
+    /// The force on the robot at every contact point of the schedule (world frame, N; the
+    /// contacts in the schedule's order, each one's points in order), zero at the points of
+    /// inactive contacts.
+    pub forces: Vec<[f64; 3]>,
+    /// Norm of the base equations' residual `ID_base − J_Cuᵀ f` (base frame; N and N·m).
+    pub residual: f64,
+    /// The forces' contact-force margin ([`Verifier::margin`]): ≥ 0 where they meet every
+    /// friction, `f_min` and torque row; negative where no force does (the LP's least violating
+    /// forces are given); `−∞` where none comes within the LP's bounds (the minimum-norm
+    /// solution of the base equations is given) or the contacts cannot carry the base's
+    /// wrench at all (zero forces).
+    pub margin: f64,
+}
+
+/// The first index of each contact's points in [`FeedForward::forces`], and the total.
+fn point_offsets(schedule: &ContactSchedule) -> Vec<usize> {
+    let mut offsets = vec![0];
+    for c in schedule.contacts() {
+        offsets.push(offsets[offsets.len() - 1] + c.points.len());
+    }
+    offsets
+}
+
+/// The labels of [`FeedForward::forces`]: `frame[index]` per contact point.
+pub fn point_labels(schedule: &ContactSchedule) -> Vec<String> {
+    schedule
+        .contacts()
+        .iter()
+        .flat_map(|c| (0..c.points.len()).map(move |p| format!("{}[{p}]", c.frame_name)))
+        .collect()
+}
+
+/// A retimed motion sampled every `dt` (from 0 to its duration, the last sample at the end),
+/// with its feed-forward.
+#[derive(Clone, Debug)]
+pub struct FeedForwardSeries {
+    /// Sample times (s); configurations (`nq` each), velocities and accelerations (`nv` each),
+    /// sample-major.
+    pub t: Vec<f64>,
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub a: Vec<f64>,
+    /// The feed-forward at each sample.
+    pub samples: Vec<FeedForward>,
+}
+
+/// [`Verifier::feedforward`] at every `dt` of `timing` on `path`.
+pub fn feedforward(
+    model: Arc<Model>,
+    schedule: Arc<ContactSchedule>,
+    tau_max: &[f64],
+    path: &dyn Path,
+    timing: &Timing,
+    dt: f64,
+) -> Result<FeedForwardSeries, ContactError> {
+    let (nq, nv) = (model.nq(), model.nv());
+    if path.nq() != nq || path.nv() != nv {
+        return Err(ContactError::Input(format!(
+            "the path has nq = {}, nv = {}; the robot {nq} and {nv}",
+            path.nq(),
+            path.nv()
+        )));
+    }
+    let mut verifier = Verifier::new(model, schedule, tau_max)?;
+    let t = timing
+        .sample_times(dt)
+        .map_err(|e| ContactError::Input(e.to_string()))?;
+    let n = t.len();
+    let mut out = FeedForwardSeries {
+        q: Vec::with_capacity(n * nq),
+        v: Vec::with_capacity(n * nv),
+        a: Vec::with_capacity(n * nv),
+        samples: Vec::with_capacity(n),
+        t,
+    };
+    let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
+    for &t in &out.t {
+        let state = timing.state_at(t);
+        path.eval(state.s, &mut q, &mut qs, &mut qss);
+        let (v, a) = crate::dynamics::retimed_state(&qs, &qss, state.sd, state.sdd);
+        out.samples.push(verifier.feedforward(&q, &v, &a, state.s)?);
+        out.q.extend_from_slice(&q);
+        out.v.extend(v);
+        out.a.extend(a);
+    }
+    Ok(out)
 }
 
 /// The worst figures of a verified trajectory, and where (path parameter `s`).

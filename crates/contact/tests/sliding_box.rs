@@ -163,6 +163,54 @@ fn verification_margin_changes_sign_at_the_bound() {
 }
 
 #[test]
+fn feedforward_forces_carry_the_box_with_the_analytic_margin() {
+    let model = model();
+    let tau = vec![f64::INFINITY; model.nv()];
+    let schedule = standing(&model);
+    let mut verifier = Verifier::new(model.clone(), schedule, &tau).unwrap();
+    let (q, qs, _) = state(0.5);
+    let weight = MASS * G;
+    let u = bound(0.8, 10.0);
+    for factor in [0.0, 0.5, -0.9, 1.2] {
+        let a: Vec<f64> = qs.iter().map(|v| v * factor * u).collect();
+        let v: Vec<f64> = qs.iter().map(|v| v * 2.0).collect();
+        let ff = verifier.feedforward(&q, &v, &a, 0.5).unwrap();
+        assert!(ff.tau.is_empty() && ff.forces.len() == 4);
+        // The floor supplies m (L s̈, 0, g), and the forces meet the base equations.
+        let total = ff
+            .forces
+            .iter()
+            .fold([0.0; 3], |t, f| [t[0] + f[0], t[1] + f[1], t[2] + f[2]]);
+        let want = [MASS * TRAVEL * factor * u, 0.0, weight];
+        for d in 0..3 {
+            assert!(
+                (total[d] - want[d]).abs() <= 1e-9 * weight,
+                "{total:?} vs {want:?}"
+            );
+        }
+        assert!(ff.residual <= 1e-9 * weight, "{}", ff.residual);
+        let margin = verifier.margin(&q, &v, &a, 0.5).unwrap();
+        assert!(
+            (ff.margin - margin).abs() <= 1e-12,
+            "{} vs {margin}",
+            ff.margin
+        );
+        assert_eq!(ff.margin >= 0.0, factor.abs() <= 1.0, "s̈ = {factor} u*");
+    }
+    // At rest each corner carries m g / 4 and the f_min rows bind: (m g / 4 − f_min) / (m g).
+    let ff = verifier.feedforward(&q, &[0.0; 6], &[0.0; 6], 0.5).unwrap();
+    let expected = 0.25 - 10.0 / weight;
+    assert!(
+        (ff.margin - expected).abs() <= 1e-12,
+        "{} vs {expected}",
+        ff.margin
+    );
+    for f in &ff.forces {
+        assert!((f[2] - weight / 4.0).abs() <= 1e-9 * weight, "{f:?}");
+    }
+}
+
+#[test]
 fn paper_force_model_carries_the_base_equations() {
     let model = model();
     let (q, qs, qss) = state(0.5);
