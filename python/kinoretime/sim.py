@@ -1,0 +1,395 @@
+"""MuJoCo playback of retimed motions: a scene built from the URDF and the contacts, checked
+against kinoretime's own dynamics, and a joint PD + feed-forward controller that plays a
+:class:`kinoretime.FeedForward` on a hard floor (``pip install "./python[sim]"``).
+
+Conventions. kinoretime (and Pinocchio) put a free-flyer base in ``q = [x, y, z, qx, qy, qz,
+qw, joints...]`` with ``v = [linear; angular]`` of the base in the base frame; MuJoCo's free
+joint has ``qpos = [x, y, z, qw, qx, qy, qz]`` and ``qvel = [linear velocity in the world
+frame; angular velocity in the base frame]``, and its generalised forces are a world-frame
+force and a base-frame torque. :meth:`Scene.to_mujoco` and :meth:`Scene.check_dynamics` convert;
+joints are matched by name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+import re
+import tempfile
+import time
+
+import numpy as np
+
+import kinoretime as kr
+
+#: Mass and inertia given to the URDF's massless links, which MuJoCo refuses on moving bodies
+#: (kg, kg m²): on kino4 they move its dynamics by 6e-13 relative, far below the 1e-9 of the
+#: dynamics check.
+MASSLESS = (1e-12, 1e-14)
+
+
+def _mujoco():
+    try:
+        import mujoco
+    except ImportError as err:  # pragma: no cover - the extra is part of [test]
+        raise ImportError(
+            'kinoretime.sim needs MuJoCo: pip install "kinoretime[sim]" (or mujoco)'
+        ) from err
+    return mujoco
+
+
+def _quat_matrix(x, y, z, w):
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class Gains:
+    """Joint PD gains of the playback controller, per joint proportional to its effort limit:
+    ``kp = kp_per_effort × effort`` (N·m/rad) and ``kd = kd_per_effort × effort`` (N·m·s/rad),
+    so that a joint is as stiff as it is strong."""
+
+    kp_per_effort: float = 40.0
+    kd_per_effort: float = 1.5
+
+
+@dataclasses.dataclass(frozen=True)
+class Playback:
+    """What one simulated run did. Errors are against the planned motion; the stance feet are
+    the contacts active at each time, their slip the horizontal distance of the frame from
+    where it was planned (m) and their lift its height above the plan (m)."""
+
+    fell: bool
+    fell_at: float | None
+    base_error_max: float
+    base_error_final: float
+    base_tilt_max: float
+    foot_slip_max: float
+    foot_lift_max: float
+    joint_error_max: float
+    torque_ratio_max: float
+    cop_error_max: float
+    duration: float
+    wall_seconds: float
+    series: dict
+
+    def as_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out.pop("series")
+        return out
+
+
+class Scene:
+    """A MuJoCo model of ``robot`` (loaded from ``urdf``) on a floor plane at height 0, with
+    one small sphere per contact point (its bottom at the point, friction ``mu``) and one
+    servo per actuated joint clamped to the robot's effort limits. The robot's own geometry
+    does not collide; the spheres touch only the floor. Give ``contacts`` in the order of the
+    schedule the feed-forward was computed with (its forces are matched to them)."""
+
+    def __init__(
+        self,
+        urdf,
+        robot: kr.Robot,
+        contacts,
+        timestep: float = 0.0005,
+        sphere_radius: float = 0.004,
+    ):
+        mujoco = _mujoco()
+        if not robot.is_floating:
+            raise ValueError("a contact scene needs a floating-base robot")
+        self.robot, self.contacts = robot, list(contacts)
+        text = pathlib.Path(urdf).read_text()
+        compiler = (
+            '<mujoco><compiler fusestatic="false" discardvisual="true" '
+            'balanceinertia="false" strippath="false"/></mujoco>'
+        )
+        text = re.sub(r"(<robot[^>]*>)", r"\1" + compiler, text, count=1)
+        with tempfile.TemporaryDirectory() as tmp:
+            copy = pathlib.Path(tmp) / "robot.urdf"
+            copy.write_text(text)
+            spec = mujoco.MjSpec.from_file(str(copy))
+        for body in spec.bodies:
+            if body.name != "world" and body.mass < MASSLESS[0]:
+                body.mass, body.inertia, body.explicitinertial = (
+                    MASSLESS[0],
+                    [MASSLESS[1]] * 3,
+                    True,
+                )
+        for geom in spec.geoms:
+            geom.contype, geom.conaffinity = 0, 0
+        spec.worldbody.first_body().add_freejoint()
+        spec.option.timestep = timestep
+        spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+        floor = spec.worldbody.add_geom()
+        floor.name, floor.type, floor.size = "floor", mujoco.mjtGeom.mjGEOM_PLANE, [0, 0, 0.05]
+        floor.contype, floor.conaffinity = 1, 2
+        bodies = {b.name: b for b in spec.bodies}
+        frames = set(robot.frame_names)
+        self.sphere_names = []
+        for c in self.contacts:
+            if c.frame not in bodies:
+                known = c.frame in frames
+                raise KeyError(
+                    f"contact frame '{c.frame}' is "
+                    + ("not a body of the MuJoCo model" if known else "not in the model")
+                )
+            for k, p in enumerate(np.asarray(c.points, float)):
+                g = bodies[c.frame].add_geom()
+                g.name = f"{c.frame}[{k}]"
+                g.type, g.size = mujoco.mjtGeom.mjGEOM_SPHERE, [sphere_radius, 0, 0]
+                # The frame's z is the floor normal when the sole is flat on it.
+                g.pos = p + np.array([0.0, 0.0, sphere_radius])
+                g.contype, g.conaffinity, g.condim = 2, 1, 3
+                g.friction = [c.mu, 0.0, 0.0]
+                g.solref, g.solimp = [2 * timestep * 2, 1.0], [0.95, 0.99, 0.001, 0.5, 2]
+                self.sphere_names.append(g.name)
+        names = robot.joint_names
+        effort = robot.effort_limit[6:]
+        # One servo per actuated joint, force = kp (ctrl − q) − kd q̇ (gains set by `play`),
+        # clamped to the effort limit. MuJoCo integrates the −kd q̇ term implicitly
+        # (implicitfast), which keeps stiff gains stable on light links; the feed-forward and
+        # kd q̇_ref ride in ctrl (see `play`).
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        for name, limit in zip(names[1:], effort):
+            servo = spec.add_actuator()
+            servo.name, servo.target = name, name
+            servo.trntype = mujoco.mjtTrn.mjTRN_JOINT
+            servo.gaintype, servo.biastype = (
+                mujoco.mjtGain.mjGAIN_FIXED,
+                mujoco.mjtBias.mjBIAS_AFFINE,
+            )
+            servo.gainprm[0], servo.biasprm[1] = 1.0, -1.0
+            if np.isfinite(limit):
+                servo.forcelimited, servo.forcerange = True, [-limit, limit]
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.qpos_of = np.array([m.jnt_qposadr[m.joint(n).id] for n in names[1:]])
+        self.dof_of = np.array([m.jnt_dofadr[m.joint(n).id] for n in names[1:]])
+        self.effort = effort
+        self.sphere_ids = np.array([m.geom(n).id for n in self.sphere_names])
+        self.floor_id = m.geom("floor").id
+        self.sphere_radius = sphere_radius
+
+    # -- conversions -------------------------------------------------------------------------
+
+    def to_mujoco(self, q, v=None):
+        """kinoretime's ``(q, v)`` as MuJoCo's ``(qpos, qvel)``."""
+        q = np.asarray(q, float)
+        qpos = np.zeros(self.model.nq)
+        qpos[:3], qpos[3], qpos[4:7] = q[:3], q[6], q[3:6]
+        qpos[self.qpos_of] = q[7:]
+        if v is None:
+            return qpos
+        v = np.asarray(v, float)
+        rot = _quat_matrix(*q[3:7])
+        qvel = np.zeros(self.model.nv)
+        qvel[:3], qvel[3:6] = rot @ v[:3], v[3:6]
+        qvel[self.dof_of] = v[6:]
+        return qpos, qvel
+
+    def from_mujoco(self, qpos, qvel):
+        """MuJoCo's ``(qpos, qvel)`` as kinoretime's ``(q, v)``."""
+        q = np.zeros(self.robot.nq)
+        q[:3], q[3:6], q[6] = qpos[:3], qpos[4:7], qpos[3]
+        q[7:] = qpos[self.qpos_of]
+        rot = _quat_matrix(*q[3:7])
+        v = np.zeros(self.robot.nv)
+        v[:3], v[3:6] = rot.T @ qvel[:3], qvel[3:6]
+        v[6:] = qvel[self.dof_of]
+        return q, v
+
+    def check_dynamics(self, states: int = 5, seed: int = 0) -> float:
+        """The worst relative difference between MuJoCo's inverse dynamics (contacts off) and
+        kinoretime's RNEA at seeded random states, and of the total mass; raises
+        ``ValueError`` above 1e-9."""
+        mujoco = _mujoco()
+        m, d, r = self.model, self.data, self.robot
+        worst = abs(float(np.sum(m.body_mass)) - r.total_mass) / r.total_mass
+        rng = np.random.default_rng(seed)
+        lo, hi = r.lower_position_limit, r.upper_position_limit
+        saved = m.opt.disableflags
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        try:
+            for _ in range(states):
+                q = r.neutral()
+                q[7:] = rng.uniform(np.maximum(lo[7:], -2.0), np.minimum(hi[7:], 2.0))
+                quat = rng.normal(size=4)
+                q[:3], q[3:7] = rng.uniform(-1, 1, 3), quat / np.linalg.norm(quat)
+                v, a = rng.normal(size=r.nv), rng.normal(size=r.nv)
+                tau = r.rnea(q, v, a)
+                d.qpos[:], d.qvel[:] = self.to_mujoco(q, v)
+                rot = _quat_matrix(*q[3:7])
+                d.qacc[:3] = rot @ (a[:3] + np.cross(v[3:6], v[:3]))
+                d.qacc[3:6] = a[3:6]
+                d.qacc[self.dof_of] = a[6:]
+                mujoco.mj_inverse(m, d)
+                theirs = np.zeros(r.nv)
+                theirs[:3], theirs[3:6] = rot.T @ d.qfrc_inverse[:3], d.qfrc_inverse[3:6]
+                theirs[6:] = d.qfrc_inverse[self.dof_of]
+                worst = max(worst, float(np.abs(theirs - tau).max() / np.abs(tau).max()))
+        finally:
+            m.opt.disableflags = saved
+        if worst > 1e-9:
+            raise ValueError(f"MuJoCo's dynamics differ from kinoretime's by {worst:.1e}")
+        return worst
+
+    # -- playback ----------------------------------------------------------------------------
+
+    def play(
+        self,
+        ff,
+        stance=None,
+        gains: Gains = Gains(),
+        feedforward: bool = True,
+        settle: float = 0.5,
+        hold: float = 0.5,
+    ) -> Playback:
+        """Plays ``ff`` (a :class:`kinoretime.FeedForward`, or anything with ``t, q, qd, tau``
+        and optionally ``forces``): ``settle`` s holding the first sample, the motion, ``hold``
+        s holding the last. Each step applies ``tau_ff(t) + kp (q_ref − q) + kd (qd_ref −
+        q̇)`` to the actuated joints, clamped to their effort limits (``feedforward=False``
+        drops ``tau_ff``). ``stance`` (``(t_start, t_end, [frames])`` in time, e.g. from
+        :func:`stance_times`) names the stance frames for the slip figures; without it every
+        contact counts as stance."""
+        mujoco = _mujoco()
+        m, d, r = self.model, self.data, self.robot
+        t_ref, q_ref, qd_ref = np.asarray(ff.t), np.asarray(ff.q), np.asarray(ff.qd)
+        tau_ref = np.asarray(ff.tau)
+        n_act = r.nv - 6
+        if q_ref.shape[1] != r.nq or qd_ref.shape[1] != r.nv or tau_ref.shape[1] != n_act:
+            raise ValueError(
+                f"the motion has q {q_ref.shape}, qd {qd_ref.shape}, tau {tau_ref.shape}; the "
+                f"robot needs nq = {r.nq}, nv = {r.nv}, {n_act} actuated joints"
+            )
+        if not (len(t_ref) == len(q_ref) == len(qd_ref) == len(tau_ref)):
+            raise ValueError("t, q, qd and tau must have one row per sample")
+        kp = gains.kp_per_effort * self.effort
+        kd = gains.kd_per_effort * self.effort
+        m.actuator_gainprm[:, 0], m.actuator_biasprm[:, 1] = kp, -kp
+        m.actuator_biasprm[:, 2] = -kd
+        mujoco.mj_resetData(m, d)
+        d.qpos[:], d.qvel[:] = self.to_mujoco(q_ref[0], qd_ref[0] * 0.0)
+        mujoco.mj_forward(m, d)
+        duration = float(t_ref[-1] - t_ref[0])
+        dt = m.opt.timestep
+        steps = int(round((settle + duration + hold) / dt))
+        frames = sorted({c.frame for c in self.contacts})
+        stance_at = _stance(stance, frames)
+        log = {k: [] for k in ("t", "base", "tilt", "slip", "lift", "cop", "cop_ref")}
+        worst = dict(joint=0.0, torque=0.0, slip=0.0, lift=0.0, cop=0.0)
+        fell_at = None
+        forces = getattr(ff, "forces", None)
+        points = None
+        if forces is not None:
+            points = [
+                (c.frame, np.asarray(p, float)) for c in self.contacts for p in np.asarray(c.points)
+            ]
+        started = time.perf_counter()
+        contact_force = np.zeros(6)
+        for step in range(steps):
+            t = min(max(step * dt - settle, 0.0), duration) + t_ref[0]
+            k = min(int(np.searchsorted(t_ref, t, side="right")) - 1, len(t_ref) - 2)
+            w = (t - t_ref[k]) / (t_ref[k + 1] - t_ref[k])
+            q_t = (1 - w) * q_ref[k] + w * q_ref[k + 1]
+            moving = settle <= step * dt <= settle + duration
+            qd_t = (1 - w) * qd_ref[k] + w * qd_ref[k + 1] if moving else qd_ref[k] * 0.0
+            tau_t = (1 - w) * tau_ref[k] + w * tau_ref[k + 1]
+            q, v = self.from_mujoco(d.qpos, d.qvel)
+            command = kp * (q_t[7:] - q[7:]) + kd * (qd_t[6:] - v[6:])
+            if feedforward:
+                command = command + tau_t
+            worst["torque"] = max(worst["torque"], float(np.max(np.abs(command) / self.effort)))
+            # kp (ctrl − q) − kd q̇ = command: ctrl = q_ref + (kd q̇_ref + tau_ff) / kp.
+            d.ctrl[:] = q_t[7:] + (command - kp * (q_t[7:] - q[7:]) + kd * v[6:]) / kp
+            worst["joint"] = max(worst["joint"], float(np.max(np.abs(q_t[7:] - q[7:]))))
+            # Base and stance feet against the plan.
+            rot, rot_ref = _quat_matrix(*q[3:7]), _quat_matrix(*q_t[3:7])
+            tilt = float(np.degrees(np.arccos(np.clip((np.trace(rot_ref.T @ rot) - 1) / 2, -1, 1))))
+            base_error = float(np.linalg.norm(q[:3] - q_t[:3]))
+            if fell_at is None and (q_t[2] - q[2] > 0.15 or tilt > 20.0):
+                fell_at = step * dt
+            slip = lift = 0.0
+            for f in stance_at(t):
+                here = r.frame_placement(q, f)[:3, 3]
+                there = r.frame_placement(q_t, f)[:3, 3]
+                slip = max(slip, float(np.linalg.norm(here[:2] - there[:2])))
+                lift = max(lift, float(here[2] - there[2]))
+            worst["slip"], worst["lift"] = max(worst["slip"], slip), max(worst["lift"], lift)
+            # Centre of pressure of the floor's forces, and of the planned ones.
+            cop, total = np.zeros(2), 0.0
+            for c in range(d.ncon):
+                con = d.contact[c]
+                if self.floor_id not in (con.geom1, con.geom2):
+                    continue
+                mujoco.mj_contactForce(m, d, c, contact_force)
+                normal = contact_force[0]
+                cop, total = cop + normal * con.pos[:2], total + normal
+            cop = cop / total if total > 0 else np.full(2, np.nan)
+            cop_ref = np.full(2, np.nan)
+            if points is not None and moving:
+                f_t = (1 - w) * forces[k] + w * forces[k + 1]
+                at = np.array(
+                    [(r.frame_placement(q_t, fr) @ np.r_[p, 1.0])[:3] for fr, p in points]
+                )
+                fz = f_t[:, 2]
+                if fz.sum() > 0:
+                    cop_ref = (fz[:, None] * at[:, :2]).sum(0) / fz.sum()
+                    worst["cop"] = max(worst["cop"], float(np.linalg.norm(cop - cop_ref)))
+            for key, value in (
+                ("t", step * dt),
+                ("base", base_error),
+                ("tilt", tilt),
+                ("slip", slip),
+                ("lift", lift),
+                ("cop", cop),
+                ("cop_ref", cop_ref),
+            ):
+                log[key].append(value)
+            mujoco.mj_step(m, d)
+        wall = time.perf_counter() - started
+        series = {k: np.asarray(v) for k, v in log.items() if v}
+        return Playback(
+            fell=fell_at is not None,
+            fell_at=fell_at,
+            base_error_max=float(series["base"].max()),
+            base_error_final=float(series["base"][-1]),
+            base_tilt_max=float(series["tilt"].max()),
+            foot_slip_max=worst["slip"],
+            foot_lift_max=worst["lift"],
+            joint_error_max=worst["joint"],
+            torque_ratio_max=worst["torque"],
+            cop_error_max=worst["cop"],
+            duration=duration,
+            wall_seconds=wall,
+            series=series,
+        )
+
+
+def stance_times(result, schedule):
+    """The phases of a :class:`kinoretime.ContactSchedule` (in ``s``) in the time of a retimed
+    motion: ``(t_start, t_end, [frames])``."""
+    phases = schedule.phases
+    t = result.time_at(np.array([p[0] for p in phases] + [phases[-1][1]]))
+    return [(float(t[k]), float(t[k + 1]), list(p[2])) for k, p in enumerate(phases)]
+
+
+def _stance(stance, frames):
+    """A function of time giving the stance frames: from ``stance`` (``(t0, t1, [frames])``
+    phases), else all ``frames``."""
+    if stance is None:
+        return lambda t: frames
+    phases = [(a, b, list(fs)) for a, b, fs in stance]
+
+    def at(t):
+        for a, b, fs in phases:
+            if a - 1e-9 <= t <= b + 1e-9:
+                return fs
+        return phases[-1][2]
+
+    return at

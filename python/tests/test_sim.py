@@ -1,0 +1,81 @@
+"""MuJoCo playback (issue 18, item 2): the scene's dynamics against kinoretime's, and the
+bundled kino4's retimed stepping played on a hard floor with joint PD and the feed-forward."""
+
+import kinoretime as kr
+import numpy as np
+import pytest
+from conftest import require
+from kinoretime import experiment
+
+require("mujoco")
+from kinoretime import sim  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def kino4():
+    h = experiment.kino4()
+    robot = kr.Robot.from_urdf(h.urdf, floating_base=True)
+    p = experiment.PARAMETER_SETS["P2"]
+    contacts = [kr.Contact(f, h.corners, mu=p["mu"], f_min=p["f_min"]) for f in (h.left, h.right)]
+    return h, robot, contacts, sim.Scene(h.urdf, robot, contacts)
+
+
+def test_scene_has_kinoretimes_dynamics(kino4):
+    h, robot, contacts, scene = kino4
+    assert scene.check_dynamics(states=10) <= 1e-9
+    rng = np.random.default_rng(1)
+    q = robot.random_configuration(3)
+    v = rng.normal(size=robot.nv)
+    back = scene.from_mujoco(*scene.to_mujoco(q, v))
+    assert np.abs(back[0] - q).max() <= 1e-15 and np.abs(back[1] - v).max() <= 1e-14
+    assert scene.model.nu == robot.nv - 6 and len(scene.sphere_names) == 8
+
+
+def test_standing_still_holds(kino4):
+    h, robot, contacts, scene = kino4
+    ref = experiment.reference(h, moves=1, chunk=1.0, dt=0.1)
+    q0 = ref.motion.q[0]
+    schedule = kr.ContactSchedule([(0.0, 2.0, contacts)])
+    path = kr.Path.from_samples(np.array([0.0, 1.0, 2.0]), np.array([q0, q0, q0]), robot=robot)
+    retimer = kr.Retimer(path, 20)
+    retimer.contact_stability(robot, schedule, robot.effort_limit, mode="exact")
+    retimer.joint_velocity_limits(robot.velocity_limit)
+    ff = retimer.solve().feedforward(robot, schedule, robot.effort_limit, dt=0.01)
+    run = scene.play(ff, settle=1.0, hold=0.0)
+    # The soft floor (solref 2 ms) lets the soles sink by about 1.4 mm under the weight.
+    assert not run.fell and run.base_error_max <= 2e-3 and run.foot_slip_max <= 5e-4, run
+
+
+def test_feedforward_holds_the_fast_stepping_and_pd_alone_falls(kino4):
+    """P2 in exact mode through the switches: 53.1 s of stepping retimed to 3.57 s."""
+    h, robot, contacts, scene = kino4
+    ref = experiment.reference(h)
+    record, (result, _), _ = experiment.retime(ref, "P2", "exact", windows=False)
+    p = experiment.PARAMETER_SETS["P2"]
+    schedule = ref.schedule(p["mu"], p["f_min"])
+    ff = result.feedforward(robot, schedule, robot.effort_limit * p["torque"], dt=0.001)
+    stance = sim.stance_times(result, schedule)
+    run = scene.play(ff, stance)
+    # Measured: base 34 mm at worst (2 mm at the end), stance-foot slip 19 mm.
+    assert not run.fell and run.base_error_max <= 0.04 and run.foot_slip_max <= 0.025, run
+    assert run.base_error_final <= 5e-3 and run.torque_ratio_max <= 1.0, run
+    pd = scene.play(ff, stance, feedforward=False)
+    assert pd.fell, pd
+
+
+def test_bad_scene_and_motion_input_is_reported(kino4):
+    h, robot, contacts, scene = kino4
+    fixed = kr.Robot.from_urdf(h.urdf, floating_base=False)
+    with pytest.raises(ValueError, match="floating-base"):
+        sim.Scene(h.urdf, fixed, contacts)
+    with pytest.raises(KeyError, match="nope"):
+        sim.Scene(h.urdf, robot, [kr.Contact("nope", h.corners)])
+
+    class Motion:
+        t = np.array([0.0, 1.0])
+        q = np.zeros((2, robot.nq - 1))
+        qd = np.zeros((2, robot.nv))
+        tau = np.zeros((2, robot.nv - 6))
+
+    with pytest.raises(ValueError, match="nq"):
+        scene.play(Motion())
