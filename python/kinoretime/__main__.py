@@ -23,7 +23,12 @@ def demo(args) -> int:
             f"unknown robot {', '.join(unknown)}: choose from {', '.join(experiment.HUMANOIDS)}"
         )
     records, details = experiment.run(
-        robots=robots, segments=args.gridpoints, moves=args.moves, chunk=args.chunk, sdd=args.sdd
+        robots=robots,
+        segments=args.gridpoints,
+        moves=args.moves,
+        chunk=args.chunk,
+        sdd=args.sdd,
+        simulate_runs=args.simulate,
     )
     print(f"total {time.perf_counter() - started:.1f} s")
     if args.out:
@@ -150,6 +155,7 @@ def retime(args) -> int:
     else:
         ts, qs, qd, qdd = result.sample(dt)
         arrays = {"t": ts, "q": qs, "qd": qd, "qdd": qdd}
+    arrays["s"] = result.state_at(arrays["t"])[0]
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     np.savez(out / "retimed.npz", **arrays)
@@ -167,6 +173,58 @@ def retime(args) -> int:
     print(
         f"{report['reference_duration']:.3f} s -> {result.duration:.3f} s;"
         f" wrote {out / 'retimed.npz'} and {out / 'report.json'}"
+    )
+    return 0
+
+
+def simulate(args) -> int:
+    """Plays a `retime` output (retimed.npz with t, s, q, qd, tau and forces) in MuJoCo under
+    the same JSON config, with `kinoretime.sim`'s controller; writes simulation.json."""
+    import types
+
+    import kinoretime as kr
+
+    from . import sim
+
+    config = json.loads(pathlib.Path(args.config).read_text())
+    if "schedule" not in config:
+        raise ValueError(f"{args.config}: simulating needs the contacts and their schedule")
+    base = pathlib.Path(args.config).parent
+    urdf = base / config["urdf"]
+    robot = kr.Robot.from_urdf(str(urdf), floating_base=True)
+    data = np.load(args.motion)
+    missing = sorted({"t", "s", "q", "qd", "tau"} - set(data.files))
+    if missing:
+        raise ValueError(f"{args.motion} has no {missing}: write it with the retime command")
+    # The contacts in their order of first appearance in the schedule, as the forces are.
+    names = list(dict.fromkeys(c for _, _, cs in config["schedule"] for c in cs))
+    contacts = [
+        kr.Contact(c["frame"], c["points"], mu=c.get("mu", 0.8), f_min=c.get("f_min", 0.0))
+        for c in (config["contacts"][n] for n in names)
+    ]
+    t, s = data["t"], data["s"]
+    stance = [
+        (
+            float(np.interp(a, s, t)),
+            float(np.interp(b, s, t)),
+            [config["contacts"][c]["frame"] for c in cs],
+        )
+        for a, b, cs in config["schedule"]
+    ]
+    motion = types.SimpleNamespace(
+        t=t, q=data["q"], qd=data["qd"], tau=data["tau"], forces=data.get("forces")
+    )
+    scene = sim.Scene(urdf, robot, contacts)
+    scene.check_dynamics()
+    run = scene.play(motion, stance)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "simulation.json").write_text(json.dumps(run.as_dict(), indent=1))
+    outcome = f"falls at {run.fell_at:.2f} s" if run.fell else "stands"
+    print(
+        f"{outcome}: base error {run.base_error_max * 1e3:.1f} mm (final"
+        f" {run.base_error_final * 1e3:.1f}), stance-foot slip {run.foot_slip_max * 1e3:.1f} mm,"
+        f" {run.wall_seconds:.1f} s wall; wrote {out / 'simulation.json'}"
     )
     return 0
 
@@ -190,6 +248,11 @@ def main(argv=None) -> int:
     d.add_argument("--chunk", type=float, default=5.9, help="seconds per move")
     d.add_argument("--no-figures", action="store_true")
     d.add_argument(
+        "--simulate",
+        action="store_true",
+        help="play every retiming in MuJoCo (pip install mujoco) and add a uniform control",
+    )
+    d.add_argument(
         "--sdd",
         choices=("constant", "linear"),
         default="constant",
@@ -200,9 +263,14 @@ def main(argv=None) -> int:
     r.add_argument("--config", required=True)
     r.add_argument("--out", required=True)
     r.add_argument("--dt", default=0.01)
+    m = sub.add_parser("simulate", help="play a retime output in MuJoCo (pip install mujoco)")
+    m.add_argument("motion", help="retimed.npz written by the retime command")
+    m.add_argument("--config", required=True, help="the retime command's JSON config")
+    m.add_argument("--out", required=True)
     args = parser.parse_args(argv)
+    commands = {"demo": demo, "retime": retime, "simulate": simulate}
     try:
-        return demo(args) if args.command == "demo" else retime(args)
+        return commands[args.command](args)
     except Exception as err:  # a clean message, not a traceback, for the command line
         from ._native import KinoretimeError
 

@@ -172,12 +172,13 @@ class Reference:
     duration: float
     seconds: float
 
-    def schedule(self, mu: float, f_min: float) -> kr.ContactSchedule:
+    def contacts(self, mu: float, f_min: float) -> list:
+        """The left and right soles' contacts, in the order the schedule takes them."""
         h = self.humanoid
-        feet = {
-            "left": kr.Contact(h.left, h.corners, mu=mu, f_min=f_min),
-            "right": kr.Contact(h.right, h.corners, mu=mu, f_min=f_min),
-        }
+        return [kr.Contact(frame, h.corners, mu=mu, f_min=f_min) for frame in (h.left, h.right)]
+
+    def schedule(self, mu: float, f_min: float) -> kr.ContactSchedule:
+        feet = dict(zip(("left", "right"), self.contacts(mu, f_min)))
         return kr.ContactSchedule(
             [(a, b, [feet[c] for c in contacts]) for a, b, contacts in self.motion.phases]
         )
@@ -357,6 +358,59 @@ def retime(
     return record, (result, report), retimer
 
 
+def simulate(ref: Reference, set_name: str, result, pd_alone: bool = True) -> dict:
+    """Plays `result` in MuJoCo (`kinoretime.sim`, default gains) with the feed-forward, and
+    with joint PD alone: the playback metrics of both."""
+    from . import sim
+
+    params = PARAMETER_SETS[set_name]
+    contacts = ref.contacts(params["mu"], params["f_min"])
+    schedule = ref.schedule(params["mu"], params["f_min"])
+    tau = ref.robot.effort_limit * params["torque"]
+    scene = sim.Scene(ref.humanoid.urdf, ref.robot, contacts)
+    ff = result.feedforward(ref.robot, schedule, tau, dt=0.001)
+    stance = sim.stance_times(result, schedule)
+    out = dict(gains=dataclasses.asdict(sim.Gains()), feedforward=scene.play(ff, stance).as_dict())
+    if pd_alone:
+        pd = scene.play(ff, stance, feedforward=False)
+        out["pd_alone"] = dict(fell=pd.fell, fell_at=pd.fell_at, base_error_max=pd.base_error_max)
+    return out
+
+
+def uniform_control(ref: Reference, set_name: str, duration: float, simulate_it: bool) -> dict:
+    """The reference sped up uniformly to `duration` (ṡ constant): what the retimer says of it
+    (it must be infeasible, and name the constraint) and, with `simulate_it`, its playback with
+    the feed-forward of the least violating forces."""
+    params = PARAMETER_SETS[set_name]
+    schedule = ref.schedule(params["mu"], params["f_min"])
+    tau = ref.robot.effort_limit * params["torque"]
+    speed = ref.duration / duration
+    checked = kr.Retimer(ref.path, ref.grid(1000))
+    checked.contact_stability(ref.robot, schedule, tau, mode="exact")
+    checked.zmp_disc(ref.robot, params["radius"], mode="exact")
+    checked.joint_velocity_limits(ref.robot.velocity_limit)
+    checked.fix_velocity(0.0, ref.duration, speed)
+    record = dict(
+        robot=ref.humanoid.name,
+        set=set_name,
+        mode="uniform",
+        reference_duration=ref.duration,
+        duration=duration,
+        speedup=speed,
+    )
+    try:
+        checked.solve(sd_start=speed, sd_end=speed)
+        record.update(infeasible=False)
+    except kr.InfeasibleError as err:
+        record.update(infeasible=True, constraint=err.constraint, s=err.s, error=str(err))
+    if simulate_it:
+        timing = kr.Retimer(ref.path, ref.grid(1000))
+        timing.fix_velocity(0.0, ref.duration, speed)
+        result = timing.solve(sd_start=speed, sd_end=speed)
+        record["simulation"] = simulate(ref, set_name, result, pd_alone=False)
+    return record
+
+
 def run(
     robots=("kino4",),
     sets=("P1", "P2"),
@@ -367,9 +421,12 @@ def run(
     chunk: float = 5.9,
     log=print,
     sdd: str = "constant",
+    simulate_runs: bool = False,
 ) -> tuple[list, dict]:
     """The whole experiment; returns the records and, per robot, the reference and the results
-    (for the figures)."""
+    (for the figures). With `simulate_runs` every retiming is also played in MuJoCo
+    (`simulate`), and a control record (`uniform_control`) plays the reference sped up
+    uniformly to the fastest verified retiming."""
     records, details = [], {}
     for name in robots:
         ref = reference(HUMANOIDS[name](), moves=moves, chunk=chunk)
@@ -406,10 +463,28 @@ def run(
                     record, result, retimer = retime(
                         ref, set_name, mode, w, segments=segments, sdd=sdd
                     )
+                    if simulate_runs:
+                        record["simulation"] = simulate(ref, set_name, result[0])
                     records.append(record)
                     details[name]["results"][set_name, mode, w] = (record, result, retimer)
                     log(format_record(record))
+        fastest = [r for r in records if r["robot"] == name and r.get("verified") and "set" in r]
+        if simulate_runs and fastest:
+            best = min(fastest, key=lambda r: r["duration"])
+            control = uniform_control(ref, best["set"], best["duration"], simulate_it=True)
+            records.append(control)
+            log(format_control(control))
     return records, details
+
+
+def format_control(r: dict) -> str:
+    said = f"infeasible at s = {r['s']:.2f} ({r['constraint']})" if r["infeasible"] else "feasible"
+    sim = r["simulation"]["feedforward"]
+    fell = f"falls at {sim['fell_at']:.1f} s" if sim["fell"] else "stands"
+    return (
+        f"  {r['robot']:6s} {r['set']} uniform           {r['reference_duration']:5.1f} s ->"
+        f" {r['duration']:6.2f} s  x{r['speedup']:4.2f}  retimer: {said}; simulated: {fell}"
+    )
 
 
 def format_record(r: dict) -> str:
@@ -424,5 +499,25 @@ def format_record(r: dict) -> str:
         f"rows+solve {r['solve_seconds']:.2f} s "
         f" verified {r['verified']} (margin {r['grid_margin']:.1e},"
         f" zmp {r['grid_zmp_margin'] * 1e3:.2f} mm) "
-        f" binds: {bind}{note}"
+        f" binds: {bind}{note}{format_simulation(r.get('simulation'))}"
     )
+
+
+def format_simulation(sim) -> str:
+    """The playback figures of a record, for the table: with the feed-forward, and PD alone."""
+    if not sim:
+        return ""
+    ff, pd = sim["feedforward"], sim.get("pd_alone")
+
+    def outcome(run):
+        return f"falls at {run['fell_at']:.1f} s" if run["fell"] else "stands"
+
+    text = f"\n      simulated: {outcome(ff)}"
+    if not ff["fell"]:
+        text += (
+            f" (base {ff['base_error_max'] * 1e3:.0f} mm, slip {ff['foot_slip_max'] * 1e3:.0f} mm,"
+            f" torque {ff['torque_ratio_max']:.2f}, {ff['wall_seconds']:.1f} s wall)"
+        )
+    if pd:
+        text += f"; PD alone: {outcome(pd)}"
+    return text

@@ -60,9 +60,14 @@ class Gains:
 
 @dataclasses.dataclass(frozen=True)
 class Playback:
-    """What one simulated run did. Errors are against the planned motion; the stance feet are
-    the contacts active at each time, their slip the horizontal distance of the frame from
-    where it was planned (m) and their lift its height above the plan (m)."""
+    """What one simulated run did. A fall is a base more than 0.15 m below its plan or tilted
+    more than 20° from it; ``fell_at`` is its time from the start of the motion (s, negative
+    while settling). Errors are against the planned motion (m, degrees for the tilt, rad for
+    the joints); the stance feet are the contacts active at each time, their slip the
+    horizontal distance of the frame from where it was planned and their lift its height
+    above the plan. ``torque_ratio_max`` is the worst commanded ``|τ| / effort`` before the
+    clamp, ``cop_error_max`` the worst distance of the floor's centre of pressure from that of
+    the planned forces (m)."""
 
     fell: bool
     fell_at: float | None
@@ -313,7 +318,7 @@ class Scene:
             tilt = float(np.degrees(np.arccos(np.clip((np.trace(rot_ref.T @ rot) - 1) / 2, -1, 1))))
             base_error = float(np.linalg.norm(q[:3] - q_t[:3]))
             if fell_at is None and (q_t[2] - q[2] > 0.15 or tilt > 20.0):
-                fell_at = step * dt
+                fell_at = step * dt - settle
             slip = lift = 0.0
             for f in stance_at(t):
                 here = r.frame_placement(q, f)[:3, 3]

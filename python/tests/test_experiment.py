@@ -180,6 +180,13 @@ def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     ]
     weight = ref.robot.total_mass * 9.81
     assert retimed["residual"].max() <= 1e-9 * weight and retimed["margin"].min() >= -1e-3
+    # Played in MuJoCo under the same config.
+    play = [sys.executable, "-m", "kinoretime", "simulate", str(tmp_path / "out" / "retimed.npz")]
+    play += ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "sim")]
+    done = subprocess.run(play, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    run = json.loads((tmp_path / "sim" / "simulation.json").read_text())
+    assert not run["fell"] and run["duration"] == pytest.approx(report["duration"], abs=1e-3)
     # A bad config is a clean error, not a traceback.
     (tmp_path / "bad.json").write_text(json.dumps({**config, "urdf": "missing.urdf"}))
     bad_cmd = [*cmd[:6], str(tmp_path / "bad.json"), *cmd[7:]]

@@ -121,12 +121,7 @@ def test_feedforward_through_a_support_switch_on_kino4():
     tau_max = ref.robot.effort_limit * params["torque"]
     ff = result.feedforward(ref.robot, schedule, tau_max, dt=0.01)
     pair = Kino4Pair(ref.robot, ref.humanoid.urdf)
-    h = ref.humanoid
-    # The schedule's contacts in their order of appearance: the left sole, then the right.
-    contacts = [
-        kr.Contact(frame, h.corners, mu=params["mu"], f_min=params["f_min"])
-        for frame in (h.left, h.right)
-    ]
+    contacts = ref.contacts(params["mu"], params["f_min"])
     assert ff.points == [f"{c.frame}[{k}]" for c in contacts for k in range(4)]
     switch = ref.switches[0]
     s = result.state_at(ff.t)[0]

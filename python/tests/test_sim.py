@@ -79,3 +79,18 @@ def test_bad_scene_and_motion_input_is_reported(kino4):
 
     with pytest.raises(ValueError, match="nq"):
         scene.play(Motion())
+
+
+def test_demo_records_carry_the_simulation_and_the_uniform_control_falls():
+    """The main job's P2 exact retiming through the switches with `simulate_runs`."""
+    records, _ = experiment.run(
+        sets=("P2",), modes=("exact",), windows=(False,), simulate_runs=True, log=lambda *_: None
+    )
+    retimed, control = records
+    sim_ff = retimed["simulation"]["feedforward"]
+    assert not sim_ff["fell"] and sim_ff["wall_seconds"] > 0 and "pd_alone" in retimed["simulation"]
+    assert control["mode"] == "uniform" and control["duration"] == retimed["duration"]
+    # Sped up uniformly to the retiming's duration, the reference is infeasible from its first
+    # point (it leaves rest with s̈ = 0 and a large q̈), and it falls.
+    assert control["infeasible"] and control["constraint"], control
+    assert control["simulation"]["feedforward"]["fell"], control
