@@ -7,6 +7,7 @@ angular]``; a continuous joint is one angle (Pinocchio stores ``(cos, sin)``).
 
 from ._native import (
     Contact,
+    ContactForces,
     ContactReport,
     ContactSchedule,
     ContactSeries,
@@ -29,6 +30,7 @@ from ._native import (
 
 __all__ = [
     "Contact",
+    "ContactForces",
     "ContactReport",
     "ContactSchedule",
     "ContactSeries",

@@ -1,4 +1,5 @@
 from ._native import Contact as Contact
+from ._native import ContactForces as ContactForces
 from ._native import ContactReport as ContactReport
 from ._native import ContactSchedule as ContactSchedule
 from ._native import ContactSeries as ContactSeries

@@ -155,7 +155,7 @@ def retime(args) -> int:
     else:
         ts, qs, qd, qdd = result.sample(dt)
         arrays = {"t": ts, "q": qs, "qd": qd, "qdd": qdd}
-    arrays["s"] = result.state_at(arrays["t"])[0]
+    arrays.setdefault("s", result.state_at(arrays["t"])[0])
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     np.savez(out / "retimed.npz", **arrays)
@@ -193,7 +193,7 @@ def simulate(args) -> int:
     urdf = base / config["urdf"]
     robot = kr.Robot.from_urdf(str(urdf), floating_base=True)
     data = np.load(args.motion)
-    missing = sorted({"t", "s", "q", "qd", "tau"} - set(data.files))
+    missing = sorted({"t", "s", "q", "qd", "qdd", "tau"} - set(data.files))
     if missing:
         raise ValueError(f"{args.motion} has no {missing}: write it with the retime command")
     # The contacts in their order of first appearance in the schedule, as the forces are.
@@ -212,11 +212,21 @@ def simulate(args) -> int:
         for a, b, cs in config["schedule"]
     ]
     motion = types.SimpleNamespace(
-        t=t, q=data["q"], qd=data["qd"], tau=data["tau"], forces=data.get("forces")
+        t=t,
+        s=s,
+        q=data["q"],
+        qd=data["qd"],
+        qdd=data["qdd"],
+        tau=data["tau"],
+        forces=data.get("forces"),
     )
+    feet = dict(zip(names, contacts))
+    phases = [(a, b, [feet[c] for c in cs]) for a, b, cs in config["schedule"]]
+    schedule = kr.ContactSchedule(phases)
     scene = sim.Scene(urdf, robot, contacts)
     scene.check_dynamics()
-    run = scene.play(motion, stance)
+    forces = kr.ContactForces(robot, schedule, robot.effort_limit)
+    run = scene.play(motion, stance, controller=args.controller, forces=forces)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "simulation.json").write_text(json.dumps(run.as_dict(), indent=1))
@@ -267,6 +277,12 @@ def main(argv=None) -> int:
     m.add_argument("motion", help="retimed.npz written by the retime command")
     m.add_argument("--config", required=True, help="the retime command's JSON config")
     m.add_argument("--out", required=True)
+    m.add_argument(
+        "--controller",
+        choices=("balance", "feedforward", "pd"),
+        default="balance",
+        help="joint PD plus: balance feedback (default), the planned feed-forward, or nothing",
+    )
     args = parser.parse_args(argv)
     commands = {"demo": demo, "retime": retime, "simulate": simulate}
     try:

@@ -366,11 +366,23 @@ class Retimed:
         """The samples every ``dt`` with the torques (and, floating base with ``schedule`` and
         ``tau_max``, the contact forces of the largest margin) that produce them."""
 
+class ContactForces:
+    """The feed-forward at single states, for controllers that recompute it every step."""
+
+    def __init__(self, robot: Robot, schedule: ContactSchedule, tau_max: ArrayLike) -> None: ...
+    def solve(
+        self, q: ArrayLike, v: ArrayLike, a: ArrayLike, s: float
+    ) -> Tuple[FloatArray, FloatArray, float]:
+        """``(tau, forces, margin)`` at ``(q, v, a)`` on the path at ``s``: the contact forces
+        of the largest margin (world, N, ``(k, 3)``) and the actuated torques they leave."""
+
 class FeedForward:
     """The feed-forward of a retimed motion, one row per sample (``Retimed.feedforward``)."""
 
     t: FloatArray
     """Sample times (s), ``(n,)``."""
+    s: FloatArray
+    """Path parameter at each sample, ``(n,)``."""
     q: FloatArray
     """Configurations, ``(n, nq)``."""
     qd: FloatArray

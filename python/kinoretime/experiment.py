@@ -18,6 +18,9 @@ from . import _native as kr
 
 #: the paper's two parameter sets: ZMP disc radius (m), μ, f_min per contact point (N), share
 #: of the torque limits, disabled-window length around each switch (s), and its reported result
+#: The playback controllers of `simulate`, most capable first (`kinoretime.sim.Scene.play`).
+CONTROLLERS = ("balance", "feedforward", "pd")
+
 PARAMETER_SETS = {
     "P1": dict(radius=0.01, mu=0.8, f_min=10.0, torque=0.5, window=1.5, paper_duration=24.0),
     "P2": dict(radius=0.05, mu=0.8, f_min=10.0, torque=1.0, window=0.2, paper_duration=12.3),
@@ -358,9 +361,9 @@ def retime(
     return record, (result, report), retimer
 
 
-def simulate(ref: Reference, set_name: str, result, pd_alone: bool = True) -> dict:
-    """Plays `result` in MuJoCo (`kinoretime.sim`, default gains) with the feed-forward, and
-    with joint PD alone: the playback metrics of both."""
+def simulate(ref: Reference, set_name: str, result, controllers=CONTROLLERS) -> dict:
+    """Plays `result` in MuJoCo (`kinoretime.sim`, default gains) with each of `controllers`
+    (`"balance"`, `"feedforward"`, `"pd"`): the playback metrics of each."""
     from . import sim
 
     params = PARAMETER_SETS[set_name]
@@ -370,10 +373,11 @@ def simulate(ref: Reference, set_name: str, result, pd_alone: bool = True) -> di
     scene = sim.Scene(ref.humanoid.urdf, ref.robot, contacts)
     ff = result.feedforward(ref.robot, schedule, tau, dt=0.001)
     stance = sim.stance_times(result, schedule)
-    out = dict(gains=dataclasses.asdict(sim.Gains()), feedforward=scene.play(ff, stance).as_dict())
-    if pd_alone:
-        pd = scene.play(ff, stance, feedforward=False)
-        out["pd_alone"] = dict(fell=pd.fell, fell_at=pd.fell_at, base_error_max=pd.base_error_max)
+    # The balance controller may use the robot's whole torque range, as the servos do.
+    forces = kr.ContactForces(ref.robot, schedule, ref.robot.effort_limit)
+    out = dict(gains=dataclasses.asdict(sim.Gains()), balance=dataclasses.asdict(sim.Balance()))
+    for name in controllers:
+        out[name] = scene.play(ff, stance, controller=name, forces=forces).as_dict()
     return out
 
 
@@ -407,7 +411,7 @@ def uniform_control(ref: Reference, set_name: str, duration: float, simulate_it:
         timing = kr.Retimer(ref.path, ref.grid(1000))
         timing.fix_velocity(0.0, ref.duration, speed)
         result = timing.solve(sd_start=speed, sd_end=speed)
-        record["simulation"] = simulate(ref, set_name, result, pd_alone=False)
+        record["simulation"] = simulate(ref, set_name, result, controllers=("balance",))
     return record
 
 
@@ -479,7 +483,7 @@ def run(
 
 def format_control(r: dict) -> str:
     said = f"infeasible at s = {r['s']:.2f} ({r['constraint']})" if r["infeasible"] else "feasible"
-    sim = r["simulation"]["feedforward"]
+    sim = r["simulation"]["balance"]
     fell = f"falls at {sim['fell_at']:.1f} s" if sim["fell"] else "stands"
     return (
         f"  {r['robot']:6s} {r['set']} uniform           {r['reference_duration']:5.1f} s ->"
@@ -504,20 +508,18 @@ def format_record(r: dict) -> str:
 
 
 def format_simulation(sim) -> str:
-    """The playback figures of a record, for the table: with the feed-forward, and PD alone."""
+    """The playback figures of a record, for the table: per controller, falls or stands."""
     if not sim:
         return ""
-    ff, pd = sim["feedforward"], sim.get("pd_alone")
 
     def outcome(run):
-        return f"falls at {run['fell_at']:.1f} s" if run["fell"] else "stands"
-
-    text = f"\n      simulated: {outcome(ff)}"
-    if not ff["fell"]:
-        text += (
-            f" (base {ff['base_error_max'] * 1e3:.0f} mm, slip {ff['foot_slip_max'] * 1e3:.0f} mm,"
-            f" torque {ff['torque_ratio_max']:.2f}, {ff['wall_seconds']:.1f} s wall)"
+        if run["fell"]:
+            return f"falls at {run['fell_at']:.1f} s"
+        return (
+            f"stands (base {run['base_error_max'] * 1e3:.0f} mm,"
+            f" slip {run['foot_slip_max'] * 1e3:.0f} mm)"
         )
-    if pd:
-        text += f"; PD alone: {outcome(pd)}"
-    return text
+
+    runs = [f"{name} {outcome(sim[name])}" for name in CONTROLLERS if name in sim]
+    wall = max(sim[name]["wall_seconds"] for name in CONTROLLERS if name in sim)
+    return "\n      simulated: " + "; ".join(runs) + f"; {wall:.1f} s wall at most"

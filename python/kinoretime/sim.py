@@ -1,6 +1,7 @@
 """MuJoCo playback of retimed motions: a scene built from the URDF and the contacts, checked
-against kinoretime's own dynamics, and a joint PD + feed-forward controller that plays a
-:class:`kinoretime.FeedForward` on a hard floor (``pip install "./python[sim]"``).
+against kinoretime's own dynamics, and the controllers that play a
+:class:`kinoretime.FeedForward` on a hard floor — joint PD plus balance feedback, plus the
+planned feed-forward, or alone (``pip install "./python[sim]"``).
 
 Conventions. kinoretime (and Pinocchio) put a free-flyer base in ``q = [x, y, z, qx, qy, qz,
 qw, joints...]`` with ``v = [linear; angular]`` of the base in the base frame; MuJoCo's free
@@ -26,6 +27,9 @@ import kinoretime as kr
 #: (kg, kg m²): on kino4 they move its dynamics by 6e-13 relative, far below the 1e-9 of the
 #: dynamics check.
 MASSLESS = (1e-12, 1e-14)
+
+
+NOSLIP = 0
 
 
 def _mujoco():
@@ -59,13 +63,32 @@ class Gains:
 
 
 @dataclasses.dataclass(frozen=True)
+class Balance:
+    """Balance feedback of the playback controller: at every control step the base's pose error
+    (base frame) sets a desired base acceleration ``a_ref + kp e + kd ė`` (1/s², 1/s), and the
+    torques are the inverse dynamics of that acceleration with the contact forces of the
+    largest margin (:class:`kinoretime.ContactForces`), in place of the planned feed-forward.
+    The joint PD stays."""
+
+    kp: float = 400.0
+    kd: float = 40.0
+
+
+def _log_rotation(r):
+    """The rotation vector of ``r``."""
+    angle = np.arccos(np.clip((np.trace(r) - 1) / 2, -1.0, 1.0))
+    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    return 0.5 * axis if angle < 1e-9 else angle / (2 * np.sin(angle)) * axis
+
+
+@dataclasses.dataclass(frozen=True)
 class Playback:
     """What one simulated run did. A fall is a base more than 0.15 m below its plan or tilted
     more than 20° from it; ``fell_at`` is its time from the start of the motion (s, negative
     while settling). Errors are against the planned motion (m, degrees for the tilt, rad for
     the joints); the stance feet are the contacts active at each time, their slip the
-    horizontal distance of the frame from where it was planned and their lift its height
-    above the plan. ``torque_ratio_max`` is the worst commanded ``|τ| / effort`` before the
+    horizontal distance the frame slid since its stance began and their lift its height above
+    the plan. ``torque_ratio_max`` is the worst commanded ``|τ| / effort`` before the
     clamp, ``cop_error_max`` the worst distance of the floor's centre of pressure from that of
     the planned forces (m)."""
 
@@ -130,6 +153,8 @@ class Scene:
         spec.worldbody.first_body().add_freejoint()
         spec.option.timestep = timestep
         spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+        # MuJoCo's soft friction lets a loaded contact creep; the no-slip pass removes that.
+        spec.option.noslip_iterations = NOSLIP
         floor = spec.worldbody.add_geom()
         floor.name, floor.type, floor.size = "floor", mujoco.mjtGeom.mjGEOM_PLANE, [0, 0, 0.05]
         floor.contype, floor.conaffinity = 1, 2
@@ -250,18 +275,33 @@ class Scene:
         self,
         ff,
         stance=None,
+        controller: str = "feedforward",
         gains: Gains = Gains(),
-        feedforward: bool = True,
+        balance: Balance = Balance(),
+        forces=None,
         settle: float = 0.5,
         hold: float = 0.5,
     ) -> Playback:
         """Plays ``ff`` (a :class:`kinoretime.FeedForward`, or anything with ``t, q, qd, tau``
-        and optionally ``forces``): ``settle`` s holding the first sample, the motion, ``hold``
-        s holding the last. Each step applies ``tau_ff(t) + kp (q_ref − q) + kd (qd_ref −
-        q̇)`` to the actuated joints, clamped to their effort limits (``feedforward=False``
-        drops ``tau_ff``). ``stance`` (``(t_start, t_end, [frames])`` in time, e.g. from
-        :func:`stance_times`) names the stance frames for the slip figures; without it every
-        contact counts as stance."""
+        and optionally ``forces``; ``s`` and ``qdd`` too for the balance controller):
+        ``settle`` s holding the first sample, the motion, ``hold`` s holding the last. The
+        controller runs at 1 kHz; every one applies the joint PD ``kp (q_ref − q) + kd (q̇_ref
+        − q̇)`` (``gains``) to the actuated joints, clamped to their effort limits, plus
+
+        - ``"pd"``: nothing more;
+        - ``"feedforward"``: the planned torques ``ff.tau`` at that time;
+        - ``"balance"``: the torques of the inverse dynamics of the planned acceleration with
+          the base's pose error fed back (``balance`` gains), with the contact forces of the
+          largest margin at the measured state (``forces``: a
+          :class:`kinoretime.ContactForces` of the motion's schedule).
+
+        ``stance`` (``(t_start, t_end, [frames])`` in time, e.g. from :func:`stance_times`)
+        names the stance frames for the slip figures; without it every contact counts as
+        stance."""
+        if controller not in ("pd", "feedforward", "balance"):
+            raise ValueError(f"controller '{controller}': choose pd, feedforward or balance")
+        if controller == "balance" and forces is None:
+            raise ValueError("the balance controller needs forces=kinoretime.ContactForces(...)")
         mujoco = _mujoco()
         m, d, r = self.model, self.data, self.robot
         t_ref, q_ref, qd_ref = np.asarray(ff.t), np.asarray(ff.q), np.asarray(ff.qd)
@@ -289,15 +329,18 @@ class Scene:
         log = {k: [] for k in ("t", "base", "tilt", "slip", "lift", "cop", "cop_ref")}
         worst = dict(joint=0.0, torque=0.0, slip=0.0, lift=0.0, cop=0.0)
         fell_at = None
-        forces = getattr(ff, "forces", None)
+        planned = getattr(ff, "forces", None)
         points = None
-        if forces is not None:
+        if planned is not None:
             points = [
                 (c.frame, np.asarray(p, float)) for c in self.contacts for p in np.asarray(c.points)
             ]
         started = time.perf_counter()
         contact_force = np.zeros(6)
-        for step in range(steps):
+        landed = {}
+        # The controller runs at 1 kHz (MuJoCo's servos apply the PD part at every step).
+        every = max(1, int(round(0.001 / dt)))
+        for step in range(0, steps, every):
             t = min(max(step * dt - settle, 0.0), duration) + t_ref[0]
             k = min(int(np.searchsorted(t_ref, t, side="right")) - 1, len(t_ref) - 2)
             w = (t - t_ref[k]) / (t_ref[k + 1] - t_ref[k])
@@ -307,7 +350,18 @@ class Scene:
             tau_t = (1 - w) * tau_ref[k] + w * tau_ref[k + 1]
             q, v = self.from_mujoco(d.qpos, d.qvel)
             command = kp * (q_t[7:] - q[7:]) + kd * (qd_t[6:] - v[6:])
-            if feedforward:
+            if controller == "balance":
+                qdd_t = (1 - w) * ff.qdd[k] + w * ff.qdd[k + 1] if moving else 0.0 * ff.qdd[k]
+                s_t = (1 - w) * ff.s[k] + w * ff.s[k + 1]
+                rot = _quat_matrix(*q[3:7])
+                error = np.r_[
+                    rot.T @ (q_t[:3] - q[:3]), _log_rotation(rot.T @ _quat_matrix(*q_t[3:7]))
+                ]
+                wanted = qdd_t.copy()
+                wanted[:6] += balance.kp * error + balance.kd * (qd_t[:6] - v[:6])
+                tau_b, _, _ = forces.solve(q, v, wanted, s_t)
+                command = command + tau_b
+            elif controller == "feedforward":
                 command = command + tau_t
             worst["torque"] = max(worst["torque"], float(np.max(np.abs(command) / self.effort)))
             # kp (ctrl − q) − kd q̇ = command: ctrl = q_ref + (kd q̇_ref + tau_ff) / kp.
@@ -320,10 +374,16 @@ class Scene:
             if fell_at is None and (q_t[2] - q[2] > 0.15 or tilt > 20.0):
                 fell_at = step * dt - settle
             slip = lift = 0.0
-            for f in stance_at(t):
+            feet = stance_at(t)
+            for f in list(landed):
+                if f not in feet:
+                    del landed[f]
+            for f in feet:
                 here = r.frame_placement(q, f)[:3, 3]
                 there = r.frame_placement(q_t, f)[:3, 3]
-                slip = max(slip, float(np.linalg.norm(here[:2] - there[:2])))
+                # Slip: how far the foot slid since its stance began.
+                start = landed.setdefault(f, here)
+                slip = max(slip, float(np.linalg.norm(here[:2] - start[:2])))
                 lift = max(lift, float(here[2] - there[2]))
             worst["slip"], worst["lift"] = max(worst["slip"], slip), max(worst["lift"], lift)
             # Centre of pressure of the floor's forces, and of the planned ones.
@@ -338,7 +398,7 @@ class Scene:
             cop = cop / total if total > 0 else np.full(2, np.nan)
             cop_ref = np.full(2, np.nan)
             if points is not None and moving:
-                f_t = (1 - w) * forces[k] + w * forces[k + 1]
+                f_t = (1 - w) * planned[k] + w * planned[k + 1]
                 at = np.array(
                     [(r.frame_placement(q_t, fr) @ np.r_[p, 1.0])[:3] for fr, p in points]
                 )
@@ -356,7 +416,7 @@ class Scene:
                 ("cop_ref", cop_ref),
             ):
                 log[key].append(value)
-            mujoco.mj_step(m, d)
+            mujoco.mj_step(m, d, every)
         wall = time.perf_counter() - started
         series = {k: np.asarray(v) for k, v in log.items() if v}
         return Playback(

@@ -360,3 +360,77 @@ pub fn admissible_polygon<'py>(
     .map_err(contact_err)?;
     Ok(rows(py, &vertices))
 }
+
+/// `(tau, forces, margin)` of one state.
+type StateForces<'py> = (
+    Bound<'py, numpy::PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    f64,
+);
+
+/// The feed-forward at single states (`kinoretime.ContactForces`): for a floating-base
+/// `robot` with `schedule` and `tau_max`, the contact forces of the largest margin at
+/// `(q, v, a)` on the path at `s`, and the actuated torques they leave (as
+/// `Retimed.feedforward` gives along a timing). For controllers that recompute it each step.
+#[pyclass(module = "kinoretime._native", frozen)]
+pub struct ContactForces {
+    verifier: std::sync::Mutex<contact::Verifier>,
+    nq: usize,
+    nv: usize,
+}
+
+#[pymethods]
+impl ContactForces {
+    #[new]
+    fn new(
+        robot: &crate::robot::Robot,
+        schedule: &ContactSchedule,
+        tau_max: crate::batch::ArrayArg<'_>,
+    ) -> PyResult<ContactForces> {
+        let tau: Vec<f64> = tau_max.as_array().iter().copied().collect();
+        let sched = schedule.to_rust(&robot.model)?;
+        let verifier =
+            contact::Verifier::new(robot.model.clone(), sched, &tau).map_err(contact_err)?;
+        Ok(ContactForces {
+            verifier: std::sync::Mutex::new(verifier),
+            nq: robot.model.nq(),
+            nv: robot.model.nv(),
+        })
+    }
+
+    /// `(tau, forces, margin)` at `(q, v, a)` and path parameter `s`: `tau` `(nv − 6,)`,
+    /// `forces` `(k, 3)` (world frame, N, every contact point of the schedule, zero where
+    /// inactive), `margin` as in `Retimed.feedforward`.
+    fn solve<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vec<f64>,
+        v: Vec<f64>,
+        a: Vec<f64>,
+        s: f64,
+    ) -> PyResult<StateForces<'py>> {
+        if q.len() != self.nq || v.len() != self.nv || a.len() != self.nv {
+            return Err(PyValueError::new_err(format!(
+                "q, v, a have {}, {}, {} values; the robot nq = {}, nv = {}",
+                q.len(),
+                v.len(),
+                a.len(),
+                self.nq,
+                self.nv
+            )));
+        }
+        let ff = self
+            .verifier
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .feedforward(&q, &v, &a, s)
+            .map_err(contact_err)?;
+        let k = ff.forces.len();
+        let forces = Array2::from_shape_vec((k, 3), ff.forces.concat()).expect("forces shape");
+        Ok((
+            numpy::PyArray1::from_vec(py, ff.tau),
+            forces.into_pyarray(py),
+            ff.margin,
+        ))
+    }
+}

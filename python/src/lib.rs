@@ -79,6 +79,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<results::FeedForward>()?;
     m.add_class::<contact::Contact>()?;
     m.add_class::<contact::ContactSchedule>()?;
+    m.add_class::<contact::ContactForces>()?;
     m.add_function(wrap_pyfunction!(contact::force_model, m)?)?;
     m.add_function(wrap_pyfunction!(contact::admissible_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(motion::stepping_motion, m)?)?;

@@ -194,9 +194,10 @@ impl SteppingMotion {
 /// The feed-forward of a retimed motion (`Retimed.feedforward`), one row per sample.
 #[pyclass(module = "kinoretime._native", frozen, get_all)]
 pub struct FeedForward {
-    /// Sample times (s), `(n,)`; configurations `(n, nq)`, velocities and accelerations
-    /// `(n, nv)` (Pinocchio's conventions).
+    /// Sample times (s) and path parameters, `(n,)`; configurations `(n, nq)`, velocities
+    /// and accelerations `(n, nv)` (Pinocchio's conventions).
     pub t: Py<PyArray1<f64>>,
+    pub s: Py<PyArray1<f64>>,
     pub q: Py<PyArray2<f64>>,
     pub qd: Py<PyArray2<f64>>,
     pub qdd: Py<PyArray2<f64>>,
@@ -220,6 +221,7 @@ impl FeedForward {
     fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let out = PyDict::new(py);
         out.set_item("t", self.t.bind(py))?;
+        out.set_item("s", self.s.bind(py))?;
         out.set_item("q", self.q.bind(py))?;
         out.set_item("qd", self.qd.bind(py))?;
         out.set_item("qdd", self.qdd.bind(py))?;

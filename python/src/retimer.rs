@@ -583,9 +583,11 @@ impl Retimed {
                 })
                 .map_err(|e| PyValueError::new_err(e.to_string()))?;
             let tau = Array2::from_shape_vec((t.len(), nv), tau).expect("tau shape");
+            let s = PyArray1::from_iter(py, t.iter().map(|&t| timing.state_at(t).s)).unbind();
             let (t, q, qd, qdd) = samples(py, &t, q, v, a);
             return Ok(crate::results::FeedForward {
                 t,
+                s,
                 q,
                 qd,
                 qdd,
@@ -624,9 +626,11 @@ impl Retimed {
         let (residual, margin) = (column(|f| f.residual), column(|f| f.margin));
         let tau = Array2::from_shape_vec((n, nv - 6), tau).expect("tau shape");
         let forces = numpy::ndarray::Array3::from_shape_vec((n, k, 3), forces).expect("shape");
+        let s = PyArray1::from_slice(py, &series.s).unbind();
         let (t, q, qd, qdd) = samples(py, &series.t, series.q, series.v, series.a);
         Ok(crate::results::FeedForward {
             t,
+            s,
             q,
             qd,
             qdd,

@@ -169,7 +169,7 @@ def test_fixed_base_feedforward_is_the_inverse_dynamics(pairs):
     retimer.joint_velocity_limits(pair.robot.velocity_limit)
     retimer.torque_limits(pair.robot, pair.robot.effort_limit)
     ff = retimer.solve().feedforward(pair.robot, dt=0.01)
-    assert ff.forces is None and set(ff.as_dict()) == {"t", "q", "qd", "qdd", "tau"}
+    assert ff.forces is None and set(ff.as_dict()) == {"t", "s", "q", "qd", "qdd", "tau"}
     for k in range(len(ff.t)):
         want = pin.rnea(pair.model, pair.data, pair.to_pin_q(ff.q[k]), ff.qd[k], ff.qdd[k])
         assert np.abs(ff.tau[k] - want).max() <= 1e-9 * np.abs(want).max()

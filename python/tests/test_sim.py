@@ -59,7 +59,7 @@ def test_feedforward_holds_the_fast_stepping_and_pd_alone_falls(kino4):
     # Measured: base 34 mm at worst (2 mm at the end), stance-foot slip 19 mm.
     assert not run.fell and run.base_error_max <= 0.04 and run.foot_slip_max <= 0.025, run
     assert run.base_error_final <= 5e-3 and run.torque_ratio_max <= 1.0, run
-    pd = scene.play(ff, stance, feedforward=False)
+    pd = scene.play(ff, stance, controller="pd")
     assert pd.fell, pd
 
 
@@ -87,10 +87,32 @@ def test_demo_records_carry_the_simulation_and_the_uniform_control_falls():
         sets=("P2",), modes=("exact",), windows=(False,), simulate_runs=True, log=lambda *_: None
     )
     retimed, control = records
-    sim_ff = retimed["simulation"]["feedforward"]
-    assert not sim_ff["fell"] and sim_ff["wall_seconds"] > 0 and "pd_alone" in retimed["simulation"]
+    simulated = retimed["simulation"]
+    assert not simulated["balance"]["fell"] and not simulated["feedforward"]["fell"]
+    assert simulated["pd"]["fell"] and simulated["balance"]["wall_seconds"] > 0
     assert control["mode"] == "uniform" and control["duration"] == retimed["duration"]
     # Sped up uniformly to the retiming's duration, the reference is infeasible from its first
     # point (it leaves rest with s̈ = 0 and a large q̈), and it falls.
     assert control["infeasible"] and control["constraint"], control
-    assert control["simulation"]["feedforward"]["fell"], control
+    assert control["simulation"]["balance"]["fell"], control
+
+
+def test_balance_feedback_holds_the_slow_retiming_the_feedforward_tips(kino4):
+    """P1 in exact mode with the windows (13.1 s): its long single-support phases tip with the
+    planned feed-forward alone; with the balance feedback the robot stands."""
+    h, robot, contacts, scene = kino4
+    ref = experiment.reference(h)
+    _, (result, _), _ = experiment.retime(ref, "P1", "exact", windows=True)
+    p = experiment.PARAMETER_SETS["P1"]
+    schedule = ref.schedule(p["mu"], p["f_min"])
+    ff = result.feedforward(robot, schedule, robot.effort_limit * p["torque"], dt=0.001)
+    stance = sim.stance_times(result, schedule)
+    forces = kr.ContactForces(robot, schedule, robot.effort_limit)
+    balanced = scene.play(ff, stance, controller="balance", forces=forces)
+    # Measured: base 4.4 mm at worst, 1.5 mm at the end, stance-foot slip 7.5 mm.
+    assert not balanced.fell and balanced.base_error_max <= 5e-3, balanced
+    assert balanced.foot_slip_max <= 0.01 and balanced.wall_seconds < result.duration, balanced
+    tipped = scene.play(ff, stance, controller="feedforward")
+    assert tipped.fell and tipped.fell_at > 10.0, tipped
+    with pytest.raises(ValueError, match="forces="):
+        scene.play(ff, stance, controller="balance")

@@ -348,9 +348,10 @@ pub fn point_labels(schedule: &ContactSchedule) -> Vec<String> {
 /// with its feed-forward.
 #[derive(Clone, Debug)]
 pub struct FeedForwardSeries {
-    /// Sample times (s); configurations (`nq` each), velocities and accelerations (`nv` each),
-    /// sample-major.
+    /// Sample times (s) and path parameters; configurations (`nq` each), velocities and
+    /// accelerations (`nv` each), sample-major.
     pub t: Vec<f64>,
+    pub s: Vec<f64>,
     pub q: Vec<f64>,
     pub v: Vec<f64>,
     pub a: Vec<f64>,
@@ -381,6 +382,7 @@ pub fn feedforward(
         .map_err(|e| ContactError::Input(e.to_string()))?;
     let n = t.len();
     let mut out = FeedForwardSeries {
+        s: Vec::with_capacity(n),
         q: Vec::with_capacity(n * nq),
         v: Vec::with_capacity(n * nv),
         a: Vec::with_capacity(n * nv),
@@ -393,6 +395,7 @@ pub fn feedforward(
         path.eval(state.s, &mut q, &mut qs, &mut qss);
         let (v, a) = crate::dynamics::retimed_state(&qs, &qss, state.sd, state.sdd);
         out.samples.push(verifier.feedforward(&q, &v, &a, state.s)?);
+        out.s.push(state.s);
         out.q.extend_from_slice(&q);
         out.v.extend(v);
         out.a.extend(a);
