@@ -29,9 +29,6 @@ import kinoretime as kr
 MASSLESS = (1e-12, 1e-14)
 
 
-NOSLIP = 0
-
-
 def _mujoco():
     try:
         import mujoco
@@ -137,6 +134,8 @@ class Scene:
             'balanceinertia="false" strippath="false"/></mujoco>'
         )
         text = re.sub(r"(<robot[^>]*>)", r"\1" + compiler, text, count=1)
+        # The robot's shapes neither collide nor weigh here: dropped, with the meshes they load.
+        text = re.sub(r"<(visual|collision)\b.*?</\1>", "", text, flags=re.S)
         with tempfile.TemporaryDirectory() as tmp:
             copy = pathlib.Path(tmp) / "robot.urdf"
             copy.write_text(text)
@@ -153,8 +152,6 @@ class Scene:
         spec.worldbody.first_body().add_freejoint()
         spec.option.timestep = timestep
         spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
-        # MuJoCo's soft friction lets a loaded contact creep; the no-slip pass removes that.
-        spec.option.noslip_iterations = NOSLIP
         floor = spec.worldbody.add_geom()
         floor.name, floor.type, floor.size = "floor", mujoco.mjtGeom.mjGEOM_PLANE, [0, 0, 0.05]
         floor.contype, floor.conaffinity = 1, 2
@@ -176,10 +173,17 @@ class Scene:
                 g.pos = p + np.array([0.0, 0.0, sphere_radius])
                 g.contype, g.conaffinity, g.condim = 2, 1, 3
                 g.friction = [c.mu, 0.0, 0.0]
-                g.solref, g.solimp = [2 * timestep * 2, 1.0], [0.95, 0.99, 0.001, 0.5, 2]
+                # A stiff contact: time constant 4 steps (MuJoCo needs at least 2), critically
+                # damped, impedance 0.95–0.99 over the first millimetre.
+                g.solref, g.solimp = [4 * timestep, 1.0], [0.95, 0.99, 0.001, 0.5, 2]
                 self.sphere_names.append(g.name)
         names = robot.joint_names
         effort = robot.effort_limit[6:]
+        unlimited = [n for n, e in zip(names[1:], effort) if not np.isfinite(e)]
+        if unlimited:
+            raise ValueError(
+                f"joints {unlimited} have no effort limit: the servos and their gains need one"
+            )
         # One servo per actuated joint, force = kp (ctrl − q) − kd q̇ (gains set by `play`),
         # clamped to the effort limit. MuJoCo integrates the −kd q̇ term implicitly
         # (implicitfast), which keeps stiff gains stable on light links; the feed-forward and
@@ -194,17 +198,14 @@ class Scene:
                 mujoco.mjtBias.mjBIAS_AFFINE,
             )
             servo.gainprm[0], servo.biasprm[1] = 1.0, -1.0
-            if np.isfinite(limit):
-                servo.forcelimited, servo.forcerange = True, [-limit, limit]
+            servo.forcelimited, servo.forcerange = True, [-limit, limit]
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.qpos_of = np.array([m.jnt_qposadr[m.joint(n).id] for n in names[1:]])
         self.dof_of = np.array([m.jnt_dofadr[m.joint(n).id] for n in names[1:]])
         self.effort = effort
-        self.sphere_ids = np.array([m.geom(n).id for n in self.sphere_names])
         self.floor_id = m.geom("floor").id
-        self.sphere_radius = sphere_radius
 
     # -- conversions -------------------------------------------------------------------------
 
