@@ -45,6 +45,11 @@ class Humanoid:
     com_height: float
     #: joint name → angle of the crouched start posture (others neutral)
     posture: dict
+    #: the playback's joint PD gains per unit of effort limit (`kinoretime.sim.Gains`) and
+    #: MuJoCo's friction impedance ratio (`kinoretime.sim.Scene`): one setting per robot, the
+    #: same for every motion
+    sim_gains: tuple = (10.0, 0.4)
+    sim_impratio: float = 30.0
 
     def load(self) -> kr.Robot:
         return kr.Robot.from_urdf(self.urdf, floating_base=True)
@@ -136,6 +141,10 @@ def g1() -> Humanoid:
         posture=_crouch(
             "{}_hip_pitch_joint", "{}_knee_joint", "{}_ankle_pitch_joint", sides=("left", "right")
         ),
+        # Measured on the four exact retimings: kino4's setting tips G1's narrow soles in P1
+        # with windows (impratio 30 rocks them; softer joints let the stance ankles yield).
+        sim_gains=(40.0, 1.5),
+        sim_impratio=1.0,
     )
 
 
@@ -370,14 +379,20 @@ def simulate(ref: Reference, set_name: str, result, controllers=CONTROLLERS) -> 
     contacts = ref.contacts(params["mu"], params["f_min"])
     schedule = ref.schedule(params["mu"], params["f_min"])
     tau = ref.robot.effort_limit * params["torque"]
-    scene = sim.Scene(ref.humanoid.urdf, ref.robot, contacts)
+    h = ref.humanoid
+    scene = sim.Scene(h.urdf, ref.robot, contacts, impratio=h.sim_impratio)
     ff = result.feedforward(ref.robot, schedule, tau, dt=0.001)
     stance = sim.stance_times(result, schedule)
     # The balance controller may use the robot's whole torque range, as the servos do.
     forces = kr.ContactForces(ref.robot, schedule, ref.robot.effort_limit)
-    out = dict(gains=dataclasses.asdict(sim.Gains()), balance=dataclasses.asdict(sim.Balance()))
+    gains = sim.Gains(*h.sim_gains)
+    out = dict(
+        gains=dataclasses.asdict(gains),
+        impratio=h.sim_impratio,
+        balance=dataclasses.asdict(sim.Balance()),
+    )
     for name in controllers:
-        out[name] = scene.play(ff, stance, controller=name, forces=forces).as_dict()
+        out[name] = scene.play(ff, stance, controller=name, gains=gains, forces=forces).as_dict()
     return out
 
 

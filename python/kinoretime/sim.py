@@ -29,6 +29,10 @@ import kinoretime as kr
 MASSLESS = (1e-12, 1e-14)
 
 
+#: The ratio of MuJoCo's frictional to normal constraint impedance (see `Scene`).
+IMPRATIO = 30.0
+
+
 def _mujoco():
     try:
         import mujoco
@@ -55,8 +59,8 @@ class Gains:
     ``kp = kp_per_effort × effort`` (N·m/rad) and ``kd = kd_per_effort × effort`` (N·m·s/rad),
     so that a joint is as stiff as it is strong."""
 
-    kp_per_effort: float = 40.0
-    kd_per_effort: float = 1.5
+    kp_per_effort: float = 10.0
+    kd_per_effort: float = 0.4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,7 +118,9 @@ class Scene:
     one small sphere per contact point (its bottom at the point, friction ``mu``) and one
     servo per actuated joint clamped to the robot's effort limits. The robot's own geometry
     does not collide; the spheres touch only the floor. Give ``contacts`` in the order of the
-    schedule the feed-forward was computed with (its forces are matched to them)."""
+    schedule the feed-forward was computed with (its forces are matched to them).
+    ``impratio``: MuJoCo's ratio of frictional to normal constraint impedance (default
+    :data:`IMPRATIO`)."""
 
     def __init__(
         self,
@@ -123,6 +129,7 @@ class Scene:
         contacts,
         timestep: float = 0.0005,
         sphere_radius: float = 0.004,
+        impratio: float = None,
     ):
         mujoco = _mujoco()
         if not robot.is_floating:
@@ -152,6 +159,11 @@ class Scene:
         spec.worldbody.first_body().add_freejoint()
         spec.option.timestep = timestep
         spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+        # Frictional constraints 30 times stiffer than the normal ones (the default): with
+        # MuJoCo's own default (1) kino4's loaded soles creep, 30 mm over its 3.57 s P2
+        # retiming; 30 leaves 3 mm, and 100 is worse again (19 mm). G1's narrow soles rock with
+        # 30 and take 1 (see `experiment.g1`).
+        spec.option.impratio = IMPRATIO if impratio is None else impratio
         floor = spec.worldbody.add_geom()
         floor.name, floor.type, floor.size = "floor", mujoco.mjtGeom.mjGEOM_PLANE, [0, 0, 0.05]
         floor.contype, floor.conaffinity = 1, 2

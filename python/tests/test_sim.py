@@ -55,12 +55,13 @@ def test_feedforward_holds_the_fast_stepping_and_pd_alone_falls(kino4):
     schedule = ref.schedule(p["mu"], p["f_min"])
     ff = result.feedforward(robot, schedule, robot.effort_limit * p["torque"], dt=0.001)
     stance = sim.stance_times(result, schedule)
-    run = scene.play(ff, stance)
-    # Measured: base 34 mm at worst (2 mm at the end), stance-foot slip 19 mm.
-    assert not run.fell and run.base_error_max <= 0.04 and run.foot_slip_max <= 0.025, run
-    assert run.base_error_final <= 5e-3 and run.torque_ratio_max <= 1.0, run
-    pd = scene.play(ff, stance, controller="pd")
-    assert pd.fell, pd
+    gains = sim.Gains(*h.sim_gains)
+    run = scene.play(ff, stance, gains=gains)
+    # Measured: base 5 mm at worst, stance-foot slip 5 mm.
+    assert not run.fell and run.base_error_max <= 6e-3 and run.foot_slip_max <= 6e-3, run
+    assert run.torque_ratio_max <= 1.0, run
+    pd = scene.play(ff, stance, controller="pd", gains=gains)
+    assert pd.fell and pd.fell_at < 2.0, pd
 
 
 def test_bad_scene_and_motion_input_is_reported(kino4):
@@ -97,9 +98,8 @@ def test_demo_records_carry_the_simulation_and_the_uniform_control_falls():
     assert control["simulation"]["balance"]["fell"], control
 
 
-def test_balance_feedback_holds_the_slow_retiming_the_feedforward_tips(kino4):
-    """P1 in exact mode with the windows (13.1 s): its long single-support phases tip with the
-    planned feed-forward alone; with the balance feedback the robot stands."""
+def test_balance_feedback_holds_the_slow_retiming_to_a_millimetre(kino4):
+    """P1 in exact mode with the windows (13.1 s), its long single-support phases included."""
     h, robot, contacts, scene = kino4
     ref = experiment.reference(h)
     _, (result, _), _ = experiment.retime(ref, "P1", "exact", windows=True)
@@ -108,12 +108,11 @@ def test_balance_feedback_holds_the_slow_retiming_the_feedforward_tips(kino4):
     ff = result.feedforward(robot, schedule, robot.effort_limit * p["torque"], dt=0.001)
     stance = sim.stance_times(result, schedule)
     forces = kr.ContactForces(robot, schedule, robot.effort_limit)
-    balanced = scene.play(ff, stance, controller="balance", forces=forces)
-    # Measured: base 4.4 mm at worst, 1.5 mm at the end, stance-foot slip 7.5 mm.
-    assert not balanced.fell and balanced.base_error_max <= 5e-3, balanced
-    assert balanced.foot_slip_max <= 0.01, balanced
-    tipped = scene.play(ff, stance, controller="feedforward")
-    assert tipped.fell and tipped.fell_at > 10.0, tipped
+    gains = sim.Gains(*h.sim_gains)
+    balanced = scene.play(ff, stance, controller="balance", gains=gains, forces=forces)
+    # Measured: base 1 mm at worst, stance-foot slip 2 mm.
+    assert not balanced.fell and balanced.base_error_max <= 2e-3, balanced
+    assert balanced.foot_slip_max <= 3e-3, balanced
     with pytest.raises(ValueError, match="forces="):
         scene.play(ff, stance, controller="balance")
 
@@ -124,10 +123,11 @@ def test_g1_stands_through_its_fastest_retiming_with_the_balance_controller():
     h = experiment.HUMANOIDS["g1"]()
     ref = experiment.reference(h)
     p = experiment.PARAMETER_SETS["P2"]
-    scene = sim.Scene(h.urdf, ref.robot, ref.contacts(p["mu"], p["f_min"]))
+    scene = sim.Scene(h.urdf, ref.robot, ref.contacts(p["mu"], p["f_min"]), impratio=1.0)
     assert scene.check_dynamics() <= 1e-9
     _, (result, _), _ = experiment.retime(ref, "P2", "exact", windows=False)
     out = experiment.simulate(ref, "P2", result, controllers=("balance", "pd"))
-    # Measured: base 3 mm at worst, slip 6 mm; PD alone falls at 2.4 s.
+    # Measured (G1's setting: kp 40, kd 1.5 per unit of effort, impratio 1): base 3 mm at
+    # worst, slip 6 mm; PD alone falls at 2.4 s.
     assert not out["balance"]["fell"] and out["balance"]["base_error_max"] <= 5e-3, out
     assert out["balance"]["foot_slip_max"] <= 0.01 and out["pd"]["fell"], out
