@@ -403,6 +403,17 @@ pub struct Retimed {
     revision: u64,
 }
 
+impl Retimed {
+    /// The retimed path.
+    fn path(&self) -> Arc<dyn topp::Path> {
+        self.retimer
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .path()
+            .clone()
+    }
+}
+
 #[pymethods]
 impl Retimed {
     /// Duration of the retimed motion (s).
@@ -494,12 +505,7 @@ impl Retimed {
     /// path.
     fn sample<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Samples<'py>> {
         let times = self.timing.sample_times(dt).map_err(to_py_err)?;
-        let path = self
-            .retimer
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .path()
-            .clone();
+        let path = self.path();
         let (q, qd, qdd) = self.timing.sample(path.as_ref(), &times);
         let (n, nq, nv) = (times.len(), path.nq(), path.nv());
         let shape = |v: Vec<f64>, w: usize| {
@@ -530,12 +536,7 @@ impl Retimed {
         tau_max: Option<ArrayArg<'_>>,
         dt: f64,
     ) -> PyResult<crate::results::FeedForward> {
-        let path = self
-            .retimer
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .path()
-            .clone();
+        let path = self.path();
         let model = robot.model.clone();
         let (nq, nv) = (model.nq(), model.nv());
         if path.nq() != nq || path.nv() != nv {
@@ -713,12 +714,7 @@ impl Retimed {
         };
         let tau: Vec<f64> = tau_max.as_array().iter().copied().collect();
         let sched = schedule.to_rust(&robot.model)?;
-        let path = self
-            .retimer
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .path()
-            .clone();
+        let path = self.path();
         let (model, timing) = (robot.model.clone(), self.timing.clone());
         let r = py
             .detach(move || {

@@ -20,6 +20,17 @@ def kino4():
     return h, robot, contacts, sim.Scene(h.urdf, robot, contacts)
 
 
+def exact_retiming(h, set_name, windows):
+    """The demo's exact-mode retiming of `h`'s stepping under `set_name`: its feed-forward
+    (1 kHz), stance phases in time and contact schedule."""
+    ref = experiment.reference(h)
+    _, (result, _), _ = experiment.retime(ref, set_name, "exact", windows=windows)
+    p = experiment.PARAMETER_SETS[set_name]
+    schedule = ref.schedule(p["mu"], p["f_min"])
+    ff = result.feedforward(ref.robot, schedule, ref.robot.effort_limit * p["torque"], dt=0.001)
+    return ff, sim.stance_times(result, schedule), schedule
+
+
 def test_scene_has_kinoretimes_dynamics(kino4):
     h, robot, contacts, scene = kino4
     assert scene.check_dynamics(states=10) <= 1e-9
@@ -49,12 +60,7 @@ def test_standing_still_holds(kino4):
 def test_feedforward_holds_the_fast_stepping_and_pd_alone_falls(kino4):
     """P2 in exact mode through the switches: 53.1 s of stepping retimed to 3.57 s."""
     h, robot, contacts, scene = kino4
-    ref = experiment.reference(h)
-    record, (result, _), _ = experiment.retime(ref, "P2", "exact", windows=False)
-    p = experiment.PARAMETER_SETS["P2"]
-    schedule = ref.schedule(p["mu"], p["f_min"])
-    ff = result.feedforward(robot, schedule, robot.effort_limit * p["torque"], dt=0.001)
-    stance = sim.stance_times(result, schedule)
+    ff, stance, _ = exact_retiming(h, "P2", windows=False)
     gains = sim.Gains(*h.sim_gains)
     run = scene.play(ff, stance, gains=gains)
     # Measured: base 5 mm at worst, stance-foot slip 5 mm.
@@ -101,12 +107,7 @@ def test_demo_records_carry_the_simulation_and_the_uniform_control_falls():
 def test_balance_feedback_holds_the_slow_retiming_to_a_millimetre(kino4):
     """P1 in exact mode with the windows (13.1 s), its long single-support phases included."""
     h, robot, contacts, scene = kino4
-    ref = experiment.reference(h)
-    _, (result, _), _ = experiment.retime(ref, "P1", "exact", windows=True)
-    p = experiment.PARAMETER_SETS["P1"]
-    schedule = ref.schedule(p["mu"], p["f_min"])
-    ff = result.feedforward(robot, schedule, robot.effort_limit * p["torque"], dt=0.001)
-    stance = sim.stance_times(result, schedule)
+    ff, stance, schedule = exact_retiming(h, "P1", windows=True)
     forces = kr.ContactForces(robot, schedule, robot.effort_limit)
     gains = sim.Gains(*h.sim_gains)
     balanced = scene.play(ff, stance, controller="balance", gains=gains, forces=forces)
