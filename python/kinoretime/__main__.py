@@ -36,6 +36,15 @@ def demo(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
         (out / "results.json").write_text(json.dumps(records, indent=1))
         print(f"wrote {out / 'results.json'}")
+        if args.simulate and not args.no_figures:
+            # The fastest exact retiming of each robot, simulated and rendered.
+            for name, d in details.items():
+                found = d["results"].get(("P2", "exact", False))
+                if found is None:
+                    continue
+                path = out / f"timelapse_{name}_P2_exact.png"
+                why = experiment.timelapse(d["reference"], "P2", found[1][0], path)
+                print(f"timelapse skipped: {why}" if why else f"wrote {path}")
         if not args.no_figures:
             try:
                 from . import figures

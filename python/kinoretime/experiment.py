@@ -396,6 +396,31 @@ def simulate(ref: Reference, set_name: str, result, controllers=CONTROLLERS) -> 
     return out
 
 
+def timelapse(ref: Reference, set_name: str, result, path, every: float = 0.45) -> str | None:
+    """Plays `result` with the balance controller and renders its configuration every
+    `every` seconds side by side into the PNG `path` (`kinoretime.sim.timelapse`); returns the
+    reason where there is no offscreen rendering, `None` when written."""
+    from . import sim
+
+    params = PARAMETER_SETS[set_name]
+    h = ref.humanoid
+    schedule = ref.schedule(params["mu"], params["f_min"])
+    scene = sim.Scene(
+        h.urdf, ref.robot, ref.contacts(params["mu"], params["f_min"]), impratio=h.sim_impratio
+    )
+    ff = result.feedforward(ref.robot, schedule, ref.robot.effort_limit * params["torque"])
+    forces = kr.ContactForces(ref.robot, schedule, ref.robot.effort_limit)
+    run = scene.play(
+        ff,
+        sim.stance_times(result, schedule),
+        controller="balance",
+        gains=sim.Gains(*h.sim_gains),
+        forces=forces,
+        snapshots=every,
+    )
+    return sim.timelapse(scene, run.series["qpos"], path)
+
+
 def uniform_control(ref: Reference, set_name: str, duration: float, simulate_it: bool) -> dict:
     """The reference sped up uniformly to `duration` (ṡ constant): what the retimer says of it
     (it must be infeasible, and name the constraint) and, with `simulate_it`, its playback with

@@ -14,6 +14,7 @@ joints are matched by name.
 from __future__ import annotations
 
 import dataclasses
+import os
 import pathlib
 import re
 import tempfile
@@ -34,6 +35,9 @@ IMPRATIO = 30.0
 
 
 def _mujoco():
+    # Offscreen rendering on a machine without a display takes EGL (Mesa's or the GPU's).
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+        os.environ["MUJOCO_GL"] = "egl"
     try:
         import mujoco
     except ImportError as err:  # pragma: no cover - the extra is part of [test]
@@ -211,6 +215,21 @@ class Scene:
             )
             servo.gainprm[0], servo.biasprm[1] = 1.0, -1.0
             servo.forcelimited, servo.forcerange = True, [-limit, limit]
+        # To be seen: a massless capsule from each body to each child (no collision), placed
+        # from the compiled model's body offsets, and a light.
+        first = spec.compile()
+        bodies = {b.name: b for b in spec.bodies}
+        for i in range(1, first.nbody):
+            parent, offset = first.body_parentid[i], first.body_pos[i]
+            if parent > 0 and np.linalg.norm(offset) > 0.01:
+                bone = bodies[first.body(parent).name].add_geom()
+                bone.type, bone.size = mujoco.mjtGeom.mjGEOM_CAPSULE, [0.015, 0, 0]
+                bone.fromto = np.r_[np.zeros(3), offset]
+                bone.contype, bone.conaffinity, bone.density = 0, 0, 0.0
+                bone.rgba = [0.35, 0.55, 0.8, 1.0]
+        spec.compiler.discardvisual = False  # keep the capsules (the URDF's shapes are gone)
+        light = spec.worldbody.add_light()
+        light.pos, light.dir = [0.0, -2.0, 3.0], [0.0, 0.6, -0.8]
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -294,6 +313,7 @@ class Scene:
         forces=None,
         settle: float = 0.5,
         hold: float = 0.5,
+        snapshots: float | None = None,
     ) -> Playback:
         """Plays ``ff`` (a :class:`kinoretime.FeedForward`, or anything with ``t, q, qd, tau``
         and optionally ``forces``; ``s`` and ``qdd`` too for the balance controller):
@@ -310,7 +330,8 @@ class Scene:
 
         ``stance`` (``(t_start, t_end, [frames])`` in time, e.g. from :func:`stance_times`)
         names the stance frames for the slip figures; without it every contact counts as
-        stance."""
+        stance. ``snapshots``: keep MuJoCo's ``qpos`` every that many seconds of the motion
+        in ``series["qpos"]`` (for :func:`timelapse`)."""
         if controller not in ("pd", "feedforward", "balance"):
             raise ValueError(f"controller '{controller}': choose pd, feedforward or balance")
         if controller == "balance" and forces is None:
@@ -351,6 +372,7 @@ class Scene:
         started = time.perf_counter()
         contact_force = np.zeros(6)
         landed = {}
+        shots = []
         # The controller runs at 1 kHz (MuJoCo's servos apply the PD part at every step).
         every = max(1, int(round(0.001 / dt)))
         for step in range(0, steps, every):
@@ -419,6 +441,8 @@ class Scene:
                 if fz.sum() > 0:
                     cop_ref = (fz[:, None] * at[:, :2]).sum(0) / fz.sum()
                     worst["cop"] = max(worst["cop"], float(np.linalg.norm(cop - cop_ref)))
+            if snapshots and moving and step * dt - settle >= len(shots) * snapshots - 1e-9:
+                shots.append(d.qpos.copy())
             for key, value in (
                 ("t", step * dt),
                 ("base", base_error),
@@ -432,6 +456,8 @@ class Scene:
             mujoco.mj_step(m, d, every)
         wall = time.perf_counter() - started
         series = {k: np.asarray(v) for k, v in log.items() if v}
+        if shots:
+            series["qpos"] = np.asarray(shots)
         return Playback(
             fell=fell_at is not None,
             fell_at=fell_at,
@@ -447,6 +473,33 @@ class Scene:
             wall_seconds=wall,
             series=series,
         )
+
+
+def timelapse(scene: Scene, qpos, path, width: int = 240, height: int = 360) -> str | None:
+    """Renders the configurations ``qpos`` (MuJoCo's, e.g. ``Playback.series["qpos"]``) side
+    by side, seen from the robot's left, into the PNG ``path``. Offscreen rendering needs an
+    OpenGL backend (``MUJOCO_GL=egl`` on a headless machine): where there is none, nothing is
+    written and the reason is returned instead of raised; ``None`` when written."""
+    mujoco = _mujoco()
+    try:
+        renderer = mujoco.Renderer(scene.model, height, width)
+    except Exception as err:  # noqa: BLE001 - any backend failure means no picture
+        return f"no offscreen rendering here ({err})"
+    d = mujoco.MjData(scene.model)
+    camera = mujoco.MjvCamera()
+    frames = []
+    with renderer:
+        for shot in qpos:
+            d.qpos[:] = shot
+            mujoco.mj_forward(scene.model, d)
+            camera.lookat[:] = [shot[0], shot[1], 0.7]
+            camera.distance, camera.azimuth, camera.elevation = 2.4, 90.0, -10.0
+            renderer.update_scene(d, camera)
+            frames.append(renderer.render())
+    import matplotlib.image
+
+    matplotlib.image.imsave(path, np.concatenate(frames, axis=1))
+    return None
 
 
 def stance_times(result, schedule):

@@ -1,12 +1,16 @@
 """MuJoCo playback (issue 18, item 2): the scene's dynamics against kinoretime's, and the
 bundled kino4's retimed stepping played on a hard floor with joint PD and the feed-forward."""
 
+import os
+
 import kinoretime as kr
 import numpy as np
 import pytest
 from conftest import require
 from kinoretime import experiment
 
+# Offscreen rendering (the timelapse) on this headless machine: EGL, chosen before MuJoCo loads.
+os.environ.setdefault("MUJOCO_GL", "egl")
 require("mujoco")
 from kinoretime import sim  # noqa: E402
 
@@ -132,3 +136,19 @@ def test_g1_stands_through_its_fastest_retiming_with_the_balance_controller():
     # worst, slip 6 mm; PD alone falls at 2.4 s.
     assert not out["balance"]["fell"] and out["balance"]["base_error_max"] <= 5e-3, out
     assert out["balance"]["foot_slip_max"] <= 0.01 and out["pd"]["fell"], out
+
+
+def test_timelapse_renders_the_simulated_motion(kino4, tmp_path):
+    """Offscreen (EGL here); where a machine has no rendering the reason is returned, never
+    raised, and no file is written."""
+    h, robot, contacts, scene = kino4
+    ref = experiment.reference(h, moves=3, chunk=2.0, dt=0.1)
+    _, (result, _), _ = experiment.retime(ref, "P2", "exact", windows=False, segments=200)
+    path = tmp_path / "timelapse.png"
+    why = experiment.timelapse(ref, "P2", result, path, every=0.25)
+    if why is None:
+        image = __import__("matplotlib.image").image.imread(path)
+        # One frame per 0.25 s of the 1.06 s motion, side by side, and not blank.
+        assert image.shape[1] == 5 * 240 and image[..., :3].std() > 0.02, image.shape
+    else:
+        assert "rendering" in why and not path.exists()
