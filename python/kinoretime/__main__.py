@@ -133,13 +133,7 @@ def retime(args) -> int:
     mode = config.get("mode", "exact")
     schedule = None
     if "schedule" in config:
-        contacts = {
-            k: kr.Contact(c["frame"], c["points"], mu=c.get("mu", 0.8), f_min=c.get("f_min", 0.0))
-            for k, c in config["contacts"].items()
-        }
-        schedule = kr.ContactSchedule(
-            [(a, b, [contacts[c] for c in names]) for a, b, names in config["schedule"]]
-        )
+        _, schedule = _contacts(config)
     # Uniform segments, and the support switches as grid points.
     grid = np.linspace(t[0], t[-1], int(config.get("gridpoints", 1000)) + 1)
     if schedule is not None:
@@ -186,6 +180,20 @@ def retime(args) -> int:
     return 0
 
 
+def _contacts(config: dict):
+    """The config's contacts, in their order of first appearance in its schedule (the order of
+    the schedule's contact forces), and the schedule."""
+    import kinoretime as kr
+
+    names = list(dict.fromkeys(c for _, _, cs in config["schedule"] for c in cs))
+    feet = {
+        n: kr.Contact(c["frame"], c["points"], mu=c.get("mu", 0.8), f_min=c.get("f_min", 0.0))
+        for n, c in ((n, config["contacts"][n]) for n in names)
+    }
+    phases = [(a, b, [feet[c] for c in cs]) for a, b, cs in config["schedule"]]
+    return list(feet.values()), kr.ContactSchedule(phases)
+
+
 def simulate(args) -> int:
     """Plays a `retime` output (retimed.npz with t, s, q, qd, tau and forces) in MuJoCo under
     the same JSON config, with `kinoretime.sim`'s controller; writes simulation.json."""
@@ -205,12 +213,7 @@ def simulate(args) -> int:
     missing = sorted({"t", "s", "q", "qd", "qdd", "tau"} - set(data.files))
     if missing:
         raise ValueError(f"{args.motion} has no {missing}: write it with the retime command")
-    # The contacts in their order of first appearance in the schedule, as the forces are.
-    names = list(dict.fromkeys(c for _, _, cs in config["schedule"] for c in cs))
-    contacts = [
-        kr.Contact(c["frame"], c["points"], mu=c.get("mu", 0.8), f_min=c.get("f_min", 0.0))
-        for c in (config["contacts"][n] for n in names)
-    ]
+    contacts, schedule = _contacts(config)
     t, s = data["t"], data["s"]
     stance = [
         (
@@ -229,9 +232,6 @@ def simulate(args) -> int:
         tau=data["tau"],
         forces=data.get("forces"),
     )
-    feet = dict(zip(names, contacts))
-    phases = [(a, b, [feet[c] for c in cs]) for a, b, cs in config["schedule"]]
-    schedule = kr.ContactSchedule(phases)
     scene = sim.Scene(urdf, robot, contacts)
     scene.check_dynamics()
     forces = kr.ContactForces(robot, schedule, robot.effort_limit)

@@ -370,25 +370,31 @@ def retime(
     return record, (result, report), retimer
 
 
-def simulate(ref: Reference, set_name: str, result, controllers=CONTROLLERS) -> dict:
-    """Plays `result` in MuJoCo (`kinoretime.sim`, default gains) with each of `controllers`
-    (`"balance"`, `"feedforward"`, `"pd"`): the playback metrics of each."""
+def _playback(ref: Reference, set_name: str, result):
+    """What playing `result` takes: the robot's scene (its own impratio), the feed-forward at
+    1 kHz, the stance phases in time, the single-state contact forces and the robot's gains."""
     from . import sim
 
     params = PARAMETER_SETS[set_name]
-    contacts = ref.contacts(params["mu"], params["f_min"])
-    schedule = ref.schedule(params["mu"], params["f_min"])
-    tau = ref.robot.effort_limit * params["torque"]
     h = ref.humanoid
+    schedule = ref.schedule(params["mu"], params["f_min"])
+    contacts = ref.contacts(params["mu"], params["f_min"])
     scene = sim.Scene(h.urdf, ref.robot, contacts, impratio=h.sim_impratio)
-    ff = result.feedforward(ref.robot, schedule, tau, dt=0.001)
-    stance = sim.stance_times(result, schedule)
+    ff = result.feedforward(ref.robot, schedule, ref.robot.effort_limit * params["torque"])
     # The balance controller may use the robot's whole torque range, as the servos do.
     forces = kr.ContactForces(ref.robot, schedule, ref.robot.effort_limit)
-    gains = sim.Gains(*h.sim_gains)
+    return scene, ff, sim.stance_times(result, schedule), forces, sim.Gains(*h.sim_gains)
+
+
+def simulate(ref: Reference, set_name: str, result, controllers=CONTROLLERS) -> dict:
+    """Plays `result` in MuJoCo (`kinoretime.sim`, the robot's setting) with each of
+    `controllers` (`"balance"`, `"feedforward"`, `"pd"`): the playback metrics of each."""
+    from . import sim
+
+    scene, ff, stance, forces, gains = _playback(ref, set_name, result)
     out = dict(
         gains=dataclasses.asdict(gains),
-        impratio=h.sim_impratio,
+        impratio=ref.humanoid.sim_impratio,
         balance=dataclasses.asdict(sim.Balance()),
     )
     for name in controllers:
@@ -402,22 +408,8 @@ def timelapse(ref: Reference, set_name: str, result, path, every: float = 0.45) 
     reason where there is no offscreen rendering, `None` when written."""
     from . import sim
 
-    params = PARAMETER_SETS[set_name]
-    h = ref.humanoid
-    schedule = ref.schedule(params["mu"], params["f_min"])
-    scene = sim.Scene(
-        h.urdf, ref.robot, ref.contacts(params["mu"], params["f_min"]), impratio=h.sim_impratio
-    )
-    ff = result.feedforward(ref.robot, schedule, ref.robot.effort_limit * params["torque"])
-    forces = kr.ContactForces(ref.robot, schedule, ref.robot.effort_limit)
-    run = scene.play(
-        ff,
-        sim.stance_times(result, schedule),
-        controller="balance",
-        gains=sim.Gains(*h.sim_gains),
-        forces=forces,
-        snapshots=every,
-    )
+    scene, ff, stance, forces, gains = _playback(ref, set_name, result)
+    run = scene.play(ff, stance, controller="balance", gains=gains, forces=forces, snapshots=every)
     return sim.timelapse(scene, run.series["qpos"], path)
 
 

@@ -413,9 +413,11 @@ class Scene:
             for f in list(landed):
                 if f not in feet:
                     del landed[f]
+            # The contact frames' planned placements, for the lift and the planned COP.
+            plan = {f: r.frame_placement(q_t, f) for f in {*frames, *feet}}
             for f in feet:
                 here = r.frame_placement(q, f)[:3, 3]
-                there = r.frame_placement(q_t, f)[:3, 3]
+                there = plan[f][:3, 3]
                 # Slip: how far the foot slid since its stance began.
                 start = landed.setdefault(f, here)
                 slip = max(slip, float(np.linalg.norm(here[:2] - start[:2])))
@@ -434,9 +436,7 @@ class Scene:
             cop_ref = np.full(2, np.nan)
             if points is not None and moving:
                 f_t = (1 - w) * planned[k] + w * planned[k + 1]
-                at = np.array(
-                    [(r.frame_placement(q_t, fr) @ np.r_[p, 1.0])[:3] for fr, p in points]
-                )
+                at = np.array([(plan[fr] @ np.r_[p, 1.0])[:3] for fr, p in points])
                 fz = f_t[:, 2]
                 if fz.sum() > 0:
                     cop_ref = (fz[:, None] * at[:, :2]).sum(0) / fz.sum()

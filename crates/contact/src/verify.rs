@@ -28,6 +28,8 @@ pub struct Verifier {
     lps: Vec<((usize, bool), Simplex)>,
     bounds: Vec<(usize, usize)>,
     fp: Vec<f64>,
+    /// The first index of each contact's points among all the schedule's, and their number.
+    offsets: Vec<usize>,
     /// The nullspace coordinates of the last LP's forces (`f = f_p + N z`; zeros if none).
     z: Vec<f64>,
     force: Vec<f64>,
@@ -49,7 +51,9 @@ impl Verifier {
         let act = Actuation::new(&model, tau_max)?;
         let weight = model.total_mass() * model.gravity().norm();
         let eval = Evaluator::new(model, schedule.max_points());
+        let offsets = point_offsets(&schedule);
         Ok(Verifier {
+            offsets,
             schedule,
             act,
             eval,
@@ -278,7 +282,7 @@ impl Verifier {
             .map(|r| (g[r] - applied(r)).powi(2))
             .sum::<f64>()
             .sqrt();
-        let offsets = point_offsets(&self.schedule);
+        let offsets = &self.offsets;
         let mut forces = vec![[0.0; 3]; offsets[offsets.len() - 1]];
         for (i, &(contact, point)) in self.sys.owner.iter().enumerate() {
             forces[offsets[contact] + point] = [f[3 * i], f[3 * i + 1], f[3 * i + 2]];
