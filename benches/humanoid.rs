@@ -57,6 +57,7 @@ fn g1() -> Option<Problem> {
         com_height: 0.64,
         step_length: 0.15,
         step_height: 0.04,
+        swing_exponent: Some(4),
         chunk: 5.9,
         dt: 0.1,
         moves: 9,

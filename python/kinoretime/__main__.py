@@ -37,14 +37,7 @@ def demo(args) -> int:
         (out / "results.json").write_text(json.dumps(records, indent=1))
         print(f"wrote {out / 'results.json'}")
         if args.simulate and not args.no_figures:
-            # The fastest exact retiming of each robot, simulated and rendered.
-            for name, d in details.items():
-                found = d["results"].get(("P2", "exact", False))
-                if found is None:
-                    continue
-                path = out / f"timelapse_{name}_P2_exact.png"
-                why = experiment.timelapse(d["reference"], "P2", found[1][0], path)
-                print(f"timelapse skipped: {why}" if why else f"wrote {path}")
+            _showcase(out, details)
         if not args.no_figures:
             try:
                 from . import figures
@@ -56,6 +49,31 @@ def demo(args) -> int:
             except ImportError:
                 print("figures skipped: pip install matplotlib (or kinoretime[plot])")
     return 0
+
+
+def _showcase(out, details):
+    """The fastest exact retiming of each robot, simulated with the balance controller: its
+    timelapse and its centre of pressure against the plan."""
+    from . import experiment, figures, sim
+
+    for name, d in details.items():
+        found = d["results"].get(("P2", "exact", False))
+        if found is None:
+            continue
+        scene, run = experiment.showcase(d["reference"], "P2", found[1][0])
+        path = out / f"timelapse_{name}_P2_exact.png"
+        why = sim.timelapse(scene, run.series["qpos"], path)
+        print(f"timelapse skipped: {why}" if why else f"wrote {path}")
+        path = out / f"cop_{name}_P2_exact.png"
+        title = (
+            f"{name} P2 exact through the switches, {found[0]['duration']:.2f} s, simulated with"
+            f" the balance controller: centre of pressure"
+        )
+        try:
+            figures.centre_of_pressure(path, run.series, title)
+            print(f"wrote {path}")
+        except ImportError:
+            print("centre-of-pressure figure skipped: pip install matplotlib")
 
 
 def _figures(out, details, figures):

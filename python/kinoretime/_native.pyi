@@ -467,6 +467,7 @@ def stepping_motion(
     moves: int = 9,
     q0: Optional[ArrayLike] = None,
     sole_height: float = 0.0,
+    swing_exponent: Optional[int] = 4,
 ) -> SteppingMotion:
     """The paper's stepping sequence by whole-body IK."""
 

@@ -200,13 +200,42 @@ class Reference:
         phases = self.motion.phases
         return [phases[k][1] for k in range(len(phases) - 1)]
 
+    def swing_clearance(self, dt: float = 0.01) -> dict:
+        """How the swing soles clear the floor along the reference path (sampled every `dt`
+        s): per end of a swing (lift-off, touch-down), the time the sole's lowest corner
+        spends within 1 mm and within 5 mm of the floor (the worst swing), the swing's
+        duration and its largest height (m)."""
+        h, r = self.humanoid, self.robot
+        corners = np.c_[np.asarray(h.corners, float), np.ones(len(h.corners))]
+        out = dict(below_1mm=0.0, below_5mm=0.0, swing=0.0, height=np.inf)
+        for a, b, contacts in self.motion.phases:
+            for side, frame in (("left", h.left), ("right", h.right)):
+                if side in contacts:
+                    continue
+                s = np.arange(a, b + 0.5 * dt, dt)
+                z = np.array(
+                    [(r.frame_placement(q, frame) @ corners.T)[2].min() for q in self.path.eval(s)]
+                )
+                # Each end's share of the time near the floor.
+                for key, level in (("below_1mm", 1e-3), ("below_5mm", 5e-3)):
+                    out[key] = max(out[key], 0.5 * dt * float(np.sum(z < level)))
+                out["swing"] = max(out["swing"], b - a)
+                out["height"] = min(out["height"], float(z.max()))
+        return out
+
     def grid(self, segments: int) -> np.ndarray:
         """`segments` uniform segments with every support switch added as a grid point."""
         grid = np.linspace(0.0, self.duration, segments + 1)
         return np.unique(np.concatenate([grid, self.switches]))
 
 
-def reference(humanoid: Humanoid, moves: int = 9, chunk: float = 5.9, dt: float = 0.1) -> Reference:
+def reference(
+    humanoid: Humanoid,
+    moves: int = 9,
+    chunk: float = 5.9,
+    dt: float = 0.1,
+    swing_exponent: int | None = 4,
+) -> Reference:
     started = time.perf_counter()
     robot = humanoid.load()
     h = humanoid
@@ -223,6 +252,7 @@ def reference(humanoid: Humanoid, moves: int = 9, chunk: float = 5.9, dt: float 
         moves=moves,
         q0=h.start(robot),
         sole_height=h.sole_height,
+        swing_exponent=swing_exponent,
     )
     path = kr.Path.from_samples(motion.t, motion.q, robot=robot)
     return Reference(
@@ -402,15 +432,12 @@ def simulate(ref: Reference, set_name: str, result, controllers=CONTROLLERS) -> 
     return out
 
 
-def timelapse(ref: Reference, set_name: str, result, path, every: float = 0.45) -> str | None:
-    """Plays `result` with the balance controller and renders its configuration every
-    `every` seconds side by side into the PNG `path` (`kinoretime.sim.timelapse`); returns the
-    reason where there is no offscreen rendering, `None` when written."""
-    from . import sim
-
+def showcase(ref: Reference, set_name: str, result, every: float = 0.45):
+    """Plays `result` with the balance controller, keeping the configuration every `every`
+    seconds (for `kinoretime.sim.timelapse`): the scene and the playback."""
     scene, ff, stance, forces, gains = _playback(ref, set_name, result)
     run = scene.play(ff, stance, controller="balance", gains=gains, forces=forces, snapshots=every)
-    return sim.timelapse(scene, run.series["qpos"], path)
+    return scene, run
 
 
 def uniform_control(ref: Reference, set_name: str, duration: float, simulate_it: bool) -> dict:
@@ -471,6 +498,12 @@ def run(
             f" worst foot error {ref.motion.foot_error:.1e} m)"
             f" in {ref.seconds:.2f} s"
         )
+        clear = ref.swing_clearance()
+        log(
+            f"  swing soles: {clear['height'] * 1e3:.0f} mm up, within 1 mm (5 mm) of the"
+            f" floor for {clear['below_1mm']:.2f} s ({clear['below_5mm']:.2f} s) at each end"
+            f" of a {clear['swing']:.1f} s single support"
+        )
         checks = {}
         for set_name in sets:
             try:
@@ -499,6 +532,7 @@ def run(
                     record, result, retimer = retime(
                         ref, set_name, mode, w, segments=segments, sdd=sdd
                     )
+                    record["swing_clearance"] = clear
                     if simulate_runs:
                         record["simulation"] = simulate(ref, set_name, result[0])
                     records.append(record)

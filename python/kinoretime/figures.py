@@ -106,3 +106,29 @@ def torque_ratio(path: pathlib.Path, series: dict, title: str):
     ax.set_title(title)
     ax.legend(fontsize=7)
     _save(plt, fig, path)
+
+
+def centre_of_pressure(path: pathlib.Path, series: dict, title: str):
+    """A simulated playback's centre of pressure (:class:`kinoretime.sim.Playback` series)
+    against the planned one (the ZMP of the plan, on a flat floor) in x and in y over time,
+    with the extent of the planned stance contact points shaded."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    t, support = series["t"], series["support"]
+    for k, (ax, axis) in enumerate(zip(axes, "xy")):
+        ax.fill_between(
+            t,
+            support[:, 2 * k],
+            support[:, 2 * k + 1],
+            color="gray",
+            alpha=0.2,
+            lw=0,
+            label="stance contact points' extent",
+        )
+        ax.plot(t, series["cop_ref"][:, k], color="tab:blue", lw=1.2, label="planned (ZMP)")
+        ax.plot(t, series["cop"][:, k], color="tab:orange", lw=0.8, label="simulated COP")
+        ax.set_ylabel(f"{axis} (m)")
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=7, loc="upper left", ncol=3)
+    axes[1].set_xlabel("t (s)")
+    _save(plt, fig, path)

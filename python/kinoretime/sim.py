@@ -14,6 +14,7 @@ joints are matched by name.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import pathlib
 import re
@@ -81,21 +82,37 @@ class Balance:
 
 def _log_rotation(r):
     """The rotation vector of ``r``."""
-    angle = np.arccos(np.clip((np.trace(r) - 1) / 2, -1.0, 1.0))
+    angle = math.acos(min(1.0, max(-1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0))))
     axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
     return 0.5 * axis if angle < 1e-9 else angle / (2 * np.sin(angle)) * axis
+
+
+def _angle(r) -> float:
+    """The angle of the rotation ``r`` (degrees)."""
+    return math.degrees(math.acos(min(1.0, max(-1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)))))
 
 
 @dataclasses.dataclass(frozen=True)
 class Playback:
     """What one simulated run did. A fall is a base more than 0.15 m below its plan or tilted
     more than 20° from it; ``fell_at`` is its time from the start of the motion (s, negative
-    while settling). Errors are against the planned motion (m, degrees for the tilt, rad for
-    the joints); the stance feet are the contacts active at each time, their slip the
-    horizontal distance the frame slid since its stance began and their lift its height above
-    the plan. ``torque_ratio_max`` is the worst commanded ``|τ| / effort`` before the
-    clamp, ``cop_error_max`` the worst distance of the floor's centre of pressure from that of
-    the planned forces (m)."""
+    while settling), and the run stops half a second later. Errors are against the planned
+    motion (m, degrees for the tilt, rad for the joints); the stance feet are the contacts
+    active at each time, their slip the horizontal distance the frame slid since its stance
+    began, their lift its height above the plan and their tilt the angle of the frame from
+    its planned orientation (degrees). ``liftoff_force_max`` and ``touchdown_force_max`` are
+    the largest floor force on a foot that the plan has in the air, over the first and over
+    the second half of its swing (N: a late lift-off, an early touch-down).
+    ``torque_ratio_max`` is the worst commanded ``|τ| / effort`` before the clamp,
+    ``cop_error_max`` the worst distance of the floor's centre of pressure from that of the
+    planned forces (m).
+
+    ``series`` has, per control step: ``t`` (s, from the start of the motion, negative while
+    settling), ``base``, ``tilt``, ``slip``, ``lift``, ``foot_tilt``, ``swing_force`` (the
+    floor's force on feet the plan has in the air), ``cop`` (the floor's centre of pressure
+    over the control step from ``t``) and ``cop_ref`` (that of the planned forces at ``t``),
+    both ``(n, 2)``, world x, y, NaN where there is none, and ``support`` (``(n, 4)``: the
+    least and largest x, then y, of the planned stance contact points)."""
 
     fell: bool
     fell_at: float | None
@@ -104,6 +121,9 @@ class Playback:
     base_tilt_max: float
     foot_slip_max: float
     foot_lift_max: float
+    foot_tilt_max: float
+    liftoff_force_max: float
+    touchdown_force_max: float
     joint_error_max: float
     torque_ratio_max: float
     cop_error_max: float
@@ -164,7 +184,7 @@ class Scene:
         spec.option.timestep = timestep
         spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
         # Frictional constraints 30 times stiffer than the normal ones (the default): with
-        # MuJoCo's own default (1) kino4's loaded soles creep, 30 mm over its 3.57 s P2
+        # MuJoCo's own default (1) kino4's loaded soles creep, 30 mm over its P2
         # retiming; 30 leaves 3 mm, and 100 is worse again (19 mm). G1's narrow soles rock with
         # 30 and take 1 (see `experiment.g1`).
         spec.option.impratio = IMPRATIO if impratio is None else impratio
@@ -237,6 +257,12 @@ class Scene:
         self.dof_of = np.array([m.jnt_dofadr[m.joint(n).id] for n in names[1:]])
         self.effort = effort
         self.floor_id = m.geom("floor").id
+        #: The contact frame of each sphere geom (by geom id).
+        self.sphere_frame = {
+            m.geom(g).id: c.frame
+            for c in self.contacts
+            for g in (f"{c.frame}[{k}]" for k in range(len(c.points)))
+        }
 
     # -- conversions -------------------------------------------------------------------------
 
@@ -360,15 +386,16 @@ class Scene:
         steps = int(round((settle + duration + hold) / dt))
         frames = sorted({c.frame for c in self.contacts})
         stance_at = _stance(stance, frames)
-        log = {k: [] for k in ("t", "base", "tilt", "slip", "lift", "cop", "cop_ref")}
-        worst = dict(joint=0.0, torque=0.0, slip=0.0, lift=0.0, cop=0.0)
+        names = ("t", "base", "tilt", "slip", "lift", "foot_tilt", "swing_force", "cop")
+        log = {k: [] for k in (*names, "cop_ref", "support")}
+        worst = dict.fromkeys(("joint", "torque", *names[3:6], "liftoff", "touchdown"), 0.0)
         fell_at = None
         planned = getattr(ff, "forces", None)
-        points = None
-        if planned is not None:
-            points = [
-                (c.frame, np.asarray(p, float)) for c in self.contacts for p in np.asarray(c.points)
-            ]
+        # Each contact's points, homogeneous (4, k), in its frame.
+        local = [
+            (c.frame, np.c_[np.asarray(c.points, float), np.ones(len(c.points))].T)
+            for c in self.contacts
+        ]
         started = time.perf_counter()
         contact_force = np.zeros(6)
         landed = {}
@@ -389,9 +416,9 @@ class Scene:
                 qdd_t = (1 - w) * ff.qdd[k] + w * ff.qdd[k + 1] if moving else 0.0 * ff.qdd[k]
                 s_t = (1 - w) * ff.s[k] + w * ff.s[k + 1]
                 rot = _quat_matrix(*q[3:7])
-                error = np.r_[
-                    rot.T @ (q_t[:3] - q[:3]), _log_rotation(rot.T @ _quat_matrix(*q_t[3:7]))
-                ]
+                error = np.concatenate(
+                    [rot.T @ (q_t[:3] - q[:3]), _log_rotation(rot.T @ _quat_matrix(*q_t[3:7]))]
+                )
                 wanted = qdd_t.copy()
                 wanted[:6] += balance.kp * error + balance.kd * (qd_t[:6] - v[:6])
                 tau_b, _, _ = forces.solve(q, v, wanted, s_t)
@@ -403,28 +430,31 @@ class Scene:
             d.ctrl[:] = q_t[7:] + (command - kp * (q_t[7:] - q[7:]) + kd * v[6:]) / kp
             worst["joint"] = max(worst["joint"], float(np.max(np.abs(q_t[7:] - q[7:]))))
             # Base and stance feet against the plan.
-            rot, rot_ref = _quat_matrix(*q[3:7]), _quat_matrix(*q_t[3:7])
-            tilt = float(np.degrees(np.arccos(np.clip((np.trace(rot_ref.T @ rot) - 1) / 2, -1, 1))))
+            tilt = _angle(_quat_matrix(*q_t[3:7]).T @ _quat_matrix(*q[3:7]))
             base_error = float(np.linalg.norm(q[:3] - q_t[:3]))
             if fell_at is None and (q_t[2] - q[2] > 0.15 or tilt > 20.0):
                 fell_at = step * dt - settle
-            slip = lift = 0.0
-            feet = stance_at(t)
+            slip = lift = foot_tilt = 0.0
+            feet, early = stance_at(t)
             for f in list(landed):
                 if f not in feet:
                     del landed[f]
             # The contact frames' planned placements, for the lift and the planned COP.
             plan = {f: r.frame_placement(q_t, f) for f in {*frames, *feet}}
             for f in feet:
-                here = r.frame_placement(q, f)[:3, 3]
-                there = plan[f][:3, 3]
+                here = r.frame_placement(q, f)
                 # Slip: how far the foot slid since its stance began.
-                start = landed.setdefault(f, here)
-                slip = max(slip, float(np.linalg.norm(here[:2] - start[:2])))
-                lift = max(lift, float(here[2] - there[2]))
-            worst["slip"], worst["lift"] = max(worst["slip"], slip), max(worst["lift"], lift)
-            # Centre of pressure of the floor's forces, and of the planned ones.
-            cop, total = np.zeros(2), 0.0
+                start = landed.setdefault(f, here[:3, 3])
+                slip = max(slip, float(np.linalg.norm(here[:2, 3] - start[:2])))
+                lift = max(lift, float(here[2, 3] - plan[f][2, 3]))
+                foot_tilt = max(foot_tilt, _angle(plan[f][:3, :3].T @ here[:3, :3]))
+            # Every contact point where the plan has it (world x, y), the stance ones' extent.
+            at = [(plan[f] @ ps)[:2] for f, ps in local]
+            held = np.hstack([xy for xy, (f, _) in zip(at, local) if f in feet])
+            support = np.array([held[0].min(), held[0].max(), held[1].min(), held[1].max()])
+            # Centre of pressure of the floor's forces, and of the planned ones; the floor's
+            # force on feet the plan has in the air.
+            cop, total, swing_force = np.zeros(2), 0.0, 0.0
             for c in range(d.ncon):
                 con = d.contact[c]
                 if self.floor_id not in (con.geom1, con.geom2):
@@ -432,30 +462,46 @@ class Scene:
                 mujoco.mj_contactForce(m, d, c, contact_force)
                 normal = contact_force[0]
                 cop, total = cop + normal * con.pos[:2], total + normal
+                sphere = con.geom2 if con.geom1 == self.floor_id else con.geom1
+                if moving and self.sphere_frame[sphere] not in feet:
+                    swing_force += float(normal)
+            if swing_force > 0.0:
+                half = "liftoff" if early else "touchdown"
+                worst[half] = max(worst[half], swing_force)
             cop = cop / total if total > 0 else np.full(2, np.nan)
             cop_ref = np.full(2, np.nan)
-            if points is not None and moving:
-                f_t = (1 - w) * planned[k] + w * planned[k + 1]
-                at = np.array([(plan[fr] @ np.r_[p, 1.0])[:3] for fr, p in points])
-                fz = f_t[:, 2]
+            if planned is not None and moving:
+                fz = (1 - w) * planned[k][:, 2] + w * planned[k + 1][:, 2]
                 if fz.sum() > 0:
-                    cop_ref = (fz[:, None] * at[:, :2]).sum(0) / fz.sum()
-                    worst["cop"] = max(worst["cop"], float(np.linalg.norm(cop - cop_ref)))
+                    cop_ref = np.hstack(at) @ fz / fz.sum()
+            for key, value in (("slip", slip), ("lift", lift), ("foot_tilt", foot_tilt)):
+                worst[key] = max(worst[key], value)
             if snapshots and moving and step * dt - settle >= len(shots) * snapshots - 1e-9:
                 shots.append(d.qpos.copy())
             for key, value in (
-                ("t", step * dt),
+                ("t", step * dt - settle),
                 ("base", base_error),
                 ("tilt", tilt),
                 ("slip", slip),
                 ("lift", lift),
+                ("foot_tilt", foot_tilt),
+                ("swing_force", swing_force),
                 ("cop", cop),
                 ("cop_ref", cop_ref),
+                ("support", support),
             ):
                 log[key].append(value)
             mujoco.mj_step(m, d, every)
+            # A fallen robot's figures mean nothing (and it may leave MuJoCo's stable range):
+            # the run ends half a second after the fall.
+            if fell_at is not None and step * dt - settle > fell_at + 0.5:
+                break
         wall = time.perf_counter() - started
         series = {k: np.asarray(v) for k, v in log.items() if v}
+        # The contacts read at a step answer the command of the step before.
+        series["cop"] = np.r_[series["cop"][1:], np.full((1, 2), np.nan)]
+        cop_error = np.linalg.norm(series["cop"] - series["cop_ref"], axis=1)
+        cop_error = float(np.nanmax(cop_error)) if np.isfinite(cop_error).any() else 0.0
         if shots:
             series["qpos"] = np.asarray(shots)
         return Playback(
@@ -466,9 +512,12 @@ class Scene:
             base_tilt_max=float(series["tilt"].max()),
             foot_slip_max=worst["slip"],
             foot_lift_max=worst["lift"],
+            foot_tilt_max=worst["foot_tilt"],
+            liftoff_force_max=worst["liftoff"],
+            touchdown_force_max=worst["touchdown"],
             joint_error_max=worst["joint"],
             torque_ratio_max=worst["torque"],
-            cop_error_max=worst["cop"],
+            cop_error_max=cop_error,
             duration=duration,
             wall_seconds=wall,
             series=series,
@@ -511,16 +560,16 @@ def stance_times(result, schedule):
 
 
 def _stance(stance, frames):
-    """A function of time giving the stance frames: from ``stance`` (``(t0, t1, [frames])``
-    phases), else all ``frames``."""
+    """A function of time giving the stance frames and whether ``t`` is in the first half of
+    its phase: from ``stance`` (``(t0, t1, [frames])`` phases), else all ``frames``."""
     if stance is None:
-        return lambda t: frames
+        return lambda t: (frames, True)
     phases = [(a, b, list(fs)) for a, b, fs in stance]
 
     def at(t):
         for a, b, fs in phases:
             if a - 1e-9 <= t <= b + 1e-9:
-                return fs
-        return phases[-1][2]
+                return fs, t < 0.5 * (a + b)
+        return phases[-1][2], False
 
     return at

@@ -17,6 +17,9 @@ use pyo3::prelude::*;
 /// flat on the floor (z = 0), `stance_width` apart (between
 /// centres); in single support the centre of mass stands `com_inset` from the stance sole's
 /// centre toward the other foot, at `com_height`. `moves < 9` generates the first moves only.
+/// The swing sole rises over its lift move as `step_height (1 − (1 − τ)ⁿ (1 + nτ))`, n =
+/// `swing_exponent` ≥ 2 (zero vertical velocity at lift-off, clear of the floor sooner the
+/// larger n), and lowers the same way; `None` moves it on the paper's `(1 − cos πτ) / 2`.
 ///
 /// Returns a [`crate::results::SteppingMotion`]: `t` (n,), `q` (n, nq), `phases`
 /// [(t_start, t_end, ["left", "right"])], `com` (n, 3) targets, `foot_error` and `com_error`
@@ -25,7 +28,7 @@ use pyo3::prelude::*;
 #[pyo3(signature = (
     robot, left_foot, right_foot, sole_center, stance_width, com_inset, com_height,
     step_length = 0.15, step_height = 0.04, chunk = 5.9, dt = 0.1, moves = 9, q0 = None,
-    sole_height = 0.0
+    sole_height = 0.0, swing_exponent = Some(4)
 ))]
 pub fn stepping_motion<'py>(
     py: Python<'py>,
@@ -43,6 +46,7 @@ pub fn stepping_motion<'py>(
     moves: usize,
     q0: Option<Vec<f64>>,
     sole_height: f64,
+    swing_exponent: Option<u32>,
 ) -> PyResult<Bound<'py, crate::results::SteppingMotion>> {
     let model = robot.model.clone();
     let frame = |name: &str| {
@@ -60,6 +64,7 @@ pub fn stepping_motion<'py>(
         com_height,
         step_length,
         step_height,
+        swing_exponent,
         chunk,
         dt,
         moves,

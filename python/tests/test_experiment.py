@@ -54,6 +54,26 @@ def test_schedule_and_grid_follow_the_moves(short_reference):
     assert schedule.switches == [2.0]
 
 
+def test_swing_sole_clears_the_floor_on_its_profile():
+    """The full kino4 stepping: each swing sole rises as h (1 − (1 − τ)⁴ (1 + 4τ)) over its
+    5.9 s lift move (h = 4 cm), so it is within 1 mm of the floor until φ(τ) = 1/40, at each
+    end; the paper's cosine keeps it there until (1 − cos πτ) / 2 = 1/40."""
+    h = experiment.kino4()
+    for exponent, phi in (
+        (4, lambda x: 1 - (1 - x) ** 4 * (1 + 4 * x)),
+        (None, lambda x: (1 - np.cos(np.pi * x)) / 2),
+    ):
+        clear = experiment.reference(h, swing_exponent=exponent).swing_clearance(dt=0.01)
+        tau = np.linspace(0, 1, 100_001)
+        expected = 5.9 * tau[np.argmax(phi(tau) >= 1e-3 / 0.04)]
+        # Sampled every 10 ms, on the spline through the IK's 0.1 s samples.
+        assert abs(clear["below_1mm"] - expected) <= 0.015, (exponent, clear, expected)
+        # The joint spline leaves the sole within 2 µm of its IK path between samples.
+        assert abs(clear["height"] - 0.04) <= 5e-6 and clear["swing"] == pytest.approx(17.7)
+    with pytest.raises(ValueError, match="swing_exponent = 1"):
+        experiment.reference(h, moves=2, chunk=1.0, swing_exponent=1)
+
+
 def test_unreachable_targets_are_reported():
     h = experiment.kino4()
     h.com_height = 2.0
@@ -76,16 +96,17 @@ def test_reference_is_feasible_and_retimings_verify(short_reference):
             assert record["grid_margin"] >= -1e-6
     assert durations["exact", True] <= durations["paper", True] * (1 + 1e-9)
     assert durations["exact", False] <= durations["exact", True] * (1 + 1e-9)
-    # With linear s̈ per segment: verified too, and no longer.
+    # With linear s̈ per segment: verified too, and close. The two schemes discretise the same
+    # problem and neither contains the other: on the demo's motion linear is 0.2–3 % shorter,
+    # on this short one at 200 segments 0.2 % longer (1.2304 s against 1.2285 s through the
+    # switches).
     for windows in (True, False):
         record, _, _ = experiment.retime(
             ref, "P2", "exact", windows, segments=200, verify_dt=0.05, sdd="linear"
         )
         assert record["verified"] and record["sdd"] == "linear", record
-        assert record["duration"] <= durations["exact", windows] * (1 + 1e-9), (
-            record["duration"],
-            durations["exact", windows],
-        )
+        ratio = record["duration"] / durations["exact", windows]
+        assert abs(ratio - 1) <= 0.01, ratio
 
 
 def test_demo_command_end_to_end(tmp_path):

@@ -7,7 +7,7 @@ import kinoretime as kr
 import numpy as np
 import pytest
 from conftest import require
-from kinoretime import experiment
+from kinoretime import experiment, figures
 
 # Offscreen rendering (the timelapse) on this headless machine: EGL, chosen before MuJoCo loads.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -62,14 +62,16 @@ def test_standing_still_holds(kino4):
 
 
 def test_feedforward_holds_the_fast_stepping_and_pd_alone_falls(kino4):
-    """P2 in exact mode through the switches: 53.1 s of stepping retimed to 3.57 s."""
+    """P2 in exact mode through the switches: 53.1 s of stepping retimed to 3.53 s. The swing
+    soles rise and land without touching the floor early."""
     h, robot, contacts, scene = kino4
     ff, stance, _ = exact_retiming(h, "P2", windows=False)
     gains = sim.Gains(*h.sim_gains)
     run = scene.play(ff, stance, gains=gains)
-    # Measured: base 5 mm at worst, stance-foot slip 5 mm.
-    assert not run.fell and run.base_error_max <= 6e-3 and run.foot_slip_max <= 6e-3, run
-    assert run.torque_ratio_max <= 1.0, run
+    # Measured: base 4 mm at worst, stance-foot slip 3 mm, 12 N on a landing sole before its
+    # touch-down (with the paper's cosine swing, `swing_exponent=None`: 5 mm, 6 mm, 13 N).
+    assert not run.fell and run.base_error_max <= 6e-3 and run.foot_slip_max <= 5e-3, run
+    assert run.torque_ratio_max <= 1.0 and run.touchdown_force_max <= 15.0, run
     pd = scene.play(ff, stance, controller="pd", gains=gains)
     assert pd.fell and pd.fell_at < 2.0, pd
 
@@ -138,17 +140,28 @@ def test_g1_stands_through_its_fastest_retiming_with_the_balance_controller():
     assert out["balance"]["foot_slip_max"] <= 0.01 and out["pd"]["fell"], out
 
 
-def test_timelapse_renders_the_simulated_motion(kino4, tmp_path):
-    """Offscreen (EGL here); where a machine has no rendering the reason is returned, never
-    raised, and no file is written."""
+def test_timelapse_and_centre_of_pressure_of_the_simulated_motion(kino4, tmp_path):
+    """The timelapse renders offscreen (EGL here); where a machine has no rendering the reason
+    is returned, never raised, and no file is written. The simulated centre of pressure
+    follows the plan's."""
     h, robot, contacts, scene = kino4
     ref = experiment.reference(h, moves=3, chunk=2.0, dt=0.1)
     _, (result, _), _ = experiment.retime(ref, "P2", "exact", windows=False, segments=200)
+    scene, run = experiment.showcase(ref, "P2", result, every=0.25)
     path = tmp_path / "timelapse.png"
-    why = experiment.timelapse(ref, "P2", result, path, every=0.25)
+    why = sim.timelapse(scene, run.series["qpos"], path)
     if why is None:
         image = __import__("matplotlib.image").image.imread(path)
         # One frame per 0.25 s of the 1.06 s motion, side by side, and not blank.
         assert image.shape[1] == 5 * 240 and image[..., :3].std() > 0.02, image.shape
     else:
         assert "rendering" in why and not path.exists()
+    series = run.series
+    moving = np.isfinite(series["cop_ref"][:, 0]) & np.isfinite(series["cop"][:, 0])
+    error = np.linalg.norm(series["cop"][moving] - series["cop_ref"][moving], axis=1)
+    inside = (series["support"][moving][:, [0, 2]] <= series["cop"][moving] + 1e-9).all()
+    # Measured: 1.3 mm at the median; the worst is where the plan's s̈ jumps (bang-bang).
+    assert moving.sum() > 1000 and np.median(error) <= 3e-3 and inside, np.median(error)
+    figure = tmp_path / "cop.png"
+    figures.centre_of_pressure(figure, series, "kino4 P2")
+    assert figure.stat().st_size > 10_000

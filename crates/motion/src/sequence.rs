@@ -29,6 +29,12 @@ pub struct SequenceSettings {
     pub com_height: f64,
     pub step_length: f64,
     pub step_height: f64,
+    /// How the swing sole rises and lowers: `Some(n)` (n ≥ 2) for the height
+    /// `h (1 − (1 − τ)ⁿ (1 + n τ))` over the lift move (mirrored over the lowering), which
+    /// leaves and reaches the floor with zero velocity, initial acceleration `n (n + 1) h`
+    /// per move² and `n − 1` vanishing derivatives at the top: the larger `n`, the sooner the
+    /// sole clears the floor. `None` is the paper's `(1 − cos πτ) / 2` of the other targets.
+    pub swing_exponent: Option<u32>,
     /// Duration of each of the nine moves, and the IK sampling step (divides it).
     pub chunk: f64,
     pub dt: f64,
@@ -62,6 +68,17 @@ fn blend(a: f64, b: f64, tau: f64) -> f64 {
     a + (b - a) * w
 }
 
+/// The swing sole's height at `tau` of its lift move (see `SequenceSettings::swing_exponent`).
+fn rise(h: f64, tau: f64, exponent: Option<u32>) -> f64 {
+    match exponent {
+        None => blend(0.0, h, tau),
+        Some(n) => {
+            let (tau, n) = (tau.clamp(0.0, 1.0), f64::from(n));
+            h * (1.0 - (1.0 - tau).powf(n) * (1.0 + n * tau))
+        }
+    }
+}
+
 impl Keyframes<'_> {
     /// `(left sole position, right sole position, com)` at time `t`, and the contacts.
     fn at(&self, t: f64) -> ([f64; 3], [f64; 3], [f64; 3], Vec<usize>) {
@@ -86,7 +103,7 @@ impl Keyframes<'_> {
         match k {
             0 => (left, right, lerp(middle0, over_left), both),
             1 => {
-                right[2] = blend(0.0, h, tau);
+                right[2] = rise(h, tau, s.swing_exponent);
                 (left, right, over_left, vec![0])
             }
             2 => {
@@ -94,13 +111,13 @@ impl Keyframes<'_> {
                 (left, right, over_left, vec![0])
             }
             3 => {
-                right = [l, -w, blend(h, 0.0, tau)];
+                right = [l, -w, rise(h, 1.0 - tau, s.swing_exponent)];
                 (left, right, over_left, vec![0])
             }
             4 => (left, [l, -w, 0.0], lerp(over_left, over_right), both),
             5 => {
                 right = [l, -w, 0.0];
-                left[2] = blend(0.0, h, tau);
+                left[2] = rise(h, tau, s.swing_exponent);
                 (left, right, over_right, vec![1])
             }
             6 => {
@@ -110,7 +127,7 @@ impl Keyframes<'_> {
             }
             7 => {
                 right = [l, -w, 0.0];
-                left = [l, w, blend(h, 0.0, tau)];
+                left = [l, w, rise(h, 1.0 - tau, s.swing_exponent)];
                 (left, right, over_right, vec![1])
             }
             _ => ([l, w, 0.0], [l, -w, 0.0], lerp(over_right, middle1), both),
@@ -130,6 +147,12 @@ pub fn stepping_sequence(
         return Err(IkError::Input(format!(
             "dt = {} must divide the chunk duration {}",
             s.dt, s.chunk
+        )));
+    }
+    if s.swing_exponent.is_some_and(|n| n < 2) {
+        return Err(IkError::Input(format!(
+            "swing_exponent = {} must be at least 2 (zero velocity at lift-off and touch-down)",
+            s.swing_exponent.unwrap_or_default()
         )));
     }
     if !(1..=9).contains(&s.moves) {

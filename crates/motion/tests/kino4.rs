@@ -43,6 +43,7 @@ fn settings(model: &Model, moves: usize) -> SequenceSettings {
         com_height: 0.75,
         step_length: 0.15,
         step_height: 0.04,
+        swing_exponent: Some(4),
         chunk: 2.0,
         dt: 0.1,
         moves,
@@ -145,11 +146,21 @@ fn stepping_sequence_keeps_the_stance_foot_and_follows_its_targets() {
             (left - left0).norm() <= 1e-9,
             "sample {k}: the stance foot moved"
         );
-        lifted = lifted.max(
-            rbd::frame_placement(&model, &data, s.right_foot)
-                .translation
-                .z,
-        );
+        let right_z = rbd::frame_placement(&model, &data, s.right_foot)
+            .translation
+            .z;
+        lifted = lifted.max(right_z);
+        // The lift move (the second): the swing profile, zero vertical speed at lift-off.
+        let tau = motion.t[k] / s.chunk - 1.0;
+        if (0.0..=1.0).contains(&tau) {
+            let n = 4.0;
+            let height = s.step_height * (1.0 - (1.0 - tau).powf(n) * (1.0 + n * tau));
+            assert!(
+                (right_z - s.sole_height - height).abs() <= 1e-9,
+                "t = {}: {right_z} against {height}",
+                motion.t[k]
+            );
+        }
         let com = rbd::center_of_mass(&model, &mut data, q, None, None).unwrap();
         assert!(
             (com - Vector3::from(motion.com[k])).norm() <= 1e-7,
@@ -171,6 +182,13 @@ fn bad_sequence_settings_are_refused() {
     let e = stepping_sequence(model.clone(), &q0, &s).unwrap_err();
     assert!(
         matches!(&e, IkError::Input(m) if m.contains("must divide")),
+        "{e}"
+    );
+    let mut s = settings(&model, 3);
+    s.swing_exponent = Some(1);
+    let e = stepping_sequence(model.clone(), &q0, &s).unwrap_err();
+    assert!(
+        matches!(&e, IkError::Input(m) if m.contains("swing_exponent = 1")),
         "{e}"
     );
     let e = stepping_sequence(model.clone(), &q0, &settings(&model, 0)).unwrap_err();
