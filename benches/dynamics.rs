@@ -1,5 +1,6 @@
 //! Dynamics benches on TALOS (free-flyer, nv = 38) and Panda (nv = 9): forward kinematics,
-//! RNEA, CRBA, joint and frame Jacobians, centre-of-mass Jacobian. One seeded random state each.
+//! RNEA, the path coefficients of the torque rows, CRBA, joint and frame Jacobians,
+//! centre-of-mass Jacobian. One seeded random state each.
 //! `cargo bench --bench dynamics`; compare with Pinocchio through `benches/pinocchio/run.sh`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -30,6 +31,21 @@ fn dynamics(c: &mut Criterion) {
                     black_box(q),
                     black_box(&v),
                     black_box(&a),
+                )
+                .unwrap();
+            })
+        });
+        // The torque rows' coefficients A, B, G at one path point (q_s = v, q_ss = a).
+        let (mut ca, mut cb, mut cg) = (vec![0.0; v.len()], vec![0.0; v.len()], vec![0.0; v.len()]);
+        c.bench_function(&format!("{name}/path_inverse_dynamics"), |b| {
+            b.iter(|| {
+                rbd::path_inverse_dynamics(
+                    &model,
+                    &mut data,
+                    black_box(q),
+                    black_box(&v),
+                    black_box(&a),
+                    [&mut ca, &mut cb, &mut cg],
                 )
                 .unwrap();
             })

@@ -1,10 +1,10 @@
 //! Joint torque limits of a fixed-base robot as canonical rows (`docs/method.md` §2):
-//! `τ = A s̈ + B ṡ² + G` from [`rbd::path_inverse_dynamics`] (three RNEA passes per path
-//! point, no mass matrix), two rows `±(A, B, G) − (0, 0, τ_max)` per limited joint.
+//! `τ = A s̈ + B ṡ² + G` from [`rbd::path_inverse_dynamics`] (one recursion over the tree per
+//! path point, no mass matrix), two rows `±(A, B, G) − (0, 0, τ_max)` per limited joint.
 
 use rbd::{Data, Model};
 use std::sync::Arc;
-use topp::{Check, ConstraintFamily, PathPoint, RetimeError, Row};
+use topp::{Check, ConstraintFamily, Path, PathPoint, RetimeError, Row};
 
 /// `|τ_j| ≤ τ_max,j` along the path, two rows per joint.
 pub struct TorqueLimits {
@@ -15,6 +15,9 @@ pub struct TorqueLimits {
     a: Vec<f64>,
     b: Vec<f64>,
     g: Vec<f64>,
+    /// Rows made in advance on a grid ([`TorqueLimits::on_grid`]): the grid and, per point,
+    /// `A, B, G` (3 nv, row-major).
+    table: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl TorqueLimits {
@@ -49,8 +52,81 @@ impl TorqueLimits {
             a: vec![0.0; nv],
             b: vec![0.0; nv],
             g: vec![0.0; nv],
+            table: None,
         })
     }
+
+    /// The same limits with the rows of every point of `grid` (the retimer's:
+    /// [`topp::Retimer::add`] refuses any other) computed now, split over `threads` threads
+    /// (0: one per core). Points off the grid (the verification's) are computed when asked.
+    pub fn on_grid(
+        model: Arc<Model>,
+        tau_max: Vec<f64>,
+        path: &dyn Path,
+        grid: &[f64],
+        threads: usize,
+    ) -> Result<TorqueLimits, RetimeError> {
+        let mut family = TorqueLimits::new(model, tau_max)?;
+        let (nq, nv) = (family.model.nq(), family.model.nv());
+        if path.nq() != nq || path.nv() != nv {
+            return Err(RetimeError::Input(format!(
+                "the path has nq = {}, nv = {}; the robot {nq} and {nv}",
+                path.nq(),
+                path.nv()
+            )));
+        }
+        let threads = match threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n,
+        }
+        .clamp(1, grid.len().max(1));
+        let mut coefficients = vec![0.0; 3 * nv * grid.len()];
+        let chunk = grid.len().div_ceil(threads).max(1);
+        let model = &*family.model;
+        let failed = if threads == 1 {
+            coefficients_on(model, path, grid, &mut coefficients)
+        } else {
+            std::thread::scope(|scope| {
+                let workers: Vec<_> = coefficients
+                    .chunks_mut(3 * nv * chunk)
+                    .zip(grid.chunks(chunk))
+                    .map(|(out, ss)| scope.spawn(move || coefficients_on(model, path, ss, out)))
+                    .collect();
+                workers
+                    .into_iter()
+                    .find_map(|w| w.join().expect("a torque-row worker panicked"))
+            })
+        };
+        if let Some(s) = failed {
+            return Err(RetimeError::Input(format!(
+                "the path's configuration at s = {s} is not one of the robot's"
+            )));
+        }
+        family.table = Some((grid.to_vec(), coefficients));
+        Ok(family)
+    }
+}
+
+/// `A, B, G` (3 nv per point, row-major) at the path parameters `ss` into `out`; the first
+/// `s` whose configuration the model refuses, if any.
+fn coefficients_on(model: &Model, path: &dyn Path, ss: &[f64], out: &mut [f64]) -> Option<f64> {
+    let (nq, nv, n) = (model.nq(), model.nv(), ss.len());
+    let mut data = Data::new(model);
+    let (mut q, mut qs, mut qss) = (vec![0.0; n * nq], vec![0.0; n * nv], vec![0.0; n * nv]);
+    path.eval_many(ss, &mut q, &mut qs, &mut qss);
+    for (i, point) in out.chunks_mut(3 * nv).enumerate() {
+        let (a, rest) = point.split_at_mut(nv);
+        let (b, g) = rest.split_at_mut(nv);
+        let (q, qs, qss) = (
+            &q[i * nq..(i + 1) * nq],
+            &qs[i * nv..(i + 1) * nv],
+            &qss[i * nv..(i + 1) * nv],
+        );
+        if rbd::path_inverse_dynamics(model, &mut data, q, qs, qss, [a, b, g]).is_err() {
+            return Some(ss[i]);
+        }
+    }
+    None
 }
 
 impl ConstraintFamily for TorqueLimits {
@@ -71,13 +147,24 @@ impl ConstraintFamily for TorqueLimits {
             }
         )
     }
+    fn grid(&self) -> Option<&[f64]> {
+        self.table.as_ref().map(|(grid, _)| &grid[..])
+    }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
-        let (m, d) = (&*self.model, &mut self.data);
-        // The path was checked against the model when the family was added, so these succeed;
-        // a failure would leave non-finite rows that the solver reports by name.
-        let coefficients = [&mut self.a[..], &mut self.b[..], &mut self.g[..]];
-        if rbd::path_inverse_dynamics(m, d, p.q, p.qs, p.qss, coefficients).is_err() {
-            self.g.fill(f64::NAN);
+        let nv = self.tau_max.len();
+        if let (Some(i), Some((_, table))) = (p.index, &self.table) {
+            let point = &table[3 * nv * i..3 * nv * (i + 1)];
+            self.a.copy_from_slice(&point[..nv]);
+            self.b.copy_from_slice(&point[nv..2 * nv]);
+            self.g.copy_from_slice(&point[2 * nv..]);
+        } else {
+            let (m, d) = (&*self.model, &mut self.data);
+            // The path was checked against the model when the family was added, so these
+            // succeed; a failure would leave non-finite rows that the solver reports by name.
+            let coefficients = [&mut self.a[..], &mut self.b[..], &mut self.g[..]];
+            if rbd::path_inverse_dynamics(m, d, p.q, p.qs, p.qss, coefficients).is_err() {
+                self.g.fill(f64::NAN);
+            }
         }
         for (j, &limit) in self.tau_max.iter().enumerate() {
             let (a, b, c) = (self.a[j], self.b[j], self.g[j]);

@@ -78,3 +78,52 @@ fn floating_base_and_bad_limits_are_refused() {
     assert!(TorqueLimits::new(model.clone(), vec![1.0, 2.0]).is_err());
     assert!(TorqueLimits::new(model, vec![1.0, f64::NAN, 1.0]).is_err());
 }
+
+#[test]
+fn rows_made_on_the_grid_are_the_rows_of_each_point() {
+    let model = Arc::new(arm());
+    let tau_max = vec![50.0, 40.0, 30.0];
+    let waypoints = [
+        0.3, -0.7, 1.1, -0.2, 0.4, 0.6, 0.9, 0.1, -0.5, 0.0, 1.2, 0.3,
+    ];
+    let path = topp::SplinePath::new(
+        &[0.0, 0.4, 0.7, 1.0],
+        &waypoints,
+        3,
+        &topp::BoundaryCondition::NotAKnot,
+    )
+    .unwrap();
+    let grid: Vec<f64> = (0..=50).map(|i| i as f64 / 50.0).collect();
+    let mut lazy = TorqueLimits::new(model.clone(), tau_max.clone()).unwrap();
+    let mut tables: Vec<TorqueLimits> = [1, 3]
+        .iter()
+        .map(|&threads| {
+            TorqueLimits::on_grid(model.clone(), tau_max.clone(), &path, &grid, threads).unwrap()
+        })
+        .collect();
+    assert_eq!(tables[0].grid(), Some(&grid[..]));
+    let per_point = lazy.rows_per_point();
+    let (mut q, mut qs, mut qss) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    for (i, &s) in grid.iter().enumerate() {
+        topp::Path::eval(&path, s, &mut q, &mut qs, &mut qss);
+        let point = PathPoint {
+            index: Some(i),
+            s,
+            q: &q,
+            qs: &qs,
+            qss: &qss,
+        };
+        let mut expected = vec![Row::default(); per_point];
+        lazy.rows(&point, &mut expected);
+        // The same rows, whatever the threads that made them.
+        for table in &mut tables {
+            let mut rows = vec![Row::default(); per_point];
+            table.rows(&point, &mut rows);
+            assert_eq!(rows, expected, "s = {s}");
+        }
+    }
+    // Another grid's rows are refused.
+    let other: Vec<f64> = (0..=40).map(|i| i as f64 / 40.0).collect();
+    let mut retimer = topp::Retimer::new(Arc::new(path), other).unwrap();
+    assert!(retimer.add(Box::new(tables.pop().unwrap())).is_err());
+}

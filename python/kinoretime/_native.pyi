@@ -249,8 +249,9 @@ class Retimer:
         """``|q̈_j| ≤ amax_j``."""
     def rows(self, a: ArrayLike, b: ArrayLike, c: ArrayLike, name: str) -> None:
         """User rows ``a s̈ + b ṡ² + c ≤ 0``, each of shape ``(N + 1, m)``."""
-    def torque_limits(self, robot: Robot, tau_max: ArrayLike) -> None:
-        """``|τ_j| ≤ tau_max_j`` for a fixed-base ``robot`` (three RNEA calls per grid point)."""
+    def torque_limits(self, robot: Robot, tau_max: ArrayLike, threads: int = 0) -> None:
+        """``|τ_j| ≤ tau_max_j`` for a fixed-base ``robot``; rows computed now, one recursion
+        per grid point, in parallel (``threads=0``: one per core)."""
     def contact_stability(
         self,
         robot: Robot,

@@ -160,12 +160,16 @@ impl Retimer {
         Ok(())
     }
 
-    /// `|τ_j| ≤ tau_max_j` for a fixed-base `robot` whose joints are the path's coordinates
-    /// (three RNEA calls per grid point).
+    /// `|τ_j| ≤ tau_max_j` for a fixed-base `robot` whose joints are the path's coordinates.
+    /// The rows are computed now, one inverse-dynamics recursion per grid point, in parallel
+    /// over grid points (`threads=0`: one per core).
+    #[pyo3(signature = (robot, tau_max, threads = 0))]
     fn torque_limits(
         &mut self,
+        py: Python<'_>,
         robot: &crate::robot::Robot,
         tau_max: ArrayArg<'_>,
+        threads: usize,
     ) -> PyResult<()> {
         if robot.model.nq() != self.dof {
             return Err(PyValueError::new_err(format!(
@@ -175,7 +179,16 @@ impl Retimer {
             )));
         }
         let t = self.limits("tau_max", &tau_max)?;
-        let family = kinoretime::TorqueLimits::new(robot.model.clone(), t).map_err(to_py_err)?;
+        let (path, grid) = {
+            let r = self.lock();
+            (r.path().clone(), r.grid().to_vec())
+        };
+        let model = robot.model.clone();
+        let family = py
+            .detach(move || {
+                kinoretime::TorqueLimits::on_grid(model, t, path.as_ref(), &grid, threads)
+            })
+            .map_err(to_py_err)?;
         self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
     }

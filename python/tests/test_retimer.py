@@ -273,6 +273,18 @@ def test_torque_limits_errors():
         kinoretime.Retimer(path, 10).torque_limits(talos, 100.0)
 
 
+def test_torque_rows_do_not_depend_on_the_thread_count():
+    """The rows are made when the family is added, split over threads: the same bits."""
+    ss, wp, robot = PANDA9_PATHS[0]
+    out = []
+    for threads in (1, 2, 3, 0):
+        r = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), 1000)
+        r.torque_limits(robot, robot.effort_limit, threads=threads)
+        table = r.row_table()
+        out.append((r.solve().duration, table.a.tobytes() + table.b.tobytes() + table.c.tobytes()))
+    assert all(o == out[0] for o in out[1:])
+
+
 def test_unbounded_problem_is_an_error():
     r = kinoretime.Retimer(line(1.0), 10)
     r.joint_velocity_limits(np.inf)

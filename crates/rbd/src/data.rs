@@ -57,6 +57,12 @@ pub struct Data {
     /// Mass and first moment (world) of each joint's subtree.
     pub subtree_mass: Vec<f64>,
     pub subtree_lever: Vec<Vector3<f64>>,
+    /// Gravity as a base acceleration in each joint's frame, and the wrenches of the `A` and
+    /// `G` coefficients (local frames), from [`crate::path_inverse_dynamics`] (its `B`
+    /// wrenches go to `f`).
+    pub path_gravity: Vec<Motion>,
+    pub path_f_a: Vec<Force>,
+    pub path_f_g: Vec<Force>,
     /// Zeros of size nv, the `v = 0` or `a = 0` argument of derived algorithms.
     pub(crate) zeros: DVector<f64>,
 }
@@ -89,6 +95,9 @@ impl Data {
             link_acom: vec![Vector3::zeros(); nj],
             subtree_mass: vec![0.0; nj],
             subtree_lever: vec![Vector3::zeros(); nj],
+            path_gravity: vec![Motion::zero(); nj],
+            path_f_a: vec![Force::zero(); nj],
+            path_f_g: vec![Force::zero(); nj],
             zeros: DVector::zeros(nv),
         }
     }

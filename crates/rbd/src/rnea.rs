@@ -56,9 +56,13 @@ pub(crate) fn rnea_unchecked(model: &Model, data: &mut Data, q: &[f64], v: &[f64
 /// Inverse dynamics along a path, affine in its `(s̈, ṡ²)` (`docs/method.md` §2). With
 /// `v = q_s ṡ` and `a = q_s s̈ + q_ss ṡ²`, `rnea(q, v, a) = A s̈ + B ṡ² + G` exactly, where
 /// `G = ID(q, 0, 0)`, `A = ID(q, 0, q_s) − G` and `B = ID(q, q_s, q_ss) − G` (`C(q, v) v` is
-/// quadratic in `v`): three RNEA passes, no mass matrix. Writes `A`, `B`, `G` into
-/// `coefficients` (each of size nv, in [`rnea`]'s convention); leaves `data` as after
-/// `rnea(q, q_s, q_ss)`.
+/// quadratic in `v`). Writes `A`, `B`, `G` into `coefficients` (each of size nv, in
+/// [`rnea`]'s convention); no mass matrix.
+///
+/// The three inverse dynamics share one recursion over the tree: one placement per joint,
+/// and the twist of `q_s` is both `A`'s acceleration (no velocity, no gravity) and `B`'s
+/// velocity. Leaves `li_mi` as [`rnea`] does and `v` the twists of `q_s`; `a_gf`, `f` and the
+/// `path_*` buffers hold `B`'s accelerations (gravity apart) and the three sets of wrenches.
 pub fn path_inverse_dynamics(
     model: &Model,
     data: &mut Data,
@@ -78,17 +82,42 @@ pub fn path_inverse_dynamics(
             });
         }
     }
-    let zeros = std::mem::take(&mut data.zeros);
-    rnea_unchecked(model, data, q, zeros.as_slice(), zeros.as_slice());
-    g.copy_from_slice(data.tau.as_slice());
-    rnea_unchecked(model, data, q, zeros.as_slice(), qs);
-    a.copy_from_slice(data.tau.as_slice());
-    data.zeros = zeros;
-    rnea_unchecked(model, data, q, qs, qss);
-    b.copy_from_slice(data.tau.as_slice());
-    for j in 0..g.len() {
-        a[j] -= g[j];
-        b[j] -= g[j];
+    data.v[0] = Motion::zero();
+    data.a_gf[0] = Motion::zero();
+    data.path_gravity[0] = Motion::new(-model.gravity, nalgebra::Vector3::zeros());
+    for (i, j) in model.joints.iter().enumerate().skip(1) {
+        let p = j.parent;
+        let li = j.local_placement(&q[j.idx_q..]);
+        data.li_mi[i] = li;
+        let sj = j.kind.motion(&qs[j.idx_v..]);
+        // A's acceleration and B's velocity: the twist of q_s.
+        let vi = li.act_inv_motion(&data.v[p]).add(&sj);
+        let ai = li
+            .act_inv_motion(&data.a_gf[p])
+            .add(&j.kind.motion(&qss[j.idx_v..]))
+            .add(&vi.cross_motion(&sj));
+        let gi = li.act_inv_motion(&data.path_gravity[p]);
+        let inertia = &model.inertias[i];
+        let momentum = inertia.apply(&vi);
+        data.f[i] = inertia.apply(&ai).add(&vi.cross_force(&momentum));
+        data.path_f_a[i] = momentum;
+        data.path_f_g[i] = inertia.apply(&gi);
+        data.v[i] = vi;
+        data.a_gf[i] = ai;
+        data.path_gravity[i] = gi;
+    }
+    for i in (1..model.joints.len()).rev() {
+        let j = &model.joints[i];
+        let (fa, fb, fg) = (data.path_f_a[i], data.f[i], data.path_f_g[i]);
+        j.kind.project_force(&fa, &mut a[j.idx_v..]);
+        j.kind.project_force(&fb, &mut b[j.idx_v..]);
+        j.kind.project_force(&fg, &mut g[j.idx_v..]);
+        if j.parent > 0 {
+            let (p, li) = (j.parent, &data.li_mi[i]);
+            data.path_f_a[p] = data.path_f_a[p].add(&li.act_force(&fa));
+            data.f[p] = data.f[p].add(&li.act_force(&fb));
+            data.path_f_g[p] = data.path_f_g[p].add(&li.act_force(&fg));
+        }
     }
     Ok(())
 }
