@@ -1,8 +1,12 @@
 """Side-by-side timing of one whole retiming call (path, rows, solve, duration) against
-toppra and copp, on seeded random 7-DoF Panda paths, in one run on this machine.
+toppra and copp, on seeded random paths (five waypoints over 80 % of the joint ranges), in one
+run on this machine.
 
     pip install copp-py      # optional: copp is skipped when missing
-    python benches/retiming_python.py
+    python benches/retiming_python.py [--robot panda|ur5|xarm7] [--cold]
+
+Panda's 7 arm joints take its datasheet's acceleration limits; UR5 and xArm7 have none in
+their URDFs and take 2 × their velocity limits (rad/s²).
 
 Prints the median ms per call for N = 100, 1000, 10000 with velocity + acceleration limits,
 and the ratios toppra / kinoretime and copp / kinoretime (> 1: kinoretime faster). Beware copp's
@@ -30,22 +34,36 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(FsPath(__file__).resolve().parents[1] / "python" / "tests"))
 import kinoretime  # noqa: E402
-from conftest import urdf_path  # noqa: E402
+from conftest import _robots_dir  # noqa: E402
 
 logging.disable(logging.CRITICAL)
-AMAX = np.array([15, 7.5, 10, 12.5, 15, 20, 20.0])
+URDFS = {
+    "panda": "panda_description/urdf/panda.urdf",
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "xarm7": "xarm_description/urdf/xarm7.urdf",
+}
+ROBOT = sys.argv[sys.argv.index("--robot") + 1] if "--robot" in sys.argv else "panda"
+PANDA_AMAX = np.array([15, 7.5, 10, 12.5, 15, 20, 20.0])
+#: The acceleration limits of the robot being timed (set by `main`).
+AMAX = PANDA_AMAX
 # Untimed calls of each solver on each path before its timed ones (s); 0 with `--cold`.
 WARM_UP = 0.0 if "--cold" in sys.argv else 3e-3
 
 
 def paths(count, seed=0):
-    robot = kinoretime.Robot.from_urdf(str(urdf_path("panda")))
-    lo, hi = robot.lower_position_limit[:7], robot.upper_position_limit[:7]
+    """Velocity limits, acceleration limits and `count` seeded `(ss, waypoints)` of `ROBOT`."""
+    robot = kinoretime.Robot.from_urdf(str(_robots_dir() / URDFS[ROBOT]))
+    dof = 7 if ROBOT == "panda" else robot.nq
+    lo, hi = robot.lower_position_limit[:dof], robot.upper_position_limit[:dof]
     mid, half = (lo + hi) / 2, (hi - lo) / 2 * 0.8
     rng = np.random.default_rng(seed)
-    return robot.velocity_limit[:7], [
-        (np.linspace(0, 1, 5), mid + half * rng.uniform(-1, 1, (5, 7))) for _ in range(count)
-    ]
+    vmax = robot.velocity_limit[:dof]
+    amax = PANDA_AMAX if ROBOT == "panda" else 2 * vmax
+    return (
+        vmax,
+        amax,
+        [(np.linspace(0, 1, 5), mid + half * rng.uniform(-1, 1, (5, dof))) for _ in range(count)],
+    )
 
 
 def ours(ss, wp, n, vmax, sdd="constant"):
@@ -81,7 +99,7 @@ def copp_call(ss, wp, n, vmax):
 
     grid = np.linspace(0, 1, n + 1)
     spline = CubicSpline(ss, wp)
-    robot = copp.Robot(7)
+    robot = copp.Robot(len(vmax))
     robot.append_s(grid)
     robot.set_q(spline(grid), spline(grid, 1), spline(grid, 2), 0)
     robot.add_velocity_limits(vmax, -vmax, start_idx_s=0)
@@ -121,7 +139,9 @@ def side_by_side(solvers, cases, n, vmax):
 
 
 def main():
-    vmax, cases = paths(20)
+    global AMAX
+    vmax, AMAX, cases = paths(20)
+    print(f"{ROBOT}: {len(vmax)} joints")
     print(
         f"warm-up: {1e3 * WARM_UP:g} ms of untimed calls per solver and path"
         + (" (--cold)" if WARM_UP == 0 else "")
