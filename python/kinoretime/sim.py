@@ -87,6 +87,47 @@ def _log_rotation(r):
     return 0.5 * axis if angle < 1e-9 else angle / (2 * np.sin(angle)) * axis
 
 
+def _hull(points):
+    """The convex hull of 2-D ``points`` (``(2, n)``), counter-clockwise (monotone chain)."""
+    pts = sorted(map(tuple, np.asarray(points).T))
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while (
+                len(out) >= 2
+                and (
+                    (out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                    - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])
+                )
+                <= 0
+            ):
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def _edges(hull):
+    """The edges of the convex polygon ``hull`` (counter-clockwise vertices) as half-planes
+    ``n · p ≤ d``: outward unit normals ``(m, 2)`` and offsets ``(m,)``; ``None`` for fewer
+    than three vertices (no area to be inside)."""
+    if len(hull) < 3:
+        return None
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.c_[edges[:, 1], -edges[:, 0]] / np.linalg.norm(edges, axis=1)[:, None]
+    return normals, np.sum(normals * hull, axis=1)
+
+
+def _outside(point, edges) -> float:
+    """How far ``point`` lies outside the polygon of ``edges`` (:func:`_edges`; m, 0 inside):
+    the largest distance past one of its edges."""
+    normals, offsets = edges
+    return max(0.0, float(np.max(normals @ point - offsets)))
+
+
 def _angle(r) -> float:
     """The angle of the rotation ``r`` (degrees)."""
     return math.degrees(math.acos(min(1.0, max(-1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)))))
@@ -105,7 +146,9 @@ class Playback:
     the second half of its swing (N: a late lift-off, an early touch-down).
     ``torque_ratio_max`` is the worst commanded ``|τ| / effort`` before the clamp,
     ``cop_error_max`` the worst distance of the floor's centre of pressure from that of the
-    planned forces (m).
+    planned forces and ``cop_outside_max`` how far it left the planned support polygon (the
+    convex hull of the stance contact points where the plan has them; m; not measured while
+    the stance has fewer than three points off one line).
 
     ``series`` has, per control step: ``t`` (s, from the start of the motion, negative while
     settling), ``base``, ``tilt``, ``slip``, ``lift``, ``foot_tilt``, ``swing_force`` (the
@@ -127,6 +170,7 @@ class Playback:
     joint_error_max: float
     torque_ratio_max: float
     cop_error_max: float
+    cop_outside_max: float
     duration: float
     wall_seconds: float
     series: dict
@@ -388,7 +432,9 @@ class Scene:
         stance_at = _stance(stance, frames)
         names = ("t", "base", "tilt", "slip", "lift", "foot_tilt", "swing_force", "cop")
         log = {k: [] for k in (*names, "cop_ref", "support")}
-        worst = dict.fromkeys(("joint", "torque", *names[3:6], "liftoff", "touchdown"), 0.0)
+        keys = ("joint", "torque", *names[3:6], "liftoff", "touchdown", "cop_outside")
+        worst = dict.fromkeys(keys, 0.0)
+        support_feet, edges, previous_edges = None, None, None
         fell_at = None
         planned = getattr(ff, "forces", None)
         # Each contact's points, homogeneous (4, k), in its frame.
@@ -452,6 +498,9 @@ class Scene:
             at = [(plan[f] @ ps)[:2] for f, ps in local]
             held = np.hstack([xy for xy, (f, _) in zip(at, local) if f in feet])
             support = np.array([held[0].min(), held[0].max(), held[1].min(), held[1].max()])
+            # The planned stance points stay put through a stance: one polygon per stance.
+            if feet != support_feet:
+                support_feet, edges = list(feet), _edges(_hull(held))
             # Centre of pressure of the floor's forces, and of the planned ones; the floor's
             # force on feet the plan has in the air.
             cop, total, swing_force = np.zeros(2), 0.0, 0.0
@@ -469,6 +518,10 @@ class Scene:
                 half = "liftoff" if early else "touchdown"
                 worst[half] = max(worst[half], swing_force)
             cop = cop / total if total > 0 else np.full(2, np.nan)
+            # The floor's forces answer the command of the step before: its support polygon.
+            if moving and total > 0 and previous_edges is not None:  # (None: no area)
+                worst["cop_outside"] = max(worst["cop_outside"], _outside(cop, previous_edges))
+            previous_edges = edges
             cop_ref = np.full(2, np.nan)
             if planned is not None and moving:
                 fz = (1 - w) * planned[k][:, 2] + w * planned[k + 1][:, 2]
@@ -518,6 +571,7 @@ class Scene:
             joint_error_max=worst["joint"],
             torque_ratio_max=worst["torque"],
             cop_error_max=cop_error,
+            cop_outside_max=worst["cop_outside"],
             duration=duration,
             wall_seconds=wall,
             series=series,

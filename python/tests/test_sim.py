@@ -72,8 +72,22 @@ def test_feedforward_holds_the_fast_stepping_and_pd_alone_falls(kino4):
     # touch-down (with the paper's cosine swing, `swing_exponent=None`: 5 mm, 6 mm, 13 N).
     assert not run.fell and run.base_error_max <= 6e-3 and run.foot_slip_max <= 5e-3, run
     assert run.torque_ratio_max <= 1.0 and run.touchdown_force_max <= 15.0, run
+    # The floor's centre of pressure stays in the planned support polygon (measured: 0).
+    assert run.cop_outside_max <= 1e-3, run
     pd = scene.play(ff, stance, controller="pd", gains=gains)
     assert pd.fell and pd.fell_at < 2.0, pd
+
+
+def test_support_polygon_distance():
+    """The playback's support polygon (convex hull) and the distance of a point outside it."""
+    square = np.array([[0.0, 1.0, 1.0, 0.0, 0.5], [0.0, 0.0, 1.0, 1.0, 0.5]])
+    hull = sim._hull(square)
+    assert len(hull) == 4 and {tuple(v) for v in hull} == {(0, 0), (1, 0), (1, 1), (0, 1)}
+    edges = sim._edges(hull)
+    assert sim._outside(np.array([0.5, 0.5]), edges) == 0.0
+    assert sim._outside(np.array([1.25, 0.5]), edges) == pytest.approx(0.25, abs=1e-15)
+    assert sim._outside(np.array([0.5, -0.1]), edges) == pytest.approx(0.1, abs=1e-15)
+    assert sim._edges(sim._hull(np.array([[0.0, 1.0, 2.0], [0.0, 1.0, 2.0]]))) is None
 
 
 def test_bad_scene_and_motion_input_is_reported(kino4):
