@@ -261,6 +261,8 @@ def simulate(args) -> int:
     print(
         f"{outcome}: base error {run.base_error_max * 1e3:.1f} mm (final"
         f" {run.base_error_final * 1e3:.1f}), stance-foot slip {run.foot_slip_max * 1e3:.1f} mm,"
+        f" centre of pressure {run.cop_outside_max * 1e3:.1f} mm outside the planned support,"
+        f" {run.touchdown_force_max:.0f} N on landing soles before touch-down,"
         f" {run.wall_seconds:.1f} s wall; wrote {out / 'simulation.json'}"
     )
     return 0

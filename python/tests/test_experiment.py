@@ -208,6 +208,7 @@ def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     assert done.returncode == 0, done.stderr
     run = json.loads((tmp_path / "sim" / "simulation.json").read_text())
     assert not run["fell"] and run["duration"] == pytest.approx(report["duration"], abs=1e-3)
+    assert "outside the planned support" in done.stdout and "cop_outside_max" in run
     # A bad config is a clean error, not a traceback.
     (tmp_path / "bad.json").write_text(json.dumps({**config, "urdf": "missing.urdf"}))
     bad_cmd = [*cmd[:6], str(tmp_path / "bad.json"), *cmd[7:]]
