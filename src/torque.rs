@@ -152,25 +152,24 @@ impl ConstraintFamily for TorqueLimits {
     }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
         let nv = self.tau_max.len();
-        if let (Some(i), Some((_, table))) = (p.index, &self.table) {
-            let point = &table[3 * nv * i..3 * nv * (i + 1)];
-            self.a.copy_from_slice(&point[..nv]);
-            self.b.copy_from_slice(&point[nv..2 * nv]);
-            self.g.copy_from_slice(&point[2 * nv..]);
-        } else {
-            let (m, d) = (&*self.model, &mut self.data);
-            // The path was checked against the model when the family was added, so these
-            // succeed; a failure would leave non-finite rows that the solver reports by name.
-            let coefficients = [&mut self.a[..], &mut self.b[..], &mut self.g[..]];
-            if rbd::path_inverse_dynamics(m, d, p.q, p.qs, p.qss, coefficients).is_err() {
-                self.g.fill(f64::NAN);
-            }
-        }
+        let (a, b, g): (&[f64], &[f64], &[f64]) =
+            if let (Some(i), Some((_, table))) = (p.index, &self.table) {
+                let point = &table[3 * nv * i..3 * nv * (i + 1)];
+                (&point[..nv], &point[nv..2 * nv], &point[2 * nv..])
+            } else {
+                let (m, d) = (&*self.model, &mut self.data);
+                // The path was checked against the model when the family was added, so these
+                // succeed; a failure leaves non-finite rows that the solver reports by name.
+                let coefficients = [&mut self.a[..], &mut self.b[..], &mut self.g[..]];
+                if rbd::path_inverse_dynamics(m, d, p.q, p.qs, p.qss, coefficients).is_err() {
+                    self.g.fill(f64::NAN);
+                }
+                (&self.a, &self.b, &self.g)
+            };
         for (j, &limit) in self.tau_max.iter().enumerate() {
-            let (a, b, c) = (self.a[j], self.b[j], self.g[j]);
             if limit.is_finite() {
-                out[2 * j] = Row::new(a, b, c - limit);
-                out[2 * j + 1] = Row::new(-a, -b, -c - limit);
+                out[2 * j] = Row::new(a[j], b[j], g[j] - limit);
+                out[2 * j + 1] = Row::new(-a[j], -b[j], -g[j] - limit);
             } else {
                 out[2 * j] = Row::new(0.0, 0.0, -1.0);
                 out[2 * j + 1] = Row::new(0.0, 0.0, -1.0);
