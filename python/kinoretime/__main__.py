@@ -205,7 +205,13 @@ def _contacts(config: dict):
 
     names = list(dict.fromkeys(c for _, _, cs in config["schedule"] for c in cs))
     feet = {
-        n: kr.Contact(c["frame"], c["points"], mu=c.get("mu", 0.8), f_min=c.get("f_min", 0.0))
+        n: kr.Contact(
+            c["frame"],
+            c["points"],
+            mu=c.get("mu", 0.8),
+            f_min=c.get("f_min", 0.0),
+            normal=c.get("normal"),
+        )
         for n, c in ((n, config["contacts"][n]) for n in names)
     }
     phases = [(a, b, [feet[c] for c in cs]) for a, b, cs in config["schedule"]]

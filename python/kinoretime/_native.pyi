@@ -406,11 +406,24 @@ class FeedForward:
 
 class Contact:
     """Contact points fixed on a robot frame (frame coordinates, m) with friction coefficient
-    ``mu`` and minimum normal force ``f_min`` (N) per point; floor normal world z."""
+    ``mu`` and minimum normal force ``f_min`` (N) per point, on a surface of world normal
+    ``normal`` (toward the robot, normalised; ``None``: the floor's z)."""
 
     def __init__(
-        self, frame: str, points: ArrayLike, mu: float = 0.8, f_min: float = 0.0
+        self,
+        frame: str,
+        points: ArrayLike,
+        mu: float = 0.8,
+        f_min: float = 0.0,
+        normal: Optional[Sequence[float]] = None,
     ) -> None: ...
+    @property
+    def normal(self) -> FloatArray:
+        """The surface's world unit normal, ``(3,)``."""
+    @property
+    def axes(self) -> FloatArray:
+        """``(3, 3)``, columns ``t1, t2, n`` (world) of the friction pyramid
+        ``(±t1 ± t2 − μ n) · f ≤ 0``: the identity on the floor."""
     @property
     def frame(self) -> str: ...
     @property

@@ -239,6 +239,11 @@ class Scene:
         frames = set(robot.frame_names)
         self.sphere_names = []
         for c in self.contacts:
+            if not np.array_equal(c.normal, [0.0, 0.0, 1.0]):
+                raise ValueError(
+                    f"contact '{c.frame}' is on a surface of normal {list(c.normal)}: the scene "
+                    "has only the floor (normal z)"
+                )
             if c.frame not in bodies:
                 known = c.frame in frames
                 raise KeyError(

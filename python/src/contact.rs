@@ -5,7 +5,7 @@ use crate::KinoretimeError;
 use contact::{ContactError, Phase, Polygon, ZmpRegion};
 use nalgebra::Vector3;
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use rbd::Model;
@@ -13,7 +13,8 @@ use std::sync::Arc;
 
 /// A set of contact points fixed on a robot frame (e.g. a sole's four corners, in the frame's
 /// coordinates, m) with friction coefficient `mu` and minimum normal force `f_min` (N) per
-/// point, on a floor of world normal z.
+/// point, on a surface of world normal `normal` (pointing out of it, toward the robot;
+/// normalized; `None`: the floor's z).
 #[pyclass(module = "kinoretime._native", frozen)]
 #[derive(Clone)]
 pub struct Contact {
@@ -24,13 +25,20 @@ pub struct Contact {
     mu: f64,
     #[pyo3(get)]
     f_min: f64,
+    normal: Option<[f64; 3]>,
 }
 
 #[pymethods]
 impl Contact {
     #[new]
-    #[pyo3(signature = (frame, points, mu = 0.8, f_min = 0.0))]
-    fn new(frame: String, points: Vec<Vec<f64>>, mu: f64, f_min: f64) -> PyResult<Contact> {
+    #[pyo3(signature = (frame, points, mu = 0.8, f_min = 0.0, normal = None))]
+    fn new(
+        frame: String,
+        points: Vec<Vec<f64>>,
+        mu: f64,
+        f_min: f64,
+        normal: Option<[f64; 3]>,
+    ) -> PyResult<Contact> {
         let mut pts = Vec::with_capacity(points.len());
         for (k, p) in points.iter().enumerate() {
             match p.as_slice() {
@@ -53,12 +61,21 @@ impl Contact {
                 "contact '{frame}': need mu > 0 and f_min ≥ 0, got {mu} and {f_min}"
             )));
         }
-        Ok(Contact {
+        let mut contact = Contact {
             frame,
             points: pts,
             mu,
             f_min,
-        })
+            normal: None,
+        };
+        if let Some(n) = normal {
+            let unit = contact.rust_shape().with_normal(Vector3::from(n));
+            let n = unit
+                .map_err(|e| PyValueError::new_err(e.to_string()))?
+                .normal;
+            contact.normal = (n != Vector3::z()).then(|| [n.x, n.y, n.z]);
+        }
+        Ok(contact)
     }
 
     /// The points, shape `(k, 3)`, in the frame's coordinates.
@@ -67,9 +84,31 @@ impl Contact {
         rows(py, &self.points)
     }
 
+    /// The surface's world unit normal, `(3,)`.
+    #[getter]
+    fn normal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let n = self.rust_shape().normal;
+        PyArray1::from_slice(py, n.as_slice())
+    }
+
+    /// The friction cone's axes, `(3, 3)`, columns `t1, t2, n` (world): the identity on the
+    /// floor, else `t1 = ŷ × n / |ŷ × n|` (`n × x̂` normalized when `n` is within 26° of
+    /// `±ŷ`), `t2 = n × t1`. The pyramid's faces are `(±t1 ± t2 − μ n) · f ≤ 0`.
+    #[getter]
+    fn axes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let axes = self.rust_shape().axes();
+        let rows_of: Vec<[f64; 3]> = (0..3)
+            .map(|r| [axes[(r, 0)], axes[(r, 1)], axes[(r, 2)]])
+            .collect();
+        rows(py, &rows_of)
+    }
+
     fn __repr__(&self) -> String {
+        let surface = self
+            .normal
+            .map_or(String::new(), |n| format!(", normal={n:?}"));
         format!(
-            "Contact('{}', {} points, mu={}, f_min={})",
+            "Contact('{}', {} points, mu={}, f_min={}{surface})",
             self.frame,
             self.points.len(),
             self.mu,
@@ -80,7 +119,7 @@ impl Contact {
 
 impl Contact {
     fn to_rust(&self, model: &Model) -> Result<contact::Contact, ContactError> {
-        contact::Contact::new(
+        let c = contact::Contact::new(
             model,
             &self.frame,
             self.points
@@ -89,7 +128,23 @@ impl Contact {
                 .collect(),
             self.mu,
             self.f_min,
-        )
+        )?;
+        match self.normal {
+            Some(n) => c.with_normal(Vector3::from(n)),
+            None => Ok(c),
+        }
+    }
+
+    /// The contact without a robot (frame unresolved, no points): its friction and surface.
+    fn rust_shape(&self) -> contact::Contact {
+        contact::Contact {
+            frame_name: self.frame.clone(),
+            frame: 0,
+            points: vec![],
+            mu: self.mu,
+            f_min: self.f_min,
+            normal: self.normal.map_or(Vector3::z(), Vector3::from),
+        }
     }
 }
 
@@ -111,7 +166,11 @@ impl ContactSchedule {
             let mut ids = Vec::with_capacity(list.len());
             for c in list {
                 let same = |o: &Contact| {
-                    o.frame == c.frame && o.points == c.points && o.mu == c.mu && o.f_min == c.f_min
+                    o.frame == c.frame
+                        && o.points == c.points
+                        && o.mu == c.mu
+                        && o.f_min == c.f_min
+                        && o.normal == c.normal
                 };
                 let id = contacts.iter().position(same).unwrap_or_else(|| {
                     contacts.push((*c).clone());
@@ -176,17 +235,7 @@ impl ContactSchedule {
 
     /// The schedule with frames not yet resolved on a robot (for its phase logic).
     fn unresolved(&self) -> Result<contact::ContactSchedule, ContactError> {
-        let contacts = self
-            .contacts
-            .iter()
-            .map(|c| contact::Contact {
-                frame_name: c.frame.clone(),
-                frame: 0,
-                points: vec![],
-                mu: c.mu,
-                f_min: c.f_min,
-            })
-            .collect();
+        let contacts = self.contacts.iter().map(Contact::rust_shape).collect();
         contact::ContactSchedule::new(contacts, self.rust_phases())
     }
 

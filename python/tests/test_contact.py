@@ -215,37 +215,69 @@ def test_paper_force_model_carries_the_motion_and_gives_the_rows(pairs, name, sa
                 assert abs(row - (actuated[j] - tau_max[j])) <= 1e-9 * max(1.0, abs(tau_max[j]))
 
 
-def force_feasible(dyn, tau, contacts, tau_max, slack=0.0):
-    """HiGHS: is there f with J_Cuᵀ f = ID_u, friction, f_min and |ID_a − J_Caᵀ f| ≤ τ_max?"""
+def tangents(normal):
+    """The friction axes of a contact of world normal `normal`, by the documented rule
+    (`Contact.axes`), computed here on their own: identity for z, else t1 = ŷ × n normalized
+    (n × x̂ within 26° of ±ŷ), t2 = n × t1."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    if np.array_equal(n, [0.0, 0.0, 1.0]):
+        return np.eye(3)
+    t1 = np.cross([0.0, 1.0, 0.0], n) if abs(n[1]) < 0.9 else np.cross(n, [1.0, 0.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    return np.c_[t1, np.cross(n, t1), n]
+
+
+def force_feasible(dyn, tau, contacts, tau_max):
+    """HiGHS: a force with J_Cuᵀ f = ID_u, each point in its own surface's pyramid
+    (±t1 ± t2 − μ n) · f ≤ 0, n · f ≥ f_min, and |ID_a − J_Caᵀ f| ≤ τ_max."""
+    rows, rhs, p = [], [], 0
     k = dyn.jc.shape[0] // 3
-    rows, rhs = [], []
-    for p in range(k):
-        c = contacts[p // 4]
-        for face in ([1, 1, -c.mu], [1, -1, -c.mu], [-1, 1, -c.mu], [-1, -1, -c.mu], [0, 0, -1]):
+    for c in contacts:
+        t1, t2, n = tangents(c.normal).T
+        for _ in range(len(c.points)):
+            for face in (t1 + t2, t1 - t2, -t1 + t2, -t1 - t2):
+                row = np.zeros(3 * k)
+                row[3 * p : 3 * p + 3] = face - c.mu * n
+                rows.append(row)
+                rhs.append(0.0)
             row = np.zeros(3 * k)
-            row[3 * p : 3 * p + 3] = face
+            row[3 * p : 3 * p + 3] = -n
             rows.append(row)
-            rhs.append(-c.f_min if face[2] == -1 and face[0] == 0 else 0.0)
+            rhs.append(-c.f_min)
+            p += 1
     limited = np.isfinite(tau_max)
     limited[:6] = False
     jca = dyn.jc.T[limited]
-    rows = np.vstack([np.array(rows), -jca, jca])
-    rhs = (
-        np.concatenate(
-            [np.array(rhs), tau_max[limited] - tau[limited], tau_max[limited] + tau[limited]]
-        )
-        + slack
-    )
     res = linprog(
         np.zeros(3 * k),
-        A_ub=rows,
-        b_ub=rhs,
+        A_ub=np.vstack([np.array(rows), -jca, jca]),
+        b_ub=np.concatenate(
+            [rhs, tau_max[limited] - tau[limited], tau_max[limited] + tau[limited]]
+        ),
         A_eq=dyn.jc[:, :6].T,
         b_eq=tau[:6],
         bounds=(None, None),
         method="highs",
     )
     return res.status == 0
+
+
+def check_polygon(vertices, feasible, rng, beyond):
+    """Every vertex and ten random interior points of the polygon are `feasible(u, x)`; the
+    middle of every edge moved `beyond` of the extent outwards is not (where `ṡ² ≥ 0`)."""
+    extent = np.max(np.abs(vertices))
+    for v in vertices:
+        # Vertices are feasible up to HiGHS' tolerance (the simplex tightens by ~1e-12).
+        assert feasible(*v), v
+    for _ in range(10):
+        assert feasible(*(rng.dirichlet(np.ones(len(vertices))) @ vertices))
+    for k in range(len(vertices)):
+        p, r = vertices[k], vertices[(k + 1) % len(vertices)]
+        edge = r - p
+        normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+        outside = 0.5 * (p + r) + beyond * extent * normal
+        if outside[1] >= 0:  # below ṡ² = 0: not a state
+            assert not feasible(*outside), (k, outside)
 
 
 @pytest.mark.parametrize("name", HUMANOIDS)
@@ -260,27 +292,12 @@ def test_exact_polygon_is_feasible_inside_and_infeasible_outside(pairs, name):
         vertices = np.array(kr.admissible_polygon(pair.robot, contacts, tau_max, q, qs, qss))
         assert len(vertices) >= 3
         dyn = PinDynamics(pair, q, contacts)
-        extent = np.max(np.abs(vertices))
 
         def feasible(u, x):
-            return force_feasible(
-                dyn, dyn.rnea(np.sqrt(max(x, 0.0)) * qs, u * qs + x * qss), contacts, tau_max
-            )
+            v, a = np.sqrt(max(x, 0.0)) * qs, u * qs + x * qss
+            return force_feasible(dyn, dyn.rnea(v, a), contacts, tau_max)
 
-        for v in vertices:
-            # Vertices are feasible up to HiGHS' tolerance (the simplex tightens by ~1e-12).
-            assert feasible(*v), v
-        for _ in range(10):
-            w = rng.dirichlet(np.ones(len(vertices)))
-            assert feasible(*(w @ vertices))
-        for k in range(len(vertices)):
-            p, r = vertices[k], vertices[(k + 1) % len(vertices)]
-            edge = r - p
-            normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
-            outside = 0.5 * (p + r) + 1e-3 * extent * normal
-            if outside[1] < 0:
-                continue  # below ṡ² = 0: not a state
-            assert not feasible(*outside), (k, outside)
+        check_polygon(vertices, feasible, rng, beyond=1e-3)
 
 
 @pytest.mark.parametrize("name", HUMANOIDS)
@@ -429,3 +446,99 @@ def test_rows_and_retiming_do_not_depend_on_the_thread_count(pairs, mode):
         np.testing.assert_array_equal(table, tables[0])
         assert duration == durations[0][0]
         np.testing.assert_array_equal(sd, durations[0][1])
+
+
+def g1_on_surfaces(slope_deg=10.0, mu=0.8, hand_f_min=20.0):
+    """G1's soles, the right one on a slope of `slope_deg` (normal tilted about y), and its left
+    hand on a wall on its left (normal −y, toward the robot) pressing with `hand_f_min`."""
+    frames, corners = FEET["g1"]
+    a = np.radians(slope_deg)
+    return [
+        kr.Contact(frames[0], corners, mu=mu, f_min=10.0),
+        kr.Contact(frames[1], corners, mu=mu, f_min=10.0, normal=[np.sin(a), 0.0, np.cos(a)]),
+        kr.Contact(
+            "left_rubber_hand", [[0.0, 0.0, 0.0]], mu=mu, f_min=hand_f_min, normal=[0.0, -1.0, 0.0]
+        ),
+    ]
+
+
+def test_contact_axes_follow_the_documented_rule():
+    for normal in ([0, 0, 1], [1, 0, 0], [0, -1, 0], [0.2, 0.95, 0.1], [0.3, -0.2, 0.9]):
+        c = kr.Contact("f", [[0, 0, 0]], normal=normal)
+        axes = c.axes
+        assert np.allclose(axes, tangents(normal), atol=1e-15), normal
+        assert np.abs(axes.T @ axes - np.eye(3)).max() <= 1e-15
+        assert abs(np.linalg.det(axes) - 1) <= 1e-15
+        assert np.allclose(c.normal, np.asarray(normal) / np.linalg.norm(normal), atol=1e-16)
+    assert np.array_equal(kr.Contact("f", [[0, 0, 0]]).axes, np.eye(3))
+    for bad in ([0, 0, 0], [np.nan, 0, 1], [np.inf, 0, 0]):
+        with pytest.raises(ValueError, match="normal"):
+            kr.Contact("f", [[0, 0, 0]], normal=bad)
+
+
+def test_exact_polygon_on_non_coplanar_contacts_agrees_with_highs(pairs):
+    """Feet on the floor and on a 10° slope, a hand on a wall: every vertex and interior point
+    of the exact polygon has a force by HiGHS (Pinocchio's dynamics, the pyramids built here),
+    and points 1e-4 of the extent outside every edge have none."""
+    pair = pairs("g1")
+    contacts = g1_on_surfaces()
+    path = sway_path(pair, seed=8)
+    tau_max = pair.robot.effort_limit.copy()
+    rng = np.random.default_rng(9)
+    for s in [0.5, 1.7, 2.4]:
+        q, qs, qss = grid_state(path, s)
+        vertices = np.array(kr.admissible_polygon(pair.robot, contacts, tau_max, q, qs, qss))
+        assert len(vertices) >= 3
+        dyn = PinDynamics(pair, q, contacts)
+
+        def feasible(u, x):
+            v, a = np.sqrt(max(x, 0.0)) * qs, u * qs + x * qss
+            return force_feasible(dyn, dyn.rnea(v, a), contacts, tau_max)
+
+        check_polygon(vertices, feasible, rng, beyond=1e-4)
+
+
+def test_a_hand_on_a_wall_carries_load_and_a_slope_needs_friction(pairs):
+    pair = pairs("g1")
+    r = pair.robot
+    q = standing(pair)
+    path = kr.Path.from_samples(np.array([0.0, 1.0]), np.array([q, q]), robot=r)
+    qs, qss = np.zeros(r.nv), np.zeros(r.nv)
+    contacts = g1_on_surfaces(hand_f_min=20.0)
+    schedule = kr.ContactSchedule([(0.0, 1.0, contacts)])
+    forces = kr.ContactForces(r, schedule, r.effort_limit)
+    tau, f, margin = forces.solve(q, qs, qss, 0.5)
+    # The hand pushes on the wall along its (horizontal) normal with at least f_min.
+    hand = f[-1]
+    assert margin >= 0 and -hand[1] >= 20.0 - 1e-9, (hand, margin)
+    # At rest on a 10° slope the sole needs μ ≥ tan 10° ≈ 0.176: with both soles on it.
+    frames, corners = FEET["g1"]
+    a = np.radians(10.0)
+    slope = [np.sin(a), 0.0, np.cos(a)]
+    for mu, holds in ((0.15, False), (0.2, True)):
+        both = [kr.Contact(fr, corners, mu=mu, f_min=0.0, normal=slope) for fr in frames]
+        retimer = kr.Retimer(path, 10)
+        if holds:
+            retimer.contact_stability(r, kr.ContactSchedule([(0.0, 1.0, both)]), r.effort_limit)
+            assert retimer.row_table().c.max() <= 1e-9
+        else:
+            with pytest.raises(kr.InfeasibleError, match="contact stability") as err:
+                retimer.contact_stability(r, kr.ContactSchedule([(0.0, 1.0, both)]), r.effort_limit)
+            assert err.value.s == 0.0
+
+
+def test_zmp_needs_every_contact_on_the_floor(pairs):
+    pair = pairs("g1")
+    r = pair.robot
+    q = standing(pair)
+    path = kr.Path.from_samples(np.array([0.0, 1.0]), np.array([q, q]), robot=r)
+    schedule = kr.ContactSchedule([(0.0, 1.0, g1_on_surfaces())])
+    retimer = kr.Retimer(path, 10)
+    with pytest.raises(ValueError, match="on the floor.*left_rubber_hand|right_ankle"):
+        retimer.zmp_support(r, schedule)
+    retimer.contact_stability(r, schedule, r.effort_limit)
+    result = retimer.solve(sd_start=0.0, sd_end=0.0)
+    report = result.verify_contacts(r, schedule, r.effort_limit, dt=0.1)
+    assert report.grid_margin >= -1e-6 and np.isnan(report.zmp_margin)
+    with pytest.raises(ValueError, match="on the floor"):
+        result.verify_contacts(r, schedule, r.effort_limit, dt=0.1, disc_radius=0.05)

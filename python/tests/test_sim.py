@@ -97,6 +97,8 @@ def test_bad_scene_and_motion_input_is_reported(kino4):
         sim.Scene(h.urdf, fixed, contacts)
     with pytest.raises(KeyError, match="nope"):
         sim.Scene(h.urdf, robot, [kr.Contact("nope", h.corners)])
+    with pytest.raises(ValueError, match="only the floor"):
+        sim.Scene(h.urdf, robot, [kr.Contact(h.left, h.corners, normal=[1.0, 0.0, 0.0])])
 
     class Motion:
         t = np.array([0.0, 1.0])

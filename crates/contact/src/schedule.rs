@@ -103,6 +103,20 @@ impl ContactSchedule {
     }
 
     /// The largest number of contact points active in one phase.
+    /// An error naming the first contact off the floor (normal other than world `z`), for
+    /// what needs every contact on one floor plane (the ZMP).
+    pub fn require_floor(&self, what: &str) -> Result<(), ContactError> {
+        match self.contacts.iter().find(|c| !c.on_floor()) {
+            None => Ok(()),
+            Some(c) => Err(ContactError::Input(format!(
+                "{what} needs every contact on the floor (normal z), but '{}' is on a surface \
+                of normal {:?}: use contact stability alone",
+                c.frame_name,
+                c.normal.as_slice()
+            ))),
+        }
+    }
+
     pub fn max_points(&self) -> usize {
         self.phases
             .iter()
@@ -157,6 +171,7 @@ mod tests {
             points: vec![Vector3::zeros()],
             mu: 0.8,
             f_min: 0.0,
+            normal: Vector3::z(),
         }
     }
 

@@ -6,6 +6,7 @@ use crate::contact::ROWS_PER_POINT;
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::schedule::ContactSchedule;
+use nalgebra::{Matrix3, Vector3};
 use rbd::Model;
 
 /// The actuated joints with finite torque limits.
@@ -73,9 +74,11 @@ pub struct PhaseSystem {
     pub jut: Vec<f64>,
     /// `J_Caᵀ` of the limited joints, row-major `nlim x 3k`.
     pub jat: Vec<f64>,
-    /// Friction coefficient and minimum normal force of each point.
+    /// Friction coefficient, minimum normal force and friction axes (columns `t1, t2, n`,
+    /// [`crate::Contact::axes`]) of each point.
     pub mu: Vec<f64>,
     pub f_min: Vec<f64>,
+    pub axes: Vec<Matrix3<f64>>,
     /// The contact index and the point index within it, of each active point.
     pub owner: Vec<(usize, usize)>,
 }
@@ -107,12 +110,15 @@ impl PhaseSystem {
         }
         self.mu.clear();
         self.f_min.clear();
+        self.axes.clear();
         self.owner.clear();
         for &c in contacts {
             let contact = &schedule.contacts()[c];
+            let axes = contact.axes();
             for p in 0..contact.points.len() {
                 self.mu.push(contact.mu);
                 self.f_min.push(contact.f_min);
+                self.axes.push(axes);
                 self.owner.push((c, p));
             }
         }
@@ -130,13 +136,15 @@ impl PhaseSystem {
         rhs: &mut Vec<f64>,
     ) {
         for i in 0..self.k {
-            let mu = self.mu[i];
+            let (mu, axes) = (self.mu[i], &self.axes[i]);
+            let (t1, t2, n) = (axes.column(0), axes.column(1), axes.column(2));
+            // (±t1 ± t2 − μ n) · f ≤ 0 and −n · f ≤ −f_min.
             let faces = [
-                [1.0, 1.0, -mu],
-                [1.0, -1.0, -mu],
-                [-1.0, 1.0, -mu],
-                [-1.0, -1.0, -mu],
-                [0.0, 0.0, -1.0],
+                t1 + t2 - n * mu,
+                t1 - t2 - n * mu,
+                -t1 + t2 - n * mu,
+                -t1 - t2 - n * mu,
+                -n,
             ];
             for (r, face) in faces.iter().enumerate() {
                 let start = rows.len();
@@ -165,7 +173,14 @@ impl PhaseSystem {
     pub fn friction_product(&self, f: &[f64], out: &mut Vec<f64>) {
         out.clear();
         for i in 0..self.k {
-            let (fx, fy, fz) = (f[3 * i], f[3 * i + 1], f[3 * i + 2]);
+            // The force's components along t1, t2, n (on the floor: f_x, f_y, f_z).
+            let fi = Vector3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2]);
+            let (fx, fy, fz) = if self.axes[i] == Matrix3::identity() {
+                (fi.x, fi.y, fi.z)
+            } else {
+                let local = self.axes[i].tr_mul(&fi);
+                (local.x, local.y, local.z)
+            };
             let mu = self.mu[i];
             out.extend([
                 fx + fy - mu * fz,

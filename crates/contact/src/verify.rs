@@ -419,7 +419,8 @@ pub struct ContactReport {
     /// own margin violation).
     pub torque_ratio: f64,
     pub torque_ratio_s: f64,
-    /// Worst distance (m) of the ZMP to the edge of its polygon, positive inside.
+    /// Worst distance (m) of the ZMP to the edge of its polygon, positive inside; NaN when
+    /// not judged (a contact off the floor, no ZMP region asked for).
     pub zmp_margin: f64,
     pub zmp_margin_s: f64,
     pub grid_zmp_margin: f64,
@@ -480,6 +481,11 @@ pub fn verify_contacts(
         samples: states.len(),
         series: Vec::with_capacity(timed),
     };
+    // The ZMP is judged on the floor: with a contact off it, only where asked (an error).
+    let judge_zmp = zmp.is_some() || verifier.schedule.require_floor("").is_ok();
+    if zmp.is_some() {
+        verifier.schedule.require_floor("the ZMP check")?;
+    }
     let support = ZmpRegion::Support(verifier.schedule.clone());
     let region = zmp.unwrap_or(&support);
     let mut region_eval = Evaluator::new(model, region.max_points());
@@ -498,14 +504,20 @@ pub fn verify_contacts(
         if ratio > r.torque_ratio {
             (r.torque_ratio, r.torque_ratio_s) = (ratio, s);
         }
-        let point = verifier.zmp(&q, &v, &a, floor)?;
-        let polygons: Vec<Polygon> = region.polygons_at(s, &mut region_eval, &q, &mut bodies)?;
-        let d = match point {
-            Some(p) => polygons
-                .iter()
-                .map(|poly| poly.signed_distance(p))
-                .fold(inf, f64::min),
-            None => f64::NEG_INFINITY,
+        let (point, d) = if judge_zmp {
+            let point = verifier.zmp(&q, &v, &a, floor)?;
+            let polygons: Vec<Polygon> =
+                region.polygons_at(s, &mut region_eval, &q, &mut bodies)?;
+            let d = match point {
+                Some(p) => polygons
+                    .iter()
+                    .map(|poly| poly.signed_distance(p))
+                    .fold(inf, f64::min),
+                None => f64::NEG_INFINITY,
+            };
+            (point, d)
+        } else {
+            (None, f64::NAN)
         };
         if d < r.zmp_margin {
             (r.zmp_margin, r.zmp_margin_s) = (d, s);
@@ -516,6 +528,9 @@ pub fn verify_contacts(
             let p = point.unwrap_or([f64::NAN; 2]);
             r.series.push([times[k], s, m, ratio, p[0], p[1], d]);
         }
+    }
+    if !judge_zmp {
+        (r.zmp_margin, r.grid_zmp_margin) = (f64::NAN, f64::NAN);
     }
     Ok(r)
 }

@@ -68,7 +68,7 @@ impl ZmpRegion {
                 }
                 Ok(())
             }
-            ZmpRegion::Support(_) => Ok(()),
+            ZmpRegion::Support(schedule) => schedule.require_floor("the ZMP support polygon"),
         }
     }
 
