@@ -262,32 +262,11 @@ def force_feasible(dyn, tau, contacts, tau_max):
     return res.status == 0
 
 
-def check_polygon(vertices, feasible, rng, beyond):
-    """Every vertex and ten random interior points of the polygon are `feasible(u, x)`; the
-    middle of every edge moved `beyond` of the extent outwards is not (where `ṡ² ≥ 0`)."""
-    extent = np.max(np.abs(vertices))
-    for v in vertices:
-        # Vertices are feasible up to HiGHS' tolerance (the simplex tightens by ~1e-12).
-        assert feasible(*v), v
-    for _ in range(10):
-        assert feasible(*(rng.dirichlet(np.ones(len(vertices))) @ vertices))
-    for k in range(len(vertices)):
-        p, r = vertices[k], vertices[(k + 1) % len(vertices)]
-        edge = r - p
-        normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
-        outside = 0.5 * (p + r) + beyond * extent * normal
-        if outside[1] >= 0:  # below ṡ² = 0: not a state
-            assert not feasible(*outside), (k, outside)
-
-
-@pytest.mark.parametrize("name", HUMANOIDS)
-def test_exact_polygon_is_feasible_inside_and_infeasible_outside(pairs, name):
-    pair = pairs(name)
-    contacts = feet(name)
-    path = sway_path(pair, seed=5)
-    tau_max = pair.robot.effort_limit * 0.5
-    rng = np.random.default_rng(6)
-    for s in [0.4, 1.5, 2.6]:
+def check_polygon(pair, contacts, path, tau_max, points, rng, beyond):
+    """At each path parameter of `points`: every vertex and ten random interior points of the
+    exact polygon have a force by HiGHS (`force_feasible`, Pinocchio's dynamics); the middle of
+    every edge moved `beyond` of the extent outwards has none (where `ṡ² ≥ 0`)."""
+    for s in points:
         q, qs, qss = grid_state(path, s)
         vertices = np.array(kr.admissible_polygon(pair.robot, contacts, tau_max, q, qs, qss))
         assert len(vertices) >= 3
@@ -297,7 +276,29 @@ def test_exact_polygon_is_feasible_inside_and_infeasible_outside(pairs, name):
             v, a = np.sqrt(max(x, 0.0)) * qs, u * qs + x * qss
             return force_feasible(dyn, dyn.rnea(v, a), contacts, tau_max)
 
-        check_polygon(vertices, feasible, rng, beyond=1e-3)
+        extent = np.max(np.abs(vertices))
+        for v in vertices:
+            # Vertices are feasible up to HiGHS' tolerance (the simplex tightens by ~1e-12).
+            assert feasible(*v), (s, v)
+        for _ in range(10):
+            assert feasible(*(rng.dirichlet(np.ones(len(vertices))) @ vertices))
+        for k in range(len(vertices)):
+            p, r = vertices[k], vertices[(k + 1) % len(vertices)]
+            edge = r - p
+            normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+            outside = 0.5 * (p + r) + beyond * extent * normal
+            if outside[1] >= 0:  # below ṡ² = 0: not a state
+                assert not feasible(*outside), (s, k, outside)
+
+
+@pytest.mark.parametrize("name", HUMANOIDS)
+def test_exact_polygon_is_feasible_inside_and_infeasible_outside(pairs, name):
+    pair = pairs(name)
+    contacts = feet(name)
+    path = sway_path(pair, seed=5)
+    tau_max = pair.robot.effort_limit * 0.5
+    rng = np.random.default_rng(6)
+    check_polygon(pair, contacts, path, tau_max, [0.4, 1.5, 2.6], rng, beyond=1e-3)
 
 
 @pytest.mark.parametrize("name", HUMANOIDS)
@@ -485,17 +486,7 @@ def test_exact_polygon_on_non_coplanar_contacts_agrees_with_highs(pairs):
     path = sway_path(pair, seed=8)
     tau_max = pair.robot.effort_limit.copy()
     rng = np.random.default_rng(9)
-    for s in [0.5, 1.7, 2.4]:
-        q, qs, qss = grid_state(path, s)
-        vertices = np.array(kr.admissible_polygon(pair.robot, contacts, tau_max, q, qs, qss))
-        assert len(vertices) >= 3
-        dyn = PinDynamics(pair, q, contacts)
-
-        def feasible(u, x):
-            v, a = np.sqrt(max(x, 0.0)) * qs, u * qs + x * qss
-            return force_feasible(dyn, dyn.rnea(v, a), contacts, tau_max)
-
-        check_polygon(vertices, feasible, rng, beyond=1e-4)
+    check_polygon(pair, contacts, path, tau_max, [0.5, 1.7, 2.4], rng, beyond=1e-4)
 
 
 def test_a_hand_on_a_wall_carries_load_and_a_slope_needs_friction(pairs):
