@@ -26,6 +26,7 @@ from ._native import (
     admissible_polygon,
     force_model,
     stepping_motion,
+    walking_motion,
 )
 
 __all__ = [
@@ -49,5 +50,6 @@ __all__ = [
     "admissible_polygon",
     "force_model",
     "stepping_motion",
+    "walking_motion",
 ]
 __version__ = "0.1.0"

@@ -18,5 +18,6 @@ from ._native import UrdfError as UrdfError
 from ._native import admissible_polygon as admissible_polygon
 from ._native import force_model as force_model
 from ._native import stepping_motion as stepping_motion
+from ._native import walking_motion as walking_motion
 
 __version__: str

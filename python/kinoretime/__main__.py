@@ -22,6 +22,8 @@ def demo(args) -> int:
         raise ValueError(
             f"unknown robot {', '.join(unknown)}: choose from {', '.join(experiment.HUMANOIDS)}"
         )
+    if args.scene == "stairs" and robots != ["kino4"]:
+        raise ValueError("the stairs scene is laid out for kino4 alone")
     records, details = experiment.run(
         robots=robots,
         segments=args.gridpoints,
@@ -29,6 +31,7 @@ def demo(args) -> int:
         chunk=args.chunk,
         sdd=args.sdd,
         simulate_runs=args.simulate,
+        scene=args.scene,
     )
     print(f"total {time.perf_counter() - started:.1f} s")
     if args.out:
@@ -60,20 +63,27 @@ def _showcase(out, details):
         found = d["results"].get(("P2", "exact", False))
         if found is None:
             continue
-        scene, run = experiment.showcase(d["reference"], "P2", found[1][0])
-        path = out / f"timelapse_{name}_P2_exact.png"
+        ref = d["reference"]
+        scene, run = experiment.showcase(ref, "P2", found[1][0])
+        tag = name if ref.scene == "flat" else f"{ref.scene}_{name}"
+        path = out / f"timelapse_{tag}_P2_exact.png"
         why = sim.timelapse(scene, run.series["qpos"], path)
         print(f"timelapse skipped: {why}" if why else f"wrote {path}")
-        path = out / f"cop_{name}_P2_exact.png"
+        what = "centre of pressure" if ref.zmp else "contact forces"
         title = (
             f"{name} P2 exact through the switches, {found[0]['duration']:.2f} s, simulated with"
-            f" the balance controller: centre of pressure"
+            f" the balance controller: {what}"
         )
         try:
-            figures.centre_of_pressure(path, run.series, title)
+            if ref.zmp:
+                path = out / f"cop_{tag}_P2_exact.png"
+                figures.centre_of_pressure(path, run.series, title)
+            else:
+                path = out / f"simulated_forces_{tag}_P2_exact.png"
+                figures.simulated_forces(path, run.series, scene.frames, title)
             print(f"wrote {path}")
         except ImportError:
-            print("centre-of-pressure figure skipped: pip install matplotlib")
+            print(f"{what} figure skipped: pip install matplotlib")
 
 
 def _figures(out, details, figures):
@@ -89,12 +99,21 @@ def _figures(out, details, figures):
                 f"{name} {set_name} {mode}, {how}: "
                 f"{record['reference_duration']:.1f} s -> {record['duration']:.2f} s"
             )
+            if ref.scene != "flat":
+                tag = f"{ref.scene}_{tag}"
             figures.phase_plane(
                 out / f"phase_{tag}.png", result, ref.duration, ref.switches, window, title
             )
-            if mode == "exact":
+            if mode == "exact" and ref.zmp:
                 figures.zmp_path(out / f"zmp_{tag}.png", report.series, ref, title)
+            if mode == "exact":
                 figures.torque_ratio(out / f"torque_{tag}.png", report.series, title)
+            if not ref.zmp:
+                params = experiment.PARAMETER_SETS[set_name]
+                contacts = ref.contacts(params["mu"], params["f_min"])
+                tau = ref.robot.effort_limit * params["torque"]
+                ff = result.feedforward(ref.robot, ref.schedule(params["mu"], params["f_min"]), tau)
+                figures.contact_forces(out / f"forces_{tag}.png", ff, contacts, title)
     print(f"wrote figures to {out}")
 
 
@@ -286,9 +305,19 @@ def main(argv=None) -> int:
         default="kino4",
         help="comma-separated: kino4 (bundled), g1, talos (need example-robot-data)",
     )
+    d.add_argument(
+        "--scene",
+        choices=("flat", "stairs"),
+        default="flat",
+        help="flat: the paper's stepping (default); stairs: kino4 climbs two steps, a hand on"
+        " the wall for the first (exact mode, no ZMP rows)",
+    )
     d.add_argument("--gridpoints", type=int, default=1000)
     d.add_argument(
-        "--moves", type=int, default=9, help="moves of the stepping sequence (9: all, 53.1 s)"
+        "--moves",
+        type=int,
+        default=None,
+        help="moves of the sequence (default all: 9, 53.1 s, on the flat floor; 19 on stairs)",
     )
     d.add_argument("--chunk", type=float, default=5.9, help="seconds per move")
     d.add_argument("--no-figures", action="store_true")

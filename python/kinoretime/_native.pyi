@@ -485,15 +485,40 @@ def stepping_motion(
 ) -> SteppingMotion:
     """The paper's stepping sequence by whole-body IK."""
 
+def walking_motion(
+    robot: Robot,
+    left_foot: str,
+    right_foot: str,
+    sole_center: Sequence[float],
+    start: Tuple[Any, Any],
+    footholds: Sequence[Tuple[str, Any]],
+    com_inset: float,
+    com_height: float,
+    step_height: float = 0.04,
+    chunk: float = 5.9,
+    dt: float = 0.1,
+    moves: Optional[int] = None,
+    q0: Optional[ArrayLike] = None,
+    sole_height: float = 0.0,
+    swing_exponent: Optional[int] = 4,
+    hands: Sequence[dict[str, Any]] = (),
+    hand_clearance: float = 0.05,
+    max_posture_step: float = 0.02,
+) -> SteppingMotion:
+    """A quasi-static walk over footholds (surfaces: ``[x, y, z]`` or ``(position, 3x3
+    rotation)``), hands leaning on surfaces (``{"frame", "point", "target", "normal",
+    "steps"}``), by whole-body IK."""
+
 class SteppingMotion:
-    """A whole-body stepping motion from :func:`stepping_motion`."""
+    """A whole-body motion from :func:`stepping_motion` or :func:`walking_motion`."""
 
     t: FloatArray
     """Sample times (s), ``(n,)``."""
     q: FloatArray
     """Configurations, ``(n, nq)``."""
     phases: list[tuple[float, float, list[str]]]
-    """Support phases ``(t_start, t_end, feet)``, feet ``"left"`` and ``"right"``."""
+    """Support phases ``(t_start, t_end, contacts)``: ``"left"``, ``"right"`` and the frames
+    of held hands."""
     com: FloatArray
     """Centre-of-mass targets (world, m), ``(n, 3)``."""
     foot_error: float

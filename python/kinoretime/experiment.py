@@ -183,16 +183,43 @@ class Reference:
     path: kr.Path
     duration: float
     seconds: float
+    #: the scene: `"flat"` (the paper's; ZMP rows apply) or `"stairs"` (contacts off the
+    #: floor plane, no ZMP rows)
+    scene: str = "flat"
+    #: hand supports by frame: `(points in the frame, world surface normal)`
+    hands: dict = dataclasses.field(default_factory=dict)
+    #: solids besides the floor, `(centre, half sizes)` boxes (`kinoretime.sim.Scene`)
+    terrain: list = dataclasses.field(default_factory=list)
+
+    def contact_rotations(self) -> dict:
+        """Each hand frame's world rotation at the start of its first contact phase."""
+        out = {}
+        for a, _, contacts in self.motion.phases:
+            for frame in self.hands:
+                if frame in contacts and frame not in out:
+                    out[frame] = self.robot.frame_placement(self.path.eval([a])[0], frame)[:3, :3]
+        return out
+
+    @property
+    def zmp(self) -> bool:
+        """Do the ZMP rows apply (every contact on the floor plane)?"""
+        return self.scene == "flat"
 
     def contacts(self, mu: float, f_min: float) -> list:
-        """The left and right soles' contacts, in the order the schedule takes them."""
+        """The left and right soles' contacts, then the hands', in the order the schedule takes
+        them."""
         h = self.humanoid
-        return [kr.Contact(frame, h.corners, mu=mu, f_min=f_min) for frame in (h.left, h.right)]
+        feet = [kr.Contact(frame, h.corners, mu=mu, f_min=f_min) for frame in (h.left, h.right)]
+        return feet + [
+            kr.Contact(frame, points, mu=mu, f_min=f_min, normal=normal)
+            for frame, (points, normal) in self.hands.items()
+        ]
 
     def schedule(self, mu: float, f_min: float) -> kr.ContactSchedule:
-        feet = dict(zip(("left", "right"), self.contacts(mu, f_min)))
+        names = ["left", "right", *self.hands]
+        by_name = dict(zip(names, self.contacts(mu, f_min)))
         return kr.ContactSchedule(
-            [(a, b, [feet[c] for c in contacts]) for a, b, contacts in self.motion.phases]
+            [(a, b, [by_name[c] for c in contacts]) for a, b, contacts in self.motion.phases]
         )
 
     @property
@@ -222,6 +249,17 @@ class Reference:
                 out["swing"] = max(out["swing"], b - a)
                 out["height"] = min(out["height"], float(z.max()))
         return out
+
+    def contact_points(self, grid) -> float:
+        """The mean number of contact points in force over the grid points `grid` (the
+        earlier phase's at a switch)."""
+        sizes = {"left": len(self.humanoid.corners), "right": len(self.humanoid.corners)}
+        sizes.update({frame: len(points) for frame, (points, _) in self.hands.items()})
+        counts = []
+        for s in grid:
+            phase = next(p for p in self.motion.phases if s <= p[1] + 1e-12)
+            counts.append(sum(sizes[c] for c in phase[2]))
+        return float(np.mean(counts))
 
     def grid(self, segments: int) -> np.ndarray:
         """`segments` uniform segments with every support switch added as a grid point."""
@@ -260,10 +298,117 @@ def reference(
     )
 
 
-def binding(retimer: kr.Retimer, result) -> list:
+@dataclasses.dataclass
+class Stairs:
+    """The stairs scene: `steps` steps of `rise` × `depth` (m) starting `start` m ahead of the
+    soles' frames, climbed one foot after the other onto each step (the right foot first), and
+    a wall on the robot's left (its face at `wall_y`, normal −y) that the `hand`'s `point`
+    leans on at `hand_target` while the right foot takes the first step."""
+
+    rise: float = 0.10
+    depth: float = 0.25
+    steps: int = 2
+    start: float = 0.155
+    wall_y: float = 0.40
+    hand: str = "L_hand_link"
+    hand_point: tuple = (0.0, 0.0, -0.06)
+    hand_target: tuple = (0.25, 1.0)
+    #: the humanoid's settings for this scene: the point over a sole the centre of mass is
+    #: brought to (nearer the heel than on the flat floor: the rear ankle's range on the
+    #: climb), its height above the stance surface and the swing clearance
+    sole_center: tuple = (-0.02, 0.0, 0.0)
+    com_height: float = 0.72
+    step_height: float = 0.03
+
+    def footholds(self, stance_width: float) -> list:
+        w = 0.5 * stance_width
+        out = []
+        for k in range(1, self.steps + 1):
+            x, z = k * self.depth, k * self.rise
+            out += [("right", [x, -w, z]), ("left", [x, w, z])]
+        return out
+
+    def hand_support(self) -> dict:
+        x, z = self.hand_target
+        return dict(
+            frame=self.hand,
+            point=list(self.hand_point),
+            target=[x, self.wall_y, z],
+            normal=[0.0, -1.0, 0.0],
+            steps=(0, 1),
+        )
+
+    def boxes(self) -> list:
+        """The scene's solids as `(centre, half sizes)` (world, m): the steps, the wall."""
+        out = []
+        for k in range(1, self.steps + 1):
+            height = k * self.rise
+            front = self.start + (k - 1) * self.depth
+            length = (self.steps - k + 1) * self.depth + 0.3
+            out.append(([front + length / 2, 0.0, height / 2], [length / 2, 0.35, height / 2]))
+        length = self.steps * self.depth + 1.5
+        out.append(([length / 2 - 0.5, self.wall_y + 0.05, 0.75], [length / 2, 0.05, 0.75]))
+        return out
+
+
+def stairs_reference(
+    humanoid: Humanoid | None = None,
+    stairs: Stairs | None = None,
+    chunk: float = 5.9,
+    dt: float = 0.1,
+    moves: int | None = None,
+) -> Reference:
+    """The stairs scene's reference (`kr.walking_motion`): kino4 by default climbs two steps,
+    its left hand on the wall during the first step."""
+    started = time.perf_counter()
+    h = humanoid or kino4()
+    st = stairs or Stairs()
+    robot = h.load()
+    w = 0.5 * h.stance_width
+    motion = kr.walking_motion(
+        robot,
+        h.left,
+        h.right,
+        list(st.sole_center),
+        ([0.0, w, 0.0], [0.0, -w, 0.0]),
+        st.footholds(h.stance_width),
+        h.com_inset,
+        st.com_height,
+        step_height=st.step_height,
+        chunk=chunk,
+        dt=dt,
+        moves=moves,
+        q0=h.start(robot),
+        sole_height=h.sole_height,
+        hands=[st.hand_support()],
+    )
+    path = kr.Path.from_samples(motion.t, motion.q, robot=robot)
+    hands = {st.hand: ([list(st.hand_point)], [0.0, -1.0, 0.0])}
+    return Reference(
+        h,
+        robot,
+        motion,
+        path,
+        float(motion.t[-1]),
+        time.perf_counter() - started,
+        scene="stairs",
+        hands=hands,
+        terrain=st.boxes(),
+    )
+
+
+#: The exact admissible polygon's bound on ṡ² (a 100-fold speed-up of the reference; Rust
+#: `contact::exact::X_CAP`).
+SPEED_CAP = 1e4
+
+
+def binding(retimer: kr.Retimer, result, robot: kr.Robot | None = None) -> list:
     """Which rows bind: `(family, count of grid points, first s, last s)`, most frequent first.
     A row binds at a grid point if, at the optimal `(s̈, ṡ²)` there, it is within 1e-6 of its
-    limit (rows are scaled by their largest coefficient)."""
+    limit (rows are scaled by their largest coefficient). Contact rows at ṡ² = `SPEED_CAP`
+    count as `"speed cap"`; with `robot`, velocity rows name their joint
+    (`velocity[L_KNEE_P]` for `velocity[q9]`, 9 its velocity index)."""
+    names = {f"q{iv}": name for name, _, iv in robot.joint_indices} if robot else {}
     table = retimer.row_table()
     x = result.sd**2
     u = np.append(result.sdd_start, result.sdd_end[-1])
@@ -279,12 +424,18 @@ def binding(retimer: kr.Retimer, result) -> list:
     active = values / scale > -1e-6
     families = {}
     grid = result.grid
+    # The exact polygon stops at ṡ² = SPEED_CAP: there the cap binds, not the contacts.
+    capped = x >= SPEED_CAP * (1 - 1e-6)
     for i, k in zip(*np.nonzero(active)):
         # Joint rows keep their joint ("torque[L_KNEE_P]"); contact and ZMP rows their family.
         base = table.labels[k].split(" (")[0]
         family = (
             base if base.startswith(("torque", "velocity", "acceleration")) else base.split("[")[0]
         )
+        if capped[i] and family == "contact stability":
+            family = "speed cap"
+        if family.startswith("velocity[") and family[9:-1] in names:
+            family = f"velocity[{names[family[9:-1]]}]"
         entry = families.setdefault(family, [0, grid[i], grid[i]])
         entry[0] += 1
         entry[2] = grid[i]
@@ -300,7 +451,9 @@ def check_reference(
     tau = ref.robot.effort_limit * params["torque"]
     retimer = kr.Retimer(ref.path, ref.grid(segments))
     retimer.contact_stability(ref.robot, schedule, tau, mode=mode)
-    retimer.zmp_disc(ref.robot, params["radius"], mode=mode)
+    radius = params["radius"] if ref.zmp else None
+    if radius is not None:
+        retimer.zmp_disc(ref.robot, radius, mode=mode)
     table = retimer.row_table()
     worst_static = float(np.max(table.c))
     retimer.fix_velocity(0.0, ref.duration, 1.0)
@@ -308,8 +461,8 @@ def check_reference(
         timing = retimer.solve(sd_start=1.0, sd_end=1.0)
     except kr.InfeasibleError as err:
         return dict(static=worst_static <= 1e-9, at_own_timing=False, detail=str(err))
-    report = timing.verify_contacts(ref.robot, schedule, tau, dt=0.05, disc_radius=params["radius"])
-    ok = report.grid_margin >= -1e-6 and report.grid_zmp_margin >= -1e-6
+    report = timing.verify_contacts(ref.robot, schedule, tau, dt=0.05, disc_radius=radius)
+    ok = _verified(report, radius)
     return dict(
         static=worst_static <= 1e-9,
         at_own_timing=bool(ok),
@@ -317,6 +470,13 @@ def check_reference(
         zmp_margin=report.zmp_margin,
         torque_ratio=report.torque_ratio,
     )
+
+
+def _verified(report, radius) -> bool:
+    """At every grid point a contact force exists (friction, f_min, torques) and, with a disc,
+    the exact ZMP (angular momentum included) is in it, to 1e-6."""
+    forces = report.grid_margin >= -1e-6
+    return bool(forces and (radius is None or report.grid_zmp_margin >= -1e-6))
 
 
 def retime(
@@ -338,12 +498,14 @@ def retime(
     params = PARAMETER_SETS[set_name]
     schedule = ref.schedule(params["mu"], params["f_min"])
     tau = ref.robot.effort_limit * params["torque"]
+    radius = params["radius"] if ref.zmp else None
 
     def attempt(samples):
         started = time.perf_counter()
         retimer = kr.Retimer(ref.path, ref.grid(segments))
         stats = retimer.contact_stability(ref.robot, schedule, tau, mode=mode, samples=samples)
-        retimer.zmp_disc(ref.robot, params["radius"], mode=mode)
+        if radius is not None:
+            retimer.zmp_disc(ref.robot, radius, mode=mode)
         retimer.joint_velocity_limits(ref.robot.velocity_limit)
         if windows:
             half = 0.5 * params["window"]
@@ -362,15 +524,11 @@ def retime(
         samples, paper_samples_error = "extended", str(err)
         retimer, stats, result, rows_seconds, solve_seconds = attempt(samples)
     checked = time.perf_counter()
-    report = result.verify_contacts(
-        ref.robot, schedule, tau, dt=verify_dt, disc_radius=params["radius"]
-    )
+    report = result.verify_contacts(ref.robot, schedule, tau, dt=verify_dt, disc_radius=radius)
     verify_seconds = time.perf_counter() - checked
-    # Verified: at every grid point a contact force exists (friction, f_min, torques) and the
-    # exact ZMP (angular momentum included) is in the disc, to 1e-6.
-    verified = report.grid_margin >= -1e-6 and report.grid_zmp_margin >= -1e-6
     record = dict(
         robot=ref.humanoid.name,
+        scene=ref.scene,
         set=set_name,
         mode=mode,
         samples=samples if mode == "paper" else None,
@@ -380,20 +538,21 @@ def retime(
         reference_duration=ref.duration,
         duration=result.duration,
         speedup=ref.duration / result.duration,
-        paper_speedup=PAPER_REFERENCE / params["paper_duration"],
+        paper_speedup=PAPER_REFERENCE / params["paper_duration"] if ref.zmp else None,
         solve_seconds=solve_seconds,
         rows_seconds=rows_seconds,
         verify_seconds=verify_seconds,
-        verified=bool(verified),
+        verified=_verified(report, radius),
         verified_forces=bool(report.grid_margin >= -1e-6),
         margin=report.margin,
         grid_margin=report.grid_margin,
         torque_ratio=report.torque_ratio,
-        zmp_margin=report.zmp_margin,
-        grid_zmp_margin=report.grid_zmp_margin,
+        zmp_margin=report.zmp_margin if radius is not None else None,
+        grid_zmp_margin=report.grid_zmp_margin if radius is not None else None,
+        contact_points=ref.contact_points(result.grid),
         binding=[
             dict(constraint=f, points=c, s_first=a, s_last=b)
-            for f, c, a, b in binding(retimer, result)[:4]
+            for f, c, a, b in binding(retimer, result, ref.robot)[:4]
         ],
         row_stats=stats.as_dict(),
     )
@@ -409,7 +568,14 @@ def _playback(ref: Reference, set_name: str, result):
     h = ref.humanoid
     schedule = ref.schedule(params["mu"], params["f_min"])
     contacts = ref.contacts(params["mu"], params["f_min"])
-    scene = sim.Scene(h.urdf, ref.robot, contacts, impratio=h.sim_impratio)
+    scene = sim.Scene(
+        h.urdf,
+        ref.robot,
+        contacts,
+        impratio=h.sim_impratio,
+        terrain=ref.terrain,
+        contact_rotations=ref.contact_rotations(),
+    )
     ff = result.feedforward(ref.robot, schedule, ref.robot.effort_limit * params["torque"])
     # The balance controller may use the robot's whole torque range, as the servos do.
     forces = kr.ContactForces(ref.robot, schedule, ref.robot.effort_limit)
@@ -450,7 +616,8 @@ def uniform_control(ref: Reference, set_name: str, duration: float, simulate_it:
     speed = ref.duration / duration
     checked = kr.Retimer(ref.path, ref.grid(1000))
     checked.contact_stability(ref.robot, schedule, tau, mode="exact")
-    checked.zmp_disc(ref.robot, params["radius"], mode="exact")
+    if ref.zmp:
+        checked.zmp_disc(ref.robot, params["radius"], mode="exact")
     checked.joint_velocity_limits(ref.robot.velocity_limit)
     checked.fix_velocity(0.0, ref.duration, speed)
     record = dict(
@@ -480,30 +647,38 @@ def run(
     modes=("paper", "exact"),
     windows=(True, False),
     segments: int = 1000,
-    moves: int = 9,
+    moves: int | None = None,
     chunk: float = 5.9,
     log=print,
     sdd: str = "constant",
     simulate_runs: bool = False,
+    scene: str = "flat",
 ) -> tuple[list, dict]:
     """The whole experiment; returns the records and, per robot, the reference and the results
     (for the figures). With `simulate_runs` every retiming is also played in MuJoCo
     (`simulate`), and a control record (`uniform_control`) plays the reference sped up
-    uniformly to the fastest verified retiming."""
+    uniformly to the fastest verified retiming. `scene="stairs"` is the stairs scene
+    (`stairs_reference`, kino4 alone) in exact mode: its contacts leave the floor plane, so
+    the paper's ZMP disc does not apply."""
     records, details = [], {}
+    if scene == "stairs":
+        modes = ("exact",)
     for name in robots:
-        ref = reference(HUMANOIDS[name](), moves=moves, chunk=chunk)
+        if scene == "stairs":
+            ref = stairs_reference(HUMANOIDS[name](), moves=moves, chunk=chunk)
+        else:
+            ref = reference(HUMANOIDS[name](), moves=moves or 9, chunk=chunk)
         log(
-            f"{name}: reference motion of {ref.duration:.1f} s ({len(ref.motion.t)} IK samples,"
-            f" worst foot error {ref.motion.foot_error:.1e} m)"
-            f" in {ref.seconds:.2f} s"
+            f"{name}: {scene} reference motion of {ref.duration:.1f} s ({len(ref.motion.t)} IK"
+            f" samples, worst foot error {ref.motion.foot_error:.1e} m) in {ref.seconds:.2f} s"
         )
-        clear = ref.swing_clearance()
-        log(
-            f"  swing soles: {clear['height'] * 1e3:.0f} mm up, within 1 mm (5 mm) of the"
-            f" floor for {clear['below_1mm']:.2f} s ({clear['below_5mm']:.2f} s) at each end"
-            f" of a {clear['swing']:.1f} s single support"
-        )
+        clear = ref.swing_clearance() if ref.zmp else None
+        if clear:
+            log(
+                f"  swing soles: {clear['height'] * 1e3:.0f} mm up, within 1 mm (5 mm) of the"
+                f" floor for {clear['below_1mm']:.2f} s ({clear['below_5mm']:.2f} s) at each end"
+                f" of a {clear['swing']:.1f} s single support"
+            )
         checks = {}
         for set_name in sets:
             try:
@@ -562,13 +737,15 @@ def format_record(r: dict) -> str:
     note = (
         "  (paper's samples infeasible: extended samples)" if r.get("paper_samples_error") else ""
     )
+    paper = f" (paper x{r['paper_speedup']:.1f})" if r.get("paper_speedup") else ""
+    zmp = r.get("grid_zmp_margin")
+    zmp = f", zmp {zmp * 1e3:.2f} mm" if zmp is not None else ""
     return (
         f"  {r['robot']:6s} {r['set']} {r['mode']:5s} windows={'on ' if r['windows'] else 'off'} "
         f"{r['reference_duration']:5.1f} s -> {r['duration']:6.2f} s  x{r['speedup']:4.2f}"
-        f" (paper x{r['paper_speedup']:.1f})  "
+        f"{paper}  "
         f"rows+solve {r['solve_seconds']:.2f} s "
-        f" verified {r['verified']} (margin {r['grid_margin']:.1e},"
-        f" zmp {r['grid_zmp_margin'] * 1e3:.2f} mm) "
+        f" verified {r['verified']} (margin {r['grid_margin']:.1e}{zmp}) "
         f" binds: {bind}{note}{format_simulation(r.get('simulation'))}"
     )
 

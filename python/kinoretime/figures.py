@@ -132,3 +132,46 @@ def centre_of_pressure(path: pathlib.Path, series: dict, title: str):
     axes[0].legend(fontsize=7, loc="upper left", ncol=3)
     axes[1].set_xlabel("t (s)")
     _save(plt, fig, path)
+
+
+def contact_forces(path: pathlib.Path, feedforward, contacts, title: str):
+    """The feed-forward's contact forces (`Retimed.feedforward`) over time, per contact: the
+    total force along the contact's surface normal and the norm of the tangential total (N),
+    one colour per contact (by frame)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    t, forces, labels = feedforward.t, feedforward.forces, feedforward.points
+    for k, contact in enumerate(contacts):
+        mine = [i for i, label in enumerate(labels) if label.split("[")[0] == contact.frame]
+        total = forces[:, mine, :].sum(axis=1)
+        normal = np.asarray(contact.normal, float)
+        along = total @ normal
+        tangent = np.linalg.norm(total - along[:, None] * normal, axis=1)
+        colour = f"C{k}"
+        axes[0].plot(t, along, color=colour, lw=1, label=contact.frame)
+        axes[1].plot(t, tangent, color=colour, lw=1, label=contact.frame)
+    axes[0].set_ylabel("normal force (N)")
+    axes[1].set_ylabel("tangential force (N)")
+    axes[1].set_xlabel("t (s)")
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=7, ncol=len(contacts))
+    _save(plt, fig, path)
+
+
+def simulated_forces(path: pathlib.Path, series: dict, frames, title: str):
+    """A simulated playback's normal contact forces per contact frame
+    (:class:`kinoretime.sim.Playback` series ``frame_force``) against the planned ones
+    (``frame_force_ref``), over time; ``frames`` names the columns (``Scene.frames``)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(10, 4))
+    t = series["t"]
+    for k, frame in enumerate(frames):
+        colour = f"C{k}"
+        ax.plot(t, series["frame_force_ref"][:, k], color=colour, lw=1.2, label=f"{frame} plan")
+        ax.plot(t, series["frame_force"][:, k], color=colour, lw=0.6, alpha=0.6, ls="--")
+    ax.plot([], [], color="k", lw=0.6, ls="--", label="simulated (dashed)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("normal force (N)")
+    ax.set_title(title)
+    ax.legend(fontsize=7, ncol=len(frames) + 1)
+    _save(plt, fig, path)

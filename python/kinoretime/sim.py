@@ -141,21 +141,25 @@ class Playback:
     motion (m, degrees for the tilt, rad for the joints); the stance feet are the contacts
     active at each time, their slip the horizontal distance the frame slid since its stance
     began, their lift its height above the plan and their tilt the angle of the frame from
-    its planned orientation (degrees). ``liftoff_force_max`` and ``touchdown_force_max`` are
+    its planned orientation (degrees); on a surface other than the floor, the slip is along the
+    surface and the lift along its normal. ``liftoff_force_max`` and ``touchdown_force_max`` are
     the largest floor force on a foot that the plan has in the air, over the first and over
     the second half of its swing (N: a late lift-off, an early touch-down).
     ``torque_ratio_max`` is the worst commanded ``|τ| / effort`` before the clamp,
     ``cop_error_max`` the worst distance of the floor's centre of pressure from that of the
     planned forces and ``cop_outside_max`` how far it left the planned support polygon (the
     convex hull of the stance contact points where the plan has them; m; not measured while
-    the stance has fewer than three points off one line).
+    the stance has fewer than three points off one line; NaN off a single floor plane).
 
     ``series`` has, per control step: ``t`` (s, from the start of the motion, negative while
     settling), ``base``, ``tilt``, ``slip``, ``lift``, ``foot_tilt``, ``swing_force`` (the
     floor's force on feet the plan has in the air), ``cop`` (the floor's centre of pressure
     over the control step from ``t``) and ``cop_ref`` (that of the planned forces at ``t``),
     both ``(n, 2)``, world x, y, NaN where there is none, and ``support`` (``(n, 4)``: the
-    least and largest x, then y, of the planned stance contact points)."""
+    least and largest x, then y, of the planned stance contact points) and ``frame_force``
+    (``(n, len(Scene.frames))``: the normal force of the floor and terrain on each contact
+    frame's spheres, N) and ``frame_force_ref`` (the same of the planned forces, NaN outside
+    the motion or without them)."""
 
     fell: bool
     fell_at: float | None
@@ -183,12 +187,16 @@ class Playback:
 
 class Scene:
     """A MuJoCo model of ``robot`` (loaded from ``urdf``) on a floor plane at height 0, with
-    one small sphere per contact point (its bottom at the point, friction ``mu``) and one
-    servo per actuated joint clamped to the robot's effort limits. The robot's own geometry
-    does not collide; the spheres touch only the floor. Give ``contacts`` in the order of the
-    schedule the feed-forward was computed with (its forces are matched to them).
-    ``impratio``: MuJoCo's ratio of frictional to normal constraint impedance (default
-    :data:`IMPRATIO`)."""
+    one small sphere per contact point (touching its surface at the point, friction ``mu``)
+    and one servo per actuated joint clamped to the robot's effort limits. The robot's own
+    geometry does not collide; the spheres touch only the floor and the ``terrain``: boxes
+    ``(centre, half sizes)`` (world, m, axis-aligned; e.g. steps and a wall). Give
+    ``contacts`` in the order of the schedule the feed-forward was computed with (its forces
+    are matched to them). A sphere sits on its contact frame's z axis above the point, as a
+    sole flat on a horizontal surface; a contact of another normal (a hand on a wall) needs
+    ``contact_rotations[frame]``, the frame's world rotation while it is in contact, and sits
+    along the normal. ``impratio``: MuJoCo's ratio of frictional to normal constraint
+    impedance (default :data:`IMPRATIO`)."""
 
     def __init__(
         self,
@@ -198,6 +206,8 @@ class Scene:
         timestep: float = 0.0005,
         sphere_radius: float = 0.004,
         impratio: float = None,
+        terrain=None,
+        contact_rotations=None,
     ):
         mujoco = _mujoco()
         if not robot.is_floating:
@@ -235,14 +245,26 @@ class Scene:
         floor = spec.worldbody.add_geom()
         floor.name, floor.type, floor.size = "floor", mujoco.mjtGeom.mjGEOM_PLANE, [0, 0, 0.05]
         floor.contype, floor.conaffinity = 1, 2
+        self.terrain = [(np.asarray(c, float), np.asarray(h, float)) for c, h in terrain or []]
+        for k, (centre, half) in enumerate(self.terrain):
+            if centre.shape != (3,) or half.shape != (3,) or not np.all(half > 0):
+                raise ValueError(f"terrain[{k}]: a box is (centre (3,), half sizes (3,) > 0)")
+            box = spec.worldbody.add_geom()
+            box.name, box.type = f"terrain[{k}]", mujoco.mjtGeom.mjGEOM_BOX
+            box.pos, box.size = centre, half
+            box.contype, box.conaffinity = 1, 2
+            box.rgba = [0.6, 0.6, 0.55, 1.0]
         bodies = {b.name: b for b in spec.bodies}
         frames = set(robot.frame_names)
+        rotations = contact_rotations or {}
         self.sphere_names = []
         for c in self.contacts:
-            if not np.array_equal(c.normal, [0.0, 0.0, 1.0]):
+            on_floor = np.array_equal(c.normal, [0.0, 0.0, 1.0])
+            if not on_floor and c.frame not in rotations:
+                normal = np.asarray(c.normal).tolist()
                 raise ValueError(
-                    f"contact '{c.frame}' is on a surface of normal {list(c.normal)}: the scene "
-                    "has only the floor (normal z)"
+                    f"contact '{c.frame}' is on a surface of normal {normal}: give its frame's "
+                    "rotation in contact_rotations (and the surface in terrain)"
                 )
             if c.frame not in bodies:
                 known = c.frame in frames
@@ -254,8 +276,14 @@ class Scene:
                 g = bodies[c.frame].add_geom()
                 g.name = f"{c.frame}[{k}]"
                 g.type, g.size = mujoco.mjtGeom.mjGEOM_SPHERE, [sphere_radius, 0, 0]
-                # The frame's z is the floor normal when the sole is flat on it.
-                g.pos = p + np.array([0.0, 0.0, sphere_radius])
+                # The frame's z is the floor normal when the sole is flat on it; elsewhere,
+                # the normal in the frame while in contact.
+                axis = (
+                    np.array([0.0, 0.0, 1.0])
+                    if on_floor
+                    else np.asarray(rotations[c.frame], float).T @ np.asarray(c.normal)
+                )
+                g.pos = p + sphere_radius * axis
                 g.contype, g.conaffinity, g.condim = 2, 1, 3
                 g.friction = [c.mu, 0.0, 0.0]
                 # A stiff contact: time constant 4 steps (MuJoCo needs at least 2), critically
@@ -306,6 +334,17 @@ class Scene:
         self.dof_of = np.array([m.jnt_dofadr[m.joint(n).id] for n in names[1:]])
         self.effort = effort
         self.floor_id = m.geom("floor").id
+        #: The geoms the spheres stand on; the centre of pressure is measured on the floor
+        #: plane alone (no terrain, every contact normal z).
+        self.ground = {self.floor_id} | {
+            m.geom(f"terrain[{k}]").id for k in range(len(self.terrain))
+        }
+        self.flat = not self.terrain and all(
+            np.array_equal(c.normal, [0.0, 0.0, 1.0]) for c in self.contacts
+        )
+        self.normals = {c.frame: np.asarray(c.normal, float) for c in self.contacts}
+        #: The contact frames, in the order of ``Playback.series["frame_force"]``'s columns.
+        self.frames = list(dict.fromkeys(c.frame for c in self.contacts))
         #: The contact frame of each sphere geom (by geom id).
         self.sphere_frame = {
             m.geom(g).id: c.frame
@@ -436,7 +475,12 @@ class Scene:
         frames = sorted({c.frame for c in self.contacts})
         stance_at = _stance(stance, frames)
         names = ("t", "base", "tilt", "slip", "lift", "foot_tilt", "swing_force", "cop")
-        log = {k: [] for k in (*names, "cop_ref", "support")}
+        log = {k: [] for k in (*names, "cop_ref", "support", "frame_force", "frame_force_ref")}
+        # Which frame each planned force belongs to (the contacts' points in order).
+        owner = np.array(
+            [self.frames.index(c.frame) for c in self.contacts for _ in range(len(c.points))]
+        )
+        normal_of = np.array([self.normals[c.frame] for c in self.contacts for _ in c.points])
         keys = ("joint", "torque", *names[3:6], "liftoff", "touchdown", "cop_outside")
         worst = dict.fromkeys(keys, 0.0)
         support_feet, edges, previous_edges = None, None, None
@@ -494,10 +538,13 @@ class Scene:
             plan = {f: r.frame_placement(q_t, f) for f in {*frames, *feet}}
             for f in feet:
                 here = r.frame_placement(q, f)
-                # Slip: how far the foot slid since its stance began.
+                # Slip: how far the frame slid along its surface since its stance began; lift:
+                # how far it stands off the plan along the surface normal.
+                n = self.normals[f]
                 start = landed.setdefault(f, here[:3, 3])
-                slip = max(slip, float(np.linalg.norm(here[:2, 3] - start[:2])))
-                lift = max(lift, float(here[2, 3] - plan[f][2, 3]))
+                moved = here[:3, 3] - start
+                slip = max(slip, float(np.linalg.norm(moved - (moved @ n) * n)))
+                lift = max(lift, float((here[:3, 3] - plan[f][:3, 3]) @ n))
                 foot_tilt = max(foot_tilt, _angle(plan[f][:3, :3].T @ here[:3, :3]))
             # Every contact point where the plan has it (world x, y), the stance ones' extent.
             at = [(plan[f] @ ps)[:2] for f, ps in local]
@@ -509,14 +556,17 @@ class Scene:
             # Centre of pressure of the floor's forces, and of the planned ones; the floor's
             # force on feet the plan has in the air.
             cop, total, swing_force = np.zeros(2), 0.0, 0.0
+            frame_force = np.zeros(len(self.frames))
             for c in range(d.ncon):
                 con = d.contact[c]
-                if self.floor_id not in (con.geom1, con.geom2):
+                if con.geom1 not in self.ground and con.geom2 not in self.ground:
                     continue
                 mujoco.mj_contactForce(m, d, c, contact_force)
                 normal = contact_force[0]
-                cop, total = cop + normal * con.pos[:2], total + normal
-                sphere = con.geom2 if con.geom1 == self.floor_id else con.geom1
+                if self.flat:
+                    cop, total = cop + normal * con.pos[:2], total + normal
+                sphere = con.geom2 if con.geom1 in self.ground else con.geom1
+                frame_force[self.frames.index(self.sphere_frame[sphere])] += normal
                 if moving and self.sphere_frame[sphere] not in feet:
                     swing_force += float(normal)
             if swing_force > 0.0:
@@ -527,8 +577,14 @@ class Scene:
             if moving and total > 0 and previous_edges is not None:  # (None: no area)
                 worst["cop_outside"] = max(worst["cop_outside"], _outside(cop, previous_edges))
             previous_edges = edges
-            cop_ref = np.full(2, np.nan)
+            frame_force_ref = np.full(len(self.frames), np.nan)
             if planned is not None and moving:
+                f = (1 - w) * planned[k] + w * planned[k + 1]
+                frame_force_ref = np.bincount(
+                    owner, np.sum(f * normal_of, axis=1), minlength=len(self.frames)
+                )
+            cop_ref = np.full(2, np.nan)
+            if planned is not None and moving and self.flat:
                 fz = (1 - w) * planned[k][:, 2] + w * planned[k + 1][:, 2]
                 if fz.sum() > 0:
                     cop_ref = np.hstack(at) @ fz / fz.sum()
@@ -547,6 +603,8 @@ class Scene:
                 ("cop", cop),
                 ("cop_ref", cop_ref),
                 ("support", support),
+                ("frame_force", frame_force),
+                ("frame_force_ref", frame_force_ref),
             ):
                 log[key].append(value)
             mujoco.mj_step(m, d, every)
@@ -560,6 +618,8 @@ class Scene:
         series["cop"] = np.r_[series["cop"][1:], np.full((1, 2), np.nan)]
         cop_error = np.linalg.norm(series["cop"] - series["cop_ref"], axis=1)
         cop_error = float(np.nanmax(cop_error)) if np.isfinite(cop_error).any() else 0.0
+        if not self.flat:
+            cop_error = worst["cop_outside"] = math.nan
         if shots:
             series["qpos"] = np.asarray(shots)
         return Playback(
@@ -583,9 +643,12 @@ class Scene:
         )
 
 
-def timelapse(scene: Scene, qpos, path, width: int = 240, height: int = 360) -> str | None:
+def timelapse(
+    scene: Scene, qpos, path, width: int = 240, height: int = 360, azimuth: float = 90.0
+) -> str | None:
     """Renders the configurations ``qpos`` (MuJoCo's, e.g. ``Playback.series["qpos"]``) side
-    by side, seen from the robot's left, into the PNG ``path``. Offscreen rendering needs an
+    by side, seen from the robot's right (``azimuth`` 90°, the camera on the −y side; −90°
+    from its left), into the PNG ``path``. Offscreen rendering needs an
     OpenGL backend (``MUJOCO_GL=egl`` on a headless machine): where there is none, nothing is
     written and the reason is returned instead of raised; ``None`` when written."""
     mujoco = _mujoco()
@@ -601,7 +664,7 @@ def timelapse(scene: Scene, qpos, path, width: int = 240, height: int = 360) -> 
             d.qpos[:] = shot
             mujoco.mj_forward(scene.model, d)
             camera.lookat[:] = [shot[0], shot[1], 0.7]
-            camera.distance, camera.azimuth, camera.elevation = 2.4, 90.0, -10.0
+            camera.distance, camera.azimuth, camera.elevation = 2.4, azimuth, -10.0
             renderer.update_scene(d, camera)
             frames.append(renderer.render())
     import matplotlib.image

@@ -83,6 +83,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(contact::force_model, m)?)?;
     m.add_function(wrap_pyfunction!(contact::admissible_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(motion::stepping_motion, m)?)?;
+    m.add_function(wrap_pyfunction!(motion::walking_motion, m)?)?;
     m.add("InfeasibleError", m.py().get_type::<InfeasibleError>())?;
     m.add("UnboundedError", m.py().get_type::<UnboundedError>())?;
     m.add("KinoretimeError", m.py().get_type::<KinoretimeError>())?;

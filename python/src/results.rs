@@ -149,14 +149,15 @@ impl ContactReport {
     }
 }
 
-/// A whole-body stepping motion from `stepping_motion`: the IK samples and their contact
-/// schedule.
+/// A whole-body motion from `stepping_motion` or `walking_motion`: the IK samples and their
+/// contact schedule.
 #[pyclass(module = "kinoretime._native", frozen, get_all)]
 pub struct SteppingMotion {
     /// Sample times (s), `(n,)`, and configurations, `(n, nq)`.
     pub t: Py<PyArray1<f64>>,
     pub q: Py<PyArray2<f64>>,
-    /// The support phases `(t_start, t_end, feet)`, `feet` a list of `"left"` and `"right"`.
+    /// The support phases `(t_start, t_end, contacts)`, `contacts` a list of `"left"`,
+    /// `"right"` and the frames of held hands.
     pub phases: Vec<(f64, f64, Vec<String>)>,
     /// The centre-of-mass target at each sample (world, m), `(n, 3)`.
     pub com: Py<PyArray2<f64>>,

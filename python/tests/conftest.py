@@ -50,10 +50,15 @@ ROBOTS = {
     "ur5": ("ur_description/urdf/ur5_robot.urdf", False, False),
     "pr2": ("pr2_description/urdf/pr2.urdf", False, True),
     "tiago": ("tiago_description/robots/tiago.urdf", False, True),
+    "kino4": ("(bundled with kinoretime)", True, False),
 }
 
 
 def urdf_path(name: str) -> pathlib.Path:
+    if name == "kino4":
+        from kinoretime import experiment
+
+        return pathlib.Path(experiment.bundled_urdf())
     return _robots_dir() / ROBOTS[name][0]
 
 
@@ -64,8 +69,8 @@ class Pair:
         import kinoretime
         import pinocchio as pin
 
-        path, floating, nonphysical = ROBOTS[name]
-        full = str(_robots_dir() / path)
+        _, floating, nonphysical = ROBOTS[name]
+        full = str(urdf_path(name))
         self.name = name
         self.floating = floating
         self.robot = kinoretime.Robot.from_urdf(

@@ -160,6 +160,25 @@ def test_demo_command_end_to_end(tmp_path):
     assert (out / "phase_kino4_P1_exact_windows.png").stat().st_size > 1000
 
 
+def test_demo_stairs_scene_command(tmp_path):
+    out = tmp_path / "stairs"
+    base = [sys.executable, "-m", "kinoretime", "demo", "--scene", "stairs"]
+    cmd = base + ["--gridpoints", "200", "--out", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    records = json.loads((out / "results.json").read_text())
+    assert {(r["set"], r["mode"], r["windows"]) for r in records} == {
+        (p, "exact", w) for p in ("P1", "P2") for w in (True, False)
+    }
+    for r in records:
+        assert r["scene"] == "stairs" and r["verified"] and r["grid_zmp_margin"] is None, r
+    require("matplotlib")
+    assert (out / "forces_stairs_kino4_P2_exact_through.png").stat().st_size > 1000
+    assert (out / "phase_stairs_kino4_P1_exact_windows.png").stat().st_size > 1000
+    done = subprocess.run(base + ["--robots", "g1"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1 and "laid out for kino4 alone" in done.stderr
+
+
 def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     ref = short_reference
     np.savez(tmp_path / "motion.npz", t=ref.motion.t, q=ref.motion.q)

@@ -97,8 +97,11 @@ def test_bad_scene_and_motion_input_is_reported(kino4):
         sim.Scene(h.urdf, fixed, contacts)
     with pytest.raises(KeyError, match="nope"):
         sim.Scene(h.urdf, robot, [kr.Contact("nope", h.corners)])
-    with pytest.raises(ValueError, match="only the floor"):
-        sim.Scene(h.urdf, robot, [kr.Contact(h.left, h.corners, normal=[1.0, 0.0, 0.0])])
+    wall = kr.Contact(h.left, h.corners, normal=[1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"normal \[1.0, 0.0, 0.0\]: give its frame's rotation"):
+        sim.Scene(h.urdf, robot, [wall])
+    with pytest.raises(ValueError, match=r"terrain\[0\]: a box is"):
+        sim.Scene(h.urdf, robot, contacts, terrain=[([0, 0, 0], [1, 1, 0])])
 
     class Motion:
         t = np.array([0.0, 1.0])
@@ -181,3 +184,36 @@ def test_timelapse_and_centre_of_pressure_of_the_simulated_motion(kino4, tmp_pat
     figure = tmp_path / "cop.png"
     figures.centre_of_pressure(figure, series, "kino4 P2")
     assert figure.stat().st_size > 10_000
+
+
+def test_the_stairs_retiming_stands_on_the_steps_with_the_hand_on_the_wall():
+    """The stairs scene (issue 19): steps and wall as boxes, the palm's sphere along the wall's
+    normal; P2 through the switches with the balance controller stands, and the wall carries
+    the palm while the plan has it there."""
+    ref = experiment.stairs_reference()
+    _, (result, _), _ = experiment.retime(ref, "P2", "exact", windows=False)
+    scene, ff, stance, forces, gains = experiment._playback(ref, "P2", result)
+    assert scene.check_dynamics(states=5) <= 1e-9
+    assert len(scene.terrain) == 3 and not scene.flat
+    run = scene.play(ff, stance, controller="balance", gains=gains, forces=forces)
+    assert not run.fell and run.base_error_max <= 0.01, run.as_dict()
+    # The sole slide this scene shows (docs/experiment.md: open), bounded here.
+    assert run.foot_slip_max <= 0.04
+    assert np.isnan(run.cop_error_max) and np.isnan(run.cop_outside_max)
+    t, force = run.series["t"], run.series["frame_force"]
+    planned = run.series["frame_force_ref"]
+    assert force.shape == planned.shape == (len(t), 3)
+    hand = scene.frames.index("L_hand_link")
+    spans = [(a, b) for a, b, fs in stance if "L_hand_link" in fs]
+    a, b = spans[0][0], spans[-1][1]
+    # The plan presses with f_min (10 N) at least wherever its forces are feasible (margin ≥ 0;
+    # between grid points it dips, docs/experiment.md), and leans on the wall.
+    in_plan = (ff.t > a) & (ff.t < b) & (ff.margin >= 0.0)
+    palm = [k for k, label in enumerate(ff.points) if label.startswith("L_hand_link[")]
+    pressed = ff.forces[in_plan][:, palm, :].sum(axis=1) @ scene.normals["L_hand_link"]
+    assert in_plan.sum() > 100 and np.all(pressed >= 10.0 - 1e-6) and pressed.max() >= 50.0
+    # The wall pushes back on most control steps.
+    held = (t > a + 0.002) & (t < b - 0.002)
+    assert np.all(np.isfinite(planned[held, hand]))
+    assert np.mean(force[held, hand] > 0.0) >= 0.5
+    assert np.all(force[t > b + 0.05, hand] == 0.0)

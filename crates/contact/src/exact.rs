@@ -171,6 +171,12 @@ impl Projector {
                 continue;
             }
             let (p, q) = (vertices[k], vertices[(k + 1) % vertices.len()]);
+            if on_cap(p, q) {
+                // An edge on a cap is a bound of the LP: nothing lies beyond it.
+                done[k] = true;
+                k = (k + 1) % vertices.len();
+                continue;
+            }
             let normal = outward_normal(p, q);
             let w = support(normal)?;
             let gain = dot(normal, w) - dot(normal, p);
@@ -199,6 +205,14 @@ fn outward_normal(p: [f64; 2], q: [f64; 2]) -> [f64; 2] {
     let (du, dx) = (q[0] - p[0], q[1] - p[1]);
     let len = du.hypot(dx);
     [dx / len, -du / len]
+}
+
+/// Do `p` and `q` both lie on the cap `ṡ² = X_CAP` or on one of `s̈ = ±U_CAP`?
+fn on_cap(p: [f64; 2], q: [f64; 2]) -> bool {
+    let at = |v: f64, cap: f64| v >= cap * (1.0 - 1e-12);
+    (at(p[1], X_CAP) && at(q[1], X_CAP))
+        || (at(p[0], U_CAP) && at(q[0], U_CAP))
+        || (at(-p[0], U_CAP) && at(-q[0], U_CAP))
 }
 
 fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {

@@ -1,7 +1,7 @@
 //! Whole-body inverse kinematics of a floating-base robot by prioritized Gauss–Newton steps:
 //!
-//! 1. foot poses (6-D each, world frame) and the centre of mass are equality constraints, met
-//!    exactly;
+//! 1. foot poses (6-D each, world frame), contact points (3-D each, e.g. a hand on a wall) and
+//!    the centre of mass are equality constraints, met exactly;
 //! 2. in their nullspace, a damped least-squares compromise between the base orientation (kept
 //!    upright) and, weakly, the posture of the joints;
 //! 3. joint limits: a joint at a limit that a step would push further is locked for that
@@ -30,10 +30,24 @@ pub struct FootTask {
     pub target: SE3,
 }
 
+/// A point of a frame (a hand's contact point) held at a world position, moved by the
+/// velocity coordinates `dofs` (size nv) besides [`Ik::task_dofs`]; the frame's orientation is
+/// free.
+#[derive(Clone, Debug)]
+pub struct PointTask {
+    pub frame: usize,
+    /// The point in the frame (m).
+    pub point: Vector3<f64>,
+    /// Its world target (m).
+    pub target: Vector3<f64>,
+    pub dofs: Vec<bool>,
+}
+
 /// What one IK solve must reach.
 #[derive(Clone, Debug)]
 pub struct IkTargets {
     pub feet: Vec<FootTask>,
+    pub points: Vec<PointTask>,
     /// Centre-of-mass target (world).
     pub com: Vector3<f64>,
     /// Base orientation target (world).
@@ -53,6 +67,11 @@ pub struct IkSettings {
     pub foot_acceptance: f64,
     pub com_acceptance: f64,
     pub max_iterations: usize,
+    /// The largest level-2 (base orientation and posture) step per iteration, per coordinate
+    /// (rad or m; infinite: the full Gauss–Newton step). A full step toward a posture far
+    /// from the solution can leave level 1's linearisation, and the two levels then cycle
+    /// without converging (seen on stairs, where the legs are far from the start posture).
+    pub max_posture_step: f64,
 }
 
 impl Default for IkSettings {
@@ -66,6 +85,7 @@ impl Default for IkSettings {
             foot_acceptance: 1e-10,
             com_acceptance: 1e-7,
             max_iterations: 200,
+            max_posture_step: f64::INFINITY,
         }
     }
 }
@@ -77,8 +97,9 @@ pub struct Ik {
     pub settings: IkSettings,
     /// The posture the joints are pulled toward (size nq).
     pub posture: Vec<f64>,
-    /// Velocity coordinates the level-1 tasks may use (`None`: all); the others follow the
-    /// posture only (e.g. keep the arms and waist out of the balance task).
+    /// Velocity coordinates the feet and centre-of-mass tasks may use (`None`: all); the
+    /// others follow the posture only (e.g. keep the arms and waist out of the balance task).
+    /// A point task uses these and its own `dofs`.
     pub task_dofs: Option<Vec<bool>>,
 }
 
@@ -86,6 +107,7 @@ pub struct Ik {
 #[derive(Clone, Debug, PartialEq)]
 pub struct IkReport {
     pub iterations: usize,
+    /// The worst foot (m and rad) or point (m) error.
     pub foot_error: f64,
     pub com_error: f64,
 }
@@ -129,7 +151,14 @@ impl Ik {
     pub fn solve(&mut self, q: &mut [f64], targets: &IkTargets) -> Result<IkReport, IkError> {
         let (m, nv) = (self.model.clone(), self.model.nv());
         let s = self.settings.clone();
-        let n1 = 6 * targets.feet.len();
+        let n1 = 6 * targets.feet.len() + 3 * targets.points.len();
+        if let Some(task) = targets.points.iter().find(|t| t.dofs.len() != nv) {
+            return Err(IkError::Input(format!(
+                "the point task of frame {} has {} dofs, not nv = {nv}",
+                task.frame,
+                task.dofs.len()
+            )));
+        }
         let mut report = IkReport {
             iterations: 0,
             foot_error: f64::INFINITY,
@@ -161,6 +190,28 @@ impl Ik {
                         j1.column_mut(k).fill(0.0);
                     }
                 }
+            }
+            // Point tasks after the mask: their own dofs join. The feet and centre-of-mass rows
+            // keep ignoring those dofs (exact in the limit: the residuals are exact).
+            let p0 = 6 * targets.feet.len();
+            for (k, task) in targets.points.iter().enumerate() {
+                let placement = rbd::frame_placement(&m, &self.data, task.frame);
+                let arm = placement.rotation * task.point;
+                let jac =
+                    rbd::frame_jacobian(&m, &mut self.data, task.frame, Reference::WorldAligned);
+                // v_point = v_origin − (R p) × ω.
+                let rows = jac.fixed_rows::<3>(0) - skew(&arm) * jac.fixed_rows::<3>(3);
+                let mut block = j1.view_mut((p0 + 3 * k, 0), (3, nv));
+                block.copy_from(&rows);
+                for c in 0..nv {
+                    let shared = self.task_dofs.as_ref().is_none_or(|mask| mask[c]);
+                    if !(shared || task.dofs[c]) {
+                        block.column_mut(c).fill(0.0);
+                    }
+                }
+                let current = placement.translation + arm;
+                e1.fixed_rows_mut::<3>(p0 + 3 * k)
+                    .copy_from(&(task.target - current));
             }
             // Level 2: base orientation and posture.
             let base = self.data.o_mi[1];
@@ -199,7 +250,7 @@ impl Ik {
                 j2.fill(0.0);
                 e2.fill(0.0);
             }
-            let mut dq = prioritized_step(&j1, &e1, &j2, &e2, s.damping);
+            let mut dq = prioritized_step(&j1, &e1, &j2, &e2, s.damping, s.max_posture_step);
             for _ in 0..4 {
                 let outward: Vec<usize> = (6..nv)
                     .filter(|&k| {
@@ -215,7 +266,7 @@ impl Ik {
                     j1.column_mut(k).fill(0.0);
                     j2.column_mut(k).fill(0.0);
                 }
-                dq = prioritized_step(&j1, &e1, &j2, &e2, s.damping);
+                dq = prioritized_step(&j1, &e1, &j2, &e2, s.damping, s.max_posture_step);
             }
             integrate(&m, q, &dq);
         }
@@ -245,13 +296,15 @@ impl Ik {
     }
 }
 
-/// `dq = J1⁺ e1 + N1 y`, `y` the damped least-squares solution of `J2 N1 y = e2 − J2 J1⁺ e1`.
+/// `dq = J1⁺ e1 + N1 y`, `y` the damped least-squares solution of `J2 N1 y = e2 − J2 J1⁺ e1`,
+/// `N1 y` scaled down to at most `max_step` per coordinate.
 fn prioritized_step(
     j1: &DMatrix<f64>,
     e1: &DVector<f64>,
     j2: &DMatrix<f64>,
     e2: &DVector<f64>,
     damping: f64,
+    max_step: f64,
 ) -> DVector<f64> {
     let nv = j1.ncols();
     let svd = j1.clone().svd(true, true);
@@ -277,7 +330,12 @@ fn prioritized_step(
         .cholesky()
         .map(|c| c.solve(&(a.transpose() * rhs)))
         .unwrap_or_else(|| DVector::zeros(nv - rank));
-    dq1 + n1 * y
+    let mut dq2 = n1 * y;
+    let size = dq2.amax();
+    if size > max_step {
+        dq2 *= max_step / size;
+    }
+    dq1 + dq2
 }
 
 /// `q ← q ⊕ dq` (free-flyer root), then clamped to the joint limits.
@@ -294,6 +352,11 @@ fn integrate(model: &Model, q: &mut [f64], dq: &DVector<f64>) {
     for j in 7..q.len() {
         q[j] = (q[j] + dq[j - 1]).clamp(lo[j], hi[j]);
     }
+}
+
+/// The matrix of `v ×`.
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
 /// The rotation vector of `r` (world axes).

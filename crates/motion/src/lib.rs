@@ -5,5 +5,8 @@
 pub mod ik;
 pub mod sequence;
 
-pub use ik::{FootTask, Ik, IkError, IkSettings, IkTargets};
-pub use sequence::{stepping_sequence, SequenceSettings, SteppingMotion};
+pub use ik::{FootTask, Ik, IkError, IkSettings, IkTargets, PointTask};
+pub use sequence::{
+    paper_walk, stepping_sequence, walk, Foot, Foothold, HandSupport, SequenceSettings,
+    SteppingMotion, Walk,
+};

@@ -1,0 +1,148 @@
+"""Multi-contact motions (issue 19): `walking_motion` over footholds with a hand on a wall, and
+the stairs scene retimed in exact mode, its retimed states checked by an independent LP
+(HiGHS, from Pinocchio's dynamics)."""
+
+import json
+
+import kinoretime as kr
+import numpy as np
+import pytest
+from conftest import require
+from kinoretime import experiment
+from test_contact import PinDynamics, force_feasible, grid_state
+
+require("pinocchio")
+
+
+@pytest.fixture(scope="module")
+def stairs():
+    return experiment.stairs_reference()
+
+
+@pytest.fixture(scope="module")
+def retimed(stairs):
+    """The P1 and P2 retimings, with windows and through the switches."""
+    return {
+        (name, windows): experiment.retime(stairs, name, "exact", windows)
+        for name in ("P1", "P2")
+        for windows in (True, False)
+    }
+
+
+def test_the_stairs_reference_holds_its_contacts_where_the_scene_puts_them(stairs):
+    st, r = experiment.Stairs(), stairs.robot
+    phases = [c for _, _, c in stairs.motion.phases]
+    # The hand bears on the wall while the right foot takes the first step, then leaves.
+    assert ["left", "right", st.hand] in phases and ["left", st.hand] in phases
+    assert sum(st.hand in c for c in phases) == 2
+    assert stairs.motion.foot_error <= 1e-10 and stairs.motion.com_error <= 1e-7
+    w = 0.5 * stairs.humanoid.stance_width
+    surfaces = {
+        "left": [[0.0, w, 0.0]] + [f[1] for f in st.footholds(2 * w) if f[0] == "left"],
+        "right": [[0.0, -w, 0.0]] + [f[1] for f in st.footholds(2 * w) if f[0] == "right"],
+    }
+    frames = {"left": stairs.humanoid.left, "right": stairs.humanoid.right}
+    hand = st.hand_support()
+    t = stairs.motion.t
+    for a, b, contacts in stairs.motion.phases:
+        # Exact at the IK samples; the path's cubic spline between them strays by µm.
+        for qs, tol in (
+            (stairs.motion.q[(t > a) & (t < b)], 1e-9),
+            (stairs.path.eval(np.linspace(a, b, 23)[1:-1]), 1e-5),
+        ):
+            for q in qs:
+                for side in ("left", "right"):
+                    if side in contacts:
+                        at = r.frame_placement(q, frames[side])
+                        gap = min(np.linalg.norm(at[:3, 3] - s) for s in surfaces[side])
+                        assert gap <= tol and np.allclose(at[:3, :3], np.eye(3), atol=tol)
+                if st.hand in contacts:
+                    at = r.frame_placement(q, st.hand)
+                    point = at[:3, :3] @ hand["point"] + at[:3, 3]
+                    assert np.linalg.norm(point - hand["target"]) <= tol
+    # The steps under the feet: each foothold's sole inside its tread.
+    corners = np.asarray(stairs.humanoid.corners)
+    for k, (_, place) in enumerate(st.footholds(2 * w)):
+        step = k // 2
+        front = st.start + step * st.depth
+        assert front < place[0] + corners[:, 0].min() and place[0] + corners[:, 0].max() < (
+            front + st.depth
+        )
+
+
+def test_stairs_retimings_verify_and_name_what_binds(stairs, retimed):
+    for name in ("P1", "P2"):
+        check = experiment.check_reference(stairs, experiment.PARAMETER_SETS[name])
+        assert check["static"] and check["at_own_timing"], check
+        with_windows, through = retimed[name, True][0], retimed[name, False][0]
+        for record in (with_windows, through):
+            assert record["verified"] and record["grid_margin"] >= -1e-6, record
+            assert record["grid_zmp_margin"] is None and record["scene"] == "stairs"
+            assert record["speedup"] > 4.0
+            named = {b["constraint"] for b in record["binding"]}
+            assert "contact stability" in named, named
+            json.dumps(record)
+        assert through["duration"] <= with_windows["duration"] * (1 + 1e-9)
+
+
+def test_retimed_stairs_states_have_forces_by_an_independent_lp(pairs, stairs, retimed):
+    """At the retimed `(s̈, ṡ²)` of grid points in every phase (hand, feet on two levels), a
+    force exists by HiGHS from Pinocchio's dynamics; and with the hand's friction cut to a
+    tenth, the hand phases' states lose theirs somewhere (the hand carries load)."""
+    pair = pairs("kino4")
+    params = experiment.PARAMETER_SETS["P2"]
+    tau_max = stairs.robot.effort_limit * params["torque"]
+    result = retimed["P2", False][1][0]
+    u = np.append(result.sdd_start, result.sdd_end[-1])
+    hand_lost = 0
+    for a, b, names in stairs.motion.phases:
+        contacts = stairs.contacts(params["mu"], params["f_min"])
+        by_name = dict(zip(["left", "right", *stairs.hands], contacts))
+        active = [by_name[n] for n in names]
+        inside = np.nonzero((result.grid > a + 1e-9) & (result.grid < b - 1e-9))[0]
+        for i in inside[:: max(1, len(inside) // 4)]:
+            q, qs, qss = grid_state(stairs.path, result.grid[i])
+            dyn = PinDynamics(pair, q, active)
+            x = result.sd[i] ** 2
+            tau = dyn.rnea(np.sqrt(x) * qs, u[i] * qs + x * qss)
+            assert force_feasible(dyn, tau, active, tau_max), (result.grid[i], names)
+            if experiment.Stairs().hand in names:
+                slippery = [
+                    kr.Contact(c.frame, c.points, mu=0.08, f_min=c.f_min, normal=c.normal)
+                    if c.frame == experiment.Stairs().hand
+                    else c
+                    for c in active
+                ]
+                hand_lost += not force_feasible(dyn, tau, slippery, tau_max)
+    assert hand_lost > 0
+
+
+def test_bad_walks_raise_clear_errors():
+    h = experiment.kino4()
+    robot = h.load()
+    start = ([0.0, 0.09, 0.0], [0.0, -0.09, 0.0])
+
+    def walk(footholds, **kw):
+        return kr.walking_motion(
+            robot, h.left, h.right, [0.0, 0.0, 0.0], start, footholds, 0.02, 0.72, **kw
+        )
+
+    with pytest.raises(ValueError, match="foothold 0: foot 'middle'"):
+        walk([("middle", [0.2, 0.0, 0.0])])
+    with pytest.raises(ValueError, match="foothold 0: expected a position"):
+        walk([("right", "up")])
+    with pytest.raises(ValueError, match="foothold 0: the pose must be finite with a rotation"):
+        walk([("right", ([0.2, -0.09, 0.0], 2 * np.eye(3)))])
+    hand = dict(frame="L_hand_link", point=[0, 0, 0], target=[0.2, 0.4, 1.0], steps=(0, 1))
+    with pytest.raises(ValueError, match="hand support 0: missing 'normal'"):
+        walk([("right", [0.2, -0.09, 0.0])], hands=[hand])
+    with pytest.raises(KeyError, match="unknown frame 'L_paw'"):
+        walk(
+            [("right", [0.2, -0.09, 0.0])], hands=[{**hand, "frame": "L_paw", "normal": [0, 1, 0]}]
+        )
+    with pytest.raises(ValueError, match="steps = \\(0, 2\\) must satisfy"):
+        walk(
+            [("right", [0.2, -0.09, 0.0])], hands=[{**hand, "normal": [0, -1, 0], "steps": (0, 2)}]
+        )
+    with pytest.raises(ValueError, match="inverse kinematics did not converge: at t = "):
+        walk([("right", [0.9, -0.09, 0.0])])
