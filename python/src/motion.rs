@@ -50,12 +50,7 @@ pub fn stepping_motion<'py>(
     sole_height: f64,
     swing_exponent: Option<u32>,
 ) -> PyResult<Bound<'py, crate::results::SteppingMotion>> {
-    let model = robot.model.clone();
-    let frame = |name: &str| {
-        model
-            .frame_id(name)
-            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("unknown frame '{name}'")))
-    };
+    let frame = |name: &str| frame_id(&robot.model, name);
     let settings = motion::SequenceSettings {
         left_foot: frame(left_foot)?,
         right_foot: frame(right_foot)?,
@@ -75,6 +70,13 @@ pub fn stepping_motion<'py>(
         motion::stepping_sequence(m, q0, &settings)
     })?;
     into_python(py, robot, motion, &[])
+}
+
+/// The frame named `name`, or `KeyError`.
+fn frame_id(model: &rbd::Model, name: &str) -> PyResult<usize> {
+    model
+        .frame_id(name)
+        .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("unknown frame '{name}'")))
 }
 
 /// Runs `f` (a generator) without the GIL from `q0` (default: neutral).
@@ -167,8 +169,8 @@ fn surface(what: &str, value: &Bound<'_, PyAny>) -> PyResult<rbd::SE3> {
 /// until foothold `steps[1] - 1` has landed, then leaves by `hand_clearance` along the normal
 /// in one more move. `max_posture_step` bounds the IK's posture step per iteration (rad; see
 /// `IkSettings::max_posture_step`: far from the start posture a full step can cycle). The
-/// hand's chain (its supporting joints beyond the legs) is moved by the
-/// IK while the hand is held and keeps its angles after. The phases name the hand by its
+/// hand's chain (its joints up to the first branching: the arm up to its shoulder) is moved
+/// by the IK while the hand is held and keeps its angles after. The phases name the hand by its
 /// frame. Bad input (unknown frames, a non-rotation, steps out of order, a normal not unit)
 /// raises `ValueError`; an unreachable target `ValueError` naming the time.
 #[pyfunction]
@@ -198,12 +200,7 @@ pub fn walking_motion<'py>(
     hand_clearance: f64,
     max_posture_step: f64,
 ) -> PyResult<Bound<'py, crate::results::SteppingMotion>> {
-    let model = robot.model.clone();
-    let frame = |name: &str| {
-        model
-            .frame_id(name)
-            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("unknown frame '{name}'")))
-    };
+    let frame = |name: &str| frame_id(&robot.model, name);
     let steps = footholds
         .iter()
         .enumerate()

@@ -146,3 +146,55 @@ def test_bad_walks_raise_clear_errors():
         )
     with pytest.raises(ValueError, match="inverse kinematics did not converge: at t = "):
         walk([("right", [0.9, -0.09, 0.0])])
+
+
+def test_a_walk_onto_a_slope_lands_the_sole_on_it_and_retimes():
+    """The right foot steps onto a 10° slope (descending forward): the sole lies on it at every
+    IK sample of its stance, and the motion retimes in exact mode with that contact's normal."""
+    h = experiment.kino4()
+    robot = h.load()
+    angle = np.radians(10.0)
+    # The surface frame: rotated 10° about y, its z axis (the normal) leaning forward.
+    rotation = np.array(
+        [[np.cos(angle), 0.0, np.sin(angle)], [0.0, 1.0, 0.0], [-np.sin(angle), 0.0, np.cos(angle)]]
+    )
+    slope = ([0.15, -0.09, 0.02], rotation)
+    motion = kr.walking_motion(
+        robot,
+        h.left,
+        h.right,
+        [0.0, 0.0, 0.0],
+        ([0.0, 0.09, 0.0], [0.0, -0.09, 0.0]),
+        [("right", slope)],
+        h.com_inset,
+        0.74,
+        chunk=2.0,
+        q0=h.start(robot),
+    )
+    landed = [a for a, _, c in motion.phases][-1]
+    for t, q in zip(motion.t, motion.q):
+        if t > landed + 1e-9:
+            at = robot.frame_placement(q, h.right)
+            assert np.allclose(at[:3, :3], rotation, atol=1e-9)
+            assert np.allclose(at[:3, 3], slope[0], atol=1e-9)
+    normal = rotation[:, 2]
+    feet = {
+        "left": kr.Contact(h.left, h.corners, mu=0.8, f_min=10.0),
+        "right": kr.Contact(h.right, h.corners, mu=0.8, f_min=10.0),
+    }
+    on_slope = kr.Contact(h.right, h.corners, mu=0.8, f_min=10.0, normal=normal)
+    phases = []
+    for a, b, names in motion.phases:
+        contacts = [feet[n] for n in names]
+        if a >= landed - 1e-9:
+            contacts = [on_slope if c is feet["right"] else c for c in contacts]
+        phases.append((a, b, contacts))
+    schedule = kr.ContactSchedule(phases)
+    path = kr.Path.from_samples(motion.t, motion.q, robot=robot)
+    grid = np.unique(np.r_[np.linspace(0.0, motion.t[-1], 201), schedule.switches])
+    retimer = kr.Retimer(path, grid)
+    retimer.contact_stability(robot, schedule, robot.effort_limit, mode="exact")
+    retimer.joint_velocity_limits(robot.velocity_limit)
+    result = retimer.solve()
+    report = result.verify_contacts(robot, schedule, robot.effort_limit, dt=0.02)
+    assert report.grid_margin >= -1e-6 and result.duration < motion.t[-1] / 3
