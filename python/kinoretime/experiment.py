@@ -314,10 +314,11 @@ class Stairs:
     hand_point: tuple = (0.0, 0.0, -0.06)
     hand_target: tuple = (0.25, 1.0)
     #: the humanoid's settings for this scene: the point over a sole the centre of mass is
-    #: brought to (nearer the heel than on the flat floor: the rear ankle's range on the
-    #: climb), its height above the stance surface and the swing clearance
+    #: brought to (nearer the heel than on the flat floor: further forward the swing knee
+    #: reaches its limit and then the rear leg its reach), its height above the stance surface
+    #: and the swing clearance
     sole_center: tuple = (-0.02, 0.0, 0.0)
-    com_height: float = 0.72
+    com_height: float = 0.75
     step_height: float = 0.03
 
     def footholds(self, stance_width: float) -> list:
