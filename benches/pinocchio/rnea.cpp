@@ -1,6 +1,7 @@
-// Pinocchio's C++ RNEA on fixed-base URDFs, for the ratios of benches/torque_python.py (built by
-// build.sh). Usage: rnea NAME=URDF... Prints "<name>/rnea <ns per call>" (median of 15 batches
-// of 20000 calls, at a random configuration, velocity and acceleration).
+// Pinocchio's C++ RNEA on URDFs, for the ratios of benches/torque_python.py and
+// benches/humanoid_python.py (built by build.sh). Usage: rnea NAME=URDF... (NAME=free:URDF for
+// a free-flyer base). Prints "<name>/rnea <ns per call>" (median of 15 batches of 20000 calls,
+// at a random configuration, velocity and acceleration; a free-flyer base at its neutral pose).
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/parsers/urdf.hpp>
@@ -20,9 +21,24 @@ int main(int argc, char** argv) {
       return 2;
     }
     pinocchio::Model model;
-    pinocchio::urdf::buildModel(arg.substr(eq + 1), model);
+    std::string urdf = arg.substr(eq + 1);
+    const bool free = urdf.rfind("free:", 0) == 0;
+    if (free) {
+      pinocchio::urdf::buildModel(urdf.substr(5), pinocchio::JointModelFreeFlyer(), model);
+    } else {
+      pinocchio::urdf::buildModel(urdf, model);
+    }
     pinocchio::Data data(model);
-    Eigen::VectorXd q = pinocchio::randomConfiguration(model);
+    Eigen::VectorXd q;
+    if (free) {
+      // The free flyer's translation has no finite limits to draw from: joints only.
+      Eigen::VectorXd lo = model.lowerPositionLimit, hi = model.upperPositionLimit;
+      lo.head(7) = pinocchio::neutral(model).head(7);
+      hi.head(7) = lo.head(7);
+      q = pinocchio::randomConfiguration(model, lo, hi);
+    } else {
+      q = pinocchio::randomConfiguration(model);
+    }
     Eigen::VectorXd v = Eigen::VectorXd::Random(model.nv);
     Eigen::VectorXd a = Eigen::VectorXd::Random(model.nv);
     using clock = std::chrono::steady_clock;
