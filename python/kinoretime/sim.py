@@ -74,10 +74,15 @@ class Balance:
     (base frame) sets a desired base acceleration ``a_ref + kp e + kd ė`` (1/s², 1/s), and the
     torques are the inverse dynamics of that acceleration with the contact forces of the
     largest margin (:class:`kinoretime.ContactForces`), in place of the planned feed-forward.
-    The joint PD stays."""
+    The joint PD stays, softened by ``ankle_scale`` on the joints whose name contains "ankle"
+    (any case): a stance foot is held by the ground and the torques of the inverse dynamics
+    already balance it, while a stiff ankle servo pushes against the contact and, when the
+    foot unloads before lift-off, rolls it onto an edge and slides it (on the stairs scene
+    29 → 8 mm, on G1's P2 6 → 3 mm; docs/experiment.md)."""
 
     kp: float = 400.0
     kd: float = 40.0
+    ankle_scale: float = 0.1
 
 
 def _log_rotation(r):
@@ -464,6 +469,9 @@ class Scene:
             raise ValueError("t, q, qd and tau must have one row per sample")
         kp = gains.kp_per_effort * self.effort
         kd = gains.kd_per_effort * self.effort
+        if controller == "balance":
+            ankles = np.array(["ankle" in name.lower() for name in r.joint_names[1:]])
+            kp, kd = (np.where(ankles, balance.ankle_scale * k, k) for k in (kp, kd))
         m.actuator_gainprm[:, 0], m.actuator_biasprm[:, 1] = kp, -kp
         m.actuator_biasprm[:, 2] = -kd
         mujoco.mj_resetData(m, d)

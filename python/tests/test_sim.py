@@ -153,10 +153,22 @@ def test_g1_stands_through_its_fastest_retiming_with_the_balance_controller():
     assert scene.check_dynamics() <= 1e-9
     _, (result, _), _ = experiment.retime(ref, "P2", "exact", windows=False)
     out = experiment.simulate(ref, "P2", result, controllers=("balance", "pd"))
-    # Measured (G1's setting: kp 40, kd 1.5 per unit of effort, impratio 1): base 3 mm at
-    # worst, slip 6 mm; PD alone falls at 2.4 s.
+    # Measured (G1's setting: kp 40, kd 1.5 per unit of effort, the ankles at a tenth,
+    # impratio 1): base 2 mm at worst, slip 3 mm (6 mm with stiff ankles); PD alone falls at
+    # 2.4 s.
     assert not out["balance"]["fell"] and out["balance"]["base_error_max"] <= 5e-3, out
-    assert out["balance"]["foot_slip_max"] <= 0.01 and out["pd"]["fell"], out
+    assert out["balance"]["foot_slip_max"] <= 5e-3 and out["pd"]["fell"], out
+    stiff = experiment._playback(ref, "P2", result)
+    scene, ff, stance, forces, gains = stiff
+    run = scene.play(
+        ff,
+        stance,
+        controller="balance",
+        gains=gains,
+        forces=forces,
+        balance=sim.Balance(ankle_scale=1.0),
+    )
+    assert run.foot_slip_max > out["balance"]["foot_slip_max"] + 2e-3, run.as_dict()
 
 
 def test_timelapse_and_centre_of_pressure_of_the_simulated_motion(kino4, tmp_path):
@@ -197,8 +209,8 @@ def test_the_stairs_retiming_stands_on_the_steps_with_the_hand_on_the_wall():
     assert len(scene.terrain) == 3 and not scene.flat
     run = scene.play(ff, stance, controller="balance", gains=gains, forces=forces)
     assert not run.fell and run.base_error_max <= 0.01, run.as_dict()
-    # The sole slide this scene shows (docs/experiment.md: open), bounded here.
-    assert run.foot_slip_max <= 0.04
+    # Measured: slip 8 mm (27–29 mm with stiff ankles; docs/experiment.md).
+    assert run.foot_slip_max <= 0.012
     assert np.isnan(run.cop_error_max) and np.isnan(run.cop_outside_max)
     t, force = run.series["t"], run.series["frame_force"]
     planned = run.series["frame_force_ref"]
