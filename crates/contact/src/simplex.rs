@@ -8,7 +8,7 @@
 //! feasible vertex) restores `λ ≥ 0`. Rows are scaled to unit norm, and right sides are
 //! tightened by at most `1e-12` relative (a deterministic perturbation against degenerate
 //! cycling), so solutions are feasible for the original rows. `G_B` is refactored (LU with
-//! partial pivoting) at each pivot: `n` is at most a few tens here.
+//! partial pivoting) at each pivot, and only then: `n` is at most a few tens here.
 
 /// The outcome of a solve.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,6 +36,8 @@ pub struct Simplex {
     rhs: Vec<f64>,
     sol: Vec<f64>,
     perturbed: Vec<f64>,
+    /// `lu` holds the factors of the current `G_B` (cleared by `load` and by basis changes).
+    factored: bool,
     /// Pivots so far.
     pub pivots: usize,
 }
@@ -48,6 +50,7 @@ impl Simplex {
     /// Loads `G` (row-major `m x n`) and `h`; rows are normalized. Rows of zero norm must
     /// have `h ≥ 0` (else the problem is infeasible: reported by the solves).
     pub fn load(&mut self, g: &[f64], h: &[f64], n: usize) {
+        self.factored = false;
         let m = h.len();
         self.n = n;
         self.m = m;
@@ -89,6 +92,7 @@ impl Simplex {
                     / (1u64 << 53) as f64;
             v + if v >= 0.0 { 1.0 } else { -1.0 } * 1e-6 * scale * jitter
         }));
+        self.factored = false;
         self.basis.clear();
         self.basis.extend((0..self.n).map(|j| {
             if perturbed[j] > 0.0 {
@@ -153,7 +157,8 @@ impl Simplex {
         for (k, &r) in self.basis.iter().enumerate() {
             self.lu.a[k * n..(k + 1) * n].copy_from_slice(&self.g[r * n..(r + 1) * n]);
         }
-        self.lu.factor(n)
+        self.factored = self.lu.factor(n);
+        self.factored
     }
 
     /// The vertex of the basis into `self.w`.
@@ -170,6 +175,7 @@ impl Simplex {
 
     /// Row `i` replaces basis position `k`; the new vertex and factors (false if singular).
     fn pivot(&mut self, k: usize, i: usize) -> bool {
+        self.factored = false;
         self.in_basis[self.basis[k]] = false;
         self.basis[k] = i;
         self.in_basis[i] = true;
@@ -237,7 +243,8 @@ impl Simplex {
     fn primal(&mut self, c: &[f64]) -> Status {
         let (n, m) = (self.n, self.m);
         for iteration in 0..20 * (n + m) {
-            if iteration == 0 && !self.factor() {
+            // The factors are current after a vertex (same basis, same rows): the same LU.
+            if iteration == 0 && !self.factored && !self.factor() {
                 return Status::Failed;
             }
             self.lu.solve(c, &mut self.lambda, true);
