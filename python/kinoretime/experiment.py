@@ -435,8 +435,9 @@ def binding(retimer: kr.Retimer, result, robot: kr.Robot | None = None) -> list:
         )
         if capped[i] and family == "contact stability":
             family = "speed cap"
-        if family.startswith("velocity[") and family[9:-1] in names:
-            family = f"velocity[{names[family[9:-1]]}]"
+        inner = family.removeprefix("velocity[").removesuffix("]")
+        if family.startswith("velocity[") and inner in names:
+            family = f"velocity[{names[inner]}]"
         entry = families.setdefault(family, [0, grid[i], grid[i]])
         entry[0] += 1
         entry[2] = grid[i]

@@ -356,6 +356,8 @@ class Scene:
             for c in self.contacts
             for g in (f"{c.frame}[{k}]" for k in range(len(c.points)))
         }
+        #: The ``frame_force`` column of each sphere geom.
+        self.sphere_column = {g: self.frames.index(f) for g, f in self.sphere_frame.items()}
 
     # -- conversions -------------------------------------------------------------------------
 
@@ -574,7 +576,7 @@ class Scene:
                 if self.flat:
                     cop, total = cop + normal * con.pos[:2], total + normal
                 sphere = con.geom2 if con.geom1 in self.ground else con.geom1
-                frame_force[self.frames.index(self.sphere_frame[sphere])] += normal
+                frame_force[self.sphere_column[sphere]] += normal
                 if moving and self.sphere_frame[sphere] not in feet:
                     swing_force += float(normal)
             if swing_force > 0.0:

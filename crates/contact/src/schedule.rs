@@ -102,7 +102,6 @@ impl ContactSchedule {
             .collect()
     }
 
-    /// The largest number of contact points active in one phase.
     /// An error naming the first contact off the floor (normal other than world `z`), for
     /// what needs every contact on one floor plane (the ZMP).
     pub fn require_floor(&self, what: &str) -> Result<(), ContactError> {
@@ -117,6 +116,7 @@ impl ContactSchedule {
         }
     }
 
+    /// The largest number of contact points active in one phase.
     pub fn max_points(&self) -> usize {
         self.phases
             .iter()

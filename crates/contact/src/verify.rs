@@ -482,10 +482,13 @@ pub fn verify_contacts(
         series: Vec::with_capacity(timed),
     };
     // The ZMP is judged on the floor: with a contact off it, only where asked (an error).
-    let judge_zmp = zmp.is_some() || verifier.schedule.require_floor("").is_ok();
-    if zmp.is_some() {
-        verifier.schedule.require_floor("the ZMP check")?;
-    }
+    let judge_zmp = match zmp {
+        Some(_) => verifier
+            .schedule
+            .require_floor("the ZMP check")
+            .map(|()| true)?,
+        None => verifier.schedule.contacts().iter().all(|c| c.on_floor()),
+    };
     let support = ZmpRegion::Support(verifier.schedule.clone());
     let region = zmp.unwrap_or(&support);
     let mut region_eval = Evaluator::new(model, region.max_points());

@@ -363,12 +363,9 @@ impl Walk {
                 ));
             }
         }
-        if self.moves.is_some_and(|m| m == 0 || m > self.plan().len()) {
-            return bad(format!(
-                "moves = {} must be between 1 and {}",
-                self.moves.unwrap_or_default(),
-                self.plan().len()
-            ));
+        let planned = self.plan().len();
+        if let Some(m) = self.moves.filter(|&m| m == 0 || m > planned) {
+            return bad(format!("moves = {m} must be between 1 and {planned}"));
         }
         if self.ik.max_posture_step.is_nan() || self.ik.max_posture_step <= 0.0 {
             return bad(format!(
@@ -480,7 +477,8 @@ pub fn stepping_sequence(
 
 /// Generates `w` from the initial configuration `q0`: whole-body IK at every sample, the soles
 /// (and held hands) exactly on their targets, the base upright, the centre of mass on its
-/// target, the legs and base balancing while the waist, arms and head keep `q0`'s posture.
+/// target, the legs and base balancing while the waist, arms and head keep `q0`'s posture
+/// (a hand support's arm apart, see [`HandSupport`]).
 pub fn walk(model: Arc<Model>, q0: &[f64], w: &Walk) -> Result<SteppingMotion, IkError> {
     w.check(&model)?;
     let mut plan = w.plan();
