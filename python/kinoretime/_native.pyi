@@ -172,11 +172,12 @@ class StabilityStats:
     seconds: float
     threads: int
     lps: int
-    """Exact mode: LPs solved."""
+    """Exact mode: LPs solved (one per polygon, plus the walk's re-solves)."""
     max_edges: int
     """Exact mode: the most polygon edges at one point."""
     lp_fallbacks: int
-    """Exact mode: LPs the warm-started simplex failed on numerically (solved again)."""
+    """Exact mode: polygons the walk left to the refinement on numerical trouble (and the
+    refinement's LPs solved again)."""
     qps: int
     """Paper mode: QPs solved."""
     qps_skipped: int

@@ -298,7 +298,7 @@ def test_exact_polygon_is_feasible_inside_and_infeasible_outside(pairs, name):
     path = sway_path(pair, seed=5)
     tau_max = pair.robot.effort_limit * 0.5
     rng = np.random.default_rng(6)
-    check_polygon(pair, contacts, path, tau_max, [0.4, 1.5, 2.6], rng, beyond=1e-3)
+    check_polygon(pair, contacts, path, tau_max, [0.4, 1.5, 2.6], rng, beyond=1e-4)
 
 
 @pytest.mark.parametrize("name", HUMANOIDS)

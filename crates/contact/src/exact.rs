@@ -1,15 +1,20 @@
 //! Exact contact stability: the set of `(s̈, ṡ²)` for which some contact force satisfies the
 //! base equations, friction, `f_min` and the torque limits is the projection of a polytope in
-//! `(s̈, ṡ², f)` onto a plane — a convex polygon per path point. It is computed by Bretl and
-//! Lall's iterative projection: support points in a few directions, then one LP per edge
-//! of the current inner polygon in the edge's outward normal, until no edge moves out by
-//! more than [`TOL`] of the polygon's extent. The result is an inner approximation (each vertex
-//! is an LP solution, so feasible), exact up to that tolerance.
+//! `(s̈, ṡ², f)` onto a plane — a convex polygon per path point.
+//!
+//! It is traced by the parametric simplex ([`Simplex::rotate`]): from the LP's optimum in one
+//! direction of the plane, the objective direction turns counter-clockwise, and each time the
+//! optimal basis changes the simplex pivots once, to the next vertex of the polygon. One turn
+//! gives every vertex, exact to round-off, for one LP and one pivot per vertex. Bretl and
+//! Lall's iterative projection (support points in a few directions, then one LP per edge of
+//! the current inner polygon, until no edge moves out by more than [`TOL`] of the extent) is
+//! kept as the fallback for numerical trouble, and as the reference the walk is tested
+//! against.
 
 use crate::base::BaseSolution;
 use crate::dynamics::Evaluator;
 use crate::lp::{DenseProblem, Outcome};
-use crate::simplex::{push_bounds, Simplex, Status};
+use crate::simplex::{push_bounds, Simplex, Status, Turn};
 use crate::system::{Actuation, PhaseSystem};
 use topp::Row;
 
@@ -18,10 +23,18 @@ pub const U_CAP: f64 = 1e4;
 pub const X_CAP: f64 = 1e4;
 /// Bound on each nullspace coordinate of the forces, times the robot's weight.
 const Z_CAP: f64 = 100.0;
-/// Largest number of polygon edges (refinement stops there, still an inner approximation).
+/// Largest number of polygon edges: a longer walk drops the vertices that cost the least
+/// area (an inner approximation), and the refinement stops there.
 pub const MAX_EDGES: usize = 48;
-/// Refinement stops when no edge moves out by more than `TOL` times the polygon's extent.
+/// The refinement stops when no edge moves out by more than `TOL` times the polygon's extent.
 pub const TOL: f64 = 1e-5;
+/// The walk merges vertices closer than `MERGE` times the extent to a neighbour or to the
+/// line through their neighbours (the simplex's tightening of right sides, and round-off).
+const MERGE: f64 = 1e-9;
+/// The direction the walk starts from, in radians (not a cap's normal).
+const START: f64 = 1.9;
+/// The walk's step past a tie of multipliers, in radians.
+const NUDGE: f64 = 1e-9;
 
 /// Why the polygon is empty.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,17 +58,17 @@ pub struct Projector {
     column: Vec<f64>,
     /// The fallback for LPs the simplex fails on numerically.
     clarabel: Option<DenseProblem>,
-    /// LPs solved so far, and how many needed a cold restart (or Clarabel).
+    /// Start the next polygon's walk from the last one's basis (consecutive path points).
+    pub warm: bool,
+    /// LPs solved so far, and how many polygons fell back on the refinement.
     pub lps: usize,
     pub fallbacks: usize,
 }
 
 impl Projector {
     /// The polygon's counter-clockwise vertices `(s̈, ṡ²)` for the system `sys` and the
-    /// coefficients in `eval`; `weight` (N) scales the force bounds.
-    ///
-    /// The LP is in `w = (s̈, ṡ², z)` with the forces `f = F_a s̈ + F_b ṡ² + F_g + N z`, the
-    /// minimum-norm solutions of the base equations for `A_u`, `B_u`, `G_u` plus the nullspace.
+    /// coefficients in `eval`; `weight` (N) scales the force bounds. Traced by the walk;
+    /// by the refinement if the walk runs into numerical trouble (counted in `fallbacks`).
     pub fn polygon(
         &mut self,
         eval: &Evaluator,
@@ -63,6 +76,38 @@ impl Projector {
         act: &Actuation,
         weight: f64,
     ) -> Result<Vec<[f64; 2]>, Empty> {
+        self.load(eval, sys, act, weight)?;
+        match self.walk()? {
+            Some(vertices) => Ok(vertices),
+            None => {
+                self.fallbacks += 1;
+                self.refine()
+            }
+        }
+    }
+
+    /// The same polygon by the iterative projection alone, to [`TOL`] of its extent.
+    pub fn polygon_by_refinement(
+        &mut self,
+        eval: &Evaluator,
+        sys: &PhaseSystem,
+        act: &Actuation,
+        weight: f64,
+    ) -> Result<Vec<[f64; 2]>, Empty> {
+        self.load(eval, sys, act, weight)?;
+        self.refine()
+    }
+
+    /// Loads the LP in `w = (s̈, ṡ², z)`, with the forces `f = F_a s̈ + F_b ṡ² + F_g + N z`:
+    /// the minimum-norm solutions of the base equations for `A_u`, `B_u`, `G_u` plus the
+    /// nullspace.
+    fn load(
+        &mut self,
+        eval: &Evaluator,
+        sys: &PhaseSystem,
+        act: &Actuation,
+        weight: f64,
+    ) -> Result<(), Empty> {
         if !self.base.factor(sys) {
             return Err(Empty::Failed);
         }
@@ -111,6 +156,73 @@ impl Projector {
         };
         push_bounds(g, h, n, bound, &mut self.bounds);
         self.lp.load(g, h, n);
+        Ok(())
+    }
+
+    /// The walk of the loaded LP's polygon; `None` on numerical trouble.
+    fn walk(&mut self) -> Result<Option<Vec<[f64; 2]>>, Empty> {
+        let n = self.lp.w.len();
+        let mut c = vec![0.0; n];
+        c[0] = START.cos();
+        c[1] = START.sin();
+        self.lps += 1;
+        let status = if self.warm {
+            self.lp.solve_warm(&c, &self.bounds)
+        } else {
+            self.lp.solve(&c, &self.bounds)
+        };
+        match status {
+            Status::Optimal => {}
+            Status::Infeasible => return Err(Empty::Infeasible),
+            _ => return Ok(None),
+        }
+        let mut vertices: Vec<[f64; 2]> = Vec::with_capacity(MAX_EDGES + 1);
+        let mut extent = 1e-9f64;
+        let mut push = |w: &[f64]| {
+            let v = [w[0], w[1]];
+            extent = extent.max(v[0].abs()).max(v[1].abs());
+            // Most pivots move the forces only: the same projected vertex.
+            if vertices.last().is_none_or(|&p| dist(p, v) > MERGE * extent) {
+                vertices.push(v);
+            }
+        };
+        push(&self.lp.w);
+        let mut theta = START;
+        let turn = START + 2.0 * std::f64::consts::PI;
+        // Each pivot leaves a basis for good: a turn takes at most one pivot per basis met.
+        for _ in 0..20 * (self.h.len() + n) {
+            let past = match self.lp.rotate(theta, turn - theta) {
+                Turn::Pivot(phi) => {
+                    theta += phi;
+                    // At a cap's normal the edge is a bound of `s̈` or `ṡ²`, and the pivots
+                    // would follow every change of the forces along it (35 pivots a polygon
+                    // on kino4's demo, 24 this way): the primal simplex crosses it instead.
+                    let quarters = theta / std::f64::consts::FRAC_PI_2;
+                    phi > 0.0 && (quarters - quarters.round()).abs() < 1e-12
+                }
+                Turn::Beyond(_) => return Ok(Some(simplified(vertices))),
+                // Past a tie of multipliers.
+                Turn::NotOptimal => true,
+                Turn::Failed => return Ok(None),
+            };
+            if past {
+                // The optimum a hair past the current direction.
+                theta += NUDGE;
+                c[0] = theta.cos();
+                c[1] = theta.sin();
+                self.lps += 1;
+                if self.lp.resolve(&c) != Status::Optimal {
+                    return Ok(None);
+                }
+            }
+            push(&self.lp.w);
+        }
+        Ok(None)
+    }
+
+    /// Bretl and Lall's iterative projection of the loaded LP.
+    fn refine(&mut self) -> Result<Vec<[f64; 2]>, Empty> {
+        let n = self.lp.w.len();
         let mut c = vec![0.0; n];
         let mut first = true;
         let mut lps = 0;
@@ -199,6 +311,56 @@ impl Projector {
     }
 }
 
+/// The walk's vertices with the lowest ones on `ṡ² = 0` (up to the simplex's tightening of
+/// right sides), without repeated or collinear points, and at most [`MAX_EDGES`] of them.
+fn simplified(mut vertices: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    let extent = vertices
+        .iter()
+        .flat_map(|v| v.iter())
+        .fold(1e-9f64, |m, v| m.max(v.abs()));
+    for v in vertices.iter_mut() {
+        if v[1].abs() <= 1e-9 * extent {
+            v[1] = 0.0;
+        }
+    }
+    // The area lost by dropping vertex k, and its distance to its neighbours' chord.
+    let cost = |vs: &[[f64; 2]], k: usize| {
+        let len = vs.len();
+        let (p, v, q) = (vs[(k + len - 1) % len], vs[k], vs[(k + 1) % len]);
+        let area = (q[0] - p[0]) * (v[1] - p[1]) - (q[1] - p[1]) * (v[0] - p[0]);
+        let chord = dist(p, q);
+        let height = if chord > 0.0 {
+            area.abs() / chord
+        } else {
+            dist(p, v)
+        };
+        (area.abs(), height.min(dist(p, v)))
+    };
+    loop {
+        let len = vertices.len();
+        if len < 3 {
+            vertices.dedup_by(|a, b| dist(*a, *b) <= MERGE * extent);
+            return vertices;
+        }
+        let costs = (0..len).map(|k| (k, cost(&vertices, k)));
+        let (k, (_, height)) = costs
+            .clone()
+            .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+            .expect("three vertices");
+        let k = if height <= MERGE * extent {
+            k
+        } else if len > MAX_EDGES {
+            costs
+                .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+                .expect("three")
+                .0
+        } else {
+            return vertices;
+        };
+        vertices.remove(k);
+    }
+}
+
 /// The outward normal of edge `p → q` of a counter-clockwise polygon (for a segment, seen as
 /// a polygon of two vertices, its two edges get opposite normals).
 fn outward_normal(p: [f64; 2], q: [f64; 2]) -> [f64; 2] {
@@ -224,7 +386,7 @@ fn norm(a: [f64; 2]) -> f64 {
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// The polygon's edges as canonical rows `n_u s̈ + n_x ṡ² − n · p ≤ 0` into `out` (padded
@@ -250,4 +412,82 @@ pub fn polygon_rows(vertices: &[[f64; 2]], out: &mut [Row]) {
     out[1] = Row::new(-1.0, 0.0, lo[0]);
     out[2] = Row::new(0.0, 1.0, -hi[1]);
     out[3] = Row::new(0.0, -1.0, lo[1]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A random polytope in `w = (s̈, ṡ², z₁, z₂, z₃)`: 30 rows through a box around a point
+    /// inside, with the projection's caps.
+    fn random_projector(rnd: &mut impl FnMut() -> f64) -> Projector {
+        let n = 5;
+        let mut p = Projector::default();
+        let centre = [50.0 * rnd(), 60.0 + 40.0 * rnd(), rnd(), rnd(), rnd()];
+        for _ in 0..30 {
+            let row: Vec<f64> = (0..n)
+                .map(|j| rnd() * if j < 2 { 0.02 } else { 1.0 })
+                .collect();
+            let at: f64 = row.iter().zip(&centre).map(|(a, b)| a * b).sum();
+            p.g.extend_from_slice(&row);
+            p.h.push(at + 0.5 + rnd().abs());
+        }
+        let bound = |j: usize| match j {
+            0 => (U_CAP, U_CAP),
+            1 => (X_CAP, 0.0),
+            _ => (Z_CAP, Z_CAP),
+        };
+        push_bounds(&mut p.g, &mut p.h, n, bound, &mut p.bounds);
+        p.lp.load(&p.g, &p.h, n);
+        p
+    }
+
+    fn signed_distance(vertices: &[[f64; 2]], v: [f64; 2]) -> f64 {
+        (0..vertices.len())
+            .map(|k| {
+                let (p, q) = (vertices[k], vertices[(k + 1) % vertices.len()]);
+                let normal = outward_normal(p, q);
+                dot(normal, p) - dot(normal, v)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn walk_is_the_exact_projection() {
+        // Against support values of cold LPs in 64 directions, and against the refinement.
+        let mut seed = 3u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for _ in 0..40 {
+            let mut p = random_projector(&mut rnd);
+            let walk = p.walk().unwrap().expect("no numerical trouble");
+            assert!(walk.len() >= 3);
+            let refined = p.refine().unwrap();
+            let extent = walk.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            for k in 0..64 {
+                let t = 2.0 * std::f64::consts::PI * k as f64 / 64.0;
+                let mut c = [0.0; 5];
+                c[0] = t.cos();
+                c[1] = t.sin();
+                assert_eq!(p.lp.solve(&c, &p.bounds), Status::Optimal);
+                let lp = c[0] * p.lp.w[0] + c[1] * p.lp.w[1];
+                let best = walk
+                    .iter()
+                    .map(|v| c[0] * v[0] + c[1] * v[1])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert!((lp - best).abs() <= 1e-9 * extent, "{t}: {lp} vs {best}");
+            }
+            // The refinement is an inner approximation to TOL of the walk's polygon.
+            for v in &refined {
+                assert!(signed_distance(&walk, *v) >= -1e-9 * extent);
+            }
+            for v in &walk {
+                assert!(signed_distance(&refined, *v) >= -TOL * extent);
+            }
+        }
+    }
 }

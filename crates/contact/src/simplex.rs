@@ -7,8 +7,14 @@
 //! `λ ≥ 0`, e.g. one bound row per variable) restores feasibility; the primal simplex (from a
 //! feasible vertex) restores `λ ≥ 0`. Rows are scaled to unit norm, and right sides are
 //! tightened by at most `1e-12` relative (a deterministic perturbation against degenerate
-//! cycling), so solutions are feasible for the original rows. `G_B` is refactored (LU with
-//! partial pivoting) at each pivot, and only then: `n` is at most a few tens here.
+//! cycling), so solutions are feasible for the original rows.
+//!
+//! `n` is at most a few tens here, so the simplex keeps `G_B⁻¹` itself, dense: multipliers and
+//! directions are its rows and columns, and a pivot (one row of `G_B` replaced) updates it by
+//! a rank-one correction in `O(n²)`, against `O(n³)` for a new factorisation. It is computed
+//! afresh (LU with partial pivoting) every [`REFRESH`] pivots, on a small pivot element, and
+//! whenever the rows change; `tests::updated_inverse_matches_a_fresh_one` checks the updates
+//! against fresh inverses.
 
 /// The outcome of a solve.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -17,6 +23,19 @@ pub enum Status {
     Infeasible,
     Unbounded,
     /// Iteration limit or a singular basis (numerical trouble).
+    Failed,
+}
+
+/// The outcome of one step of [`Simplex::rotate`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Turn {
+    /// The basis changed at `θ + φ`: its multipliers are optimal from there on.
+    Pivot(f64),
+    /// The basis stays optimal beyond the limit (up to `θ + φ`, `φ > limit`); no pivot.
+    Beyond(f64),
+    /// The basis is not optimal for `u(θ)` (a degenerate pivot can leave one that is not).
+    NotOptimal,
+    /// Unbounded along the edge, a singular basis, or an infeasible vertex (round-off).
     Failed,
 }
 
@@ -32,11 +51,17 @@ pub struct Simplex {
     /// The current vertex.
     pub w: Vec<f64>,
     lambda: Vec<f64>,
+    /// The multipliers of the second objective of [`Simplex::rotate`].
+    mu: Vec<f64>,
     lu: Lu,
+    /// `G_B⁻¹`, row-major `n x n` (current when `factored`).
+    inverse: Vec<f64>,
+    /// Rank-one updates of `inverse` since it was last computed afresh.
+    updates: usize,
     rhs: Vec<f64>,
     sol: Vec<f64>,
     perturbed: Vec<f64>,
-    /// `lu` holds the factors of the current `G_B` (cleared by `load` and by basis changes).
+    /// `inverse` is that of the current `G_B` (cleared by `load` and by new bases).
     factored: bool,
     /// Pivots so far.
     pub pivots: usize,
@@ -45,6 +70,10 @@ pub struct Simplex {
 const FEAS_TOL: f64 = 1e-10;
 const DUAL_TOL: f64 = 1e-12;
 const PIVOT_TOL: f64 = 1e-11;
+/// Largest violation of a (unit) row at a vertex of [`Simplex::rotate`].
+const WALK_TOL: f64 = 1e-9;
+/// Pivots between fresh inverses.
+const REFRESH: usize = 32;
 
 impl Simplex {
     /// Loads `G` (row-major `m x n`) and `h`; rows are normalized. Rows of zero norm must
@@ -70,10 +99,12 @@ impl Simplex {
         }
         self.w.resize(n, 0.0);
         self.lambda.resize(n, 0.0);
+        self.mu.resize(n, 0.0);
         self.rhs.resize(n, 0.0);
         self.sol.resize(n, 0.0);
         self.lu.a.resize(n * n, 0.0);
         self.lu.perm.resize(n, 0);
+        self.inverse.resize(n * n, 0.0);
     }
 
     /// Solves from scratch: the start basis takes, per variable `j`, the row `bounds[j].0`
@@ -124,7 +155,7 @@ impl Simplex {
     /// feasible; otherwise a cold [`Simplex::solve`].
     pub fn solve_warm(&mut self, c: &[f64], bounds: &[(usize, usize)]) -> Status {
         if self.basis.len() == self.n && self.in_basis.len() == self.m && self.vertex() {
-            self.lu.solve(c, &mut self.lambda, true);
+            self.apply_transpose_into_lambda(c);
             let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
             let dual_feasible = self.lambda.iter().all(|&l| l >= -1e-9 * scale);
             let primal_feasible =
@@ -151,36 +182,199 @@ impl Simplex {
         self.primal(c)
     }
 
-    /// LU of `G_B` into `self.lu`; false if (numerically) singular.
+    /// One step of the parametric simplex on the objectives `u(θ) = cos θ e₀ + sin θ e₁`
+    /// (`θ` in radians): the current basis, optimal for `u(theta)`, stays optimal for
+    /// `u(theta + φ)` up to the returned `φ ∈ [0, π]`, where the multiplier of one of its
+    /// rows reaches zero; that row leaves and the vertex moves along the edge the objective
+    /// `u(theta + φ)` is constant on, to the first row that blocks it. The new basis is
+    /// optimal for `u(theta + φ)`: successive steps walk the vertices of the projection of
+    /// the feasible set onto `(w₀, w₁)` counter-clockwise, one pivot per edge.
+    ///
+    /// The basis is left as it is when `φ > limit`. The current vertex must be feasible to
+    /// `1e-9` in every row ([`Turn::Failed`] otherwise).
+    pub fn rotate(&mut self, theta: f64, limit: f64) -> Turn {
+        let n = self.n;
+        if n < 2 || !self.factored && !self.factor() {
+            return Turn::Failed;
+        }
+        // The multipliers of e₀ and e₁: the first two rows of G_B⁻¹.
+        self.lambda.copy_from_slice(&self.inverse[..n]);
+        self.mu.copy_from_slice(&self.inverse[n..2 * n]);
+        // Row k's multiplier is a cos φ + b sin φ at u(theta + φ): zero at φ = atan2(a, −b).
+        let (cos, sin) = (theta.cos(), theta.sin());
+        let mut leave = None;
+        let mut phi = f64::INFINITY;
+        for k in 0..n {
+            let (l0, l1) = (self.lambda[k], self.mu[k]);
+            let a = cos * l0 + sin * l1;
+            let b = cos * l1 - sin * l0;
+            let size = l0.hypot(l1);
+            if size <= DUAL_TOL {
+                continue;
+            }
+            if a < -DUAL_TOL {
+                return Turn::NotOptimal;
+            }
+            let at = a.max(0.0).atan2(-b);
+            if at < phi {
+                phi = at;
+                leave = Some(k);
+            }
+        }
+        let Some(k) = leave else {
+            return Turn::Beyond(f64::INFINITY);
+        };
+        if phi > limit {
+            return Turn::Beyond(phi);
+        }
+        // Direction d = −G_B⁻¹ e_k, then the first blocking row.
+        for t in 0..n {
+            self.sol[t] = -self.inverse[t * n + k];
+        }
+        let mut enter = None;
+        let mut step = f64::INFINITY;
+        for i in 0..self.m {
+            if self.in_basis[i] {
+                continue;
+            }
+            // Every row's slack: the walk's vertices are checked feasible as it goes.
+            let slack = self.slack(i);
+            if slack < -WALK_TOL {
+                return Turn::Failed;
+            }
+            let gd = dot(self.row(i), &self.sol);
+            if gd > PIVOT_TOL {
+                let t = slack.max(0.0) / gd;
+                if t < step {
+                    step = t;
+                    enter = Some(i);
+                }
+            }
+        }
+        match enter {
+            Some(i) if self.pivot(k, i) => Turn::Pivot(phi),
+            _ => Turn::Failed,
+        }
+    }
+
+    /// `G_B⁻¹` afresh into `self.inverse`; false if `G_B` is (numerically) singular.
     fn factor(&mut self) -> bool {
         let n = self.n;
         for (k, &r) in self.basis.iter().enumerate() {
             self.lu.a[k * n..(k + 1) * n].copy_from_slice(&self.g[r * n..(r + 1) * n]);
         }
         self.factored = self.lu.factor(n);
+        if self.factored {
+            // Column j of the inverse solves G_B x = e_j.
+            for j in 0..n {
+                self.rhs.fill(0.0);
+                self.rhs[j] = 1.0;
+                self.lu.solve(&self.rhs, &mut self.sol, false);
+                for (t, v) in self.sol.iter().enumerate() {
+                    self.inverse[t * n + j] = *v;
+                }
+            }
+            self.updates = 0;
+        }
         self.factored
     }
 
-    /// The vertex of the basis into `self.w`.
+    /// `x = G_B⁻¹ b`.
+    fn apply(&self, b: &[f64], x: &mut [f64]) {
+        let n = self.n;
+        for (t, x_t) in x.iter_mut().enumerate() {
+            *x_t = dot(&self.inverse[t * n..(t + 1) * n], b);
+        }
+    }
+
+    /// `x = G_B⁻ᵀ c` (the multipliers of objective `c`).
+    fn apply_transpose(&self, c: &[f64], x: &mut [f64]) {
+        let n = self.n;
+        x.fill(0.0);
+        for (t, &c_t) in c.iter().enumerate() {
+            if c_t != 0.0 {
+                let row = &self.inverse[t * n..(t + 1) * n];
+                x.iter_mut().zip(row).for_each(|(x_j, r)| *x_j += c_t * r);
+            }
+        }
+    }
+
+    /// The vertex of the basis into `self.w`, from a fresh inverse.
     fn vertex(&mut self) -> bool {
         if !self.factor() {
             return false;
         }
-        for (k, &r) in self.basis.iter().enumerate() {
-            self.rhs[k] = self.h[r];
-        }
-        self.lu.solve(&self.rhs, &mut self.w, false);
+        self.solve_vertex();
         true
     }
 
-    /// Row `i` replaces basis position `k`; the new vertex and factors (false if singular).
+    /// `w = G_B⁻¹ h_B`.
+    fn solve_vertex(&mut self) {
+        for (k, &r) in self.basis.iter().enumerate() {
+            self.rhs[k] = self.h[r];
+        }
+        let mut w = std::mem::take(&mut self.w);
+        self.apply(&self.rhs, &mut w);
+        self.w = w;
+    }
+
+    /// Row `i` replaces basis position `k`; the new vertex and inverse (false if singular).
+    ///
+    /// With `u = G_B⁻¹ e_k` and `r = g_iᵀ G_B⁻¹`, the new inverse is
+    /// `G_B⁻¹ − u (r − e_kᵀ) / r_k` (Sherman–Morrison for a replaced row).
     fn pivot(&mut self, k: usize, i: usize) -> bool {
-        self.factored = false;
+        let n = self.n;
         self.in_basis[self.basis[k]] = false;
         self.basis[k] = i;
         self.in_basis[i] = true;
         self.pivots += 1;
-        self.vertex()
+        if !self.factored || self.updates >= REFRESH {
+            return self.vertex();
+        }
+        self.apply_transpose_row(i);
+        let (u, r) = (&mut self.rhs, &mut self.sol);
+        for (t, u_t) in u.iter_mut().enumerate() {
+            *u_t = self.inverse[t * n + k];
+        }
+        let size = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let pivot = r[k];
+        if pivot.abs() <= 1e-7 * size {
+            return self.vertex();
+        }
+        r[k] -= 1.0;
+        for (t, &u_t) in u.iter().enumerate() {
+            let f = u_t / pivot;
+            if f != 0.0 {
+                let row = &mut self.inverse[t * n..(t + 1) * n];
+                row.iter_mut()
+                    .zip(r.iter())
+                    .for_each(|(a, r_j)| *a -= f * r_j);
+            }
+        }
+        self.updates += 1;
+        self.solve_vertex();
+        // Updates lose accuracy on ill-conditioned bases: the new vertex must solve
+        // G_B w = h_B, and the inverse is computed afresh when it does not.
+        let residual = self.basis.iter().fold(0.0f64, |worst, &r| {
+            let at = self.h[r] - dot(self.row(r), &self.w);
+            worst.max(at.abs() / (1.0 + self.h[r].abs()))
+        });
+        residual <= 1e-11 || self.vertex()
+    }
+
+    /// `self.lambda = G_B⁻ᵀ c`.
+    fn apply_transpose_into_lambda(&mut self, c: &[f64]) {
+        let mut lambda = std::mem::take(&mut self.lambda);
+        self.apply_transpose(c, &mut lambda);
+        self.lambda = lambda;
+    }
+
+    /// `self.sol = g_iᵀ G_B⁻¹`.
+    fn apply_transpose_row(&mut self, i: usize) {
+        let n = self.n;
+        let mut sol = std::mem::take(&mut self.sol);
+        self.apply_transpose(&self.g[i * n..(i + 1) * n], &mut sol);
+        self.sol = sol;
     }
 
     fn row(&self, i: usize) -> &[f64] {
@@ -211,10 +405,9 @@ impl Simplex {
             if worst >= -FEAS_TOL {
                 return Status::Optimal;
             }
-            // The factors of G_B are current (`vertex` made them).
-            self.lu.solve(c, &mut self.lambda, true);
-            self.rhs.copy_from_slice(&self.g[i * n..(i + 1) * n]);
-            self.lu.solve(&self.rhs, &mut self.sol, true);
+            // The inverse of G_B is current (`vertex` or `pivot` made it).
+            self.apply_transpose_into_lambda(c);
+            self.apply_transpose_row(i);
             let (lambda, alpha) = (&self.lambda, &self.sol);
             // Largest θ with λ − θ α ≥ 0; the row reaching zero leaves.
             let mut leave = None;
@@ -247,7 +440,7 @@ impl Simplex {
             if iteration == 0 && !self.factored && !self.factor() {
                 return Status::Failed;
             }
-            self.lu.solve(c, &mut self.lambda, true);
+            self.apply_transpose_into_lambda(c);
             // Most negative multiplier (Bland's smallest index after many pivots).
             let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
             let candidates = (0..n).filter(|&k| self.lambda[k] < -DUAL_TOL * scale);
@@ -259,10 +452,10 @@ impl Simplex {
             let Some(k) = leave else {
                 return Status::Optimal;
             };
-            // Direction d with G_B d = −e_k.
-            self.rhs.fill(0.0);
-            self.rhs[k] = -1.0;
-            self.lu.solve(&self.rhs, &mut self.sol, false);
+            // Direction d = −G_B⁻¹ e_k.
+            for t in 0..n {
+                self.sol[t] = -self.inverse[t * n + k];
+            }
             let d = &self.sol;
             let mut enter = None;
             let mut step = f64::INFINITY;
@@ -288,6 +481,10 @@ impl Simplex {
         }
         Status::Failed
     }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Appends the two bound rows `w_j ≤ upper_j` and `−w_j ≤ lower_j` of every variable to `g`
@@ -569,5 +766,47 @@ mod tests {
                 "{value} vs {best}"
             );
         }
+    }
+
+    #[test]
+    fn updated_inverse_matches_a_fresh_one() {
+        // 5 variables, 40 random rows plus a box: walk the projection onto (w₀, w₁) and
+        // compare the updated inverse with a fresh one after every pivot.
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let n = 5;
+        let mut updated = 0;
+        for _ in 0..20 {
+            let rows: Vec<(Vec<f64>, f64)> = (0..40)
+                .map(|_| ((0..n).map(|_| rnd()).collect(), 0.5 + rnd().abs()))
+                .collect();
+            let (g, h, bounds) = boxed(&rows, n, 5.0);
+            let mut lp = Simplex::default();
+            lp.load(&g, &h, n);
+            let theta0 = 1.9f64;
+            let mut c = vec![0.0; n];
+            c[0] = theta0.cos();
+            c[1] = theta0.sin();
+            assert_eq!(lp.solve(&c, &bounds), Status::Optimal);
+            let mut theta = theta0;
+            let turn = theta0 + 2.0 * std::f64::consts::PI;
+            while let Turn::Pivot(phi) = lp.rotate(theta, turn - theta) {
+                theta += phi;
+                updated += usize::from(lp.updates > 0);
+                let inverse = lp.inverse.clone();
+                assert!(lp.factor());
+                let scale = lp.inverse.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                for (a, b) in inverse.iter().zip(&lp.inverse) {
+                    assert!((a - b).abs() <= 1e-10 * scale, "{a} vs {b}");
+                }
+            }
+            assert!(theta > theta0 + 1.0, "the walk stopped early at {theta}");
+        }
+        assert!(updated > 100, "only {updated} updated inverses");
     }
 }

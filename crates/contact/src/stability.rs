@@ -20,6 +20,9 @@ use std::sync::Arc;
 use std::time::Instant;
 use topp::{Check, ConstraintFamily, Path, PathPoint, Row};
 
+/// Exact polygons start from the last one's basis within blocks of this many points (and
+/// cold at each block's first).
+const WARM_BLOCK: usize = 16;
 /// How the family is built.
 #[derive(Clone, Copy, Debug)]
 pub struct StabilityOptions {
@@ -55,11 +58,12 @@ impl Default for StabilityOptions {
 pub struct StabilityStats {
     pub seconds: f64,
     pub threads: usize,
-    /// Exact mode: LPs solved; the most polygon edges at one point.
+    /// Exact mode: LPs solved (one per polygon, plus the walk's re-solves and any
+    /// refinement's); the most polygon edges at one point.
     pub lps: usize,
     pub max_edges: usize,
-    /// Exact mode: LPs the warm-started simplex failed on numerically (solved again cold, or
-    /// by Clarabel).
+    /// Exact mode: polygons the walk left to the refinement on numerical trouble, plus the
+    /// refinement's LPs solved again cold (or by Clarabel).
     pub lp_fallbacks: usize,
     /// Paper mode: QPs solved, sample points whose least-norm force needed no QP, and grid
     /// points whose force model fell back to random samples.
@@ -185,7 +189,9 @@ impl ContactStability {
             if points.is_empty() {
                 return Ok(rows);
             }
-            let chunk = points.len().div_ceil(threads);
+            // Whole blocks per thread: a warm start never crosses threads, so the rows do not
+            // depend on their number.
+            let chunk = points.len().div_ceil(threads).next_multiple_of(WARM_BLOCK);
             let results: Vec<Result<Worker, ContactError>> = std::thread::scope(|scope| {
                 let handles: Vec<_> = rows
                     .chunks_mut(chunk * 2 * half)
@@ -210,6 +216,7 @@ impl ContactStability {
                             };
                             for (j, point) in out.chunks_mut(2 * half).enumerate() {
                                 let i = c * chunk + j;
+                                w.projector.warm = i % WARM_BLOCK != 0;
                                 w.point(
                                     i,
                                     points[i],
