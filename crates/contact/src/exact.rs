@@ -200,7 +200,11 @@ impl Projector {
                     let quarters = theta / std::f64::consts::FRAC_PI_2;
                     phi > 0.0 && (quarters - quarters.round()).abs() < 1e-12
                 }
-                Turn::Beyond(_) => return Ok(Some(simplified(vertices))),
+                Turn::Beyond(_) => {
+                    // The last vertex, checked on every row afresh (the walk's checks use
+                    // slacks kept along its moves, recomputed at each fresh inverse).
+                    return Ok(self.lp.feasible().then(|| simplified(vertices)));
+                }
                 // Past a tie of multipliers.
                 Turn::NotOptimal => true,
                 Turn::Failed => return Ok(None),

@@ -58,6 +58,13 @@ pub struct Simplex {
     inverse: Vec<f64>,
     /// Rank-one updates of `inverse` since it was last computed afresh.
     updates: usize,
+    /// `h − G w` per row, kept along primal moves (valid when `slacks_valid`).
+    slacks: Vec<f64>,
+    slacks_valid: bool,
+    /// `g_i · d` per row for the last ratio test.
+    gd: Vec<f64>,
+    /// Per row, `(j, g_ij)` if `g_ij` is its only non-zero (a bound), else `(usize::MAX, 0)`.
+    unit: Vec<(usize, f64)>,
     rhs: Vec<f64>,
     sol: Vec<f64>,
     perturbed: Vec<f64>,
@@ -97,6 +104,17 @@ impl Simplex {
                 ((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
             self.h.push(hi - 1e-12 * (1.0 + hi.abs()) * jitter);
         }
+        self.unit.clear();
+        self.unit.extend(self.g.chunks(n.max(1)).take(m).map(|row| {
+            let mut nonzero = row.iter().enumerate().filter(|(_, v)| **v != 0.0);
+            match (nonzero.next(), nonzero.next()) {
+                (Some((j, &v)), None) => (j, v),
+                _ => (usize::MAX, 0.0),
+            }
+        }));
+        self.slacks.resize(m, 0.0);
+        self.gd.resize(m, 0.0);
+        self.slacks_valid = false;
         self.w.resize(n, 0.0);
         self.lambda.resize(n, 0.0);
         self.mu.resize(n, 0.0);
@@ -191,7 +209,8 @@ impl Simplex {
     /// the feasible set onto `(w₀, w₁)` counter-clockwise, one pivot per edge.
     ///
     /// The basis is left as it is when `φ > limit`. The current vertex must be feasible to
-    /// `1e-9` in every row ([`Turn::Failed`] otherwise).
+    /// `1e-9` in every row ([`Turn::Failed`] otherwise), by slacks kept along the moves and
+    /// computed afresh with every fresh inverse.
     pub fn rotate(&mut self, theta: f64, limit: f64) -> Turn {
         let n = self.n;
         if n < 2 || !self.factored && !self.factor() {
@@ -231,30 +250,78 @@ impl Simplex {
         for t in 0..n {
             self.sol[t] = -self.inverse[t * n + k];
         }
+        // Every row's slack: the walk's vertices are checked feasible as it goes.
+        self.ensure_slacks();
+        if (0..self.m).any(|i| !self.in_basis[i] && self.slacks[i] < -WALK_TOL) {
+            return Turn::Failed;
+        }
+        match self.ratio_test() {
+            Some((i, step)) if self.move_to(k, i, step) => Turn::Pivot(phi),
+            _ => Turn::Failed,
+        }
+    }
+
+    /// Is the current vertex feasible to `1e-9` in every row (slacks computed afresh)?
+    pub fn feasible(&self) -> bool {
+        (0..self.m).all(|i| self.slack(i) >= -WALK_TOL)
+    }
+
+    /// The slacks `h − G w` of every row, if the kept ones are not current.
+    fn ensure_slacks(&mut self) {
+        if !self.slacks_valid {
+            for i in 0..self.m {
+                self.slacks[i] = self.slack(i);
+            }
+            self.slacks_valid = true;
+        }
+    }
+
+    /// The first non-basic row that blocks the move from the vertex along `d = self.sol`:
+    /// `(row, step)` with the smallest `slack / (g · d)` over rows with `g · d > 0` (ties to
+    /// the lowest row). Needs current slacks; leaves every `g · d` in `self.gd`.
+    fn ratio_test(&mut self) -> Option<(usize, f64)> {
+        let n = self.n;
         let mut enter = None;
         let mut step = f64::INFINITY;
         for i in 0..self.m {
             if self.in_basis[i] {
                 continue;
             }
-            // Every row's slack: the walk's vertices are checked feasible as it goes.
-            let slack = self.slack(i);
-            if slack < -WALK_TOL {
-                return Turn::Failed;
-            }
-            let gd = dot(self.row(i), &self.sol);
+            let (j, v) = self.unit[i];
+            let gd = if j < n {
+                v * self.sol[j]
+            } else {
+                dot(&self.g[i * n..(i + 1) * n], &self.sol)
+            };
+            self.gd[i] = gd;
             if gd > PIVOT_TOL {
-                let t = slack.max(0.0) / gd;
+                let t = self.slacks[i].max(0.0) / gd;
                 if t < step {
                     step = t;
                     enter = Some(i);
                 }
             }
         }
-        match enter {
-            Some(i) if self.pivot(k, i) => Turn::Pivot(phi),
-            _ => Turn::Failed,
+        enter.map(|i| (i, step))
+    }
+
+    /// The move of [`Simplex::ratio_test`]: basis position `k` leaves for row `i` after
+    /// `step` along `d`; the slacks follow (`h − g·(w + step d)`). False if singular.
+    fn move_to(&mut self, k: usize, i: usize, step: f64) -> bool {
+        let leaving = self.basis[k];
+        for r in 0..self.m {
+            if !self.in_basis[r] {
+                self.slacks[r] -= step * self.gd[r];
+            }
         }
+        // The leaving row had g · d = −1 (d = −G_B⁻¹ e_k), the entering one is now active.
+        self.slacks[leaving] = step;
+        self.slacks[i] = 0.0;
+        let kept = self.slacks_valid;
+        let ok = self.pivot(k, i);
+        // A fresh inverse recomputes the vertex: the slacks too, when next needed.
+        self.slacks_valid = kept && ok && self.updates > 0;
+        ok
     }
 
     /// `G_B⁻¹` afresh into `self.inverse`; false if `G_B` is (numerically) singular.
@@ -301,6 +368,7 @@ impl Simplex {
 
     /// The vertex of the basis into `self.w`, from a fresh inverse.
     fn vertex(&mut self) -> bool {
+        self.slacks_valid = false;
         if !self.factor() {
             return false;
         }
@@ -324,6 +392,7 @@ impl Simplex {
     /// `G_B⁻¹ − u (r − e_kᵀ) / r_k` (Sherman–Morrison for a replaced row).
     fn pivot(&mut self, k: usize, i: usize) -> bool {
         let n = self.n;
+        self.slacks_valid = false;
         self.in_basis[self.basis[k]] = false;
         self.basis[k] = i;
         self.in_basis[i] = true;
@@ -354,12 +423,17 @@ impl Simplex {
         self.updates += 1;
         self.solve_vertex();
         // Updates lose accuracy on ill-conditioned bases: the new vertex must solve
-        // G_B w = h_B, and the inverse is computed afresh when it does not.
-        let residual = self.basis.iter().fold(0.0f64, |worst, &r| {
-            let at = self.h[r] - dot(self.row(r), &self.w);
-            worst.max(at.abs() / (1.0 + self.h[r].abs()))
+        // G_B w = h_B, and the new column k must solve G_B x = e_k; the inverse is computed
+        // afresh when either does not.
+        for (t, x_t) in self.rhs.iter_mut().enumerate() {
+            *x_t = self.inverse[t * n + k];
+        }
+        let accurate = self.basis.iter().enumerate().all(|(t, &r)| {
+            let vertex = (self.h[r] - dot(self.row(r), &self.w)) / (1.0 + self.h[r].abs());
+            let column = dot(self.row(r), &self.rhs) - if t == k { 1.0 } else { 0.0 };
+            vertex.abs() <= 1e-11 && column.abs() <= 1e-9
         });
-        residual <= 1e-11 || self.vertex()
+        accurate || self.vertex()
     }
 
     /// `self.lambda = G_B⁻ᵀ c`.
@@ -456,26 +530,11 @@ impl Simplex {
             for t in 0..n {
                 self.sol[t] = -self.inverse[t * n + k];
             }
-            let d = &self.sol;
-            let mut enter = None;
-            let mut step = f64::INFINITY;
-            for i in 0..m {
-                if self.in_basis[i] {
-                    continue;
-                }
-                let gd: f64 = self.row(i).iter().zip(d.iter()).map(|(a, b)| a * b).sum();
-                if gd > PIVOT_TOL {
-                    let t = self.slack(i).max(0.0) / gd;
-                    if t < step || (t == step && enter.is_some_and(|e| i < e)) {
-                        step = t;
-                        enter = Some(i);
-                    }
-                }
-            }
-            let Some(i) = enter else {
+            self.ensure_slacks();
+            let Some((i, step)) = self.ratio_test() else {
                 return Status::Unbounded;
             };
-            if !self.pivot(k, i) {
+            if !self.move_to(k, i, step) {
                 return Status::Failed;
             }
         }
@@ -483,8 +542,22 @@ impl Simplex {
     }
 }
 
+/// `a · b`, summed in four lanes (which the compiler vectorises; a plain sum it cannot).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut lanes = [0.0; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4
+        .remainder()
+        .iter()
+        .zip(b4.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in a4.zip(b4) {
+        for l in 0..4 {
+            lanes[l] += x[l] * y[l];
+        }
+    }
+    (lanes[0] + lanes[2]) + (lanes[1] + lanes[3]) + tail
 }
 
 /// Appends the two bound rows `w_j ≤ upper_j` and `−w_j ≤ lower_j` of every variable to `g`
