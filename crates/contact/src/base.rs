@@ -120,6 +120,21 @@ impl BaseSolution {
         }));
     }
 
+    /// `A N` into `out` (row-major `rows x free`) for `A` row-major `rows x 3k`.
+    pub fn times_nullspace(&self, a: &[f64], rows: usize, out: &mut Vec<f64>) {
+        let (cols, free) = (self.cols, self.free);
+        out.clear();
+        out.resize(rows * free, 0.0);
+        for (l, out_l) in out.chunks_exact_mut(free.max(1)).take(rows).enumerate() {
+            for (r, &a_lr) in a[l * cols..(l + 1) * cols].iter().enumerate() {
+                if a_lr != 0.0 {
+                    let n_r = &self.nullspace[r * free..(r + 1) * free];
+                    out_l.iter_mut().zip(n_r).for_each(|(o, n)| *o += a_lr * n);
+                }
+            }
+        }
+    }
+
     /// Column `j` of `N` into `out`.
     pub fn nullspace_column(&self, j: usize, out: &mut Vec<f64>) {
         out.clear();

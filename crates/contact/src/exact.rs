@@ -135,16 +135,20 @@ impl Projector {
         sys.friction_values(fg, tmp);
         h.extend(tmp.iter().map(|v| -v));
         // Torques: τ_l = (A_l − J_l F_a) s̈ + (B_l − J_l F_b) ṡ² − J_l N z + G_l − J_l F_g.
+        let limited = act.limited.len();
+        self.base
+            .times_nullspace(&sys.jat, limited, &mut self.column);
         for sign in [1.0, -1.0] {
             for (l, &v) in act.limited.iter().enumerate() {
                 let start = g.len();
                 g.resize(start + n, 0.0);
                 g[start] = sign * (eval.a[v] - sys.torque_of(l, fa));
                 g[start + 1] = sign * (eval.b[v] - sys.torque_of(l, fb));
-                for j in 0..free {
-                    self.base.nullspace_column(j, &mut self.column);
-                    g[start + 2 + j] = -sign * sys.torque_of(l, &self.column);
-                }
+                let jn = &self.column[l * free..(l + 1) * free];
+                g[start + 2..start + n]
+                    .iter_mut()
+                    .zip(jn)
+                    .for_each(|(g, t)| *g = -sign * t);
                 h.push(act.tau_max[l] - sign * (eval.g[v] - sys.torque_of(l, fg)));
             }
         }

@@ -170,14 +170,18 @@ impl Verifier {
         };
         h.extend(self.tmp.iter().map(|v| slack - v));
         // τ_l = ID_l − J_l f_p − J_l N z. Margin: ±τ_l ≤ (1 − m) τ_max; ratio: ±τ_l ≤ r τ_max.
+        let limited = self.act.limited.len();
+        self.base
+            .times_nullspace(&self.sys.jat, limited, &mut self.column);
         for sign in [1.0, -1.0] {
             for (l, &v) in self.act.limited.iter().enumerate() {
                 let start = g.len();
                 g.resize(start + n, 0.0);
-                for j in 0..free {
-                    self.base.nullspace_column(j, &mut self.column);
-                    g[start + j] = -sign * self.sys.torque_of(l, &self.column);
-                }
+                let jn = &self.column[l * free..(l + 1) * free];
+                g[start..start + free]
+                    .iter_mut()
+                    .zip(jn)
+                    .for_each(|(g, t)| *g = -sign * t);
                 let t = self.act.tau_max[l];
                 let tau_p = id[v] - self.sys.torque_of(l, &self.fp);
                 g[start + free] = if margin { t } else { -t };
