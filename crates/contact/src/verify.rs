@@ -105,6 +105,38 @@ impl Verifier {
         self.worst(q, v, a, s, false, slack)
     }
 
+    /// [`Verifier::margin`], then [`Verifier::torque_ratio`] with the margin's violation as
+    /// its slack, and (if `z0` is given) [`Verifier::zmp`] on the floor at `z0`: the same
+    /// values, from one inverse dynamics and, off a support switch, one load of the phase.
+    pub fn assess(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        s: f64,
+        z0: Option<f64>,
+    ) -> Result<(f64, f64, Option<[f64; 2]>), ContactError> {
+        self.eval
+            .inverse_dynamics(q, v, a)
+            .map_err(|e| ContactError::Input(e.to_string()))?;
+        let zmp = z0.and_then(|z0| crate::zmp::zmp_of(&self.eval.wrench[2], z0));
+        let phases = self.phases(s);
+        if phases.len() > 1 {
+            let m = self.worst_loaded(q, s, true, 0.0)?;
+            let ratio = self.worst_loaded(q, s, false, (-m).max(0.0))?;
+            return Ok((m, ratio, zmp));
+        }
+        self.sys
+            .load(&mut self.eval, q, &self.schedule, phases[0], &self.act)?;
+        if !self.base.factor(&self.sys) {
+            self.fp.clear();
+            return Ok((f64::NEG_INFINITY, f64::INFINITY, zmp));
+        }
+        let m = self.solve_factored(true, 0.0);
+        let ratio = self.solve_factored(false, (-m).max(0.0));
+        Ok((m, ratio, zmp))
+    }
+
     fn worst(
         &mut self,
         q: &[f64],
@@ -117,6 +149,17 @@ impl Verifier {
         self.eval
             .inverse_dynamics(q, v, a)
             .map_err(|e| ContactError::Input(e.to_string()))?;
+        self.worst_loaded(q, s, margin, slack)
+    }
+
+    /// [`Verifier::worst`] after the inverse dynamics.
+    fn worst_loaded(
+        &mut self,
+        q: &[f64],
+        s: f64,
+        margin: bool,
+        slack: f64,
+    ) -> Result<f64, ContactError> {
         let mut worst = if margin { f64::INFINITY } else { 0.0f64 };
         for phase in self.phases(s) {
             self.sys
@@ -143,6 +186,11 @@ impl Verifier {
                 f64::INFINITY
             };
         }
+        self.solve_factored(margin, slack)
+    }
+
+    /// [`Verifier::solve`] with the base equations of the loaded phase factored.
+    fn solve_factored(&mut self, margin: bool, slack: f64) -> f64 {
         let free = self.base.free;
         let n = free + 1;
         let id = &self.eval.g;
@@ -500,19 +548,17 @@ pub fn verify_contacts(
     for (k, &(s, sd, sdd, on_grid)) in states.iter().enumerate() {
         path.eval(s, &mut q, &mut qs, &mut qss);
         let (v, a) = crate::dynamics::retimed_state(&qs, &qss, sd, sdd);
-        let m = verifier.margin(&q, &v, &a, s)?;
+        let (m, ratio, point) = verifier.assess(&q, &v, &a, s, judge_zmp.then_some(floor))?;
         if m < r.margin {
             (r.margin, r.margin_s) = (m, s);
         }
         if on_grid && m < r.grid_margin {
             (r.grid_margin, r.grid_margin_s) = (m, s);
         }
-        let ratio = verifier.torque_ratio(&q, &v, &a, s, (-m).max(0.0))?;
         if ratio > r.torque_ratio {
             (r.torque_ratio, r.torque_ratio_s) = (ratio, s);
         }
         let (point, d) = if judge_zmp {
-            let point = verifier.zmp(&q, &v, &a, floor)?;
             let polygons: Vec<Polygon> =
                 region.polygons_at(s, &mut region_eval, &q, &mut bodies)?;
             let d = match point {
