@@ -86,18 +86,6 @@ impl Projector {
         }
     }
 
-    /// The same polygon by the iterative projection alone, to [`TOL`] of its extent.
-    pub fn polygon_by_refinement(
-        &mut self,
-        eval: &Evaluator,
-        sys: &PhaseSystem,
-        act: &Actuation,
-        weight: f64,
-    ) -> Result<Vec<[f64; 2]>, Empty> {
-        self.load(eval, sys, act, weight)?;
-        self.refine()
-    }
-
     /// Loads the LP in `w = (s̈, ṡ², z)`, with the forces `f = F_a s̈ + F_b ṡ² + F_g + N z`:
     /// the minimum-norm solutions of the base equations for `A_u`, `B_u`, `G_u` plus the
     /// nullspace.
@@ -463,13 +451,7 @@ mod tests {
     #[test]
     fn walk_is_the_exact_projection() {
         // Against support values of cold LPs in 64 directions, and against the refinement.
-        let mut seed = 3u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = crate::simplex::tests::uniform(3);
         for _ in 0..40 {
             let mut p = random_projector(&mut rnd);
             let walk = p.walk().unwrap().expect("no numerical trouble");

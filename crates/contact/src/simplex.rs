@@ -680,8 +680,18 @@ impl Lu {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// Deterministic uniform numbers in `[−1, 1)` (a linear congruential generator).
+    pub(crate) fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
 
     fn boxed(
         extra: &[(Vec<f64>, f64)],
@@ -800,13 +810,7 @@ mod tests {
     #[test]
     fn random_lps_match_vertex_enumeration() {
         // 3 variables, 10 random rows plus a box: compare with brute force over all vertices.
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = uniform(7);
         for _ in 0..50 {
             let rows: Vec<(Vec<f64>, f64)> = (0..10)
                 .map(|_| (vec![rnd(), rnd(), rnd()], 0.5 + rnd().abs()))
@@ -845,13 +849,7 @@ mod tests {
     fn updated_inverse_matches_a_fresh_one() {
         // 5 variables, 40 random rows plus a box: walk the projection onto (w₀, w₁) and
         // compare the updated inverse with a fresh one after every pivot.
-        let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = uniform(11);
         let n = 5;
         let mut updated = 0;
         for _ in 0..20 {
