@@ -30,7 +30,7 @@ pub const MAX_EDGES: usize = 48;
 pub const TOL: f64 = 1e-5;
 /// The walk merges vertices closer than `MERGE` times the extent to a neighbour or to the
 /// line through their neighbours (the simplex's tightening of right sides, and round-off).
-const MERGE: f64 = 1e-9;
+const MERGE: f64 = 1e-10;
 /// The direction the walk starts from, in radians (not a cap's normal).
 const START: f64 = 1.9;
 /// The walk's step past a tie of multipliers, in radians.
