@@ -12,9 +12,9 @@
 //! `n` is at most a few tens here, so the simplex keeps `G_B⁻¹` itself, dense: multipliers and
 //! directions are its rows and columns, and a pivot (one row of `G_B` replaced) updates it by
 //! a rank-one correction in `O(n²)`, against `O(n³)` for a new factorisation. It is computed
-//! afresh (LU with partial pivoting) every [`REFRESH`] pivots, on a small pivot element, and
-//! whenever the rows change; `tests::updated_inverse_matches_a_fresh_one` checks the updates
-//! against fresh inverses.
+//! afresh (LU with partial pivoting) every [`REFRESH`] pivots, on a small pivot element, when
+//! the updated one fails a residual check, and whenever the rows change;
+//! `tests::updated_inverse_matches_a_fresh_one` checks the updates against fresh inverses.
 
 /// The outcome of a solve.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -336,7 +336,7 @@ impl Simplex {
             for j in 0..n {
                 self.rhs.fill(0.0);
                 self.rhs[j] = 1.0;
-                self.lu.solve(&self.rhs, &mut self.sol, false);
+                self.lu.solve(&self.rhs, &mut self.sol);
                 for (t, v) in self.sol.iter().enumerate() {
                     self.inverse[t * n + j] = *v;
                 }
@@ -590,7 +590,6 @@ struct Lu {
     a: Vec<f64>,
     perm: Vec<usize>,
     n: usize,
-    scratch: std::cell::RefCell<Vec<f64>>,
 }
 
 impl Lu {
@@ -633,48 +632,23 @@ impl Lu {
         true
     }
 
-    /// Solves `A x = b` (or `Aᵀ x = b`) with the factors.
-    fn solve(&self, b: &[f64], x: &mut [f64], transpose: bool) {
+    /// Solves `A x = b` with the factors.
+    fn solve(&self, b: &[f64], x: &mut [f64]) {
         let (n, a) = (self.n, &self.a);
-        if !transpose {
-            // L y = P b, then U x = y.
-            for i in 0..n {
-                let mut s = b[self.perm[i]];
-                for j in 0..i {
-                    s -= a[i * n + j] * x[j];
-                }
-                x[i] = s;
+        // L y = P b, then U x = y.
+        for i in 0..n {
+            let mut s = b[self.perm[i]];
+            for j in 0..i {
+                s -= a[i * n + j] * x[j];
             }
-            for i in (0..n).rev() {
-                let mut s = x[i];
-                for j in i + 1..n {
-                    s -= a[i * n + j] * x[j];
-                }
-                x[i] = s / a[i * n + i];
+            x[i] = s;
+        }
+        for i in (0..n).rev() {
+            let mut s = x[i];
+            for j in i + 1..n {
+                s -= a[i * n + j] * x[j];
             }
-        } else {
-            // Aᵀ = Uᵀ Lᵀ P: Uᵀ y = b, Lᵀ z = y, x = Pᵀ z.
-            for i in 0..n {
-                let mut s = b[i];
-                for j in 0..i {
-                    s -= a[j * n + i] * x[j];
-                }
-                x[i] = s / a[i * n + i];
-            }
-            for i in (0..n).rev() {
-                let mut s = x[i];
-                for j in i + 1..n {
-                    s -= a[j * n + i] * x[j];
-                }
-                x[i] = s;
-            }
-            // x holds z = P x_true (z[i] = x_true[perm[i]]): undo the permutation.
-            let mut scratch = self.scratch.borrow_mut();
-            scratch.clear();
-            scratch.extend_from_slice(x);
-            for i in 0..n {
-                x[self.perm[i]] = scratch[i];
-            }
+            x[i] = s / a[i * n + i];
         }
     }
 }
