@@ -58,6 +58,8 @@ pub struct Projector {
     column: Vec<f64>,
     /// The fallback for LPs the simplex fails on numerically.
     clarabel: Option<DenseProblem>,
+    /// The walk's objective `(cos θ, sin θ, 0, …)`.
+    objective: Vec<f64>,
     /// Start the next polygon's walk from the last one's basis (consecutive path points).
     pub warm: bool,
     /// LPs solved so far, and how many polygons fell back on the refinement.
@@ -154,14 +156,16 @@ impl Projector {
     /// The walk of the loaded LP's polygon; `None` on numerical trouble.
     fn walk(&mut self) -> Result<Option<Vec<[f64; 2]>>, Empty> {
         let n = self.lp.w.len();
-        let mut c = vec![0.0; n];
+        let c = &mut self.objective;
+        c.clear();
+        c.resize(n, 0.0);
         c[0] = START.cos();
         c[1] = START.sin();
         self.lps += 1;
         let status = if self.warm {
-            self.lp.solve_warm(&c, &self.bounds)
+            self.lp.solve_warm(c, &self.bounds)
         } else {
-            self.lp.solve(&c, &self.bounds)
+            self.lp.solve(c, &self.bounds)
         };
         match status {
             Status::Optimal => {}
@@ -204,10 +208,10 @@ impl Projector {
             if past {
                 // The optimum a hair past the current direction.
                 theta += NUDGE;
-                c[0] = theta.cos();
-                c[1] = theta.sin();
+                self.objective[0] = theta.cos();
+                self.objective[1] = theta.sin();
                 self.lps += 1;
-                if self.lp.resolve(&c) != Status::Optimal {
+                if self.lp.resolve(&self.objective) != Status::Optimal {
                     return Ok(None);
                 }
             }
