@@ -56,6 +56,8 @@ pub struct Projector {
     bounds: Vec<(usize, usize)>,
     scratch: [Vec<f64>; 4],
     column: Vec<f64>,
+    /// `J_aᵀ N`, row-major `limited x free`.
+    torque_nullspace: Vec<f64>,
     /// The fallback for LPs the simplex fails on numerically.
     clarabel: Option<DenseProblem>,
     /// The walk's objective `(cos θ, sin θ, 0, …)`.
@@ -127,14 +129,14 @@ impl Projector {
         // Torques: τ_l = (A_l − J_l F_a) s̈ + (B_l − J_l F_b) ṡ² − J_l N z + G_l − J_l F_g.
         let limited = act.limited.len();
         self.base
-            .times_nullspace(&sys.jat, limited, &mut self.column);
+            .times_nullspace(&sys.jat, limited, &mut self.torque_nullspace);
         for sign in [1.0, -1.0] {
             for (l, &v) in act.limited.iter().enumerate() {
                 let start = g.len();
                 g.resize(start + n, 0.0);
                 g[start] = sign * (eval.a[v] - sys.torque_of(l, fa));
                 g[start + 1] = sign * (eval.b[v] - sys.torque_of(l, fb));
-                let jn = &self.column[l * free..(l + 1) * free];
+                let jn = &self.torque_nullspace[l * free..(l + 1) * free];
                 g[start + 2..start + n]
                     .iter_mut()
                     .zip(jn)
@@ -196,7 +198,7 @@ impl Projector {
                     let quarters = theta / std::f64::consts::FRAC_PI_2;
                     phi > 0.0 && (quarters - quarters.round()).abs() < 1e-12
                 }
-                Turn::Beyond(_) => {
+                Turn::Beyond => {
                     // The last vertex, checked on every row afresh (the walk's checks use
                     // slacks kept along its moves, recomputed at each fresh inverse).
                     return Ok(self.lp.feasible().then(|| simplified(vertices)));

@@ -31,8 +31,8 @@ pub enum Status {
 pub enum Turn {
     /// The basis changed at `θ + φ`: its multipliers are optimal from there on.
     Pivot(f64),
-    /// The basis stays optimal beyond the limit (up to `θ + φ`, `φ > limit`); no pivot.
-    Beyond(f64),
+    /// The basis stays optimal beyond the limit; no pivot.
+    Beyond,
     /// The basis is not optimal for `u(θ)` (a degenerate pivot can leave one that is not).
     NotOptimal,
     /// Unbounded along the edge, a singular basis, or an infeasible vertex (round-off).
@@ -51,8 +51,6 @@ pub struct Simplex {
     /// The current vertex.
     pub w: Vec<f64>,
     lambda: Vec<f64>,
-    /// The multipliers of the second objective of [`Simplex::rotate`].
-    mu: Vec<f64>,
     lu: Lu,
     /// `G_B⁻¹`, row-major `n x n` (current when `factored`).
     inverse: Vec<f64>,
@@ -117,7 +115,6 @@ impl Simplex {
         self.slacks_valid = false;
         self.w.resize(n, 0.0);
         self.lambda.resize(n, 0.0);
-        self.mu.resize(n, 0.0);
         self.rhs.resize(n, 0.0);
         self.sol.resize(n, 0.0);
         self.lu.a.resize(n * n, 0.0);
@@ -216,15 +213,13 @@ impl Simplex {
         if n < 2 || !self.factored && !self.factor() {
             return Turn::Failed;
         }
-        // The multipliers of e₀ and e₁: the first two rows of G_B⁻¹.
-        self.lambda.copy_from_slice(&self.inverse[..n]);
-        self.mu.copy_from_slice(&self.inverse[n..2 * n]);
         // Row k's multiplier is a cos φ + b sin φ at u(theta + φ): zero at φ = atan2(a, −b).
         let (cos, sin) = (theta.cos(), theta.sin());
         let mut leave = None;
         let mut phi = f64::INFINITY;
         for k in 0..n {
-            let (l0, l1) = (self.lambda[k], self.mu[k]);
+            // The multipliers of e₀ and e₁: the first two rows of G_B⁻¹.
+            let (l0, l1) = (self.inverse[k], self.inverse[n + k]);
             let a = cos * l0 + sin * l1;
             let b = cos * l1 - sin * l0;
             let size = l0.hypot(l1);
@@ -241,10 +236,10 @@ impl Simplex {
             }
         }
         let Some(k) = leave else {
-            return Turn::Beyond(f64::INFINITY);
+            return Turn::Beyond;
         };
         if phi > limit {
-            return Turn::Beyond(phi);
+            return Turn::Beyond;
         }
         // Direction d = −G_B⁻¹ e_k, then the first blocking row.
         for t in 0..n {

@@ -34,6 +34,8 @@ pub struct Verifier {
     z: Vec<f64>,
     force: Vec<f64>,
     column: Vec<f64>,
+    /// `J_aᵀ N`, row-major `limited x free`.
+    torque_nullspace: Vec<f64>,
     tmp: Vec<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
@@ -66,6 +68,7 @@ impl Verifier {
             z: Vec::new(),
             force: Vec::new(),
             column: Vec::new(),
+            torque_nullspace: Vec::new(),
             tmp: Vec::new(),
             a: Vec::new(),
             b: Vec::new(),
@@ -220,12 +223,12 @@ impl Verifier {
         // τ_l = ID_l − J_l f_p − J_l N z. Margin: ±τ_l ≤ (1 − m) τ_max; ratio: ±τ_l ≤ r τ_max.
         let limited = self.act.limited.len();
         self.base
-            .times_nullspace(&self.sys.jat, limited, &mut self.column);
+            .times_nullspace(&self.sys.jat, limited, &mut self.torque_nullspace);
         for sign in [1.0, -1.0] {
             for (l, &v) in self.act.limited.iter().enumerate() {
                 let start = g.len();
                 g.resize(start + n, 0.0);
-                let jn = &self.column[l * free..(l + 1) * free];
+                let jn = &self.torque_nullspace[l * free..(l + 1) * free];
                 g[start..start + free]
                     .iter_mut()
                     .zip(jn)
