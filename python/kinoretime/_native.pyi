@@ -184,6 +184,8 @@ class StabilityStats:
     """Paper mode: sample points whose least-norm force needed no QP."""
     sampled_points: int
     """Paper mode: points whose force model fell back to random samples."""
+    qp_fallbacks: int
+    """Paper mode: QPs the active-set solve left to Clarabel (its iteration cap)."""
     def as_dict(self) -> dict[str, float]:
         """The fields as a dict (for JSON)."""
 

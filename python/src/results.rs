@@ -16,11 +16,13 @@ pub struct StabilityStats {
     pub lps: usize,
     pub max_edges: usize,
     pub lp_fallbacks: usize,
-    /// Paper mode: QPs solved, sample points whose least-norm force needed no QP, and points
-    /// whose force model fell back to random samples.
+    /// Paper mode: QPs solved, sample points whose least-norm force needed no QP, points
+    /// whose force model fell back to random samples, and QPs the active-set solve left to
+    /// Clarabel.
     pub qps: usize,
     pub qps_skipped: usize,
     pub sampled_points: usize,
+    pub qp_fallbacks: usize,
 }
 
 #[pymethods]
@@ -37,6 +39,7 @@ impl StabilityStats {
             ("qps", self.qps),
             ("qps_skipped", self.qps_skipped),
             ("sampled_points", self.sampled_points),
+            ("qp_fallbacks", self.qp_fallbacks),
         ] {
             out.set_item(name, value)?;
         }
@@ -46,7 +49,7 @@ impl StabilityStats {
     fn __repr__(&self) -> String {
         format!(
             "StabilityStats(seconds={:.3}, threads={}, lps={}, max_edges={}, lp_fallbacks={}, \
-             qps={}, qps_skipped={}, sampled_points={})",
+             qps={}, qps_skipped={}, sampled_points={}, qp_fallbacks={})",
             self.seconds,
             self.threads,
             self.lps,
@@ -54,7 +57,8 @@ impl StabilityStats {
             self.lp_fallbacks,
             self.qps,
             self.qps_skipped,
-            self.sampled_points
+            self.sampled_points,
+            self.qp_fallbacks
         )
     }
 }

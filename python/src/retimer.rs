@@ -279,6 +279,7 @@ impl Retimer {
             qps: st.qps,
             qps_skipped: st.skipped,
             sampled_points: st.sampled_points,
+            qp_fallbacks: st.qp_fallbacks,
         })
     }
 

@@ -1,8 +1,9 @@
 """Shared fixtures: example-robot-data models loaded both by kinoretime and by Pinocchio.
 
 The peers the tests compare with (Pinocchio, example-robot-data, toppra, scipy's HiGHS,
-matplotlib) are test dependencies (`pip install "./python[test]"`): a missing one fails the
-tests that need it, it does not skip them. `KINORETIME_ALLOW_MISSING_PEERS=1` skips instead,
+HiGHS's QP solver through highspy, matplotlib) are test dependencies
+(`pip install "./python[test]"`): a missing one fails the tests that need it, it does not skip
+them. `KINORETIME_ALLOW_MISSING_PEERS=1` skips instead,
 for a quick run on a machine without them.
 """
 

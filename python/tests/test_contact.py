@@ -1,5 +1,6 @@
 """Humanoid constraints (issue 4): ZMP rows, the paper's force model, the exact admissible
-polygon and the verification, against Pinocchio's dynamics and an independent LP (HiGHS)."""
+polygon and the verification, against Pinocchio's dynamics and an independent LP and QP
+(HiGHS)."""
 
 import kinoretime as kr
 import numpy as np
@@ -213,6 +214,111 @@ def test_paper_force_model_carries_the_motion_and_gives_the_rows(pairs, name, sa
                 col = labels.index(f"torque[{names[j - 5]}] (upper)")
                 row = table.a[i, col] * u + table.b[i, col] * x + table.c[i, col]
                 assert abs(row - (actuated[j] - tau_max[j])) <= 1e-9 * max(1.0, abs(tau_max[j]))
+
+
+def friction_rows(contacts, k):
+    """The rows `T f ≤ t` of friction and f_min at every point: (±t1 ± t2 − μ n) · f ≤ 0 and
+    −n · f ≤ −f_min."""
+    rows, rhs, p = [], [], 0
+    for c in contacts:
+        t1, t2, n = tangents(c.normal).T
+        for _ in range(len(c.points)):
+            for face in (t1 + t2, t1 - t2, -t1 + t2, -t1 - t2, None):
+                row = np.zeros(3 * k)
+                row[3 * p : 3 * p + 3] = -n if face is None else face - c.mu * n
+                rows.append(row)
+                rhs.append(-c.f_min if face is None else 0.0)
+            p += 1
+    return np.array(rows), np.array(rhs)
+
+
+def highs_least_norm(dyn, w, contacts, pairs):
+    """HiGHS's QP solver: the least-norm force f with J_Cuᵀ f = w and T (c + σ f) ≤ t − δ for
+    each (c, σ) of `pairs`, δ = 1e-9 times the largest component of the least-norm solution
+    f_p of J_Cuᵀ f = w (the margin of `crates/contact/src/paper.rs`). The equations are
+    eliminated here (f = f_p + N z, N an orthonormal nullspace basis by scipy's SVD), so
+    HiGHS minimizes ‖z‖² under the inequalities alone."""
+    highspy = require("highspy")
+    null_space = require("scipy.linalg").null_space
+    k = dyn.jc.shape[0] // 3
+    t_rows, t = friction_rows(contacts, k)
+    aeq = dyn.jc[:, :6].T
+    fp = np.linalg.lstsq(aeq, w, rcond=None)[0]
+    basis = null_space(aeq)
+    delta = 1e-9 * np.abs(fp).max()
+    a = np.vstack([sigma * t_rows @ basis for _, sigma in pairs])
+    upper = np.concatenate([t - delta - t_rows @ (c + sigma * fp) for c, sigma in pairs])
+    rows, n = a.shape
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = n, rows
+    lp.col_cost_, lp.col_lower_ = np.zeros(n), np.full(n, -np.inf)
+    lp.col_upper_ = np.full(n, np.inf)
+    lp.row_lower_, lp.row_upper_ = np.full(rows, -np.inf), upper
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = np.arange(0, n * rows + 1, rows, dtype=np.int32)
+    lp.a_matrix_.index_ = np.tile(np.arange(rows, dtype=np.int32), n)
+    lp.a_matrix_.value_ = a.T.ravel()
+    h.passModel(lp)
+    hessian = highspy.HighsHessian()
+    hessian.dim_, hessian.format_ = n, highspy.HessianFormat.kTriangular
+    hessian.start_ = np.arange(n + 1, dtype=np.int32)
+    hessian.index_ = np.arange(n, dtype=np.int32)
+    hessian.value_ = np.ones(n)
+    h.passHessian(hessian)
+    h.run()
+    assert h.getModelStatus() == highspy.HighsModelStatus.kOptimal
+    return fp + basis @ np.array(h.getSolution().col_value)
+
+
+@pytest.mark.parametrize("samples", ["paper", "extended"])
+def test_paper_force_model_is_the_least_norm_force_by_highs(pairs, samples):
+    """The demo's kino4 stepping reference under P2's contacts: at 80 points, each force of the
+    model is HiGHS's least-norm QP solution for its sample points (Pinocchio's dynamics), to
+    1e-12 of the robot's weight (2e-15 seen; Clarabel's interior point, used before, was
+    3e-10 off). At least 20 of the 240 bind friction or f_min, so the QP is exercised."""
+    from kinoretime import experiment
+
+    pair = pairs("kino4")
+    ref = experiment.reference(experiment.kino4())
+    params = experiment.PARAMETER_SETS["P2"]
+    by_frame = {c.frame: c for c in ref.contacts(params["mu"], params["f_min"])}
+    phases = ref.schedule(params["mu"], params["f_min"]).phases
+    weight = pair.robot.total_mass * 9.81
+    worst, binding = 0.0, 0
+    for s in np.linspace(0.0, ref.duration, 81)[:-1] + 0.3:
+        frames = next(names for s0, s1, names in phases if s0 <= s < s1)
+        contacts = [by_frame[f] for f in frames]
+        q, qs, qss = grid_state(ref.path, s)
+        model = kr.force_model(pair.robot, contacts, q, qs, qss, samples=samples)
+        f1, f0, fm = (np.asarray(f).ravel() for f in model)
+        dyn = PinDynamics(pair, q, contacts)
+
+        def wrench(u, x):
+            return dyn.rnea(np.sqrt(x) * qs, u * qs + x * qss)[:6]
+
+        zero = np.zeros_like(f1)
+        if samples == "paper":
+            solves = [
+                (f1, wrench(0, 1), [(zero, 1.0)]),
+                (2 * f1 - f0, wrench(0, 2), [(zero, 1.0)]),
+                (f1 + fm, wrench(1, 1), [(zero, 1.0)]),
+            ]
+        else:
+            a_wrench = wrench(1, 0) - wrench(0, 0)
+            solves = [
+                (f1, wrench(0, 1), [(zero, 1.0)]),
+                (f0, wrench(0, 0), [(zero, 1.0), (2 * f1, -1.0)]),
+                (fm, a_wrench, [(f1, 1.0), (f1, -1.0)]),
+            ]
+        for ours, w, constraints in solves:
+            theirs = highs_least_norm(dyn, w, contacts, constraints)
+            alone = np.linalg.lstsq(dyn.jc[:, :6].T, w, rcond=None)[0]
+            binding += np.abs(theirs - alone).max() > 1e-6 * weight
+            worst = max(worst, np.abs(ours - theirs).max())
+    assert worst <= 1e-12 * weight, worst
+    assert binding >= 20, binding
 
 
 def tangents(normal):

@@ -269,18 +269,46 @@ def test_paper_experiment_speedups(name):
             assert durations[mode, False] <= durations[mode, True] * (1 + 1e-9), durations
 
 
+def test_paper_mode_durations_do_not_follow_round_off():
+    """Paper mode's force model is the exact least-norm one: moving every joint angle of kino4's
+    reference by ±1e-13 rad (five seeded draws) moves P1's and P2's paper-mode durations
+    through the switches by at most 1e-8 relative (7e-10 seen; 0.2–0.4 % when the QPs were
+    Clarabel's interior point, whose error made rows of round-off)."""
+    import dataclasses
+
+    ref = experiment.reference(experiment.kino4())
+    rng = np.random.default_rng(0)
+    durations = {"P1": [], "P2": []}
+    for trial in range(6):
+        q = ref.motion.q.copy()
+        if trial:
+            q[:, 7:] += 1e-13 * rng.choice([-1.0, 1.0], size=q[:, 7:].shape)
+        moved = dataclasses.replace(
+            ref, path=kr.Path.from_samples(ref.motion.t, q, robot=ref.robot)
+        )
+        for set_name in durations:
+            record, _, _ = experiment.retime(moved, set_name, "paper", False, verify_dt=0.5)
+            assert record["samples"] == "paper", record
+            durations[set_name].append(record["duration"])
+    for set_name, values in durations.items():
+        spread = (max(values) - min(values)) / values[0]
+        assert spread <= 1e-8, (set_name, values)
+
+
 def no_deceleration_points(retimer):
-    """Grid points where, at ṡ = 1, the rows allow no s̈ < 0."""
+    """Grid points where, at ṡ = 1, the rows allow no s̈ below −1e-6 (a row that binds holds
+    by the force model's 1e-9 margin, so "none" reads as −1e-7 or so)."""
     table = retimer.row_table()
     a, b, c = table.a, table.b, table.c
     lower = np.where(a < -1e-12, (-b - c) / np.where(a < -1e-12, a, 1.0), -np.inf).max(axis=1)
-    return int(np.sum(lower > -1e-9))
+    return int(np.sum(lower > -1e-6))
 
 
 def test_extended_samples_keep_deceleration_possible():
     """The paper's three samples fix a force model whose f_min row can be tight at (1, 0) and
     grow with s̈: at such points nothing can decelerate from ṡ = 1. Adding (0, 0) and (1, −1)
-    removes them, and the retiming gets shorter."""
+    removes them. Both retimings solve; on this motion the extended model is the more
+    conservative one (P2 through the switches: 5.30 s against 7.63 s)."""
     ref = experiment.reference(experiment.kino4())
     params = experiment.PARAMETER_SETS["P2"]
     schedule = ref.schedule(params["mu"], params["f_min"])
@@ -292,11 +320,6 @@ def test_extended_samples_keep_deceleration_possible():
         )
         found[samples] = no_deceleration_points(retimer)
         retimer.joint_velocity_limits(ref.robot.velocity_limit)
-        try:
-            durations[samples] = retimer.solve().duration
-        except kr.InfeasibleError as err:
-            # The paper's samples can make the whole retiming infeasible (an f_min row).
-            assert samples == "paper" and "f_min" in err.constraint, err
-            durations[samples] = float("inf")
+        durations[samples] = retimer.solve().duration
     assert found["paper"] > 0 and found["extended"] == 0, found
-    assert durations["extended"] < durations["paper"], durations
+    assert durations["paper"] < durations["extended"], durations

@@ -13,6 +13,7 @@ mod dynamics;
 mod error;
 pub mod exact;
 mod lp;
+mod minnorm;
 mod paper;
 mod polygon;
 mod schedule;

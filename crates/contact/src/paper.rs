@@ -2,12 +2,14 @@
 //! contact forces, `f(s̈, ṡ²) = ṡ² F1 + (1 − ṡ²) F0 + s̈ Fm`, which satisfies the base equations
 //! for every `(s̈, ṡ²)` because each of F1, F0, Fm does for its own right side; friction and
 //! torque limits of that model are then canonical rows. Each force is a particular
-//! (minimum-norm) solution plus a nullspace component chosen by a minimum-norm QP on Clarabel
-//! so that friction and `f_min` hold at sample points.
+//! (minimum-norm) solution plus a nullspace component chosen by a minimum-norm QP (an
+//! active-set solve, `crate::minnorm`, with Clarabel as its fallback) so that friction and
+//! `f_min` hold at sample points.
 
 use crate::base::BaseSolution;
 use crate::dynamics::Evaluator;
 use crate::lp::{DenseProblem, Outcome};
+use crate::minnorm::{MinNorm, Solve};
 use crate::system::{Actuation, PhaseSystem};
 use topp::Row;
 
@@ -21,6 +23,12 @@ pub enum Samples {
     /// `(1, 0)` that grows with `s̈` can forbid all deceleration.
     Extended,
 }
+
+/// How far inside friction and `f_min` the force model is placed at its sample points, relative
+/// to the largest force component. The least-norm force lies on the rows that bind it, so
+/// without a margin a row that binds at two samples can come out tight at rest to round-off
+/// (`+1e-14`), which reads as infeasible at rest.
+const MARGIN: f64 = 1e-9;
 
 /// The affine force model of one phase at one point (stacked world forces, `3k`).
 #[derive(Clone, Debug, Default)]
@@ -43,9 +51,11 @@ impl ForceModel {
     }
 }
 
-/// Per-thread workspace of the force-model QPs.
+/// Per-thread workspace of the force-model QPs: the active-set solve, and Clarabel problems
+/// (one per shape) as its fallback.
 #[derive(Default)]
 pub struct PaperSolver {
+    qp: MinNorm,
     problems: Vec<((usize, usize), DenseProblem)>,
     base: BaseSolution,
     tn: Vec<f64>,
@@ -57,6 +67,8 @@ pub struct PaperSolver {
     /// QPs solved, and sample points whose minimum-norm force was feasible without one.
     pub qps: usize,
     pub skipped: usize,
+    /// QPs the active-set solve gave up on, solved by Clarabel.
+    pub fallbacks: usize,
 }
 
 /// A deterministic generator (SplitMix64) for the random sample points.
@@ -179,7 +191,8 @@ impl PaperSolver {
     }
 
     /// The least-norm `F = F_p + N z` with `J_Cuᵀ F = w` and friction at each `(c, σ)`:
-    /// `T (c + σ F) ≤ t`. `None` if infeasible.
+    /// `T (c + σ F) ≤ t − δ`, with a margin `δ` of [`MARGIN`] times the largest component of
+    /// `F_p`. `None` if infeasible.
     fn solve(
         &mut self,
         sys: &PhaseSystem,
@@ -190,6 +203,7 @@ impl PaperSolver {
         let free = cols - 6;
         let mut fp = Vec::with_capacity(cols);
         self.base.min_norm(w, &mut fp);
+        let margin = MARGIN * fp.iter().fold(0.0f64, |m, f| m.max(f.abs()));
         // Feasible already? (F_p is orthogonal to the nullspace, so it is the least-norm force.)
         let mut worst = f64::NEG_INFINITY;
         let mut at = Vec::with_capacity(cols);
@@ -199,7 +213,7 @@ impl PaperSolver {
             sys.friction_values(&at, &mut self.values);
             worst = self.values.iter().fold(worst, |m, v| m.max(*v));
         }
-        if worst <= 0.0 {
+        if worst <= -margin {
             self.skipped += 1;
             return Some(fp);
         }
@@ -232,26 +246,33 @@ impl PaperSolver {
             at.extend((0..cols).map(|i| c[i] + sigma * fp[i]));
             sys.friction_values(&at, &mut self.values);
             self.a.extend(self.tn.iter().map(|v| sigma * v));
-            self.b.extend(self.values.iter().map(|v| -v));
+            self.b.extend(self.values.iter().map(|v| -v - margin));
         }
-        let key = (sys.k, pairs.len());
-        let index = match self.problems.iter().position(|(k, _)| *k == key) {
-            Some(i) => i,
-            None => {
-                self.problems.push((
-                    key,
-                    DenseProblem::new(free, 0, m * pairs.len(), Some(vec![1.0; free])),
-                ));
-                self.problems.len() - 1
+        self.qps += 1;
+        let z = match self.qp.solve(free, &self.a, &self.b) {
+            Solve::Solved => &self.qp.z,
+            Solve::Infeasible => return None,
+            Solve::Failed => {
+                self.fallbacks += 1;
+                let key = (sys.k, pairs.len());
+                let index = match self.problems.iter().position(|(k, _)| *k == key) {
+                    Some(i) => i,
+                    None => {
+                        let rows = m * pairs.len();
+                        let problem = DenseProblem::new(free, 0, rows, Some(vec![1.0; free]));
+                        self.problems.push((key, problem));
+                        self.problems.len() - 1
+                    }
+                };
+                let problem = &mut self.problems[index].1;
+                if problem.solve(&vec![0.0; free], &self.a, &self.b) != Outcome::Solved {
+                    return None;
+                }
+                &problem.z
             }
         };
-        self.qps += 1;
-        let problem = &mut self.problems[index].1;
-        if problem.solve(&vec![0.0; free], &self.a, &self.b) != Outcome::Solved {
-            return None;
-        }
         let mut f = Vec::with_capacity(cols);
-        self.base.with_nullspace(&fp, &problem.z, &mut f);
+        self.base.with_nullspace(&fp, z, &mut f);
         Some(f)
     }
 }

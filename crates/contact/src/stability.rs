@@ -65,11 +65,13 @@ pub struct StabilityStats {
     /// Exact mode: polygons the walk left to the refinement on numerical trouble, plus the
     /// refinement's LPs solved again cold (or by Clarabel).
     pub lp_fallbacks: usize,
-    /// Paper mode: QPs solved, sample points whose least-norm force needed no QP, and grid
-    /// points whose force model fell back to random samples.
+    /// Paper mode: QPs solved, sample points whose least-norm force needed no QP, grid points
+    /// whose force model fell back to random samples, and QPs the active-set solve left to
+    /// Clarabel (its iteration cap).
     pub qps: usize,
     pub skipped: usize,
     pub sampled_points: usize,
+    pub qp_fallbacks: usize,
 }
 
 /// Contact stability along a path (see the module documentation).
@@ -244,6 +246,7 @@ impl ContactStability {
                 stats.lp_fallbacks += w.projector.fallbacks;
                 stats.qps += w.paper.qps;
                 stats.skipped += w.paper.skipped;
+                stats.qp_fallbacks += w.paper.fallbacks;
                 stats.max_edges = stats.max_edges.max(w.max_edges);
                 stats.sampled_points += w.sampled;
             }
