@@ -55,7 +55,7 @@ def verification(ref, params, result) -> tuple[float, int]:
     schedule = ref.schedule(params["mu"], params["f_min"])
     tau = ref.robot.effort_limit * params["torque"]
     started = time.perf_counter()
-    report = result.verify_contacts(ref.robot, schedule, tau, dt=0.02)
+    report = result.verify_contacts(ref.robot, schedule, tau, dt=0.02, threads=1)
     seconds = time.perf_counter() - started
     return seconds, len(report.series.t) + len(result.grid)
 

@@ -358,8 +358,10 @@ class Retimed:
         disc_radius: Optional[float] = None,
         disc_edges: int = 16,
         floor_height: float = 0.0,
+        threads: int = 0,
     ) -> ContactReport:
-        """The exact contact-force check at every sample and grid point."""
+        """The exact contact-force check at every sample and grid point, on ``threads``
+        threads (0: one per core; the same report for any count)."""
     def feedforward(
         self,
         robot: Robot,

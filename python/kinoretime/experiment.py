@@ -423,25 +423,37 @@ def binding(retimer: kr.Retimer, result, robot: kr.Robot | None = None) -> list:
         ]
     )
     active = values / scale > -1e-6
-    families = {}
-    grid = result.grid
-    # The exact polygon stops at ṡ² = SPEED_CAP: there the cap binds, not the contacts.
-    capped = x >= SPEED_CAP * (1 - 1e-6)
-    for i, k in zip(*np.nonzero(active)):
+
+    def family_of(label):
         # Joint rows keep their joint ("torque[L_KNEE_P]"); contact and ZMP rows their family.
-        base = table.labels[k].split(" (")[0]
+        base = label.split(" (")[0]
         family = (
             base if base.startswith(("torque", "velocity", "acceleration")) else base.split("[")[0]
         )
-        if capped[i] and family == "contact stability":
-            family = "speed cap"
         inner = family.removeprefix("velocity[").removesuffix("]")
         if family.startswith("velocity[") and inner in names:
             family = f"velocity[{names[inner]}]"
-        entry = families.setdefault(family, [0, grid[i], grid[i]])
-        entry[0] += 1
-        entry[2] = grid[i]
-    return sorted(((f, c, a, b) for f, (c, a, b) in families.items()), key=lambda e: -e[1])
+        return family
+
+    # One family per column, then per (grid point, column) where a row binds; the exact
+    # polygon stops at ṡ² = SPEED_CAP: there the cap binds, not the contacts.
+    column_family = [family_of(label) for label in table.labels]
+    kinds = sorted(set(column_family)) + ["speed cap"]
+    column_kind = np.array([kinds.index(f) for f in column_family], dtype=int)
+    rows, cols = np.nonzero(active)
+    kind = column_kind[cols]
+    capped = x[rows] >= SPEED_CAP * (1 - 1e-6)
+    if "contact stability" in kinds:
+        kind[capped & (kind == kinds.index("contact stability"))] = kinds.index("speed cap")
+    grid = result.grid
+    families = []
+    for k in np.unique(kind):
+        at = rows[kind == k]
+        families.append((kinds[k], len(at), grid[at.min()], grid[at.max()]))
+    # Most frequent first; ties in the order each family first binds (by point, then row).
+    flat = rows * active.shape[1] + cols
+    first = {f: flat[kind == kinds.index(f)].min() for f, *_ in families}
+    return sorted(families, key=lambda e: (-e[1], first[e[0]]))
 
 
 def check_reference(

@@ -692,10 +692,11 @@ impl Retimed {
     /// and at every grid point, solving the exact contact-force problem at each state (a
     /// `ContactReport`). The ZMP is judged in `polygons` (as in `Retimer.zmp`), in a disc of
     /// `disc_radius`, or by default in the support polygon of the active contacts; the floor
-    /// at `floor_height`.
+    /// at `floor_height`. The states are checked on `threads` threads (0: one per core), with
+    /// the same report for any count.
     #[pyo3(signature = (
         robot, schedule, tau_max, dt = 0.01, polygons = None, disc_radius = None, disc_edges = 16,
-        floor_height = 0.0
+        floor_height = 0.0, threads = 0
     ))]
     fn verify_contacts<'py>(
         &self,
@@ -708,6 +709,7 @@ impl Retimed {
         disc_radius: Option<f64>,
         disc_edges: usize,
         floor_height: f64,
+        threads: usize,
     ) -> PyResult<crate::results::ContactReport> {
         let region = match (polygons, disc_radius) {
             (Some(_), Some(_)) => {
@@ -741,6 +743,7 @@ impl Retimed {
                     path.as_ref(),
                     &timing,
                     dt,
+                    threads,
                 )
             })
             .map_err(crate::contact::contact_err)?;

@@ -533,12 +533,13 @@ def test_zmp_in_the_support_polygon(pairs, name):
 
 @pytest.mark.parametrize("mode", ["exact", "paper"])
 def test_rows_and_retiming_do_not_depend_on_the_thread_count(pairs, mode):
-    """Rows are built in parallel over grid points: 1, 2 and 4 threads give the same rows and
-    the same retiming, bit for bit."""
+    """Rows are built in parallel over grid points, and the verification's states in blocks:
+    1, 2 and 4 threads give the same rows, the same retiming and the same verification
+    report, bit for bit (the report's states span several blocks)."""
     pair = pairs("g1")
     schedule = kr.ContactSchedule([(0.0, 1.5, feet("g1")), (1.5, 3.0, feet("g1", mu=0.6))])
     path = sway_path(pair, seed=12)
-    tables, durations = [], []
+    tables, durations, reports = [], [], []
     for threads in (1, 2, 4):
         retimer = kr.Retimer(path, np.unique(np.r_[np.linspace(0, 3, 61), 1.5]))
         retimer.contact_stability(
@@ -549,10 +550,21 @@ def test_rows_and_retiming_do_not_depend_on_the_thread_count(pairs, mode):
         tables.append(np.stack([table.a, table.b, table.c]))
         result = retimer.solve()
         durations.append((result.duration, result.sd.copy()))
+        report = result.verify_contacts(
+            pair.robot, schedule, pair.robot.effort_limit, dt=0.002, threads=threads
+        )
+        assert report.samples > 3 * 64
+        reports.append(report)
     for table, (duration, sd) in zip(tables[1:], durations[1:]):
         np.testing.assert_array_equal(table, tables[0])
         assert duration == durations[0][0]
         np.testing.assert_array_equal(sd, durations[0][1])
+    for report in reports[1:]:
+        assert report.as_dict() == reports[0].as_dict()
+        for name in ("margin", "torque_ratio", "zmp_margin"):
+            np.testing.assert_array_equal(
+                getattr(report.series, name), getattr(reports[0].series, name)
+            )
 
 
 def g1_on_surfaces(slope_deg=10.0, mu=0.8, hand_f_min=20.0):

@@ -14,7 +14,8 @@ pub struct BaseSolution {
     r11: [[f64; 6]; 6],
     /// `N`, row-major `3k x (3k − 6)`.
     pub nullspace: Vec<f64>,
-    /// Scratch: the matrix being factored, the Householder vectors, one column of `Q`.
+    /// Scratch: the matrix being factored (then `Q`), the Householder vectors, one row of
+    /// `vᵀ Q`.
     work: Vec<f64>,
     reflectors: Vec<f64>,
     column: Vec<f64>,
@@ -72,28 +73,35 @@ impl BaseSolution {
         self.r11 = std::array::from_fn(|i| {
             std::array::from_fn(|j| if j >= i { a[j * m + i] } else { 0.0 })
         });
-        // Columns of Q: Q e_c = H_0 (H_1 (⋯ H_5 e_c)).
-        self.q1.resize(m * 6, 0.0);
-        self.nullspace.resize(m * self.free, 0.0);
-        let e = &mut self.column;
-        for c in 0..m {
-            e.clear();
-            e.resize(m, 0.0);
-            e[c] = 1.0;
-            for j in (0..6).rev() {
-                let vj = &v[j * m..(j + 1) * m];
-                let dot: f64 = (j..m).map(|r| vj[r] * e[r]).sum();
-                for r in j..m {
-                    e[r] -= 2.0 * dot * vj[r];
-                }
+        // Q = H_0 (H_1 (⋯ (H_5 I))), row-major in `work`, the last reflector first. H_j
+        // touches rows j.. only, and there only columns j.. differ from the identity's, so it
+        // is a rank-one update of those rows: y = v_jᵀ Q, then Q −= 2 v_j y (sweeps along
+        // rows, which vectorize; a reflector applied to each column of Q took 1.5 times as
+        // long on G1's 24 rows, docs/performance.md).
+        let q = &mut self.work;
+        q.clear();
+        q.resize(m * m, 0.0);
+        (0..m).for_each(|i| q[i * m + i] = 1.0);
+        let y = &mut self.column;
+        for j in (0..6).rev() {
+            let vj = &v[j * m..(j + 1) * m];
+            y.clear();
+            y.resize(m - j, 0.0);
+            for r in j..m {
+                let row = &q[r * m + j..(r + 1) * m];
+                y.iter_mut().zip(row).for_each(|(y, q)| *y += vj[r] * q);
             }
-            for (r, &value) in e.iter().enumerate() {
-                if c < 6 {
-                    self.q1[r * 6 + c] = value;
-                } else {
-                    self.nullspace[r * self.free + (c - 6)] = value;
-                }
+            for r in j..m {
+                let f = 2.0 * vj[r];
+                let row = &mut q[r * m + j..(r + 1) * m];
+                row.iter_mut().zip(y.iter()).for_each(|(q, y)| *q -= f * y);
             }
+        }
+        self.q1.clear();
+        self.nullspace.clear();
+        for row in q.chunks_exact(m) {
+            self.q1.extend_from_slice(&row[..6]);
+            self.nullspace.extend_from_slice(&row[6..]);
         }
         true
     }
@@ -133,11 +141,5 @@ impl BaseSolution {
                 }
             }
         }
-    }
-
-    /// Column `j` of `N` into `out`.
-    pub fn nullspace_column(&self, j: usize, out: &mut Vec<f64>) {
-        out.clear();
-        out.extend((0..self.cols).map(|r| self.nullspace[r * self.free + j]));
     }
 }

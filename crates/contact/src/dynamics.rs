@@ -23,6 +23,10 @@ pub struct Evaluator {
     pub jc: Vec<f64>,
     /// World positions of the contact points of the last [`Evaluator::contact_jacobian`].
     pub points: Vec<Vector3<f64>>,
+    /// The configuration whose local joint placements are in `data` (left by the last
+    /// dynamics or kinematics): [`Evaluator::contact_jacobian`] at the same bits composes
+    /// them instead of evaluating the joints again.
+    placed: Vec<f64>,
 }
 
 impl Evaluator {
@@ -36,6 +40,7 @@ impl Evaluator {
             wrench: [[0.0; 6]; 3],
             jc: vec![0.0; 3 * max_points * nv],
             points: Vec::with_capacity(max_points),
+            placed: Vec::new(),
             model,
         }
     }
@@ -48,7 +53,9 @@ impl Evaluator {
     pub fn evaluate(&mut self, q: &[f64], qs: &[f64], qss: &[f64]) -> Result<(), InputError> {
         let (m, d) = (&*self.model, &mut self.data);
         let coefficients = [&mut self.a[..], &mut self.b[..], &mut self.g[..]];
+        self.placed.clear();
         rbd::path_inverse_dynamics(m, d, q, qs, qss, coefficients)?;
+        self.placed.extend_from_slice(q);
         if m.is_floating() {
             // The free-flyer hangs from the universe: its placement in its parent is its world
             // placement.
@@ -75,7 +82,9 @@ impl Evaluator {
     /// `self.wrench[2]`.
     pub fn inverse_dynamics(&mut self, q: &[f64], v: &[f64], a: &[f64]) -> Result<(), InputError> {
         let (m, d) = (&*self.model, &mut self.data);
+        self.placed.clear();
         self.g.copy_from_slice(rbd::rnea(m, d, q, v, a)?.as_slice());
+        self.placed.extend_from_slice(q);
         if m.is_floating() {
             let g = &self.g;
             let f = d.li_mi[1].act_force(&Force {
@@ -104,7 +113,13 @@ impl Evaluator {
     ) -> Result<usize, InputError> {
         let (m, d) = (&*self.model, &mut self.data);
         let nv = m.nv();
-        rbd::compute_joint_jacobians(m, d, q)?;
+        if self.placed == q {
+            rbd::joint_jacobians_from_local_placements(m, d);
+        } else {
+            self.placed.clear();
+            rbd::compute_joint_jacobians(m, d, q)?;
+            self.placed.extend_from_slice(q);
+        }
         self.points.clear();
         let mut row = 0;
         for &c in contacts {
@@ -134,6 +149,7 @@ impl Evaluator {
         out: &mut Vec<(f64, Vector3<f64>, Vector3<f64>)>,
     ) -> Result<Vector3<f64>, InputError> {
         let (m, d) = (&*self.model, &mut self.data);
+        self.placed.clear();
         let com = rbd::center_of_mass(m, d, q, Some(v), Some(a))?;
         out.clear();
         for i in 1..m.njoints() {

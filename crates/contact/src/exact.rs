@@ -55,7 +55,6 @@ pub struct Projector {
     h: Vec<f64>,
     bounds: Vec<(usize, usize)>,
     scratch: [Vec<f64>; 4],
-    column: Vec<f64>,
     /// `J_aᵀ N`, row-major `limited x free`.
     torque_nullspace: Vec<f64>,
     /// The fallback for LPs the simplex fails on numerically.
@@ -119,11 +118,7 @@ impl Projector {
         (0..rows).for_each(|r| g[r * n] = tmp[r]);
         sys.friction_product(fb, tmp);
         (0..rows).for_each(|r| g[r * n + 1] = tmp[r]);
-        for j in 0..free {
-            self.base.nullspace_column(j, &mut self.column);
-            sys.friction_product(&self.column, tmp);
-            (0..rows).for_each(|r| g[r * n + 2 + j] = tmp[r]);
-        }
+        sys.friction_times(&self.base.nullspace, free, &mut g[2..], n);
         sys.friction_values(fg, tmp);
         h.extend(tmp.iter().map(|v| -v));
         // Torques: τ_l = (A_l − J_l F_a) s̈ + (B_l − J_l F_b) ṡ² − J_l N z + G_l − J_l F_g.

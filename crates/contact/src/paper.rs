@@ -59,8 +59,6 @@ pub struct PaperSolver {
     problems: Vec<((usize, usize), DenseProblem)>,
     base: BaseSolution,
     tn: Vec<f64>,
-    t_rows: Vec<f64>,
-    t_rhs: Vec<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
     values: Vec<f64>,
@@ -220,25 +218,10 @@ impl PaperSolver {
         if free == 0 {
             return None;
         }
-        // T N, per point block (5 x 3) times the point's 3 rows of N.
+        let m = 5 * sys.k;
         self.tn.clear();
-        self.t_rows.clear();
-        self.t_rhs.clear();
-        sys.friction_rows(cols, 0, 1.0, &mut self.t_rows, &mut self.t_rhs);
-        let m = self.t_rhs.len();
-        for r in 0..m {
-            let i = r / 5;
-            for j in 0..free {
-                self.tn.push(
-                    (0..3)
-                        .map(|d| {
-                            self.t_rows[r * cols + 3 * i + d]
-                                * self.base.nullspace[(3 * i + d) * free + j]
-                        })
-                        .sum(),
-                );
-            }
-        }
+        self.tn.resize(m * free, 0.0);
+        sys.friction_times(&self.base.nullspace, free, &mut self.tn, free);
         self.a.clear();
         self.b.clear();
         for (c, sigma) in pairs {

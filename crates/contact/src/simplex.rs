@@ -51,9 +51,13 @@ pub struct Simplex {
     /// The current vertex.
     pub w: Vec<f64>,
     lambda: Vec<f64>,
-    lu: Lu,
     /// `G_B⁻¹`, row-major `n x n` (current when `factored`).
     inverse: Vec<f64>,
+    /// `1 / ‖g_i‖` per row, as loaded.
+    scales: Vec<f64>,
+    /// Scratch of the inversion: its row swaps and the pivot row.
+    swaps: Vec<usize>,
+    pivot_row: Vec<f64>,
     /// Rank-one updates of `inverse` since it was last computed afresh.
     updates: usize,
     /// `h − G w` per row, kept along primal moves (valid when `slacks_valid`).
@@ -91,25 +95,40 @@ impl Simplex {
         self.g.clear();
         self.g.extend_from_slice(g);
         self.h.clear();
+        self.unit.clear();
+        // The rows' scales first, in a loop of their own (its square roots and divisions
+        // vectorize).
+        self.scales.clear();
+        self.scales.extend(
+            self.g
+                .chunks_exact(n.max(1))
+                .take(m)
+                .map(|row| dot(row, row)),
+        );
+        self.scales
+            .iter_mut()
+            .for_each(|v| *v = if *v > 0.0 { 1.0 / v.sqrt() } else { 1.0 });
         for (i, &h_i) in h.iter().enumerate() {
             let row = &mut self.g[i * n..(i + 1) * n];
-            let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let scale = if norm > 0.0 { 1.0 / norm } else { 1.0 };
-            row.iter_mut().for_each(|v| *v *= scale);
+            let scale = self.scales[i];
+            let (mut nonzeros, mut last) = (0, 0);
+            for (j, v) in row.iter_mut().enumerate() {
+                *v *= scale;
+                if *v != 0.0 {
+                    (nonzeros, last) = (nonzeros + 1, j);
+                }
+            }
+            self.unit.push(if nonzeros == 1 {
+                (last, row[last])
+            } else {
+                (usize::MAX, 0.0)
+            });
             let hi = h_i * scale;
             // Deterministic tightening in [0, 1e-12 (1 + |h|)] against degeneracy.
             let jitter =
                 ((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
             self.h.push(hi - 1e-12 * (1.0 + hi.abs()) * jitter);
         }
-        self.unit.clear();
-        self.unit.extend(self.g.chunks(n.max(1)).take(m).map(|row| {
-            let mut nonzero = row.iter().enumerate().filter(|(_, v)| **v != 0.0);
-            match (nonzero.next(), nonzero.next()) {
-                (Some((j, &v)), None) => (j, v),
-                _ => (usize::MAX, 0.0),
-            }
-        }));
         self.slacks.resize(m, 0.0);
         self.gd.resize(m, 0.0);
         self.slacks_valid = false;
@@ -117,8 +136,8 @@ impl Simplex {
         self.lambda.resize(n, 0.0);
         self.rhs.resize(n, 0.0);
         self.sol.resize(n, 0.0);
-        self.lu.a.resize(n * n, 0.0);
-        self.lu.perm.resize(n, 0);
+        self.swaps.resize(n, 0);
+        self.pivot_row.resize(n, 0.0);
         self.inverse.resize(n * n, 0.0);
     }
 
@@ -190,6 +209,11 @@ impl Simplex {
             }
         }
         self.solve(c, bounds)
+    }
+
+    /// Drops the basis: the next [`Simplex::solve_warm`] starts cold.
+    pub fn forget(&mut self) {
+        self.basis.clear();
     }
 
     /// Solves for a new objective from the last optimal vertex (same rows).
@@ -323,21 +347,10 @@ impl Simplex {
     fn factor(&mut self) -> bool {
         let n = self.n;
         for (k, &r) in self.basis.iter().enumerate() {
-            self.lu.a[k * n..(k + 1) * n].copy_from_slice(&self.g[r * n..(r + 1) * n]);
+            self.inverse[k * n..(k + 1) * n].copy_from_slice(&self.g[r * n..(r + 1) * n]);
         }
-        self.factored = self.lu.factor(n);
-        if self.factored {
-            // Column j of the inverse solves G_B x = e_j.
-            for j in 0..n {
-                self.rhs.fill(0.0);
-                self.rhs[j] = 1.0;
-                self.lu.solve(&self.rhs, &mut self.sol);
-                for (t, v) in self.sol.iter().enumerate() {
-                    self.inverse[t * n + j] = *v;
-                }
-            }
-            self.updates = 0;
-        }
+        self.factored = invert(&mut self.inverse, n, &mut self.swaps, &mut self.pivot_row);
+        self.updates = 0;
         self.factored
     }
 
@@ -451,13 +464,10 @@ impl Simplex {
     }
 
     fn slack(&self, i: usize) -> f64 {
-        self.h[i]
-            - self
-                .row(i)
-                .iter()
-                .zip(&self.w)
-                .map(|(a, b)| a * b)
-                .sum::<f64>()
+        match self.unit[i] {
+            (j, v) if j < self.n => self.h[i] - v * self.w[j],
+            _ => self.h[i] - dot(self.row(i), &self.w),
+        }
     }
 
     /// Dual simplex: keeps `λ ≥ 0` and makes the most violated row active until none is.
@@ -579,73 +589,56 @@ pub fn push_bounds(
     }
 }
 
-/// A dense LU factorization with partial pivoting, in place (row-major `n x n`).
-#[derive(Default)]
-struct Lu {
-    a: Vec<f64>,
-    perm: Vec<usize>,
-    n: usize,
-}
-
-impl Lu {
-    /// Factors `self.a` (`P A = L U`, unit `L`); false if a pivot is below `PIVOT_TOL`.
-    fn factor(&mut self, n: usize) -> bool {
-        self.n = n;
-        let a = &mut self.a;
-        for (i, p) in self.perm.iter_mut().enumerate() {
-            *p = i;
-        }
-        for k in 0..n {
-            let (mut best, mut at) = (0.0, k);
-            for i in k..n {
-                let v = a[i * n + k].abs();
-                if v > best {
-                    best = v;
-                    at = i;
-                }
-            }
-            if best <= PIVOT_TOL {
-                return false;
-            }
-            if at != k {
-                for j in 0..n {
-                    a.swap(k * n + j, at * n + j);
-                }
-                self.perm.swap(k, at);
-            }
-            let pivot = a[k * n + k];
-            for i in k + 1..n {
-                let f = a[i * n + k] / pivot;
-                a[i * n + k] = f;
-                if f != 0.0 {
-                    for j in k + 1..n {
-                        a[i * n + j] -= f * a[k * n + j];
-                    }
-                }
+/// Inverts the row-major `n x n` matrix `a` in place by Gauss–Jordan elimination with partial
+/// pivoting; false if a pivot is below `PIVOT_TOL` (the rows are normalized). Its pivots are
+/// those of an LU factorization with partial pivoting. Every step is a sweep along whole rows,
+/// which vectorizes: an LU solved for each column of the identity took about twice as long
+/// at `n = 19` (G1's verification LPs, docs/performance.md).
+fn invert(a: &mut [f64], n: usize, swaps: &mut [usize], pivot_row: &mut [f64]) -> bool {
+    for k in 0..n {
+        let (mut best, mut at) = (0.0, k);
+        for i in k..n {
+            let v = a[i * n + k].abs();
+            if v > best {
+                (best, at) = (v, i);
             }
         }
-        true
-    }
-
-    /// Solves `A x = b` with the factors.
-    fn solve(&self, b: &[f64], x: &mut [f64]) {
-        let (n, a) = (self.n, &self.a);
-        // L y = P b, then U x = y.
-        for i in 0..n {
-            let mut s = b[self.perm[i]];
-            for j in 0..i {
-                s -= a[i * n + j] * x[j];
-            }
-            x[i] = s;
+        if best <= PIVOT_TOL {
+            return false;
         }
-        for i in (0..n).rev() {
-            let mut s = x[i];
-            for j in i + 1..n {
-                s -= a[i * n + j] * x[j];
+        swaps[k] = at;
+        if at != k {
+            for j in 0..n {
+                a.swap(k * n + j, at * n + j);
             }
-            x[i] = s / a[i * n + i];
+        }
+        // Row k becomes the pivot row over the pivot; its column k holds the inverse's.
+        let inv = 1.0 / a[k * n + k];
+        a[k * n + k] = 1.0;
+        let row_k = &mut a[k * n..(k + 1) * n];
+        row_k.iter_mut().for_each(|v| *v *= inv);
+        pivot_row.copy_from_slice(row_k);
+        for i in (0..n).filter(|&i| i != k) {
+            let row = &mut a[i * n..(i + 1) * n];
+            let f = row[k];
+            if f != 0.0 {
+                row[k] = 0.0;
+                row.iter_mut()
+                    .zip(&*pivot_row)
+                    .for_each(|(v, p)| *v -= f * p);
+            }
         }
     }
+    // The row swaps of the elimination are column swaps of the inverse, last first.
+    for k in (0..n).rev() {
+        let p = swaps[k];
+        if p != k {
+            for i in 0..n {
+                a.swap(i * n + k, i * n + p);
+            }
+        }
+    }
+    true
 }
 
 #[cfg(test)]

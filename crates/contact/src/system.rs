@@ -136,17 +136,7 @@ impl PhaseSystem {
         rhs: &mut Vec<f64>,
     ) {
         for i in 0..self.k {
-            let (mu, axes) = (self.mu[i], &self.axes[i]);
-            let (t1, t2, n) = (axes.column(0), axes.column(1), axes.column(2));
-            // (±t1 ± t2 − μ n) · f ≤ 0 and −n · f ≤ −f_min.
-            let faces = [
-                t1 + t2 - n * mu,
-                t1 - t2 - n * mu,
-                -t1 + t2 - n * mu,
-                -t1 - t2 - n * mu,
-                -n,
-            ];
-            for (r, face) in faces.iter().enumerate() {
+            for (r, face) in self.faces(i).iter().enumerate() {
                 let start = rows.len();
                 rows.resize(start + width, 0.0);
                 for d in 0..3 {
@@ -157,6 +147,37 @@ impl PhaseSystem {
                 } else {
                     0.0
                 });
+            }
+        }
+    }
+
+    /// The rows of `T` at point `i` (world frame): `(±t1 ± t2 − μ n) · f ≤ 0` and
+    /// `−n · f ≤ −f_min`.
+    fn faces(&self, i: usize) -> [Vector3<f64>; ROWS_PER_POINT] {
+        let (mu, axes) = (self.mu[i], &self.axes[i]);
+        let (t1, t2, n) = (axes.column(0), axes.column(1), axes.column(2));
+        [
+            t1 + t2 - n * mu,
+            t1 - t2 - n * mu,
+            -t1 + t2 - n * mu,
+            -t1 - t2 - n * mu,
+            -n,
+        ]
+    }
+
+    /// `T M` for `M` row-major `3k x cols`: row `r` of the product into
+    /// `out[r * stride..r * stride + cols]` (`5k` rows).
+    pub fn friction_times(&self, m: &[f64], cols: usize, out: &mut [f64], stride: usize) {
+        for i in 0..self.k {
+            let block = &m[3 * i * cols..3 * (i + 1) * cols];
+            let (m0, rest) = block.split_at(cols);
+            let (m1, m2) = rest.split_at(cols);
+            for (r, face) in self.faces(i).iter().enumerate() {
+                let at = (ROWS_PER_POINT * i + r) * stride;
+                let row = &mut out[at..at + cols];
+                for (j, o) in row.iter_mut().enumerate() {
+                    *o = face[0] * m0[j] + face[1] * m1[j] + face[2] * m2[j];
+                }
             }
         }
     }

@@ -6,7 +6,6 @@ use crate::base::BaseSolution;
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::lp::{DenseProblem, Outcome};
-use crate::polygon::Polygon;
 use crate::schedule::ContactSchedule;
 use crate::simplex::{push_bounds, Simplex, Status};
 use crate::system::{Actuation, PhaseSystem};
@@ -33,12 +32,13 @@ pub struct Verifier {
     /// The nullspace coordinates of the last LP's forces (`f = f_p + N z`; zeros if none).
     z: Vec<f64>,
     force: Vec<f64>,
-    column: Vec<f64>,
     /// `J_aᵀ N`, row-major `limited x free`.
     torque_nullspace: Vec<f64>,
     tmp: Vec<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
+    /// The LP's objective.
+    cost: Vec<f64>,
 }
 
 /// Bound on each nullspace coordinate of the forces, times the robot's weight.
@@ -67,22 +67,24 @@ impl Verifier {
             fp: Vec::new(),
             z: Vec::new(),
             force: Vec::new(),
-            column: Vec::new(),
             torque_nullspace: Vec::new(),
             tmp: Vec::new(),
+            cost: Vec::new(),
             a: Vec::new(),
             b: Vec::new(),
         })
     }
 
     /// The phases active at `s` (both at a support switch).
-    fn phases(&self, s: f64) -> Vec<usize> {
+    /// Drops the LPs' last bases: the next state's LPs start cold.
+    pub fn forget(&mut self) {
+        self.lps.iter_mut().for_each(|(_, lp)| lp.forget());
+    }
+
+    /// The phases at `s`: one, or at a support switch the two sides (`l`, then `r`).
+    fn phases(&self, s: f64) -> ([usize; 2], usize) {
         let (l, r) = self.schedule.phases_at(s, 1e-9 * (1.0 + s.abs()));
-        if l == r {
-            vec![l]
-        } else {
-            vec![l, r]
-        }
+        ([l, r], if l == r { 1 } else { 2 })
     }
 
     /// The contact-force margin at `(q, v, a)`: the largest `m` such that some force meets the
@@ -123,8 +125,8 @@ impl Verifier {
             .inverse_dynamics(q, v, a)
             .map_err(|e| ContactError::Input(e.to_string()))?;
         let zmp = z0.and_then(|z0| crate::zmp::zmp_of(&self.eval.wrench[2], z0));
-        let phases = self.phases(s);
-        if phases.len() > 1 {
+        let (phases, count) = self.phases(s);
+        if count > 1 {
             let m = self.worst_loaded(q, s, true, 0.0)?;
             let ratio = self.worst_loaded(q, s, false, (-m).max(0.0))?;
             return Ok((m, ratio, zmp));
@@ -164,7 +166,8 @@ impl Verifier {
         slack: f64,
     ) -> Result<f64, ContactError> {
         let mut worst = if margin { f64::INFINITY } else { 0.0f64 };
-        for phase in self.phases(s) {
+        let (phases, count) = self.phases(s);
+        for &phase in &phases[..count] {
             self.sys
                 .load(&mut self.eval, q, &self.schedule, phase, &self.act)?;
             let value = self.solve(margin, slack);
@@ -203,11 +206,7 @@ impl Verifier {
         h.clear();
         let rows = 5 * self.sys.k;
         g.resize(rows * n, 0.0);
-        for j in 0..free {
-            self.base.nullspace_column(j, &mut self.column);
-            self.sys.friction_product(&self.column, &mut self.tmp);
-            (0..rows).for_each(|r| g[r * n + j] = self.tmp[r]);
-        }
+        self.sys.friction_times(&self.base.nullspace, free, g, n);
         if margin {
             (0..rows).for_each(|r| g[r * n + free] = self.weight);
         }
@@ -260,11 +259,13 @@ impl Verifier {
         };
         let lp = &mut self.lps[at].1;
         lp.load(g, h, n);
-        let mut c = vec![0.0; n];
+        let c = &mut self.cost;
+        c.clear();
+        c.resize(n, 0.0);
         c[free] = if margin { 1.0 } else { -1.0 };
-        let mut status = lp.solve_warm(&c, &self.bounds);
+        let mut status = lp.solve_warm(c, &self.bounds);
         if status == Status::Failed {
-            status = lp.solve(&c, &self.bounds);
+            status = lp.solve(c, &self.bounds);
         }
         self.z.clear();
         self.z.resize(free, 0.0);
@@ -306,7 +307,8 @@ impl Verifier {
             .inverse_dynamics(q, v, a)
             .map_err(|e| ContactError::Input(e.to_string()))?;
         let mut best: Option<FeedForward> = None;
-        for phase in self.phases(s) {
+        let (phases, count) = self.phases(s);
+        for &phase in &phases[..count] {
             self.sys
                 .load(&mut self.eval, q, &self.schedule, phase, &self.act)?;
             let margin = self.solve(true, 0.0);
@@ -486,9 +488,28 @@ pub struct ContactReport {
     pub series: Vec<[f64; 7]>,
 }
 
+/// States per block of [`verify_contacts`]. Each block starts its LPs cold and then warm-starts
+/// them from state to state, so the report does not depend on how many threads share the
+/// blocks.
+const VERIFY_BLOCK: usize = 64;
+
+/// One state's check: contact-force margin, torque ratio, ZMP (if judged) and its distance to
+/// the edge of its region (positive inside).
+#[derive(Clone, Copy)]
+struct Assessment {
+    margin: f64,
+    ratio: f64,
+    zmp: Option<[f64; 2]>,
+    distance: f64,
+}
+
+/// A block's index and its states' checks, or the first error among them.
+type Block = (usize, Result<Vec<Assessment>, ContactError>);
+
 /// Checks `timing` on `path` at every `dt` and at every grid point (with the `s̈` of both
 /// adjacent segments). The ZMP (on the floor at height `floor`) is judged against `zmp` if
-/// given, else against the support polygon of the active contacts.
+/// given, else against the support polygon of the active contacts. The states are checked in
+/// blocks of 64 on `threads` threads (0: one per core); the report is the same for any count.
 #[allow(clippy::too_many_arguments)]
 pub fn verify_contacts(
     model: Arc<Model>,
@@ -499,8 +520,10 @@ pub fn verify_contacts(
     path: &dyn Path,
     timing: &Timing,
     dt: f64,
+    threads: usize,
 ) -> Result<ContactReport, ContactError> {
-    let mut verifier = Verifier::new(model.clone(), schedule, tau_max)?;
+    // Bad limits or contacts are reported before any thread starts.
+    Verifier::new(model.clone(), schedule.clone(), tau_max)?;
     let times = timing
         .sample_times(dt)
         .map_err(|e| ContactError::Input(e.to_string()))?;
@@ -520,8 +543,83 @@ pub fn verify_contacts(
             states.push((s, sd, profile.sdd_start(i), true));
         }
     }
-    let (nq, nv) = (path.nq(), path.nv());
-    let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
+    // The ZMP is judged on the floor: with a contact off it, only where asked (an error).
+    let judge_zmp = match zmp {
+        Some(_) => schedule.require_floor("the ZMP check").map(|()| true)?,
+        None => schedule.contacts().iter().all(|c| c.on_floor()),
+    };
+    let support = ZmpRegion::Support(schedule.clone());
+    let region = zmp.unwrap_or(&support);
+    let blocks = states.len().div_ceil(VERIFY_BLOCK);
+    let threads = match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .clamp(1, blocks.max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let worker = || -> Result<Vec<Block>, ContactError> {
+        let mut verifier = Verifier::new(model.clone(), schedule.clone(), tau_max)?;
+        let mut region_eval = Evaluator::new(model.clone(), region.max_points());
+        let (nq, nv) = (path.nq(), path.nv());
+        let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
+        let mut bodies = Vec::new();
+        let mut done = Vec::new();
+        loop {
+            let b = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if b >= blocks {
+                return Ok(done);
+            }
+            verifier.forget();
+            let block = &states[b * VERIFY_BLOCK..((b + 1) * VERIFY_BLOCK).min(states.len())];
+            let mut found = Vec::with_capacity(block.len());
+            for &(s, sd, sdd, _) in block {
+                path.eval(s, &mut q, &mut qs, &mut qss);
+                let (v, a) = crate::dynamics::retimed_state(&qs, &qss, sd, sdd);
+                let assessed = verifier
+                    .assess(&q, &v, &a, s, judge_zmp.then_some(floor))
+                    .and_then(|(margin, ratio, zmp)| {
+                        let distance = if !judge_zmp {
+                            f64::NAN
+                        } else if let Some(p) = zmp {
+                            region
+                                .polygons_at(s, &mut region_eval, &q, &mut bodies)?
+                                .iter()
+                                .map(|poly| poly.signed_distance(p))
+                                .fold(f64::INFINITY, f64::min)
+                        } else {
+                            f64::NEG_INFINITY
+                        };
+                        Ok(Assessment {
+                            margin,
+                            ratio,
+                            zmp,
+                            distance,
+                        })
+                    });
+                match assessed {
+                    Ok(a) => found.push(a),
+                    Err(e) => {
+                        done.push((b, Err(e)));
+                        break;
+                    }
+                }
+            }
+            if found.len() == block.len() {
+                done.push((b, Ok(found)));
+            }
+        }
+    };
+    let mut results: Vec<Block> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads).map(|_| scope.spawn(worker)).collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a verification worker panicked"))
+            .collect::<Result<Vec<_>, _>>()
+    })?
+    .into_iter()
+    .flatten()
+    .collect();
+    results.sort_by_key(|(b, _)| *b);
     let inf = f64::INFINITY;
     let mut r = ContactReport {
         margin: inf,
@@ -536,53 +634,30 @@ pub fn verify_contacts(
         samples: states.len(),
         series: Vec::with_capacity(timed),
     };
-    // The ZMP is judged on the floor: with a contact off it, only where asked (an error).
-    let judge_zmp = match zmp {
-        Some(_) => verifier
-            .schedule
-            .require_floor("the ZMP check")
-            .map(|()| true)?,
-        None => verifier.schedule.contacts().iter().all(|c| c.on_floor()),
-    };
-    let support = ZmpRegion::Support(verifier.schedule.clone());
-    let region = zmp.unwrap_or(&support);
-    let mut region_eval = Evaluator::new(model, region.max_points());
-    let mut bodies = Vec::new();
-    for (k, &(s, sd, sdd, on_grid)) in states.iter().enumerate() {
-        path.eval(s, &mut q, &mut qs, &mut qss);
-        let (v, a) = crate::dynamics::retimed_state(&qs, &qss, sd, sdd);
-        let (m, ratio, point) = verifier.assess(&q, &v, &a, s, judge_zmp.then_some(floor))?;
-        if m < r.margin {
-            (r.margin, r.margin_s) = (m, s);
-        }
-        if on_grid && m < r.grid_margin {
-            (r.grid_margin, r.grid_margin_s) = (m, s);
-        }
-        if ratio > r.torque_ratio {
-            (r.torque_ratio, r.torque_ratio_s) = (ratio, s);
-        }
-        let (point, d) = if judge_zmp {
-            let polygons: Vec<Polygon> =
-                region.polygons_at(s, &mut region_eval, &q, &mut bodies)?;
-            let d = match point {
-                Some(p) => polygons
-                    .iter()
-                    .map(|poly| poly.signed_distance(p))
-                    .fold(inf, f64::min),
-                None => f64::NEG_INFINITY,
-            };
-            (point, d)
-        } else {
-            (None, f64::NAN)
-        };
-        if d < r.zmp_margin {
-            (r.zmp_margin, r.zmp_margin_s) = (d, s);
-        }
-        if on_grid {
-            r.grid_zmp_margin = r.grid_zmp_margin.min(d);
-        } else {
-            let p = point.unwrap_or([f64::NAN; 2]);
-            r.series.push([times[k], s, m, ratio, p[0], p[1], d]);
+    let mut k = 0;
+    for (_, block) in results {
+        for a in block? {
+            let (s, _, _, on_grid) = states[k];
+            if a.margin < r.margin {
+                (r.margin, r.margin_s) = (a.margin, s);
+            }
+            if on_grid && a.margin < r.grid_margin {
+                (r.grid_margin, r.grid_margin_s) = (a.margin, s);
+            }
+            if a.ratio > r.torque_ratio {
+                (r.torque_ratio, r.torque_ratio_s) = (a.ratio, s);
+            }
+            if a.distance < r.zmp_margin {
+                (r.zmp_margin, r.zmp_margin_s) = (a.distance, s);
+            }
+            if on_grid {
+                r.grid_zmp_margin = r.grid_zmp_margin.min(a.distance);
+            } else {
+                let p = a.zmp.unwrap_or([f64::NAN; 2]);
+                r.series
+                    .push([times[k], s, a.margin, a.ratio, p[0], p[1], a.distance]);
+            }
+            k += 1;
         }
     }
     if !judge_zmp {

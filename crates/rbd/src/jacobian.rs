@@ -21,6 +21,20 @@ pub fn compute_joint_jacobians<'d>(
     Ok(&data.jacobian)
 }
 
+/// [`compute_joint_jacobians`] at the configuration whose local placements `data.li_mi` the
+/// last [`crate::rnea`] or [`crate::path_inverse_dynamics`] left: the world placements are
+/// composed from them without evaluating the joints again (no trigonometry).
+pub fn joint_jacobians_from_local_placements<'d>(
+    model: &Model,
+    data: &'d mut Data,
+) -> &'d Matrix6xX<f64> {
+    for (i, j) in model.joints.iter().enumerate().skip(1) {
+        data.o_mi[i] = j.compose_after(&data.o_mi[j.parent], &data.li_mi[i]);
+    }
+    update_joint_jacobians(model, data);
+    &data.jacobian
+}
+
 /// Jacobian columns from the placements already in `data`.
 pub(crate) fn update_joint_jacobians(model: &Model, data: &mut Data) {
     let jac = data.jacobian.as_mut_slice();

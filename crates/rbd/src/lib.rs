@@ -45,7 +45,9 @@ pub use configuration::{neutral, random_configuration};
 pub use crba::crba;
 pub use data::Data;
 pub use error::{InputError, ModelError};
-pub use jacobian::{compute_joint_jacobians, frame_jacobian, point_jacobian};
+pub use jacobian::{
+    compute_joint_jacobians, frame_jacobian, joint_jacobians_from_local_placements, point_jacobian,
+};
 pub use joint::{Joint, JointKind, Mimic};
 pub use kinematics::{
     forward_kinematics, forward_kinematics_second_order, frame_classical_acceleration,

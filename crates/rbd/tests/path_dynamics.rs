@@ -68,3 +68,32 @@ fn one_recursion_equals_three_rnea_calls() {
         }
     }
 }
+
+#[test]
+fn jacobians_from_the_placements_of_the_dynamics_are_the_same_bits() {
+    for floating_base in [false, true] {
+        let model = kino4(floating_base);
+        let nv = model.nv();
+        let (mut data, mut plain) = (Data::new(&model), Data::new(&model));
+        for seed in 0..20 {
+            let q = rbd::random_configuration(&model, seed);
+            let (v, a) = (values(nv, seed), values(nv, seed + 100));
+            let expected = rbd::compute_joint_jacobians(&model, &mut plain, q.as_slice())
+                .unwrap()
+                .clone();
+            rbd::rnea(&model, &mut data, q.as_slice(), &v, &a).unwrap();
+            assert_eq!(
+                rbd::joint_jacobians_from_local_placements(&model, &mut data),
+                &expected
+            );
+            let (mut ca, mut cb, mut cg) = (vec![0.0; nv], vec![0.0; nv], vec![0.0; nv]);
+            let coefficients = [&mut ca[..], &mut cb[..], &mut cg[..]];
+            rbd::path_inverse_dynamics(&model, &mut data, q.as_slice(), &v, &a, coefficients)
+                .unwrap();
+            assert_eq!(
+                rbd::joint_jacobians_from_local_placements(&model, &mut data),
+                &expected
+            );
+        }
+    }
+}
