@@ -7,6 +7,7 @@ use std::sync::Arc;
 use topp::{Check, ConstraintFamily, Path, PathPoint, RetimeError, Row};
 
 /// `|τ_j| ≤ τ_max,j` along the path, two rows per joint.
+#[derive(Clone)]
 pub struct TorqueLimits {
     model: Arc<Model>,
     data: Data,
@@ -130,6 +131,10 @@ fn coefficients_on(model: &Model, path: &dyn Path, ss: &[f64], out: &mut [f64]) 
 }
 
 impl ConstraintFamily for TorqueLimits {
+    fn boxed_clone(&self) -> Option<Box<dyn ConstraintFamily>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &str {
         "torque"
     }

@@ -296,6 +296,9 @@ class Retimer:
         floor_height: float = 0.0,
     ) -> None:
         """The ZMP in the support polygon of the active contacts (both phases' at a switch)."""
+    def copy(self) -> Retimer:
+        """A copy of this problem (path, grid, every family with its rows, the windows), changed
+        and solved on its own: one set of costly rows serves several variants."""
     def row_table(self) -> RowTable:
         """All rows as the solver sees them."""
     def fix_velocity(self, s_start: float, s_end: float, sd: float) -> None:

@@ -456,18 +456,50 @@ def binding(retimer: kr.Retimer, result, robot: kr.Robot | None = None) -> list:
     return sorted(families, key=lambda e: (-e[1], first[e[0]]))
 
 
+def contact_rows(
+    ref: Reference,
+    params: dict,
+    mode: str,
+    samples: str = "paper",
+    segments: int = 1000,
+    cache: dict | None = None,
+) -> tuple[kr.Retimer, kr.StabilityStats, float]:
+    """A retimer with the contact-stability rows of the parameter set `params` in `mode` (and
+    its ZMP disc, where the scene has one), their stats and the seconds they took. With
+    `cache` (a dict) each set of rows is built once and handed out as copies
+    (`Retimer.copy`): `run` checks the reference and retimes with and without the windows on
+    one set of rows per parameter set and mode."""
+    radius = params["radius"] if ref.zmp else None
+    key = (mode, samples, segments, params["mu"], params["f_min"], params["torque"], radius)
+    if cache is None or key not in cache:
+        started = time.perf_counter()
+        schedule = ref.schedule(params["mu"], params["f_min"])
+        tau = ref.robot.effort_limit * params["torque"]
+        retimer = kr.Retimer(ref.path, ref.grid(segments))
+        stats = retimer.contact_stability(ref.robot, schedule, tau, mode=mode, samples=samples)
+        if radius is not None:
+            retimer.zmp_disc(ref.robot, radius, mode=mode)
+        built = (retimer, stats, time.perf_counter() - started)
+        if cache is None:
+            return built
+        cache[key] = built
+    retimer, stats, seconds = cache[key]
+    return retimer.copy(), stats, seconds
+
+
 def check_reference(
-    ref: Reference, params: dict, mode: str = "exact", segments: int = 1000
+    ref: Reference,
+    params: dict,
+    mode: str = "exact",
+    segments: int = 1000,
+    cache: dict | None = None,
 ) -> dict:
     """Is the reference feasible at rest (every row's constant term ≤ 0) and at its own timing
-    (ṡ = 1, verified by the exact contact-force check)?"""
+    (ṡ = 1, verified by the exact contact-force check)? `cache`: as in `contact_rows`."""
     schedule = ref.schedule(params["mu"], params["f_min"])
     tau = ref.robot.effort_limit * params["torque"]
-    retimer = kr.Retimer(ref.path, ref.grid(segments))
-    retimer.contact_stability(ref.robot, schedule, tau, mode=mode)
     radius = params["radius"] if ref.zmp else None
-    if radius is not None:
-        retimer.zmp_disc(ref.robot, radius, mode=mode)
+    retimer, _, _ = contact_rows(ref, params, mode, segments=segments, cache=cache)
     table = retimer.row_table()
     worst_static = float(np.max(table.c))
     retimer.fix_velocity(0.0, ref.duration, 1.0)
@@ -501,9 +533,11 @@ def retime(
     segments: int = 1000,
     verify_dt: float = 0.02,
     sdd: str = "constant",
+    cache: dict | None = None,
 ) -> tuple[dict, object, kr.Retimer]:
     """One retiming of the experiment: a results.json record, the result and its retimer.
-    `sdd` is `Retimer.solve`'s (constant or linear s̈ per segment).
+    `sdd` is `Retimer.solve`'s (constant or linear s̈ per segment). `cache`: as in
+    `contact_rows` (one per reference); the record's `rows_seconds` are the shared rows'.
 
     Paper mode uses the paper's three sample points; where they make the problem infeasible
     (their force model can forbid all deceleration, see `Retimer.contact_stability`), it is
@@ -515,19 +549,15 @@ def retime(
     radius = params["radius"] if ref.zmp else None
 
     def attempt(samples):
+        retimer, stats, rows_seconds = contact_rows(ref, params, mode, samples, segments, cache)
         started = time.perf_counter()
-        retimer = kr.Retimer(ref.path, ref.grid(segments))
-        stats = retimer.contact_stability(ref.robot, schedule, tau, mode=mode, samples=samples)
-        if radius is not None:
-            retimer.zmp_disc(ref.robot, radius, mode=mode)
         retimer.joint_velocity_limits(ref.robot.velocity_limit)
         if windows:
             half = 0.5 * params["window"]
             for s in ref.switches:
                 retimer.fix_velocity(max(0.0, s - half), min(ref.duration, s + half), 1.0)
-        rows_seconds = time.perf_counter() - started
         result = retimer.solve(sdd=sdd)
-        return retimer, stats, result, rows_seconds, time.perf_counter() - started
+        return retimer, stats, result, rows_seconds, rows_seconds + time.perf_counter() - started
 
     samples, paper_samples_error = "paper", None
     try:
@@ -694,9 +724,13 @@ def run(
                 f" of a {clear['swing']:.1f} s single support"
             )
         checks = {}
+        # The contact rows of each parameter set and mode, built once for this reference.
+        rows = {}
         for set_name in sets:
             try:
-                checks[set_name] = check_reference(ref, PARAMETER_SETS[set_name], segments=segments)
+                checks[set_name] = check_reference(
+                    ref, PARAMETER_SETS[set_name], segments=segments, cache=rows
+                )
             except kr.InfeasibleError as err:
                 log(f"  reference under {set_name}: infeasible, skipped: {err}")
                 records.append(
@@ -719,7 +753,7 @@ def run(
             for mode in modes:
                 for w in windows:
                     record, result, retimer = retime(
-                        ref, set_name, mode, w, segments=segments, sdd=sdd
+                        ref, set_name, mode, w, segments=segments, sdd=sdd, cache=rows
                     )
                     record["swing_clearance"] = clear
                     if simulate_runs:

@@ -333,6 +333,17 @@ impl Retimer {
         self.add_zmp(robot, region, mode, floor_height)
     }
 
+    /// A copy of this problem (path, grid, every family with its rows, the windows), changed
+    /// and solved on its own: one set of costly rows (contact stability, ZMP) serves several
+    /// variants, e.g. with and without `fix_velocity` windows.
+    fn copy(&self) -> PyResult<Retimer> {
+        let inner = self.lock().try_clone().map_err(to_py_err)?;
+        Ok(Retimer {
+            inner: Arc::new(Mutex::new(inner)),
+            dof: self.dof,
+        })
+    }
+
     /// All rows on the grid, as the solver sees them (`a s̈ + b ṡ² + c ≤ 0`; the families that
     /// bound `ṡ²` alone first).
     fn row_table(&mut self, py: Python<'_>) -> PyResult<crate::results::RowTable> {

@@ -651,3 +651,29 @@ def test_zmp_needs_every_contact_on_the_floor(pairs):
     assert report.grid_margin >= -1e-6 and np.isnan(report.zmp_margin)
     with pytest.raises(ValueError, match="on the floor"):
         result.verify_contacts(r, schedule, r.effort_limit, dt=0.1, disc_radius=0.05)
+
+
+def test_a_copied_retimer_keeps_its_rows_and_changes_alone(pairs):
+    """`Retimer.copy` carries the contact and ZMP rows: the copy with a window solves as the
+    problem built afresh with it, and the original keeps its own solution."""
+    pair = pairs("g1")
+    schedule = kr.ContactSchedule([(0.0, 3.0, feet("g1"))])
+    path = sway_path(pair, seed=13)
+
+    def built():
+        retimer = kr.Retimer(path, 120)
+        retimer.contact_stability(pair.robot, schedule, pair.robot.effort_limit, mode="exact")
+        retimer.zmp_disc(pair.robot, radius=0.05)
+        retimer.joint_velocity_limits(pair.robot.velocity_limit)
+        return retimer
+
+    original = built()
+    plain = original.solve()
+    copy = original.copy()
+    np.testing.assert_array_equal(copy.row_table().c, original.row_table().c)
+    copy.fix_velocity(1.0, 2.0, 0.5)
+    fresh = built()
+    fresh.fix_velocity(1.0, 2.0, 0.5)
+    np.testing.assert_array_equal(copy.solve().sd, fresh.solve().sd)
+    np.testing.assert_array_equal(original.solve().sd, plain.sd)
+    assert copy.solve().duration > plain.duration

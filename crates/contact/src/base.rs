@@ -5,7 +5,7 @@
 
 use crate::system::PhaseSystem;
 
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct BaseSolution {
     /// `3k`, and `3k − 6` (the nullspace dimension).
     pub cols: usize,

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 /// A per-thread workspace evaluating one path point at a time (`docs/method.md` §2):
 /// `ID(q, ṡ q_s, s̈ q_s + ṡ² q_ss) = a s̈ + b ṡ² + g`, from [`rbd::path_inverse_dynamics`].
+#[derive(Clone)]
 pub struct Evaluator {
     model: Arc<Model>,
     data: Data,

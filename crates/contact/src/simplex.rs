@@ -40,7 +40,7 @@ pub enum Turn {
 }
 
 /// An LP `max c · w  s.t.  G w ≤ h` with its current basis.
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct Simplex {
     n: usize,
     m: usize,

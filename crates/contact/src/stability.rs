@@ -75,6 +75,7 @@ pub struct StabilityStats {
 }
 
 /// Contact stability along a path (see the module documentation).
+#[derive(Clone)]
 pub struct ContactStability {
     half: usize,
     polygon_rows: bool,
@@ -389,6 +390,10 @@ impl Worker {
 }
 
 impl ConstraintFamily for ContactStability {
+    fn boxed_clone(&self) -> Option<Box<dyn ConstraintFamily>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &str {
         "contact stability"
     }

@@ -66,7 +66,7 @@ impl Actuation {
 }
 
 /// The matrices of one phase at one path point, filled by [`PhaseSystem::load`].
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct PhaseSystem {
     /// Number of active contact points.
     pub k: usize,

@@ -15,6 +15,7 @@ use std::sync::Arc;
 use topp::{Path, Timing};
 
 /// Exact force-feasibility checks at single states.
+#[derive(Clone)]
 pub struct Verifier {
     schedule: Arc<ContactSchedule>,
     act: Actuation,

@@ -156,6 +156,7 @@ fn edge_functional(h: &Halfplane, z0: f64) -> [f64; 6] {
 }
 
 /// The ZMP rows along a path, computed on the grid when built.
+#[derive(Clone)]
 pub struct ZmpRows {
     model: Arc<Model>,
     region: ZmpRegion,
@@ -312,6 +313,10 @@ fn accumulate(
 }
 
 impl ConstraintFamily for ZmpRows {
+    fn boxed_clone(&self) -> Option<Box<dyn ConstraintFamily>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &str {
         "zmp"
     }

@@ -19,6 +19,11 @@ pub enum Check {
 /// A family of constraints along a path. Rows are produced per path point; `index` in the
 /// point is the grid index (families given as arrays on the grid need it).
 pub trait ConstraintFamily: Send {
+    /// A copy of the family as it stands, its rows included, for [`crate::Retimer::try_clone`];
+    /// `None` (the default) for a family that cannot be copied.
+    fn boxed_clone(&self) -> Option<Box<dyn ConstraintFamily>> {
+        None
+    }
     /// The family name, as errors and verification reports print it (e.g. `"torque"`).
     fn name(&self) -> &str;
     /// Number of rows per path point.
@@ -139,6 +144,7 @@ fn check_limits(name: &str, limits: &[f64], dof: usize) -> Result<(), RetimeErro
 }
 
 /// `|q̇_j| ≤ v_max,j`: one row per joint, `q_s,j² ṡ² ≤ v_max,j²` (a bound on `ṡ²` alone).
+#[derive(Clone)]
 pub struct JointVelocity {
     vmax: Vec<f64>,
     names: Vec<String>,
@@ -190,6 +196,10 @@ impl JointVelocity {
 }
 
 impl ConstraintFamily for JointVelocity {
+    fn boxed_clone(&self) -> Option<Box<dyn ConstraintFamily>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &str {
         "velocity"
     }
@@ -300,6 +310,7 @@ fn acceleration_rows(terms: &[(f64, bool)], qs: &[f64], qss: &[f64], out: &mut [
 }
 
 /// `|q̈_j| ≤ a_max,j` with `q̈ = q_s s̈ + q_ss ṡ²`: two rows per joint.
+#[derive(Clone)]
 pub struct JointAcceleration {
     amax: Vec<f64>,
     names: Vec<String>,
@@ -325,6 +336,10 @@ impl JointAcceleration {
 }
 
 impl ConstraintFamily for JointAcceleration {
+    fn boxed_clone(&self) -> Option<Box<dyn ConstraintFamily>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &str {
         "acceleration"
     }
@@ -374,6 +389,7 @@ impl ConstraintFamily for JointAcceleration {
 }
 
 /// User rows given as arrays on the grid: `a, b, c` of shape `(N + 1, m)`, row-major.
+#[derive(Clone)]
 pub struct GridRows {
     name: String,
     grid: Vec<f64>,
@@ -421,6 +437,10 @@ impl GridRows {
 }
 
 impl ConstraintFamily for GridRows {
+    fn boxed_clone(&self) -> Option<Box<dyn ConstraintFamily>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -462,6 +482,7 @@ impl ConstraintFamily for GridRows {
 
 /// `ṡ` forced to a value on windows of `s` (the paper disables retiming around support
 /// switches): two rows `ṡ² ≤ v²`, `ṡ² ≥ v²` inside a window, none outside.
+#[derive(Clone)]
 pub struct FixedVelocity {
     windows: Vec<(f64, f64, f64)>,
 }
@@ -487,6 +508,10 @@ impl FixedVelocity {
 }
 
 impl ConstraintFamily for FixedVelocity {
+    fn boxed_clone(&self) -> Option<Box<dyn ConstraintFamily>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn name(&self) -> &str {
         "fixed_velocity"
     }

@@ -50,6 +50,30 @@ impl Retimer {
         Retimer::new(path, grid)
     }
 
+    /// A copy of the problem: the same path, grid, families (their rows as they stand) and
+    /// windows, to be changed and solved on its own. An error names a family that cannot be
+    /// copied ([`ConstraintFamily::boxed_clone`]).
+    pub fn try_clone(&self) -> Result<Retimer, RetimeError> {
+        let families = self
+            .families
+            .iter()
+            .map(|f| {
+                f.boxed_clone().ok_or_else(|| {
+                    RetimeError::Input(format!("the family '{}' cannot be copied", f.name()))
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Retimer {
+            path: self.path.clone(),
+            grid: self.grid.clone(),
+            families,
+            windows: self.windows.clone(),
+            windows_family: self.windows_family,
+            scheme: self.scheme,
+            revision: self.revision,
+        })
+    }
+
     pub fn grid(&self) -> &[f64] {
         &self.grid
     }

@@ -68,3 +68,49 @@ fn a_solve_is_the_same_whatever_ran_before_on_its_thread() {
         assert_eq!(first.profile.mvc, again.profile.mvc, "N = {n}");
     }
 }
+
+/// A family without [`topp::ConstraintFamily::boxed_clone`].
+struct Unique;
+
+impl topp::ConstraintFamily for Unique {
+    fn name(&self) -> &str {
+        "unique"
+    }
+    fn rows_per_point(&self) -> usize {
+        1
+    }
+    fn row_label(&self, _: usize) -> String {
+        "unique".into()
+    }
+    fn rows(&mut self, _: &topp::PathPoint, out: &mut [topp::Row]) {
+        out[0] = topp::Row::new(1.0, 0.0, -10.0);
+    }
+    fn check(&mut self, _: &topp::PathPoint, _: f64, _: f64) -> topp::Check {
+        topp::Check::Unavailable
+    }
+}
+
+#[test]
+fn a_copy_is_solved_and_changed_on_its_own() {
+    let mut original = limited(300);
+    let plain = original.solve(0.0, 0.0, Method::Mvc).unwrap();
+    let mut copy = original.try_clone().unwrap();
+    copy.fix_velocity(0.4, 0.6, 0.5).unwrap();
+    let windowed = copy.solve(0.0, 0.0, Method::Mvc).unwrap();
+    // The copy with its window is the problem built afresh with it ...
+    let mut fresh = limited(300);
+    fresh.fix_velocity(0.4, 0.6, 0.5).unwrap();
+    let expected = fresh.solve(0.0, 0.0, Method::Mvc).unwrap();
+    assert_eq!(windowed.sd, expected.sd);
+    assert!(windowed.duration() > plain.duration());
+    // ... and the original keeps its own.
+    let again = original.solve(0.0, 0.0, Method::Mvc).unwrap();
+    assert_eq!(again.sd, plain.sd);
+    // A family that cannot be copied is named.
+    original.add(Box::new(Unique)).unwrap();
+    let err = original.try_clone().err().expect("Unique has no copy");
+    assert!(
+        err.to_string().contains("'unique' cannot be copied"),
+        "{err}"
+    );
+}
