@@ -57,7 +57,8 @@ def verification(ref, params, result) -> tuple[float, int]:
     started = time.perf_counter()
     report = result.verify_contacts(ref.robot, schedule, tau, dt=0.02, threads=1)
     seconds = time.perf_counter() - started
-    return seconds, len(report.series.t) + len(result.grid)
+    # Every interior grid point is checked twice, with the s̈ of either adjacent segment.
+    return seconds, report.samples
 
 
 def main() -> int:
