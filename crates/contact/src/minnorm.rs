@@ -273,6 +273,39 @@ mod tests {
         assert_eq!(qp.z, [0.0, 0.0]);
     }
 
+    /// Degenerate optima: many rows (and duplicates) through the solution `z*`, every one of
+    /// them nearly along `−z*`, so that `−z*` lies in their cone and more rows are tight at
+    /// `z*` than there are unknowns.
+    #[test]
+    fn degenerate_vertices_are_solved() {
+        let mut rand = generator(11);
+        let mut qp = MinNorm::default();
+        for case in 0..50 {
+            let n = 2 + case % 6;
+            let star: Vec<f64> = (0..n).map(|_| 2.0 * rand()).collect();
+            let norm = dot(&star, &star).sqrt();
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            for i in 0..4 * n {
+                let row: Vec<f64> = star.iter().map(|s| -s / norm + 0.3 * rand()).collect();
+                b.push(dot(&row, &star));
+                a.extend_from_slice(&row);
+                if i % 3 == 0 {
+                    // The same row again.
+                    b.push(dot(&row, &star));
+                    a.extend_from_slice(&row);
+                }
+            }
+            assert_eq!(qp.solve(n, &a, &b), Solve::Solved, "case {case}");
+            for (x, y) in qp.z.iter().zip(&star) {
+                assert!(
+                    (x - y).abs() <= 1e-10 * (1.0 + norm),
+                    "case {case}: {:?} {star:?}",
+                    qp.z
+                );
+            }
+        }
+    }
+
     /// Random polyhedra around a random interior point (feasible) and with a pair of opposite
     /// rows that exclude each other (infeasible), against Clarabel.
     #[test]
