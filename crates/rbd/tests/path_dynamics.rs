@@ -27,73 +27,61 @@ fn values(n: usize, seed: u64) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn one_recursion_equals_three_rnea_calls() {
+/// kino4 with a fixed and a free-flyer base, 20 seeded states each: `check(model, data,
+/// plain, seed, q, x, y)` with a configuration `q`, two velocity-sized vectors and two
+/// workspaces kept across the states (stale contents must not matter).
+fn each_state(mut check: impl FnMut(&Model, &mut Data, &mut Data, u64, &[f64], &[f64], &[f64])) {
     for floating_base in [false, true] {
         let model = kino4(floating_base);
         let nv = model.nv();
         let (mut data, mut plain) = (Data::new(&model), Data::new(&model));
         for seed in 0..20 {
             let q = rbd::random_configuration(&model, seed);
-            let (qs, qss) = (values(nv, seed), values(nv, seed + 100));
-            let (mut a, mut b, mut g) = (vec![0.0; nv], vec![0.0; nv], vec![0.0; nv]);
-            rbd::path_inverse_dynamics(
-                &model,
-                &mut data,
-                q.as_slice(),
-                &qs,
-                &qss,
-                [&mut a, &mut b, &mut g],
-            )
-            .unwrap();
-            let zeros = vec![0.0; nv];
-            let g0 = rbd::rnea(&model, &mut plain, q.as_slice(), &zeros, &zeros)
-                .unwrap()
-                .clone();
-            let a0 = rbd::rnea(&model, &mut plain, q.as_slice(), &zeros, &qs).unwrap() - &g0;
-            let b0 = rbd::rnea(&model, &mut plain, q.as_slice(), &qs, &qss).unwrap() - &g0;
-            for (ours, theirs) in [(&a, &a0), (&b, &b0), (&g, &g0)] {
-                let scale = theirs.amax().max(1.0);
-                let worst = ours
-                    .iter()
-                    .zip(theirs.iter())
-                    .map(|(x, y)| (x - y).abs())
-                    .fold(0.0, f64::max);
-                assert!(worst <= 1e-12 * scale, "seed {seed}: {worst:e} of {scale}");
-            }
-            // What the contact rows read after it: the joint placements.
-            for (x, y) in data.li_mi.iter().zip(&plain.li_mi) {
-                assert_eq!(x.translation, y.translation);
-            }
+            let (x, y) = (values(nv, seed), values(nv, seed + 100));
+            check(&model, &mut data, &mut plain, seed, q.as_slice(), &x, &y);
         }
     }
 }
 
 #[test]
-fn jacobians_from_the_placements_of_the_dynamics_are_the_same_bits() {
-    for floating_base in [false, true] {
-        let model = kino4(floating_base);
+fn one_recursion_equals_three_rnea_calls() {
+    each_state(|model, data, plain, seed, q, qs, qss| {
         let nv = model.nv();
-        let (mut data, mut plain) = (Data::new(&model), Data::new(&model));
-        for seed in 0..20 {
-            let q = rbd::random_configuration(&model, seed);
-            let (v, a) = (values(nv, seed), values(nv, seed + 100));
-            let expected = rbd::compute_joint_jacobians(&model, &mut plain, q.as_slice())
-                .unwrap()
-                .clone();
-            rbd::rnea(&model, &mut data, q.as_slice(), &v, &a).unwrap();
-            assert_eq!(
-                rbd::joint_jacobians_from_local_placements(&model, &mut data),
-                &expected
-            );
-            let (mut ca, mut cb, mut cg) = (vec![0.0; nv], vec![0.0; nv], vec![0.0; nv]);
-            let coefficients = [&mut ca[..], &mut cb[..], &mut cg[..]];
-            rbd::path_inverse_dynamics(&model, &mut data, q.as_slice(), &v, &a, coefficients)
-                .unwrap();
-            assert_eq!(
-                rbd::joint_jacobians_from_local_placements(&model, &mut data),
-                &expected
-            );
+        let (mut a, mut b, mut g) = (vec![0.0; nv], vec![0.0; nv], vec![0.0; nv]);
+        rbd::path_inverse_dynamics(model, data, q, qs, qss, [&mut a, &mut b, &mut g]).unwrap();
+        let zeros = vec![0.0; nv];
+        let g0 = rbd::rnea(model, plain, q, &zeros, &zeros).unwrap().clone();
+        let a0 = rbd::rnea(model, plain, q, &zeros, qs).unwrap() - &g0;
+        let b0 = rbd::rnea(model, plain, q, qs, qss).unwrap() - &g0;
+        for (ours, theirs) in [(&a, &a0), (&b, &b0), (&g, &g0)] {
+            let scale = theirs.amax().max(1.0);
+            let worst = ours
+                .iter()
+                .zip(theirs.iter())
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            assert!(worst <= 1e-12 * scale, "seed {seed}: {worst:e} of {scale}");
         }
-    }
+        // What the contact rows read after it: the joint placements.
+        for (x, y) in data.li_mi.iter().zip(&plain.li_mi) {
+            assert_eq!(x.translation, y.translation);
+        }
+    });
+}
+
+#[test]
+fn jacobians_from_the_placements_of_the_dynamics_are_the_same_bits() {
+    each_state(|model, data, plain, seed, q, v, a| {
+        let nv = model.nv();
+        let expected = rbd::compute_joint_jacobians(model, plain, q)
+            .unwrap()
+            .clone();
+        rbd::rnea(model, data, q, v, a).unwrap();
+        let after_rnea = rbd::joint_jacobians_from_local_placements(model, data);
+        assert_eq!(after_rnea, &expected, "seed {seed}");
+        let (mut ca, mut cb, mut cg) = (vec![0.0; nv], vec![0.0; nv], vec![0.0; nv]);
+        rbd::path_inverse_dynamics(model, data, q, v, a, [&mut ca, &mut cb, &mut cg]).unwrap();
+        let after_path = rbd::joint_jacobians_from_local_placements(model, data);
+        assert_eq!(after_path, &expected, "seed {seed}");
+    });
 }
