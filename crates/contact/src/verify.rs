@@ -76,7 +76,6 @@ impl Verifier {
         })
     }
 
-    /// The phases active at `s` (both at a support switch).
     /// Drops the LPs' last bases: the next state's LPs start cold.
     pub fn forget(&mut self) {
         self.lps.iter_mut().for_each(|(_, lp)| lp.forget());
