@@ -127,13 +127,10 @@ impl Evaluator {
             let contact = &schedule.contacts()[c];
             let placement = rbd::frame_placement(m, d, contact.frame);
             for p in &contact.points {
-                self.points.push(placement.act_point(p));
-                let jac = rbd::point_jacobian(m, d, contact.frame, p);
-                for r in 0..3 {
-                    for k in 0..nv {
-                        self.jc[(row + r) * nv + k] = jac[(r, k)];
-                    }
-                }
+                let world = placement.act_point(p);
+                self.points.push(world);
+                let rows = &mut self.jc[row * nv..(row + 3) * nv];
+                rbd::point_jacobian_rows(m, d, contact.frame, &world, rows);
                 row += 3;
             }
         }

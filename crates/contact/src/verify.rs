@@ -38,8 +38,9 @@ pub struct Verifier {
     tmp: Vec<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
-    /// The LP's objective.
+    /// The LP's objective, and `ID_l − J_l f_p` per limited joint.
     cost: Vec<f64>,
+    tau_p: Vec<f64>,
 }
 
 /// Bound on each nullspace coordinate of the forces, times the robot's weight.
@@ -71,6 +72,7 @@ impl Verifier {
             torque_nullspace: Vec::new(),
             tmp: Vec::new(),
             cost: Vec::new(),
+            tau_p: Vec::new(),
             a: Vec::new(),
             b: Vec::new(),
         })
@@ -223,19 +225,24 @@ impl Verifier {
         let limited = self.act.limited.len();
         self.base
             .times_nullspace(&self.sys.jat, limited, &mut self.torque_nullspace);
-        for sign in [1.0, -1.0] {
-            for (l, &v) in self.act.limited.iter().enumerate() {
-                let start = g.len();
-                g.resize(start + n, 0.0);
+        self.tau_p.clear();
+        self.tau_p.extend(
+            (self.act.limited.iter().enumerate())
+                .map(|(l, &v)| id[v] - self.sys.torque_of(l, &self.fp)),
+        );
+        g.resize(g.len() + 2 * limited * n, 0.0);
+        let torque_rows = g.len() - 2 * limited * n;
+        for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
+            for l in 0..limited {
+                let start = torque_rows + (side * limited + l) * n;
                 let jn = &self.torque_nullspace[l * free..(l + 1) * free];
                 g[start..start + free]
                     .iter_mut()
                     .zip(jn)
                     .for_each(|(g, t)| *g = -sign * t);
                 let t = self.act.tau_max[l];
-                let tau_p = id[v] - self.sys.torque_of(l, &self.fp);
                 g[start + free] = if margin { t } else { -t };
-                h.push(if margin { t } else { 0.0 } - sign * tau_p);
+                h.push(if margin { t } else { 0.0 } - sign * self.tau_p[l]);
             }
         }
         let weight = self.weight;

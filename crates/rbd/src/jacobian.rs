@@ -87,6 +87,29 @@ pub fn frame_jacobian<'d>(
     &data.frame_jacobian
 }
 
+/// [`point_jacobian`] of a point of frame `frame` given by its world position `world`, written
+/// row-major into `out[..3 nv]` (row `r`: the point's world velocity component `r` per unit
+/// `v`). The same values, without the frame placement or the copy out of a matrix. Needs
+/// [`compute_joint_jacobians`] first.
+pub fn point_jacobian_rows(
+    model: &Model,
+    data: &Data,
+    frame: usize,
+    world: &Vector3<f64>,
+    out: &mut [f64],
+) {
+    let nv = model.nv();
+    out[..3 * nv].fill(0.0);
+    let jac = data.jacobian.as_slice();
+    for &k in model.supports(model.frames[frame].joint) {
+        let m = motion_column(jac, k);
+        let v = m.linear + m.angular.cross(world);
+        for r in 0..3 {
+            out[r * nv + k] = v[r];
+        }
+    }
+}
+
 /// The 3 x nv world-aligned Jacobian of the point `point` fixed on frame `frame` (coordinates
 /// in that frame), into `data.point_jacobian`. Needs [`compute_joint_jacobians`] first.
 pub fn point_jacobian<'d>(

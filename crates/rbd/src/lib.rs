@@ -47,6 +47,7 @@ pub use data::Data;
 pub use error::{InputError, ModelError};
 pub use jacobian::{
     compute_joint_jacobians, frame_jacobian, joint_jacobians_from_local_placements, point_jacobian,
+    point_jacobian_rows,
 };
 pub use joint::{Joint, JointKind, Mimic};
 pub use kinematics::{

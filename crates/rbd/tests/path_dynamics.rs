@@ -85,3 +85,24 @@ fn jacobians_from_the_placements_of_the_dynamics_are_the_same_bits() {
         assert_eq!(after_path, &expected, "seed {seed}");
     });
 }
+
+#[test]
+fn point_jacobian_rows_are_the_point_jacobian() {
+    each_state(|model, data, _, seed, q, _, _| {
+        let nv = model.nv();
+        rbd::compute_joint_jacobians(model, data, q).unwrap();
+        let point = nalgebra::Vector3::new(0.03, -0.02, 0.05);
+        let frames = model.frames().len();
+        for frame in [frames / 3, frames - 1] {
+            let world = rbd::frame_placement(model, data, frame).act_point(&point);
+            let mut rows = vec![f64::NAN; 3 * nv];
+            rbd::point_jacobian_rows(model, data, frame, &world, &mut rows);
+            let expected = rbd::point_jacobian(model, data, frame, &point);
+            for r in 0..3 {
+                for k in 0..nv {
+                    assert_eq!(rows[r * nv + k], expected[(r, k)], "seed {seed}");
+                }
+            }
+        }
+    });
+}
