@@ -46,8 +46,8 @@ pub struct MinNorm {
     is_active: Vec<bool>,
 }
 
-/// Relative tolerance of a violation (of `‖a_i‖ (1 + max |b_i| / ‖a_i‖)`), and of `a_p`'s
-/// part outside the span of the active rows.
+/// Relative tolerance of a violation of row `i` (of `‖a_i‖ max(1, max_k |b_k| / ‖a_k‖)`), and
+/// of `a_p`'s part outside the span of the active rows (of `‖a_p‖`).
 const TOL: f64 = 1e-12;
 
 impl MinNorm {
@@ -176,8 +176,8 @@ impl MinNorm {
         None
     }
 
-    /// Row `p` joins with multiplier `u`: rotations on `d = Jᵀ a_p` zero its entries below
-    /// `q`, and its first `q + 1` entries are `R`'s new column.
+    /// Row `p` joins with multiplier `u`: rotations on `d = Jᵀ a_p` zero its entries past
+    /// index `q`, and its first `q + 1` entries are `R`'s new column.
     fn join(&mut self, n: usize, p: usize, u: f64) {
         let q = self.active.len();
         for c in (q + 1..n).rev() {
