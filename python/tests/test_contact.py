@@ -336,27 +336,14 @@ def tangents(normal):
 def force_feasible(dyn, tau, contacts, tau_max):
     """HiGHS: a force with J_Cuᵀ f = ID_u, each point in its own surface's pyramid
     (±t1 ± t2 − μ n) · f ≤ 0, n · f ≥ f_min, and |ID_a − J_Caᵀ f| ≤ τ_max."""
-    rows, rhs, p = [], [], 0
     k = dyn.jc.shape[0] // 3
-    for c in contacts:
-        t1, t2, n = tangents(c.normal).T
-        for _ in range(len(c.points)):
-            for face in (t1 + t2, t1 - t2, -t1 + t2, -t1 - t2):
-                row = np.zeros(3 * k)
-                row[3 * p : 3 * p + 3] = face - c.mu * n
-                rows.append(row)
-                rhs.append(0.0)
-            row = np.zeros(3 * k)
-            row[3 * p : 3 * p + 3] = -n
-            rows.append(row)
-            rhs.append(-c.f_min)
-            p += 1
+    rows, rhs = friction_rows(contacts, k)
     limited = np.isfinite(tau_max)
     limited[:6] = False
     jca = dyn.jc.T[limited]
     res = linprog(
         np.zeros(3 * k),
-        A_ub=np.vstack([np.array(rows), -jca, jca]),
+        A_ub=np.vstack([rows, -jca, jca]),
         b_ub=np.concatenate(
             [rhs, tau_max[limited] - tau[limited], tau_max[limited] + tau[limited]]
         ),

@@ -529,8 +529,6 @@ pub fn verify_contacts(
     dt: f64,
     threads: usize,
 ) -> Result<ContactReport, ContactError> {
-    // Bad limits or contacts are reported before any thread starts.
-    Verifier::new(model.clone(), schedule.clone(), tau_max)?;
     let times = timing
         .sample_times(dt)
         .map_err(|e| ContactError::Input(e.to_string()))?;
@@ -563,9 +561,13 @@ pub fn verify_contacts(
         n => n,
     }
     .clamp(1, blocks.max(1));
+    // One verifier per thread, made here: bad limits or contacts are reported before any
+    // thread starts.
+    let verifiers = (0..threads)
+        .map(|_| Verifier::new(model.clone(), schedule.clone(), tau_max))
+        .collect::<Result<Vec<_>, _>>()?;
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let worker = || -> Result<Vec<Block>, ContactError> {
-        let mut verifier = Verifier::new(model.clone(), schedule.clone(), tau_max)?;
+    let worker = |mut verifier: Verifier| -> Vec<Block> {
         let mut region_eval = Evaluator::new(model.clone(), region.max_points());
         let (nq, nv) = (path.nq(), path.nv());
         let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
@@ -574,7 +576,7 @@ pub fn verify_contacts(
         loop {
             let b = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             if b >= blocks {
-                return Ok(done);
+                return done;
             }
             verifier.forget();
             let block = &states[b * VERIFY_BLOCK..((b + 1) * VERIFY_BLOCK).min(states.len())];
@@ -616,16 +618,17 @@ pub fn verify_contacts(
             }
         }
     };
+    let worker = &worker;
     let mut results: Vec<Block> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads).map(|_| scope.spawn(worker)).collect();
+        let handles: Vec<_> = verifiers
+            .into_iter()
+            .map(|verifier| scope.spawn(move || worker(verifier)))
+            .collect();
         handles
             .into_iter()
-            .map(|h| h.join().expect("a verification worker panicked"))
-            .collect::<Result<Vec<_>, _>>()
-    })?
-    .into_iter()
-    .flatten()
-    .collect();
+            .flat_map(|h| h.join().expect("a verification worker panicked"))
+            .collect()
+    });
     results.sort_by_key(|(b, _)| *b);
     let inf = f64::INFINITY;
     let mut r = ContactReport {
