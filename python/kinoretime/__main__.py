@@ -130,6 +130,8 @@ CONFIG_KEYS = {
     "mode",
     "windows",
     "sdd",
+    "jerk_limit",
+    "path_jerk_limit",
 }
 
 
@@ -139,7 +141,9 @@ def retime(args) -> int:
      "torque_scale": 1.0, "contacts": {"left": {"frame": ..., "points": [[x, y, z], ...],
      "mu": 0.8, "f_min": 10}, ...}, "schedule": [[t_start, t_end, ["left", "right"]], ...],
      "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...],
-     "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve)}."""
+     "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve), "jerk_limit": a float
+     or one per joint (rad/s³, a fixed base), "path_jerk_limit": a float (1/s³): either makes
+     the retiming third order (Retimer.joint_jerk_limits, Retimer.path_jerk_limit)}."""
     import kinoretime as kr
 
     config = json.loads(pathlib.Path(args.config).read_text())
@@ -185,6 +189,10 @@ def retime(args) -> int:
         retimer.zmp_disc(robot, float(config["zmp_disc"]), mode=mode)
     for a, b in config.get("windows", []):
         retimer.fix_velocity(a, b, 1.0)
+    if "jerk_limit" in config:
+        retimer.joint_jerk_limits(np.asarray(config["jerk_limit"], float))
+    if "path_jerk_limit" in config:
+        retimer.path_jerk_limit(float(config["path_jerk_limit"]))
     result = retimer.solve(sdd=config.get("sdd", "constant"))
     dt = float(args.dt)
     # The samples with their feed-forward: torques (and contact forces with a schedule).

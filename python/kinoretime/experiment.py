@@ -534,10 +534,13 @@ def retime(
     verify_dt: float = 0.02,
     sdd: str = "constant",
     cache: dict | None = None,
+    path_jerk: float | None = None,
 ) -> tuple[dict, object, kr.Retimer]:
     """One retiming of the experiment: a results.json record, the result and its retimer.
     `sdd` is `Retimer.solve`'s (constant or linear s̈ per segment). `cache`: as in
     `contact_rows` (one per reference); the record's `rows_seconds` are the shared rows'.
+    `path_jerk`: `Retimer.path_jerk_limit` (1/s², `s` being the reference's time), making the
+    retiming smooth (third order).
 
     Paper mode uses the paper's three sample points; where they make the problem infeasible
     (their force model can forbid all deceleration, see `Retimer.contact_stability`), it is
@@ -556,6 +559,8 @@ def retime(
             half = 0.5 * params["window"]
             for s in ref.switches:
                 retimer.fix_velocity(max(0.0, s - half), min(ref.duration, s + half), 1.0)
+        if path_jerk is not None:
+            retimer.path_jerk_limit(path_jerk)
         result = retimer.solve(sdd=sdd)
         return retimer, stats, result, rows_seconds, rows_seconds + time.perf_counter() - started
 
@@ -579,6 +584,7 @@ def retime(
         paper_samples_error=paper_samples_error,
         windows=windows,
         sdd=sdd,
+        path_jerk=path_jerk,
         reference_duration=ref.duration,
         duration=result.duration,
         speedup=ref.duration / result.duration,

@@ -4,10 +4,10 @@ use crate::batch::{ArrayArg, Input};
 use crate::contact::ContactSchedule;
 use crate::path::Path;
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use std::sync::{Arc, Mutex};
 use topp::{
     Check, GridRows, JointAcceleration, JointVelocity, Method, RetimeError, Scheme, Timing,
@@ -18,13 +18,6 @@ type Arrays3<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
-);
-/// `(t, q, q̇, q̈)`: times and one row per time.
-type Samples<'py> = (
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<f64>>,
 );
 /// A ZMP polygon on an interval: `(s_start, s_end, vertices)`.
 type PolygonArg = (f64, f64, Vec<Vec<f64>>);
@@ -158,6 +151,19 @@ impl Retimer {
         let family = JointAcceleration::new(a, self.joint_names()).map_err(to_py_err)?;
         self.lock().add(Box::new(family)).map_err(to_py_err)?;
         Ok(())
+    }
+
+    /// `|q⃛_j| ≤ jmax_j` (rad/s³ or m/s³; a float for all joints, or one per joint): `solve`
+    /// becomes third order, with `s̈ = 0` at both ends and continuous in between.
+    fn joint_jerk_limits(&mut self, jmax: ArrayArg<'_>) -> PyResult<()> {
+        let j = self.limits("jmax", &jmax)?;
+        self.lock().set_joint_jerk_limits(j).map_err(to_py_err)
+    }
+
+    /// `|s⃛| ≤ j` (units of `s` per s³): a smoothness knob for any constraint set; `solve`
+    /// becomes third order.
+    fn path_jerk_limit(&mut self, j: f64) -> PyResult<()> {
+        self.lock().set_path_jerk_limit(j).map_err(to_py_err)
     }
 
     /// `|τ_j| ≤ tau_max_j` for a fixed-base `robot` whose joints are the path's coordinates.
@@ -527,8 +533,10 @@ impl Retimed {
     }
 
     /// `(t, q, qd, qdd)` sampled every `dt` seconds and at the end, composed exactly with the
-    /// path.
-    fn sample<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Samples<'py>> {
+    /// path; with `qddd=True` also the joint jerks `q⃛ = s⃛ q_s + 3 ṡ s̈ q_ss + ṡ³ q_sss`
+    /// (`(t, q, qd, qdd, qddd)`; a path with a third derivative only).
+    #[pyo3(signature = (dt, qddd = false))]
+    fn sample<'py>(&self, py: Python<'py>, dt: f64, qddd: bool) -> PyResult<Bound<'py, PyTuple>> {
         let times = self.timing.sample_times(dt).map_err(to_py_err)?;
         let path = self.path();
         let (q, qd, qdd) = self.timing.sample(path.as_ref(), &times);
@@ -538,12 +546,27 @@ impl Retimed {
                 .expect("sample shapes")
                 .into_pyarray(py)
         };
-        Ok((
-            PyArray1::from_vec(py, times),
-            shape(q, nq),
-            shape(qd, nv),
-            shape(qdd, nv),
-        ))
+        let jerk = if qddd {
+            let jerk = self
+                .timing
+                .sample_jerk(path.as_ref(), &times)
+                .ok_or_else(|| {
+                    PyValueError::new_err(
+                        "qddd needs a path with a third derivative (a joint spline)",
+                    )
+                })?;
+            Some(shape(jerk, nv))
+        } else {
+            None
+        };
+        let mut items: Vec<Bound<'py, PyAny>> = vec![
+            PyArray1::from_vec(py, times).into_any(),
+            shape(q, nq).into_any(),
+            shape(qd, nv).into_any(),
+            shape(qdd, nv).into_any(),
+        ];
+        items.extend(jerk.map(|j| j.into_any()));
+        PyTuple::new(py, items)
     }
 
     /// The feed-forward of the retimed motion sampled every `dt` (from 0 to the end, the last

@@ -44,6 +44,7 @@ mod solve;
 mod spare;
 mod spline;
 mod stages;
+mod third;
 mod trajectory;
 
 pub use constraints::{
@@ -56,4 +57,5 @@ pub use retimer::{FamilyReport, Retimer};
 pub use rows::RowTable;
 pub use solve::{Method, Profile, Scheme, SwitchKind, SwitchPoint};
 pub use spline::{BoundaryCondition, CubicSpline};
+pub use third::JerkLimits;
 pub use trajectory::{PathState, Timing};

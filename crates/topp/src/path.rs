@@ -33,6 +33,13 @@ pub trait Path: Send + Sync {
             self.eval(s, q, &mut qs[i * nv..(i + 1) * nv], qss);
         }
     }
+    /// `q_sss(s)` into `qsss` (length nv), as the limit from the side of `toward` where the
+    /// third derivative jumps (a cubic spline's at its knots); `false` if the path has no
+    /// third derivative (the default), which joint jerk limits need.
+    fn third(&self, s: f64, toward: f64, qsss: &mut [f64]) -> bool {
+        let _ = (s, toward, qsss);
+        false
+    }
 }
 
 /// The parts of a path point that a family's rows read besides `q_s` (which a sampled path
@@ -110,6 +117,10 @@ impl Path for SplinePath {
     }
     fn eval_many(&self, ss: &[f64], q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
         self.spline.eval_many(ss, q, qs, qss);
+    }
+    fn third(&self, s: f64, toward: f64, qsss: &mut [f64]) -> bool {
+        self.spline.third(s, toward, qsss);
+        true
     }
 }
 

@@ -5,6 +5,7 @@ use crate::error::RetimeError;
 use crate::path::{check_grid, uniform_grid, Path, PathPoint, Reads, SampledPath};
 use crate::rows::RowTable;
 use crate::solve::{solve, Method, Scheme};
+use crate::third::{JerkLimits, ThirdDerivatives};
 use crate::trajectory::Timing;
 use std::sync::Arc;
 
@@ -17,6 +18,7 @@ pub struct Retimer {
     windows: Vec<(f64, f64, f64)>,
     windows_family: Option<usize>,
     scheme: Scheme,
+    jerk: JerkLimits,
     revision: u64,
 }
 
@@ -40,6 +42,7 @@ impl Retimer {
             windows: Vec::new(),
             windows_family: None,
             scheme: Scheme::default(),
+            jerk: JerkLimits::default(),
             revision: 0,
         })
     }
@@ -70,6 +73,7 @@ impl Retimer {
             windows: self.windows.clone(),
             windows_family: self.windows_family,
             scheme: self.scheme,
+            jerk: self.jerk.clone(),
             revision: self.revision,
         })
     }
@@ -85,6 +89,54 @@ impl Retimer {
     /// How `s̈` varies on a segment ([`Scheme::ConstantSdd`] unless set).
     pub fn set_scheme(&mut self, scheme: Scheme) {
         self.scheme = scheme;
+    }
+
+    /// Limits every joint's jerk `|q⃛_j| ≤ jmax[j]` (units of `q` per s³, one per DoF): the
+    /// solve becomes third order (`docs/method.md` §10). Needs a path with a third derivative.
+    pub fn set_joint_jerk_limits(&mut self, jmax: Vec<f64>) -> Result<(), RetimeError> {
+        if jmax.len() != self.path.nv() {
+            return Err(RetimeError::Input(format!(
+                "joint jerk limits: {} values for {} joints",
+                jmax.len(),
+                self.path.nv()
+            )));
+        }
+        if let Some(j) = jmax.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(RetimeError::Input(format!(
+                "joint jerk limit {j} must be positive and finite, got {}",
+                jmax[j]
+            )));
+        }
+        let mut probe = vec![0.0; self.path.nv()];
+        if !self
+            .path
+            .third(self.path.s_start(), self.path.s_end(), &mut probe)
+        {
+            return Err(RetimeError::Input(
+                "joint jerk limits need a path with a third derivative (a joint-space spline)"
+                    .into(),
+            ));
+        }
+        self.jerk.joint = Some(jmax);
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Limits the path jerk `|s⃛| ≤ j` (units of `s` per s³): the solve becomes third order.
+    pub fn set_path_jerk_limit(&mut self, j: f64) -> Result<(), RetimeError> {
+        if !(j.is_finite() && j > 0.0) {
+            return Err(RetimeError::Input(format!(
+                "the path jerk limit must be positive and finite, got {j}"
+            )));
+        }
+        self.jerk.path = Some(j);
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// The jerk limits set, if any.
+    pub fn jerk_limits(&self) -> &JerkLimits {
+        &self.jerk
     }
 
     /// Adds a constraint family. Refused: a family whose name another one has (reports are
@@ -183,16 +235,64 @@ impl Retimer {
             }
         }
         let table = self.rows();
+        let (x_start, x_end) = (sd_start * sd_start, sd_end * sd_end);
+        if self.jerk.is_set() {
+            // The second-order optimum, where the jerk rows are first linearised.
+            let second = solve(
+                &table,
+                &self.grid,
+                x_start,
+                x_end,
+                method,
+                Scheme::ConstantSdd,
+                &discontinuities,
+            )?;
+            let sampled = SampledPath::new(self.path.as_ref(), &self.grid);
+            let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+            let middles = SampledPath::new(self.path.as_ref(), &middles);
+            let third = self.jerk.joint.is_some().then(|| self.third_derivatives());
+            let profile = crate::third::solve(
+                &table,
+                &self.grid,
+                &sampled,
+                &middles,
+                third.as_ref(),
+                &self.jerk,
+                x_start,
+                x_end,
+                &second,
+            );
+            return profile;
+        }
         let profile = solve(
             &table,
             &self.grid,
-            sd_start * sd_start,
-            sd_end * sd_end,
+            x_start,
+            x_end,
             method,
             self.scheme,
             &discontinuities,
         )?;
         Timing::new(profile)
+    }
+
+    /// `q_sss` at both ends of every segment, from inside it.
+    fn third_derivatives(&self) -> ThirdDerivatives {
+        let nv = self.path.nv();
+        let n = self.grid.len() - 1;
+        let mut out = ThirdDerivatives {
+            start: vec![0.0; n * nv],
+            end: vec![0.0; n * nv],
+            middle: vec![0.0; n * nv],
+        };
+        for (i, w) in self.grid.windows(2).enumerate() {
+            let at = i * nv..(i + 1) * nv;
+            self.path.third(w[0], w[1], &mut out.start[at.clone()]);
+            self.path.third(w[1], w[0], &mut out.end[at.clone()]);
+            self.path
+                .third(0.5 * (w[0] + w[1]), w[1], &mut out.middle[at]);
+        }
+        out
     }
 
     /// Re-evaluates every family on the trajectory sampled every `dt` and at every grid point,
@@ -228,6 +328,7 @@ impl Retimer {
                         s: self.grid[i],
                         sd: timing.sd[i],
                         sdd: u,
+                        sddd: 0.0,
                     },
                 )
             } else {
@@ -257,7 +358,75 @@ impl Retimer {
                 }
             }
         }
+        if self.jerk.is_set() {
+            reports.extend(self.verify_jerk(timing, &times[..on_grid]));
+        }
         Ok(reports)
+    }
+
+    /// The worst joint jerk ratio `max |q⃛_j| / jmax_j` ("jerk") and path jerk ratio
+    /// `|s⃛| / j` ("path jerk") at `times` and at every grid point with both segments' `s⃛`.
+    fn verify_jerk(&self, timing: &Timing, times: &[f64]) -> Vec<FamilyReport> {
+        let path = self.path.as_ref();
+        let nv = path.nv();
+        let mut work = [
+            vec![0.0; path.nq()],
+            vec![0.0; nv],
+            vec![0.0; nv],
+            vec![0.0; nv],
+        ];
+        let mut jerk = vec![0.0; nv];
+        let (mut joint, mut joint_s) = (0.0f64, 0.0);
+        let (mut along, mut along_s) = (0.0f64, 0.0);
+        let mut check = |st: &crate::trajectory::PathState, toward: f64| {
+            if let Some(j) = self.jerk.path {
+                if st.sddd.abs() / j > along {
+                    along = st.sddd.abs() / j;
+                    along_s = st.s;
+                }
+            }
+            if let Some(jmax) = &self.jerk.joint {
+                if crate::trajectory::joint_jerk(path, st, toward, &mut work, &mut jerk) {
+                    for (v, limit) in jerk.iter().zip(jmax) {
+                        if v.abs() / limit > joint {
+                            joint = v.abs() / limit;
+                            joint_s = st.s;
+                        }
+                    }
+                }
+            }
+        };
+        let (start, end) = (path.s_start(), path.s_end());
+        for &t in times {
+            let st = timing.state_at(t);
+            check(&st, if st.s < end { end } else { start });
+        }
+        let n = self.grid.len() - 1;
+        for i in 0..n {
+            // Segment i at both its ends, with its own s⃛ and q_sss from inside it.
+            let (first, last) = timing.sddd_at_ends(i);
+            let p = &timing.profile;
+            let (a, b) = (self.grid[i], self.grid[i + 1]);
+            let at = |s, sd, sdd, sddd| crate::trajectory::PathState { s, sd, sdd, sddd };
+            check(&at(a, timing.sd[i], p.sdd_start(i), first), b);
+            check(&at(b, timing.sd[i + 1], p.sdd_end(i), last), a);
+        }
+        let mut out = Vec::new();
+        if self.jerk.joint.is_some() {
+            out.push(FamilyReport {
+                family: "jerk".into(),
+                check: Check::Ratio(joint),
+                s: joint_s,
+            });
+        }
+        if self.jerk.path.is_some() {
+            out.push(FamilyReport {
+                family: "path jerk".into(),
+                check: Check::Ratio(along),
+                s: along_s,
+            });
+        }
+        out
     }
 }
 

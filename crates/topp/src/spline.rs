@@ -200,6 +200,15 @@ impl CubicSpline {
         );
     }
 
+    /// `y'''(s)` into `dddy` (length `dim`): constant on each segment, taken on the segment
+    /// that holds `s + 1e-9 (toward − s)`, so at a knot it is the limit from `toward`'s side.
+    pub fn third(&self, s: f64, toward: f64, dddy: &mut [f64]) {
+        let i = self.segment(s + 1e-9 * (toward - s));
+        for (out, c3) in dddy[..self.dim].iter_mut().zip(self.powers(i)[3]) {
+            *out = 6.0 * c3;
+        }
+    }
+
     /// Segment `i`'s coefficients of `d⁰, d¹, d², d³`, each for every coordinate.
     #[inline(always)]
     fn powers(&self, i: usize) -> [&[f64]; 4] {

@@ -5,7 +5,9 @@
 //! ODE linear in `σ`: `σ(τ) = u₀ τ² C(kτ²) + ṡ_i τ S(kτ²)` and `ṡ(τ) = ṡ_i K(kτ²) + u₀ τ S(kτ²)`,
 //! with `K(z) = cosh √z`, `S(z) = sinh √z / √z`, `C(z) = (cosh √z − 1) / z` (their circular
 //! versions for `z < 0`; Stumpff's functions), so `s(t)` is explicit and `t(s)` one Newton
-//! solve from the constant-`s̈` value.
+//! solve from the constant-`s̈` value. A rest phase (third order: the first segments, from
+//! rest with `s̈ = 0`) runs at constant `s⃛ = c`: `σ = c t³ / 6`, `ṡ = c t² / 2`, `s̈ = c t`,
+//! reaching its last point `σ_K` at `t_K = 3 σ_K / ṡ_K`; one that ends at rest is its mirror.
 
 use crate::error::RetimeError;
 use crate::path::Path;
@@ -27,6 +29,19 @@ pub struct PathState {
     pub s: f64,
     pub sd: f64,
     pub sdd: f64,
+    /// `s⃛`: `ṡ ds̈/ds` (on a segment at rest at one end, its constant `s⃛`).
+    pub sddd: f64,
+}
+
+/// How a segment is timed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Law {
+    /// `s̈` linear in `s` (constant when the slope is zero).
+    Linear,
+    /// In the rest phase from the start, at constant `s⃛ = c`.
+    FromRest(f64),
+    /// In the rest phase to the end, at constant `s⃛ = c`.
+    ToRest(f64),
 }
 
 impl Timing {
@@ -34,18 +49,33 @@ impl Timing {
     /// time of the linear `s̈` otherwise.
     pub fn new(profile: Profile) -> Result<Timing, RetimeError> {
         let sd: Vec<f64> = profile.x.iter().map(|x| x.max(0.0).sqrt()).collect();
-        let mut t = vec![0.0; sd.len()];
-        for i in 0..sd.len() - 1 {
-            let speed = sd[i] + sd[i + 1];
-            if speed <= 0.0 {
-                return Err(RetimeError::Infeasible {
-                    s: profile.grid[i],
-                    index: i,
-                    constraint: "the profile".into(),
-                    detail: ": ṡ is zero on a whole segment, so the motion never ends".into(),
-                });
+        let n = sd.len() - 1;
+        let [from, to] = profile.rest_phases;
+        let grid = &profile.grid;
+        // A phase's points: t = t_K (σ / σ_K)^{1/3}, with t_K = 3 σ_K / ṡ_K.
+        let phase_time = |anchor: usize, sigma: f64| -> Result<f64, RetimeError> {
+            if sd[anchor] > 0.0 {
+                Ok(3.0 * sigma / sd[anchor])
+            } else {
+                Err(stalled(&profile, anchor))
             }
-            let delta = profile.grid[i + 1] - profile.grid[i];
+        };
+        let mut t = vec![0.0; sd.len()];
+        let first = if from > 0 {
+            let t_k = phase_time(from, grid[from] - grid[0])?;
+            for p in 1..=from {
+                t[p] = t_k * ((grid[p] - grid[0]) / (grid[from] - grid[0])).cbrt();
+            }
+            from
+        } else {
+            0
+        };
+        let last = n - to;
+        for i in first..last {
+            if sd[i] + sd[i + 1] <= 0.0 {
+                return Err(stalled(&profile, i));
+            }
+            let delta = grid[i + 1] - grid[i];
             t[i + 1] = t[i]
                 + time_to(
                     sd[i],
@@ -55,7 +85,41 @@ impl Timing {
                     sd[i + 1],
                 );
         }
+        if to > 0 {
+            let t_m = phase_time(last, grid[n] - grid[last])?;
+            for p in last + 1..=n {
+                let left = t_m * ((grid[n] - grid[p]) / (grid[n] - grid[last])).cbrt();
+                t[p] = t[last] + t_m - left;
+            }
+        }
         Ok(Timing { profile, t, sd })
+    }
+
+    /// `s⃛` at the start and at the end of segment `i`.
+    pub fn sddd_at_ends(&self, i: usize) -> (f64, f64) {
+        match self.law(i) {
+            Law::FromRest(c) | Law::ToRest(c) => (c, c),
+            Law::Linear => {
+                let slope = self.profile.slope[i];
+                (slope * self.sd[i], slope * self.sd[i + 1])
+            }
+        }
+    }
+
+    /// How segment `i` is timed: in a phase, `s⃛ = 6 σ / t³` of the phase's span.
+    fn law(&self, i: usize) -> Law {
+        let n = self.sd.len() - 1;
+        let [from, to] = self.profile.rest_phases;
+        let grid = &self.profile.grid;
+        if i < from {
+            let tau = self.t[from] - self.t[0];
+            Law::FromRest(6.0 * (grid[from] - grid[0]) / (tau * tau * tau))
+        } else if i >= n - to {
+            let tau = self.t[n] - self.t[n - to];
+            Law::ToRest(6.0 * (grid[n] - grid[n - to]) / (tau * tau * tau))
+        } else {
+            Law::Linear
+        }
     }
 
     /// Duration of the retimed motion (s).
@@ -74,13 +138,41 @@ impl Timing {
             Ok(i) => i.min(n - 1),
             Err(i) => i.saturating_sub(1).min(n - 1),
         };
-        let (start, slope) = (self.profile.sdd_start(i), self.profile.slope[i]);
-        let (sigma, sd) = advance(self.sd[i], start, slope, t - self.t[i]);
-        let sigma = sigma.min(self.profile.grid[i + 1] - self.profile.grid[i]);
-        PathState {
-            s: self.profile.grid[i] + sigma,
-            sd: sd.max(0.0),
-            sdd: start + slope * sigma,
+        let delta = self.profile.grid[i + 1] - self.profile.grid[i];
+        match self.law(i) {
+            Law::FromRest(c) => {
+                let tau = t - self.t[0];
+                let reach = self.profile.grid[i + 1] - self.profile.grid[0];
+                PathState {
+                    s: self.profile.grid[0] + (c * tau * tau * tau / 6.0).min(reach),
+                    sd: 0.5 * c * tau * tau,
+                    sdd: c * tau,
+                    sddd: c,
+                }
+            }
+            Law::ToRest(c) => {
+                let n = self.sd.len() - 1;
+                let tau = self.t[n] - t;
+                let reach = self.profile.grid[n] - self.profile.grid[i];
+                PathState {
+                    s: self.profile.grid[n] - (c * tau * tau * tau / 6.0).min(reach),
+                    sd: 0.5 * c * tau * tau,
+                    sdd: -c * tau,
+                    sddd: c,
+                }
+            }
+            Law::Linear => {
+                let (start, slope) = (self.profile.sdd_start(i), self.profile.slope[i]);
+                let (sigma, sd) = advance(self.sd[i], start, slope, t - self.t[i]);
+                let sigma = sigma.min(delta);
+                let sd = sd.max(0.0);
+                PathState {
+                    s: self.profile.grid[i] + sigma,
+                    sd,
+                    sdd: start + slope * sigma,
+                    sddd: slope * sd,
+                }
+            }
         }
     }
 
@@ -96,6 +188,11 @@ impl Timing {
             Err(i) => i.saturating_sub(1).min(n - 1),
         };
         let sigma = s - grid[i];
+        match self.law(i) {
+            Law::FromRest(c) => return self.t[0] + (6.0 * (s - grid[0]) / c).cbrt(),
+            Law::ToRest(c) => return self.t[n] - (6.0 * (grid[n] - s) / c).cbrt(),
+            Law::Linear => {}
+        }
         let (start, slope) = (self.profile.sdd_start(i), self.profile.slope[i]);
         let x = (self.profile.x[i] + 2.0 * start * sigma + slope * sigma * sigma).max(0.0);
         self.t[i] + time_to(self.sd[i], start, slope, sigma, x.sqrt())
@@ -143,6 +240,54 @@ impl Timing {
         }
         (q, qd, qdd)
     }
+
+    /// The joint jerks `q⃛` at `times` (nv per row), or `None` if the path has no third
+    /// derivative.
+    pub fn sample_jerk(&self, path: &dyn Path, times: &[f64]) -> Option<Vec<f64>> {
+        let (nq, nv) = (path.nq(), path.nv());
+        let mut work = [vec![0.0; nq], vec![0.0; nv], vec![0.0; nv], vec![0.0; nv]];
+        let mut out = vec![0.0; times.len() * nv];
+        let end = path.s_end();
+        for (k, &t) in times.iter().enumerate() {
+            let st = self.state_at(t);
+            let toward = if st.s < end { end } else { path.s_start() };
+            if !joint_jerk(path, &st, toward, &mut work, &mut out[k * nv..(k + 1) * nv]) {
+                return None;
+            }
+        }
+        Some(out)
+    }
+}
+
+/// The error for a profile that stops at grid point `i`.
+fn stalled(profile: &Profile, i: usize) -> RetimeError {
+    RetimeError::Infeasible {
+        s: profile.grid[i],
+        index: i,
+        constraint: "the profile".into(),
+        detail: ": ṡ is zero on a whole segment, so the motion never ends".into(),
+    }
+}
+
+/// `q⃛ = s⃛ q_s + 3 ṡ s̈ q_ss + ṡ³ q_sss` of `state` into `out` (length nv), with `q_sss` taken
+/// toward `toward` (see [`Path::third`]); `false` if the path has no third derivative.
+pub fn joint_jerk(
+    path: &dyn Path,
+    state: &PathState,
+    toward: f64,
+    work: &mut [Vec<f64>; 4],
+    out: &mut [f64],
+) -> bool {
+    let [q, qs, qss, qsss] = work;
+    path.eval(state.s, q, qs, qss);
+    if !path.third(state.s, toward, qsss) {
+        return false;
+    }
+    let sd = state.sd;
+    for j in 0..out.len() {
+        out[j] = state.sddd * qs[j] + 3.0 * sd * state.sdd * qss[j] + sd * sd * sd * qsss[j];
+    }
+    true
 }
 
 /// `(σ, ṡ)` after time `tau` on a segment entered with `ṡ = sd` and `s̈ = start + slope σ`.

@@ -110,6 +110,10 @@ pub struct Profile {
     /// The maximum velocity curve, as `ṡ²`, at each grid point.
     pub mvc: Vec<f64>,
     pub switch_points: Vec<SwitchPoint>,
+    /// How many segments at the start (the end) run from (to) rest with `s̈ = 0` there and
+    /// one constant `s⃛` along them (third-order profiles, `docs/method.md` §10; 0: none);
+    /// their `u` and `slope` still give `s̈` at the ends of each.
+    pub rest_phases: [usize; 2],
 }
 
 impl Profile {
@@ -354,6 +358,7 @@ fn passes(p: &Problem, stage: &mut Stage, blame: &Blame) -> Result<Profile, Reti
         slope: profile.slope,
         mvc,
         switch_points,
+        rest_phases: [0; 2],
     })
 }
 

@@ -1,0 +1,610 @@
+//! Linear programs on a chain of grid points, by a primal-dual interior-point method
+//! (Mehrotra's predictor-corrector; `docs/method.md` §10).
+//!
+//! The unknowns are two per grid point, `z = (x_0, b_0, x_1, b_1, …)`; every inequality row
+//! and every equality reads the four unknowns of one segment, `(x_i, b_i, x_{i+1}, b_{i+1})`.
+//! The Newton system of such a program is block tridiagonal once each equality's multiplier
+//! is put beside its segment's first point (blocks of three: `x_i`, `b_i`, `y_i`), and is
+//! solved by block elimination along the chain in `O(N)`.
+
+/// An inequality `g · (x_i, b_i, x_{i+1}, b_{i+1}) ≤ h` on segment `seg = i`.
+#[derive(Clone, Copy, Debug)]
+pub struct ChainRow {
+    pub seg: u32,
+    /// Whether the row may be left out of an LP started near its solution (see
+    /// `solve_near` in `third/mod.rs`).
+    pub optional: bool,
+    pub g: [f64; 4],
+    pub h: f64,
+}
+
+/// Minimise `cost · z` subject to the rows, `eq[i] · (x_i, b_i, x_{i+1}, b_{i+1}) = 0` on every
+/// segment and the unknowns in `fixed` held at their values.
+pub struct ChainLp {
+    /// Grid points, `N + 1`.
+    points: usize,
+    /// Per unknown, `2 (N + 1)`.
+    cost: Vec<f64>,
+    /// Sorted by segment: segment `i`'s are `rows[starts[i]..starts[i + 1]]`.
+    rows: Vec<ChainRow>,
+    starts: Vec<usize>,
+    /// The rows' `g` and `h` on their own, for the method's passes over them.
+    g: Vec<[f64; 4]>,
+    h: Vec<f64>,
+    /// Per segment, `N`.
+    eq: Vec<[f64; 4]>,
+    /// Per unknown: its value if fixed.
+    fixed: Vec<Option<f64>>,
+}
+
+/// Why the method stopped without a solution.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ChainFailure {
+    /// The iterates' infeasibility stopped decreasing: the rows and equalities admit no `z`.
+    Infeasible,
+    /// The iteration limit was reached first.
+    NotConverged { iterations: usize },
+}
+
+const MAX_ITERATIONS: usize = 100;
+/// The start: each row's slack at the given `z`, at least this, and `λ s` this.
+const START_SLACK: f64 = 1e-3;
+const START_MU: f64 = 1e-2;
+/// The regularisation of the Newton system: `+ρ` on the unknowns, `−ρ` on the multipliers.
+const REGULARISATION: f64 = 1e-11;
+
+type M3 = [[f64; 3]; 3];
+
+/// The Newton system's factors: per point the inverse of the eliminated diagonal block and the
+/// multiplier `L_{i−1} S_{i−1}^{-1}` of the elimination.
+struct Factors {
+    inverse: Vec<M3>,
+    multiplier: Vec<M3>,
+    /// The sub-diagonal blocks `L_i` (rows of point `i + 1`, columns of point `i`).
+    lower: Vec<M3>,
+}
+
+impl ChainLp {
+    /// The program on `points` grid points (`cost` per unknown, `eq` per segment, `fixed` per
+    /// unknown); the rows in any order.
+    pub fn new(
+        points: usize,
+        cost: Vec<f64>,
+        mut rows: Vec<ChainRow>,
+        eq: Vec<[f64; 4]>,
+        fixed: Vec<Option<f64>>,
+    ) -> ChainLp {
+        rows.sort_by_key(|r| r.seg);
+        ChainLp::of_sorted(points, cost, rows, eq, fixed)
+    }
+
+    fn of_sorted(
+        points: usize,
+        cost: Vec<f64>,
+        rows: Vec<ChainRow>,
+        eq: Vec<[f64; 4]>,
+        fixed: Vec<Option<f64>>,
+    ) -> ChainLp {
+        ChainLp {
+            points,
+            cost,
+            starts: starts_of(&rows, points - 1),
+            g: rows.iter().map(|r| r.g).collect(),
+            h: rows.iter().map(|r| r.h).collect(),
+            rows,
+            eq,
+            fixed,
+        }
+    }
+
+    /// The same program with only the rows `keep` marks (in [`ChainLp::rows`]' order).
+    pub fn subset(&self, keep: &[bool]) -> ChainLp {
+        let rows: Vec<ChainRow> = self
+            .rows
+            .iter()
+            .zip(keep)
+            .filter(|(_, &k)| k)
+            .map(|(r, _)| *r)
+            .collect();
+        ChainLp::of_sorted(
+            self.points,
+            self.cost.clone(),
+            rows,
+            self.eq.clone(),
+            self.fixed.clone(),
+        )
+    }
+
+    /// Every row's slack `h − g · z` at `z`, in [`ChainLp::rows`]' order.
+    pub fn slacks(&self, z: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.rows.len()];
+        self.rows_times(z, &mut out);
+        for (o, h) in out.iter_mut().zip(&self.h) {
+            *o = h - *o;
+        }
+        out
+    }
+
+    /// The rows, sorted by segment.
+    pub fn rows(&self) -> &[ChainRow] {
+        &self.rows
+    }
+
+    fn segment_values(&self, z: &[f64], seg: usize) -> [f64; 4] {
+        [z[2 * seg], z[2 * seg + 1], z[2 * seg + 2], z[2 * seg + 3]]
+    }
+
+    /// The index range of segment `i`'s rows.
+    fn segment_rows(&self, i: usize) -> std::ops::Range<usize> {
+        self.starts[i]..self.starts[i + 1]
+    }
+
+    /// `G z`, row by row.
+    fn rows_times(&self, z: &[f64], out: &mut [f64]) {
+        for i in 0..self.points - 1 {
+            let zs = self.segment_values(z, i);
+            let range = self.segment_rows(i);
+            for (o, g) in out[range.clone()].iter_mut().zip(&self.g[range]) {
+                *o = dot4(g, &zs);
+            }
+        }
+    }
+
+    /// `out += Gᵀ v` on the unknowns, `v_j = f(j)` per row.
+    fn rows_transpose_times(&self, v: impl Fn(usize) -> f64, out: &mut [f64]) {
+        for i in 0..self.points - 1 {
+            let range = self.segment_rows(i);
+            let mut sum = [0.0; 4];
+            for (g, j) in self.g[range.clone()].iter().zip(range) {
+                let vj = v(j);
+                for k in 0..4 {
+                    sum[k] += g[k] * vj;
+                }
+            }
+            for k in 0..4 {
+                out[2 * i + k] += sum[k];
+            }
+        }
+    }
+
+    /// `E z`, segment by segment.
+    fn eq_times(&self, z: &[f64], out: &mut [f64]) {
+        for (i, (o, e)) in out.iter_mut().zip(&self.eq).enumerate() {
+            *o = dot4(e, &self.segment_values(z, i));
+        }
+    }
+
+    /// `out += Eᵀ y` on the unknowns.
+    fn eq_transpose_times(&self, y: &[f64], out: &mut [f64]) {
+        for (i, (e, &yi)) in self.eq.iter().zip(y).enumerate() {
+            for k in 0..4 {
+                out[2 * i + k] += e[k] * yi;
+            }
+        }
+    }
+
+    /// Factors the Newton system `[Gᵀ W G + ρ, Eᵀ; E, −ρ]` along the chain, with the rows of
+    /// fixed unknowns replaced by the identity.
+    fn factor(&self, w: &[f64], f: &mut Factors) {
+        let n = self.points;
+        let mut diagonal = vec![[[0.0; 3]; 3]; n];
+        f.lower.clear();
+        f.lower.resize(n.saturating_sub(1), [[0.0; 3]; 3]);
+        // Gᵀ W G: a row of segment i adds w g gᵀ on the unknowns of points i and i + 1 (the
+        // lower triangles here, mirrored below).
+        for i in 0..n - 1 {
+            let range = self.segment_rows(i);
+            // w g gᵀ summed: [00, 10, 11] of point i, [20, 21, 30, 31] between, [22, 32, 33]
+            // of point i + 1.
+            let mut sum = [0.0; 10];
+            for (g, &wj) in self.g[range.clone()].iter().zip(&w[range]) {
+                let [g0, g1, g2, g3] = *g;
+                let (w0, w1, w2, w3) = (wj * g0, wj * g1, wj * g2, wj * g3);
+                sum[0] += w0 * g0;
+                sum[1] += w1 * g0;
+                sum[2] += w1 * g1;
+                sum[3] += w2 * g0;
+                sum[4] += w2 * g1;
+                sum[5] += w3 * g0;
+                sum[6] += w3 * g1;
+                sum[7] += w2 * g2;
+                sum[8] += w3 * g2;
+                sum[9] += w3 * g3;
+            }
+            let d = &mut diagonal[i];
+            d[0][0] += sum[0];
+            d[1][0] += sum[1];
+            d[1][1] += sum[2];
+            let l = &mut f.lower[i];
+            l[0][0] += sum[3];
+            l[0][1] += sum[4];
+            l[1][0] += sum[5];
+            l[1][1] += sum[6];
+            let d = &mut diagonal[i + 1];
+            d[0][0] += sum[7];
+            d[1][0] += sum[8];
+            d[1][1] += sum[9];
+        }
+        for d in diagonal.iter_mut() {
+            d[0][1] = d[1][0];
+        }
+        for (i, d) in diagonal.iter_mut().enumerate() {
+            d[0][0] += REGULARISATION;
+            d[1][1] += REGULARISATION;
+            if i < self.eq.len() {
+                let e = &self.eq[i];
+                d[0][2] = e[0];
+                d[1][2] = e[1];
+                d[2][0] = e[0];
+                d[2][1] = e[1];
+                d[2][2] = -REGULARISATION;
+                f.lower[i][0][2] = e[2];
+                f.lower[i][1][2] = e[3];
+            } else {
+                d[2][2] = -1.0;
+            }
+        }
+        for (v, fixed) in self.fixed.iter().enumerate() {
+            if fixed.is_some() {
+                let (p, k) = (v / 2, v % 2);
+                let d = &mut diagonal[p];
+                d[k] = [0.0; 3];
+                for row in d.iter_mut() {
+                    row[k] = 0.0;
+                }
+                d[k][k] = 1.0;
+                if p > 0 {
+                    f.lower[p - 1][k] = [0.0; 3];
+                }
+                if p + 1 < n {
+                    for row in f.lower[p].iter_mut() {
+                        row[k] = 0.0;
+                    }
+                }
+            }
+        }
+        f.inverse.clear();
+        f.multiplier.clear();
+        f.multiplier.push([[0.0; 3]; 3]);
+        f.inverse.push(inverse3(&diagonal[0]));
+        for (i, d) in diagonal.iter().enumerate().skip(1) {
+            let m = mul3(&f.lower[i - 1], &f.inverse[i - 1]);
+            let mut s = *d;
+            let correction = mul3t(&m, &f.lower[i - 1]);
+            for a in 0..3 {
+                for b in 0..3 {
+                    s[a][b] -= correction[a][b];
+                }
+            }
+            f.multiplier.push(m);
+            f.inverse.push(inverse3(&s));
+        }
+    }
+
+    /// Solves the factored system for the right side `(r_z, r_y)` in place: `r_z` per unknown,
+    /// `r_y` per segment (the solution's `z` and `y` parts).
+    fn solve_factored(&self, f: &Factors, rz: &mut [f64], ry: &mut [f64]) {
+        let n = self.points;
+        let block = |rz: &[f64], ry: &[f64], i: usize| {
+            [
+                rz[2 * i],
+                rz[2 * i + 1],
+                if i < n - 1 { ry[i] } else { 0.0 },
+            ]
+        };
+        let mut w: Vec<[f64; 3]> = Vec::with_capacity(n);
+        w.push(block(rz, ry, 0));
+        for i in 1..n {
+            let prev = mul3v(&f.multiplier[i], &w[i - 1]);
+            let b = block(rz, ry, i);
+            w.push([b[0] - prev[0], b[1] - prev[1], b[2] - prev[2]]);
+        }
+        let mut next = mul3v(&f.inverse[n - 1], &w[n - 1]);
+        let store = |i: usize, v: &[f64; 3], rz: &mut [f64], ry: &mut [f64]| {
+            rz[2 * i] = v[0];
+            rz[2 * i + 1] = v[1];
+            if i < n - 1 {
+                ry[i] = v[2];
+            }
+        };
+        store(n - 1, &next, rz, ry);
+        for i in (0..n - 1).rev() {
+            let up = mul3tv(&f.lower[i], &next);
+            let b = [w[i][0] - up[0], w[i][1] - up[1], w[i][2] - up[2]];
+            next = mul3v(&f.inverse[i], &b);
+            store(i, &next, rz, ry);
+        }
+    }
+
+    /// The Newton direction for the complementarity target `r_c` (per row, `Λ ds + S dλ = r_c`)
+    /// with the residuals of `it`: `dz`, `dy`, `dλ`, `ds` into `d`; returns the largest steps
+    /// (up to `1 / 0.99`) that keep `s` and `λ` non-negative.
+    fn direction(&self, it: &Iterate, f: &Factors, rc: &[f64], d: &mut Direction) -> (f64, f64) {
+        // dλ = W (G dz + r_g) + r_c / s, so the right side for dz is −r_d − Gᵀ t with
+        // t = W r_g + r_c / s, and for dy −r_p; then ds = −(G dz + r_g).
+        let m = it.s.len();
+        let (w, rg, inv_s, rc) = (&it.w[..m], &it.rg[..m], &it.inv_s[..m], &rc[..m]);
+        d.gt.iter_mut().for_each(|v| *v = 0.0);
+        self.rows_transpose_times(|j| w[j] * rg[j] + rc[j] * inv_s[j], &mut d.gt);
+        for (((dz, rd), gt), fixed) in d.z.iter_mut().zip(&it.rd).zip(&d.gt).zip(&self.fixed) {
+            *dz = if fixed.is_some() { 0.0 } else { -rd - gt };
+        }
+        for (dy, rp) in d.y.iter_mut().zip(&it.rp) {
+            *dy = -rp;
+        }
+        self.solve_factored(f, &mut d.z, &mut d.y);
+        let inv_lambda = &it.inv_lambda[..m];
+        let (dl, ds) = (&mut d.l[..m], &mut d.s[..m]);
+        // The largest steps as 1 / max(−ds / s) and 1 / max(−dλ / λ): products, not quotients.
+        let (mut shrink_s, mut shrink_l) = (0.99f64, 0.99f64);
+        for i in 0..self.points - 1 {
+            let zs = self.segment_values(&d.z, i);
+            let range = self.segment_rows(i);
+            for (g, j) in self.g[range.clone()].iter().zip(range) {
+                let r = dot4(g, &zs) + rg[j];
+                dl[j] = w[j] * r + rc[j] * inv_s[j];
+                ds[j] = -r;
+                shrink_s = shrink_s.max(r * inv_s[j]);
+                shrink_l = shrink_l.max(-dl[j] * inv_lambda[j]);
+            }
+        }
+        (1.0 / shrink_s, 1.0 / shrink_l)
+    }
+
+    /// Solves the program from `z` (its fixed unknowns set) to relative residuals and gap
+    /// below `tolerance`, returning the optimal `z`.
+    pub fn solve(&self, mut z: Vec<f64>, tolerance: f64) -> Result<Vec<f64>, ChainFailure> {
+        let (nz, m, ne) = (2 * self.points, self.rows.len(), self.eq.len());
+        for (v, fixed) in self.fixed.iter().enumerate() {
+            if let Some(value) = fixed {
+                z[v] = *value;
+            }
+        }
+        let mut gz = vec![0.0; m];
+        self.rows_times(&z, &mut gz);
+        let scale_h = self.rows.iter().fold(1.0f64, |a, r| a.max(r.h.abs()));
+        let scale_c = self.cost.iter().fold(1e-300f64, |a, c| a.max(c.abs()));
+        let s: Vec<f64> = self
+            .rows
+            .iter()
+            .zip(&gz)
+            .map(|(r, g)| (r.h - g).max(START_SLACK))
+            .collect();
+        let lambda = s.iter().map(|v| START_MU / v).collect();
+        let mut it = Iterate {
+            s,
+            lambda,
+            y: vec![0.0; ne],
+            rd: vec![0.0; nz],
+            rp: vec![0.0; ne],
+            rg: vec![0.0; m],
+            w: vec![0.0; m],
+            inv_s: vec![0.0; m],
+            inv_lambda: vec![0.0; m],
+        };
+        let mut factors = Factors {
+            inverse: Vec::new(),
+            multiplier: Vec::new(),
+            lower: Vec::new(),
+        };
+        let mut rc = vec![0.0; m];
+        let mut affine = Direction::new(nz, ne, m);
+        let mut step = Direction::new(nz, ne, m);
+        let mut best_infeasibility = f64::INFINITY;
+        let mut stalled = 0;
+        for _ in 0..MAX_ITERATIONS {
+            // Residuals, and what the Newton system needs of the iterate.
+            it.rd.copy_from_slice(&self.cost);
+            self.eq_transpose_times(&it.y, &mut it.rd);
+            let lambda = &it.lambda;
+            self.rows_transpose_times(|j| lambda[j], &mut it.rd);
+            for (rd, fixed) in it.rd.iter_mut().zip(&self.fixed) {
+                if fixed.is_some() {
+                    *rd = 0.0;
+                }
+            }
+            self.eq_times(&z, &mut it.rp);
+            let (mut gap, mut rg_max) = (0.0, 0.0f64);
+            for ((((rg, gz), h), (s, lambda)), (((inv_s, inv_lambda), w), rc)) in it
+                .rg
+                .iter_mut()
+                .zip(&gz)
+                .zip(&self.h)
+                .zip(it.s.iter().zip(&it.lambda))
+                .zip(
+                    it.inv_s
+                        .iter_mut()
+                        .zip(it.inv_lambda.iter_mut())
+                        .zip(it.w.iter_mut())
+                        .zip(rc.iter_mut()),
+                )
+            {
+                *rg = gz + s - h;
+                rg_max = rg_max.max(rg.abs());
+                gap += s * lambda;
+                *inv_s = 1.0 / s;
+                *inv_lambda = 1.0 / lambda;
+                *w = lambda * *inv_s;
+                *rc = -s * lambda;
+            }
+            let mu = gap / m.max(1) as f64;
+            let primal = norm_inf(&it.rp).max(rg_max) / scale_h;
+            let dual = norm_inf(&it.rd) / scale_c;
+            let objective: f64 = self.cost.iter().zip(&z).map(|(c, z)| c * z).sum();
+            if primal <= tolerance
+                && dual <= tolerance
+                && gap <= tolerance * (1.0 + objective.abs())
+            {
+                return Ok(z);
+            }
+            // No progress on the infeasibility over many steps: the program has no feasible
+            // point.
+            if primal < 0.5 * best_infeasibility {
+                best_infeasibility = primal;
+                stalled = 0;
+            } else if primal > tolerance {
+                stalled += 1;
+                if stalled >= 30 {
+                    return Err(ChainFailure::Infeasible);
+                }
+            }
+            self.factor(&it.w, &mut factors);
+            // The predictor (affine) step, then the corrector with centring.
+            let (alpha_p, alpha_d) = self.direction(&it, &factors, &rc, &mut affine);
+            let mut mu_aff = 0.0;
+            for ((s, lambda), (ds, dl)) in
+                it.s.iter()
+                    .zip(&it.lambda)
+                    .zip(affine.s.iter().zip(&affine.l))
+            {
+                mu_aff += (s + alpha_p * ds) * (lambda + alpha_d * dl);
+            }
+            mu_aff /= m.max(1) as f64;
+            let sigma_mu = (mu_aff / mu).powi(3).min(1.0) * mu;
+            for (rc, (ds, dl)) in rc.iter_mut().zip(affine.s.iter().zip(&affine.l)) {
+                *rc += sigma_mu - ds * dl;
+            }
+            let (alpha_p, alpha_d) = self.direction(&it, &factors, &rc, &mut step);
+            let (alpha_p, alpha_d) = ((0.99 * alpha_p).min(1.0), (0.99 * alpha_d).min(1.0));
+            for (z, dz) in z.iter_mut().zip(&step.z) {
+                *z += alpha_p * dz;
+            }
+            for (y, dy) in it.y.iter_mut().zip(&step.y) {
+                *y += alpha_d * dy;
+            }
+            // G dz = −(ds + r_g).
+            for ((s, lambda), ((gz, ds), (dl, rg))) in
+                it.s.iter_mut()
+                    .zip(it.lambda.iter_mut())
+                    .zip(gz.iter_mut().zip(&step.s).zip(step.l.iter().zip(&it.rg)))
+            {
+                *s += alpha_p * ds;
+                *lambda += alpha_d * dl;
+                *gz -= alpha_p * (ds + rg);
+            }
+        }
+        Err(ChainFailure::NotConverged {
+            iterations: MAX_ITERATIONS,
+        })
+    }
+}
+
+/// The primal-dual iterate (`z` aside) and its residuals: `r_d = c + Eᵀ y + Gᵀ λ`,
+/// `r_p = E z`, `r_g = G z + s − h`, and `W = Λ S⁻¹`.
+struct Iterate {
+    s: Vec<f64>,
+    lambda: Vec<f64>,
+    y: Vec<f64>,
+    rd: Vec<f64>,
+    rp: Vec<f64>,
+    rg: Vec<f64>,
+    w: Vec<f64>,
+    inv_s: Vec<f64>,
+    inv_lambda: Vec<f64>,
+}
+
+/// A Newton direction, with its work space.
+struct Direction {
+    z: Vec<f64>,
+    y: Vec<f64>,
+    l: Vec<f64>,
+    s: Vec<f64>,
+    gt: Vec<f64>,
+}
+
+impl Direction {
+    fn new(nz: usize, ne: usize, m: usize) -> Direction {
+        Direction {
+            z: vec![0.0; nz],
+            y: vec![0.0; ne],
+            l: vec![0.0; m],
+            s: vec![0.0; m],
+            gt: vec![0.0; nz],
+        }
+    }
+}
+
+/// Where each segment's rows start in `rows` (sorted by segment), and the end.
+fn starts_of(rows: &[ChainRow], segments: usize) -> Vec<usize> {
+    let mut starts = Vec::with_capacity(segments + 1);
+    let mut at = 0;
+    for i in 0..=segments {
+        while at < rows.len() && (rows[at].seg as usize) < i {
+            at += 1;
+        }
+        starts.push(at);
+    }
+    starts
+}
+
+fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+fn norm_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |a, x| a.max(x.abs()))
+}
+
+fn mul3(a: &M3, b: &M3) -> M3 {
+    let mut out = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            out[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    out
+}
+
+/// `a bᵀ`.
+fn mul3t(a: &M3, b: &M3) -> M3 {
+    let mut out = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            out[i][j] = a[i][0] * b[j][0] + a[i][1] * b[j][1] + a[i][2] * b[j][2];
+        }
+    }
+    out
+}
+
+fn mul3v(a: &M3, v: &[f64; 3]) -> [f64; 3] {
+    [
+        a[0][0] * v[0] + a[0][1] * v[1] + a[0][2] * v[2],
+        a[1][0] * v[0] + a[1][1] * v[1] + a[1][2] * v[2],
+        a[2][0] * v[0] + a[2][1] * v[1] + a[2][2] * v[2],
+    ]
+}
+
+/// `aᵀ v`.
+fn mul3tv(a: &M3, v: &[f64; 3]) -> [f64; 3] {
+    [
+        a[0][0] * v[0] + a[1][0] * v[1] + a[2][0] * v[2],
+        a[0][1] * v[0] + a[1][1] * v[1] + a[2][1] * v[2],
+        a[0][2] * v[0] + a[1][2] * v[1] + a[2][2] * v[2],
+    ]
+}
+
+/// The inverse of a 3×3 matrix by its adjugate.
+fn inverse3(a: &M3) -> M3 {
+    let c00 = a[1][1] * a[2][2] - a[1][2] * a[2][1];
+    let c01 = a[1][2] * a[2][0] - a[1][0] * a[2][2];
+    let c02 = a[1][0] * a[2][1] - a[1][1] * a[2][0];
+    let det = a[0][0] * c00 + a[0][1] * c01 + a[0][2] * c02;
+    let r = 1.0 / det;
+    [
+        [
+            c00 * r,
+            (a[0][2] * a[2][1] - a[0][1] * a[2][2]) * r,
+            (a[0][1] * a[1][2] - a[0][2] * a[1][1]) * r,
+        ],
+        [
+            c01 * r,
+            (a[0][0] * a[2][2] - a[0][2] * a[2][0]) * r,
+            (a[0][2] * a[1][0] - a[0][0] * a[1][2]) * r,
+        ],
+        [
+            c02 * r,
+            (a[0][1] * a[2][0] - a[0][0] * a[2][1]) * r,
+            (a[0][0] * a[1][1] - a[0][1] * a[1][0]) * r,
+        ],
+    ]
+}

@@ -1,0 +1,896 @@
+//! Third-order retiming: joint jerk limits and a limit on `s⃛` (`docs/method.md` §10).
+//!
+//! `s̈` is continuous and linear in `s` on each segment: the unknowns are `x_i = ṡ²` and
+//! `b_i = s̈` at every grid point, with `x_{i+1} = x_i + Δ_i (b_i + b_{i+1})`, and
+//! `s⃛ = k_i ṡ` on segment `i` with `k_i = (b_{i+1} − b_i) / Δ_i`. Every second-order row holds
+//! at every grid point with its `(b_i, x_i)`, and the midpoint rows at each segment's middle.
+//! A joint's jerk `q⃛ = ṡ (q_s k + 3 q_ss s̈ + q_sss ṡ²)` is held at both ends of every
+//! segment with that segment's `k`; it is largest at one of them wherever `q_s`, `q_ss` and
+//! `q_sss` change little along a segment.
+//!
+//! From rest (`ṡ = 0`, `s̈ = 0`) `s̈` cannot be linear in `s`: the motion would never start.
+//! The first `K` segments are a *rest phase* run at one constant `s⃛ = c`, where
+//! `σ = s − s_0 = c t³ / 6`, so `ṡ² ∝ σ^{4/3}` and `s̈ ∝ σ^{1/3}`: every point of the phase is
+//! the phase's last point scaled, `x = r^{4/3} x_K`, `b = r^{1/3} b_K` (`r = σ / σ_K`), with
+//! `x_K = 3/2 σ_K b_K` and `c = b_K ṡ_K / (3 σ_K)`. The end is its mirror. `K` is chosen along
+//! the sequence below: the stretch after the phase over which the jerk binds joins it, and the
+//! phase gives back a segment where another row caps its `c`.
+//!
+//! `|g| ṡ ≤ J` is not convex in `(x, b)`; `|g| ≤ J / √x` is, on its left side, and the right
+//! side is convex in `x`, so its tangent at any `x̄ > 0`, `J (3 x̄ − x) / (2 x̄^{3/2})`, lies
+//! below it: the rows `±g ≤ J (3 x̄ − x) / (2 x̄^{3/2})` are linear and every profile that
+//! meets them meets the jerk limit. A sequence of these LPs, each linearised at the previous
+//! one's `x` (the first at the second-order optimum), only gains while the phases stay: the
+//! previous profile meets the next LP's rows, so its objective cannot be worse. The objective
+//! is `Σ w_i x_i` with the trapezoid weights of the grid.
+
+mod chain;
+
+use crate::error::RetimeError;
+use crate::feasible::{Row, X_CAP};
+use crate::path::SampledPath;
+use crate::rows::RowTable;
+use crate::solve::Profile;
+use crate::trajectory::Timing;
+use chain::{ChainFailure, ChainLp, ChainRow};
+
+/// The jerk limits of a retiming: per joint (`q⃛`, same units as `q` per s³) and on `s⃛`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct JerkLimits {
+    pub joint: Option<Vec<f64>>,
+    pub path: Option<f64>,
+}
+
+impl JerkLimits {
+    pub fn is_set(&self) -> bool {
+        self.joint.is_some() || self.path.is_some()
+    }
+}
+
+/// LPs in the sequence, at most; it stops earlier once the phases stay and the duration
+/// gains less than [`GAIN`] relative.
+const MAX_LPS: usize = 10;
+const GAIN: f64 = 1e-3;
+/// Golden-section steps of the search between two profiles.
+const SEARCH_STEPS: usize = 16;
+/// The first LP's grid: every this many points.
+const STRIDE: usize = 4;
+/// `x̄` below this fraction of the largest is taken as this (the rows near rest).
+const FLOOR: f64 = 1e-10;
+/// The relative tolerance of the first LP, and of the others.
+const COARSE: f64 = 1e-3;
+const FINE: f64 = 1e-9;
+/// A row is left out of a warm LP where its slack at the previous profile exceeds this
+/// fraction of the largest of `|h|` and `|g| |z|`; every row is checked at the solution.
+const NEAR: f64 = 0.05;
+/// A jerk binds where it is within this fraction of its limit.
+const BINDS: f64 = 1e-3;
+
+/// Path data the jerk rows read on every segment: `q_sss` at its start, its end and its middle,
+/// each taken from inside the segment (row-major, `nv` per segment).
+pub struct ThirdDerivatives {
+    pub start: Vec<f64>,
+    pub end: Vec<f64>,
+    pub middle: Vec<f64>,
+}
+
+/// `(q_s, q_ss, q_sss)` at one place, `nv` each.
+type PathData<'a> = (&'a [f64], &'a [f64], &'a [f64]);
+
+/// What the jerk rows read.
+struct Jerk<'a> {
+    path: &'a SampledPath,
+    middles: &'a SampledPath,
+    third: Option<&'a ThirdDerivatives>,
+    limits: &'a JerkLimits,
+}
+
+/// Solves for the fastest jerk-limited profile: `s̈ = 0` at both ends, `ṡ² = x_start` and
+/// `x_end` there. `second` is the second-order optimum on the same rows, the first point of
+/// linearisation. `path` and `middles` hold `q_s`, `q_ss` at the grid points and the segments'
+/// middles.
+#[allow(clippy::too_many_arguments)]
+pub fn solve(
+    table: &RowTable,
+    grid: &[f64],
+    path: &SampledPath,
+    middles: &SampledPath,
+    third: Option<&ThirdDerivatives>,
+    limits: &JerkLimits,
+    x_start: f64,
+    x_end: f64,
+    second: &Profile,
+) -> Result<Timing, RetimeError> {
+    let n = grid.len() - 1;
+    if n < 3 {
+        return Err(RetimeError::Input(
+            "jerk limits need a grid of at least 3 segments".into(),
+        ));
+    }
+    let jerk = Jerk {
+        path,
+        middles,
+        third,
+        limits,
+    };
+    let rest = [x_start == 0.0, x_end == 0.0];
+    let one = Phases {
+        start: rest[0] as usize,
+        end: rest[1] as usize,
+    };
+    // The first LP, on every STRIDE-th grid point, gives the first fine LP its point of
+    // linearisation and the rows near its optimum; coarse, as it is not a result.
+    let stride = if n >= 16 * STRIDE { STRIDE } else { 1 };
+    let coarse = Layout::new(grid, stride, one);
+    let coarse_x: Vec<f64> = coarse.nodes.iter().map(|&p| second.x[p]).collect();
+    let lp = coarse.lp(table, &jerk, x_start, x_end, &coarse_x);
+    let mut z0 = vec![0.0; 2 * coarse.s.len()];
+    for (i, x) in coarse_x.iter().enumerate() {
+        z0[2 * i] = 0.5 * x;
+    }
+    let z = lp.solve(z0, COARSE).map_err(|e| failure(e, grid))?;
+    let (x, b) = coarse.expand(&z);
+    // A coarse phase of K segments holds about (K − 1) stride fine ones, at least one.
+    let coarse_phases = coarse.next_phases(&jerk, &x, &b, rest);
+    let fine = |k: usize| if k > 1 { (k - 1) * stride } else { k };
+    let mut phases = Phases {
+        start: fine(coarse_phases.start),
+        end: fine(coarse_phases.end),
+    };
+    let (mut x_bar, b) = coarse.refine(&x, &b, grid);
+    let mut previous = Layout::new(grid, 1, phases).unknowns(&x_bar, &b);
+    let mut last = f64::INFINITY;
+    let mut best: Option<Timing> = None;
+    // The profile the last LP ended at, feasible for the next LP while the phases stay.
+    let mut at: Option<(Vec<f64>, Vec<f64>)> = None;
+    for _ in 1..MAX_LPS {
+        let layout = Layout::new(grid, 1, phases);
+        let lp = layout.lp(table, &jerk, x_start, x_end, &x_bar);
+        let z = solve_near(&lp, &previous).map_err(|e| failure(e, grid))?;
+        let (x, b) = layout.expand(&z);
+        // The LP minimises the duration's first-order model; the duration itself is convex
+        // along the way from the last profile to the LP's, which all meet the LP's rows: the
+        // best point on it.
+        let (x, b, timing) = match at.take() {
+            Some((x0, b0)) => shortest_between(grid, second, phases, (&x0, &b0), (&x, &b))?,
+            None => {
+                let timing = Timing::new(profile(grid, x.clone(), &b, second, phases))?;
+                (x, b, timing)
+            }
+        };
+        let t = timing.duration();
+        let next = layout.next_phases(&jerk, &x, &b, rest);
+        let gained = t < last * (1.0 - GAIN);
+        if best.as_ref().is_none_or(|tb| t < tb.duration()) {
+            best = Some(timing);
+        }
+        last = t;
+        if !gained && next == phases {
+            break;
+        }
+        previous = Layout::new(grid, 1, next).unknowns(&x, &b);
+        if next == phases {
+            at = Some((x.clone(), b));
+        }
+        phases = next;
+        x_bar = x;
+    }
+    Ok(best.expect("one fine LP was solved"))
+}
+
+/// The profile of least duration on the segment from `from` to `to` (both `(x, b)` meeting the
+/// same convex rows), by golden-section search, with its timing.
+fn shortest_between(
+    grid: &[f64],
+    second: &Profile,
+    phases: Phases,
+    from: (&[f64], &[f64]),
+    to: (&[f64], &[f64]),
+) -> Result<(Vec<f64>, Vec<f64>, Timing), RetimeError> {
+    let at = |alpha: f64| {
+        let mix = |a: &[f64], b: &[f64]| -> Vec<f64> {
+            a.iter().zip(b).map(|(a, b)| a + alpha * (b - a)).collect()
+        };
+        let (x, b) = (mix(from.0, to.0), mix(from.1, to.1));
+        let duration = Timing::new(profile(grid, x.clone(), &b, second, phases))
+            .map_or(f64::INFINITY, |t| t.duration());
+        (duration, x, b)
+    };
+    let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let (mut p, mut q) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+    let (mut tp, mut tq) = (at(p).0, at(q).0);
+    for _ in 0..SEARCH_STEPS {
+        if tp <= tq {
+            hi = q;
+            (q, tq) = (p, tp);
+            p = hi - ratio * (hi - lo);
+            tp = at(p).0;
+        } else {
+            lo = p;
+            (p, tp) = (q, tq);
+            q = lo + ratio * (hi - lo);
+            tq = at(q).0;
+        }
+    }
+    // The ends too: the search brackets an interior minimum.
+    let candidates = [0.0, 0.5 * (lo + hi), 1.0];
+    let (duration, x, b) = candidates
+        .iter()
+        .map(|&alpha| at(alpha))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .expect("three candidates");
+    if !duration.is_finite() {
+        return Err(RetimeError::Input(
+            "the jerk-limited profile could not be timed".into(),
+        ));
+    }
+    let timing = Timing::new(profile(grid, x.clone(), &b, second, phases))?;
+    Ok((x, b, timing))
+}
+
+/// The LP from near `z`, a profile that meets its rows: solved on the rows within reach of
+/// `z` ([`NEAR`]), then again with the rows its solution leaves, until it leaves none.
+fn solve_near(lp: &ChainLp, z: &[f64]) -> Result<Vec<f64>, ChainFailure> {
+    // Per row: its slack at z, relative to the largest of |h| and the terms |g_k z_k|.
+    let relative_slacks = |z: &[f64]| -> Vec<f64> {
+        lp.rows()
+            .iter()
+            .zip(lp.slacks(z))
+            .map(|(r, slack)| {
+                let at = 2 * r.seg as usize;
+                let terms: f64 = (0..4).map(|k| (r.g[k] * z[at + k]).abs()).sum();
+                slack / r.h.abs().max(terms).max(1e-300)
+            })
+            .collect()
+    };
+    let mut keep: Vec<bool> = relative_slacks(z)
+        .iter()
+        .zip(lp.rows())
+        .map(|(s, r)| !r.optional || *s <= NEAR)
+        .collect();
+    // Just inside: the previous profile scaled towards rest, which meets every row.
+    let start: Vec<f64> = z.iter().map(|v| 0.9 * v).collect();
+    loop {
+        let solution = lp.subset(&keep).solve(start.clone(), FINE)?;
+        let mut left = 0;
+        for (k, s) in keep.iter_mut().zip(relative_slacks(&solution)) {
+            if !*k && s < -FINE {
+                *k = true;
+                left += 1;
+            }
+        }
+        if left == 0 {
+            return Ok(solution);
+        }
+    }
+}
+
+fn failure(e: ChainFailure, grid: &[f64]) -> RetimeError {
+    match e {
+        ChainFailure::Infeasible => RetimeError::Infeasible {
+            s: grid[0],
+            index: 0,
+            constraint: "the jerk limit".into(),
+            detail: ": no jerk-limited profile meets the rows with s̈ = 0 at both ends".into(),
+        },
+        ChainFailure::NotConverged { iterations } => RetimeError::Input(format!(
+            "the jerk-limited LP did not converge in {iterations} iterations"
+        )),
+    }
+}
+
+/// The profile of `(x, b)` at the grid points: each segment's mean `s̈` and slope.
+fn profile(grid: &[f64], x: Vec<f64>, b: &[f64], second: &Profile, phases: Phases) -> Profile {
+    let n = grid.len() - 1;
+    let mut u = Vec::with_capacity(n);
+    let mut slope = Vec::with_capacity(n);
+    for i in 0..n {
+        let delta = grid[i + 1] - grid[i];
+        u.push(0.5 * (b[i] + b[i + 1]));
+        slope.push((b[i + 1] - b[i]) / delta);
+    }
+    Profile {
+        grid: grid.to_vec(),
+        x,
+        u,
+        slope,
+        mvc: second.mvc.clone(),
+        switch_points: Vec::new(),
+        rest_phases: [phases.start, phases.end],
+    }
+}
+
+/// Segments in the rest phase at the start and at the end (0: none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Phases {
+    start: usize,
+    end: usize,
+}
+
+/// Where a point's `(x, b)` are in the LP: the unknowns of a segment (`at` is 0 for its first
+/// point, 2 for its second) times `fx`, `fb`.
+#[derive(Clone, Copy, Debug)]
+struct Place {
+    seg: usize,
+    at: usize,
+    fx: f64,
+    fb: f64,
+}
+
+impl Place {
+    /// A row `cx x + cb b` of the point, on its segment's unknowns.
+    fn row(&self, cx: f64, cb: f64) -> [f64; 4] {
+        let mut g = [0.0; 4];
+        g[self.at] = cx * self.fx;
+        g[self.at + 1] = cb * self.fb;
+        g
+    }
+}
+
+/// The LP's points (grid points `nodes`, at `s`) and its phases: which points are unknowns.
+struct Layout {
+    s: Vec<f64>,
+    nodes: Vec<usize>,
+    phases: Phases,
+}
+
+impl Layout {
+    /// Every `stride`-th point of `grid`, and its last.
+    fn new(grid: &[f64], stride: usize, phases: Phases) -> Layout {
+        let n = grid.len() - 1;
+        let mut nodes: Vec<usize> = (0..n).step_by(stride).collect();
+        nodes.push(n);
+        Layout {
+            s: nodes.iter().map(|&p| grid[p]).collect(),
+            nodes,
+            phases,
+        }
+    }
+
+    fn n(&self) -> usize {
+        self.s.len() - 1
+    }
+
+    /// The LP's `z` of `(x, b)` at the points (the placeholders zero).
+    fn unknowns(&self, x: &[f64], b: &[f64]) -> Vec<f64> {
+        let z: Vec<f64> = x.iter().zip(b).flat_map(|(x, b)| [*x, *b]).collect();
+        self.placeholders_zero(z)
+    }
+
+    /// `(x, b)` of this layout's points carried to every point of `grid`, by each segment's law.
+    fn refine(&self, x: &[f64], b: &[f64], grid: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let (mut xf, mut bf) = (vec![0.0; grid.len()], vec![0.0; grid.len()]);
+        let (k, m) = self.anchors();
+        let n = self.n();
+        for c in 0..n {
+            let (a, e) = (self.nodes[c], self.nodes[c + 1]);
+            let delta = self.s[c + 1] - self.s[c];
+            for p in a..=e {
+                let sigma = grid[p] - self.s[c];
+                let (xp, bp) = if self.phases.start > 0 && c < k {
+                    let r = (grid[p] - self.s[0]) / (self.s[k] - self.s[0]);
+                    (r.powf(4.0 / 3.0) * x[k], r.cbrt() * b[k])
+                } else if self.phases.end > 0 && c >= m {
+                    let r = (self.s[n] - grid[p]) / (self.s[n] - self.s[m]);
+                    (r.powf(4.0 / 3.0) * x[m], r.cbrt() * b[m])
+                } else {
+                    let slope = (b[c + 1] - b[c]) / delta;
+                    (
+                        x[c] + 2.0 * b[c] * sigma + slope * sigma * sigma,
+                        b[c] + slope * sigma,
+                    )
+                };
+                xf[p] = xp.max(0.0);
+                bf[p] = bp;
+            }
+        }
+        (xf, bf)
+    }
+
+    /// The last point of the start phase, and the first of the end phase.
+    fn anchors(&self) -> (usize, usize) {
+        (self.phases.start, self.n() - self.phases.end)
+    }
+
+    /// The start phase's `r = σ / σ_K` at `s`, if `s` is inside it (`s_0 < s < s_K`).
+    fn start_ratio(&self, s: f64) -> Option<f64> {
+        let (k, _) = self.anchors();
+        let g = &self.s;
+        (self.phases.start > 0 && s > g[0] && s < g[k]).then(|| (s - g[0]) / (g[k] - g[0]))
+    }
+
+    /// The end phase's `r` at `s`, if `s` is inside it.
+    fn end_ratio(&self, s: f64) -> Option<f64> {
+        let (_, m) = self.anchors();
+        let g = &self.s;
+        let n = self.n();
+        (self.phases.end > 0 && s > g[m] && s < g[n]).then(|| (g[n] - s) / (g[n] - g[m]))
+    }
+
+    /// Where the state at `s` is: point `p` if `s` is a grid point, else the middle of segment
+    /// `p`; inside a phase it is the phase's anchor scaled.
+    fn place(&self, p: usize, s: f64, on_grid: bool) -> Place {
+        let (k, m) = self.anchors();
+        let scaled = |seg, at, r: f64| Place {
+            seg,
+            at,
+            fx: r.powf(4.0 / 3.0),
+            fb: r.cbrt(),
+        };
+        if let Some(r) = self.start_ratio(s) {
+            return scaled(k - 1, 2, r);
+        }
+        if let Some(r) = self.end_ratio(s) {
+            return scaled(m, 0, r);
+        }
+        let n = self.n();
+        let (seg, at) = if !on_grid || p < n {
+            (p, 0)
+        } else {
+            (n - 1, 2)
+        };
+        Place {
+            seg,
+            at,
+            fx: 1.0,
+            fb: 1.0,
+        }
+    }
+
+    /// Whether segment `i` is in a phase.
+    fn in_phase(&self, i: usize) -> bool {
+        let (k, m) = self.anchors();
+        (self.phases.start > 0 && i < k) || (self.phases.end > 0 && i >= m)
+    }
+
+    /// Whether point `p` is inside a phase (not an unknown of the LP).
+    fn placeholder(&self, p: usize) -> bool {
+        let s = self.s[p];
+        self.start_ratio(s).is_some() || self.end_ratio(s).is_some()
+    }
+
+    /// `z` with the placeholders zero.
+    fn placeholders_zero(&self, mut z: Vec<f64>) -> Vec<f64> {
+        for p in 0..=self.n() {
+            if self.placeholder(p) {
+                z[2 * p] = 0.0;
+                z[2 * p + 1] = 0.0;
+            }
+        }
+        z
+    }
+
+    /// `(x, b)` at every grid point from the LP's `z`.
+    fn expand(&self, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = self.n();
+        let (mut x, mut b) = (vec![0.0; n + 1], vec![0.0; n + 1]);
+        for p in 0..=n {
+            let place = self.place(p, self.s[p], true);
+            let node = place.seg + place.at / 2;
+            x[p] = (place.fx * z[2 * node]).max(0.0);
+            b[p] = place.fb * z[2 * node + 1];
+        }
+        (x, b)
+    }
+
+    /// The LP with the jerk rows linearised at `x_bar`.
+    fn lp(
+        &self,
+        table: &RowTable,
+        jerk: &Jerk<'_>,
+        x_start: f64,
+        x_end: f64,
+        x_bar: &[f64],
+    ) -> ChainLp {
+        let n = self.n();
+        let grid = &self.s;
+        let (k, m) = self.anchors();
+        let mut rows = Vec::new();
+        let mut fixed = vec![None; 2 * (n + 1)];
+        let mut weights = vec![0.0; 2 * (n + 1)];
+        fixed[0] = Some(x_start);
+        fixed[1] = Some(0.0);
+        fixed[2 * n] = Some(x_end);
+        fixed[2 * n + 1] = Some(0.0);
+        let span = grid[n] - grid[0];
+        let x_row = Row {
+            a: 0.0,
+            b: 1.0,
+            c: 0.0,
+        };
+        // The second-order rows and the bounds on x, at the grid points and the middles.
+        for p in 0..=n {
+            if self.placeholder(p) {
+                fixed[2 * p] = Some(0.0);
+                fixed[2 * p + 1] = Some(0.0);
+            }
+            let place = self.place(p, grid[p], true);
+            let node = self.nodes[p];
+            for r in &table.at(node)[table.x_only..] {
+                rows.extend(unit(place.seg, place.row(r.b, r.a), -r.c));
+            }
+            let bounds = table.x_only_bounds(node);
+            let (lo, hi) = (bounds.lo.max(0.0), bounds.hi.min(X_CAP));
+            if hi - lo <= 1e-12 * hi.max(1.0) && place.fx == 1.0 {
+                let node = place.seg + place.at / 2;
+                fixed[2 * node] = fixed[2 * node].or(Some(hi));
+            } else {
+                rows.extend(required(unit(place.seg, place.row(1.0, 0.0), hi)));
+                rows.extend(required(unit(place.seg, place.row(-1.0, 0.0), -lo)));
+            }
+            // The duration ∫ ds / ṡ: Σ w_p x_p^{-1/2} with the trapezoid weights, and inside a
+            // phase exactly 3 σ / ṡ_anchor (ṡ ∝ σ^{2/3}).
+            let left = if p > 0 && !self.in_phase(p - 1) {
+                grid[p] - grid[p - 1]
+            } else {
+                0.0
+            };
+            let right = if p < n && !self.in_phase(p) {
+                grid[p + 1] - grid[p]
+            } else {
+                0.0
+            };
+            if fixed[2 * p].is_none() {
+                let mut weight = 0.5 * (left + right);
+                if self.phases.start > 0 && p == k {
+                    weight += 3.0 * (grid[k] - grid[0]);
+                }
+                if self.phases.end > 0 && p == m {
+                    weight += 3.0 * (grid[n] - grid[m]);
+                }
+                weights[2 * p] = weight / span;
+            }
+        }
+        let mut eq = Vec::with_capacity(n);
+        for i in 0..n {
+            let delta = grid[i + 1] - grid[i];
+            // The rows between: the segment's middle on the full grid; a grid point near it on
+            // a coarse one.
+            let (a, e) = (self.nodes[i], self.nodes[i + 1]);
+            let (inner, x_only, bounds, middle) = if e == a + 1 {
+                (
+                    table.mid_at(a),
+                    table.mid_x_only,
+                    table.mid_x_only_bounds(a),
+                    0.5 * (grid[i] + grid[i + 1]),
+                )
+            } else {
+                let q = (a + e) / 2;
+                let s = grid[i] + (grid[i + 1] - grid[i]) * (q - a) as f64 / (e - a) as f64;
+                (table.at(q), table.x_only, table.x_only_bounds(q), s)
+            };
+            let place = self.place(i, middle, false);
+            // x and s̈ at θ = σ / Δ: x_i + Δ θ ((2 − θ) b_i + θ b_{i+1}) and
+            // (1 − θ) b_i + θ b_{i+1} on a segment of linear s̈; a phase's anchor scaled inside
+            // a phase.
+            let theta = (middle - grid[i]) / delta;
+            let at_middle = |r: &Row| {
+                if place.fx == 1.0 {
+                    [
+                        r.b,
+                        (1.0 - theta) * r.a + delta * theta * (2.0 - theta) * r.b,
+                        0.0,
+                        theta * r.a + delta * theta * theta * r.b,
+                    ]
+                } else {
+                    place.row(r.b, r.a)
+                }
+            };
+            for r in &inner[x_only..] {
+                rows.extend(unit(place.seg, at_middle(r), -r.c));
+            }
+            if bounds.hi < X_CAP {
+                rows.extend(required(unit(place.seg, at_middle(&x_row), bounds.hi)));
+            }
+            if bounds.lo > 0.0 {
+                let g = at_middle(&x_row).map(|v| -v);
+                rows.extend(required(unit(place.seg, g, -bounds.lo)));
+            }
+            eq.push(if self.phases.start > 0 && i < k {
+                // x_K = 3/2 σ_K b_K on the phase's last segment; nothing before it.
+                if i + 1 == k {
+                    [0.0, 0.0, 1.0, -1.5 * (grid[k] - grid[0])]
+                } else {
+                    [0.0; 4]
+                }
+            } else if self.phases.end > 0 && i >= m {
+                if i == m {
+                    [-1.0, -1.5 * (grid[n] - grid[m]), 0.0, 0.0]
+                } else {
+                    [0.0; 4]
+                }
+            } else {
+                [-1.0, -delta, 1.0, -delta]
+            });
+        }
+        self.jerk_rows(jerk, x_bar, &mut rows);
+        // The objective: the duration's gradient at x̄, −w / (2 x̄^{3/2}), scaled to 1.
+        let top = x_bar.iter().fold(0.0f64, |a, &x| a.max(x));
+        let floor = FLOOR * top.max(1e-300);
+        let mut cost: Vec<f64> = weights
+            .iter()
+            .enumerate()
+            .map(|(v, w)| {
+                let x = x_bar[v / 2].max(floor);
+                -0.5 * w / (x * x.sqrt())
+            })
+            .collect();
+        let largest = cost.iter().fold(1e-300f64, |a, c| a.max(c.abs()));
+        cost.iter_mut().for_each(|c| *c /= largest);
+        ChainLp::new(n + 1, cost, rows, eq, fixed)
+    }
+
+    /// The jerk rows `±g ≤ J (3 x̄ − x) / (2 x̄^{3/2})` linearised at `x_bar`, into `rows`.
+    fn jerk_rows(&self, jerk: &Jerk<'_>, x_bar: &[f64], rows: &mut Vec<ChainRow>) {
+        let n = self.n();
+        let grid = &self.s;
+        let (k, m) = self.anchors();
+        let top = x_bar.iter().fold(0.0f64, |a, &x| a.max(x));
+        let floor = FLOOR * top.max(1e-300);
+        let nv = jerk.path.nv;
+        // The rows at one place of segment `seg`: `ṡ² = speed · unknowns`, linearised at `xb`;
+        // per limit `g = dk k + db s̈ + dx ṡ²` in the segment's unknowns, with the parts that
+        // `parts` gives for a DoF's `(q_s, 3 q_ss, q_sss)` (`data`, or the path's `(1, 0, 0)`).
+        // One place of each segment (`bounds`) keeps a pair of its rows in every LP (the
+        // path's, or those of the joint whose jerk is the most sensitive to s⃛): they bound s⃛,
+        // so that an LP without all its rows still bounds s̈.
+        let mut add = |seg: usize,
+                       speed: [f64; 4],
+                       xb: f64,
+                       parts: &dyn Fn(f64, f64, f64) -> [f64; 4],
+                       data: Option<PathData<'_>>,
+                       bounds: bool| {
+            let xb = xb.max(floor);
+            let mut push = |g: [f64; 4], j: f64, keep: bool| {
+                let slope = j / (2.0 * xb * xb.sqrt());
+                let h = 3.0 * j / (2.0 * xb.sqrt());
+                for sign in [1.0, -1.0] {
+                    let mut row = g.map(|v| sign * v);
+                    for (r, c) in row.iter_mut().zip(&speed) {
+                        *r += slope * c;
+                    }
+                    let row = unit(seg, row, h);
+                    rows.extend(if keep { required(row) } else { row });
+                }
+            };
+            if let Some(j) = jerk.limits.path {
+                push(parts(1.0, 0.0, 0.0), j, bounds);
+            }
+            if let (Some(jmax), Some((qs, qss, qsss))) = (&jerk.limits.joint, data) {
+                let sensitive = (0..nv)
+                    .max_by(|&a, &b| (qs[a].abs() / jmax[a]).total_cmp(&(qs[b].abs() / jmax[b])))
+                    .unwrap_or(0);
+                for d in 0..nv {
+                    let keep = bounds && jerk.limits.path.is_none() && d == sensitive;
+                    push(parts(qs[d], 3.0 * qss[d], qsss[d]), jmax[d], keep);
+                }
+            }
+        };
+        let unit_at = |at: usize| {
+            let mut c = [0.0; 4];
+            c[at] = 1.0;
+            c
+        };
+        // The phases: s⃛ = c = ±b ṡ / (3 σ) of the anchor, q⃛ = q_s c + 3 q_ss ṡ s̈ + q_sss ṡ³
+        // with ṡ = r^{2/3} ṡ_anchor, s̈ = r^{1/3} b_anchor, at every grid point of the phase.
+        if self.phases.start > 0 {
+            let sigma = grid[k] - grid[0];
+            for p in 0..=k {
+                let r = (grid[p] - grid[0]) / sigma;
+                let parts = move |dk: f64, db: f64, dx: f64| {
+                    [0.0, 0.0, r * r * dx, dk / (3.0 * sigma) + r * db]
+                };
+                let data = if p < k {
+                    self.data(jerk, p, 0)
+                } else {
+                    self.data(jerk, k - 1, 1)
+                };
+                add(k - 1, unit_at(2), x_bar[k], &parts, data, p == k);
+            }
+        }
+        if self.phases.end > 0 {
+            let sigma = grid[n] - grid[m];
+            for p in m..=n {
+                let r = (grid[n] - grid[p]) / sigma;
+                let parts = move |dk: f64, db: f64, dx: f64| {
+                    [r * r * dx, -dk / (3.0 * sigma) + r * db, 0.0, 0.0]
+                };
+                let data = if p > m {
+                    self.data(jerk, p - 1, 1)
+                } else {
+                    self.data(jerk, m, 0)
+                };
+                add(m, unit_at(0), x_bar[m], &parts, data, p == m);
+            }
+        }
+        // Segments of linear s̈, k = (b_{i+1} − b_i) / Δ: at both ends, and at the middle,
+        // where ṡ² = x_i + Δ (3 b_i + b_{i+1}) / 4 may exceed both ends' and s̈ is the mean.
+        let (first, last) = (
+            if self.phases.start > 0 { k } else { 0 },
+            if self.phases.end > 0 { m } else { n },
+        );
+        for i in first..last {
+            let delta = grid[i + 1] - grid[i];
+            let slope = [0.0, -1.0 / delta, 0.0, 1.0 / delta];
+            for end in 0..2 {
+                let parts = move |dk: f64, db: f64, dx: f64| {
+                    let mut g = slope.map(|v| dk * v);
+                    g[2 * end] += dx;
+                    g[2 * end + 1] += db;
+                    g
+                };
+                let data = self.data(jerk, i, end);
+                add(i, unit_at(2 * end), x_bar[i + end], &parts, data, end == 0);
+            }
+            let speed = [1.0, 0.75 * delta, 0.0, 0.25 * delta];
+            let parts = move |dk: f64, db: f64, dx: f64| {
+                let mut g = slope.map(|v| dk * v);
+                g[1] += 0.5 * db;
+                g[3] += 0.5 * db;
+                speed
+                    .iter()
+                    .zip(g.iter_mut())
+                    .for_each(|(c, g)| *g += dx * c);
+                g
+            };
+            let xb = 0.5 * (x_bar[i] + x_bar[i + 1]);
+            add(i, speed, xb, &parts, self.data(jerk, i, 2), false);
+        }
+    }
+
+    /// `(q_s, q_ss, q_sss)` for segment `i`'s jerk rows at its start (`at` 0), its end (1) or
+    /// its middle (2), `q_sss` from inside the segment; `None` without joint limits.
+    fn data<'a>(&self, jerk: &Jerk<'a>, i: usize, at: usize) -> Option<PathData<'a>> {
+        let third = jerk.third?;
+        let nv = jerk.path.nv;
+        let (a, e) = (self.nodes[i], self.nodes[i + 1]);
+        let row = |v: &'a [f64], p: usize| &v[p * nv..(p + 1) * nv];
+        Some(match at {
+            0 => (
+                row(&jerk.path.qs, a),
+                row(&jerk.path.qss, a),
+                row(&third.start, a),
+            ),
+            1 => (
+                row(&jerk.path.qs, e),
+                row(&jerk.path.qss, e),
+                row(&third.end, e - 1),
+            ),
+            // A coarse segment's middle is the grid point there.
+            _ if e > a + 1 => {
+                let q = (a + e) / 2;
+                (
+                    row(&jerk.path.qs, q),
+                    row(&jerk.path.qss, q),
+                    row(&third.start, q),
+                )
+            }
+            _ => (
+                row(&jerk.middles.qs, a),
+                row(&jerk.middles.qss, a),
+                row(&third.middle, a),
+            ),
+        })
+    }
+
+    /// The exact jerk ratio `max |q⃛| / J` (and `|s⃛| / J`) of `(x, b)` at the end of segment
+    /// `i` (of linear `s̈`), where `ṡ` is larger when the segment speeds up.
+    fn ratio_at_end(&self, jerk: &Jerk<'_>, x: &[f64], b: &[f64], i: usize) -> f64 {
+        let delta = self.s[i + 1] - self.s[i];
+        let k = (b[i + 1] - b[i]) / delta;
+        let p = if x[i + 1] >= x[i] { i + 1 } else { i };
+        let sd = x[p].sqrt();
+        let mut worst = jerk.limits.path.map_or(0.0, |j| (k * sd).abs() / j);
+        if let (Some(jmax), Some(third)) = (&jerk.limits.joint, jerk.third) {
+            let nv = jerk.path.nv;
+            let node = self.nodes[p];
+            let (side, fine) = if p == i {
+                (&third.start, self.nodes[i])
+            } else {
+                (&third.end, self.nodes[i + 1] - 1)
+            };
+            for d in 0..nv {
+                let qs = jerk.path.qs[node * nv + d];
+                let qss = jerk.path.qss[node * nv + d];
+                let qsss = side[fine * nv + d];
+                let v = sd * (qs * k + 3.0 * qss * b[p] + qsss * x[p]);
+                worst = worst.max(v.abs() / jmax[d]);
+            }
+        }
+        worst
+    }
+
+    /// The jerk ratio inside the start phase (`from_start`) or the end phase.
+    fn phase_ratio(&self, jerk: &Jerk<'_>, x: &[f64], b: &[f64], from_start: bool) -> f64 {
+        let (n, g) = (self.n(), &self.s);
+        let (k, m) = self.anchors();
+        let (anchor, sigma, points) = if from_start {
+            (k, g[k] - g[0], (0..=k).collect::<Vec<_>>())
+        } else {
+            (m, g[n] - g[m], (m..=n).collect())
+        };
+        // s⃛ = c: b ṡ / (3 σ) of the anchor from rest, −b ṡ / (3 σ) to rest.
+        let sign = if from_start { 1.0 } else { -1.0 };
+        let c = sign * b[anchor] * x[anchor].sqrt() / (3.0 * sigma);
+        let mut worst = jerk.limits.path.map_or(0.0, |j| c.abs() / j);
+        if let (Some(jmax), Some(third)) = (&jerk.limits.joint, jerk.third) {
+            let nv = jerk.path.nv;
+            for &p in &points {
+                let node = self.nodes[p];
+                let (fine, side) = if p < n {
+                    (node, &third.start)
+                } else {
+                    (node - 1, &third.end)
+                };
+                let sd = x[p].sqrt();
+                for d in 0..nv {
+                    let (qs, qss) = (jerk.path.qs[node * nv + d], jerk.path.qss[node * nv + d]);
+                    let v = qs * c + 3.0 * qss * sd * b[p] + side[fine * nv + d] * sd * x[p];
+                    worst = worst.max(v.abs() / jmax[d]);
+                }
+            }
+        }
+        worst
+    }
+
+    /// The phases of the next LP: a phase whose jerk binds takes in the segments after it
+    /// whose jerk binds too (less the last, as the linear `s̈` lags behind a constant `s⃛`); one
+    /// whose jerk does not bind gives back a segment.
+    fn next_phases(&self, jerk: &Jerk<'_>, x: &[f64], b: &[f64], rest: [bool; 2]) -> Phases {
+        let n = self.n();
+        let (k, m) = self.anchors();
+        let binds = |r: f64| r >= 1.0 - BINDS;
+        let mut next = self.phases;
+        if rest[0] {
+            next.start = if binds(self.phase_ratio(jerk, x, b, true)) {
+                let mut end = k;
+                while end < m && binds(self.ratio_at_end(jerk, x, b, end)) {
+                    end += 1;
+                }
+                k.max(end.saturating_sub(1))
+            } else {
+                (k - 1).max(1)
+            };
+        }
+        if rest[1] {
+            next.end = if binds(self.phase_ratio(jerk, x, b, false)) {
+                let mut start = m;
+                while start > k && binds(self.ratio_at_end(jerk, x, b, start - 1)) {
+                    start -= 1;
+                }
+                (n - m).max(n - (start + 1).min(n))
+            } else {
+                (n - m - 1).max(1)
+            };
+        }
+        // At least one segment of linear s̈ between the phases.
+        while next.start + next.end > n - 1 {
+            if next.start >= next.end {
+                next.start -= 1;
+            } else {
+                next.end -= 1;
+            }
+        }
+        next
+    }
+}
+
+/// A row that every LP keeps.
+fn required(row: Option<ChainRow>) -> Option<ChainRow> {
+    row.map(|r| ChainRow {
+        optional: false,
+        ..r
+    })
+}
+
+/// `g · z ≤ h` scaled to a unit `g` (nothing if `g` is zero).
+fn unit(seg: usize, g: [f64; 4], h: f64) -> Option<ChainRow> {
+    let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+    (norm > 0.0).then(|| ChainRow {
+        seg: seg as u32,
+        optional: true,
+        g: g.map(|v| v / norm),
+        h: h / norm,
+    })
+}

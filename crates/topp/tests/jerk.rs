@@ -1,0 +1,205 @@
+//! Third-order retiming: the S-curve's closed form, the limit of large jerk, the jerk of the
+//! output between grid points, and bad input.
+
+use std::sync::Arc;
+use topp::{
+    BoundaryCondition, Check, JointAcceleration, JointVelocity, Method, RetimeError, Retimer,
+    SplinePath,
+};
+
+/// The duration of the time-optimal rest-to-rest motion over `distance` of a double integrator
+/// with `|v| ≤ v`, `|a| ≤ a`, `|j| ≤ j` that reaches its top speed (the seven-segment S-curve:
+/// jerk up, constant acceleration, jerk down, cruise, and the mirror).
+fn s_curve_duration(distance: f64, v: f64, a: f64, j: f64) -> f64 {
+    let (t_j, t_a) = if v * j < a * a {
+        ((v / j).sqrt(), 0.0)
+    } else {
+        (a / j, v / a - a / j)
+    };
+    let t_ramp = 2.0 * t_j + t_a;
+    let d_ramp = 0.5 * v * t_ramp;
+    assert!(2.0 * d_ramp <= distance, "the top speed is reached");
+    2.0 * t_ramp + (distance - 2.0 * d_ramp) / v
+}
+
+fn line(distance: f64) -> Arc<SplinePath> {
+    Arc::new(
+        SplinePath::new(
+            &[0.0, distance],
+            &[0.0, distance],
+            1,
+            &BoundaryCondition::NotAKnot,
+        )
+        .unwrap(),
+    )
+}
+
+/// A retimer on `path` with N = 1000 and joint velocity and acceleration limits.
+fn retimer(path: Arc<SplinePath>, v: f64, a: f64) -> Retimer {
+    let dof = topp::Path::nv(path.as_ref());
+    let names: Vec<String> = (0..dof).map(|j| format!("q{j}")).collect();
+    let mut retimer = Retimer::uniform(path, 1000).unwrap();
+    let velocity = JointVelocity::new(vec![v; dof], names.clone()).unwrap();
+    let acceleration = JointAcceleration::new(vec![a; dof], names).unwrap();
+    retimer.add(Box::new(velocity)).unwrap();
+    retimer.add(Box::new(acceleration)).unwrap();
+    retimer
+}
+
+/// Five seeded waypoints of `dof` joints in ±2 rad at s = 0, 0.25, …, 1.
+fn spline(dof: usize, seed: u64) -> Arc<SplinePath> {
+    let mut state = seed;
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+    };
+    let waypoints: Vec<f64> = (0..5 * dof).map(|_| uniform()).collect();
+    let ss = [0.0, 0.25, 0.5, 0.75, 1.0];
+    Arc::new(SplinePath::new(&ss, &waypoints, dof, &BoundaryCondition::NotAKnot).unwrap())
+}
+
+#[test]
+fn the_seven_segment_s_curve_is_reproduced() {
+    // Reaching the acceleration limit or not; the jerk phases span 13 to 53 segments.
+    for (v, a, j) in [(1.0, 2.0, 10.0), (1.0, 5.0, 10.0), (0.8, 1.5, 4.0)] {
+        let mut retimer = retimer(line(1.0), v, a);
+        retimer.set_joint_jerk_limits(vec![j]).unwrap();
+        let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        let exact = s_curve_duration(1.0, v, a, j);
+        let error = timing.duration() / exact - 1.0;
+        assert!(
+            (0.0..1e-4).contains(&error),
+            "v {v}, a {a}, j {j}: {} s against {exact} s",
+            timing.duration()
+        );
+        // The same with the limit on s⃛ (q = s).
+        let mut retimer = self::retimer(line(1.0), v, a);
+        retimer.set_path_jerk_limit(j).unwrap();
+        let path_limited = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        assert!((path_limited.duration() / timing.duration() - 1.0).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn a_large_jerk_limit_tends_to_the_second_order_optimum() {
+    // Moving at both ends: from rest a phase of constant s⃛ spans a whole grid segment, which
+    // a large limit cannot shorten (see the next test).
+    let path = spline(6, 7);
+    let second = retimer(path.clone(), 3.0, 8.0)
+        .solve(0.04, 0.04, Method::Mvc)
+        .unwrap()
+        .duration();
+    let mut gaps = Vec::new();
+    for j in [40.0, 400.0, 4000.0, 40000.0] {
+        let mut retimer = retimer(path.clone(), 3.0, 8.0);
+        retimer.set_joint_jerk_limits(vec![j; 6]).unwrap();
+        let duration = retimer.solve(0.04, 0.04, Method::Mvc).unwrap().duration();
+        gaps.push(duration / second - 1.0);
+    }
+    assert!(gaps.windows(2).all(|g| g[1] < g[0]), "{gaps:?}");
+    assert!(gaps[3] > -1e-3 && gaps[3] < 2e-3, "{gaps:?}");
+}
+
+#[test]
+fn from_rest_a_large_jerk_limit_leaves_the_first_and_last_segments() {
+    // The rest phases run at constant s⃛ over at least one segment: with an unbounded limit
+    // each costs about the time of its segment at the second-order optimum.
+    let path = spline(6, 7);
+    let second = retimer(path.clone(), 3.0, 8.0)
+        .solve(0.0, 0.0, Method::Mvc)
+        .unwrap();
+    let mut retimer = retimer(path.clone(), 3.0, 8.0);
+    retimer.set_joint_jerk_limits(vec![1e6; 6]).unwrap();
+    let third = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+    let n = second.t.len() - 1;
+    let ends = second.t[1] + (second.t[n] - second.t[n - 1]);
+    let gap = third.duration() - second.duration();
+    assert!(gap > 0.0 && gap < 1.5 * ends, "{gap} s against {ends} s");
+}
+
+#[test]
+fn the_jerk_holds_between_grid_points() {
+    for seed in [1, 2, 3] {
+        let path = spline(6, seed);
+        let mut retimer = retimer(path.clone(), 3.0, 8.0);
+        retimer.set_joint_jerk_limits(vec![40.0; 6]).unwrap();
+        let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        for report in retimer.verify(&timing, 0.001).unwrap() {
+            let Check::Ratio(ratio) = report.check else {
+                panic!("{report:?}");
+            };
+            assert!(ratio <= 1.001, "seed {seed}: {report:?}");
+            if report.family == "jerk" {
+                assert!(ratio > 0.999, "the jerk binds: {report:?}");
+            }
+        }
+        // The sampled q⃛ against finite differences of the sampled q̈ (at 0.1 ms): q⃛ jumps at
+        // grid points (with k), so a difference lies between its two ends' q⃛.
+        let dt = 1e-4;
+        let times = timing.sample_times(dt).unwrap();
+        let (_, _, qdd) = timing.sample(path.as_ref(), &times);
+        let qddd = timing.sample_jerk(path.as_ref(), &times).unwrap();
+        let mut worst = 0.0f64;
+        for k in 0..times.len() - 2 {
+            for j in 0..6 {
+                let difference =
+                    (qdd[(k + 1) * 6 + j] - qdd[k * 6 + j]) / (times[k + 1] - times[k]);
+                let (a, b) = (qddd[k * 6 + j], qddd[(k + 1) * 6 + j]);
+                worst = worst.max((a.min(b) - difference).max(difference - a.max(b)));
+            }
+        }
+        assert!(
+            worst < 0.04,
+            "seed {seed}: finite differences off by {worst} rad/s³"
+        );
+    }
+}
+
+#[test]
+fn the_timing_of_a_rest_phase_is_exact() {
+    let mut retimer = retimer(line(1.0), 1.0, 2.0);
+    retimer.set_path_jerk_limit(10.0).unwrap();
+    let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+    let [from, to] = timing.profile.rest_phases;
+    assert!(from > 1 && to > 1, "{from} {to}");
+    // s(t) of a constant s⃛ from rest, and back t(s), inside both phases.
+    for t in [0.01, 0.05, 0.1, timing.duration() - 0.05] {
+        let state = timing.state_at(t);
+        assert!((state.sddd - 10.0).abs() < 1e-6, "{t}: {state:?}");
+        assert!((timing.time_at(state.s) - t).abs() < 1e-12);
+    }
+    let start = timing.state_at(0.05);
+    let c = start.sddd;
+    assert!((start.s - c * 0.05f64.powi(3) / 6.0).abs() < 1e-15);
+    assert!(
+        (start.sd - c * 0.05 * 0.05 / 2.0).abs() < 1e-14 && (start.sdd - c * 0.05).abs() < 1e-12
+    );
+}
+
+#[test]
+fn bad_jerk_limits_are_refused() {
+    let mut retimer = retimer(spline(2, 1), 3.0, 8.0);
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = retimer.set_joint_jerk_limits(vec![bad, 1.0]).unwrap_err();
+        assert!(
+            matches!(&e, RetimeError::Input(m) if m.contains("joint jerk limit 0")),
+            "{e}"
+        );
+        let e = retimer.set_path_jerk_limit(bad).unwrap_err();
+        assert!(
+            matches!(&e, RetimeError::Input(m) if m.contains("path jerk")),
+            "{e}"
+        );
+    }
+    let e = retimer.set_joint_jerk_limits(vec![1.0]).unwrap_err();
+    assert!(e.to_string().contains("1 values for 2 joints"), "{e}");
+    let mut short = Retimer::uniform(line(1.0), 2).unwrap();
+    let names = vec!["q".to_string()];
+    let velocity = JointVelocity::new(vec![1.0], names).unwrap();
+    short.add(Box::new(velocity)).unwrap();
+    short.set_path_jerk_limit(1.0).unwrap();
+    let e = short.solve(0.0, 0.0, Method::Mvc).unwrap_err();
+    assert!(e.to_string().contains("at least 3 segments"), "{e}");
+}
