@@ -32,6 +32,7 @@ def demo(args) -> int:
         sdd=args.sdd,
         simulate_runs=args.simulate,
         scene=args.scene,
+        path_jerk=args.path_jerk,
     )
     print(f"total {time.perf_counter() - started:.1f} s")
     if args.out:
@@ -114,6 +115,13 @@ def _figures(out, details, figures):
                 tau = ref.robot.effort_limit * params["torque"]
                 ff = result.feedforward(ref.robot, ref.schedule(params["mu"], params["f_min"]), tau)
                 figures.contact_forces(out / f"forces_{tag}.png", ff, contacts, title)
+        if "smooth" in d:
+            record, (result, _), (bang, (bang_result, _), _) = d["smooth"]
+            title = (
+                f"{name} P2 exact through the switches: bang-bang {bang['duration']:.2f} s,"
+                f" |s⃛| ≤ {record['path_jerk']:g}: {record['duration']:.2f} s"
+            )
+            figures.smoothness(out / f"smooth_{name}_P2.png", bang_result, result, ref, title)
     print(f"wrote figures to {out}")
 
 
@@ -333,6 +341,14 @@ def main(argv=None) -> int:
         "--simulate",
         action="store_true",
         help="play every retiming in MuJoCo (pip install mujoco) and add a uniform control",
+    )
+    d.add_argument(
+        "--path-jerk",
+        type=float,
+        default=None,
+        metavar="J",
+        help="also retime P2 (exact, through the switches) smooth, with |s⃛| ≤ J (1/s², s being"
+        " the reference's time; 1000 is a mild limit for kino4)",
     )
     d.add_argument(
         "--sdd",

@@ -250,6 +250,12 @@ class Retimer:
         """``|q̇_j| ≤ vmax_j`` (one float for all joints or one per joint; ``inf`` for none)."""
     def joint_acceleration_limits(self, amax: ArrayLike) -> None:
         """``|q̈_j| ≤ amax_j``."""
+    def joint_jerk_limits(self, jmax: ArrayLike) -> None:
+        """``|q⃛_j| ≤ jmax_j`` (a float or one per joint; a joint-space spline path): ``solve``
+        becomes third order, ``s̈ = 0`` at both ends and continuous in between."""
+    def path_jerk_limit(self, j: float) -> None:
+        """``|s⃛| ≤ j`` (units of ``s`` per s³), for any constraint set: ``solve`` becomes
+        third order."""
     def rows(self, a: ArrayLike, b: ArrayLike, c: ArrayLike, name: str) -> None:
         """User rows ``a s̈ + b ṡ² + c ≤ 0``, each of shape ``(N + 1, m)``."""
     def torque_limits(self, robot: Robot, tau_max: ArrayLike, threads: int = 0) -> None:
@@ -311,7 +317,8 @@ class Retimer:
         sdd: Literal["constant", "linear"] = "constant",
     ) -> Retimed:
         """The time-optimal timing; raises ``InfeasibleError``. ``sdd``: constant ``s̈`` per
-        segment (first order) or linear in ``s`` (second order in the duration)."""
+        segment (first order) or linear in ``s`` (second order in the duration); with a jerk
+        limit set, ``s̈`` is continuous and linear in ``s`` per segment whatever ``sdd``."""
 
 class Retimed:
     """A retimed motion."""
@@ -345,11 +352,21 @@ class Retimed:
         """``s(t)``: ``(s, ṡ, s̈)`` at the times ``t`` (clamped to ``[0, duration]``)."""
     def time_at(self, s: Union[float, ArrayLike]) -> FloatArray:
         """``t(s)``: when the retimed motion passes each ``s``."""
-    def sample(self, dt: float) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``(t, q, qd, qdd)`` every ``dt`` and at the end, composed exactly with the path."""
+    @overload
+    def sample(
+        self, dt: float, qddd: Literal[False] = False
+    ) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]: ...
+    @overload
+    def sample(
+        self, dt: float, qddd: Literal[True]
+    ) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]: ...
+    def sample(self, dt: float, qddd: bool = False) -> tuple:
+        """``(t, q, qd, qdd)`` every ``dt`` and at the end, composed exactly with the path;
+        with ``qddd=True`` also the joint jerks (a path with a third derivative)."""
     def verify(self, dt: float) -> dict[str, float]:
         """Worst ratio to its limit per constraint family (by name) over the sampled trajectory
-        (for user rows: the worst row value, ≤ 0 when satisfied). Raises ``ValueError`` if
+        (for user rows: the worst row value, ≤ 0 when satisfied; with jerk limits also
+        ``"jerk"``, the worst ``|q⃛_j| / jmax_j``, and ``"path jerk"``). Raises ``ValueError`` if
         families were added to the retimer after this solve."""
     def verify_contacts(
         self,

@@ -703,13 +703,16 @@ def run(
     sdd: str = "constant",
     simulate_runs: bool = False,
     scene: str = "flat",
+    path_jerk: float | None = None,
 ) -> tuple[list, dict]:
     """The whole experiment; returns the records and, per robot, the reference and the results
     (for the figures). With `simulate_runs` every retiming is also played in MuJoCo
     (`simulate`), and a control record (`uniform_control`) plays the reference sped up
     uniformly to the fastest verified retiming. `scene="stairs"` is the stairs scene
     (`stairs_reference`, kino4 alone) in exact mode: its contacts leave the floor plane, so
-    the paper's ZMP disc does not apply."""
+    the paper's ZMP disc does not apply. With `path_jerk`, P2 in exact mode through the switches
+    is also retimed smooth (`Retimer.path_jerk_limit`), recorded with `path_jerk` and kept in
+    the details as `smooth` beside its bang-bang record."""
     records, details = [], {}
     if scene == "stairs":
         modes = ("exact",)
@@ -767,6 +770,29 @@ def run(
                     records.append(record)
                     details[name]["results"][set_name, mode, w] = (record, result, retimer)
                     log(format_record(record))
+        bang = details[name]["results"].get(("P2", "exact", False))
+        if path_jerk is not None and bang is not None:
+            record, result, retimer = retime(
+                ref,
+                "P2",
+                "exact",
+                False,
+                segments=segments,
+                sdd=sdd,
+                cache=rows,
+                path_jerk=path_jerk,
+            )
+            record["swing_clearance"] = clear
+            if simulate_runs:
+                record["simulation"] = simulate(ref, "P2", result[0])
+            records.append(record)
+            details[name]["smooth"] = (record, result, bang)
+            log(format_record(record))
+            log(
+                f"  smooth (|s⃛| ≤ {path_jerk:g}): {record['duration']:.2f} s against"
+                f" {bang[0]['duration']:.2f} s bang-bang"
+                f" (x{record['duration'] / bang[0]['duration']:.3f})"
+            )
         fastest = [r for r in records if r["robot"] == name and r.get("verified") and "set" in r]
         if simulate_runs and fastest:
             best = min(fastest, key=lambda r: r["duration"])
@@ -792,10 +818,12 @@ def format_record(r: dict) -> str:
         "  (paper's samples infeasible: extended samples)" if r.get("paper_samples_error") else ""
     )
     paper = f" (paper x{r['paper_speedup']:.1f})" if r.get("paper_speedup") else ""
+    smooth = f" |s⃛| ≤ {r['path_jerk']:g}" if r.get("path_jerk") is not None else ""
     zmp = r.get("grid_zmp_margin")
     zmp = f", zmp {zmp * 1e3:.2f} mm" if zmp is not None else ""
     return (
-        f"  {r['robot']:6s} {r['set']} {r['mode']:5s} windows={'on ' if r['windows'] else 'off'} "
+        f"  {r['robot']:6s} {r['set']} {r['mode']:5s} windows={'on ' if r['windows'] else 'off'}"
+        f"{smooth} "
         f"{r['reference_duration']:5.1f} s -> {r['duration']:6.2f} s  x{r['speedup']:4.2f}"
         f"{paper}  "
         f"rows+solve {r['solve_seconds']:.2f} s "

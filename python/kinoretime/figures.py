@@ -175,3 +175,37 @@ def simulated_forces(path: pathlib.Path, series: dict, frames, title: str):
     ax.set_title(title)
     ax.legend(fontsize=7, ncol=len(frames) + 1)
     _save(plt, fig, path)
+
+
+def smoothness(path: pathlib.Path, bang, smooth, ref, title: str, dt: float = 0.001):
+    """`s̈(t)` of a bang-bang retiming and of a jerk-limited one, and the jerk of the joint that
+    moves most, by finite differences of `q̈` sampled every `dt` (the bang-bang one's spikes
+    clipped to three times the smooth one's largest, both panels)."""
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6), sharex=False)
+    samples = {}
+    _, _, smooth_sdd = smooth.state_at(np.arange(0.0, smooth.duration, dt))
+    cap = 3.0 * np.abs(smooth_sdd).max()
+    for label, result, color in (("bang-bang", bang, "tab:red"), ("smooth", smooth, "tab:blue")):
+        t, _, _, qdd = result.sample(dt)
+        _, _, sdd = result.state_at(t)
+        label = f"{label} ({result.duration:.2f} s)"
+        top.plot(t, np.clip(sdd, -cap, cap), color=color, lw=1, label=label)
+        samples[label.split(" ")[0]] = (t, qdd)
+    t, qdd = samples["smooth"]
+    actuated = slice(6, None)
+    joint = 6 + int(np.argmax(np.ptp(qdd[:, actuated], axis=0)))
+    name = ref.robot.joint_names[joint - 5]  # root_joint first, 6 velocities
+    jerk = np.diff(qdd[:, joint]) / dt
+    limit = 3.0 * np.abs(jerk).max()
+    for label, color in (("bang-bang", "tab:red"), ("smooth", "tab:blue")):
+        t, qdd = samples[label]
+        jerk = np.clip(np.diff(qdd[:, joint]) / dt, -limit, limit)
+        bottom.plot(t[1:], jerk, color=color, lw=0.8, label=label)
+    top.set_ylabel("s̈ (1/s)")
+    top.set_title(title)
+    top.legend(loc="upper right", fontsize=8)
+    bottom.set_xlabel("t (s)")
+    bottom.set_ylabel(f"jerk of {name} (rad/s³)")
+    bottom.legend(loc="upper right", fontsize=8)
+    _save(plt, fig, path)

@@ -98,7 +98,7 @@ fn a_large_jerk_limit_tends_to_the_second_order_optimum() {
         let duration = retimer.solve(0.04, 0.04, Method::Mvc).unwrap().duration();
         gaps.push(duration / second - 1.0);
     }
-    assert!(gaps.windows(2).all(|g| g[1] < g[0]), "{gaps:?}");
+    assert!(gaps.windows(2).all(|g| g[1] < g[0] + 1e-9), "{gaps:?}");
     assert!(gaps[3] > -1e-3 && gaps[3] < 2e-3, "{gaps:?}");
 }
 

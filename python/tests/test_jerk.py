@@ -1,0 +1,194 @@
+"""Jerk-limited (third-order) retiming against copp's TOPP3-LP, and its Python surface."""
+
+import json
+import subprocess
+import sys
+
+import kinoretime
+import numpy as np
+import pytest
+from conftest import require, urdf_path
+
+N = 1000
+VMAX, AMAX, JMAX = 3.0, 8.0, 40.0
+
+
+def spline_case(seed):
+    """Five waypoints in ±2 rad at s = 0, 0.25, …, 1 for 6 or 7 joints."""
+    rng = np.random.default_rng(seed)
+    dof = 6 + seed % 2
+    return np.linspace(0, 1, 5), rng.uniform(-2, 2, (5, dof))
+
+
+def ours(ss, wp, jerk=True):
+    retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), N)
+    retimer.joint_velocity_limits(VMAX)
+    retimer.joint_acceleration_limits(AMAX)
+    if jerk:
+        retimer.joint_jerk_limits(JMAX)
+    return retimer.solve()
+
+
+def copp_topp3(ss, wp):
+    """copp's TOPP3-LP linearised at its TOPP2-RA profile on the same spline and grid, and its
+    duration by its own third-order integration (None if it fails)."""
+    copp = require("copp_py")
+    from scipy.interpolate import CubicSpline
+
+    grid = np.linspace(0, 1, N + 1)
+    spline, dof = CubicSpline(ss, wp), wp.shape[1]
+    robot = copp.Robot(dof)
+    robot.append_s(grid)
+    robot.set_q(spline(grid), spline(grid, 1), spline(grid, 2), 0, dddq=spline(grid, 3))
+    for add, limit in (
+        (robot.add_velocity_limits, VMAX),
+        (robot.add_acceleration_limits, AMAX),
+        (robot.add_jerk_limits, JMAX),
+    ):
+        add(np.full(dof, limit), -np.full(dof, limit), start_idx_s=0)
+    second = copp.solver.topp2_ra.Problem(
+        robot.constraints, idx_s_interval=(0, N), a_boundary=(0.0, 0.0)
+    )
+    a2 = np.maximum(copp.solver.topp2_ra.solve(second), 0.0)
+    problem = copp.solver.topp3_lp.Problem(
+        robot.constraints, a2, idx_s_start=0, a_boundary=(0.0, 0.0), b_boundary=(0.0, 0.0)
+    )
+    try:
+        profile = copp.solver.topp3_lp.solve(problem)
+    except Exception:  # noqa: BLE001 - copp's failures are its own exception types
+        return None
+    duration, _ = copp.interpolation.s_to_t_topp3(grid, profile)
+    return duration
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_durations_match_or_beat_copp_topp3_and_verify(seed):
+    ss, wp = spline_case(seed)
+    theirs = copp_topp3(ss, wp)
+    result = ours(ss, wp)
+    assert theirs is not None, "copp solves every case here"
+    assert result.duration <= theirs * 1.001, (result.duration, theirs)
+    # Every family at 1 kHz, the jerk between grid points included.
+    checks = result.verify(0.001)
+    assert set(checks) == {"velocity", "acceleration", "jerk"}
+    assert max(checks.values()) <= 1.001, checks
+    # Smooth, and slower than the bang-bang optimum by little.
+    second = ours(ss, wp, jerk=False)
+    assert second.duration < result.duration < 1.1 * second.duration
+
+
+def test_sampled_jerk_is_the_derivative_of_the_sampled_acceleration():
+    ss, wp = spline_case(3)
+    result = ours(ss, wp)
+    t, q, qd, qdd, qddd = result.sample(1e-4, qddd=True)
+    assert qddd.shape == qdd.shape == (len(t), wp.shape[1])
+    assert np.abs(qddd).max() <= JMAX * 1.001
+    # A finite difference lies between its ends' jerks (q⃛ jumps at grid points).
+    difference = np.diff(qdd, axis=0) / np.diff(t)[:, None]
+    lo, hi = np.minimum(qddd[:-1], qddd[1:]), np.maximum(qddd[:-1], qddd[1:])
+    assert np.all(difference >= lo - 0.04) and np.all(difference <= hi + 0.04)
+    # s̈ is continuous: no jump between samples beyond what the jerk allows.
+    _, _, sdd = result.state_at(t)
+    assert np.abs(np.diff(sdd)).max() < 1e-4 * 100
+    assert sdd[0] == pytest.approx(0.0, abs=1e-12) and sdd[-1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_path_jerk_limit_bounds_the_path_jerk_and_smooths():
+    ss, wp = spline_case(4)
+    retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), N)
+    retimer.joint_velocity_limits(VMAX)
+    retimer.joint_acceleration_limits(AMAX)
+    retimer.path_jerk_limit(5.0)
+    result = retimer.solve()
+    checks = result.verify(0.001)
+    assert 0.999 < checks["path jerk"] <= 1.001 and checks["acceleration"] <= 1.001
+    t = np.arange(0, result.duration, 1e-4)
+    _, _, sdd = result.state_at(t)
+    assert np.abs(np.diff(sdd) / 1e-4).max() <= 5.0 * 1.001
+
+
+def test_bad_jerk_limits_are_refused_by_name():
+    ss, wp = spline_case(0)
+    retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), N)
+    for bad in (0.0, -2.0, np.nan, np.inf):
+        with pytest.raises(ValueError, match="joint jerk limit 0"):
+            retimer.joint_jerk_limits(np.r_[bad, np.ones(5)])
+        with pytest.raises(ValueError, match="path jerk limit"):
+            retimer.path_jerk_limit(bad)
+    with pytest.raises(ValueError, match=r"jmax has shape \[2\]"):
+        retimer.joint_jerk_limits([1.0, 2.0])
+
+
+def test_joint_jerk_limits_need_a_joint_spline():
+    robot = kinoretime.Robot.from_urdf(str(urdf_path("kino4")), floating_base=True)
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.tile(robot.neutral(), (len(t), 1))
+    q[:, 0] = np.linspace(0.0, 0.1, len(t))
+    path = kinoretime.Path.from_samples(t, q, robot=robot)
+    retimer = kinoretime.Retimer(path, 100)
+    with pytest.raises(ValueError, match="third derivative"):
+        retimer.joint_jerk_limits(100.0)
+    retimer.path_jerk_limit(100.0)  # s⃛ needs no third derivative of the path
+
+
+def test_retime_command_takes_jerk_limits(tmp_path):
+    """A fixed-base motion through the command line with a joint jerk limit in the config."""
+    urdf = str(urdf_path("ur5"))
+    robot = kinoretime.Robot.from_urdf(urdf, floating_base=False)
+    t = np.linspace(0.0, 20.0, 9)
+    rng = np.random.default_rng(1)
+    q = 0.5 * rng.uniform(-1, 1, (len(t), robot.nv))
+    np.savez(tmp_path / "motion.npz", t=t, q=q)
+    config = {"urdf": urdf, "floating_base": False, "gridpoints": 400, "jerk_limit": 30.0}
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    cmd = [sys.executable, "-m", "kinoretime", "retime", str(tmp_path / "motion.npz")]
+    cmd += ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["duration"] < report["reference_duration"]
+    assert max(report["verify"].values()) <= 1.001 and report["verify"]["jerk"] > 0.99, report
+    config["jerk_limit"] = -1.0
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 1 and "joint jerk limit" in done.stderr
+
+
+def test_a_smooth_humanoid_retiming_through_the_switches_verifies():
+    """The demo's P2 in exact mode through the support switches, bang-bang and with
+    |s⃛| ≤ 1000: both verified by the exact contact LP at every state; the smooth one is
+    slower by less than half, its s̈ continuous and within the limit between grid points."""
+    from kinoretime import experiment
+
+    ref = experiment.reference(experiment.HUMANOIDS["kino4"](), moves=9)
+    rows = {}
+    bang, (bang_result, _), _ = experiment.retime(ref, "P2", "exact", False, cache=rows)
+    record, (result, report), _ = experiment.retime(
+        ref, "P2", "exact", False, cache=rows, path_jerk=1000.0
+    )
+    assert bang["verified"] and record["verified"] and report.grid_margin >= -1e-6
+    assert record["path_jerk"] == 1000.0 and bang["path_jerk"] is None
+    assert bang["duration"] < record["duration"] < 1.5 * bang["duration"]
+    checks = result.verify(0.001)
+    assert checks["path jerk"] <= 1.001, checks
+    t = np.arange(0.0, result.duration, 1e-4)
+    _, _, sdd = result.state_at(t)
+    assert np.abs(np.diff(sdd)).max() <= 1000.0 * 1e-4 * 1.001
+    _, _, bang_sdd = bang_result.state_at(np.arange(0.0, bang_result.duration, 1e-4))
+    assert np.abs(np.diff(bang_sdd)).max() > 100.0  # the bang-bang one jumps
+
+
+def test_demo_command_with_a_path_jerk(tmp_path):
+    out = tmp_path / "demo"
+    cmd = [sys.executable, "-m", "kinoretime", "demo", "--moves", "2", "--chunk", "2.0"]
+    cmd += ["--gridpoints", "200", "--path-jerk", "1000", "--out", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    records = json.loads((out / "results.json").read_text())
+    smooth = [r for r in records if r.get("path_jerk") is not None]
+    assert len(records) == 9 and len(smooth) == 1
+    (r,) = smooth
+    assert (r["set"], r["mode"], r["windows"], r["verified"]) == ("P2", "exact", False, True)
+    assert "against" in done.stdout and "bang-bang" in done.stdout
+    require("matplotlib")
+    assert (out / "smooth_kino4_P2.png").stat().st_size > 1000
