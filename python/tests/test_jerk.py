@@ -192,3 +192,18 @@ def test_demo_command_with_a_path_jerk(tmp_path):
     assert "against" in done.stdout and "bang-bang" in done.stdout
     require("matplotlib")
     assert (out / "smooth_kino4_P2.png").stat().st_size > 1000
+
+
+def test_an_end_that_forbids_zero_acceleration_is_named():
+    """A jerk limit holds s̈ = 0 at both ends: a row there that forbids it is named with s."""
+    ss, wp = spline_case(0)
+    retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), 100)
+    retimer.joint_velocity_limits(VMAX)
+    a, b, c = np.zeros((101, 1)), np.zeros((101, 1)), np.zeros((101, 1))
+    a[0, 0], b[0, 0] = -1.0, 1.0  # s̈ ≥ ṡ² at s = 0
+    retimer.rows(a, b, c, "push")
+    assert retimer.solve(sd_start=0.05).duration > 0
+    retimer.path_jerk_limit(10.0)
+    with pytest.raises(kinoretime.InfeasibleError, match="s̈ = 0 at the ends") as err:
+        retimer.solve(sd_start=0.05)
+    assert err.value.s == 0.0 and err.value.index == 0 and "push" in err.value.constraint

@@ -48,6 +48,14 @@ impl Timing {
     /// Times the profile: `Δt_i = 2 Δs_i / (ṡ_i + ṡ_{i+1})` where `s̈` is constant, the exact
     /// time of the linear `s̈` otherwise.
     pub fn new(profile: Profile) -> Result<Timing, RetimeError> {
+        if let Some(i) = profile.x.iter().position(|x| !x.is_finite()) {
+            return Err(RetimeError::Infeasible {
+                s: profile.grid[i],
+                index: i,
+                constraint: "the profile".into(),
+                detail: ": ṡ² is not finite there".into(),
+            });
+        }
         let sd: Vec<f64> = profile.x.iter().map(|x| x.max(0.0).sqrt()).collect();
         let n = sd.len() - 1;
         let [from, to] = profile.rest_phases;

@@ -58,6 +58,8 @@ type M3 = [[f64; 3]; 3];
 /// The Newton system's factors: per point the inverse of the eliminated diagonal block and the
 /// multiplier `L_{i−1} S_{i−1}^{-1}` of the elimination.
 struct Factors {
+    /// The diagonal blocks before elimination (work space of `factor`).
+    diagonal: Vec<M3>,
     inverse: Vec<M3>,
     multiplier: Vec<M3>,
     /// The sub-diagonal blocks `L_i` (rows of point `i + 1`, columns of point `i`).
@@ -187,7 +189,9 @@ impl ChainLp {
     /// fixed unknowns replaced by the identity.
     fn factor(&self, w: &[f64], f: &mut Factors) {
         let n = self.points;
-        let mut diagonal = vec![[[0.0; 3]; 3]; n];
+        let mut diagonal = std::mem::take(&mut f.diagonal);
+        diagonal.clear();
+        diagonal.resize(n, [[0.0; 3]; 3]);
         f.lower.clear();
         f.lower.resize(n.saturating_sub(1), [[0.0; 3]; 3]);
         // Gᵀ W G: a row of segment i adds w g gᵀ on the unknowns of points i and i + 1 (the
@@ -279,11 +283,12 @@ impl ChainLp {
             f.multiplier.push(m);
             f.inverse.push(inverse3(&s));
         }
+        f.diagonal = diagonal;
     }
 
     /// Solves the factored system for the right side `(r_z, r_y)` in place: `r_z` per unknown,
     /// `r_y` per segment (the solution's `z` and `y` parts).
-    fn solve_factored(&self, f: &Factors, rz: &mut [f64], ry: &mut [f64]) {
+    fn solve_factored(&self, f: &Factors, rz: &mut [f64], ry: &mut [f64], w: &mut Vec<[f64; 3]>) {
         let n = self.points;
         let block = |rz: &[f64], ry: &[f64], i: usize| {
             [
@@ -292,7 +297,7 @@ impl ChainLp {
                 if i < n - 1 { ry[i] } else { 0.0 },
             ]
         };
-        let mut w: Vec<[f64; 3]> = Vec::with_capacity(n);
+        w.clear();
         w.push(block(rz, ry, 0));
         for i in 1..n {
             let prev = mul3v(&f.multiplier[i], &w[i - 1]);
@@ -332,7 +337,7 @@ impl ChainLp {
         for (dy, rp) in d.y.iter_mut().zip(&it.rp) {
             *dy = -rp;
         }
-        self.solve_factored(f, &mut d.z, &mut d.y);
+        self.solve_factored(f, &mut d.z, &mut d.y, &mut d.chain);
         let inv_lambda = &it.inv_lambda[..m];
         let (dl, ds) = (&mut d.l[..m], &mut d.s[..m]);
         // The largest steps as 1 / max(−ds / s) and 1 / max(−dλ / λ): products, not quotients.
@@ -383,6 +388,7 @@ impl ChainLp {
             inv_lambda: vec![0.0; m],
         };
         let mut factors = Factors {
+            diagonal: Vec::new(),
             inverse: Vec::new(),
             multiplier: Vec::new(),
             lower: Vec::new(),
@@ -472,6 +478,9 @@ impl ChainLp {
             for (y, dy) in it.y.iter_mut().zip(&step.y) {
                 *y += alpha_d * dy;
             }
+            if !(alpha_p.is_finite() && alpha_d.is_finite()) {
+                break; // a breakdown of the Newton system: reported as not converged
+            }
             // G dz = −(ds + r_g).
             for ((s, lambda), ((gz, ds), (dl, rg))) in
                 it.s.iter_mut()
@@ -510,6 +519,8 @@ struct Direction {
     l: Vec<f64>,
     s: Vec<f64>,
     gt: Vec<f64>,
+    /// The forward elimination's blocks (work space of `solve_factored`).
+    chain: Vec<[f64; 3]>,
 }
 
 impl Direction {
@@ -520,6 +531,7 @@ impl Direction {
             l: vec![0.0; m],
             s: vec![0.0; m],
             gt: vec![0.0; nz],
+            chain: Vec::with_capacity(nz / 2),
         }
     }
 }

@@ -107,6 +107,9 @@ pub fn solve(
             "jerk limits need a grid of at least 3 segments".into(),
         ));
     }
+    for (p, x) in [(0, x_start), (n, x_end)] {
+        ends_at_rest_acceleration(table, grid, p, x)?;
+    }
     let jerk = Jerk {
         path,
         middles,
@@ -266,6 +269,32 @@ fn solve_near(lp: &ChainLp, z: &[f64]) -> Result<Vec<f64>, ChainFailure> {
     }
 }
 
+/// A jerk limit holds `s̈ = 0` at both ends: the rows at end point `p` must allow it with
+/// `ṡ² = x`, else the row that does not is named.
+fn ends_at_rest_acceleration(
+    table: &RowTable,
+    grid: &[f64],
+    p: usize,
+    x: f64,
+) -> Result<(), RetimeError> {
+    for (k, r) in table.at(p).iter().enumerate() {
+        let value = r.b * x + r.c;
+        if value > 1e-9 * (r.b.abs() * x + r.c.abs()).max(1e-300) {
+            return Err(RetimeError::Infeasible {
+                s: grid[p],
+                index: p,
+                constraint: table.label(k).to_string(),
+                detail: format!(
+                    ": a jerk limit holds s̈ = 0 at the ends, which this row forbids with \
+                     ṡ = {:.6} there",
+                    x.sqrt()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 fn failure(e: ChainFailure, grid: &[f64]) -> RetimeError {
     match e {
         ChainFailure::Infeasible => RetimeError::Infeasible {
@@ -275,7 +304,8 @@ fn failure(e: ChainFailure, grid: &[f64]) -> RetimeError {
             detail: ": no jerk-limited profile meets the rows with s̈ = 0 at both ends".into(),
         },
         ChainFailure::NotConverged { iterations } => RetimeError::Input(format!(
-            "the jerk-limited LP did not converge in {iterations} iterations"
+            "the jerk-limited LP did not converge in {iterations} iterations (a limit of the \
+             solver, not of the input: a finer or coarser grid may pass)"
         )),
     }
 }
