@@ -76,6 +76,20 @@ impl ChainLp {
         eq: Vec<[f64; 4]>,
         fixed: Vec<Option<f64>>,
     ) -> ChainLp {
+        // A row on fixed unknowns alone is a constant: it holds (and is dropped) or it does
+        // not (and stays, for the method to find the program infeasible).
+        rows.retain(|r| {
+            let at = 2 * r.seg as usize;
+            let mut value = 0.0;
+            for (k, g) in r.g.iter().enumerate() {
+                match fixed[at + k] {
+                    Some(v) => value += g * v,
+                    None if *g != 0.0 => return true,
+                    None => {}
+                }
+            }
+            value > r.h + 1e-12 * (1.0 + r.h.abs())
+        });
         rows.sort_by_key(|r| r.seg);
         ChainLp::of_sorted(points, cost, rows, eq, fixed)
     }

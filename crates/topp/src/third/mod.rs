@@ -149,7 +149,24 @@ pub fn solve(
     for _ in 1..MAX_LPS {
         let layout = Layout::new(grid, 1, phases);
         let lp = layout.lp(table, &jerk, x_start, x_end, &x_bar);
-        let z = solve_near(&lp, &previous).map_err(|e| failure(e, grid))?;
+        // Should the method not converge from near the last profile: all rows from it, then
+        // from half the second-order profile; should that fail too, the shortest profile so
+        // far stands (each meets every limit).
+        let cold = || {
+            let mut z0 = vec![0.0; 2 * grid.len()];
+            for (i, x) in second.x.iter().enumerate() {
+                z0[2 * i] = 0.5 * x;
+            }
+            z0
+        };
+        let z = match solve_near(&lp, &previous)
+            .or_else(|_| lp.solve(previous.clone(), FINE))
+            .or_else(|_| lp.solve(cold(), FINE))
+        {
+            Ok(z) => z,
+            Err(_) if best.is_some() => break,
+            Err(e) => return Err(failure(e, grid)),
+        };
         let (x, b) = layout.expand(&z);
         // The LP minimises the duration's first-order model; the duration itself is convex
         // along the way from the last profile to the LP's, which all meet the LP's rows: the
@@ -610,13 +627,24 @@ impl Layout {
             for r in &inner[x_only..] {
                 rows.extend(unit(place.seg, at_middle(r), -r.c));
             }
-            if bounds.hi < X_CAP {
-                rows.extend(required(unit(place.seg, at_middle(&x_row), bounds.hi)));
+            let pinned = bounds.hi - bounds.lo <= 1e-12 * bounds.hi.max(1.0);
+            if pinned && fixed[2 * i].is_some() && fixed[2 * i + 2].is_some() {
+                // ṡ held on the whole segment (a window): s̈ = 0 at both ends, which with both
+                // ends' ṡ fixed holds the middle's too; as two rows it would leave the LP no
+                // interior.
+                fixed[2 * i + 1] = Some(0.0);
+                fixed[2 * i + 3] = Some(0.0);
+            } else if !pinned {
+                if bounds.hi < X_CAP {
+                    rows.extend(required(unit(place.seg, at_middle(&x_row), bounds.hi)));
+                }
+                if bounds.lo > 0.0 {
+                    let g = at_middle(&x_row).map(|v| -v);
+                    rows.extend(required(unit(place.seg, g, -bounds.lo)));
+                }
             }
-            if bounds.lo > 0.0 {
-                let g = at_middle(&x_row).map(|v| -v);
-                rows.extend(required(unit(place.seg, g, -bounds.lo)));
-            }
+            // A pinned middle with a free end (a window's edge inside the segment) is left to
+            // the grid points: as two rows it would leave the LP no interior.
             eq.push(if self.phases.start > 0 && i < k {
                 // x_K = 3/2 σ_K b_K on the phase's last segment; nothing before it.
                 if i + 1 == k {
@@ -634,7 +662,14 @@ impl Layout {
                 [-1.0, -delta, 1.0, -delta]
             });
         }
-        self.jerk_rows(jerk, x_bar, &mut rows);
+        // Linearised at the fixed ṡ² where there is one: elsewhere a tangent at a smaller x̄
+        // could forbid the fixed value (the rows hold x ≤ 3 x̄).
+        let x_bar: Vec<f64> = x_bar
+            .iter()
+            .enumerate()
+            .map(|(p, x)| fixed[2 * p].filter(|v| *v > 0.0).unwrap_or(*x))
+            .collect();
+        self.jerk_rows(jerk, &x_bar, &mut rows);
         // The objective: the duration's gradient at x̄, −w / (2 x̄^{3/2}), scaled to 1.
         let top = x_bar.iter().fold(0.0f64, |a, &x| a.max(x));
         let floor = FLOOR * top.max(1e-300);
