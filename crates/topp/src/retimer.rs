@@ -251,7 +251,7 @@ impl Retimer {
             let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
             let middles = SampledPath::new(self.path.as_ref(), &middles);
             let third = self.jerk.joint.is_some().then(|| self.third_derivatives());
-            let profile = crate::third::solve(
+            return crate::third::solve(
                 &table,
                 &self.grid,
                 &sampled,
@@ -262,7 +262,6 @@ impl Retimer {
                 x_end,
                 &second,
             );
-            return profile;
         }
         let profile = solve(
             &table,
@@ -276,7 +275,7 @@ impl Retimer {
         Timing::new(profile)
     }
 
-    /// `q_sss` at both ends of every segment, from inside it.
+    /// `q_sss` at both ends and the middle of every segment, from inside it.
     fn third_derivatives(&self) -> ThirdDerivatives {
         let nv = self.path.nv();
         let n = self.grid.len() - 1;
