@@ -842,28 +842,10 @@ impl Layout {
     /// The exact jerk ratio `max |q⃛| / J` (and `|s⃛| / J`) of `(x, b)` at the end of segment
     /// `i` (of linear `s̈`), where `ṡ` is larger when the segment speeds up.
     fn ratio_at_end(&self, jerk: &Jerk<'_>, x: &[f64], b: &[f64], i: usize) -> f64 {
-        let delta = self.s[i + 1] - self.s[i];
-        let k = (b[i + 1] - b[i]) / delta;
-        let p = if x[i + 1] >= x[i] { i + 1 } else { i };
-        let sd = x[p].sqrt();
-        let mut worst = jerk.limits.path.map_or(0.0, |j| (k * sd).abs() / j);
-        if let (Some(jmax), Some(third)) = (&jerk.limits.joint, jerk.third) {
-            let nv = jerk.path.nv;
-            let node = self.nodes[p];
-            let (side, fine) = if p == i {
-                (&third.start, self.nodes[i])
-            } else {
-                (&third.end, self.nodes[i + 1] - 1)
-            };
-            for d in 0..nv {
-                let qs = jerk.path.qs[node * nv + d];
-                let qss = jerk.path.qss[node * nv + d];
-                let qsss = side[fine * nv + d];
-                let v = sd * (qs * k + 3.0 * qss * b[p] + qsss * x[p]);
-                worst = worst.max(v.abs() / jmax[d]);
-            }
-        }
-        worst
+        let k = (b[i + 1] - b[i]) / (self.s[i + 1] - self.s[i]);
+        let end = usize::from(x[i + 1] >= x[i]);
+        let (p, sd) = (i + end, x[i + end].sqrt());
+        jerk_ratio(jerk.limits, self.data(jerk, i, end), k * sd, sd, b[p])
     }
 
     /// The jerk ratio inside the start phase (`from_start`) or the end phase.
@@ -871,32 +853,24 @@ impl Layout {
         let (n, g) = (self.n(), &self.s);
         let (k, m) = self.anchors();
         let (anchor, sigma, points) = if from_start {
-            (k, g[k] - g[0], (0..=k).collect::<Vec<_>>())
+            (k, g[k] - g[0], 0..=k)
         } else {
-            (m, g[n] - g[m], (m..=n).collect())
+            (m, g[n] - g[m], m..=n)
         };
         // s⃛ = c: b ṡ / (3 σ) of the anchor from rest, −b ṡ / (3 σ) to rest.
         let sign = if from_start { 1.0 } else { -1.0 };
         let c = sign * b[anchor] * x[anchor].sqrt() / (3.0 * sigma);
-        let mut worst = jerk.limits.path.map_or(0.0, |j| c.abs() / j);
-        if let (Some(jmax), Some(third)) = (&jerk.limits.joint, jerk.third) {
-            let nv = jerk.path.nv;
-            for &p in &points {
-                let node = self.nodes[p];
-                let (fine, side) = if p < n {
-                    (node, &third.start)
+        points
+            .map(|p| {
+                // q_sss from the right, and from the left at the last point.
+                let data = if p < n {
+                    self.data(jerk, p, 0)
                 } else {
-                    (node - 1, &third.end)
+                    self.data(jerk, n - 1, 1)
                 };
-                let sd = x[p].sqrt();
-                for d in 0..nv {
-                    let (qs, qss) = (jerk.path.qs[node * nv + d], jerk.path.qss[node * nv + d]);
-                    let v = qs * c + 3.0 * qss * sd * b[p] + side[fine * nv + d] * sd * x[p];
-                    worst = worst.max(v.abs() / jmax[d]);
-                }
-            }
-        }
-        worst
+                jerk_ratio(jerk.limits, data, c, x[p].sqrt(), b[p])
+            })
+            .fold(0.0, f64::max)
     }
 
     /// The phases of the next LP: a phase whose jerk binds takes in the segments after it
@@ -939,6 +913,25 @@ impl Layout {
         }
         next
     }
+}
+
+/// The worst of `|s⃛| / J` and `|q⃛_j| / J_j` at a state `(ṡ, s̈, s⃛)` with the path's
+/// `(q_s, q_ss, q_sss)` there: `q⃛ = q_s s⃛ + 3 q_ss ṡ s̈ + q_sss ṡ³`.
+fn jerk_ratio(
+    limits: &JerkLimits,
+    data: Option<PathData<'_>>,
+    sddd: f64,
+    sd: f64,
+    sdd: f64,
+) -> f64 {
+    let mut worst = limits.path.map_or(0.0, |j| sddd.abs() / j);
+    if let (Some(jmax), Some((qs, qss, qsss))) = (&limits.joint, data) {
+        for d in 0..qs.len() {
+            let v = qs[d] * sddd + 3.0 * qss[d] * sd * sdd + qsss[d] * sd * sd * sd;
+            worst = worst.max(v.abs() / jmax[d]);
+        }
+    }
+    worst
 }
 
 /// A row that every LP keeps.
