@@ -14,7 +14,7 @@
 use crate::base::BaseSolution;
 use crate::dynamics::Evaluator;
 use crate::lp::{DenseProblem, Outcome};
-use crate::simplex::{push_bounds, Simplex, Status, Turn};
+use crate::simplex::{push_bounds, Simplex, Status, TorqueRows, Turn};
 use crate::system::{Actuation, PhaseSystem};
 use topp::Row;
 
@@ -61,10 +61,18 @@ pub struct Projector {
     clarabel: Option<DenseProblem>,
     /// The walk's objective `(cos θ, sin θ, 0, …)`.
     objective: Vec<f64>,
+    /// The walk's vertices in the full space `w`, row-major, and the ones the polygon kept.
+    lifted: Vec<f64>,
+    kept: Vec<usize>,
+    /// The torque rows, left out of a warm start where the last polygon's vertices came
+    /// nowhere near them.
+    torque: TorqueRows,
     /// Start the next polygon's walk from the last one's basis (consecutive path points).
     pub warm: bool,
-    /// LPs solved so far, and how many polygons fell back on the refinement.
+    /// LPs solved so far, walks run again with torque rows put back, and how many polygons
+    /// fell back on the refinement.
     pub lps: usize,
+    pub rewalks: usize,
     pub fallbacks: usize,
 }
 
@@ -80,13 +88,46 @@ impl Projector {
         weight: f64,
     ) -> Result<Vec<[f64; 2]>, Empty> {
         self.load(eval, sys, act, weight)?;
-        match self.walk()? {
-            Some(vertices) => Ok(vertices),
-            None => {
-                self.fallbacks += 1;
-                self.refine()
+        self.trace(&act.tau_max)
+    }
+
+    /// The loaded LP's polygon. On a warm start the LP leaves out the torque rows no vertex
+    /// of the last polygon came near; the walk's polygon then holds every row it kept, and
+    /// where its vertices (their points in `w`) hold the rows left out too, it is the
+    /// polygon of the whole LP: it contains that polygon (fewer rows) and lies in it (its
+    /// vertices do). Rows a vertex violates are put back and the walk is run again.
+    /// `tau_max` per limited joint (the torque rows' limits).
+    fn trace(&mut self, tau_max: &[f64]) -> Result<Vec<[f64; 2]>, Empty> {
+        if self.warm {
+            self.torque.leave_out(&mut self.lp);
+        }
+        loop {
+            match self.walk()? {
+                Some(_) if self.revived(tau_max) => self.rewalks += 1,
+                Some(vertices) => return Ok(vertices),
+                None => {
+                    (0..self.h.len()).for_each(|r| self.lp.set_live(r, true));
+                    self.torque.forget();
+                    self.fallbacks += 1;
+                    return self.refine();
+                }
             }
         }
+    }
+
+    /// Checks the walk's polygon (its vertices' points in `w`) against the torque rows left
+    /// out of the LP ([`TorqueRows::check`]): true if any came back (walk again).
+    fn revived(&mut self, tau_max: &[f64]) -> bool {
+        let n = self.lp.w.len();
+        self.torque.start();
+        let mut revived = false;
+        for &k in &self.kept {
+            let w = &self.lifted[k * n..(k + 1) * n];
+            revived |= self
+                .torque
+                .check(&mut self.lp, &self.g, &self.h, w, tau_max);
+        }
+        revived
     }
 
     /// Loads the LP in `w = (s̈, ṡ², z)`, with the forces `f = F_a s̈ + F_b ṡ² + F_g + N z`:
@@ -123,6 +164,7 @@ impl Projector {
         h.extend(tmp.iter().map(|v| -v));
         // Torques: τ_l = (A_l − J_l F_a) s̈ + (B_l − J_l F_b) ṡ² − J_l N z + G_l − J_l F_g.
         let limited = act.limited.len();
+        self.torque.rows = rows..rows + 2 * limited;
         self.base
             .times_nullspace(&sys.jat, limited, &mut self.torque_nullspace);
         for sign in [1.0, -1.0] {
@@ -171,15 +213,17 @@ impl Projector {
         }
         let mut vertices: Vec<[f64; 2]> = Vec::with_capacity(MAX_EDGES + 1);
         let mut extent = 1e-9f64;
-        let mut push = |w: &[f64]| {
+        self.lifted.clear();
+        let mut push = |w: &[f64], lifted: &mut Vec<f64>| {
             let v = [w[0], w[1]];
             extent = extent.max(v[0].abs()).max(v[1].abs());
             // Most pivots move the forces only: the same projected vertex.
             if vertices.last().is_none_or(|&p| dist(p, v) > MERGE * extent) {
                 vertices.push(v);
+                lifted.extend_from_slice(w);
             }
         };
-        push(&self.lp.w);
+        push(&self.lp.w, &mut self.lifted);
         let mut theta = START;
         let turn = START + 2.0 * std::f64::consts::PI;
         // Each pivot leaves a basis for good: a turn takes at most one pivot per basis met.
@@ -196,7 +240,11 @@ impl Projector {
                 Turn::Beyond => {
                     // The last vertex, checked on every row afresh (the walk's checks use
                     // slacks kept along its moves, recomputed at each fresh inverse).
-                    return Ok(self.lp.feasible().then(|| simplified(vertices)));
+                    if !self.lp.feasible() {
+                        return Ok(None);
+                    }
+                    self.kept = simplified(&mut vertices);
+                    return Ok(Some(self.kept.iter().map(|&k| vertices[k]).collect()));
                 }
                 // Past a tie of multipliers.
                 Turn::NotOptimal => true,
@@ -212,7 +260,7 @@ impl Projector {
                     return Ok(None);
                 }
             }
-            push(&self.lp.w);
+            push(&self.lp.w, &mut self.lifted);
         }
         Ok(None)
     }
@@ -308,9 +356,10 @@ impl Projector {
     }
 }
 
-/// The walk's vertices with the lowest ones on `ṡ² = 0` (up to the simplex's tightening of
-/// right sides), without repeated or collinear points, and at most [`MAX_EDGES`] of them.
-fn simplified(mut vertices: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+/// The walk's vertices to keep, by index: without repeated or collinear points, and at most
+/// [`MAX_EDGES`] of them. The lowest ones are moved onto `ṡ² = 0` (up to the simplex's
+/// tightening of right sides).
+fn simplified(vertices: &mut [[f64; 2]]) -> Vec<usize> {
     let extent = vertices
         .iter()
         .flat_map(|v| v.iter())
@@ -320,10 +369,12 @@ fn simplified(mut vertices: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
             v[1] = 0.0;
         }
     }
-    // The area lost by dropping vertex k, and its distance to its neighbours' chord.
-    let cost = |vs: &[[f64; 2]], k: usize| {
-        let len = vs.len();
-        let (p, v, q) = (vs[(k + len - 1) % len], vs[k], vs[(k + 1) % len]);
+    let mut kept: Vec<usize> = (0..vertices.len()).collect();
+    // The area lost by dropping kept vertex k, and its distance to its neighbours' chord.
+    let cost = |kept: &[usize], k: usize| {
+        let len = kept.len();
+        let at = |j: usize| vertices[kept[j % len]];
+        let (p, v, q) = (at(k + len - 1), at(k), at(k + 1));
         let area = (q[0] - p[0]) * (v[1] - p[1]) - (q[1] - p[1]) * (v[0] - p[0]);
         let chord = dist(p, q);
         let height = if chord > 0.0 {
@@ -334,12 +385,12 @@ fn simplified(mut vertices: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
         (area.abs(), height.min(dist(p, v)))
     };
     loop {
-        let len = vertices.len();
+        let len = kept.len();
         if len < 3 {
-            vertices.dedup_by(|a, b| dist(*a, *b) <= MERGE * extent);
-            return vertices;
+            kept.dedup_by(|a, b| dist(vertices[*a], vertices[*b]) <= MERGE * extent);
+            return kept;
         }
-        let costs = (0..len).map(|k| (k, cost(&vertices, k)));
+        let costs = (0..len).map(|k| (k, cost(&kept, k)));
         let (k, (_, height)) = costs
             .clone()
             .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
@@ -352,9 +403,9 @@ fn simplified(mut vertices: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
                 .expect("three")
                 .0
         } else {
-            return vertices;
+            return kept;
         };
-        vertices.remove(k);
+        kept.remove(k);
     }
 }
 
@@ -437,6 +488,38 @@ mod tests {
         push_bounds(&mut p.g, &mut p.h, n, bound, &mut p.bounds);
         p.lp.load(&p.g, &p.h, n);
         p
+    }
+
+    #[test]
+    fn rows_left_out_give_the_same_polygon() {
+        // The random LPs' first 20 rows as "torque rows" (10 limits of 1, both signs), all
+        // left out of a warm start: the rows the walk's vertices violate come back, and the
+        // polygon is that of every row.
+        let mut rnd = crate::simplex::tests::uniform(11);
+        let mut revived = 0;
+        for _ in 0..40 {
+            let mut p = random_projector(&mut rnd);
+            let full = p.walk().unwrap().expect("no numerical trouble");
+            p.torque.rows = 0..20;
+            p.torque.start();
+            p.warm = true;
+            p.lp.forget();
+            let rewalks = p.rewalks;
+            let lazy = p.trace(&[1.0; 10]).unwrap();
+            revived += (p.rewalks > rewalks) as usize;
+            // The same vertices (a walk may start one vertex later: its first and last
+            // vertices coincide, and either is dropped).
+            assert_eq!(lazy.len(), full.len());
+            let extent = full.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            for a in &lazy {
+                let nearest = full
+                    .iter()
+                    .map(|b| dist(*a, *b))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(nearest <= 1e-9 * extent, "{a:?}: {nearest}");
+            }
+        }
+        assert!(revived >= 20, "rows came back in {revived} of 40 LPs");
     }
 
     fn signed_distance(vertices: &[[f64; 2]], v: [f64; 2]) -> f64 {

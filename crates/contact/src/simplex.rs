@@ -48,6 +48,8 @@ pub struct Simplex {
     h: Vec<f64>,
     basis: Vec<usize>,
     in_basis: Vec<bool>,
+    /// Rows left out of the LP ([`Simplex::set_live`]) are `false`.
+    live: Vec<bool>,
     /// The current vertex.
     pub w: Vec<f64>,
     lambda: Vec<f64>,
@@ -129,6 +131,8 @@ impl Simplex {
                 ((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
             self.h.push(hi - 1e-12 * (1.0 + hi.abs()) * jitter);
         }
+        self.live.clear();
+        self.live.resize(m, true);
         self.slacks.resize(m, 0.0);
         self.gd.resize(m, 0.0);
         self.slacks_valid = false;
@@ -192,8 +196,7 @@ impl Simplex {
             self.apply_transpose_into_lambda(c);
             let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
             let dual_feasible = self.lambda.iter().all(|&l| l >= -1e-9 * scale);
-            let primal_feasible =
-                (0..self.m).all(|i| self.in_basis[i] || self.slack(i) >= -FEAS_TOL);
+            let primal_feasible = (0..self.m).all(|i| !self.open(i) || self.slack(i) >= -FEAS_TOL);
             let status = if primal_feasible {
                 self.primal(c)
             } else if dual_feasible {
@@ -238,30 +241,33 @@ impl Simplex {
             return Turn::Failed;
         }
         // Row k's multiplier is a cos φ + b sin φ at u(theta + φ): zero at φ = atan2(a, −b).
+        // The rows are compared by the pseudo-angle 1 − x / (|x| + y) of (x, y) = (−b, a),
+        // which grows with φ on [0, π] as the angle does; one atan2 gives the least.
         let (cos, sin) = (theta.cos(), theta.sin());
         let mut leave = None;
-        let mut phi = f64::INFINITY;
+        let mut least = f64::INFINITY;
         for k in 0..n {
             // The multipliers of e₀ and e₁: the first two rows of G_B⁻¹.
             let (l0, l1) = (self.inverse[k], self.inverse[n + k]);
-            let a = cos * l0 + sin * l1;
-            let b = cos * l1 - sin * l0;
-            let size = l0.hypot(l1);
-            if size <= DUAL_TOL {
+            if l0 * l0 + l1 * l1 <= DUAL_TOL * DUAL_TOL {
                 continue;
             }
+            let a = cos * l0 + sin * l1;
+            let b = cos * l1 - sin * l0;
             if a < -DUAL_TOL {
                 return Turn::NotOptimal;
             }
-            let at = a.max(0.0).atan2(-b);
-            if at < phi {
-                phi = at;
-                leave = Some(k);
+            let a = a.max(0.0);
+            let pseudo = 1.0 + b / (b.abs() + a);
+            if pseudo < least {
+                least = pseudo;
+                leave = Some((k, a, b));
             }
         }
-        let Some(k) = leave else {
+        let Some((k, a, b)) = leave else {
             return Turn::Beyond;
         };
+        let phi = a.atan2(-b);
         if phi > limit {
             return Turn::Beyond;
         }
@@ -271,7 +277,7 @@ impl Simplex {
         }
         // Every row's slack: the walk's vertices are checked feasible as it goes.
         self.ensure_slacks();
-        if (0..self.m).any(|i| !self.in_basis[i] && self.slacks[i] < -WALK_TOL) {
+        if (0..self.m).any(|i| self.open(i) && self.slacks[i] < -WALK_TOL) {
             return Turn::Failed;
         }
         match self.ratio_test() {
@@ -280,9 +286,30 @@ impl Simplex {
         }
     }
 
-    /// Is the current vertex feasible to `1e-9` in every row (slacks computed afresh)?
+    /// Is the current vertex feasible to `1e-9` in every live row (slacks computed afresh)?
     pub fn feasible(&self) -> bool {
-        (0..self.m).all(|i| self.slack(i) >= -WALK_TOL)
+        (0..self.m).all(|i| !self.live[i] || self.slack(i) >= -WALK_TOL)
+    }
+
+    /// Leaves row `i` out of the LP (`live = false`) or puts it back, until the next
+    /// [`Simplex::load`] (which makes every row live). A row of the basis stays live.
+    pub fn set_live(&mut self, i: usize, live: bool) {
+        let live = live || self.in_basis.get(i).copied().unwrap_or(false);
+        if live && !self.live[i] {
+            // Its slack was not kept along the moves.
+            self.slacks_valid = false;
+        }
+        self.live[i] = live;
+    }
+
+    /// Is row `i` in the LP?
+    pub fn is_live(&self, i: usize) -> bool {
+        self.live[i]
+    }
+
+    /// A live row outside the basis (one the ratio tests and feasibility checks look at).
+    fn open(&self, i: usize) -> bool {
+        self.live[i] && !self.in_basis[i]
     }
 
     /// The slacks `h − G w` of every row, if the kept ones are not current.
@@ -303,7 +330,7 @@ impl Simplex {
         let mut enter = None;
         let mut step = f64::INFINITY;
         for i in 0..self.m {
-            if self.in_basis[i] {
+            if !self.open(i) {
                 continue;
             }
             let (j, v) = self.unit[i];
@@ -329,7 +356,7 @@ impl Simplex {
     fn move_to(&mut self, k: usize, i: usize, step: f64) -> bool {
         let leaving = self.basis[k];
         for r in 0..self.m {
-            if !self.in_basis[r] {
+            if self.open(r) {
                 self.slacks[r] -= step * self.gd[r];
             }
         }
@@ -475,7 +502,7 @@ impl Simplex {
         let (n, m) = (self.n, self.m);
         for _ in 0..20 * (n + m) {
             let Some((i, worst)) = (0..m)
-                .filter(|&i| !self.in_basis[i])
+                .filter(|&i| self.open(i))
                 .map(|i| (i, self.slack(i)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))
             else {
@@ -544,6 +571,73 @@ impl Simplex {
             }
         }
         Status::Failed
+    }
+}
+
+/// A torque row is in the next LP if its slack at one of the last solutions was at most
+/// `NEAR` of its limit (the joint's torque there beyond a quarter of the limit, that way).
+const NEAR: f64 = 0.75;
+
+/// The torque-limit rows of a sequence of LPs (consecutive states of a path), left out of an
+/// LP while the last solutions came nowhere near them (the other joints' torques bind).
+///
+/// Leaving rows out relaxes the LP; a solution that holds them too solves the whole LP.
+/// [`TorqueRows::check`] puts back the rows a solution violates (then the LP is solved again)
+/// and marks the rows it comes [`NEAR`], which the next LP keeps. On G1's and kino4's
+/// polygons 4–13 of 58–64 torque rows are kept.
+#[derive(Clone, Default)]
+pub struct TorqueRows {
+    /// The rows, in the LP: the upper limits of the limited joints, then their lower ones.
+    pub rows: std::ops::Range<usize>,
+    near: Vec<bool>,
+}
+
+impl TorqueRows {
+    /// Leaves out of the loaded `lp` the rows no checked solution came near, if the last
+    /// check was of rows of the same layout (a fresh start otherwise: every row stays).
+    pub fn leave_out(&self, lp: &mut Simplex) {
+        if self.near.len() == self.rows.len() {
+            for (r, &near) in self.rows.clone().zip(&self.near) {
+                if !near {
+                    lp.set_live(r, false);
+                }
+            }
+        }
+    }
+
+    /// Forgets the checks: the next LP keeps every row.
+    pub fn forget(&mut self) {
+        self.near.clear();
+    }
+
+    /// Starts the checks of one LP's solutions.
+    pub fn start(&mut self) {
+        self.near.clear();
+        self.near.resize(self.rows.len(), false);
+    }
+
+    /// Checks the point `w` against the rows `g w ≤ h` (as loaded into `lp`, unscaled,
+    /// row-major of width `w.len()`), with `tau_max` per limited joint: puts the rows left
+    /// out that it violates back into `lp` (true if any) and marks the rows it comes near.
+    pub fn check(
+        &mut self,
+        lp: &mut Simplex,
+        g: &[f64],
+        h: &[f64],
+        w: &[f64],
+        tau_max: &[f64],
+    ) -> bool {
+        let n = w.len();
+        let mut revived = false;
+        for (j, r) in self.rows.clone().enumerate() {
+            let slack = h[r] - dot(&g[r * n..(r + 1) * n], w);
+            if slack < 0.0 && !lp.is_live(r) {
+                lp.set_live(r, true);
+                revived = true;
+            }
+            self.near[j] |= slack <= NEAR * tau_max[j % tau_max.len()];
+        }
+        revived
     }
 }
 

@@ -22,7 +22,7 @@ use topp::{Check, ConstraintFamily, Path, PathPoint, Row};
 
 /// Exact polygons start from the last one's basis within blocks of this many points (and
 /// cold at each block's first).
-const WARM_BLOCK: usize = 16;
+const WARM_BLOCK: usize = 64;
 /// How the family is built.
 #[derive(Clone, Copy, Debug)]
 pub struct StabilityOptions {
