@@ -166,6 +166,13 @@ class UnboundedError(KinoretimeError):
     index: int
     """Grid index there."""
 
+class SolverError(KinoretimeError):
+    """A solver stopped short of a solution (a numerical limit, not a property of the input:
+    a finer or coarser grid, or other settings, may pass)."""
+
+    s: float | None
+    """Path parameter where it stopped, or None where it is not known."""
+
 class StabilityStats:
     """What building contact-stability rows took."""
 

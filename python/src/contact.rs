@@ -1,7 +1,6 @@
 //! `kinoretime.Contact`, `kinoretime.ContactSchedule`, and the conversions the retimer's
 //! humanoid methods need.
 
-use crate::KinoretimeError;
 use contact::{ContactError, Phase, Polygon, ZmpRegion};
 use nalgebra::Vector3;
 use numpy::ndarray::Array2;
@@ -254,7 +253,7 @@ impl ContactSchedule {
 }
 
 /// Maps a contact error to `InfeasibleError` (with `.s`, `.index`, `.constraint`),
-/// `ValueError` or `KinoretimeError`.
+/// `ValueError`, `KeyError` or `SolverError` (with `.s`).
 pub fn contact_err(e: ContactError) -> PyErr {
     match e {
         ContactError::Infeasible {
@@ -265,7 +264,7 @@ pub fn contact_err(e: ContactError) -> PyErr {
         } => crate::infeasible_error(e.to_string(), s, index, constraint),
         ContactError::Input(_) => PyValueError::new_err(e.to_string()),
         ContactError::UnknownFrame(_) => PyKeyError::new_err(e.to_string()),
-        ContactError::Solver { .. } => KinoretimeError::new_err(e.to_string()),
+        ContactError::Solver { s, .. } => crate::solver_error(e.to_string(), Some(s)),
     }
 }
 

@@ -42,6 +42,23 @@ create_exception!(
     "No constraint limits the speed somewhere on the path: `.s` and `.index` say where."
 );
 
+create_exception!(
+    kinoretime,
+    SolverError,
+    KinoretimeError,
+    "A solver stopped short of a solution (a numerical limit, not a property of the input): \
+        `.s` says where, or is None."
+);
+
+/// `SolverError(message)` with `.s` set (None where unknown).
+pub(crate) fn solver_error(message: String, s: Option<f64>) -> PyErr {
+    let err = SolverError::new_err(message);
+    Python::attach(|py| {
+        let _ = err.value(py).setattr("s", s);
+    });
+    err
+}
+
 /// `UnboundedError(message)` with `.s` and `.index` set.
 pub(crate) fn unbounded_error(message: String, s: f64, index: usize) -> PyErr {
     let err = UnboundedError::new_err(message);
@@ -86,6 +103,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(motion::walking_motion, m)?)?;
     m.add("InfeasibleError", m.py().get_type::<InfeasibleError>())?;
     m.add("UnboundedError", m.py().get_type::<UnboundedError>())?;
+    m.add("SolverError", m.py().get_type::<SolverError>())?;
     m.add("KinoretimeError", m.py().get_type::<KinoretimeError>())?;
     m.add("UrdfError", m.py().get_type::<UrdfError>())?;
     Ok(())

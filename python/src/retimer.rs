@@ -58,6 +58,7 @@ fn to_py_err(e: RetimeError) -> PyErr {
         } => crate::infeasible_error(e.to_string(), s, index, constraint),
         RetimeError::Unbounded { s, index } => crate::unbounded_error(e.to_string(), s, index),
         RetimeError::Input(_) => PyValueError::new_err(e.to_string()),
+        RetimeError::Solver { s, .. } => crate::solver_error(e.to_string(), s),
     }
 }
 

@@ -176,6 +176,15 @@ def test_a_smooth_humanoid_retiming_through_the_switches_verifies():
     assert np.abs(np.diff(sdd)).max() <= 1000.0 * 1e-4 * 1.001
     _, _, bang_sdd = bang_result.state_at(np.arange(0.0, bang_result.duration, 1e-4))
     assert np.abs(np.diff(bang_sdd)).max() > 100.0  # the bang-bang one jumps
+    # With the windows (ṡ = 1 around each switch): s̈ = 0 on the windows' segments, and the
+    # first LP linearised again at half the second-order profile (from the coarse profile it
+    # does not converge). This failed, and at other limits came out timed through a stop.
+    windowed, (smooth, report), _ = experiment.retime(
+        ref, "P2", "exact", True, cache=rows, path_jerk=1000.0
+    )
+    assert windowed["verified"] and report.grid_margin >= -1e-6, windowed
+    assert smooth.verify(0.001)["path jerk"] <= 1.001
+    assert record["duration"] < windowed["duration"] < 2.0 * record["duration"]
 
 
 def test_demo_command_with_a_path_jerk(tmp_path):

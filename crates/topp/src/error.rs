@@ -42,4 +42,8 @@ pub enum RetimeError {
     Unbounded { s: f64, index: usize },
     #[error("bad input: {0}")]
     Input(String),
+    /// The solver stopped short of a solution the input may well have (a numerical limit):
+    /// at path parameter `s` where it knows one.
+    #[error("solver failure{}: {detail}", s.map_or(String::new(), |s| format!(" at s = {s:.6}")))]
+    Solver { s: Option<f64>, detail: String },
 }

@@ -84,6 +84,10 @@ impl Timing {
                 return Err(stalled(&profile, i));
             }
             let delta = grid[i + 1] - grid[i];
+            // ṡ² = x_i + 2 a σ + k σ² (a = s̈ at the start, k its slope): with k > 0 its least
+            // value is x_i − a² / k at σ = −a / k, which must lie outside the segment or above 0.
+            let (a, k) = (profile.sdd_start(i), profile.slope[i]);
+            let stops = k > 0.0 && a < 0.0 && -a < k * delta && profile.x[i] - a * a / k <= 0.0;
             t[i + 1] = t[i]
                 + time_to(
                     sd[i],
@@ -92,6 +96,16 @@ impl Timing {
                     delta,
                     sd[i + 1],
                 );
+            if stops || !t[i + 1].is_finite() {
+                return Err(RetimeError::Infeasible {
+                    s: grid[i],
+                    index: i,
+                    constraint: "the profile".into(),
+                    detail: ": ṡ reaches zero inside the segment, so the motion never gets \
+                             past it"
+                        .into(),
+                });
+            }
         }
         if to > 0 {
             let t_m = phase_time(last, grid[n] - grid[last])?;
@@ -378,6 +392,30 @@ mod tests {
                 (k - ek).abs() < 5e-16 && (s - es).abs() < 5e-16 && (c - ec).abs() < 5e-16,
                 "{z}: {k} {s} {c} vs {ek} {es} {ec}"
             );
+        }
+    }
+
+    #[test]
+    fn a_profile_that_stops_inside_a_segment_is_refused() {
+        // ṡ² = 1 at both ends of [0, 1] and s̈ = k (σ − 1/2): ṡ² = 1 − k σ (1 − σ), whose
+        // least value 1 − k/4 is 0.5 for k = 2 and below zero for k = 5.
+        let profile = |k: f64| Profile {
+            grid: vec![0.0, 1.0],
+            x: vec![1.0, 1.0],
+            u: vec![0.0],
+            slope: vec![k],
+            mvc: vec![10.0, 10.0],
+            switch_points: Vec::new(),
+            rest_phases: [0, 0],
+        };
+        let through = Timing::new(profile(2.0)).expect("ṡ stays positive");
+        assert!(through.duration().is_finite() && through.duration() > 1.0);
+        match Timing::new(profile(5.0)) {
+            Err(RetimeError::Infeasible { index, detail, .. }) => {
+                assert_eq!(index, 0);
+                assert!(detail.contains("reaches zero"), "{detail}");
+            }
+            other => panic!("{other:?}"),
         }
     }
 

@@ -150,8 +150,11 @@ pub fn solve(
         let layout = Layout::new(grid, 1, phases);
         let lp = layout.lp(table, &jerk, x_start, x_end, &x_bar);
         // Should the method not converge from near the last profile: all rows from it, then
-        // from half the second-order profile; should that fail too, the shortest profile so
-        // far stands (each meets every limit).
+        // from half the second-order profile; then the LP linearised at half the second-order
+        // profile (near a profile that almost stops, the rows `x ≤ 3 x̄` and the jerk rows
+        // are nearly parallel and the method's dual residual diverges: kino4's P2 with
+        // windows). Should that fail too, the shortest profile so far stands (each meets
+        // every limit).
         let cold = || {
             let mut z0 = vec![0.0; 2 * grid.len()];
             for (i, x) in second.x.iter().enumerate() {
@@ -159,24 +162,46 @@ pub fn solve(
             }
             z0
         };
-        let z = match solve_near(&lp, &previous)
+        let solved = solve_near(&lp, &previous)
             .or_else(|_| lp.solve(previous.clone(), FINE))
-            .or_else(|_| lp.solve(cold(), FINE))
-        {
+            .or_else(|_| lp.solve(cold(), FINE));
+        let z = match solved {
             Ok(z) => z,
-            Err(_) if best.is_some() => break,
-            Err(e) => return Err(failure(e, grid)),
+            Err(e) => {
+                let half: Vec<f64> = second.x.iter().map(|x| 0.5 * x).collect();
+                match layout
+                    .lp(table, &jerk, x_start, x_end, &half)
+                    .solve(cold(), FINE)
+                {
+                    Ok(z) => {
+                        // Other rows: the last profile need not meet them, nor the way to it.
+                        at = None;
+                        z
+                    }
+                    Err(_) if best.is_some() => break,
+                    Err(_) => return Err(failure(e, grid)),
+                }
+            }
         };
         let (x, b) = layout.expand(&z);
         // The LP minimises the duration's first-order model; the duration itself is convex
         // along the way from the last profile to the LP's, which all meet the LP's rows: the
-        // best point on it.
-        let (x, b, timing) = match at.take() {
-            Some((x0, b0)) => shortest_between(grid, second, phases, (&x0, &b0), (&x, &b))?,
-            None => {
-                let timing = Timing::new(profile(grid, x.clone(), &b, second, phases))?;
-                (x, b, timing)
+        // best point on it. A profile that cannot be timed (ṡ reaching zero between the rows)
+        // ends the sequence like an LP that failed.
+        let timed = match at.take() {
+            Some((x0, b0)) => shortest_between(grid, second, phases, (&x0, &b0), (&x, &b)),
+            None => Timing::new(profile(grid, x.clone(), &b, second, phases)).map(|t| (x, b, t)),
+        };
+        let (x, b, timing) = match timed {
+            Ok(timed) => timed,
+            Err(_) if best.is_some() => break,
+            Err(RetimeError::Infeasible { s, detail, .. }) => {
+                return Err(RetimeError::Solver {
+                    s: Some(s),
+                    detail: format!("the jerk-limited LP's profile cannot be timed{detail}"),
+                })
             }
+            Err(e) => return Err(e),
         };
         let t = timing.duration();
         let next = layout.next_phases(&jerk, &x, &b, rest);
@@ -320,10 +345,13 @@ fn failure(e: ChainFailure, grid: &[f64]) -> RetimeError {
             constraint: "the jerk limit".into(),
             detail: ": no jerk-limited profile meets the rows with s̈ = 0 at both ends".into(),
         },
-        ChainFailure::NotConverged { iterations } => RetimeError::Input(format!(
-            "the jerk-limited LP did not converge in {iterations} iterations (a limit of the \
-             solver, not of the input: a finer or coarser grid may pass)"
-        )),
+        ChainFailure::NotConverged { iterations } => RetimeError::Solver {
+            s: None,
+            detail: format!(
+                "the jerk-limited LP did not converge in {iterations} iterations (a finer or \
+                 coarser grid, or another jerk limit, may pass)"
+            ),
+        },
     }
 }
 
@@ -628,7 +656,12 @@ impl Layout {
                 rows.extend(unit(place.seg, at_middle(r), -r.c));
             }
             let pinned = bounds.hi - bounds.lo <= 1e-12 * bounds.hi.max(1.0);
-            if pinned && fixed[2 * i].is_some() && fixed[2 * i + 2].is_some() {
+            // Both ends held at one ṡ (a window over the segment, whose rows are not held at
+            // the middles): else s̈ could swing from one sign to the other inside the window,
+            // ṡ with it, down to zero.
+            let held =
+                matches!((fixed[2 * i], fixed[2 * i + 2]), (Some(a), Some(e)) if a == e && a > 0.0);
+            if (pinned || held) && fixed[2 * i].is_some() && fixed[2 * i + 2].is_some() {
                 // ṡ held on the whole segment (a window): s̈ = 0 at both ends, which with both
                 // ends' ṡ fixed holds the middle's too; as two rows it would leave the LP no
                 // interior.
