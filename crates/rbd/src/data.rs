@@ -57,10 +57,10 @@ pub struct Data {
     /// Mass and first moment (world) of each joint's subtree.
     pub subtree_mass: Vec<f64>,
     pub subtree_lever: Vec<Vector3<f64>>,
-    /// Gravity as a base acceleration in each joint's frame, and the wrenches of the `A` and
-    /// `G` coefficients (local frames), from [`crate::path_inverse_dynamics`] (its `B`
-    /// wrenches go to `f`).
-    pub path_gravity: Vec<Motion>,
+    /// Gravity as a base acceleration in each joint's frame (`−g`: linear, its angular part
+    /// zero), and the wrenches of the `A` and `G` coefficients (local frames), from
+    /// [`crate::path_inverse_dynamics`] (its `B` wrenches go to `f`).
+    pub path_gravity: Vec<Vector3<f64>>,
     pub path_f_a: Vec<Force>,
     pub path_f_g: Vec<Force>,
     /// Zeros of size nv, the `v = 0` or `a = 0` argument of derived algorithms.
@@ -95,7 +95,7 @@ impl Data {
             link_acom: vec![Vector3::zeros(); nj],
             subtree_mass: vec![0.0; nj],
             subtree_lever: vec![Vector3::zeros(); nj],
-            path_gravity: vec![Motion::zero(); nj],
+            path_gravity: vec![Vector3::zeros(); nj],
             path_f_a: vec![Force::zero(); nj],
             path_f_g: vec![Force::zero(); nj],
             zeros: DVector::zeros(nv),

@@ -84,7 +84,7 @@ pub fn path_inverse_dynamics(
     }
     data.v[0] = Motion::zero();
     data.a_gf[0] = Motion::zero();
-    data.path_gravity[0] = Motion::new(-model.gravity, nalgebra::Vector3::zeros());
+    data.path_gravity[0] = -model.gravity;
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let p = j.parent;
         let li = j.local_placement(&q[j.idx_q..]);
@@ -96,12 +96,17 @@ pub fn path_inverse_dynamics(
             .act_inv_motion(&data.a_gf[p])
             .add(&j.kind.motion(&qss[j.idx_v..]))
             .add(&vi.cross_motion(&sj));
-        let gi = li.act_inv_motion(&data.path_gravity[p]);
+        // Gravity has no angular part: rotated only, its wrench `(m g, h × g)` (`h` the first
+        // moment), which `act_inv_motion` and `Inertia::apply` give with zeros added.
+        let gi = li.rotation.transpose() * data.path_gravity[p];
         let inertia = &model.inertias[i];
         let momentum = inertia.apply(&vi);
         data.f[i] = inertia.apply(&ai).add(&vi.cross_force(&momentum));
         data.path_f_a[i] = momentum;
-        data.path_f_g[i] = inertia.apply(&gi);
+        data.path_f_g[i] = Force {
+            linear: gi * inertia.mass,
+            angular: inertia.lever.cross(&gi),
+        };
         data.v[i] = vi;
         data.a_gf[i] = ai;
         data.path_gravity[i] = gi;
