@@ -57,12 +57,14 @@ pub struct Data {
     /// Mass and first moment (world) of each joint's subtree.
     pub subtree_mass: Vec<f64>,
     pub subtree_lever: Vec<Vector3<f64>>,
-    /// Gravity as a base acceleration in each joint's frame (`−g`: linear, its angular part
-    /// zero), and the wrenches of the `A` and `G` coefficients (local frames), from
-    /// [`crate::path_inverse_dynamics`] (its `B` wrenches go to `f`).
+    /// From [`crate::path_inverse_dynamics`], per joint in its own frame: gravity as a base
+    /// acceleration (`−g`, linear; its angular part is zero), the wrenches of the `A`
+    /// coefficients (its `B` wrenches go to `f`), and the mass and first moment about the
+    /// joint's origin of its subtree.
     pub path_gravity: Vec<Vector3<f64>>,
     pub path_f_a: Vec<Force>,
-    pub path_f_g: Vec<Force>,
+    pub path_mass: Vec<f64>,
+    pub path_lever: Vec<Vector3<f64>>,
     /// Zeros of size nv, the `v = 0` or `a = 0` argument of derived algorithms.
     pub(crate) zeros: DVector<f64>,
 }
@@ -97,7 +99,8 @@ impl Data {
             subtree_lever: vec![Vector3::zeros(); nj],
             path_gravity: vec![Vector3::zeros(); nj],
             path_f_a: vec![Force::zero(); nj],
-            path_f_g: vec![Force::zero(); nj],
+            path_mass: vec![0.0; nj],
+            path_lever: vec![Vector3::zeros(); nj],
             zeros: DVector::zeros(nv),
         }
     }

@@ -61,8 +61,11 @@ pub(crate) fn rnea_unchecked(model: &Model, data: &mut Data, q: &[f64], v: &[f64
 ///
 /// The three inverse dynamics share one recursion over the tree: one placement per joint,
 /// and the twist of `q_s` is both `A`'s acceleration (no velocity, no gravity) and `B`'s
-/// velocity. Leaves `li_mi` as [`rnea`] does and `v` the twists of `q_s`; `a_gf`, `f` and the
-/// `path_*` buffers hold `B`'s accelerations (gravity apart) and the three sets of wrenches.
+/// velocity. Gravity is uniform, so `G`'s wrench on a subtree is `(M g_i, H × g_i)` with `M`
+/// its mass, `H` its first moment and `g_i` gravity, all in the subtree's root frame `i`: the
+/// backward pass carries `(M, H)` instead of a wrench. Leaves `li_mi` as [`rnea`] does and `v`
+/// the twists of `q_s`; `a_gf`, `f` and the `path_*` buffers hold `B`'s accelerations
+/// (gravity apart), `B`'s and `A`'s wrenches and the subtrees' `g_i`, `M` and `H`.
 pub fn path_inverse_dynamics(
     model: &Model,
     data: &mut Data,
@@ -96,24 +99,25 @@ pub fn path_inverse_dynamics(
             .act_inv_motion(&data.a_gf[p])
             .add(&j.kind.motion(&qss[j.idx_v..]))
             .add(&vi.cross_motion(&sj));
-        // Gravity has no angular part: rotated only, its wrench `(m g, h × g)` (`h` the first
-        // moment), which `act_inv_motion` and `Inertia::apply` give with zeros added.
-        let gi = li.rotation.transpose() * data.path_gravity[p];
+        // Gravity has no angular part: rotated only.
+        data.path_gravity[i] = li.rotation.transpose() * data.path_gravity[p];
         let inertia = &model.inertias[i];
         let momentum = inertia.apply(&vi);
         data.f[i] = inertia.apply(&ai).add(&vi.cross_force(&momentum));
         data.path_f_a[i] = momentum;
-        data.path_f_g[i] = Force {
-            linear: gi * inertia.mass,
-            angular: inertia.lever.cross(&gi),
-        };
+        data.path_mass[i] = inertia.mass;
+        data.path_lever[i] = inertia.lever;
         data.v[i] = vi;
         data.a_gf[i] = ai;
-        data.path_gravity[i] = gi;
     }
     for i in (1..model.joints.len()).rev() {
         let j = &model.joints[i];
-        let (fa, fb, fg) = (data.path_f_a[i], data.f[i], data.path_f_g[i]);
+        let (fa, fb) = (data.path_f_a[i], data.f[i]);
+        let (mass, lever, gi) = (data.path_mass[i], data.path_lever[i], data.path_gravity[i]);
+        let fg = Force {
+            linear: gi * mass,
+            angular: lever.cross(&gi),
+        };
         j.kind.project_force(&fa, &mut a[j.idx_v..]);
         j.kind.project_force(&fb, &mut b[j.idx_v..]);
         j.kind.project_force(&fg, &mut g[j.idx_v..]);
@@ -121,7 +125,9 @@ pub fn path_inverse_dynamics(
             let (p, li) = (j.parent, &data.li_mi[i]);
             data.path_f_a[p] = data.path_f_a[p].add(&li.act_force(&fa));
             data.f[p] = data.f[p].add(&li.act_force(&fb));
-            data.path_f_g[p] = data.path_f_g[p].add(&li.act_force(&fg));
+            // The subtree's first moment about the parent's origin, in the parent's frame.
+            data.path_mass[p] += mass;
+            data.path_lever[p] += li.rotation * lever + li.translation * mass;
         }
     }
     Ok(())
