@@ -85,8 +85,9 @@ const PIVOT_TOL: f64 = 1e-11;
 const RELATIVE_PIVOT: f64 = 1e-7;
 /// Largest violation of a (unit) row at a vertex of [`Simplex::rotate`].
 const WALK_TOL: f64 = 1e-9;
-/// Pivots between fresh inverses.
-const REFRESH: usize = 32;
+/// Pivots between fresh inverses (each update is checked by its vertex; this bounds the slow
+/// drift: 32 cost 1.5–2.7 % more instructions on the demos' rows, with the same polygons).
+const REFRESH: usize = 64;
 
 impl Simplex {
     /// Loads `G` (row-major `m x n`) and `h`; rows are normalized. Rows of zero norm must
