@@ -155,7 +155,7 @@ impl Simplex {
     /// `1e-6` of the largest cost) so that no start multiplier is zero (a zero multiplier makes
     /// every dual step degenerate); the primal simplex then finishes on the true `c`.
     pub fn solve(&mut self, c: &[f64], bounds: &[(usize, usize)]) -> Status {
-        let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        let scale = largest_cost(c);
         let mut perturbed = std::mem::take(&mut self.perturbed);
         perturbed.clear();
         perturbed.extend(c.iter().enumerate().map(|(j, &v)| {
@@ -223,7 +223,7 @@ impl Simplex {
     fn dual_feasible_objective(&mut self, c: &[f64]) -> Vec<f64> {
         let n = self.n;
         self.apply_transpose_into_lambda(c);
-        let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        let scale = largest_cost(c);
         let mut shifted = std::mem::take(&mut self.perturbed);
         shifted.clear();
         shifted.extend_from_slice(c);
@@ -573,6 +573,7 @@ impl Simplex {
     /// and moves along the edge until a new row becomes active.
     fn primal(&mut self, c: &[f64]) -> Status {
         let (n, m) = (self.n, self.m);
+        let scale = largest_cost(c);
         for iteration in 0..20 * (n + m) {
             // The factors are current after a vertex (same basis, same rows): the same LU.
             if iteration == 0 && !self.factored && !self.factor() {
@@ -580,7 +581,6 @@ impl Simplex {
             }
             self.apply_transpose_into_lambda(c);
             // Most negative multiplier (Bland's smallest index after many pivots).
-            let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
             let candidates = (0..n).filter(|&k| self.lambda[k] < -DUAL_TOL * scale);
             let leave = if iteration < 5 * n {
                 candidates.min_by(|&a, &b| self.lambda[a].total_cmp(&self.lambda[b]))
@@ -674,6 +674,12 @@ impl TorqueRows {
 }
 
 /// `a · b`, summed in four lanes (which the compiler vectorises; a plain sum it cannot).
+/// The largest `|c_j|` of an objective (at least `1e-300`): the scale of its multipliers'
+/// tolerances.
+fn largest_cost(c: &[f64]) -> f64 {
+    c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300)
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut lanes = [0.0; 4];
     let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
