@@ -25,12 +25,12 @@ pub struct ChainLp {
     points: usize,
     /// Per unknown, `2 (N + 1)`.
     cost: Vec<f64>,
-    /// Sorted by segment: segment `i`'s are `rows[starts[i]..starts[i + 1]]`.
-    rows: Vec<ChainRow>,
+    /// The rows by segment: segment `i`'s are `starts[i]..starts[i + 1]` of `g`, `h` and
+    /// `optional`, in the order they were given.
     starts: Vec<usize>,
-    /// The rows' `g` and `h` on their own, for the method's passes over them.
     g: Vec<[f64; 4]>,
     h: Vec<f64>,
+    optional: Vec<bool>,
     /// Per segment, `N`.
     eq: Vec<[f64; 4]>,
     /// Per unknown: its value if fixed.
@@ -50,6 +50,10 @@ const MAX_ITERATIONS: usize = 100;
 /// The start: each row's slack at the given `z`, at least this, and `λ s` this.
 const START_SLACK: f64 = 1e-3;
 const START_MU: f64 = 1e-2;
+/// A warm start (multipliers given): each row's slack at least this, and `λ s` at least this.
+/// Measured on the seeded splines of the tests: 13 iterations a fine LP against 21 cold.
+const WARM_SLACK: f64 = 1e-6;
+const WARM_MU: f64 = 1e-9;
 /// The regularisation of the Newton system: `+ρ` on the unknowns, `−ρ` on the multipliers.
 const REGULARISATION: f64 = 1e-11;
 
@@ -57,6 +61,7 @@ type M3 = [[f64; 3]; 3];
 
 /// The Newton system's factors: per point the inverse of the eliminated diagonal block and the
 /// multiplier `L_{i−1} S_{i−1}^{-1}` of the elimination.
+#[derive(Default)]
 struct Factors {
     /// The diagonal blocks before elimination (work space of `factor`).
     diagonal: Vec<M3>,
@@ -66,19 +71,33 @@ struct Factors {
     lower: Vec<M3>,
 }
 
+/// The method's buffers, kept from one solve to the next so that a sequence of LPs of about
+/// one size allocates once.
+#[derive(Default)]
+pub struct Workspace {
+    it: Iterate,
+    factors: Factors,
+    affine: Direction,
+    step: Direction,
+    /// `G z` at the iterate, per row.
+    gz: Vec<f64>,
+    /// The complementarity target, per row.
+    rc: Vec<f64>,
+}
+
 impl ChainLp {
     /// The program on `points` grid points (`cost` per unknown, `eq` per segment, `fixed` per
     /// unknown); the rows in any order.
     pub fn new(
         points: usize,
         cost: Vec<f64>,
-        mut rows: Vec<ChainRow>,
+        rows: &[ChainRow],
         eq: Vec<[f64; 4]>,
         fixed: Vec<Option<f64>>,
     ) -> ChainLp {
         // A row on fixed unknowns alone is a constant: it holds (and is dropped) or it does
         // not (and stays, for the method to find the program infeasible).
-        rows.retain(|r| {
+        let kept = |r: &ChainRow| {
             let at = 2 * r.seg as usize;
             let mut value = 0.0;
             for (k, g) in r.g.iter().enumerate() {
@@ -89,61 +108,87 @@ impl ChainLp {
                 }
             }
             value > r.h + 1e-12 * (1.0 + r.h.abs())
-        });
-        rows.sort_by_key(|r| r.seg);
-        ChainLp::of_sorted(points, cost, rows, eq, fixed)
-    }
-
-    fn of_sorted(
-        points: usize,
-        cost: Vec<f64>,
-        rows: Vec<ChainRow>,
-        eq: Vec<[f64; 4]>,
-        fixed: Vec<Option<f64>>,
-    ) -> ChainLp {
+        };
+        // By segment: a counting sort, which keeps the rows' order within a segment.
+        let mut starts = vec![0; points];
+        for r in rows.iter().filter(|r| kept(r)) {
+            starts[r.seg as usize + 1] += 1;
+        }
+        for i in 1..points {
+            starts[i] += starts[i - 1];
+        }
+        let m = starts[points - 1];
+        let (mut g, mut h, mut optional) = (vec![[0.0; 4]; m], vec![0.0; m], vec![false; m]);
+        let mut next = starts.clone();
+        for r in rows.iter().filter(|r| kept(r)) {
+            let j = &mut next[r.seg as usize];
+            (g[*j], h[*j], optional[*j]) = (r.g, r.h, r.optional);
+            *j += 1;
+        }
         ChainLp {
             points,
             cost,
-            starts: starts_of(&rows, points - 1),
-            g: rows.iter().map(|r| r.g).collect(),
-            h: rows.iter().map(|r| r.h).collect(),
-            rows,
+            starts,
+            g,
+            h,
+            optional,
             eq,
             fixed,
         }
     }
 
-    /// The same program with only the rows `keep` marks (in [`ChainLp::rows`]' order).
+    /// Segments, `N`.
+    pub fn segments(&self) -> usize {
+        self.points - 1
+    }
+
+    /// Rows in the program.
+    pub fn len(&self) -> usize {
+        self.h.len()
+    }
+
+    /// Whether row `j` may be left out of an LP started near its solution.
+    pub fn optional(&self, j: usize) -> bool {
+        self.optional[j]
+    }
+
+    /// The same program with only the rows `keep` marks (one per row, by segment).
     pub fn subset(&self, keep: &[bool]) -> ChainLp {
-        let rows: Vec<ChainRow> = self
-            .rows
-            .iter()
-            .zip(keep)
-            .filter(|(_, &k)| k)
-            .map(|(r, _)| *r)
-            .collect();
-        ChainLp::of_sorted(
-            self.points,
-            self.cost.clone(),
-            rows,
-            self.eq.clone(),
-            self.fixed.clone(),
-        )
-    }
-
-    /// Every row's slack `h − g · z` at `z`, in [`ChainLp::rows`]' order.
-    pub fn slacks(&self, z: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; self.rows.len()];
-        self.rows_times(z, &mut out);
-        for (o, h) in out.iter_mut().zip(&self.h) {
-            *o = h - *o;
+        let (mut g, mut h, mut optional) = (Vec::new(), Vec::new(), Vec::new());
+        let mut starts = Vec::with_capacity(self.points);
+        starts.push(0);
+        for i in 0..self.points - 1 {
+            for j in self.segment_rows(i).filter(|&j| keep[j]) {
+                g.push(self.g[j]);
+                h.push(self.h[j]);
+                optional.push(self.optional[j]);
+            }
+            starts.push(h.len());
         }
-        out
+        ChainLp {
+            points: self.points,
+            cost: self.cost.clone(),
+            starts,
+            g,
+            h,
+            optional,
+            eq: self.eq.clone(),
+            fixed: self.fixed.clone(),
+        }
     }
 
-    /// The rows, sorted by segment.
-    pub fn rows(&self) -> &[ChainRow] {
-        &self.rows
+    /// Every row's slack `h − g · z` at `z` relative to the largest of `|h|` and the terms
+    /// `|g_k z_k|`, into `out` (one per row, by segment).
+    pub fn relative_slacks(&self, z: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        for i in 0..self.points - 1 {
+            let zs = self.segment_values(z, i);
+            for j in self.segment_rows(i) {
+                let (g, h) = (&self.g[j], self.h[j]);
+                let terms: f64 = (0..4).map(|k| (g[k] * zs[k]).abs()).sum();
+                out.push((h - dot4(g, &zs)) / h.abs().max(terms).max(1e-300));
+            }
+        }
     }
 
     fn segment_values(&self, z: &[f64], seg: usize) -> [f64; 4] {
@@ -151,7 +196,7 @@ impl ChainLp {
     }
 
     /// The index range of segment `i`'s rows.
-    fn segment_rows(&self, i: usize) -> std::ops::Range<usize> {
+    pub fn segment_rows(&self, i: usize) -> std::ops::Range<usize> {
         self.starts[i]..self.starts[i + 1]
     }
 
@@ -371,45 +416,56 @@ impl ChainLp {
     }
 
     /// Solves the program from `z` (its fixed unknowns set) to relative residuals and gap
-    /// below `tolerance`, returning the optimal `z`.
-    pub fn solve(&self, mut z: Vec<f64>, tolerance: f64) -> Result<Vec<f64>, ChainFailure> {
-        let (nz, m, ne) = (2 * self.points, self.rows.len(), self.eq.len());
+    /// below `tolerance`, returning the optimal `z`; its multipliers are then in
+    /// [`Workspace::duals`]. `duals` (per row, per segment) starts the method from those of a
+    /// program much like this one, solved near `z`.
+    pub fn solve(
+        &self,
+        mut z: Vec<f64>,
+        duals: Option<(&[f64], &[f64])>,
+        tolerance: f64,
+        ws: &mut Workspace,
+    ) -> Result<Vec<f64>, ChainFailure> {
+        let (nz, m, ne) = (2 * self.points, self.len(), self.eq.len());
         for (v, fixed) in self.fixed.iter().enumerate() {
             if let Some(value) = fixed {
                 z[v] = *value;
             }
         }
-        let mut gz = vec![0.0; m];
-        self.rows_times(&z, &mut gz);
-        let scale_h = self.rows.iter().fold(1.0f64, |a, r| a.max(r.h.abs()));
+        let Workspace {
+            it,
+            factors,
+            affine,
+            step,
+            gz,
+            rc,
+        } = ws;
+        it.reset(nz, ne, m);
+        affine.reset(nz, ne, m);
+        step.reset(nz, ne, m);
+        zeros(gz, m);
+        zeros(rc, m);
+        self.rows_times(&z, gz);
+        let scale_h = self.h.iter().fold(1.0f64, |a, h| a.max(h.abs()));
         let scale_c = self.cost.iter().fold(1e-300f64, |a, c| a.max(c.abs()));
-        let s: Vec<f64> = self
-            .rows
-            .iter()
-            .zip(&gz)
-            .map(|(r, g)| (r.h - g).max(START_SLACK))
-            .collect();
-        let lambda = s.iter().map(|v| START_MU / v).collect();
-        let mut it = Iterate {
-            s,
-            lambda,
-            y: vec![0.0; ne],
-            rd: vec![0.0; nz],
-            rp: vec![0.0; ne],
-            rg: vec![0.0; m],
-            w: vec![0.0; m],
-            inv_s: vec![0.0; m],
-            inv_lambda: vec![0.0; m],
+        let (least_slack, mu) = match duals {
+            Some(_) => (WARM_SLACK, WARM_MU),
+            None => (START_SLACK, START_MU),
         };
-        let mut factors = Factors {
-            diagonal: Vec::new(),
-            inverse: Vec::new(),
-            multiplier: Vec::new(),
-            lower: Vec::new(),
-        };
-        let mut rc = vec![0.0; m];
-        let mut affine = Direction::new(nz, ne, m);
-        let mut step = Direction::new(nz, ne, m);
+        for ((s, lambda), (h, g)) in
+            it.s.iter_mut()
+                .zip(&mut it.lambda)
+                .zip(self.h.iter().zip(&*gz))
+        {
+            *s = (h - g).max(least_slack);
+            *lambda = mu / *s;
+        }
+        if let Some((lambda, y)) = duals {
+            for (l, given) in it.lambda.iter_mut().zip(lambda) {
+                *l = l.max(*given);
+            }
+            it.y.copy_from_slice(y);
+        }
         let mut best_infeasibility = f64::INFINITY;
         let mut stalled = 0;
         for _ in 0..MAX_ITERATIONS {
@@ -428,7 +484,7 @@ impl ChainLp {
             for ((((rg, gz), h), (s, lambda)), (((inv_s, inv_lambda), w), rc)) in it
                 .rg
                 .iter_mut()
-                .zip(&gz)
+                .zip(gz.iter())
                 .zip(&self.h)
                 .zip(it.s.iter().zip(&it.lambda))
                 .zip(
@@ -468,9 +524,9 @@ impl ChainLp {
                     return Err(ChainFailure::Infeasible);
                 }
             }
-            self.factor(&it.w, &mut factors);
+            self.factor(&it.w, factors);
             // The predictor (affine) step, then the corrector with centring.
-            let (alpha_p, alpha_d) = self.direction(&it, &factors, &rc, &mut affine);
+            let (alpha_p, alpha_d) = self.direction(it, factors, rc, affine);
             let mut mu_aff = 0.0;
             for ((s, lambda), (ds, dl)) in
                 it.s.iter()
@@ -484,7 +540,7 @@ impl ChainLp {
             for (rc, (ds, dl)) in rc.iter_mut().zip(affine.s.iter().zip(&affine.l)) {
                 *rc += sigma_mu - ds * dl;
             }
-            let (alpha_p, alpha_d) = self.direction(&it, &factors, &rc, &mut step);
+            let (alpha_p, alpha_d) = self.direction(it, factors, rc, step);
             let (alpha_p, alpha_d) = ((0.99 * alpha_p).min(1.0), (0.99 * alpha_d).min(1.0));
             for (z, dz) in z.iter_mut().zip(&step.z) {
                 *z += alpha_p * dz;
@@ -514,6 +570,7 @@ impl ChainLp {
 
 /// The primal-dual iterate (`z` aside) and its residuals: `r_d = c + Eᵀ y + Gᵀ λ`,
 /// `r_p = E z`, `r_g = G z + s − h`, and `W = Λ S⁻¹`.
+#[derive(Default)]
 struct Iterate {
     s: Vec<f64>,
     lambda: Vec<f64>,
@@ -527,6 +584,7 @@ struct Iterate {
 }
 
 /// A Newton direction, with its work space.
+#[derive(Default)]
 struct Direction {
     z: Vec<f64>,
     y: Vec<f64>,
@@ -537,30 +595,47 @@ struct Direction {
     chain: Vec<[f64; 3]>,
 }
 
-impl Direction {
-    fn new(nz: usize, ne: usize, m: usize) -> Direction {
-        Direction {
-            z: vec![0.0; nz],
-            y: vec![0.0; ne],
-            l: vec![0.0; m],
-            s: vec![0.0; m],
-            gt: vec![0.0; nz],
-            chain: Vec::with_capacity(nz / 2),
+impl Iterate {
+    /// Zeros, for `nz` unknowns, `ne` equalities and `m` rows.
+    fn reset(&mut self, nz: usize, ne: usize, m: usize) {
+        zeros(&mut self.rd, nz);
+        zeros(&mut self.y, ne);
+        zeros(&mut self.rp, ne);
+        for v in [
+            &mut self.s,
+            &mut self.lambda,
+            &mut self.rg,
+            &mut self.w,
+            &mut self.inv_s,
+            &mut self.inv_lambda,
+        ] {
+            zeros(v, m);
         }
     }
 }
 
-/// Where each segment's rows start in `rows` (sorted by segment), and the end.
-fn starts_of(rows: &[ChainRow], segments: usize) -> Vec<usize> {
-    let mut starts = Vec::with_capacity(segments + 1);
-    let mut at = 0;
-    for i in 0..=segments {
-        while at < rows.len() && (rows[at].seg as usize) < i {
-            at += 1;
-        }
-        starts.push(at);
+impl Direction {
+    /// Zeros, for `nz` unknowns, `ne` equalities and `m` rows.
+    fn reset(&mut self, nz: usize, ne: usize, m: usize) {
+        zeros(&mut self.z, nz);
+        zeros(&mut self.gt, nz);
+        zeros(&mut self.y, ne);
+        zeros(&mut self.l, m);
+        zeros(&mut self.s, m);
     }
-    starts
+}
+
+impl Workspace {
+    /// The multipliers of the last solve: per row, per segment.
+    pub fn duals(&self) -> (&[f64], &[f64]) {
+        (&self.it.lambda, &self.it.y)
+    }
+}
+
+/// `v` as `len` zeros, in its own memory.
+fn zeros(v: &mut Vec<f64>, len: usize) {
+    v.clear();
+    v.resize(len, 0.0);
 }
 
 fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {

@@ -32,7 +32,7 @@ use crate::path::SampledPath;
 use crate::rows::RowTable;
 use crate::solve::Profile;
 use crate::trajectory::Timing;
-use chain::{ChainFailure, ChainLp, ChainRow};
+use chain::{ChainFailure, ChainLp, ChainRow, Workspace};
 
 /// The jerk limits of a retiming: per joint (`q⃛`, same units as `q` per s³) and on `s⃛`.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -124,14 +124,17 @@ pub fn solve(
     // The first LP, on every STRIDE-th grid point, gives the first fine LP its point of
     // linearisation and the rows near its optimum; coarse, as it is not a result.
     let stride = if n >= 16 * STRIDE { STRIDE } else { 1 };
+    let mut buffers = Buffers::default();
     let coarse = Layout::new(grid, stride, one);
     let coarse_x: Vec<f64> = coarse.nodes.iter().map(|&p| second.x[p]).collect();
-    let lp = coarse.lp(table, &jerk, x_start, x_end, &coarse_x);
+    let lp = coarse.lp(table, &jerk, x_start, x_end, &coarse_x, &mut buffers.rows);
     let mut z0 = vec![0.0; 2 * coarse.s.len()];
     for (i, x) in coarse_x.iter().enumerate() {
         z0[2 * i] = 0.5 * x;
     }
-    let z = lp.solve(z0, COARSE).map_err(|e| failure(e, grid))?;
+    let z = lp
+        .solve(z0, None, COARSE, &mut buffers.chain)
+        .map_err(|e| failure(e, grid))?;
     let (x, b) = coarse.expand(&z);
     // A coarse phase of K segments holds about (K − 1) stride fine ones, at least one.
     let coarse_phases = coarse.next_phases(&jerk, &x, &b, rest);
@@ -142,13 +145,27 @@ pub fn solve(
     };
     let (mut x_bar, b) = coarse.refine(&x, &b, grid);
     let mut previous = Layout::new(grid, 1, phases).unknowns(&x_bar, &b);
+    // Near the ends the coarse profile is a poor guide to the fine one: every row there stays
+    // in the first fine LP, over the coarse phase and one coarse segment more; and where a
+    // phase changes, over the longer phase and one segment more, in the next.
+    let changed = |from: usize, to: usize, margin: usize| {
+        if from != to {
+            from.max(to) + margin
+        } else {
+            0
+        }
+    };
+    let mut whole = [
+        changed(stride * one.start, phases.start, stride),
+        changed(stride * one.end, phases.end, stride),
+    ];
     let mut last = f64::INFINITY;
     let mut best: Option<Timing> = None;
     // The profile the last LP ended at, feasible for the next LP while the phases stay.
     let mut at: Option<(Vec<f64>, Vec<f64>)> = None;
     for _ in 1..MAX_LPS {
         let layout = Layout::new(grid, 1, phases);
-        let lp = layout.lp(table, &jerk, x_start, x_end, &x_bar);
+        let lp = layout.lp(table, &jerk, x_start, x_end, &x_bar, &mut buffers.rows);
         // Should the method not converge from near the last profile: all rows from it, then
         // from half the second-order profile; then the LP linearised at half the second-order
         // profile (near a profile that almost stops, the rows `x ≤ 3 x̄` and the jerk rows
@@ -162,16 +179,16 @@ pub fn solve(
             }
             z0
         };
-        let solved = solve_near(&lp, &previous)
-            .or_else(|_| lp.solve(previous.clone(), FINE))
-            .or_else(|_| lp.solve(cold(), FINE));
+        let solved = solve_near(&lp, &previous, whole, &mut buffers)
+            .or_else(|_| lp.solve(previous.clone(), None, FINE, &mut buffers.chain))
+            .or_else(|_| lp.solve(cold(), None, FINE, &mut buffers.chain));
         let z = match solved {
             Ok(z) => z,
             Err(e) => {
                 let half: Vec<f64> = second.x.iter().map(|x| 0.5 * x).collect();
                 match layout
-                    .lp(table, &jerk, x_start, x_end, &half)
-                    .solve(cold(), FINE)
+                    .lp(table, &jerk, x_start, x_end, &half, &mut buffers.rows)
+                    .solve(cold(), None, FINE, &mut buffers.chain)
                 {
                     Ok(z) => {
                         // Other rows: the last profile need not meet them, nor the way to it.
@@ -213,7 +230,14 @@ pub fn solve(
         if !gained && next == phases {
             break;
         }
+        if next != phases {
+            buffers.duals = None; // other rows
+        }
         previous = Layout::new(grid, 1, next).unknowns(&x, &b);
+        whole = [
+            changed(phases.start, next.start, 1),
+            changed(phases.end, next.end, 1),
+        ];
         if next == phases {
             at = Some((x.clone(), b));
         }
@@ -274,40 +298,87 @@ fn shortest_between(
     Ok((x, b, timing))
 }
 
+/// What the LPs of one sequence reuse: the rows of the LP being built, the method's buffers,
+/// the rows' relative slacks, and the last fine LP's multipliers.
+#[derive(Default)]
+struct Buffers {
+    rows: Vec<ChainRow>,
+    chain: Workspace,
+    slacks: Vec<f64>,
+    /// Per row of the last fine LP's whole program (zero on the rows left out of it) and per
+    /// segment: the next LP starts from them if it has the same rows.
+    duals: Option<(Vec<f64>, Vec<f64>)>,
+}
+
 /// The LP from near `z`, a profile that meets its rows: solved on the rows within reach of
-/// `z` ([`NEAR`]), then again with the rows its solution leaves, until it leaves none.
-fn solve_near(lp: &ChainLp, z: &[f64]) -> Result<Vec<f64>, ChainFailure> {
-    // Per row: its slack at z, relative to the largest of |h| and the terms |g_k z_k|.
-    let relative_slacks = |z: &[f64]| -> Vec<f64> {
-        lp.rows()
-            .iter()
-            .zip(lp.slacks(z))
-            .map(|(r, slack)| {
-                let at = 2 * r.seg as usize;
-                let terms: f64 = (0..4).map(|k| (r.g[k] * z[at + k]).abs()).sum();
-                slack / r.h.abs().max(terms).max(1e-300)
-            })
-            .collect()
-    };
-    let mut keep: Vec<bool> = relative_slacks(z)
+/// `z` ([`NEAR`]) and every row of the first `whole[0]` and last `whole[1]` segments, then
+/// again with the rows its solution leaves, until it leaves none. Each solve after the first
+/// starts from the last one's solution and multipliers, the first from the last LP's.
+fn solve_near(
+    lp: &ChainLp,
+    z: &[f64],
+    whole: [usize; 2],
+    buffers: &mut Buffers,
+) -> Result<Vec<f64>, ChainFailure> {
+    lp.relative_slacks(z, &mut buffers.slacks);
+    let segments = lp.segments();
+    let mut keep: Vec<bool> = buffers
+        .slacks
         .iter()
-        .zip(lp.rows())
-        .map(|(s, r)| !r.optional || *s <= NEAR)
+        .enumerate()
+        .map(|(j, s)| !lp.optional(j) || *s <= NEAR)
         .collect();
-    // Just inside: the previous profile scaled towards rest, which meets every row.
-    let start: Vec<f64> = z.iter().map(|v| 0.9 * v).collect();
+    let ends = (0..whole[0].min(segments)).chain(segments.saturating_sub(whole[1])..segments);
+    for seg in ends {
+        for j in lp.segment_rows(seg) {
+            keep[j] = true;
+        }
+    }
+    // Cold: just inside, the previous profile scaled towards rest, which meets every row.
+    let cold: Vec<f64> = z.iter().map(|v| 0.9 * v).collect();
+    let mut duals = buffers
+        .duals
+        .take()
+        .filter(|(lambda, _)| lambda.len() == lp.len());
+    let mut start = if duals.is_some() {
+        z.to_vec()
+    } else {
+        cold.clone()
+    };
     loop {
-        let solution = lp.subset(&keep).solve(start.clone(), FINE)?;
+        let subset = lp.subset(&keep);
+        let kept: Option<Vec<f64>> = duals.as_ref().map(|(lambda, _)| {
+            let on_kept = lambda.iter().zip(&keep).filter(|(_, k)| **k);
+            on_kept.map(|(l, _)| *l).collect()
+        });
+        let warm = kept.as_deref().zip(duals.as_ref().map(|(_, y)| &y[..]));
+        let solution = match subset.solve(start, warm, FINE, &mut buffers.chain) {
+            Ok(solution) => solution,
+            Err(_) if warm.is_some() => {
+                subset.solve(cold.clone(), None, FINE, &mut buffers.chain)?
+            }
+            Err(e) => return Err(e),
+        };
+        let (lambda, y) = buffers.chain.duals();
+        let mut on_whole = vec![0.0; lp.len()];
+        let kept_rows = keep.iter().enumerate().filter(|(_, k)| **k);
+        for ((j, _), l) in kept_rows.zip(lambda) {
+            on_whole[j] = *l;
+        }
+        duals = Some((on_whole, y.to_vec()));
+        lp.relative_slacks(&solution, &mut buffers.slacks);
         let mut left = 0;
-        for (k, s) in keep.iter_mut().zip(relative_slacks(&solution)) {
-            if !*k && s < -FINE {
+        for (k, s) in keep.iter_mut().zip(&buffers.slacks) {
+            if !*k && *s < -FINE {
                 *k = true;
                 left += 1;
             }
         }
         if left == 0 {
+            buffers.duals = duals;
             return Ok(solution);
         }
+        start = solution;
     }
 }
 
@@ -557,11 +628,12 @@ impl Layout {
         x_start: f64,
         x_end: f64,
         x_bar: &[f64],
+        rows: &mut Vec<ChainRow>,
     ) -> ChainLp {
         let n = self.n();
         let grid = &self.s;
         let (k, m) = self.anchors();
-        let mut rows = Vec::new();
+        rows.clear();
         let mut fixed = vec![None; 2 * (n + 1)];
         let mut weights = vec![0.0; 2 * (n + 1)];
         fixed[0] = Some(x_start);
@@ -702,7 +774,7 @@ impl Layout {
             .enumerate()
             .map(|(p, x)| fixed[2 * p].filter(|v| *v > 0.0).unwrap_or(*x))
             .collect();
-        self.jerk_rows(jerk, &x_bar, &mut rows);
+        self.jerk_rows(jerk, &x_bar, rows);
         // The objective: the duration's gradient at x̄, −w / (2 x̄^{3/2}), scaled to 1.
         let top = x_bar.iter().fold(0.0f64, |a, &x| a.max(x));
         let floor = FLOOR * top.max(1e-300);
