@@ -399,7 +399,9 @@ impl ChainLp {
         self.solve_factored(f, &mut d.z, &mut d.y, &mut d.chain);
         let inv_lambda = &it.inv_lambda[..m];
         let (dl, ds) = (&mut d.l[..m], &mut d.s[..m]);
-        // The largest steps as 1 / max(−ds / s) and 1 / max(−dλ / λ): products, not quotients.
+        // The largest steps as 1 / max(−ds / s) and 1 / max(−dλ / λ): products, not quotients;
+        // the maxima by comparisons, as `f64::max`'s handling of NaN (skipped either way)
+        // chained every row's test on the last row's: 4 % of the third-order call.
         let (mut shrink_s, mut shrink_l) = (0.99f64, 0.99f64);
         for i in 0..self.points - 1 {
             let zs = self.segment_values(&d.z, i);
@@ -408,8 +410,13 @@ impl ChainLp {
                 let r = dot4(g, &zs) + rg[j];
                 dl[j] = w[j] * r + rc[j] * inv_s[j];
                 ds[j] = -r;
-                shrink_s = shrink_s.max(r * inv_s[j]);
-                shrink_l = shrink_l.max(-dl[j] * inv_lambda[j]);
+                let (a, b) = (r * inv_s[j], -dl[j] * inv_lambda[j]);
+                if a > shrink_s {
+                    shrink_s = a;
+                }
+                if b > shrink_l {
+                    shrink_l = b;
+                }
             }
         }
         (1.0 / shrink_s, 1.0 / shrink_l)
@@ -481,23 +488,27 @@ impl ChainLp {
             }
             self.eq_times(&z, &mut it.rp);
             let (mut gap, mut rg_max) = (0.0, 0.0f64);
-            for ((((rg, gz), h), (s, lambda)), (((inv_s, inv_lambda), w), rc)) in it
+            for (((rg, gz), h), (s, lambda)) in it
                 .rg
                 .iter_mut()
                 .zip(gz.iter())
                 .zip(&self.h)
                 .zip(it.s.iter().zip(&it.lambda))
-                .zip(
-                    it.inv_s
-                        .iter_mut()
-                        .zip(it.inv_lambda.iter_mut())
-                        .zip(it.w.iter_mut())
-                        .zip(rc.iter_mut()),
-                )
             {
                 *rg = gz + s - h;
-                rg_max = rg_max.max(rg.abs());
+                if rg.abs() > rg_max {
+                    rg_max = rg.abs();
+                }
                 gap += s * lambda;
+            }
+            // Apart from the sums above, so that the divisions go two at a time (3 %).
+            for ((s, lambda), (((inv_s, inv_lambda), w), rc)) in it.s.iter().zip(&it.lambda).zip(
+                it.inv_s
+                    .iter_mut()
+                    .zip(it.inv_lambda.iter_mut())
+                    .zip(it.w.iter_mut())
+                    .zip(rc.iter_mut()),
+            ) {
                 *inv_s = 1.0 / s;
                 *inv_lambda = 1.0 / lambda;
                 *w = lambda * *inv_s;
