@@ -487,20 +487,15 @@ impl ChainLp {
                 }
             }
             self.eq_times(&z, &mut it.rp);
-            let (mut gap, mut rg_max) = (0.0, 0.0f64);
-            for (((rg, gz), h), (s, lambda)) in it
-                .rg
-                .iter_mut()
-                .zip(gz.iter())
-                .zip(&self.h)
-                .zip(it.s.iter().zip(&it.lambda))
-            {
+            let mut rg_max = 0.0f64;
+            for (((rg, gz), h), s) in it.rg.iter_mut().zip(gz.iter()).zip(&self.h).zip(&it.s) {
                 *rg = gz + s - h;
                 if rg.abs() > rg_max {
                     rg_max = rg.abs();
                 }
-                gap += s * lambda;
             }
+            let (s, lambda) = (&it.s[..m], &it.lambda[..m]);
+            let gap = sum_by_lanes(m, |j| s[j] * lambda[j]);
             // Apart from the sums above, so that the divisions go two at a time (3 %).
             for ((s, lambda), (((inv_s, inv_lambda), w), rc)) in it.s.iter().zip(&it.lambda).zip(
                 it.inv_s
@@ -538,15 +533,10 @@ impl ChainLp {
             self.factor(&it.w, factors);
             // The predictor (affine) step, then the corrector with centring.
             let (alpha_p, alpha_d) = self.direction(it, factors, rc, affine);
-            let mut mu_aff = 0.0;
-            for ((s, lambda), (ds, dl)) in
-                it.s.iter()
-                    .zip(&it.lambda)
-                    .zip(affine.s.iter().zip(&affine.l))
-            {
-                mu_aff += (s + alpha_p * ds) * (lambda + alpha_d * dl);
-            }
-            mu_aff /= m.max(1) as f64;
+            let (s, lambda, ds, dl) = (&it.s[..m], &it.lambda[..m], &affine.s[..m], &affine.l[..m]);
+            let mu_aff = sum_by_lanes(m, |j| {
+                (s[j] + alpha_p * ds[j]) * (lambda[j] + alpha_d * dl[j])
+            }) / m.max(1) as f64;
             let sigma_mu = (mu_aff / mu).powi(3).min(1.0) * mu;
             for (rc, (ds, dl)) in rc.iter_mut().zip(affine.s.iter().zip(&affine.l)) {
                 *rc += sigma_mu - ds * dl;
@@ -647,6 +637,21 @@ impl Workspace {
 fn zeros(v: &mut Vec<f64>, len: usize) {
     v.clear();
     v.resize(len, 0.0);
+}
+
+/// `Σ_j f(j)` over `j < n` in four partial sums: with one, every addition waits for the last.
+fn sum_by_lanes(n: usize, f: impl Fn(usize) -> f64) -> f64 {
+    let mut lanes = [0.0; 4];
+    let full = n - n % 4;
+    for j in (0..full).step_by(4) {
+        for (k, lane) in lanes.iter_mut().enumerate() {
+            *lane += f(j + k);
+        }
+    }
+    for j in full..n {
+        lanes[0] += f(j);
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
 }
 
 fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
