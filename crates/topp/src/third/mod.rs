@@ -57,12 +57,16 @@ const SEARCH_STEPS: usize = 16;
 const STRIDE: usize = 4;
 /// `x̄` below this fraction of the largest is taken as this (the rows near rest).
 const FLOOR: f64 = 1e-10;
-/// The relative tolerance of the first LP, and of the others.
-const COARSE: f64 = 1e-3;
+/// The relative tolerance of the first LP, and of the others. On the rows near the
+/// second-order optimum the first LP's solution at 1e-3 lay elsewhere than on all rows, and the
+/// first fine LP, on the rows near it, left three times as many out.
+const COARSE: f64 = 1e-5;
 const FINE: f64 = 1e-9;
-/// A row is left out of a warm LP where its slack at the previous profile exceeds this
-/// fraction of the largest of `|h|` and `|g| |z|`; every row is checked at the solution.
+/// A row is left out of a fine LP where its slack at the previous profile exceeds this
+/// fraction of the largest of `|h|` and `|g| |z|`, and out of the first LP where it exceeds
+/// [`NEAR_COARSE`] at the second-order optimum; every row is checked at the solution.
 const NEAR: f64 = 0.05;
+const NEAR_COARSE: f64 = 0.2;
 /// A jerk binds where it is within this fraction of its limit.
 const BINDS: f64 = 1e-3;
 
@@ -132,9 +136,24 @@ pub fn solve(
     for (i, x) in coarse_x.iter().enumerate() {
         z0[2 * i] = 0.5 * x;
     }
-    let z = lp
-        .solve(z0, None, COARSE, &mut buffers.chain)
+    // On the rows near the second-order optimum (jerk rows it breaks included), else on all.
+    let sdd: Vec<f64> = coarse
+        .nodes
+        .iter()
+        .map(|&p| match p {
+            p if p < n => second.sdd_start(p),
+            _ => second.sdd_end(n - 1),
+        })
+        .collect();
+    let near = Near {
+        at: &coarse.unknowns(&coarse_x, &sdd),
+        within: NEAR_COARSE,
+        whole: [0, 0],
+    };
+    let z = solve_near(&lp, near, z0.clone(), COARSE, &mut buffers)
+        .or_else(|_| lp.solve(z0, None, COARSE, &mut buffers.chain))
         .map_err(|e| failure(e, grid))?;
+    buffers.duals = None; // of other rows
     let (x, b) = coarse.expand(&z);
     // A coarse phase of K segments holds about (K − 1) stride fine ones, at least one.
     let coarse_phases = coarse.next_phases(&jerk, &x, &b, rest);
@@ -179,7 +198,14 @@ pub fn solve(
             }
             z0
         };
-        let solved = solve_near(&lp, &previous, whole, &mut buffers)
+        let near = Near {
+            at: &previous,
+            within: NEAR,
+            whole,
+        };
+        // Cold: just inside, the previous profile scaled towards rest, which meets every row.
+        let inside = previous.iter().map(|v| 0.9 * v).collect();
+        let solved = solve_near(&lp, near, inside, FINE, &mut buffers)
             .or_else(|_| lp.solve(previous.clone(), None, FINE, &mut buffers.chain))
             .or_else(|_| lp.solve(cold(), None, FINE, &mut buffers.chain));
         let z = match solved {
@@ -299,49 +325,58 @@ fn shortest_between(
 }
 
 /// What the LPs of one sequence reuse: the rows of the LP being built, the method's buffers,
-/// the rows' relative slacks, and the last fine LP's multipliers.
+/// the rows' relative slacks, and the last LP's multipliers.
 #[derive(Default)]
 struct Buffers {
     rows: Vec<ChainRow>,
     chain: Workspace,
     slacks: Vec<f64>,
-    /// Per row of the last fine LP's whole program (zero on the rows left out of it) and per
+    /// Per row of the last LP's whole program (zero on the rows left out of it) and per
     /// segment: the next LP starts from them if it has the same rows.
     duals: Option<(Vec<f64>, Vec<f64>)>,
 }
 
-/// The LP from near `z`, a profile that meets its rows: solved on the rows within reach of
-/// `z` ([`NEAR`]) and every row of the first `whole[0]` and last `whole[1]` segments, then
-/// again with the rows its solution leaves, until it leaves none. Each solve after the first
-/// starts from the last one's solution and multipliers, the first from the last LP's.
+/// Which rows an LP is first solved on: those whose slack at `at`, relative to the largest of
+/// `|h|` and the terms `|g_k z_k|`, is at most `within`, and every row of the first `whole[0]`
+/// and the last `whole[1]` segments.
+struct Near<'a> {
+    at: &'a [f64],
+    within: f64,
+    whole: [usize; 2],
+}
+
+/// The LP on the rows `near` picks, then again with the rows its solution breaks by more than
+/// `tolerance`, until it breaks none. The first solve starts from `near.at` and the last LP's
+/// multipliers where `buffers` has them for these rows, else from `cold`; each later one from
+/// the last one's solution and multipliers.
 fn solve_near(
     lp: &ChainLp,
-    z: &[f64],
-    whole: [usize; 2],
+    near: Near<'_>,
+    cold: Vec<f64>,
+    tolerance: f64,
     buffers: &mut Buffers,
 ) -> Result<Vec<f64>, ChainFailure> {
-    lp.relative_slacks(z, &mut buffers.slacks);
+    lp.relative_slacks(near.at, &mut buffers.slacks);
     let segments = lp.segments();
     let mut keep: Vec<bool> = buffers
         .slacks
         .iter()
         .enumerate()
-        .map(|(j, s)| !lp.optional(j) || *s <= NEAR)
+        .map(|(j, s)| !lp.optional(j) || *s <= near.within)
         .collect();
-    let ends = (0..whole[0].min(segments)).chain(segments.saturating_sub(whole[1])..segments);
+    let [first, last] = near.whole;
+    let ends = (0..first.min(segments)).chain(segments.saturating_sub(last)..segments);
     for seg in ends {
         for j in lp.segment_rows(seg) {
             keep[j] = true;
         }
     }
-    // Cold: just inside, the previous profile scaled towards rest, which meets every row.
-    let cold: Vec<f64> = z.iter().map(|v| 0.9 * v).collect();
     let mut duals = buffers
         .duals
         .take()
         .filter(|(lambda, _)| lambda.len() == lp.len());
     let mut start = if duals.is_some() {
-        z.to_vec()
+        near.at.to_vec()
     } else {
         cold.clone()
     };
@@ -352,10 +387,10 @@ fn solve_near(
             on_kept.map(|(l, _)| *l).collect()
         });
         let warm = kept.as_deref().zip(duals.as_ref().map(|(_, y)| &y[..]));
-        let solution = match subset.solve(start, warm, FINE, &mut buffers.chain) {
+        let solution = match subset.solve(start, warm, tolerance, &mut buffers.chain) {
             Ok(solution) => solution,
             Err(_) if warm.is_some() => {
-                subset.solve(cold.clone(), None, FINE, &mut buffers.chain)?
+                subset.solve(cold.clone(), None, tolerance, &mut buffers.chain)?
             }
             Err(e) => return Err(e),
         };
@@ -369,7 +404,7 @@ fn solve_near(
         lp.relative_slacks(&solution, &mut buffers.slacks);
         let mut left = 0;
         for (k, s) in keep.iter_mut().zip(&buffers.slacks) {
-            if !*k && *s < -FINE {
+            if !*k && *s < -tolerance {
                 *k = true;
                 left += 1;
             }
