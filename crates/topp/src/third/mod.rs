@@ -292,6 +292,13 @@ fn shortest_between(
         (duration, x, b)
     };
     let ratio = 0.5 * (5f64.sqrt() - 1.0);
+    // The duration is convex along the way: where it still falls over the search's resolution
+    // at the end, the search would end at `to` (as on every search of the test splines).
+    let (end, x, b) = at(1.0);
+    if end.is_finite() && at(1.0 - ratio.powi(SEARCH_STEPS as i32)).0 >= end {
+        let timing = Timing::new(profile(grid, x.clone(), &b, second, phases))?;
+        return Ok((x, b, timing));
+    }
     let (mut lo, mut hi) = (0.0, 1.0);
     let (mut p, mut q) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
     let (mut tp, mut tq) = (at(p).0, at(q).0);
