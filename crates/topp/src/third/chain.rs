@@ -19,7 +19,9 @@ pub struct ChainRow {
 }
 
 /// Minimise `cost · z` subject to the rows, `eq[i] · (x_i, b_i, x_{i+1}, b_{i+1}) = 0` on every
-/// segment and the unknowns in `fixed` held at their values.
+/// segment and the unknowns in `fixed` held at their values. Set in place ([`ChainLp::set`],
+/// [`ChainLp::subset_into`]), so that a sequence of programs of about one size allocates once.
+#[derive(Default)]
 pub struct ChainLp {
     /// Grid points, `N + 1`.
     points: usize,
@@ -87,14 +89,15 @@ pub struct Workspace {
 
 impl ChainLp {
     /// The program on `points` grid points (`cost` per unknown, `eq` per segment, `fixed` per
-    /// unknown); the rows in any order.
-    pub fn new(
+    /// unknown), the rows in any order, in place of this one.
+    pub fn set(
+        &mut self,
         points: usize,
         cost: Vec<f64>,
         rows: &[ChainRow],
         eq: Vec<[f64; 4]>,
         fixed: Vec<Option<f64>>,
-    ) -> ChainLp {
+    ) {
         // A row on fixed unknowns alone is a constant: it holds (and is dropped) or it does
         // not (and stays, for the method to find the program infeasible).
         let kept = |r: &ChainRow| {
@@ -110,7 +113,9 @@ impl ChainLp {
             value > r.h + 1e-12 * (1.0 + r.h.abs())
         };
         // By segment: a counting sort, which keeps the rows' order within a segment.
-        let mut starts = vec![0; points];
+        let starts = &mut self.starts;
+        starts.clear();
+        starts.resize(points, 0);
         for r in rows.iter().filter(|r| kept(r)) {
             starts[r.seg as usize + 1] += 1;
         }
@@ -118,23 +123,16 @@ impl ChainLp {
             starts[i] += starts[i - 1];
         }
         let m = starts[points - 1];
-        let (mut g, mut h, mut optional) = (vec![[0.0; 4]; m], vec![0.0; m], vec![false; m]);
+        self.g.resize(m, [0.0; 4]);
+        self.h.resize(m, 0.0);
+        self.optional.resize(m, false);
         let mut next = starts.clone();
         for r in rows.iter().filter(|r| kept(r)) {
             let j = &mut next[r.seg as usize];
-            (g[*j], h[*j], optional[*j]) = (r.g, r.h, r.optional);
+            (self.g[*j], self.h[*j], self.optional[*j]) = (r.g, r.h, r.optional);
             *j += 1;
         }
-        ChainLp {
-            points,
-            cost,
-            starts,
-            g,
-            h,
-            optional,
-            eq,
-            fixed,
-        }
+        (self.points, self.cost, self.eq, self.fixed) = (points, cost, eq, fixed);
     }
 
     /// Segments, `N`.
@@ -152,28 +150,24 @@ impl ChainLp {
         self.optional[j]
     }
 
-    /// The same program with only the rows `keep` marks (one per row, by segment).
-    pub fn subset(&self, keep: &[bool]) -> ChainLp {
-        let (mut g, mut h, mut optional) = (Vec::new(), Vec::new(), Vec::new());
-        let mut starts = Vec::with_capacity(self.points);
-        starts.push(0);
+    /// The same program with only the rows `keep` marks (one per row, by segment), into `out`.
+    pub fn subset_into(&self, keep: &[bool], out: &mut ChainLp) {
+        out.points = self.points;
+        out.cost.clone_from(&self.cost);
+        out.eq.clone_from(&self.eq);
+        out.fixed.clone_from(&self.fixed);
+        out.g.clear();
+        out.h.clear();
+        out.optional.clear();
+        out.starts.clear();
+        out.starts.push(0);
         for i in 0..self.points - 1 {
             for j in self.segment_rows(i).filter(|&j| keep[j]) {
-                g.push(self.g[j]);
-                h.push(self.h[j]);
-                optional.push(self.optional[j]);
+                out.g.push(self.g[j]);
+                out.h.push(self.h[j]);
+                out.optional.push(self.optional[j]);
             }
-            starts.push(h.len());
-        }
-        ChainLp {
-            points: self.points,
-            cost: self.cost.clone(),
-            starts,
-            g,
-            h,
-            optional,
-            eq: self.eq.clone(),
-            fixed: self.fixed.clone(),
+            out.starts.push(out.h.len());
         }
     }
 

@@ -33,6 +33,7 @@ use crate::rows::RowTable;
 use crate::solve::Profile;
 use crate::trajectory::Timing;
 use chain::{ChainFailure, ChainLp, ChainRow, Workspace};
+use std::cell::RefCell;
 
 /// The jerk limits of a retiming: per joint (`q⃛`, same units as `q` per s³) and on `s⃛`.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -128,10 +129,18 @@ pub fn solve(
     // The first LP, on every STRIDE-th grid point, gives the first fine LP its point of
     // linearisation and the rows near its optimum; coarse, as it is not a result.
     let stride = if n >= 16 * STRIDE { STRIDE } else { 1 };
-    let mut buffers = Buffers::default();
+    let mut kept = Kept::take();
+    let Kept { buffers, lp } = &mut kept;
     let coarse = Layout::new(grid, stride, one);
     let coarse_x: Vec<f64> = coarse.nodes.iter().map(|&p| second.x[p]).collect();
-    let lp = coarse.lp(table, &jerk, x_start, x_end, &coarse_x, &mut buffers.rows);
+    coarse.lp(
+        table,
+        &jerk,
+        (x_start, x_end),
+        &coarse_x,
+        &mut buffers.rows,
+        lp,
+    );
     let mut z0 = vec![0.0; 2 * coarse.s.len()];
     for (i, x) in coarse_x.iter().enumerate() {
         z0[2 * i] = 0.5 * x;
@@ -150,7 +159,7 @@ pub fn solve(
         within: NEAR_COARSE,
         whole: [0, 0],
     };
-    let z = solve_near(&lp, near, z0.clone(), COARSE, &mut buffers)
+    let z = solve_near(lp, near, z0.clone(), COARSE, buffers)
         .or_else(|_| lp.solve(z0, None, COARSE, &mut buffers.chain))
         .map_err(|e| failure(e, grid))?;
     buffers.duals = None; // of other rows
@@ -184,7 +193,14 @@ pub fn solve(
     let mut at: Option<(Vec<f64>, Vec<f64>)> = None;
     for _ in 1..MAX_LPS {
         let layout = Layout::new(grid, 1, phases);
-        let lp = layout.lp(table, &jerk, x_start, x_end, &x_bar, &mut buffers.rows);
+        layout.lp(
+            table,
+            &jerk,
+            (x_start, x_end),
+            &x_bar,
+            &mut buffers.rows,
+            lp,
+        );
         // Should the method not converge from near the last profile: all rows from it, then
         // from half the second-order profile; then the LP linearised at half the second-order
         // profile (near a profile that almost stops, the rows `x ≤ 3 x̄` and the jerk rows
@@ -205,17 +221,15 @@ pub fn solve(
         };
         // Cold: just inside, the previous profile scaled towards rest, which meets every row.
         let inside = previous.iter().map(|v| 0.9 * v).collect();
-        let solved = solve_near(&lp, near, inside, FINE, &mut buffers)
+        let solved = solve_near(lp, near, inside, FINE, buffers)
             .or_else(|_| lp.solve(previous.clone(), None, FINE, &mut buffers.chain))
             .or_else(|_| lp.solve(cold(), None, FINE, &mut buffers.chain));
         let z = match solved {
             Ok(z) => z,
             Err(e) => {
                 let half: Vec<f64> = second.x.iter().map(|x| 0.5 * x).collect();
-                match layout
-                    .lp(table, &jerk, x_start, x_end, &half, &mut buffers.rows)
-                    .solve(cold(), None, FINE, &mut buffers.chain)
-                {
+                layout.lp(table, &jerk, (x_start, x_end), &half, &mut buffers.rows, lp);
+                match lp.solve(cold(), None, FINE, &mut buffers.chain) {
                     Ok(z) => {
                         // Other rows: the last profile need not meet them, nor the way to it.
                         at = None;
@@ -331,11 +345,53 @@ fn shortest_between(
     Ok((x, b, timing))
 }
 
-/// What the LPs of one sequence reuse: the rows of the LP being built, the method's buffers,
-/// the rows' relative slacks, and the last LP's multipliers.
+thread_local! {
+    /// The buffers and the LP of the last sequence on this thread, for the next one.
+    static KEPT: RefCell<Option<(Buffers, ChainLp)>> = const { RefCell::new(None) };
+}
+
+/// Rows (at most) of the buffers kept for the next sequence: N ≈ 6000 at 7 DoF, about 40 MB.
+const KEPT_ROWS: usize = 400_000;
+
+/// A sequence's buffers and LP, from the last sequence on the thread ([`KEPT`]) and back to it
+/// when dropped: allocated afresh by every call, their page faults cost a sixth of it.
+#[derive(Default)]
+struct Kept {
+    buffers: Buffers,
+    lp: ChainLp,
+}
+
+impl Kept {
+    fn take() -> Kept {
+        let (mut buffers, lp) = KEPT
+            .try_with(|kept| kept.borrow_mut().take())
+            .ok()
+            .flatten()
+            .unwrap_or_default();
+        buffers.duals = None; // of another program
+        Kept { buffers, lp }
+    }
+}
+
+impl Drop for Kept {
+    fn drop(&mut self) {
+        if self.buffers.rows.capacity() <= KEPT_ROWS {
+            let parts = (
+                std::mem::take(&mut self.buffers),
+                std::mem::take(&mut self.lp),
+            );
+            let _ = KEPT.try_with(|kept| *kept.borrow_mut() = Some(parts));
+        }
+    }
+}
+
+/// What the LPs of one sequence reuse: the rows of the LP being built, the LP on some of them,
+/// the method's buffers, the rows' relative slacks, and the last LP's multipliers.
 #[derive(Default)]
 struct Buffers {
     rows: Vec<ChainRow>,
+    /// The LP on the rows near the last profile.
+    near: ChainLp,
     chain: Workspace,
     slacks: Vec<f64>,
     /// Per row of the last LP's whole program (zero on the rows left out of it) and per
@@ -388,7 +444,8 @@ fn solve_near(
         cold.clone()
     };
     loop {
-        let subset = lp.subset(&keep);
+        lp.subset_into(&keep, &mut buffers.near);
+        let subset = &buffers.near;
         let kept: Option<Vec<f64>> = duals.as_ref().map(|(lambda, _)| {
             let on_kept = lambda.iter().zip(&keep).filter(|(_, k)| **k);
             on_kept.map(|(l, _)| *l).collect()
@@ -402,7 +459,9 @@ fn solve_near(
             Err(e) => return Err(e),
         };
         let (lambda, y) = buffers.chain.duals();
-        let mut on_whole = vec![0.0; lp.len()];
+        let mut on_whole = duals.take().map(|(lambda, _)| lambda).unwrap_or_default();
+        on_whole.clear();
+        on_whole.resize(lp.len(), 0.0);
         let kept_rows = keep.iter().enumerate().filter(|(_, k)| **k);
         for ((j, _), l) in kept_rows.zip(lambda) {
             on_whole[j] = *l;
@@ -662,16 +721,17 @@ impl Layout {
         (x, b)
     }
 
-    /// The LP with the jerk rows linearised at `x_bar`.
+    /// The LP with the jerk rows linearised at `x_bar`, from `ṡ² = x_start` to `x_end`, into
+    /// `out`; `rows` is its work space.
     fn lp(
         &self,
         table: &RowTable,
         jerk: &Jerk<'_>,
-        x_start: f64,
-        x_end: f64,
+        (x_start, x_end): (f64, f64),
         x_bar: &[f64],
         rows: &mut Vec<ChainRow>,
-    ) -> ChainLp {
+        out: &mut ChainLp,
+    ) {
         let n = self.n();
         let grid = &self.s;
         let (k, m) = self.anchors();
@@ -830,7 +890,7 @@ impl Layout {
             .collect();
         let largest = cost.iter().fold(1e-300f64, |a, c| a.max(c.abs()));
         cost.iter_mut().for_each(|c| *c /= largest);
-        ChainLp::new(n + 1, cost, rows, eq, fixed)
+        out.set(n + 1, cost, rows, eq, fixed);
     }
 
     /// The jerk rows `±g ≤ J (3 x̄ − x) / (2 x̄^{3/2})` linearised at `x_bar`, into `rows`.
