@@ -158,6 +158,38 @@ fn the_jerk_holds_between_grid_points() {
 }
 
 #[test]
+fn a_call_leaves_nothing_in_the_next_one_on_its_thread() {
+    // The LPs' buffers stay on the thread for the next call: a problem solved after others
+    // there (one with the same rows, another with other rows and grid) comes out the same bits
+    // as on a fresh thread.
+    let solve = |seed: u64, jerk: f64, n: usize| {
+        let path = spline(6, seed);
+        let dof = 6;
+        let names: Vec<String> = (0..dof).map(|j| format!("q{j}")).collect();
+        let mut retimer = Retimer::uniform(path, n).unwrap();
+        let velocity = JointVelocity::new(vec![3.0; dof], names.clone()).unwrap();
+        let acceleration = JointAcceleration::new(vec![8.0; dof], names).unwrap();
+        retimer.add(Box::new(velocity)).unwrap();
+        retimer.add(Box::new(acceleration)).unwrap();
+        retimer.set_joint_jerk_limits(vec![jerk; dof]).unwrap();
+        let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        (timing.duration(), timing.t.clone())
+    };
+    let fresh = std::thread::spawn(move || solve(4, 40.0, 1000))
+        .join()
+        .unwrap();
+    let after = std::thread::spawn(move || {
+        solve(4, 60.0, 1000);
+        solve(5, 40.0, 600);
+        solve(4, 40.0, 1000)
+    })
+    .join()
+    .unwrap();
+    assert_eq!(fresh.0.to_bits(), after.0.to_bits());
+    assert!(fresh.1 == after.1, "the same timing at every grid point");
+}
+
+#[test]
 fn the_timing_of_a_rest_phase_is_exact() {
     let mut retimer = retimer(line(1.0), 1.0, 2.0);
     retimer.set_path_jerk_limit(10.0).unwrap();
