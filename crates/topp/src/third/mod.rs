@@ -394,9 +394,36 @@ struct Buffers {
     near: ChainLp,
     chain: Workspace,
     slacks: Vec<f64>,
-    /// Per row of the last LP's whole program (zero on the rows left out of it) and per
-    /// segment: the next LP starts from them if it has the same rows.
-    duals: Option<(Vec<f64>, Vec<f64>)>,
+    /// The last LP's: the next LP starts from them if it has the same rows.
+    duals: Option<Duals>,
+}
+
+/// The multipliers of an LP's whole program: per row (zero on the rows its last solve left
+/// out) and per segment.
+#[derive(Default)]
+struct Duals {
+    lambda: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl Duals {
+    /// The multipliers of the rows `keep` marks, in their order.
+    fn kept(&self, keep: &[bool]) -> Vec<f64> {
+        let kept = self.lambda.iter().zip(keep).filter(|(_, k)| **k);
+        kept.map(|(lambda, _)| *lambda).collect()
+    }
+
+    /// Those of a solve on the rows `keep` marks: `lambda` per kept row, `y` per segment.
+    fn spread(&mut self, keep: &[bool], lambda: &[f64], y: &[f64]) {
+        self.lambda.clear();
+        self.lambda.resize(keep.len(), 0.0);
+        let kept = keep.iter().enumerate().filter(|(_, k)| **k);
+        for ((j, _), l) in kept.zip(lambda) {
+            self.lambda[j] = *l;
+        }
+        self.y.clear();
+        self.y.extend_from_slice(y);
+    }
 }
 
 /// Which rows an LP is first solved on: those whose slack at `at`, relative to the largest of
@@ -434,10 +461,7 @@ fn solve_near(
             keep[j] = true;
         }
     }
-    let mut duals = buffers
-        .duals
-        .take()
-        .filter(|(lambda, _)| lambda.len() == lp.len());
+    let mut duals = buffers.duals.take().filter(|d| d.lambda.len() == lp.len());
     let mut start = if duals.is_some() {
         near.at.to_vec()
     } else {
@@ -446,11 +470,8 @@ fn solve_near(
     loop {
         lp.subset_into(&keep, &mut buffers.near);
         let subset = &buffers.near;
-        let kept: Option<Vec<f64>> = duals.as_ref().map(|(lambda, _)| {
-            let on_kept = lambda.iter().zip(&keep).filter(|(_, k)| **k);
-            on_kept.map(|(l, _)| *l).collect()
-        });
-        let warm = kept.as_deref().zip(duals.as_ref().map(|(_, y)| &y[..]));
+        let kept = duals.as_ref().map(|d| (d.kept(&keep), &d.y[..]));
+        let warm = kept.as_ref().map(|(lambda, y)| (&lambda[..], *y));
         let solution = match subset.solve(start, warm, tolerance, &mut buffers.chain) {
             Ok(solution) => solution,
             Err(_) if warm.is_some() => {
@@ -459,14 +480,9 @@ fn solve_near(
             Err(e) => return Err(e),
         };
         let (lambda, y) = buffers.chain.duals();
-        let mut on_whole = duals.take().map(|(lambda, _)| lambda).unwrap_or_default();
-        on_whole.clear();
-        on_whole.resize(lp.len(), 0.0);
-        let kept_rows = keep.iter().enumerate().filter(|(_, k)| **k);
-        for ((j, _), l) in kept_rows.zip(lambda) {
-            on_whole[j] = *l;
-        }
-        duals = Some((on_whole, y.to_vec()));
+        duals
+            .get_or_insert_with(Duals::default)
+            .spread(&keep, lambda, y);
         lp.relative_slacks(&solution, &mut buffers.slacks);
         let mut left = 0;
         for (k, s) in keep.iter_mut().zip(&buffers.slacks) {
