@@ -3,8 +3,11 @@
 //! path point, no mass matrix), two rows `±(A, B, G) − (0, 0, τ_max)` per limited joint.
 
 use rbd::{Data, Model};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use topp::{Check, ConstraintFamily, Path, PathPoint, RetimeError, Row};
+
+/// Grid points a torque-row thread takes at a time.
+const BLOCK: usize = 64;
 
 /// `|τ_j| ≤ τ_max,j` along the path, two rows per joint.
 #[derive(Clone)]
@@ -82,20 +85,32 @@ impl TorqueLimits {
         }
         .clamp(1, grid.len().max(1));
         let mut coefficients = vec![0.0; 3 * nv * grid.len()];
-        let chunk = grid.len().div_ceil(threads).max(1);
         let model = &*family.model;
         let failed = if threads == 1 {
             coefficients_on(model, path, grid, &mut coefficients)
         } else {
+            // Blocks taken in turn, not one chunk a thread: on this machine a thread woken on
+            // an idle core ran 1.5x slower than the caller for a chunk's time, and the even
+            // split waited for it (two threads were no faster than one; now 1.3-1.6x).
+            let blocks = coefficients
+                .chunks_mut(3 * nv * BLOCK)
+                .zip(grid.chunks(BLOCK));
+            let blocks = Mutex::new(blocks);
+            let work = || {
+                let mut failed = None;
+                while let Some((out, ss)) = blocks.lock().ok().and_then(|mut b| b.next()) {
+                    failed = failed.or(coefficients_on(model, path, ss, out));
+                }
+                failed
+            };
+            // The caller works too; the first `s` refused is the least any thread found.
             std::thread::scope(|scope| {
-                let workers: Vec<_> = coefficients
-                    .chunks_mut(3 * nv * chunk)
-                    .zip(grid.chunks(chunk))
-                    .map(|(out, ss)| scope.spawn(move || coefficients_on(model, path, ss, out)))
-                    .collect();
-                workers
+                let workers: Vec<_> = (1..threads).map(|_| scope.spawn(work)).collect();
+                let mine = work();
+                let theirs = workers
                     .into_iter()
-                    .find_map(|w| w.join().expect("a torque-row worker panicked"))
+                    .map(|w| w.join().expect("a torque-row worker panicked"));
+                theirs.chain([mine]).flatten().min_by(f64::total_cmp)
             })
         };
         if let Some(s) = failed {
