@@ -87,19 +87,20 @@ impl TorqueLimits {
         let mut coefficients = vec![0.0; 3 * nv * grid.len()];
         let model = &*family.model;
         let failed = if threads == 1 {
-            coefficients_on(model, path, grid, &mut coefficients)
+            coefficients_on(model, &mut Data::new(model), path, grid, &mut coefficients)
         } else {
             // Blocks taken in turn, not one chunk a thread: on this machine a thread woken on
             // an idle core ran 1.5x slower than the caller for a chunk's time, and the even
-            // split waited for it (two threads were no faster than one; now 1.3-1.6x).
+            // split waited for it (two threads were no faster than one; now 1.27-1.28x the
+            // speed of one, `benches/torque_threads.py`).
             let blocks = coefficients
                 .chunks_mut(3 * nv * BLOCK)
                 .zip(grid.chunks(BLOCK));
             let blocks = Mutex::new(blocks);
             let work = || {
-                let mut failed = None;
+                let (mut failed, mut data) = (None, Data::new(model));
                 while let Some((out, ss)) = blocks.lock().ok().and_then(|mut b| b.next()) {
-                    failed = failed.or(coefficients_on(model, path, ss, out));
+                    failed = failed.or(coefficients_on(model, &mut data, path, ss, out));
                 }
                 failed
             };
@@ -123,11 +124,16 @@ impl TorqueLimits {
     }
 }
 
-/// `A, B, G` (3 nv per point, row-major) at the path parameters `ss` into `out`; the first
-/// `s` whose configuration the model refuses, if any.
-fn coefficients_on(model: &Model, path: &dyn Path, ss: &[f64], out: &mut [f64]) -> Option<f64> {
+/// `A, B, G` (3 nv per point, row-major) at the path parameters `ss` into `out`, `data` the
+/// workspace; the first `s` whose configuration the model refuses, if any.
+fn coefficients_on(
+    model: &Model,
+    data: &mut Data,
+    path: &dyn Path,
+    ss: &[f64],
+    out: &mut [f64],
+) -> Option<f64> {
     let (nq, nv, n) = (model.nq(), model.nv(), ss.len());
-    let mut data = Data::new(model);
     let (mut q, mut qs, mut qss) = (vec![0.0; n * nq], vec![0.0; n * nv], vec![0.0; n * nv]);
     path.eval_many(ss, &mut q, &mut qs, &mut qss);
     for (i, point) in out.chunks_mut(3 * nv).enumerate() {
@@ -138,7 +144,7 @@ fn coefficients_on(model: &Model, path: &dyn Path, ss: &[f64], out: &mut [f64]) 
             &qs[i * nv..(i + 1) * nv],
             &qss[i * nv..(i + 1) * nv],
         );
-        if rbd::path_inverse_dynamics(model, &mut data, q, qs, qss, [a, b, g]).is_err() {
+        if rbd::path_inverse_dynamics(model, data, q, qs, qss, [a, b, g]).is_err() {
             return Some(ss[i]);
         }
     }

@@ -354,7 +354,9 @@ thread_local! {
 const KEPT_ROWS: usize = 400_000;
 
 /// A sequence's buffers and LP, from the last sequence on the thread ([`KEPT`]) and back to it
-/// when dropped: allocated afresh by every call, their page faults cost a sixth of it.
+/// when dropped: allocated afresh by every call, their page faults cost a sixth of it. Kept
+/// whole rather than as `crate::spare` buffers: their twenty-odd vectors would crowd its
+/// sixteen, and with only the largest of them there a call still faulted 500 times.
 #[derive(Default)]
 struct Kept {
     buffers: Buffers,
