@@ -69,6 +69,9 @@ pub struct Projector {
     torque: TorqueRows,
     /// Start the next polygon's walk from the last one's basis (consecutive path points).
     pub warm: bool,
+    /// The basis the last polygon's walk had past each cap's normal (`θ` = 0, π/2, π, 3π/2),
+    /// tried first when this one's walk reaches it (see [`Projector::walk`]).
+    crossings: [Vec<usize>; 4],
     /// LPs solved so far, walks run again with torque rows put back, and how many polygons
     /// fell back on the refinement.
     pub lps: usize,
@@ -228,6 +231,7 @@ impl Projector {
         let turn = START + 2.0 * std::f64::consts::PI;
         // Each pivot leaves a basis for good: a turn takes at most one pivot per basis met.
         for _ in 0..20 * (self.h.len() + n) {
+            let mut cap = None;
             let past = match self.lp.rotate(theta, turn - theta) {
                 Turn::Pivot(phi) => {
                     theta += phi;
@@ -235,7 +239,11 @@ impl Projector {
                     // would follow every change of the forces along it (35 pivots a polygon
                     // on kino4's demo, 24 this way): the primal simplex crosses it instead.
                     let quarters = theta / std::f64::consts::FRAC_PI_2;
-                    phi > 0.0 && (quarters - quarters.round()).abs() < 1e-12
+                    let at_cap = phi > 0.0 && (quarters - quarters.round()).abs() < 1e-12;
+                    if at_cap {
+                        cap = Some(quarters.round().rem_euclid(4.0) as usize);
+                    }
+                    at_cap
                 }
                 Turn::Beyond => {
                     // The last vertex, checked on every row afresh (the walk's checks use
@@ -256,8 +264,19 @@ impl Projector {
                 self.objective[0] = theta.cos();
                 self.objective[1] = theta.sin();
                 self.lps += 1;
-                if self.lp.resolve(&self.objective) != Status::Optimal {
+                // Past a cap, the last polygon's basis there is mostly still optimal: one
+                // factorisation instead of the primal simplex's pivots along the cap's edge
+                // (6 on G1's bottom edge, ṡ² = 0).
+                let crossed = cap.is_some_and(|q| {
+                    let warm = self.warm && !self.crossings[q].is_empty();
+                    warm && self.lp.try_basis(&self.crossings[q], &self.objective)
+                });
+                if !crossed && self.lp.resolve(&self.objective) != Status::Optimal {
                     return Ok(None);
+                }
+                if let Some(q) = cap {
+                    self.crossings[q].clear();
+                    self.crossings[q].extend_from_slice(self.lp.basis());
                 }
             }
             push(&self.lp.w, &mut self.lifted);

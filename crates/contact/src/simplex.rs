@@ -83,6 +83,19 @@ pub struct Simplex {
     factored: bool,
     /// Pivots so far.
     pub pivots: usize,
+    /// The basis [`Simplex::try_basis`] may have to put back (kept for its buffers).
+    kept: Kept,
+}
+
+/// A basis and its state, put back by [`Simplex::try_basis`] when the other is not optimal:
+/// `flags` are `slacks_valid`, `factored` and `updates`.
+#[derive(Clone, Default)]
+struct Kept {
+    basis: Vec<usize>,
+    inverse: Vec<f64>,
+    w: Vec<f64>,
+    slacks: Vec<f64>,
+    flags: (bool, bool, usize),
 }
 
 const FEAS_TOL: f64 = 1e-10;
@@ -217,6 +230,58 @@ impl Simplex {
             }
         }
         self.solve(c, bounds)
+    }
+
+    /// Makes `basis` (rows of the loaded LP, one per variable) the current basis if it is
+    /// optimal for `c`: its vertex feasible to `1e-10` in every live row and its multipliers
+    /// non-negative. Otherwise the current basis, its inverse and its slacks stay as they
+    /// were, and false.
+    pub fn try_basis(&mut self, basis: &[usize], c: &[f64]) -> bool {
+        if basis.len() != self.n || basis.iter().any(|&r| r >= self.m || !self.live[r]) {
+            return false;
+        }
+        let mut kept = std::mem::take(&mut self.kept);
+        kept.basis.clone_from(&self.basis);
+        kept.inverse.clone_from(&self.inverse);
+        kept.w.clone_from(&self.w);
+        kept.slacks.clone_from(&self.slacks);
+        kept.flags = (self.slacks_valid, self.factored, self.updates);
+        self.set_basis(basis);
+        let optimal = self.vertex() && {
+            self.ensure_slacks();
+            let live = self.dense.iter().chain(&self.units);
+            let feasible = live.into_iter().all(|&i| self.slacks[i] >= -FEAS_TOL);
+            self.apply_transpose_into_lambda(c);
+            let scale = largest_cost(c);
+            feasible && self.lambda.iter().all(|&l| l >= -DUAL_TOL * scale)
+        };
+        if !optimal {
+            self.set_basis(&kept.basis);
+            std::mem::swap(&mut self.inverse, &mut kept.inverse);
+            std::mem::swap(&mut self.w, &mut kept.w);
+            std::mem::swap(&mut self.slacks, &mut kept.slacks);
+            (self.slacks_valid, self.factored, self.updates) = kept.flags;
+        }
+        self.kept = kept;
+        optimal
+    }
+
+    /// `basis` as the current basis (not factored).
+    fn set_basis(&mut self, basis: &[usize]) {
+        for &r in &self.basis {
+            self.in_basis[r] = false;
+        }
+        self.basis.clear();
+        self.basis.extend_from_slice(basis);
+        for &r in &self.basis {
+            self.in_basis[r] = true;
+        }
+        self.factored = false;
+    }
+
+    /// The current basis.
+    pub fn basis(&self) -> &[usize] {
+        &self.basis
     }
 
     /// An objective the current basis is dual feasible for (in `self.perturbed`'s buffer):
@@ -1143,5 +1208,35 @@ pub(crate) mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_basis_is_taken_only_where_it_is_optimal() {
+        // max x + y, then max x, on x + 2y ≤ 4, 3x + y ≤ 6, x, y ≥ 0: the first optimum's
+        // basis is refused for max x (its multipliers are not all non-negative there) and
+        // the second LP's state is kept; for max x + y it is taken, with its vertex.
+        let rows = [
+            (vec![1.0, 2.0], 4.0),
+            (vec![3.0, 1.0], 6.0),
+            (vec![-1.0, 0.0], 0.0),
+            (vec![0.0, -1.0], 0.0),
+        ];
+        let (g, h, bounds) = boxed(&rows, 2, 1e6);
+        let mut lp = Simplex::default();
+        lp.load(&g, &h, 2);
+        assert_eq!(lp.solve(&[1.0, 1.0], &bounds), Status::Optimal);
+        let first = lp.basis().to_vec();
+        assert_eq!(lp.resolve(&[1.0, 0.0]), Status::Optimal);
+        let (second, w) = (lp.basis().to_vec(), lp.w.clone());
+        assert!(!lp.try_basis(&first, &[1.0, 0.0]));
+        assert_eq!((lp.basis(), &lp.w), (&second[..], &w));
+        assert_eq!(lp.resolve(&[1.0, 0.0]), Status::Optimal);
+        assert_eq!(lp.w, w);
+        assert!(lp.try_basis(&first, &[1.0, 1.0]));
+        assert!((lp.w[0] - 1.6).abs() < 1e-9 && (lp.w[1] - 1.2).abs() < 1e-9);
+        // A basis whose vertex breaks rows: y ≥ 0 and x ≤ 1e6 (row 4) give (1e6, 0), outside
+        // x + 2y ≤ 4; refused, the state kept.
+        assert!(!lp.try_basis(&[3, 4], &[1.0, 1.0]));
+        assert!((lp.w[0] - 1.6).abs() < 1e-9 && (lp.w[1] - 1.2).abs() < 1e-9);
     }
 }
