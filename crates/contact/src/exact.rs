@@ -69,8 +69,8 @@ pub struct Projector {
     torque: TorqueRows,
     /// Start the next polygon's walk from the last one's basis (consecutive path points).
     pub warm: bool,
-    /// The basis the last polygon's walk had past each cap's normal (`θ` = 0, π/2, π, 3π/2),
-    /// tried first when this one's walk reaches it (see [`Projector::walk`]).
+    /// The basis the last walk since a cold start had past each cap's normal (`θ` = 0, π/2,
+    /// π, 3π/2), tried first when this one's walk reaches it (see [`Projector::walk`]).
     crossings: [Vec<usize>; 4],
     /// LPs solved so far, walks run again with torque rows put back, and how many polygons
     /// fell back on the refinement.
@@ -103,6 +103,10 @@ impl Projector {
     fn trace(&mut self, tau_max: &[f64]) -> Result<Vec<[f64; 2]>, Empty> {
         if self.warm {
             self.torque.leave_out(&mut self.lp);
+        } else {
+            // A cold start does not take the crossings of polygons before it either, which
+            // may be another block's: the rows must not depend on how blocks fall to threads.
+            self.crossings.iter_mut().for_each(Vec::clear);
         }
         loop {
             match self.walk()? {
@@ -268,8 +272,8 @@ impl Projector {
                 // factorisation instead of the primal simplex's pivots along the cap's edge
                 // (6 on G1's bottom edge, ṡ² = 0).
                 let crossed = cap.is_some_and(|q| {
-                    let warm = self.warm && !self.crossings[q].is_empty();
-                    warm && self.lp.try_basis(&self.crossings[q], &self.objective)
+                    let known = !self.crossings[q].is_empty();
+                    known && self.lp.try_basis(&self.crossings[q], &self.objective)
                 });
                 if !crossed && self.lp.resolve(&self.objective) != Status::Optimal {
                     return Ok(None);
@@ -539,6 +543,35 @@ mod tests {
             }
         }
         assert!(revived >= 20, "rows came back in {revived} of 40 LPs");
+    }
+
+    #[test]
+    fn a_cold_start_does_not_depend_on_the_polygons_before() {
+        // Each random LP traced cold by a fresh projector, and cold by one that had just
+        // traced a neighbour of it (right sides moved by 1e-4) warm, its crossings of the
+        // caps kept: the same polygon, to the bit.
+        let mut rnd = crate::simplex::tests::uniform(17);
+        let mut crossed = 0;
+        for _ in 0..40 {
+            let mut fresh = random_projector(&mut rnd);
+            let alone = fresh.trace(&[]).unwrap();
+            let mut used = Projector::default();
+            let n = fresh.lp.w.len();
+            used.bounds.clone_from(&fresh.bounds);
+            used.g.clone_from(&fresh.g);
+            used.h = fresh.h.iter().map(|h| h + 1e-4 * rnd().abs()).collect();
+            used.lp.load(&used.g, &used.h, n);
+            used.trace(&[]).unwrap();
+            used.warm = true;
+            used.lp.load(&used.g, &used.h, n);
+            used.trace(&[]).unwrap();
+            crossed += used.crossings.iter().filter(|c| !c.is_empty()).count();
+            used.h.clone_from(&fresh.h);
+            used.lp.load(&used.g, &used.h, n);
+            used.warm = false;
+            assert_eq!(used.trace(&[]).unwrap(), alone);
+        }
+        assert!(crossed > 0, "no walk crossed a cap");
     }
 
     fn signed_distance(vertices: &[[f64; 2]], v: [f64; 2]) -> f64 {
