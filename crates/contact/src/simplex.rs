@@ -948,16 +948,21 @@ pub(crate) mod tests {
         (g, h, bounds)
     }
 
-    #[test]
-    fn small_lps_with_warm_starts() {
-        // max x + y s.t. x + 2y ≤ 4, 3x + y ≤ 6, x, y ≥ 0: (1.6, 1.2).
+    /// `x + 2y ≤ 4`, `3x + y ≤ 6`, `x, y ≥ 0` (rows 0–3), in a box of 1e6 (rows 4–7).
+    fn small_lp() -> (Vec<f64>, Vec<f64>, Vec<(usize, usize)>) {
         let rows = [
             (vec![1.0, 2.0], 4.0),
             (vec![3.0, 1.0], 6.0),
             (vec![-1.0, 0.0], 0.0),
             (vec![0.0, -1.0], 0.0),
         ];
-        let (g, h, bounds) = boxed(&rows, 2, 1e6);
+        boxed(&rows, 2, 1e6)
+    }
+
+    #[test]
+    fn small_lps_with_warm_starts() {
+        // max x + y: (1.6, 1.2).
+        let (g, h, bounds) = small_lp();
         let mut lp = Simplex::default();
         lp.load(&g, &h, 2);
         assert_eq!(lp.solve(&[1.0, 1.0], &bounds), Status::Optimal);
@@ -1212,16 +1217,10 @@ pub(crate) mod tests {
 
     #[test]
     fn a_basis_is_taken_only_where_it_is_optimal() {
-        // max x + y, then max x, on x + 2y ≤ 4, 3x + y ≤ 6, x, y ≥ 0: the first optimum's
-        // basis is refused for max x (its multipliers are not all non-negative there) and
-        // the second LP's state is kept; for max x + y it is taken, with its vertex.
-        let rows = [
-            (vec![1.0, 2.0], 4.0),
-            (vec![3.0, 1.0], 6.0),
-            (vec![-1.0, 0.0], 0.0),
-            (vec![0.0, -1.0], 0.0),
-        ];
-        let (g, h, bounds) = boxed(&rows, 2, 1e6);
+        // max x + y, then max x: the first optimum's basis is refused for max x (its
+        // multipliers are not all non-negative there) and the second LP's state is kept; for
+        // max x + y it is taken, with its vertex.
+        let (g, h, bounds) = small_lp();
         let mut lp = Simplex::default();
         lp.load(&g, &h, 2);
         assert_eq!(lp.solve(&[1.0, 1.0], &bounds), Status::Optimal);
