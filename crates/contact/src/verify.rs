@@ -33,9 +33,11 @@ pub struct Verifier {
     /// The nullspace coordinates of the last LP's forces (`f = f_p + N z`; zeros if none).
     z: Vec<f64>,
     force: Vec<f64>,
-    /// `J_aᵀ N`, row-major `limited x free`.
+    /// The loaded phase's products both LPs take ([`Verifier::products`]): `T N`, row-major
+    /// `5k x free`, `T f_p − t`, and `J_aᵀ N`, row-major `limited x free`.
+    friction_nullspace: Vec<f64>,
+    friction_p: Vec<f64>,
     torque_nullspace: Vec<f64>,
-    tmp: Vec<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
     /// The LP's objective, and `ID_l − J_l f_p` per limited joint.
@@ -69,8 +71,9 @@ impl Verifier {
             fp: Vec::new(),
             z: Vec::new(),
             force: Vec::new(),
+            friction_nullspace: Vec::new(),
+            friction_p: Vec::new(),
             torque_nullspace: Vec::new(),
-            tmp: Vec::new(),
             cost: Vec::new(),
             tau_p: Vec::new(),
             a: Vec::new(),
@@ -139,6 +142,7 @@ impl Verifier {
             self.fp.clear();
             return Ok((f64::NEG_INFINITY, f64::INFINITY, zmp));
         }
+        self.products();
         let m = self.solve_factored(true, 0.0);
         let ratio = self.solve_factored(false, (-m).max(0.0));
         Ok((m, ratio, zmp))
@@ -194,34 +198,25 @@ impl Verifier {
                 f64::INFINITY
             };
         }
+        self.products();
         self.solve_factored(margin, slack)
     }
 
-    /// [`Verifier::solve`] with the base equations of the loaded phase factored.
-    fn solve_factored(&mut self, margin: bool, slack: f64) -> f64 {
+    /// The products of the loaded, factored phase that the margin and the torque-ratio LPs
+    /// share: `f_p`, `T N`, `T f_p − t`, `J_aᵀ N` and `ID_l − J_l f_p` per limited joint.
+    fn products(&mut self) {
         let free = self.base.free;
-        let n = free + 1;
         let id = &self.eval.g;
         self.base.min_norm(&id[..6], &mut self.fp);
-        let (g, h) = (&mut self.a, &mut self.b);
-        g.clear();
-        h.clear();
-        let rows = 5 * self.sys.k;
-        g.resize(rows * n, 0.0);
-        self.sys.friction_times(&self.base.nullspace, free, g, n);
-        if margin {
-            (0..rows).for_each(|r| g[r * n + free] = self.weight);
-        }
-        self.sys.friction_values(&self.fp, &mut self.tmp);
-        // The torque-ratio LP holds friction up to its slack; 1e-9 of the weight more keeps a
-        // state exactly on the friction boundary (margin 0) from reading as infeasible.
-        let slack = if margin {
-            0.0
-        } else {
-            (slack + 1e-9) * self.weight
-        };
-        h.extend(self.tmp.iter().map(|v| slack - v));
-        // τ_l = ID_l − J_l f_p − J_l N z. Margin: ±τ_l ≤ (1 − m) τ_max; ratio: ±τ_l ≤ r τ_max.
+        self.friction_nullspace.clear();
+        self.friction_nullspace.resize(5 * self.sys.k * free, 0.0);
+        self.sys.friction_times(
+            &self.base.nullspace,
+            free,
+            &mut self.friction_nullspace,
+            free,
+        );
+        self.sys.friction_values(&self.fp, &mut self.friction_p);
         let limited = self.act.limited.len();
         self.base
             .times_nullspace(&self.sys.jat, limited, &mut self.torque_nullspace);
@@ -230,6 +225,35 @@ impl Verifier {
             (self.act.limited.iter().enumerate())
                 .map(|(l, &v)| id[v] - self.sys.torque_of(l, &self.fp)),
         );
+    }
+
+    /// [`Verifier::solve`] with the base equations of the loaded phase factored and
+    /// [`Verifier::products`] taken.
+    fn solve_factored(&mut self, margin: bool, slack: f64) -> f64 {
+        let free = self.base.free;
+        let n = free + 1;
+        let (g, h) = (&mut self.a, &mut self.b);
+        g.clear();
+        h.clear();
+        let rows = 5 * self.sys.k;
+        g.resize(rows * n, 0.0);
+        for r in 0..rows {
+            let row = &mut g[r * n..(r + 1) * n];
+            row[..free].copy_from_slice(&self.friction_nullspace[r * free..(r + 1) * free]);
+            if margin {
+                row[free] = self.weight;
+            }
+        }
+        // The torque-ratio LP holds friction up to its slack; 1e-9 of the weight more keeps a
+        // state exactly on the friction boundary (margin 0) from reading as infeasible.
+        let slack = if margin {
+            0.0
+        } else {
+            (slack + 1e-9) * self.weight
+        };
+        h.extend(self.friction_p.iter().map(|v| slack - v));
+        // τ_l = ID_l − J_l f_p − J_l N z. Margin: ±τ_l ≤ (1 − m) τ_max; ratio: ±τ_l ≤ r τ_max.
+        let limited = self.act.limited.len();
         g.resize(g.len() + 2 * limited * n, 0.0);
         let torque_rows = g.len() - 2 * limited * n;
         for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
