@@ -268,9 +268,9 @@ impl Projector {
                 self.objective[0] = theta.cos();
                 self.objective[1] = theta.sin();
                 self.lps += 1;
-                // Past a cap, the last polygon's basis there is mostly still optimal: one
-                // factorisation instead of the primal simplex's pivots along the cap's edge
-                // (6 on G1's bottom edge, ṡ² = 0).
+                // Past a cap, the last polygon's basis there is mostly still optimal, or a
+                // pivot or two from it: one factorisation instead of the primal simplex's
+                // pivots along the cap's edge from here (6 on G1's bottom edge, ṡ² = 0).
                 let crossed = cap.is_some_and(|q| {
                     let known = !self.crossings[q].is_empty();
                     known && self.lp.try_basis(&self.crossings[q], &self.objective)

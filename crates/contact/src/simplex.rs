@@ -232,10 +232,11 @@ impl Simplex {
         self.solve(c, bounds)
     }
 
-    /// Makes `basis` (rows of the loaded LP, one per variable) the current basis if it is
-    /// optimal for `c`: its vertex feasible to `1e-10` in every live row and its multipliers
-    /// non-negative. Otherwise the current basis, its inverse and its slacks stay as they
-    /// were, and false.
+    /// Solves for `c` from `basis` (rows of the loaded LP, one per variable) where it can
+    /// start a simplex: by the primal simplex if its vertex is feasible to `1e-10` in every
+    /// live row (no pivot if its multipliers are non-negative too), by the dual simplex and
+    /// then the primal if its multipliers are. Otherwise, or if that fails, the current
+    /// basis, its inverse and its slacks stay as they were, and false.
     pub fn try_basis(&mut self, basis: &[usize], c: &[f64]) -> bool {
         if basis.len() != self.n || basis.iter().any(|&r| r >= self.m || !self.live[r]) {
             return false;
@@ -247,15 +248,25 @@ impl Simplex {
         kept.slacks.clone_from(&self.slacks);
         kept.flags = (self.slacks_valid, self.factored, self.updates);
         self.set_basis(basis);
-        let optimal = self.vertex() && {
+        let solved = self.vertex() && {
             self.ensure_slacks();
             let live = self.dense.iter().chain(&self.units);
             let feasible = live.into_iter().all(|&i| self.slacks[i] >= -FEAS_TOL);
             self.apply_transpose_into_lambda(c);
             let scale = largest_cost(c);
-            feasible && self.lambda.iter().all(|&l| l >= -DUAL_TOL * scale)
+            let status = if feasible {
+                self.primal(c)
+            } else if self.lambda.iter().all(|&l| l >= -DUAL_TOL * scale) {
+                match self.dual(c) {
+                    Status::Optimal => self.primal(c),
+                    other => other,
+                }
+            } else {
+                Status::Failed
+            };
+            status == Status::Optimal
         };
-        if !optimal {
+        if !solved {
             self.set_basis(&kept.basis);
             std::mem::swap(&mut self.inverse, &mut kept.inverse);
             std::mem::swap(&mut self.w, &mut kept.w);
@@ -263,7 +274,7 @@ impl Simplex {
             (self.slacks_valid, self.factored, self.updates) = kept.flags;
         }
         self.kept = kept;
-        optimal
+        solved
     }
 
     /// `basis` as the current basis (not factored).
@@ -1216,10 +1227,8 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn a_basis_is_taken_only_where_it_is_optimal() {
-        // max x + y, then max x: the first optimum's basis is refused for max x (its
-        // multipliers are not all non-negative there) and the second LP's state is kept; for
-        // max x + y it is taken, with its vertex.
+    fn a_basis_starts_the_simplex_that_suits_it() {
+        // Rows 0..4: x + 2y ≤ 4, 3x + y ≤ 6, x ≥ 0, y ≥ 0; row 4: x ≤ 1e6.
         let (g, h, bounds) = small_lp();
         let mut lp = Simplex::default();
         lp.load(&g, &h, 2);
@@ -1227,15 +1236,26 @@ pub(crate) mod tests {
         let first = lp.basis().to_vec();
         assert_eq!(lp.resolve(&[1.0, 0.0]), Status::Optimal);
         let (second, w) = (lp.basis().to_vec(), lp.w.clone());
-        assert!(!lp.try_basis(&first, &[1.0, 0.0]));
-        assert_eq!((lp.basis(), &lp.w), (&second[..], &w));
-        assert_eq!(lp.resolve(&[1.0, 0.0]), Status::Optimal);
-        assert_eq!(lp.w, w);
+        // Optimal: taken without a pivot, its vertex computed afresh.
+        let pivots = lp.pivots;
+        assert!(lp.try_basis(&second, &[1.0, 0.0]));
+        assert_eq!((lp.pivots, lp.basis()), (pivots, &second[..]));
+        assert!((0..2).all(|j| (lp.w[j] - w[j]).abs() < 1e-12));
+        // Feasible, a negative multiplier for max x: the primal simplex from (1.6, 1.2).
+        assert!(lp.try_basis(&first, &[1.0, 0.0]));
+        assert!((lp.w[0] - 2.0).abs() < 1e-9 && lp.w[1].abs() < 1e-9);
+        assert!(lp.pivots > pivots);
+        // y ≥ 0 and x ≤ 1e6 give (1e6, 0), outside x + 2y ≤ 4. For max x − y their
+        // multipliers are non-negative: the dual simplex from there.
+        assert!(lp.try_basis(&[3, 4], &[1.0, -1.0]));
+        assert!((lp.w[0] - 2.0).abs() < 1e-9 && lp.w[1].abs() < 1e-9);
+        // For max x + y they are not (y's is −1): refused, the state kept.
         assert!(lp.try_basis(&first, &[1.0, 1.0]));
-        assert!((lp.w[0] - 1.6).abs() < 1e-9 && (lp.w[1] - 1.2).abs() < 1e-9);
-        // A basis whose vertex breaks rows: y ≥ 0 and x ≤ 1e6 (row 4) give (1e6, 0), outside
-        // x + 2y ≤ 4; refused, the state kept.
+        let (kept, w) = (lp.basis().to_vec(), lp.w.clone());
         assert!(!lp.try_basis(&[3, 4], &[1.0, 1.0]));
+        assert_eq!((lp.basis(), &lp.w), (&kept[..], &w));
         assert!((lp.w[0] - 1.6).abs() < 1e-9 && (lp.w[1] - 1.2).abs() < 1e-9);
+        assert_eq!(lp.resolve(&[1.0, 1.0]), Status::Optimal);
+        assert_eq!(lp.w, w);
     }
 }
