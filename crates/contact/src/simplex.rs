@@ -1249,7 +1249,8 @@ pub(crate) mod tests {
         // multipliers are non-negative: the dual simplex from there.
         assert!(lp.try_basis(&[3, 4], &[1.0, -1.0]));
         assert!((lp.w[0] - 2.0).abs() < 1e-9 && lp.w[1].abs() < 1e-9);
-        // For max x + y they are not (y's is −1): refused, the state kept.
+        // For max x + y they are not (y's is −1): from the first optimum, refused, and the
+        // state kept.
         assert!(lp.try_basis(&first, &[1.0, 1.0]));
         let (kept, w) = (lp.basis().to_vec(), lp.w.clone());
         assert!(!lp.try_basis(&[3, 4], &[1.0, 1.0]));
