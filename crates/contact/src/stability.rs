@@ -2,9 +2,10 @@
 //! path with a contact schedule, as canonical rows, in the paper's mode (a fixed affine force
 //! model per point, [`crate::paper`]) or exactly (the admissible polygon, [`crate::exact`]).
 //!
-//! Rows are computed for every grid point when the family is built, in parallel over grid
-//! points. Each point has two blocks of rows: the phase on its left and the phase on its right,
-//! which differ only at a support switch (both must hold there: the state is continuous).
+//! Rows are computed for every grid point (and segment middle) when the family is built, in
+//! parallel over blocks of consecutive points. Each point has two blocks of rows: the phase on
+//! its left and the phase on its right, which differ only at a support switch (both must hold
+//! there: the state is continuous).
 
 use crate::contact::Contact;
 use crate::dynamics::Evaluator;
@@ -186,8 +187,9 @@ impl ContactStability {
             threads,
             ..Default::default()
         };
-        // Rows at the grid points, and (if asked) at the middle of every segment.
-        let mut evaluate = |points: &[f64]| -> Result<Vec<Row>, ContactError> {
+        // Rows at the grid points, and (if asked) at the middle of every segment: at points
+        // `(index, s)`, the index naming the point in errors and seeding paper mode's samples.
+        let mut evaluate = |points: &[(usize, f64)]| -> Result<Vec<Row>, ContactError> {
             let mut rows = vec![Row::new(0.0, 0.0, -1.0); points.len() * 2 * half];
             if points.is_empty() {
                 return Ok(rows);
@@ -218,11 +220,12 @@ impl ContactStability {
                                 friction: Vec::new(),
                             };
                             for (j, point) in out.chunks_mut(2 * half).enumerate() {
-                                let i = c * chunk + j;
-                                w.projector.warm = i % WARM_BLOCK != 0;
+                                let at = c * chunk + j;
+                                w.projector.warm = at % WARM_BLOCK != 0;
+                                let (i, s) = points[at];
                                 w.point(
                                     i,
-                                    points[i],
+                                    s,
                                     path,
                                     schedule,
                                     act,
@@ -253,13 +256,32 @@ impl ContactStability {
             }
             Ok(rows)
         };
-        let rows = evaluate(grid)?;
         let middles: Vec<f64> = if options.midpoints {
             grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
         } else {
             Vec::new()
         };
-        let mid_rows = evaluate(&middles)?;
+        // In the order of s, so that each polygon starts from its neighbour's basis half a
+        // segment away (grid point i, the middle of segment i, grid point i + 1, …).
+        let mut points = Vec::with_capacity(grid.len() + middles.len());
+        for (i, &s) in grid.iter().enumerate() {
+            points.push((i, s));
+            if let Some(&m) = middles.get(i) {
+                points.push((i, m));
+            }
+        }
+        let all = evaluate(&points)?;
+        let block = 2 * half;
+        let mut rows = Vec::with_capacity(grid.len() * block);
+        let mut mid_rows = Vec::with_capacity(middles.len() * block);
+        for (k, point) in all.chunks(block).enumerate() {
+            let to = if middles.is_empty() || k % 2 == 0 {
+                &mut rows
+            } else {
+                &mut mid_rows
+            };
+            to.extend_from_slice(point);
+        }
         stats.seconds = started.elapsed().as_secs_f64();
         let verifier = Verifier::new(model, schedule.clone(), tau_max)?;
         let polygon_rows = options.mode == Mode::Exact;
