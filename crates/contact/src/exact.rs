@@ -243,8 +243,8 @@ impl Projector {
                 // A pivot at the same angle as the last that moves the projected vertex: the
                 // walk is crossing an edge of the polygon one lifted vertex at a time (the
                 // forces change along it), and the primal simplex for the direction just past
-                // it reaches the edge's far end in fewer pivots (1.6 % fewer instructions on
-                // the stairs' rows, 0.3 % on the flat demo's and G1's).
+                // it reaches the edge's far end in fewer pivots (1.3 % fewer instructions on
+                // the stairs' rows; about even on the flat demo's and G1's).
                 Turn::Pivot(phi) if phi == 0.0 && moved(from, &self.lp.w) => {
                     self.edges += 1;
                     true
