@@ -601,6 +601,25 @@ mod tests {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The support values of `walk` against cold LPs' optima in 64 directions `(cos t, sin t)`
+    /// and in `extra`, to 1e-9 of its extent.
+    fn assert_support_values(p: &mut Projector, walk: &[[f64; 2]], extra: f64) {
+        let extent = walk.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        let turn = (0..64).map(|k| 2.0 * std::f64::consts::PI * k as f64 / 64.0);
+        for t in turn.chain([extra]) {
+            let mut c = vec![0.0; p.lp.w.len()];
+            c[0] = t.cos();
+            c[1] = t.sin();
+            assert_eq!(p.lp.solve(&c, &p.bounds), Status::Optimal);
+            let lp = c[0] * p.lp.w[0] + c[1] * p.lp.w[1];
+            let best = walk
+                .iter()
+                .map(|v| c[0] * v[0] + c[1] * v[1])
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert!((lp - best).abs() <= 1e-9 * extent, "{t}: {lp} vs {best}");
+        }
+    }
+
     #[test]
     fn a_long_edge_is_crossed_by_a_re_solve() {
         // Cut by ṡ² + s̈ ≤ c, a row without forces: its edge of the polygon is the projection
@@ -622,22 +641,7 @@ mod tests {
             p.lp.load(&p.g, &p.h, n);
             let walk = p.walk().unwrap().expect("no numerical trouble");
             edges += p.edges;
-            let extent = walk.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-            for k in 0..=64 {
-                let t = if k == 64 {
-                    std::f64::consts::FRAC_PI_4
-                } else {
-                    2.0 * std::f64::consts::PI * k as f64 / 64.0
-                };
-                let d = [t.cos(), t.sin(), 0.0, 0.0, 0.0];
-                assert_eq!(p.lp.solve(&d, &p.bounds), Status::Optimal);
-                let lp = d[0] * p.lp.w[0] + d[1] * p.lp.w[1];
-                let best = walk
-                    .iter()
-                    .map(|v| d[0] * v[0] + d[1] * v[1])
-                    .fold(f64::NEG_INFINITY, f64::max);
-                assert!((lp - best).abs() <= 1e-9 * extent, "{t}: {lp} vs {best}");
-            }
+            assert_support_values(&mut p, &walk, std::f64::consts::FRAC_PI_4);
         }
         assert!(edges >= 10, "{edges} re-solves along edges in 40 walks");
     }
@@ -652,19 +656,7 @@ mod tests {
             assert!(walk.len() >= 3);
             let refined = p.refine().unwrap();
             let extent = walk.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-            for k in 0..64 {
-                let t = 2.0 * std::f64::consts::PI * k as f64 / 64.0;
-                let mut c = [0.0; 5];
-                c[0] = t.cos();
-                c[1] = t.sin();
-                assert_eq!(p.lp.solve(&c, &p.bounds), Status::Optimal);
-                let lp = c[0] * p.lp.w[0] + c[1] * p.lp.w[1];
-                let best = walk
-                    .iter()
-                    .map(|v| c[0] * v[0] + c[1] * v[1])
-                    .fold(f64::NEG_INFINITY, f64::max);
-                assert!((lp - best).abs() <= 1e-9 * extent, "{t}: {lp} vs {best}");
-            }
+            assert_support_values(&mut p, &walk, 0.0);
             // The refinement is an inner approximation to TOL of the walk's polygon.
             for v in &refined {
                 assert!(signed_distance(&walk, *v) >= -1e-9 * extent);
