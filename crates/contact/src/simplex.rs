@@ -250,8 +250,7 @@ impl Simplex {
         self.set_basis(basis);
         let solved = self.vertex() && {
             self.ensure_slacks();
-            let live = self.dense.iter().chain(&self.units);
-            let feasible = live.into_iter().all(|&i| self.slacks[i] >= -FEAS_TOL);
+            let feasible = self.live_slacks_above(-FEAS_TOL);
             self.apply_transpose_into_lambda(c);
             let scale = largest_cost(c);
             let status = if feasible {
@@ -385,8 +384,7 @@ impl Simplex {
         // Every row's slack: the walk's vertices are checked feasible as it goes (the basis
         // rows' slacks are zero).
         self.ensure_slacks();
-        let live = self.dense.iter().chain(&self.units);
-        if live.into_iter().any(|&i| self.slacks[i] < -WALK_TOL) {
+        if !self.live_slacks_above(-WALK_TOL) {
             return Turn::Failed;
         }
         match self.ratio_test() {
@@ -437,6 +435,12 @@ impl Simplex {
             }
             self.slacks_valid = true;
         }
+    }
+
+    /// Whether every live row's kept slack is at least `least` (needs current slacks).
+    fn live_slacks_above(&self, least: f64) -> bool {
+        let live = self.dense.iter().chain(&self.units);
+        live.into_iter().all(|&i| self.slacks[i] >= least)
     }
 
     /// `self.product = G x` over the rows in `dense`, by sweeps down four columns at a time
@@ -1200,9 +1204,8 @@ pub(crate) mod tests {
         let mut rnd = uniform(5);
         for n in [1, 3, 4, 7, 9] {
             let m = 3 * n + 5;
-            let g: Vec<f64> = (0..m * n).map(|_| rnd()).collect();
+            let mut g: Vec<f64> = (0..m * n).map(|_| rnd()).collect();
             let mut h: Vec<f64> = (0..m).map(|_| 1.0 + rnd().abs()).collect();
-            let mut g = g;
             let mut bounds = Vec::new();
             push_bounds(&mut g, &mut h, n, |_| (10.0, 10.0), &mut bounds);
             let mut lp = Simplex::default();
