@@ -10,8 +10,9 @@ contacts (μ = 0.8, f_min = 10 N per sole corner) and torque limits, one thread:
 - exact mode with the segment middles (the default) and paper mode (its three samples):
   `Retimer.contact_stability`'s own seconds, per grid point, in RNEA-times;
 - one exact verification of a state: `Retimed.verify_contacts` of P2's exact retiming through
-  the switches at 50 Hz (the margin and the torque-ratio LPs at every sample and grid point),
-  its wall time per state, in RNEA-times.
+  the switches at 50 Hz (the margin LP at every sample and grid point, the torque-ratio LP at
+  every sample and where a grid point's may be the worst), its wall time per state, in
+  RNEA-times.
 
 Pinocchio's RNEA (free-flyer base) is timed by `benches/pinocchio/rnea.cpp` built against the
 pip wheel (`build.sh`, -O3 -march=native); the programs take turns in each round and the
@@ -104,7 +105,7 @@ def main() -> int:
     print(f"  paper rows (three samples):   {m[5]:.3f} s, {m[2]:.0f} RNEA-times per grid point")
     print(
         f"  exact verification:           {m[6] * 1e6:.1f} µs, {m[3]:.1f} RNEA-times per state"
-        " (margin and torque ratio)"
+        " (a whole verify_contacts)"
     )
     return 0
 

@@ -728,7 +728,8 @@ impl Retimed {
     /// `ContactReport`). The ZMP is judged in `polygons` (as in `Retimer.zmp`), in a disc of
     /// `disc_radius`, or by default in the support polygon of the active contacts; the floor
     /// at `floor_height`. The states are checked on `threads` threads (0: one per core), with
-    /// the same report for any count.
+    /// the same report for any count. The torque ratio is solved at every sample (the series)
+    /// and at the grid points whose ratio may exceed the samples' worst (the report's worst).
     #[pyo3(signature = (
         robot, schedule, tau_max, dt = 0.01, polygons = None, disc_radius = None, disc_edges = 16,
         floor_height = 0.0, threads = 0

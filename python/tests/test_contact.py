@@ -428,6 +428,70 @@ def test_retimed_motion_verifies_and_exact_is_not_slower(pairs, name):
     assert durations["exact", "paper"] <= durations["paper", "paper"] * (1 + 1e-9), durations
 
 
+def highs_least_ratio(dyn, tau, contacts, tau_max, slack):
+    """HiGHS: the least `r` with a force f such that J_Cuᵀ f = ID_u, friction and f_min hold up
+    to `slack` (N) and |ID_a − J_Caᵀ f| ≤ r τ_max (the torque ratio of `verify_contacts`)."""
+    k = dyn.jc.shape[0] // 3
+    rows, rhs = friction_rows(contacts, k)
+    limited = np.isfinite(tau_max)
+    limited[:6] = False
+    jca, limit = dyn.jc.T[limited], tau_max[limited][:, None]
+    res = linprog(
+        np.r_[np.zeros(3 * k), 1.0],
+        A_ub=np.block([[rows, np.zeros((len(rows), 1))], [-jca, -limit], [jca, -limit]]),
+        b_ub=np.concatenate([rhs + slack, -tau[limited], tau[limited]]),
+        A_eq=np.c_[dyn.jc[:, :6].T, np.zeros(6)],
+        b_eq=tau[:6],
+        bounds=[(None, None)] * (3 * k) + [(0, None)],
+        method="highs",
+    )
+    assert res.status == 0, res.message
+    return res.fun
+
+
+def test_verified_torque_ratio_is_the_worst_over_every_state_by_highs(pairs):
+    """The report's torque ratio is the worst over the samples and every grid point (with the
+    s̈ of both adjacent segments), each state's by HiGHS on Pinocchio's dynamics: grid points
+    whose ratio cannot reach the samples' worst skip their LP, and none of them is missed."""
+    pair = pairs("g1")
+    contacts = feet("g1")
+    schedule = kr.ContactSchedule([(0.0, 3.0, contacts)])
+    path = sway_path(pair, seed=5)
+    tau_max = pair.robot.effort_limit * 0.7
+    retimer = kr.Retimer(path, 60)
+    retimer.contact_stability(pair.robot, schedule, tau_max)
+    result = retimer.solve()
+    report = result.verify_contacts(pair.robot, schedule, tau_max, dt=0.02)
+    assert report.grid_margin >= -1e-9, report
+    weight = sum(i.mass for i in pair.model.inertias) * np.linalg.norm(pair.model.gravity.linear)
+    grid, sd = result.grid, result.sd
+    states = []
+    for i, s in enumerate(grid):
+        q, qs, qss = grid_state(path, s)
+        for sdd in ([result.sdd_end[i - 1]] if i > 0 else []) + (
+            [result.sdd_start[i]] if i < len(grid) - 1 else []
+        ):
+            states.append((s, q, sd[i] * qs, sdd * qs + sd[i] ** 2 * qss, 1e-9 * weight))
+    _, qt, vt, at = result.sample(0.02)
+    series = report.series
+    for j in range(len(qt)):
+        # Friction relaxed by the margin's violation, and 1e-9 of the weight more (as ours).
+        slack = (max(0.0, -series.margin[j]) + 1e-9) * weight
+        states.append((series.s[j], qt[j], vt[j], at[j], slack))
+    ratios = []
+    for _, q, v, a, slack in states:
+        dyn = PinDynamics(pair, q, contacts)
+        ratios.append(highs_least_ratio(dyn, dyn.rnea(v, a), contacts, tau_max, slack))
+    ratios = np.array(ratios)
+    grid_ratios, timed = ratios[: -len(qt)], ratios[-len(qt) :]
+    np.testing.assert_allclose(series.torque_ratio, timed, rtol=1e-8)
+    assert report.torque_ratio == pytest.approx(ratios.max(), rel=1e-8), report
+    at = [r for (s, *_), r in zip(states, ratios) if s == report.torque_ratio_s]
+    assert max(at) == pytest.approx(ratios.max(), rel=1e-8), (report, at)
+    # The grid points' worst lies above the samples' (else no grid LP would be needed).
+    assert grid_ratios.max() > timed.max(), (grid_ratios.max(), timed.max())
+
+
 def test_support_switch_rows_hold_on_both_sides(pairs):
     pair = pairs("g1")
     soft = feet("g1", mu=0.8, f_min=10.0)

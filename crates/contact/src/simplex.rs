@@ -826,13 +826,140 @@ impl TorqueRows {
     }
 }
 
-/// `a · b`, summed in four lanes (which the compiler vectorises; a plain sum it cannot).
+/// Whether a basis is optimal for an LP `max c · w  s.t.  G w ≤ h` that is not loaded into a
+/// [`Simplex`]: the verification's LPs at consecutive states mostly keep the last state's
+/// optimal basis, and this check costs an LU of `G_B` and one pass over the rows, against a
+/// load, an inverse and the simplex's own checks (`docs/performance.md`).
+///
+/// The tolerances are the simplex's: every row feasible to `1e-10` of its norm, every
+/// multiplier above `−1e-12` of the largest cost. Unlike a loaded LP, the right sides are not
+/// tightened (no pivot follows), so the vertex is that of the rows as given.
+#[derive(Clone, Default)]
+pub struct BasisCheck {
+    /// `G_B` with unit rows, then its LU factors (`L` unit lower, below the diagonal).
+    lu: Vec<f64>,
+    swaps: Vec<usize>,
+    /// The vertex of the last basis found optimal.
+    pub w: Vec<f64>,
+    lambda: Vec<f64>,
+}
+
+impl BasisCheck {
+    /// Whether `basis` (one row of `G`, row-major `m x n`, per variable) is optimal for
+    /// `max c · w  s.t.  G w ≤ h`: its vertex feasible and its multipliers non-negative. If
+    /// so, the vertex is in [`BasisCheck::w`]. False for a basis of the wrong size, a row out
+    /// of range or a singular `G_B`.
+    pub fn optimal(&mut self, basis: &[usize], g: &[f64], h: &[f64], n: usize, c: &[f64]) -> bool {
+        let m = h.len();
+        if n == 0 || basis.len() != n || basis.iter().any(|&r| r >= m) {
+            return false;
+        }
+        self.lu.clear();
+        self.w.clear();
+        for &r in basis {
+            let row = &g[r * n..(r + 1) * n];
+            let norm = dot(row, row).sqrt();
+            if norm == 0.0 {
+                return false;
+            }
+            self.lu.extend(row.iter().map(|v| v / norm));
+            self.w.push(h[r] / norm);
+        }
+        self.swaps.resize(n, 0);
+        if !lu_factor(&mut self.lu, n, &mut self.swaps) {
+            return false;
+        }
+        self.lambda.clear();
+        self.lambda.extend_from_slice(c);
+        lu_solve(&self.lu, n, &self.swaps, &mut self.w);
+        lu_solve_transpose(&self.lu, n, &self.swaps, &mut self.lambda);
+        let least = -DUAL_TOL * largest_cost(c);
+        if self.lambda.iter().any(|&l| l < least) {
+            return false;
+        }
+        // The norm of a row only where its slack is negative: rarely.
+        g.chunks_exact(n).zip(h).all(|(row, &h_i)| {
+            let slack = h_i - dot(row, &self.w);
+            slack >= 0.0 || slack >= -FEAS_TOL * dot(row, row).sqrt()
+        })
+    }
+}
+
+/// LU factorization with partial pivoting of the row-major `n x n` matrix `a` in place
+/// (`swaps[k]`: the row swapped with row `k` at step `k`); false if a pivot is below
+/// `PIVOT_TOL` (the rows are normalized).
+fn lu_factor(a: &mut [f64], n: usize, swaps: &mut [usize]) -> bool {
+    for k in 0..n {
+        let (mut best, mut at) = (0.0, k);
+        for i in k..n {
+            let v = a[i * n + k].abs();
+            if v > best {
+                (best, at) = (v, i);
+            }
+        }
+        if best <= PIVOT_TOL {
+            return false;
+        }
+        swaps[k] = at;
+        if at != k {
+            for j in 0..n {
+                a.swap(k * n + j, at * n + j);
+            }
+        }
+        let (top, below) = a.split_at_mut((k + 1) * n);
+        let pivot = &top[k * n..];
+        let inv = 1.0 / pivot[k];
+        for row in below.chunks_exact_mut(n) {
+            let f = row[k] * inv;
+            row[k] = f;
+            if f != 0.0 {
+                row[k + 1..]
+                    .iter_mut()
+                    .zip(&pivot[k + 1..])
+                    .for_each(|(v, p)| *v -= f * p);
+            }
+        }
+    }
+    true
+}
+
+/// `x ← A⁻¹ x` from [`lu_factor`]'s factors of `A`.
+fn lu_solve(lu: &[f64], n: usize, swaps: &[usize], x: &mut [f64]) {
+    for (k, &p) in swaps.iter().enumerate() {
+        x.swap(k, p);
+    }
+    for i in 0..n {
+        let below: f64 = (0..i).map(|j| lu[i * n + j] * x[j]).sum();
+        x[i] -= below;
+    }
+    for i in (0..n).rev() {
+        let above: f64 = (i + 1..n).map(|j| lu[i * n + j] * x[j]).sum();
+        x[i] = (x[i] - above) / lu[i * n + i];
+    }
+}
+
+/// `x ← A⁻ᵀ x` from [`lu_factor`]'s factors of `A` (`P A = L U`, so `Aᵀ = Uᵀ Lᵀ P`).
+fn lu_solve_transpose(lu: &[f64], n: usize, swaps: &[usize], x: &mut [f64]) {
+    for i in 0..n {
+        let before: f64 = (0..i).map(|j| lu[j * n + i] * x[j]).sum();
+        x[i] = (x[i] - before) / lu[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let after: f64 = (i + 1..n).map(|j| lu[j * n + i] * x[j]).sum();
+        x[i] -= after;
+    }
+    for (k, &p) in swaps.iter().enumerate().rev() {
+        x.swap(k, p);
+    }
+}
+
 /// The largest `|c_j|` of an objective (at least `1e-300`): the scale of its multipliers'
 /// tolerances.
 fn largest_cost(c: &[f64]) -> f64 {
     c.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300)
 }
 
+/// `a · b`, summed in four lanes (which the compiler vectorises; a plain sum it cannot).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut lanes = [0.0; 4];
     let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
@@ -1102,6 +1229,58 @@ pub(crate) mod tests {
             repaired >= 10,
             "only {repaired} starts needed the shifted objective"
         );
+    }
+
+    #[test]
+    fn a_basis_check_agrees_with_the_simplex_from_that_basis() {
+        // Drifting random rows: the last optimal basis is checked on the new rows before they
+        // are loaded. Where the check finds it optimal, the simplex from it makes no pivot and
+        // reaches the same vertex; where not, the simplex pivots away from it.
+        let mut rnd = uniform(11);
+        let n = 5;
+        let base: Vec<(Vec<f64>, f64)> = (0..40)
+            .map(|_| ((0..n).map(|_| rnd()).collect(), 0.5 + rnd().abs()))
+            .collect();
+        let c: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        let (mut lp, mut check) = (Simplex::default(), BasisCheck::default());
+        let (mut kept, mut left) = (0, 0);
+        for step in 0..200 {
+            let t = 0.08 * step as f64;
+            let rows: Vec<(Vec<f64>, f64)> = base
+                .iter()
+                .enumerate()
+                .map(|(k, (g, h))| {
+                    let g = g.iter().map(|v| v + 0.3 * (t + k as f64).sin()).collect();
+                    (g, h + 0.2 * (1.7 * t + k as f64).cos())
+                })
+                .collect();
+            let (g, h, bounds) = boxed(&rows, n, 10.0);
+            let optimal = check.optimal(lp.basis(), &g, &h, n, &c);
+            let before = lp.basis().to_vec();
+            lp.load(&g, &h, n);
+            let pivots = lp.pivots;
+            assert_eq!(lp.solve_warm(&c, &bounds), Status::Optimal, "step {step}");
+            if optimal {
+                kept += 1;
+                assert_eq!(lp.pivots, pivots, "step {step}");
+                assert_eq!(lp.basis(), &before[..], "step {step}");
+                let gap =
+                    (check.w.iter().zip(&lp.w)).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(gap <= 1e-9, "step {step}: the vertices differ by {gap}");
+            } else if step > 0 {
+                left += 1;
+                assert!(lp.basis() != &before[..], "step {step}");
+            }
+        }
+        assert!(kept >= 20 && left >= 20, "{kept} bases kept, {left} left");
+        // A basis of the wrong size, a row out of range, a singular one: not optimal.
+        let (g, h, _) = small_lp();
+        assert!(!check.optimal(&[0], &g, &h, 2, &[1.0, 1.0]));
+        assert!(!check.optimal(&[0, 8], &g, &h, 2, &[1.0, 1.0]));
+        assert!(!check.optimal(&[4, 5], &g, &h, 2, &[1.0, 1.0]));
+        assert!(check.optimal(&[0, 1], &g, &h, 2, &[1.0, 1.0]));
+        assert!((check.w[0] - 1.6).abs() < 1e-12 && (check.w[1] - 1.2).abs() < 1e-12);
+        assert!(!check.optimal(&[0, 1], &g, &h, 2, &[1.0, -1.0]));
     }
 
     #[test]

@@ -7,7 +7,7 @@ use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::lp::{DenseProblem, Outcome};
 use crate::schedule::ContactSchedule;
-use crate::simplex::{push_bounds, Simplex, Status};
+use crate::simplex::{push_bounds, BasisCheck, Simplex, Status};
 use crate::system::{Actuation, PhaseSystem};
 use crate::zmp::ZmpRegion;
 use rbd::Model;
@@ -26,6 +26,8 @@ pub struct Verifier {
     /// One LP workspace per (number of contact points, margin or ratio), warm-started from the
     /// previous state's basis.
     lps: Vec<((usize, bool), Simplex)>,
+    /// Whether the previous state's basis is still optimal, checked before an LP is loaded.
+    check: BasisCheck,
     bounds: Vec<(usize, usize)>,
     fp: Vec<f64>,
     /// The first index of each contact's points among all the schedule's, and their number.
@@ -43,6 +45,24 @@ pub struct Verifier {
     /// The LP's objective, and `ID_l − J_l f_p` per limited joint.
     cost: Vec<f64>,
     tau_p: Vec<f64>,
+}
+
+/// One state's figures ([`Verifier::assess`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateCheck {
+    /// The contact-force margin ([`Verifier::margin`]).
+    pub margin: f64,
+    /// The least worst torque ratio ([`Verifier::torque_ratio`]); `None` where it was not
+    /// solved for, being below the least ratio asked about.
+    pub ratio: Option<f64>,
+    /// The ZMP on the floor (world `xy`), if asked for and the normal force is positive.
+    pub zmp: Option<[f64; 2]>,
+}
+
+impl StateCheck {
+    fn new(margin: f64, ratio: Option<f64>, zmp: Option<[f64; 2]>) -> StateCheck {
+        StateCheck { margin, ratio, zmp }
+    }
 }
 
 /// Bound on each nullspace coordinate of the forces, times the robot's weight.
@@ -67,6 +87,7 @@ impl Verifier {
             weight,
             base: BaseSolution::default(),
             lps: Vec::new(),
+            check: BasisCheck::default(),
             bounds: Vec::new(),
             fp: Vec::new(),
             z: Vec::new(),
@@ -118,6 +139,11 @@ impl Verifier {
     /// [`Verifier::margin`], then [`Verifier::torque_ratio`] with the margin's violation as
     /// its slack, and (if `z0` is given) [`Verifier::zmp`] on the floor at `z0`: the same
     /// values, from one inverse dynamics and, off a support switch, one load of the phase.
+    ///
+    /// The torque ratio is given where it may reach `least_ratio` (`−∞`: everywhere). Off a
+    /// support switch, the margin's forces meet the torque ratio's rows, so their worst ratio
+    /// bounds it from above; where that bound is below `least_ratio` by more than `1e-9`, the
+    /// torque-ratio LP is not solved (`None`).
     pub fn assess(
         &mut self,
         q: &[f64],
@@ -125,7 +151,8 @@ impl Verifier {
         a: &[f64],
         s: f64,
         z0: Option<f64>,
-    ) -> Result<(f64, f64, Option<[f64; 2]>), ContactError> {
+        least_ratio: f64,
+    ) -> Result<StateCheck, ContactError> {
         self.eval
             .inverse_dynamics(q, v, a)
             .map_err(|e| ContactError::Input(e.to_string()))?;
@@ -134,18 +161,32 @@ impl Verifier {
         if count > 1 {
             let m = self.worst_loaded(q, s, true, 0.0)?;
             let ratio = self.worst_loaded(q, s, false, (-m).max(0.0))?;
-            return Ok((m, ratio, zmp));
+            return Ok(StateCheck::new(m, Some(ratio), zmp));
         }
         self.sys
             .load(&mut self.eval, q, &self.schedule, phases[0], &self.act)?;
         if !self.base.factor(&self.sys) {
             self.fp.clear();
-            return Ok((f64::NEG_INFINITY, f64::INFINITY, zmp));
+            return Ok(StateCheck::new(f64::NEG_INFINITY, Some(f64::INFINITY), zmp));
         }
         self.products();
         let m = self.solve_factored(true, 0.0);
+        if m > f64::NEG_INFINITY && self.forces_ratio() + 1e-9 < least_ratio {
+            return Ok(StateCheck::new(m, None, zmp));
+        }
         let ratio = self.solve_factored(false, (-m).max(0.0));
-        Ok((m, ratio, zmp))
+        Ok(StateCheck::new(m, Some(ratio), zmp))
+    }
+
+    /// The worst torque ratio `max_l |τ_l| / τ_max,l` of the last LP's forces `f_p + N z`.
+    fn forces_ratio(&self) -> f64 {
+        let free = self.base.free;
+        let rows = self.torque_nullspace.chunks_exact(free.max(1));
+        (rows.zip(&self.tau_p).zip(&self.act.tau_max))
+            .map(|((jn, tau_p), limit)| {
+                (tau_p - jn.iter().zip(&self.z).map(|(a, b)| a * b).sum::<f64>()).abs() / limit
+            })
+            .fold(0.0, f64::max)
     }
 
     fn worst(
@@ -289,16 +330,21 @@ impl Verifier {
             }
         };
         let lp = &mut self.lps[at].1;
-        lp.load(g, h, n);
         let c = &mut self.cost;
         c.clear();
         c.resize(n, 0.0);
         c[free] = if margin { 1.0 } else { -1.0 };
+        self.z.clear();
+        // The last state's optimal basis, if it still is, without loading the LP.
+        if self.check.optimal(lp.basis(), g, h, n, c) {
+            self.z.extend_from_slice(&self.check.w[..free]);
+            return self.check.w[free];
+        }
+        lp.load(g, h, n);
         let mut status = lp.solve_warm(c, &self.bounds);
         if status == Status::Failed {
             status = lp.solve(c, &self.bounds);
         }
-        self.z.clear();
         self.z.resize(free, 0.0);
         match status {
             Status::Optimal => {
@@ -522,25 +568,116 @@ pub struct ContactReport {
 /// States per block of [`verify_contacts`]. Each block starts its LPs cold and then warm-starts
 /// them from state to state, so the report does not depend on how many threads share the
 /// blocks.
-const VERIFY_BLOCK: usize = 64;
+const VERIFY_BLOCK: usize = 128;
 
 /// One state's check: contact-force margin, torque ratio, ZMP (if judged) and its distance to
 /// the edge of its region (positive inside).
 #[derive(Clone, Copy)]
 struct Assessment {
-    margin: f64,
-    ratio: f64,
-    zmp: Option<[f64; 2]>,
+    /// The torque ratio is `None` where below the sampled states' worst.
+    check: StateCheck,
     distance: f64,
 }
 
 /// A block's index and its states' checks, or the first error among them.
 type Block = (usize, Result<Vec<Assessment>, ContactError>);
 
+/// What [`verify_contacts`] checks every state against: the ZMP's region and floor (if the ZMP
+/// is judged) and the path.
+struct Checker<'a> {
+    model: &'a Arc<Model>,
+    region: &'a ZmpRegion,
+    zmp_floor: Option<f64>,
+    path: &'a dyn Path,
+}
+
+impl Checker<'_> {
+    /// [`Verifier::assess`] of every state `(s, ṡ, s̈, _)`, in blocks of [`VERIFY_BLOCK`]
+    /// shared by the threads (one per verifier, as many as there are blocks), with the ZMP's
+    /// distance to its region; the first error, by the states' order.
+    fn run(
+        &self,
+        states: &[(f64, f64, f64, bool)],
+        least_ratio: f64,
+        verifiers: &mut [Verifier],
+    ) -> Result<Vec<Assessment>, ContactError> {
+        let blocks = states.len().div_ceil(VERIFY_BLOCK);
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let worker = |verifier: &mut Verifier| -> Vec<Block> {
+            let mut done = Vec::new();
+            loop {
+                let b = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if b >= blocks {
+                    return done;
+                }
+                let block = &states[b * VERIFY_BLOCK..((b + 1) * VERIFY_BLOCK).min(states.len())];
+                done.push((b, self.block(block, least_ratio, verifier)));
+            }
+        };
+        let worker = &worker;
+        let used = verifiers.len().min(blocks);
+        let mut results: Vec<Block> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (verifiers[..used].iter_mut())
+                .map(|verifier| scope.spawn(move || worker(verifier)))
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().expect("a verification worker panicked"))
+                .collect()
+        });
+        results.sort_by_key(|(b, _)| *b);
+        let mut all = Vec::with_capacity(states.len());
+        for (_, block) in results {
+            all.extend(block?);
+        }
+        Ok(all)
+    }
+
+    /// One block's checks, its LPs started cold.
+    fn block(
+        &self,
+        block: &[(f64, f64, f64, bool)],
+        least_ratio: f64,
+        verifier: &mut Verifier,
+    ) -> Result<Vec<Assessment>, ContactError> {
+        verifier.forget();
+        let path = self.path;
+        let mut region_eval = Evaluator::new(self.model.clone(), self.region.max_points());
+        let (mut q, mut qs, mut qss) = (
+            vec![0.0; path.nq()],
+            vec![0.0; path.nv()],
+            vec![0.0; path.nv()],
+        );
+        let mut bodies = Vec::new();
+        let mut found = Vec::with_capacity(block.len());
+        for &(s, sd, sdd, _) in block {
+            path.eval(s, &mut q, &mut qs, &mut qss);
+            let (v, a) = crate::dynamics::retimed_state(&qs, &qss, sd, sdd);
+            let check = verifier.assess(&q, &v, &a, s, self.zmp_floor, least_ratio)?;
+            let distance = if self.zmp_floor.is_none() {
+                f64::NAN
+            } else if let Some(p) = check.zmp {
+                let polygons = self
+                    .region
+                    .polygons_at(s, &mut region_eval, &q, &mut bodies)?;
+                (polygons.iter())
+                    .map(|poly| poly.signed_distance(p))
+                    .fold(f64::INFINITY, f64::min)
+            } else {
+                f64::NEG_INFINITY
+            };
+            found.push(Assessment { check, distance });
+        }
+        Ok(found)
+    }
+}
+
 /// Checks `timing` on `path` at every `dt` and at every grid point (with the `s̈` of both
 /// adjacent segments). The ZMP (on the floor at height `floor`) is judged against `zmp` if
 /// given, else against the support polygon of the active contacts. The states are checked in
-/// blocks of 64 on `threads` threads (0: one per core); the report is the same for any count.
+/// blocks of 128 on `threads` threads (0: one per core), the samples first: the
+/// report is the same for any count. The torque-ratio LP of a grid point is solved only where
+/// it may exceed the samples' worst ([`Verifier::assess`]).
 #[allow(clippy::too_many_arguments)]
 pub fn verify_contacts(
     model: Arc<Model>,
@@ -579,81 +716,29 @@ pub fn verify_contacts(
     };
     let support = ZmpRegion::Support(schedule.clone());
     let region = zmp.unwrap_or(&support);
-    let blocks = states.len().div_ceil(VERIFY_BLOCK);
     let threads = match threads {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
     }
-    .clamp(1, blocks.max(1));
+    .clamp(1, states.len().div_ceil(VERIFY_BLOCK).max(1));
     // One verifier per thread, made here: bad limits or contacts are reported before any
     // thread starts.
-    let verifiers = (0..threads)
+    let mut verifiers = (0..threads)
         .map(|_| Verifier::new(model.clone(), schedule.clone(), tau_max))
         .collect::<Result<Vec<_>, _>>()?;
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let worker = |mut verifier: Verifier| -> Vec<Block> {
-        let mut region_eval = Evaluator::new(model.clone(), region.max_points());
-        let (nq, nv) = (path.nq(), path.nv());
-        let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
-        let mut bodies = Vec::new();
-        let mut done = Vec::new();
-        loop {
-            let b = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            if b >= blocks {
-                return done;
-            }
-            verifier.forget();
-            let block = &states[b * VERIFY_BLOCK..((b + 1) * VERIFY_BLOCK).min(states.len())];
-            let mut found = Vec::with_capacity(block.len());
-            for &(s, sd, sdd, _) in block {
-                path.eval(s, &mut q, &mut qs, &mut qss);
-                let (v, a) = crate::dynamics::retimed_state(&qs, &qss, sd, sdd);
-                let assessed = verifier
-                    .assess(&q, &v, &a, s, judge_zmp.then_some(floor))
-                    .and_then(|(margin, ratio, zmp)| {
-                        let distance = if !judge_zmp {
-                            f64::NAN
-                        } else if let Some(p) = zmp {
-                            region
-                                .polygons_at(s, &mut region_eval, &q, &mut bodies)?
-                                .iter()
-                                .map(|poly| poly.signed_distance(p))
-                                .fold(f64::INFINITY, f64::min)
-                        } else {
-                            f64::NEG_INFINITY
-                        };
-                        Ok(Assessment {
-                            margin,
-                            ratio,
-                            zmp,
-                            distance,
-                        })
-                    });
-                match assessed {
-                    Ok(a) => found.push(a),
-                    Err(e) => {
-                        done.push((b, Err(e)));
-                        break;
-                    }
-                }
-            }
-            if found.len() == block.len() {
-                done.push((b, Ok(found)));
-            }
-        }
+    let checker = Checker {
+        model: &model,
+        region,
+        zmp_floor: judge_zmp.then_some(floor),
+        path,
     };
-    let worker = &worker;
-    let mut results: Vec<Block> = std::thread::scope(|scope| {
-        let handles: Vec<_> = verifiers
-            .into_iter()
-            .map(|verifier| scope.spawn(move || worker(verifier)))
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("a verification worker panicked"))
-            .collect()
-    });
-    results.sort_by_key(|(b, _)| *b);
+    // The sampled states first, with every torque ratio (the series has them); then the grid
+    // points, whose torque ratios only count where they may exceed the samples' worst.
+    let mut assessed = checker.run(&states[..timed], f64::NEG_INFINITY, &mut verifiers)?;
+    let least = (assessed.iter())
+        .filter_map(|a| a.check.ratio)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assessed.extend(checker.run(&states[timed..], least, &mut verifiers)?);
     let inf = f64::INFINITY;
     let mut r = ContactReport {
         margin: inf,
@@ -668,30 +753,28 @@ pub fn verify_contacts(
         samples: states.len(),
         series: Vec::with_capacity(timed),
     };
-    let mut k = 0;
-    for (_, block) in results {
-        for a in block? {
-            let (s, _, _, on_grid) = states[k];
-            if a.margin < r.margin {
-                (r.margin, r.margin_s) = (a.margin, s);
-            }
-            if on_grid && a.margin < r.grid_margin {
-                (r.grid_margin, r.grid_margin_s) = (a.margin, s);
-            }
-            if a.ratio > r.torque_ratio {
-                (r.torque_ratio, r.torque_ratio_s) = (a.ratio, s);
-            }
-            if a.distance < r.zmp_margin {
-                (r.zmp_margin, r.zmp_margin_s) = (a.distance, s);
-            }
-            if on_grid {
-                r.grid_zmp_margin = r.grid_zmp_margin.min(a.distance);
-            } else {
-                let p = a.zmp.unwrap_or([f64::NAN; 2]);
-                r.series
-                    .push([times[k], s, a.margin, a.ratio, p[0], p[1], a.distance]);
-            }
-            k += 1;
+    for (a, &(s, _, _, on_grid)) in assessed.iter().zip(&states) {
+        let (a, distance) = (a.check, a.distance);
+        if a.margin < r.margin {
+            (r.margin, r.margin_s) = (a.margin, s);
+        }
+        if on_grid && a.margin < r.grid_margin {
+            (r.grid_margin, r.grid_margin_s) = (a.margin, s);
+        }
+        // A ratio not solved for is below the samples' worst, which is already counted.
+        let ratio = a.ratio.unwrap_or(f64::NEG_INFINITY);
+        if ratio > r.torque_ratio {
+            (r.torque_ratio, r.torque_ratio_s) = (ratio, s);
+        }
+        if distance < r.zmp_margin {
+            (r.zmp_margin, r.zmp_margin_s) = (distance, s);
+        }
+        if on_grid {
+            r.grid_zmp_margin = r.grid_zmp_margin.min(distance);
+        } else {
+            let p = a.zmp.unwrap_or([f64::NAN; 2]);
+            let t = times[r.series.len()];
+            r.series.push([t, s, a.margin, ratio, p[0], p[1], distance]);
         }
     }
     if !judge_zmp {
