@@ -4,7 +4,7 @@
 
 use rbd::{Data, Model};
 use std::sync::{Arc, Mutex};
-use topp::{Check, ConstraintFamily, Path, PathPoint, RetimeError, Row};
+use topp::{Check, ConstraintFamily, Path, PathPoint, Reads, RetimeError, Row};
 
 /// Grid points a torque-row thread takes at a time.
 const BLOCK: usize = 64;
@@ -200,6 +200,14 @@ impl ConstraintFamily for TorqueLimits {
                 out[2 * j] = Row::new(0.0, 0.0, -1.0);
                 out[2 * j + 1] = Row::new(0.0, 0.0, -1.0);
             }
+        }
+    }
+    /// Rows made in advance on the grid read nothing of the path there.
+    fn reads(&self) -> Reads {
+        if self.table.is_some() {
+            Reads::QS
+        } else {
+            Reads::ALL
         }
     }
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {
