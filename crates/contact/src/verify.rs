@@ -6,6 +6,7 @@ use crate::base::BaseSolution;
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::lp::{DenseProblem, Outcome};
+use crate::polygon::Polygon;
 use crate::schedule::ContactSchedule;
 use crate::simplex::{push_bounds, BasisCheck, Simplex, Status};
 use crate::system::{Actuation, PhaseSystem};
@@ -28,6 +29,8 @@ pub struct Verifier {
     lps: Vec<((usize, bool), Simplex)>,
     /// Whether the previous state's basis is still optimal, checked before an LP is loaded.
     check: BasisCheck,
+    /// Whether the last [`Verifier::assess`] loaded one phase (off a support switch).
+    one_phase: bool,
     bounds: Vec<(usize, usize)>,
     fp: Vec<f64>,
     /// The first index of each contact's points among all the schedule's, and their number.
@@ -88,6 +91,7 @@ impl Verifier {
             base: BaseSolution::default(),
             lps: Vec::new(),
             check: BasisCheck::default(),
+            one_phase: false,
             bounds: Vec::new(),
             fp: Vec::new(),
             z: Vec::new(),
@@ -158,6 +162,7 @@ impl Verifier {
             .map_err(|e| ContactError::Input(e.to_string()))?;
         let zmp = z0.and_then(|z0| crate::zmp::zmp_of(&self.eval.wrench[2], z0));
         let (phases, count) = self.phases(s);
+        self.one_phase = count == 1;
         if count > 1 {
             let m = self.worst_loaded(q, s, true, 0.0)?;
             let ratio = self.worst_loaded(q, s, false, (-m).max(0.0))?;
@@ -176,6 +181,13 @@ impl Verifier {
         }
         let ratio = self.solve_factored(false, (-m).max(0.0));
         Ok(StateCheck::new(m, Some(ratio), zmp))
+    }
+
+    /// The support polygon of the phase the last [`Verifier::assess`] loaded, from the contact
+    /// points it placed (the same as [`ZmpRegion::Support`]'s); `None` at a support switch.
+    pub fn support_polygon(&self) -> Option<Result<Polygon, ContactError>> {
+        self.one_phase
+            .then(|| crate::zmp::support_polygon(&self.eval.points))
     }
 
     /// The worst torque ratio `max_l |τ_l| / τ_max,l` of the last LP's forces `f_p + N z`.
@@ -276,14 +288,11 @@ impl Verifier {
         let (g, h) = (&mut self.a, &mut self.b);
         g.clear();
         h.clear();
-        let rows = 5 * self.sys.k;
-        g.resize(rows * n, 0.0);
-        for r in 0..rows {
-            let row = &mut g[r * n..(r + 1) * n];
-            row[..free].copy_from_slice(&self.friction_nullspace[r * free..(r + 1) * free]);
-            if margin {
-                row[free] = self.weight;
-            }
+        // Rows appended whole (a zeroed table written over cost a tenth of a state).
+        let friction = self.friction_nullspace.chunks_exact(free.max(1));
+        for row in friction.take(5 * self.sys.k) {
+            g.extend_from_slice(row);
+            g.push(if margin { self.weight } else { 0.0 });
         }
         // The torque-ratio LP holds friction up to its slack; 1e-9 of the weight more keeps a
         // state exactly on the friction boundary (margin 0) from reading as infeasible.
@@ -295,18 +304,12 @@ impl Verifier {
         h.extend(self.friction_p.iter().map(|v| slack - v));
         // τ_l = ID_l − J_l f_p − J_l N z. Margin: ±τ_l ≤ (1 − m) τ_max; ratio: ±τ_l ≤ r τ_max.
         let limited = self.act.limited.len();
-        g.resize(g.len() + 2 * limited * n, 0.0);
-        let torque_rows = g.len() - 2 * limited * n;
-        for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
+        for sign in [1.0, -1.0] {
             for l in 0..limited {
-                let start = torque_rows + (side * limited + l) * n;
                 let jn = &self.torque_nullspace[l * free..(l + 1) * free];
-                g[start..start + free]
-                    .iter_mut()
-                    .zip(jn)
-                    .for_each(|(g, t)| *g = -sign * t);
+                g.extend(jn.iter().map(|t| -sign * t));
                 let t = self.act.tau_max[l];
-                g[start + free] = if margin { t } else { -t };
+                g.push(if margin { t } else { -t });
                 h.push(if margin { t } else { 0.0 } - sign * self.tau_p[l]);
             }
         }
@@ -657,9 +660,11 @@ impl Checker<'_> {
             let distance = if self.zmp_floor.is_none() {
                 f64::NAN
             } else if let Some(p) = check.zmp {
-                let polygons = self
-                    .region
-                    .polygons_at(s, &mut region_eval, &q, &mut bodies)?;
+                // One phase's support polygon from the contact points the verifier placed.
+                let polygons = match (self.region, verifier.support_polygon()) {
+                    (ZmpRegion::Support(_), Some(polygon)) => vec![polygon?],
+                    _ => (self.region).polygons_at(s, &mut region_eval, &q, &mut bodies)?,
+                };
                 (polygons.iter())
                     .map(|poly| poly.signed_distance(p))
                     .fold(f64::INFINITY, f64::min)

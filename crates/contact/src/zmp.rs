@@ -134,13 +134,18 @@ impl ZmpRegion {
                 for phase in phases {
                     let contacts = schedule.phases()[phase].contacts.clone();
                     eval.contact_jacobian(q, schedule, &contacts).map_err(bad)?;
-                    let xy: Vec<[f64; 2]> = eval.points.iter().map(|p| [p.x, p.y]).collect();
-                    out.push(Polygon::convex_hull(&xy)?);
+                    out.push(support_polygon(&eval.points)?);
                 }
                 Ok(out)
             }
         }
     }
+}
+
+/// The convex hull of contact points' world `xy`: a phase's support polygon.
+pub fn support_polygon(points: &[Vector3<f64>]) -> Result<Polygon, ContactError> {
+    let xy: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
+    Polygon::convex_hull(&xy)
 }
 
 /// The ZMP of wrench `w = [F; N]` (world, at the origin) on the floor at height `z0`; `None`
