@@ -277,7 +277,7 @@ impl Simplex {
     }
 
     /// `basis` as the current basis (not factored).
-    fn set_basis(&mut self, basis: &[usize]) {
+    pub fn set_basis(&mut self, basis: &[usize]) {
         for &r in &self.basis {
             self.in_basis[r] = false;
         }

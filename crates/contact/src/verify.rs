@@ -27,6 +27,10 @@ pub struct Verifier {
     /// One LP workspace per (number of contact points, margin or ratio), warm-started from the
     /// previous state's basis.
     lps: Vec<((usize, bool), Simplex)>,
+    /// Per LP, its optimal basis before the last (consecutive states often alternate between
+    /// two; empty if none).
+    before: Vec<Vec<usize>>,
+    last: Vec<usize>,
     /// Whether the previous state's basis is still optimal, checked before an LP is loaded.
     check: BasisCheck,
     /// Whether the last [`Verifier::assess`] loaded one phase (off a support switch).
@@ -90,6 +94,8 @@ impl Verifier {
             weight,
             base: BaseSolution::default(),
             lps: Vec::new(),
+            before: Vec::new(),
+            last: Vec::new(),
             check: BasisCheck::default(),
             one_phase: false,
             bounds: Vec::new(),
@@ -109,6 +115,7 @@ impl Verifier {
     /// Drops the LPs' last bases: the next state's LPs start cold.
     pub fn forget(&mut self) {
         self.lps.iter_mut().for_each(|(_, lp)| lp.forget());
+        self.before.iter_mut().for_each(|b| b.clear());
     }
 
     /// The phases at `s`: one, or at a support switch the two sides (`l`, then `r`).
@@ -285,10 +292,65 @@ impl Verifier {
     fn solve_factored(&mut self, margin: bool, slack: f64) -> f64 {
         let free = self.base.free;
         let n = free + 1;
+        self.lp_rows(margin, slack);
+        let key = (self.sys.k, margin);
+        let at = match self.lps.iter().position(|(k, _)| *k == key) {
+            Some(at) => at,
+            None => {
+                self.lps.push((key, Simplex::default()));
+                self.before.push(Vec::new());
+                self.lps.len() - 1
+            }
+        };
+        self.z.clear();
+        if self.kept_basis_optimal(at) {
+            self.z.extend_from_slice(&self.check.w[..free]);
+            return self.check.w[free];
+        }
+        let (lp, g, h, c) = (&mut self.lps[at].1, &self.a, &self.b, &self.cost);
+        lp.load(g, h, n);
+        let mut status = lp.solve_warm(c, &self.bounds);
+        if status == Status::Failed {
+            status = lp.solve(c, &self.bounds);
+        }
+        self.z.resize(free, 0.0);
+        if status == Status::Optimal && self.last.len() == n && self.last != lp.basis() {
+            std::mem::swap(&mut self.before[at], &mut self.last);
+        }
+        match status {
+            Status::Optimal => {
+                self.z.copy_from_slice(&lp.w[..free]);
+                lp.w[free]
+            }
+            Status::Infeasible if margin => f64::NEG_INFINITY,
+            Status::Infeasible => f64::INFINITY,
+            // Numerical trouble in the simplex: the same LP on Clarabel.
+            _ => {
+                let m = self.b.len();
+                let cost: Vec<f64> = c.iter().map(|v| -v).collect();
+                let mut fallback = DenseProblem::new(n, 0, m, None);
+                match fallback.solve(&cost, &self.a, &self.b) {
+                    Outcome::Solved => {
+                        self.z.copy_from_slice(&fallback.z[..free]);
+                        fallback.z[free]
+                    }
+                    _ if margin => f64::NEG_INFINITY,
+                    _ => f64::INFINITY,
+                }
+            }
+        }
+    }
+
+    /// The rows `G w ≤ h` (in `a`, `b`), bounds and objective (`cost`) of the margin LP
+    /// (`w = (z, m)`) or the torque-ratio LP (`w = (z, r)`, friction relaxed by `slack` times
+    /// the weight) of the loaded, factored phase.
+    fn lp_rows(&mut self, margin: bool, slack: f64) {
+        let free = self.base.free;
+        let n = free + 1;
         let (g, h) = (&mut self.a, &mut self.b);
         g.clear();
         h.clear();
-        // Rows appended whole (a zeroed table written over cost a tenth of a state).
+        // Rows appended whole: written over a zeroed table they cost 4 % more instructions.
         let friction = self.friction_nullspace.chunks_exact(free.max(1));
         for row in friction.take(5 * self.sys.k) {
             g.extend_from_slice(row);
@@ -324,53 +386,30 @@ impl Verifier {
             }
         };
         push_bounds(g, h, n, bound, &mut self.bounds);
-        let key = (self.sys.k, margin);
-        let at = match self.lps.iter().position(|(k, _)| *k == key) {
-            Some(at) => at,
-            None => {
-                self.lps.push((key, Simplex::default()));
-                self.lps.len() - 1
-            }
-        };
+        self.cost.clear();
+        self.cost.resize(n, 0.0);
+        self.cost[free] = if margin { 1.0 } else { -1.0 };
+    }
+
+    /// Whether LP `at`'s last optimal basis, or the one before it (which then becomes the
+    /// last: consecutive states often alternate between two), is optimal for the rows of
+    /// [`Verifier::lp_rows`], checked without loading them; its vertex is in `check.w`. Else
+    /// `last` keeps the last basis for the solve to file as the one before.
+    fn kept_basis_optimal(&mut self, at: usize) -> bool {
+        let (g, h, c, n) = (&self.a, &self.b, &self.cost, self.cost.len());
         let lp = &mut self.lps[at].1;
-        let c = &mut self.cost;
-        c.clear();
-        c.resize(n, 0.0);
-        c[free] = if margin { 1.0 } else { -1.0 };
-        self.z.clear();
-        // The last state's optimal basis, if it still is, without loading the LP.
         if self.check.optimal(lp.basis(), g, h, n, c) {
-            self.z.extend_from_slice(&self.check.w[..free]);
-            return self.check.w[free];
+            return true;
         }
-        lp.load(g, h, n);
-        let mut status = lp.solve_warm(c, &self.bounds);
-        if status == Status::Failed {
-            status = lp.solve(c, &self.bounds);
+        let before = &mut self.before[at];
+        self.last.clear();
+        self.last.extend_from_slice(lp.basis());
+        if self.check.optimal(before, g, h, n, c) {
+            lp.set_basis(before);
+            std::mem::swap(before, &mut self.last);
+            return true;
         }
-        self.z.resize(free, 0.0);
-        match status {
-            Status::Optimal => {
-                self.z.copy_from_slice(&lp.w[..free]);
-                lp.w[free]
-            }
-            Status::Infeasible if margin => f64::NEG_INFINITY,
-            Status::Infeasible => f64::INFINITY,
-            // Numerical trouble in the simplex: the same LP on Clarabel.
-            _ => {
-                let m = self.b.len();
-                let cost: Vec<f64> = c.iter().map(|v| -v).collect();
-                let mut fallback = DenseProblem::new(n, 0, m, None);
-                match fallback.solve(&cost, &self.a, &self.b) {
-                    Outcome::Solved => {
-                        self.z.copy_from_slice(&fallback.z[..free]);
-                        fallback.z[free]
-                    }
-                    _ if margin => f64::NEG_INFINITY,
-                    _ => f64::INFINITY,
-                }
-            }
-        }
+        false
     }
 
     /// The feed-forward of the state `(q, v, a)` at `s`: the contact forces of the largest
