@@ -57,11 +57,13 @@ impl BaseSolution {
                 vj[j..].iter_mut().for_each(|x| *x /= vnorm);
             }
             for c in j..6 {
-                let cc = c * m;
-                let dot: f64 = (j..m).map(|r| vj[r] * a[cc + r]).sum();
-                for r in j..m {
-                    a[cc + r] -= 2.0 * dot * vj[r];
-                }
+                let column = &mut a[c * m + j..(c + 1) * m];
+                let dot: f64 = vj[j..].iter().zip(&*column).map(|(v, x)| v * x).sum();
+                let twice = 2.0 * dot;
+                column
+                    .iter_mut()
+                    .zip(&vj[j..])
+                    .for_each(|(x, v)| *x -= twice * v);
             }
         }
         let diag_max = diag.iter().fold(0.0f64, |x, d| x.max(d.abs()));
