@@ -885,27 +885,38 @@ impl BasisCheck {
     }
 }
 
+/// Step `k` of an elimination with partial pivoting on the row-major `n x n` matrix `a`: the
+/// row at or below `k` with the largest `|a_ik|` swapped into row `k`; its index, or `None` if
+/// that entry is below `PIVOT_TOL`.
+#[inline(always)]
+fn partial_pivot(a: &mut [f64], n: usize, k: usize) -> Option<usize> {
+    let (mut best, mut at) = (0.0, k);
+    for i in k..n {
+        let v = a[i * n + k].abs();
+        if v > best {
+            (best, at) = (v, i);
+        }
+    }
+    if best <= PIVOT_TOL {
+        return None;
+    }
+    if at != k {
+        for j in 0..n {
+            a.swap(k * n + j, at * n + j);
+        }
+    }
+    Some(at)
+}
+
 /// LU factorization with partial pivoting of the row-major `n x n` matrix `a` in place
 /// (`swaps[k]`: the row swapped with row `k` at step `k`); false if a pivot is below
 /// `PIVOT_TOL` (the rows are normalized).
 fn lu_factor(a: &mut [f64], n: usize, swaps: &mut [usize]) -> bool {
     for k in 0..n {
-        let (mut best, mut at) = (0.0, k);
-        for i in k..n {
-            let v = a[i * n + k].abs();
-            if v > best {
-                (best, at) = (v, i);
-            }
-        }
-        if best <= PIVOT_TOL {
+        let Some(at) = partial_pivot(a, n, k) else {
             return false;
-        }
+        };
         swaps[k] = at;
-        if at != k {
-            for j in 0..n {
-                a.swap(k * n + j, at * n + j);
-            }
-        }
         let (top, below) = a.split_at_mut((k + 1) * n);
         let pivot = &top[k * n..];
         let inv = 1.0 / pivot[k];
@@ -1008,22 +1019,10 @@ pub fn push_bounds(
 /// at `n = 19` (G1's verification LPs, docs/performance.md).
 fn invert(a: &mut [f64], n: usize, swaps: &mut [usize], pivot_row: &mut [f64]) -> bool {
     for k in 0..n {
-        let (mut best, mut at) = (0.0, k);
-        for i in k..n {
-            let v = a[i * n + k].abs();
-            if v > best {
-                (best, at) = (v, i);
-            }
-        }
-        if best <= PIVOT_TOL {
+        let Some(at) = partial_pivot(a, n, k) else {
             return false;
-        }
+        };
         swaps[k] = at;
-        if at != k {
-            for j in 0..n {
-                a.swap(k * n + j, at * n + j);
-            }
-        }
         // Row k becomes the pivot row over the pivot; its column k holds the inverse's.
         let inv = 1.0 / a[k * n + k];
         a[k * n + k] = 1.0;
@@ -1166,6 +1165,23 @@ pub(crate) mod tests {
         }
     }
 
+    /// `count` random rows `(g, h)` of width `n`, `h` in `[0.5, 1.5)`.
+    fn random_rows(rnd: &mut impl FnMut() -> f64, count: usize, n: usize) -> Vec<(Vec<f64>, f64)> {
+        (0..count)
+            .map(|_| ((0..n).map(|_| rnd()).collect(), 0.5 + rnd().abs()))
+            .collect()
+    }
+
+    /// `base` drifted to time `t`: every row's entries and right side moved along sines.
+    fn drifted(base: &[(Vec<f64>, f64)], t: f64) -> Vec<(Vec<f64>, f64)> {
+        (base.iter().enumerate())
+            .map(|(k, (g, h))| {
+                let g = g.iter().map(|v| v + 0.3 * (t + k as f64).sin()).collect();
+                (g, h + 0.2 * (1.7 * t + k as f64).cos())
+            })
+            .collect()
+    }
+
     #[test]
     fn a_start_neither_primal_nor_dual_feasible_is_repaired_on_a_shifted_objective() {
         // Random rows that drift, and an objective that turns, between consecutive solves: the
@@ -1174,21 +1190,12 @@ pub(crate) mod tests {
         // cold solve's optimum without starting over.
         let mut rnd = uniform(5);
         let n = 4;
-        let base: Vec<(Vec<f64>, f64)> = (0..30)
-            .map(|_| ((0..n).map(|_| rnd()).collect(), 0.5 + rnd().abs()))
-            .collect();
+        let base = random_rows(&mut rnd, 30, n);
         let mut lp = Simplex::default();
         let mut repaired = 0;
         for step in 0..60 {
             let t = 0.5 * step as f64;
-            let rows: Vec<(Vec<f64>, f64)> = base
-                .iter()
-                .enumerate()
-                .map(|(k, (g, h))| {
-                    let g = g.iter().map(|v| v + 0.3 * (t + k as f64).sin()).collect();
-                    (g, h + 0.2 * (1.7 * t + k as f64).cos())
-                })
-                .collect();
+            let rows = drifted(&base, t);
             let (g, h, bounds) = boxed(&rows, n, 10.0);
             let c: Vec<f64> = (0..n).map(|j| (t + j as f64).cos()).collect();
             lp.load(&g, &h, n);
@@ -1238,22 +1245,13 @@ pub(crate) mod tests {
         // reaches the same vertex; where not, the simplex pivots away from it.
         let mut rnd = uniform(11);
         let n = 5;
-        let base: Vec<(Vec<f64>, f64)> = (0..40)
-            .map(|_| ((0..n).map(|_| rnd()).collect(), 0.5 + rnd().abs()))
-            .collect();
+        let base = random_rows(&mut rnd, 40, n);
         let c: Vec<f64> = (0..n).map(|_| rnd()).collect();
         let (mut lp, mut check) = (Simplex::default(), BasisCheck::default());
         let (mut kept, mut left) = (0, 0);
         for step in 0..200 {
             let t = 0.08 * step as f64;
-            let rows: Vec<(Vec<f64>, f64)> = base
-                .iter()
-                .enumerate()
-                .map(|(k, (g, h))| {
-                    let g = g.iter().map(|v| v + 0.3 * (t + k as f64).sin()).collect();
-                    (g, h + 0.2 * (1.7 * t + k as f64).cos())
-                })
-                .collect();
+            let rows = drifted(&base, t);
             let (g, h, bounds) = boxed(&rows, n, 10.0);
             let optimal = check.optimal(lp.basis(), &g, &h, n, &c);
             let before = lp.basis().to_vec();
