@@ -200,11 +200,12 @@ impl Verifier {
     /// The worst torque ratio `max_l |τ_l| / τ_max,l` of the last LP's forces `f_p + N z`.
     fn forces_ratio(&self) -> f64 {
         let free = self.base.free;
-        let rows = self.torque_nullspace.chunks_exact(free.max(1));
-        (rows.zip(&self.tau_p).zip(&self.act.tau_max))
-            .map(|((jn, tau_p), limit)| {
-                (tau_p - jn.iter().zip(&self.z).map(|(a, b)| a * b).sum::<f64>()).abs() / limit
-            })
+        let torque = |l: usize| {
+            let jn = &self.torque_nullspace[l * free..(l + 1) * free];
+            self.tau_p[l] - jn.iter().zip(&self.z).map(|(a, b)| a * b).sum::<f64>()
+        };
+        (0..self.act.limited.len())
+            .map(|l| torque(l).abs() / self.act.tau_max[l])
             .fold(0.0, f64::max)
     }
 
@@ -351,9 +352,8 @@ impl Verifier {
         g.clear();
         h.clear();
         // Rows appended whole: written over a zeroed table they cost 4 % more instructions.
-        let friction = self.friction_nullspace.chunks_exact(free.max(1));
-        for row in friction.take(5 * self.sys.k) {
-            g.extend_from_slice(row);
+        for r in 0..5 * self.sys.k {
+            g.extend_from_slice(&self.friction_nullspace[r * free..(r + 1) * free]);
             g.push(if margin { self.weight } else { 0.0 });
         }
         // The torque-ratio LP holds friction up to its slack; 1e-9 of the weight more keeps a
