@@ -35,6 +35,6 @@ pub use stability::{
 };
 pub use verify::{
     feedforward, point_labels, verify_contacts, ContactReport, FeedForward, FeedForwardSeries,
-    Verifier,
+    StateCheck, Verifier,
 };
 pub use zmp::{Mode, ZmpRegion, ZmpRows};

@@ -276,7 +276,8 @@ impl Simplex {
         solved
     }
 
-    /// `basis` as the current basis (not factored).
+    /// `basis` (rows of the loaded LP, one per variable) as the current basis, not factored:
+    /// the next warm solve starts from it.
     pub fn set_basis(&mut self, basis: &[usize]) {
         for &r in &self.basis {
             self.in_basis[r] = false;

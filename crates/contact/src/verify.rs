@@ -719,9 +719,9 @@ impl Checker<'_> {
 /// Checks `timing` on `path` at every `dt` and at every grid point (with the `s̈` of both
 /// adjacent segments). The ZMP (on the floor at height `floor`) is judged against `zmp` if
 /// given, else against the support polygon of the active contacts. The states are checked in
-/// blocks of 128 on `threads` threads (0: one per core), the samples first: the
-/// report is the same for any count. The torque-ratio LP of a grid point is solved only where
-/// it may exceed the samples' worst ([`Verifier::assess`]).
+/// blocks of 128 on `threads` threads (0: one per core), the samples first; the report is the
+/// same for any count. The torque-ratio LP of a grid point is solved only where it may exceed
+/// the samples' worst ([`Verifier::assess`]).
 #[allow(clippy::too_many_arguments)]
 pub fn verify_contacts(
     model: Arc<Model>,
