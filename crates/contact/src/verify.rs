@@ -699,14 +699,17 @@ impl Checker<'_> {
             let distance = if self.zmp_floor.is_none() {
                 f64::NAN
             } else if let Some(p) = check.zmp {
-                // One phase's support polygon from the contact points the verifier placed.
-                let polygons = match (self.region, verifier.support_polygon()) {
-                    (ZmpRegion::Support(_), Some(polygon)) => vec![polygon?],
-                    _ => (self.region).polygons_at(s, &mut region_eval, &q, &mut bodies)?,
-                };
-                (polygons.iter())
-                    .map(|poly| poly.signed_distance(p))
-                    .fold(f64::INFINITY, f64::min)
+                match (self.region, verifier.support_polygon()) {
+                    // One phase's support polygon, from the contact points the verifier placed.
+                    (ZmpRegion::Support(_), Some(polygon)) => polygon?.signed_distance(p),
+                    _ => {
+                        let polygons =
+                            (self.region).polygons_at(s, &mut region_eval, &q, &mut bodies)?;
+                        (polygons.iter())
+                            .map(|poly| poly.signed_distance(p))
+                            .fold(f64::INFINITY, f64::min)
+                    }
+                }
             } else {
                 f64::NEG_INFINITY
             };
