@@ -1,6 +1,7 @@
 //! Dynamics benches on TALOS (free-flyer, nv = 38) and Panda (nv = 9): forward kinematics,
 //! RNEA, the path coefficients of the torque rows, CRBA, joint and frame Jacobians,
-//! centre-of-mass Jacobian. One seeded random state each.
+//! centre-of-mass Jacobian. One seeded random state each; on Panda also the path coefficients
+//! at `rbd::LANES` points a call.
 //! `cargo bench --bench dynamics`; compare with Pinocchio through `benches/pinocchio/run.sh`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -50,6 +51,26 @@ fn dynamics(c: &mut Criterion) {
                 .unwrap();
             })
         });
+        // The same at LANES points a call (fixed-base models only): time a call / LANES for
+        // the time a point.
+        if let Some(mut work) = rbd::PathLanes::new(&model) {
+            let lanes = rbd::LANES;
+            let (q4, v4, a4) = (q.repeat(lanes), v.repeat(lanes), a.repeat(lanes));
+            let mut out = vec![0.0; lanes * 3 * v.len()];
+            c.bench_function(&format!("{name}/path_inverse_dynamics_lanes"), |b| {
+                b.iter(|| {
+                    rbd::path_inverse_dynamics_lanes(
+                        &model,
+                        &mut work,
+                        black_box(&q4),
+                        black_box(&v4),
+                        black_box(&a4),
+                        &mut out,
+                    )
+                    .unwrap();
+                })
+            });
+        }
         c.bench_function(&format!("{name}/crba"), |b| {
             b.iter(|| {
                 rbd::crba(&model, &mut data, black_box(q)).unwrap();

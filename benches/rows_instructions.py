@@ -9,6 +9,11 @@ one `Retimer.contact_stability(mode="exact")` call, run under callgrind in a chi
 Counts the instructions of the row threads (everything under the threads' start, which on one
 thread is the rows alone) and prints them per grid point and per contact point in force, and
 the stairs / flat ratio of the last (issue 19's cost figure, by instructions).
+
+`--same-spacing` grids each scene with the flat scene's spacing at N = 1000 instead (the
+stairs' path is about twice as long, so N = 1000 puts its grid points twice as far apart and
+each polygon's warm start farther from the last): it separates what the grid's density costs
+from what the scene's contacts cost.
 """
 
 import argparse
@@ -22,7 +27,7 @@ import tempfile
 SCENES = ("flat", "stairs", "g1")
 
 
-def child(scene: str) -> None:
+def child(scene: str, same_spacing: bool) -> None:
     import kinoretime as kr
     from kinoretime import experiment
 
@@ -30,8 +35,12 @@ def child(scene: str) -> None:
         ref = experiment.stairs_reference()
     else:
         ref = experiment.reference(experiment.HUMANOIDS["g1" if scene == "g1" else "kino4"]())
+    n = 1000
+    if same_spacing:
+        flat = experiment.reference(experiment.HUMANOIDS["kino4"]())
+        n = round(1000 * ref.duration / flat.duration)
     params = experiment.PARAMETER_SETS["P2"]
-    grid = ref.grid(1000)
+    grid = ref.grid(n)
     schedule = ref.schedule(params["mu"], params["f_min"])
     tau = ref.robot.effort_limit * params["torque"]
     retimer = kr.Retimer(ref.path, grid)
@@ -39,13 +48,14 @@ def child(scene: str) -> None:
     print(len(grid), ref.contact_points(grid))
 
 
-def count(scene: str) -> tuple[int, int, float]:
+def count(scene: str, same_spacing: bool) -> tuple[int, int, float]:
     """(instructions of the row threads, grid points, mean contact points in force)."""
     out = tempfile.mktemp(prefix="callgrind.")
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     run = subprocess.run(
         ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable]
-        + [__file__, "--child", scene],
+        + [__file__, "--child", scene]
+        + (["--same-spacing"] if same_spacing else []),
         env=env,
         check=True,
         capture_output=True,
@@ -65,23 +75,24 @@ def count(scene: str) -> tuple[int, int, float]:
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--scenes", default="flat,stairs")
+    parser.add_argument("--same-spacing", action="store_true")
     parser.add_argument("--child", choices=SCENES)
     args = parser.parse_args()
     if args.child:
-        child(args.child)
+        child(args.child, args.same_spacing)
         return 0
     if shutil.which("valgrind") is None:
         print("valgrind is needed (apt install valgrind)", file=sys.stderr)
         return 1
     per_point = {}
     for scene in args.scenes.split(","):
-        instructions, points, contacts = count(scene)
+        instructions, points, contacts = count(scene, args.same_spacing)
         per_point[scene] = instructions / points / contacts
         print(
             f"{scene:6s} {instructions / 1e6:8.1f} M instructions,"
             f" {instructions / points / 1e3:.0f} k per grid point,"
             f" {per_point[scene] / 1e3:.1f} k per grid point per contact point"
-            f" ({contacts:.2f} in force)"
+            f" ({contacts:.2f} in force, {points} grid points)"
         )
     if "flat" in per_point and "stairs" in per_point:
         print(f"stairs / flat per contact point: {per_point['stairs'] / per_point['flat']:.3f}")

@@ -136,7 +136,27 @@ fn coefficients_on(
     let (nq, nv, n) = (model.nq(), model.nv(), ss.len());
     let (mut q, mut qs, mut qss) = (vec![0.0; n * nq], vec![0.0; n * nv], vec![0.0; n * nv]);
     path.eval_many(ss, &mut q, &mut qs, &mut qss);
-    for (i, point) in out.chunks_mut(3 * nv).enumerate() {
+    // A manipulator's points go LANES at a time (the same rows to round-off: rbd's tests); a
+    // group with a configuration the model refuses is done again point by point below.
+    let mut done = 0;
+    if let Some(mut work) = rbd::PathLanes::new(model) {
+        let lanes = rbd::LANES;
+        while done + lanes <= n {
+            let (at, point) = (
+                done * nq..(done + lanes) * nq,
+                done * nv..(done + lanes) * nv,
+            );
+            let coefficients = &mut out[3 * done * nv..3 * (done + lanes) * nv];
+            let (qs, qss) = (&qs[point.clone()], &qss[point]);
+            if rbd::path_inverse_dynamics_lanes(model, &mut work, &q[at], qs, qss, coefficients)
+                .is_err()
+            {
+                break;
+            }
+            done += lanes;
+        }
+    }
+    for (i, point) in out.chunks_mut(3 * nv).enumerate().skip(done) {
         let (a, rest) = point.split_at_mut(nv);
         let (b, g) = rest.split_at_mut(nv);
         let (q, qs, qss) = (

@@ -34,6 +34,7 @@ mod error;
 mod jacobian;
 mod joint;
 mod kinematics;
+mod lanes;
 mod model;
 mod rnea;
 mod spatial;
@@ -54,6 +55,7 @@ pub use kinematics::{
     forward_kinematics, forward_kinematics_second_order, frame_classical_acceleration,
     frame_placement, frame_velocity, Reference,
 };
+pub use lanes::{path_inverse_dynamics_lanes, PathLanes, LANES};
 pub use model::{Frame, Model};
 pub use rnea::{base_wrench, gravity, nonlinear_effects, path_inverse_dynamics, rnea};
 pub use spatial::{Force, Inertia, Motion, SE3};

@@ -106,3 +106,91 @@ fn point_jacobian_rows_are_the_point_jacobian() {
         }
     });
 }
+
+/// A fixed-base model of revolute and prismatic joints, with unaligned axes and rotated joint
+/// origins (the general paths of `local_placement`): a seven-joint arm.
+fn arm() -> Model {
+    let mut urdf = String::from(r#"<robot name="arm"><link name="l0"/>"#);
+    let axes = [
+        "0 0 1",
+        "0 1 0",
+        "0.6 0 0.8",
+        "1 0 0",
+        "0 0 1",
+        "0 1 0",
+        "0 0.8 0.6",
+    ];
+    for (k, axis) in axes.iter().enumerate() {
+        let kind = if k == 3 { "prismatic" } else { "revolute" };
+        urdf += &format!(
+            r#"<link name="l{c}"><inertial><origin xyz="0.02 -0.01 0.1" rpy="0.1 0.2 0.3"/>
+            <mass value="{m}"/><inertia ixx="0.03" ixy="0.001" ixz="-0.002" iyy="0.025"
+            iyz="0.0015" izz="0.02"/></inertial></link>
+            <joint name="j{c}" type="{kind}"><parent link="l{k}"/><child link="l{c}"/>
+            <origin xyz="0.01 0.02 0.15" rpy="{r} 0 0.1"/><axis xyz="{axis}"/>
+            <limit lower="-2" upper="2" effort="50" velocity="2"/></joint>"#,
+            c = k + 1,
+            m = 1.0 + 0.3 * k as f64,
+            r = 0.2 * (k % 3) as f64,
+        );
+    }
+    urdf += "</robot>";
+    rbd::model_from_urdf_str(&urdf, UrdfOptions::default()).unwrap()
+}
+
+#[test]
+fn lanes_equal_the_one_point_recursion() {
+    for model in [arm(), kino4(false)] {
+        let (nq, nv, lanes) = (model.nq(), model.nv(), rbd::LANES);
+        let mut data = Data::new(&model);
+        let mut work = rbd::PathLanes::new(&model).expect("revolute and prismatic joints");
+        for seed in 0..20 {
+            let (mut q, mut qs, mut qss) = (vec![], vec![], vec![]);
+            for k in 0..lanes as u64 {
+                q.extend_from_slice(rbd::random_configuration(&model, 10 * seed + k).as_slice());
+                qs.extend(values(nv, 10 * seed + k));
+                qss.extend(values(nv, 10 * seed + k + 500));
+            }
+            let mut out = vec![f64::NAN; lanes * 3 * nv];
+            rbd::path_inverse_dynamics_lanes(&model, &mut work, &q, &qs, &qss, &mut out).unwrap();
+            for k in 0..lanes {
+                let mut abg = vec![0.0; 3 * nv];
+                let (a, rest) = abg.split_at_mut(nv);
+                let (b, g) = rest.split_at_mut(nv);
+                let (qk, vk) = (&q[k * nq..(k + 1) * nq], k * nv..(k + 1) * nv);
+                rbd::path_inverse_dynamics(
+                    &model,
+                    &mut data,
+                    qk,
+                    &qs[vk.clone()],
+                    &qss[vk],
+                    [a, b, g],
+                )
+                .unwrap();
+                let ours = &out[k * 3 * nv..(k + 1) * 3 * nv];
+                let scale = abg.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                for (x, y) in ours.iter().zip(&abg) {
+                    assert!(
+                        (x - y).abs() <= 1e-14 * scale,
+                        "seed {seed}, point {k}: {x} {y}"
+                    );
+                }
+            }
+        }
+    }
+    // A free-flyer has no lanes; a wrong size and a bad configuration are errors.
+    assert!(rbd::PathLanes::new(&kino4(true)).is_none());
+    let model = arm();
+    let mut work = rbd::PathLanes::new(&model).unwrap();
+    let (nq, nv) = (model.nq(), model.nv());
+    let mut out = vec![0.0; rbd::LANES * 3 * nv];
+    let (q, v) = (vec![0.1; rbd::LANES * nq], vec![0.0; rbd::LANES * nv]);
+    assert!(
+        rbd::path_inverse_dynamics_lanes(&model, &mut work, &q[1..], &v, &v, &mut out).is_err()
+    );
+    let mut other = rbd::PathLanes::new(&kino4(false)).unwrap();
+    assert!(rbd::path_inverse_dynamics_lanes(&model, &mut other, &q, &v, &v, &mut out).is_err());
+    let mut bad = q.clone();
+    bad[nq + 2] = f64::NAN;
+    assert!(rbd::path_inverse_dynamics_lanes(&model, &mut work, &bad, &v, &v, &mut out).is_err());
+}
