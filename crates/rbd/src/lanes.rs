@@ -390,11 +390,16 @@ fn recursion(
         let placement = &mut work.placements[i];
         for k in 0..LANES {
             let li = j.local_placement(&q[k * nq + j.idx_q..]);
-            for r in 0..3 {
-                for c in 0..3 {
-                    placement.rotation[r][c].0[k] = li.rotation[(r, c)];
+            // Column-major arrays: fixed sizes, no index checks.
+            let (columns, t): ([[f64; 3]; 3], [f64; 3]) =
+                (li.rotation.into(), li.translation.into());
+            for (r, row) in placement.rotation.iter_mut().enumerate() {
+                for (c, lane) in row.iter_mut().enumerate() {
+                    lane.0[k] = columns[c][r];
                 }
-                placement.translation[r].0[k] = li.translation[r];
+            }
+            for (lane, value) in placement.translation.iter_mut().zip(t) {
+                lane.0[k] = value;
             }
         }
         let li = *placement;
