@@ -2,7 +2,7 @@
 //! `τ = A s̈ + B ṡ² + G` from [`rbd::path_inverse_dynamics`] (one recursion over the tree per
 //! path point, no mass matrix), two rows `±(A, B, G) − (0, 0, τ_max)` per limited joint.
 
-use rbd::{Data, Model};
+use rbd::{Data, Model, PathLanes};
 use std::sync::{Arc, Mutex};
 use topp::{Check, ConstraintFamily, Path, PathPoint, Reads, RetimeError, Row};
 
@@ -87,7 +87,15 @@ impl TorqueLimits {
         let mut coefficients = vec![0.0; 3 * nv * grid.len()];
         let model = &*family.model;
         let failed = if threads == 1 {
-            coefficients_on(model, &mut Data::new(model), path, grid, &mut coefficients)
+            let mut lanes = PathLanes::new(model);
+            coefficients_on(
+                model,
+                &mut Data::new(model),
+                &mut lanes,
+                path,
+                grid,
+                &mut coefficients,
+            )
         } else {
             // Blocks taken in turn, not one chunk a thread: on this machine a thread woken on
             // an idle core ran 1.5x slower than the caller for a chunk's time, and the even
@@ -98,9 +106,11 @@ impl TorqueLimits {
                 .zip(grid.chunks(BLOCK));
             let blocks = Mutex::new(blocks);
             let work = || {
-                let (mut failed, mut data) = (None, Data::new(model));
+                let (mut failed, mut data, mut lanes) =
+                    (None, Data::new(model), PathLanes::new(model));
                 while let Some((out, ss)) = blocks.lock().ok().and_then(|mut b| b.next()) {
-                    failed = failed.or(coefficients_on(model, &mut data, path, ss, out));
+                    failed =
+                        failed.or(coefficients_on(model, &mut data, &mut lanes, path, ss, out));
                 }
                 failed
             };
@@ -124,11 +134,13 @@ impl TorqueLimits {
     }
 }
 
-/// `A, B, G` (3 nv per point, row-major) at the path parameters `ss` into `out`, `data` the
-/// workspace; the first `s` whose configuration the model refuses, if any.
+/// `A, B, G` (3 nv per point, row-major) at the path parameters `ss` into `out`, `data` and
+/// `lanes` (a manipulator's, [`PathLanes::new`]) the workspaces; the first `s` whose
+/// configuration the model refuses, if any.
 fn coefficients_on(
     model: &Model,
     data: &mut Data,
+    lanes: &mut Option<PathLanes>,
     path: &dyn Path,
     ss: &[f64],
     out: &mut [f64],
@@ -139,7 +151,7 @@ fn coefficients_on(
     // A manipulator's points go LANES at a time (the same rows to round-off: rbd's tests); a
     // group with a configuration the model refuses is done again point by point below.
     let mut done = 0;
-    if let Some(mut work) = rbd::PathLanes::new(model) {
+    if let Some(work) = lanes {
         let lanes = rbd::LANES;
         while done + lanes <= n {
             let (at, point) = (
@@ -148,8 +160,7 @@ fn coefficients_on(
             );
             let coefficients = &mut out[3 * done * nv..3 * (done + lanes) * nv];
             let (qs, qss) = (&qs[point.clone()], &qss[point]);
-            if rbd::path_inverse_dynamics_lanes(model, &mut work, &q[at], qs, qss, coefficients)
-                .is_err()
+            if rbd::path_inverse_dynamics_lanes(model, work, &q[at], qs, qss, coefficients).is_err()
             {
                 break;
             }

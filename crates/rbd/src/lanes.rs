@@ -108,6 +108,12 @@ fn fixed_cross(c: &Vector3<f64>, a: V3) -> V3 {
     ]
 }
 
+/// `c` at every point.
+#[inline(always)]
+fn splat3(c: &Vector3<f64>) -> V3 {
+    [X::splat(c.x), X::splat(c.y), X::splat(c.z)]
+}
+
 /// `c v` with `c` the same at every point.
 #[inline(always)]
 fn fixed_scaled(c: &Vector3<f64>, v: X) -> V3 {
@@ -383,8 +389,7 @@ fn recursion(
     out: &mut [f64],
 ) {
     let (nq, nv) = (model.nq(), model.nv());
-    let g = -model.gravity;
-    work.gravity[0] = [X::splat(g.x), X::splat(g.y), X::splat(g.z)];
+    work.gravity[0] = splat3(&-model.gravity);
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let p = j.parent;
         let placement = &mut work.placements[i];
@@ -418,8 +423,7 @@ fn recursion(
         work.f_b[i] = apply(inertia, &ai).add(&cross_force(&vi, &momentum));
         work.f_a[i] = momentum;
         work.mass[i] = inertia.mass;
-        let lever = inertia.lever;
-        work.lever[i] = [X::splat(lever.x), X::splat(lever.y), X::splat(lever.z)];
+        work.lever[i] = splat3(&inertia.lever);
         work.v[i] = vi;
         work.a[i] = ai;
     }
