@@ -3,7 +3,7 @@
 //! Every supported joint has a constant motion subspace `S` in its own (child) frame, so the
 //! joint twist is `S v` and the generalised force on it is `Sᵀ f`.
 
-use crate::spatial::{axis_angle, quaternion_matrix, Force, Motion, SE3};
+use crate::spatial::{axis_angle, axis_sin_cos, quaternion_matrix, Force, Motion, SE3};
 use nalgebra::{Matrix3, Vector3};
 
 /// The kind of a joint, with its axis in the joint frame (unit length).
@@ -207,6 +207,22 @@ impl Joint {
                 SE3::new(p.rotation, p.translation + p.rotation * (axis * q[0]))
             }
             _ => p.compose(&self.kind.transform(q)),
+        }
+    }
+
+    /// [`Joint::local_placement`] of a revolute joint with `(sin q₀, cos q₀)` given as
+    /// `(s, c)`; of a prismatic joint from `q` (`(s, c)` unused).
+    #[inline(always)]
+    pub(crate) fn local_placement_turned(&self, q: &[f64], (s, c): (f64, f64)) -> SE3 {
+        let p = &self.placement;
+        match (self.kind, self.aligned) {
+            (JointKind::Revolute { .. }, Some((i, sign))) => {
+                SE3::new(turn_about_axis(&p.rotation, i, c, sign * s), p.translation)
+            }
+            (JointKind::Revolute { axis }, None) => {
+                p.compose(&SE3::new(axis_sin_cos(&axis, s, c), Vector3::zeros()))
+            }
+            _ => self.local_placement(q),
         }
     }
 

@@ -59,6 +59,80 @@ impl Mul<f64> for X {
     }
 }
 
+/// `x` beyond which [`sin_cos`] leaves a group of points to `f64::sin_cos`.
+const REDUCED_UP_TO: f64 = 1e5;
+
+/// `(sin x, cos x)` of each point, within two units in the last place of `f64::sin_cos`
+/// (`tests`), for `|x| ≤ 1e5` at every point (otherwise `f64::sin_cos` point by point).
+///
+/// `x = k π/2 + r` with `k` the nearest integer to `2x/π` and `|r| ≤ π/4`; `r` is taken off in
+/// three parts of `π/2` (the first two of 33 bits, so that `k` times them is exact), then
+/// `sin r` and `cos r` are the minimax polynomials of fdlibm's kernels, and `k mod 4` swaps
+/// and negates them. Four points in one pass cost a fifth of four calls to the library's
+/// `sin_cos` (`docs/performance.md`).
+#[inline(always)]
+fn sin_cos(x: X) -> (X, X) {
+    if !x.0.iter().all(|v| v.abs() <= REDUCED_UP_TO) {
+        let turns: [(f64, f64); LANES] = std::array::from_fn(|k| x.0[k].sin_cos());
+        return (
+            X(std::array::from_fn(|k| turns[k].0)),
+            X(std::array::from_fn(|k| turns[k].1)),
+        );
+    }
+    // π/2 = P1 + P2 + P3.
+    const P1: f64 = 1.5707963267341256;
+    const P2: f64 = 6.077100506303966e-11;
+    const P3: f64 = 2.0222662487959506e-21;
+    // Adding 1.5 × 2⁵² rounds to an integer, which the low bits of the sum then hold.
+    const ROUND: f64 = 6755399441055744.0;
+    const S: [f64; 6] = [
+        -0.16666666666666632,
+        0.00833333333332249,
+        -0.0001984126982985795,
+        2.7557313707070068e-06,
+        -2.5050760253406863e-08,
+        1.58969099521155e-10,
+    ];
+    const C: [f64; 6] = [
+        0.0416666666666666,
+        -0.001388888888887411,
+        2.480158728947673e-05,
+        -2.7557314351390663e-07,
+        2.087572321298175e-09,
+        -1.1359647557788195e-11,
+    ];
+    let shifted = x * std::f64::consts::FRAC_2_PI + X::splat(ROUND);
+    let k = shifted - X::splat(ROUND);
+    let r = x - k * P1 - k * P2 - k * P3;
+    let z = r * r;
+    let horner = |c: &[f64; 6]| {
+        c.iter()
+            .rev()
+            .skip(1)
+            .fold(X::splat(c[5]), |acc, &ci| acc * z + X::splat(ci))
+    };
+    let sin = r + r * z * horner(&S);
+    let half = z * 0.5;
+    let w = X::splat(1.0) - half;
+    let cos = w + ((X::splat(1.0) - w - half) + z * z * horner(&C));
+    // k mod 4: odd swaps sine and cosine; 2 and 3 negate the sine, 1 and 2 the cosine.
+    let turn = |k: usize| {
+        let quarter = shifted.0[k].to_bits();
+        let odd = (quarter & 1).wrapping_neg();
+        let (s, c) = (sin.0[k].to_bits(), cos.0[k].to_bits());
+        let (s, c) = ((s & !odd) | (c & odd), (c & !odd) | (s & odd));
+        (
+            f64::from_bits(s ^ ((quarter & 2) << 62)),
+            f64::from_bits(c ^ ((quarter.wrapping_add(1) & 2) << 62)),
+        )
+    };
+    let turns: [(f64, f64); LANES] = std::array::from_fn(turn);
+    (
+        X(std::array::from_fn(|k| turns[k].0)),
+        X(std::array::from_fn(|k| turns[k].1)),
+    )
+}
+
 /// A 3-vector, one per point.
 type V3 = [X; 3];
 /// A rotation, one per point, row-major.
@@ -393,8 +467,13 @@ fn recursion(
     for (i, j) in model.joints.iter().enumerate().skip(1) {
         let p = j.parent;
         let placement = &mut work.placements[i];
+        let (sin, cos) = if work.axes[i].revolute {
+            sin_cos(lane(q, nq, j.idx_q))
+        } else {
+            (X::default(), X::default())
+        };
         for k in 0..LANES {
-            let li = j.local_placement(&q[k * nq + j.idx_q..]);
+            let li = j.local_placement_turned(&q[k * nq + j.idx_q..], (sin.0[k], cos.0[k]));
             // Column-major arrays: fixed sizes, no index checks.
             let (columns, t): ([[f64; 3]; 3], [f64; 3]) =
                 (li.rotation.into(), li.translation.into());
@@ -460,6 +539,46 @@ fn recursion(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Units in the last place between `a` and the library's `b` (at least that of 2⁻¹⁰²²).
+    fn ulps(a: f64, b: f64) -> f64 {
+        (a - b).abs() / (f64::EPSILON * b.abs().max(f64::MIN_POSITIVE))
+    }
+
+    /// The lanes' sine and cosine against `f64::sin_cos`: seeded angles up to the reduction's
+    /// range, angles within round-off of multiples of `π/4`, and the fall-back beyond.
+    #[test]
+    fn sin_cos_is_the_library_s_to_two_units_in_the_last_place() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut angles = vec![0.0, -0.0, 1e-300, -1e-8, REDUCED_UP_TO, -REDUCED_UP_TO, 3e5];
+        for k in -400..=400 {
+            let at = k as f64 * std::f64::consts::FRAC_PI_4;
+            angles.extend([at, at.next_up(), at.next_down(), at + 1e-9]);
+        }
+        for scale in [1.0, 10.0, 1e3, REDUCED_UP_TO] {
+            angles.extend((0..20_000).map(|_| scale * (2.0 * uniform() - 1.0)));
+        }
+        let mut worst: f64 = 0.0;
+        for group in angles.chunks_exact(LANES) {
+            let (sin, cos) = sin_cos(X(group.try_into().unwrap()));
+            for (k, &x) in group.iter().enumerate() {
+                let (s, c) = x.sin_cos();
+                let error = ulps(sin.0[k], s).max(ulps(cos.0[k], c));
+                assert!(error <= 2.0, "sin_cos({x:e}): {error} ulps");
+                worst = worst.max(error);
+            }
+        }
+        assert!(
+            worst > 0.0,
+            "the polynomial and the library never differ: not exercised"
+        );
+    }
 
     /// The AVX2 build of the recursion and the portable one give the same bits (the same IEEE
     /// operations, four points or two an instruction).

@@ -17,6 +17,12 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
+    axis_sin_cos(axis, s, c)
+}
+
+/// [`axis_angle`] with the angle's sine `s` and cosine `c` given.
+#[inline]
+pub(crate) fn axis_sin_cos(axis: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
     let t = 1.0 - c;
     let (x, y, z) = (axis.x, axis.y, axis.z);
     Matrix3::new(
