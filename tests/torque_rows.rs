@@ -115,11 +115,28 @@ fn rows_made_on_the_grid_are_the_rows_of_each_point() {
         };
         let mut expected = vec![Row::default(); per_point];
         lazy.rows(&point, &mut expected);
-        // The same rows, whatever the threads that made them.
-        for table in &mut tables {
-            let mut rows = vec![Row::default(); per_point];
-            table.rows(&point, &mut rows);
-            assert_eq!(rows, expected, "s = {s}");
+        let made: Vec<Vec<Row>> = tables
+            .iter_mut()
+            .map(|table| {
+                let mut rows = vec![Row::default(); per_point];
+                table.rows(&point, &mut rows);
+                rows
+            })
+            .collect();
+        // The same bits whatever the threads that made them; the one-point recursion's rows
+        // to round-off (the table's come four points at a time,
+        // `rbd::path_inverse_dynamics_lanes`).
+        assert_eq!(made[0], made[1], "s = {s}");
+        let scale = expected
+            .iter()
+            .map(|r| r.a.abs().max(r.b.abs()).max(r.c.abs()))
+            .fold(0.0, f64::max);
+        for (got, want) in made[0].iter().zip(&expected) {
+            let error = (got.a - want.a)
+                .abs()
+                .max((got.b - want.b).abs())
+                .max((got.c - want.c).abs());
+            assert!(error <= 1e-14 * scale, "s = {s}: {got:?} against {want:?}");
         }
     }
     // Another grid's rows are refused.
