@@ -62,7 +62,9 @@ impl TorqueLimits {
 
     /// The same limits with the rows of every point of `grid` (the retimer's:
     /// [`topp::Retimer::add`] refuses any other) computed now, split over `threads` threads
-    /// (0: one per core). Points off the grid (the verification's) are computed when asked.
+    /// (0: one per core): the caller and threads of rayon's global pool (one per core, or
+    /// `RAYON_NUM_THREADS`), so at most one more than the pool has. The same rows for any
+    /// count. Points off the grid (the verification's) are computed when asked.
     pub fn on_grid(
         model: Arc<Model>,
         tau_max: Vec<f64>,
@@ -97,10 +99,10 @@ impl TorqueLimits {
                 &mut coefficients,
             )
         } else {
-            // Blocks taken in turn, not one chunk a thread: on this machine a thread woken on
-            // an idle core ran 1.5x slower than the caller for a chunk's time, and the even
-            // split waited for it (two threads were no faster than one; now 1.27-1.28x the
-            // speed of one, `benches/torque_threads.py`).
+            // Blocks taken in turn, not one chunk a thread: a thread that starts late takes
+            // fewer. The other threads come from rayon's pool, kept between calls: a thread
+            // spawned and joined for each call cost 55-70 µs here (a fifth of the rows at
+            // N = 1000), a job handed to the pool 18-24 µs (`docs/performance.md`).
             let blocks = coefficients
                 .chunks_mut(3 * nv * BLOCK)
                 .zip(grid.chunks(BLOCK));
@@ -115,14 +117,20 @@ impl TorqueLimits {
                 failed
             };
             // The caller works too; the first `s` refused is the least any thread found.
-            std::thread::scope(|scope| {
-                let workers: Vec<_> = (1..threads).map(|_| scope.spawn(work)).collect();
-                let mine = work();
-                let theirs = workers
-                    .into_iter()
-                    .map(|w| w.join().expect("a torque-row worker panicked"));
-                theirs.chain([mine]).flatten().min_by(f64::total_cmp)
-            })
+            let found = Mutex::new(Vec::with_capacity(threads));
+            let report = |failed: Option<f64>| {
+                if let (Some(s), Ok(mut found)) = (failed, found.lock()) {
+                    found.push(s);
+                }
+            };
+            rayon::in_place_scope(|scope| {
+                for _ in 1..threads {
+                    scope.spawn(|_| report(work()));
+                }
+                report(work());
+            });
+            let found = found.into_inner().unwrap_or_default();
+            found.into_iter().min_by(f64::total_cmp)
         };
         if let Some(s) = failed {
             return Err(RetimeError::Input(format!(
