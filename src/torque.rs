@@ -101,7 +101,7 @@ impl TorqueLimits {
         } else {
             // Blocks taken in turn, not one chunk a thread: a thread that starts late takes
             // fewer. The other threads come from rayon's pool, kept between calls: a thread
-            // spawned and joined for each call cost 55-70 µs here (a fifth of the rows at
+            // spawned and joined for each call cost 53-70 µs here (a fifth of the rows at
             // N = 1000), a job handed to the pool 18-24 µs (`docs/performance.md`).
             let blocks = coefficients
                 .chunks_mut(3 * nv * BLOCK)

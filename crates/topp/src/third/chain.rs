@@ -435,11 +435,11 @@ impl ChainLp {
         }
         let Workspace {
             it,
-            factors,
             affine,
             step,
             gz,
             rc,
+            ..
         } = ws;
         it.reset(nz, ne, m);
         affine.reset(nz, ne, m);
@@ -447,8 +447,6 @@ impl ChainLp {
         zeros(gz, m);
         zeros(rc, m);
         self.rows_times(&z, gz);
-        let scale_h = self.h.iter().fold(1.0f64, |a, h| a.max(h.abs()));
-        let scale_c = self.cost.iter().fold(1e-300f64, |a, c| a.max(c.abs()));
         let (least_slack, mu) = match duals {
             Some(_) => (WARM_SLACK, WARM_MU),
             None => (START_SLACK, START_MU),
@@ -467,6 +465,47 @@ impl ChainLp {
             }
             it.y.copy_from_slice(y);
         }
+        self.iterate(z, tolerance, ws)
+    }
+
+    /// Solves the program again to `tolerance` from the iterate of the last solve in `ws`
+    /// (`z`, the solution it returned, and its slacks and multipliers, taken as they are): a
+    /// tighter tolerance costs a few iterations more instead of a new start. `None` if `ws`
+    /// holds no iterate of this program's size.
+    pub fn resume(
+        &self,
+        z: Vec<f64>,
+        tolerance: f64,
+        ws: &mut Workspace,
+    ) -> Option<Result<Vec<f64>, ChainFailure>> {
+        let (nz, m, ne) = (2 * self.points, self.len(), self.eq.len());
+        let it = &ws.it;
+        if z.len() != nz || it.s.len() != m || it.lambda.len() != m || it.y.len() != ne {
+            return None;
+        }
+        ws.gz.fill(0.0);
+        self.rows_times(&z, &mut ws.gz);
+        Some(self.iterate(z, tolerance, ws))
+    }
+
+    /// The method's iterations from `z` and the slacks and multipliers in `ws.it`.
+    fn iterate(
+        &self,
+        mut z: Vec<f64>,
+        tolerance: f64,
+        ws: &mut Workspace,
+    ) -> Result<Vec<f64>, ChainFailure> {
+        let m = self.len();
+        let Workspace {
+            it,
+            factors,
+            affine,
+            step,
+            gz,
+            rc,
+        } = ws;
+        let scale_h = self.h.iter().fold(1.0f64, |a, h| a.max(h.abs()));
+        let scale_c = self.cost.iter().fold(1e-300f64, |a, c| a.max(c.abs()));
         let mut best_infeasibility = f64::INFINITY;
         let mut stalled = 0;
         for _ in 0..MAX_ITERATIONS {

@@ -63,6 +63,10 @@ const FLOOR: f64 = 1e-10;
 /// first fine LP, on the rows near it, left three times as many out.
 const COARSE: f64 = 1e-5;
 const FINE: f64 = 1e-9;
+/// The relative tolerance of the sequence's fine LPs: their solutions serve as points of
+/// linearisation and measure the gain; the LP whose profile is the result is solved again to
+/// [`FINE`] from its solution. A warm LP met 1e-6 in 3-5 iterations and 1e-9 in 7-9.
+const STEP: f64 = 1e-6;
 /// A row is left out of a fine LP where its slack at the previous profile exceeds this
 /// fraction of the largest of `|h|` and `|g| |z|`, and out of the first LP where it exceeds
 /// [`NEAR_COARSE`] at the second-order optimum; every row is checked at the solution.
@@ -188,7 +192,11 @@ pub fn solve(
         changed(stride * one.end, phases.end, stride),
     ];
     let mut last = f64::INFINITY;
-    let mut best: Option<Timing> = None;
+    // The shortest profile so far, with the LP it came from: its phases, its point of
+    // linearisation and its solution (at STEP).
+    let mut best: Option<(Timing, Phases, Vec<f64>, Vec<f64>)> = None;
+    // Whether the best profile is the last LP's, solved on the rows `buffers.near` still holds.
+    let mut best_is_last_near = false;
     // The profile the last LP ended at, feasible for the next LP while the phases stay.
     let mut at: Option<(Vec<f64>, Vec<f64>)> = None;
     for _ in 1..MAX_LPS {
@@ -221,19 +229,22 @@ pub fn solve(
         };
         // Cold: just inside, the previous profile scaled towards rest, which meets every row.
         let inside = previous.iter().map(|v| 0.9 * v).collect();
-        let solved = solve_near(lp, near, inside, FINE, buffers)
-            .or_else(|_| lp.solve(previous.clone(), None, FINE, &mut buffers.chain))
-            .or_else(|_| lp.solve(cold(), None, FINE, &mut buffers.chain));
-        let z = match solved {
-            Ok(z) => z,
+        best_is_last_near = false;
+        let near_solved = solve_near(lp, near, inside, STEP, buffers);
+        let from_near = near_solved.is_ok();
+        let solved = near_solved
+            .or_else(|_| lp.solve(previous.clone(), None, STEP, &mut buffers.chain))
+            .or_else(|_| lp.solve(cold(), None, STEP, &mut buffers.chain));
+        let (z, linearised_at) = match solved {
+            Ok(z) => (z, x_bar.clone()),
             Err(e) => {
                 let half: Vec<f64> = second.x.iter().map(|x| 0.5 * x).collect();
                 layout.lp(table, &jerk, (x_start, x_end), &half, &mut buffers.rows, lp);
-                match lp.solve(cold(), None, FINE, &mut buffers.chain) {
+                match lp.solve(cold(), None, STEP, &mut buffers.chain) {
                     Ok(z) => {
                         // Other rows: the last profile need not meet them, nor the way to it.
                         at = None;
-                        z
+                        (z, half)
                     }
                     Err(_) if best.is_some() => break,
                     Err(_) => return Err(failure(e, grid)),
@@ -247,9 +258,11 @@ pub fn solve(
         // ends the sequence like an LP that failed.
         let timed = match at.take() {
             Some((x0, b0)) => shortest_between(grid, second, phases, (&x0, &b0), (&x, &b)),
-            None => Timing::new(profile(grid, x.clone(), &b, second, phases)).map(|t| (x, b, t)),
+            None => {
+                Timing::new(profile(grid, x.clone(), &b, second, phases)).map(|t| (x, b, t, true))
+            }
         };
-        let (x, b, timing) = match timed {
+        let (x, b, timing, timing_is_lps) = match timed {
             Ok(timed) => timed,
             Err(_) if best.is_some() => break,
             Err(RetimeError::Infeasible { s, detail, .. }) => {
@@ -263,8 +276,11 @@ pub fn solve(
         let t = timing.duration();
         let next = layout.next_phases(&jerk, &x, &b, rest);
         let gained = t < last * (1.0 - GAIN);
-        if best.as_ref().is_none_or(|tb| t < tb.duration()) {
-            best = Some(timing);
+        if best.as_ref().is_none_or(|(tb, ..)| t < tb.duration()) {
+            // The timing of the LP's own solution (not of a point between it and the last
+            // one): only then is the profile the LP's, which the end solves again.
+            best_is_last_near = from_near && timing_is_lps;
+            best = Some((timing, phases, linearised_at, z));
         }
         last = t;
         if !gained && next == phases {
@@ -284,18 +300,54 @@ pub fn solve(
         phases = next;
         x_bar = x;
     }
-    Ok(best.expect("one fine LP was solved"))
+    let (timing, phases, x_bar, z) = best.expect("one fine LP was solved");
+    let layout = Layout::new(grid, 1, phases);
+    let timed = |z: Vec<f64>| {
+        let (x, b) = layout.expand(&z);
+        Timing::new(profile(grid, x, &b, second, phases)).ok()
+    };
+    // The best profile's LP to FINE: where it is the last LP's own solution, on the same rows
+    // from the method's last iterate (a few iterations), if the other rows still hold there.
+    if best_is_last_near {
+        if let Some(Ok(z)) = buffers.near.resume(z.clone(), FINE, &mut buffers.chain) {
+            lp.relative_slacks(&z, &mut buffers.slacks);
+            if buffers.slacks.iter().all(|s| *s >= -FINE) {
+                if let Some(timing) = timed(z) {
+                    return Ok(timing);
+                }
+            }
+        }
+    }
+    // Otherwise the LP set again, from its solution; should that fail, the profile at STEP
+    // stands.
+    layout.lp(
+        table,
+        &jerk,
+        (x_start, x_end),
+        &x_bar,
+        &mut buffers.rows,
+        lp,
+    );
+    let near = Near {
+        at: &z,
+        within: NEAR,
+        whole: [0, 0],
+    };
+    let polished = solve_near(lp, near, z.clone(), FINE, buffers)
+        .ok()
+        .and_then(timed);
+    Ok(polished.unwrap_or(timing))
 }
 
 /// The profile of least duration on the segment from `from` to `to` (both `(x, b)` meeting the
-/// same convex rows), by golden-section search, with its timing.
+/// same convex rows), by golden-section search, with its timing and whether it is `to`.
 fn shortest_between(
     grid: &[f64],
     second: &Profile,
     phases: Phases,
     from: (&[f64], &[f64]),
     to: (&[f64], &[f64]),
-) -> Result<(Vec<f64>, Vec<f64>, Timing), RetimeError> {
+) -> Result<(Vec<f64>, Vec<f64>, Timing, bool), RetimeError> {
     let at = |alpha: f64| {
         let mix = |a: &[f64], b: &[f64]| -> Vec<f64> {
             a.iter().zip(b).map(|(a, b)| a + alpha * (b - a)).collect()
@@ -311,7 +363,7 @@ fn shortest_between(
     let (end, x, b) = at(1.0);
     if end.is_finite() && at(1.0 - ratio.powi(SEARCH_STEPS as i32)).0 >= end {
         let timing = Timing::new(profile(grid, x.clone(), &b, second, phases))?;
-        return Ok((x, b, timing));
+        return Ok((x, b, timing, true));
     }
     let (mut lo, mut hi) = (0.0, 1.0);
     let (mut p, mut q) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
@@ -331,9 +383,12 @@ fn shortest_between(
     }
     // The ends too: the search brackets an interior minimum.
     let candidates = [0.0, 0.5 * (lo + hi), 1.0];
-    let (duration, x, b) = candidates
+    let (duration, x, b, alpha) = candidates
         .iter()
-        .map(|&alpha| at(alpha))
+        .map(|&alpha| {
+            let (duration, x, b) = at(alpha);
+            (duration, x, b, alpha)
+        })
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .expect("three candidates");
     if !duration.is_finite() {
@@ -342,7 +397,7 @@ fn shortest_between(
         ));
     }
     let timing = Timing::new(profile(grid, x.clone(), &b, second, phases))?;
-    Ok((x, b, timing))
+    Ok((x, b, timing, alpha == 1.0))
 }
 
 thread_local! {
