@@ -157,6 +157,27 @@ fn the_jerk_holds_between_grid_points() {
     }
 }
 
+/// The LPs of the sequence are solved to 1e-6, the result's to 1e-9: at the grid points the
+/// joints' speeds and accelerations are within their limits to 1e-10 of them (the profile of
+/// the sequence's last LP exceeded one by 3e-9).
+#[test]
+fn the_result_meets_the_second_order_rows_to_the_last_lp_s_tolerance() {
+    let mut worst = f64::NEG_INFINITY;
+    for seed in [1, 2, 3, 4] {
+        let path = spline(6, seed);
+        let mut retimer = retimer(path.clone(), 3.0, 8.0);
+        retimer.set_joint_jerk_limits(vec![40.0; 6]).unwrap();
+        let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        let times: Vec<f64> = retimer.grid().iter().map(|&s| timing.time_at(s)).collect();
+        let (_, qd, qdd) = timing.sample(path.as_ref(), &times);
+        let speed = qd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 3.0));
+        let acceleration = qdd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 8.0));
+        worst = worst.max(speed.max(acceleration) - 1.0);
+    }
+    assert!(worst <= 1e-10, "a limit exceeded by {worst:e} of it");
+    assert!(worst > -1e-6, "no limit binds: {worst:e}");
+}
+
 #[test]
 fn a_call_leaves_nothing_in_the_next_one_on_its_thread() {
     // The LPs' buffers stay on the thread for the next call: a problem solved after others

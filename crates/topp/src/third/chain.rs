@@ -480,7 +480,14 @@ impl ChainLp {
     ) -> Option<Result<Vec<f64>, ChainFailure>> {
         let (nz, m, ne) = (2 * self.points, self.len(), self.eq.len());
         let it = &ws.it;
-        if z.len() != nz || it.s.len() != m || it.lambda.len() != m || it.y.len() != ne {
+        let sizes = [
+            z.len(),
+            it.s.len(),
+            it.lambda.len(),
+            it.y.len(),
+            ws.gz.len(),
+        ];
+        if sizes != [nz, m, m, ne, m] {
             return None;
         }
         ws.gz.fill(0.0);
