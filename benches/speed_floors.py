@@ -37,19 +37,15 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 
 
-def run(args, env=None):
+def run(args):
     """Runs a bench, echoing its output; returns the output."""
     print(f"\n$ {' '.join(str(a) for a in args)}", flush=True)
-    out = subprocess.run(
-        [str(a) for a in args],
-        cwd=ROOT,
-        env=env,
-        check=True,
-        capture_output=True,
-        text=True,
-    ).stdout
-    print(out, end="", flush=True)
-    return out
+    done = subprocess.run([str(a) for a in args], cwd=ROOT, capture_output=True, text=True)
+    print(done.stdout, end="", flush=True)
+    if done.returncode != 0:
+        print(done.stderr, file=sys.stderr)
+        done.check_returncode()
+    return done.stdout
 
 
 def table_rows(out, names):
