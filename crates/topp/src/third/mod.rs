@@ -987,9 +987,10 @@ impl Layout {
                        data: Option<PathData<'_>>,
                        bounds: bool| {
             let xb = xb.max(floor);
+            // The tangent's slope and value per unit of the limit, once a place.
+            let (per_slope, per_h) = (1.0 / (2.0 * xb * xb.sqrt()), 1.5 / xb.sqrt());
             let mut push = |g: [f64; 4], j: f64, keep: bool| {
-                let slope = j / (2.0 * xb * xb.sqrt());
-                let h = 3.0 * j / (2.0 * xb.sqrt());
+                let (slope, h) = (j * per_slope, j * per_h);
                 for sign in [1.0, -1.0] {
                     let mut row = g.map(|v| sign * v);
                     for (r, c) in row.iter_mut().zip(&speed) {
@@ -1004,8 +1005,10 @@ impl Layout {
             }
             if let (Some(jmax), Some((qs, qss, qsss))) = (&jerk.limits.joint, data) {
                 let sensitive = (0..nv)
-                    .max_by(|&a, &b| (qs[a].abs() / jmax[a]).total_cmp(&(qs[b].abs() / jmax[b])))
-                    .unwrap_or(0);
+                    .map(|d| qs[d].abs() / jmax[d])
+                    .enumerate()
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .map_or(0, |(d, _)| d);
                 for d in 0..nv {
                     let keep = bounds && jerk.limits.path.is_none() && d == sensitive;
                     push(parts(qs[d], 3.0 * qss[d], qsss[d]), jmax[d], keep);
