@@ -137,14 +137,11 @@ pub fn solve(
     let Kept { buffers, lp } = &mut kept;
     let coarse = Layout::new(grid, stride, one);
     let coarse_x: Vec<f64> = coarse.nodes.iter().map(|&p| second.x[p]).collect();
-    coarse.lp(
-        table,
-        &jerk,
-        (x_start, x_end),
-        &coarse_x,
-        &mut buffers.rows,
-        lp,
-    );
+    // An LP of `layout` linearised at `x_bar`, set into `lp`.
+    let set = |layout: &Layout, x_bar: &[f64], rows: &mut Vec<ChainRow>, lp: &mut ChainLp| {
+        layout.lp(table, &jerk, (x_start, x_end), x_bar, rows, lp)
+    };
+    set(&coarse, &coarse_x, &mut buffers.rows, lp);
     let mut z0 = vec![0.0; 2 * coarse.s.len()];
     for (i, x) in coarse_x.iter().enumerate() {
         z0[2 * i] = 0.5 * x;
@@ -201,14 +198,7 @@ pub fn solve(
     let mut at: Option<(Vec<f64>, Vec<f64>)> = None;
     for _ in 1..MAX_LPS {
         let layout = Layout::new(grid, 1, phases);
-        layout.lp(
-            table,
-            &jerk,
-            (x_start, x_end),
-            &x_bar,
-            &mut buffers.rows,
-            lp,
-        );
+        set(&layout, &x_bar, &mut buffers.rows, lp);
         // Should the method not converge from near the last profile: all rows from it, then
         // from half the second-order profile; then the LP linearised at half the second-order
         // profile (near a profile that almost stops, the rows `x ≤ 3 x̄` and the jerk rows
@@ -239,7 +229,7 @@ pub fn solve(
             Ok(z) => (z, x_bar.clone()),
             Err(e) => {
                 let half: Vec<f64> = second.x.iter().map(|x| 0.5 * x).collect();
-                layout.lp(table, &jerk, (x_start, x_end), &half, &mut buffers.rows, lp);
+                set(&layout, &half, &mut buffers.rows, lp);
                 match lp.solve(cold(), None, STEP, &mut buffers.chain) {
                     Ok(z) => {
                         // Other rows: the last profile need not meet them, nor the way to it.
@@ -320,14 +310,7 @@ pub fn solve(
     }
     // Otherwise the LP set again, from its solution; should that fail, the profile at STEP
     // stands.
-    layout.lp(
-        table,
-        &jerk,
-        (x_start, x_end),
-        &x_bar,
-        &mut buffers.rows,
-        lp,
-    );
+    set(&layout, &x_bar, &mut buffers.rows, lp);
     let near = Near {
         at: &z,
         within: NEAR,
