@@ -117,10 +117,10 @@ impl TorqueLimits {
                 failed
             };
             // The caller works too; the first `s` refused is the least any thread found.
-            let found = Mutex::new(Vec::with_capacity(threads));
+            let least = Mutex::new(None::<f64>);
             let report = |failed: Option<f64>| {
-                if let (Some(s), Ok(mut found)) = (failed, found.lock()) {
-                    found.push(s);
+                if let (Some(s), Ok(mut least)) = (failed, least.lock()) {
+                    *least = Some(least.map_or(s, |l| l.min(s)));
                 }
             };
             rayon::in_place_scope(|scope| {
@@ -129,8 +129,7 @@ impl TorqueLimits {
                 }
                 report(work());
             });
-            let found = found.into_inner().unwrap_or_default();
-            found.into_iter().min_by(f64::total_cmp)
+            least.into_inner().ok().flatten()
         };
         if let Some(s) = failed {
             return Err(RetimeError::Input(format!(

@@ -144,3 +144,44 @@ fn rows_made_on_the_grid_are_the_rows_of_each_point() {
     let mut retimer = topp::Retimer::new(Arc::new(path), other).unwrap();
     assert!(retimer.add(Box::new(tables.pop().unwrap())).is_err());
 }
+
+/// A path whose configuration is not finite beyond `s = 0.37`.
+struct BrokenAfter;
+
+impl topp::Path for BrokenAfter {
+    fn nq(&self) -> usize {
+        3
+    }
+    fn nv(&self) -> usize {
+        3
+    }
+    fn s_start(&self) -> f64 {
+        0.0
+    }
+    fn s_end(&self) -> f64 {
+        1.0
+    }
+    fn eval(&self, s: f64, q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
+        let bad = if s > 0.37 { f64::NAN } else { 0.0 };
+        q.iter_mut().for_each(|v| *v = 0.1 + bad);
+        qs.fill(1.0);
+        qss.fill(0.0);
+    }
+}
+
+/// The first grid point whose configuration the model refuses is named, on any thread count
+/// (the threads take blocks of points in turn; the least `s` refused is the one reported).
+#[test]
+fn the_first_refused_configuration_is_named_on_any_threads() {
+    let model = Arc::new(arm());
+    let grid: Vec<f64> = (0..=1000).map(|i| i as f64 / 1000.0).collect();
+    for threads in [1, 2, 3] {
+        let e = TorqueLimits::on_grid(model.clone(), vec![50.0; 3], &BrokenAfter, &grid, threads)
+            .err()
+            .expect("a non-finite configuration is refused");
+        assert!(
+            e.to_string().contains("at s = 0.371 "),
+            "{threads} threads: {e}"
+        );
+    }
+}
