@@ -157,11 +157,12 @@ fn the_jerk_holds_between_grid_points() {
     }
 }
 
-/// The LPs of the sequence are solved to 1e-6, the result's to 1e-9: at the grid points the
-/// joints' speeds and accelerations are within their limits to 1e-10 of them (the profile of
-/// the sequence's last LP exceeded one by 3e-9).
+/// The LPs of the sequence are solved to 1e-6; from and to rest the result's LP is solved
+/// again and scaled towards rest until every row holds: at the grid points the joints' speeds
+/// and accelerations are within their limits to round-off (the profile of the sequence's last
+/// LP exceeded one by 3e-9).
 #[test]
-fn the_result_meets_the_second_order_rows_to_the_last_lp_s_tolerance() {
+fn the_result_meets_the_second_order_rows_from_rest_to_round_off() {
     let mut worst = f64::NEG_INFINITY;
     for seed in [1, 2, 3, 4] {
         let path = spline(6, seed);
@@ -174,7 +175,7 @@ fn the_result_meets_the_second_order_rows_to_the_last_lp_s_tolerance() {
         let acceleration = qdd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 8.0));
         worst = worst.max(speed.max(acceleration) - 1.0);
     }
-    assert!(worst <= 1e-10, "a limit exceeded by {worst:e} of it");
+    assert!(worst <= 1e-14, "a limit exceeded by {worst:e} of it");
     assert!(worst > -1e-6, "no limit binds: {worst:e}");
 }
 

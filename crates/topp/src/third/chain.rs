@@ -171,18 +171,55 @@ impl ChainLp {
         }
     }
 
-    /// Every row's slack `h − g · z` at `z` relative to the largest of `|h|` and the terms
-    /// `|g_k z_k|`, into `out` (one per row, by segment).
-    pub fn relative_slacks(&self, z: &[f64], out: &mut Vec<f64>) {
-        out.clear();
+    /// Marks the rows not yet marked (`marks`, one per row, by segment) whose slack
+    /// `h − g · z` at `z`, relative to the largest of `|h|` and the terms `|g_k z_k|`, is below
+    /// `least` or not a number, and returns how many it marked. The slack is compared with
+    /// `least` times that scale: no division, and the marked rows are not read.
+    pub fn mark_below(&self, z: &[f64], least: f64, marks: &mut [bool]) -> usize {
+        let mut marked = 0;
         for i in 0..self.points - 1 {
             let zs = self.segment_values(z, i);
-            for j in self.segment_rows(i) {
-                let (g, h) = (&self.g[j], self.h[j]);
+            let range = self.segment_rows(i);
+            let rows = self.g[range.clone()].iter().zip(&self.h[range.clone()]);
+            for ((g, &h), mark) in rows.zip(&mut marks[range]) {
+                if *mark {
+                    continue;
+                }
                 let terms: f64 = (0..4).map(|k| (g[k] * zs[k]).abs()).sum();
-                out.push((h - dot4(g, &zs)) / h.abs().max(terms).max(1e-300));
+                let scale = h.abs().max(terms).max(1e-300);
+                let slack = h - dot4(g, &zs);
+                if slack < least * scale || slack.is_nan() {
+                    *mark = true;
+                    marked += 1;
+                }
             }
         }
+        marked
+    }
+
+    /// Whether every unknown held fixed is held at zero (then `α z` holds them for any `α`).
+    pub fn fixed_are_zero(&self) -> bool {
+        self.fixed.iter().all(|v| v.is_none_or(|v| v == 0.0))
+    }
+
+    /// The largest `α ≤ 1` for which `α z` meets every row, or `None` where none in `[0, 1]`
+    /// does. Every row `g · z ≤ h` bounds `α (g · z) ≤ h`: from above where `g · z > 0`, from
+    /// below where `g · z < 0 > h`.
+    pub fn towards_zero(&self, z: &[f64]) -> Option<f64> {
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        for i in 0..self.points - 1 {
+            let zs = self.segment_values(z, i);
+            let range = self.segment_rows(i);
+            for (g, &h) in self.g[range.clone()].iter().zip(&self.h[range]) {
+                let gz = dot4(g, &zs);
+                if gz > 0.0 {
+                    hi = hi.min(h / gz);
+                } else if h < 0.0 {
+                    lo = lo.max(if gz < 0.0 { h / gz } else { f64::INFINITY });
+                }
+            }
+        }
+        (lo <= hi && hi >= 0.0).then_some(hi)
     }
 
     fn segment_values(&self, z: &[f64], seg: usize) -> [f64; 4] {

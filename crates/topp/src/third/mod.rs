@@ -65,8 +65,13 @@ const COARSE: f64 = 1e-5;
 const FINE: f64 = 1e-9;
 /// The relative tolerance of the sequence's fine LPs: their solutions serve as points of
 /// linearisation and measure the gain; the LP whose profile is the result is solved again to
-/// [`FINE`] from its solution. A warm LP met 1e-6 in 3-5 iterations and 1e-9 in 7-9.
+/// [`FINE`] (or [`ROUGH`]) from its solution. A warm LP met 1e-6 in 3-5 iterations and 1e-9 in
+/// 7-9.
 const STEP: f64 = 1e-6;
+/// From and to rest, the LP whose profile is the result is solved to `ROUGH` instead, and its
+/// solution scaled towards rest by at least `1 − SHRINK` so that it meets every row exactly.
+const ROUGH: f64 = 1e-8;
+const SHRINK: f64 = 1e-4;
 /// A row is left out of a fine LP where its slack at the previous profile exceeds this
 /// fraction of the largest of `|h|` and `|g| |z|`, and out of the first LP where it exceeds
 /// [`NEAR_COARSE`] at the second-order optimum; every row is checked at the solution.
@@ -296,15 +301,35 @@ pub fn solve(
         let (x, b) = layout.expand(&z);
         Timing::new(profile(grid, x, &b, second, phases)).ok()
     };
-    // The best profile's LP to FINE: where it is the last LP's own solution, on the same rows
-    // from the method's last iterate (a few iterations), if the other rows still hold there.
+    // The best profile's LP solved again, to ROUGH from and to rest (no unknown held at other
+    // than zero) and to FINE otherwise. From and to rest the solution is then scaled towards
+    // rest by the least that makes every row hold exactly (the LP is convex, rest meets its
+    // rows, and a row `g · z ≤ h` with `h ≥ 0` holds all the way): the duration grows by half
+    // that, at most SHRINK / 2 (1e-11 at most on the test splines).
+    let at_rest = lp.fixed_are_zero();
+    let tolerance = if at_rest { ROUGH } else { FINE };
+    let finish = |lp: &ChainLp, z: Vec<f64>, marks: &mut Vec<bool>| {
+        let z = if at_rest {
+            let alpha = lp.towards_zero(&z).filter(|alpha| *alpha >= 1.0 - SHRINK)?;
+            z.iter().map(|v| alpha * v).collect()
+        } else {
+            z
+        };
+        marks.clear();
+        marks.resize(lp.len(), false);
+        (lp.mark_below(&z, -FINE, marks) == 0)
+            .then(|| timed(z))
+            .flatten()
+    };
+    // Where it is the last LP's own solution: on the same rows from the method's last iterate
+    // (a few iterations), if the other rows hold there.
     if best_is_last_near {
-        if let Some(Ok(z)) = buffers.near.resume(z.clone(), FINE, &mut buffers.chain) {
-            lp.relative_slacks(&z, &mut buffers.slacks);
-            if buffers.slacks.iter().all(|s| *s >= -FINE) {
-                if let Some(timing) = timed(z) {
-                    return Ok(timing);
-                }
+        if let Some(Ok(z)) = buffers
+            .near
+            .resume(z.clone(), tolerance, &mut buffers.chain)
+        {
+            if let Some(timing) = finish(lp, z, &mut buffers.keep) {
+                return Ok(timing);
             }
         }
     }
@@ -316,9 +341,8 @@ pub fn solve(
         within: NEAR,
         whole: [0, 0],
     };
-    let polished = solve_near(lp, near, z.clone(), FINE, buffers)
-        .ok()
-        .and_then(timed);
+    let polished = solve_near(lp, near, z.clone(), tolerance, buffers).ok();
+    let polished = polished.and_then(|z| finish(lp, z, &mut buffers.keep));
     Ok(polished.unwrap_or(timing))
 }
 
@@ -426,14 +450,15 @@ impl Drop for Kept {
 }
 
 /// What the LPs of one sequence reuse: the rows of the LP being built, the LP on some of them,
-/// the method's buffers, the rows' relative slacks, and the last LP's multipliers.
+/// the method's buffers, which rows the LP on some of them keeps, and the last LP's multipliers.
 #[derive(Default)]
 struct Buffers {
     rows: Vec<ChainRow>,
     /// The LP on the rows near the last profile.
     near: ChainLp,
     chain: Workspace,
-    slacks: Vec<f64>,
+    /// Per row of the whole LP, whether `near` holds it.
+    keep: Vec<bool>,
     /// The last LP's: the next LP starts from them if it has the same rows.
     duals: Option<Duals>,
 }
@@ -486,14 +511,12 @@ fn solve_near(
     tolerance: f64,
     buffers: &mut Buffers,
 ) -> Result<Vec<f64>, ChainFailure> {
-    lp.relative_slacks(near.at, &mut buffers.slacks);
+    // Every row but the optional ones far from their limits at `near.at`.
+    let mut keep = std::mem::take(&mut buffers.keep);
+    keep.clear();
+    keep.extend((0..lp.len()).map(|j| !lp.optional(j)));
+    lp.mark_below(near.at, near.within, &mut keep);
     let segments = lp.segments();
-    let mut keep: Vec<bool> = buffers
-        .slacks
-        .iter()
-        .enumerate()
-        .map(|(j, s)| !lp.optional(j) || *s <= near.within)
-        .collect();
     let [first, last] = near.whole;
     let ends = (0..first.min(segments)).chain(segments.saturating_sub(last)..segments);
     for seg in ends {
@@ -512,30 +535,36 @@ fn solve_near(
         let subset = &buffers.near;
         let kept = duals.as_ref().map(|d| (d.kept(&keep), &d.y[..]));
         let warm = kept.as_ref().map(|(lambda, y)| (&lambda[..], *y));
-        let solution = match subset.solve(start, warm, tolerance, &mut buffers.chain) {
-            Ok(solution) => solution,
+        let solved = match subset.solve(start, warm, tolerance, &mut buffers.chain) {
             Err(_) if warm.is_some() => {
-                subset.solve(cold.clone(), None, tolerance, &mut buffers.chain)?
+                subset.solve(cold.clone(), None, tolerance, &mut buffers.chain)
             }
-            Err(e) => return Err(e),
+            solved => solved,
+        };
+        let solution = match solved {
+            Ok(solution) => solution,
+            Err(e) => {
+                buffers.keep = keep;
+                return Err(e);
+            }
         };
         let (lambda, y) = buffers.chain.duals();
         duals
             .get_or_insert_with(Duals::default)
             .spread(&keep, lambda, y);
-        lp.relative_slacks(&solution, &mut buffers.slacks);
-        let mut left = 0;
-        for (k, s) in keep.iter_mut().zip(&buffers.slacks) {
-            if !*k && *s < -tolerance {
-                *k = true;
-                left += 1;
-            }
-        }
-        if left == 0 {
+        // The rows left out that the solution breaks: back in, and solve again.
+        if lp.mark_below(&solution, -tolerance, &mut keep) == 0 {
             buffers.duals = duals;
+            buffers.keep = keep;
             return Ok(solution);
         }
-        start = solution;
+        // From the solution scaled towards rest until it meets the rows put back too, where
+        // that holds the fixed unknowns (from and to rest): a start inside every row, where the
+        // solution breaks the rows put back (4.6 % fewer instructions on the test splines).
+        start = match lp.towards_zero(&solution) {
+            Some(alpha) if lp.fixed_are_zero() => solution.iter().map(|v| alpha * v).collect(),
+            _ => solution,
+        };
     }
 }
 
