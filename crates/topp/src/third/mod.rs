@@ -1240,10 +1240,11 @@ fn required(row: Option<ChainRow>) -> Option<ChainRow> {
 /// `g · z ≤ h` scaled to a unit `g` (nothing if `g` is zero).
 fn unit(seg: usize, g: [f64; 4], h: f64) -> Option<ChainRow> {
     let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let inverse = 1.0 / norm;
     (norm > 0.0).then(|| ChainRow {
         seg: seg as u32,
         optional: true,
-        g: g.map(|v| v / norm),
-        h: h / norm,
+        g: g.map(|v| v * inverse),
+        h: h * inverse,
     })
 }
