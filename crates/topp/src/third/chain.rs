@@ -802,3 +802,64 @@ fn inverse3(a: &M3) -> M3 {
         ],
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(seg: u32, g: [f64; 4], h: f64) -> ChainRow {
+        ChainRow {
+            seg,
+            optional: true,
+            g,
+            h,
+        }
+    }
+
+    /// Three points, so `z = (x_0, b_0, x_1, b_1, x_2, b_2)`.
+    fn lp(rows: &[ChainRow]) -> ChainLp {
+        let mut lp = ChainLp::default();
+        lp.set(3, vec![0.0; 6], rows, vec![[0.0; 4]; 2], vec![None; 6]);
+        lp
+    }
+
+    #[test]
+    fn towards_zero_is_the_largest_scaling_that_meets_every_row() {
+        // x_0 ≤ 1 (broken by a quarter), b_1 + x_2 ≤ 4 (met), x_2 ≥ 0.5 (rest breaks it).
+        let rows = [
+            row(0, [1.0, 0.0, 0.0, 0.0], 1.0),
+            row(1, [0.0, 1.0, 1.0, 0.0], 4.0),
+            row(1, [0.0, 0.0, -1.0, 0.0], -0.5),
+        ];
+        let z = [1.25, 0.0, 0.0, 1.0, 2.0, 0.0];
+        let alpha = lp(&rows).towards_zero(&z).unwrap();
+        assert_eq!(alpha, 0.8);
+        let scaled = |a: f64| z.map(|v| a * v);
+        let mut marks = vec![false; 3];
+        assert_eq!(lp(&rows).mark_below(&scaled(alpha), 0.0, &mut marks), 0);
+        assert_eq!(lp(&rows).mark_below(&scaled(0.81), 0.0, &mut marks), 1);
+        assert_eq!(marks, [true, false, false]);
+        // x_2 ≥ 1.8 wants α ≥ 0.9: no scaling meets both.
+        let rows = [rows[0], rows[1], row(1, [0.0, 0.0, -1.0, 0.0], -1.8)];
+        assert_eq!(lp(&rows).towards_zero(&z), None);
+    }
+
+    #[test]
+    fn mark_below_marks_rows_under_a_relative_slack_and_skips_the_marked() {
+        // Slacks relative to max(|h|, Σ |g_k z_k|): 0.5 / 2, −0.5 / 1.5, 1 / 1.
+        let rows = [
+            row(0, [1.0, 0.0, 0.0, 0.0], 2.0),
+            row(1, [0.0, 0.0, 1.0, 0.0], 1.0),
+            row(1, [0.0, 1.0, 0.0, 0.0], 1.0),
+        ];
+        let lp = lp(&rows);
+        let z = [1.5, 0.0, 0.0, 0.0, 1.5, 0.0];
+        let mut marks = vec![false; 3];
+        assert_eq!(lp.mark_below(&z, 0.3, &mut marks), 2);
+        assert_eq!(marks, [true, true, false]);
+        let mut marks = vec![false, true, false];
+        assert_eq!(lp.mark_below(&z, -0.3, &mut marks), 0);
+        let mut marks = vec![false; 3];
+        assert_eq!(lp.mark_below(&z.map(|v| v * f64::NAN), 0.0, &mut marks), 3);
+    }
+}

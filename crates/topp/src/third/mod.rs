@@ -303,9 +303,9 @@ pub fn solve(
     };
     // The best profile's LP solved again, to ROUGH from and to rest (no unknown held at other
     // than zero) and to FINE otherwise. From and to rest the solution is then scaled towards
-    // rest by the least that makes every row hold exactly (the LP is convex, rest meets its
-    // rows, and a row `g · z ≤ h` with `h ≥ 0` holds all the way): the duration grows by half
-    // that, at most SHRINK / 2 (1e-11 at most on the test splines).
+    // rest by the least that makes every row hold exactly (`ChainLp::towards_zero`; the jerk
+    // rows are linear too): the duration grows by half that, at most SHRINK / 2 (1e-11 at
+    // most on the test splines).
     let at_rest = lp.fixed_are_zero();
     let tolerance = if at_rest { ROUGH } else { FINE };
     let finish = |lp: &ChainLp, z: Vec<f64>, marks: &mut Vec<bool>| {
@@ -1240,11 +1240,13 @@ fn required(row: Option<ChainRow>) -> Option<ChainRow> {
 /// `g · z ≤ h` scaled to a unit `g` (nothing if `g` is zero).
 fn unit(seg: usize, g: [f64; 4], h: f64) -> Option<ChainRow> {
     let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let inverse = 1.0 / norm;
-    (norm > 0.0).then(|| ChainRow {
-        seg: seg as u32,
-        optional: true,
-        g: g.map(|v| v * inverse),
-        h: h * inverse,
+    (norm > 0.0).then(|| {
+        let inverse = 1.0 / norm;
+        ChainRow {
+            seg: seg as u32,
+            optional: true,
+            g: g.map(|v| v * inverse),
+            h: h * inverse,
+        }
     })
 }
