@@ -561,9 +561,13 @@ fn solve_near(
         // From the solution scaled towards rest until it meets the rows put back too, where
         // that holds the fixed unknowns (from and to rest): a start inside every row, where the
         // solution breaks the rows put back (4.6 % fewer instructions on the test splines).
-        start = match lp.towards_zero(&solution) {
-            Some(alpha) if lp.fixed_are_zero() => solution.iter().map(|v| alpha * v).collect(),
-            _ => solution,
+        let alpha = lp
+            .fixed_are_zero()
+            .then(|| lp.towards_zero(&solution))
+            .flatten();
+        start = match alpha {
+            Some(alpha) => solution.iter().map(|v| alpha * v).collect(),
+            None => solution,
         };
     }
 }
