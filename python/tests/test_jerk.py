@@ -20,8 +20,8 @@ def spline_case(seed):
     return np.linspace(0, 1, 5), rng.uniform(-2, 2, (5, dof))
 
 
-def ours(ss, wp, jerk=True):
-    retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), N)
+def ours(ss, wp, jerk=True, n=N):
+    retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), n)
     retimer.joint_velocity_limits(VMAX)
     retimer.joint_acceleration_limits(AMAX)
     if jerk:
@@ -29,13 +29,13 @@ def ours(ss, wp, jerk=True):
     return retimer.solve()
 
 
-def copp_topp3(ss, wp):
-    """copp's TOPP3-LP linearised at its TOPP2-RA profile on the same spline and grid, and its
-    duration by its own third-order integration (None if it fails)."""
+def copp_topp3(ss, wp, n=N):
+    """copp's TOPP3-LP linearised at its TOPP2-RA profile on the same spline and grid of `n`
+    segments, and its duration by its own third-order integration (None if it fails)."""
     copp = require("copp_py")
     from scipy.interpolate import CubicSpline
 
-    grid = np.linspace(0, 1, N + 1)
+    grid = np.linspace(0, 1, n + 1)
     spline, dof = CubicSpline(ss, wp), wp.shape[1]
     robot = copp.Robot(dof)
     robot.append_s(grid)
@@ -47,7 +47,7 @@ def copp_topp3(ss, wp):
     ):
         add(np.full(dof, limit), -np.full(dof, limit), start_idx_s=0)
     second = copp.solver.topp2_ra.Problem(
-        robot.constraints, idx_s_interval=(0, N), a_boundary=(0.0, 0.0)
+        robot.constraints, idx_s_interval=(0, n), a_boundary=(0.0, 0.0)
     )
     a2 = np.maximum(copp.solver.topp2_ra.solve(second), 0.0)
     problem = copp.solver.topp3_lp.Problem(
@@ -75,6 +75,19 @@ def test_durations_match_or_beat_copp_topp3_and_verify(seed):
     # Smooth, and slower than the bang-bang optimum by little.
     second = ours(ss, wp, jerk=False)
     assert second.duration < result.duration < 1.1 * second.duration
+
+
+@pytest.mark.parametrize("n", [777, 999])
+def test_the_jerk_holds_at_knots_between_grid_points(n):
+    """The spline's knots (s = 0.25, 0.5, 0.75) inside segments, where q⃛ jumps: the jerk at
+    1 kHz within 1e-3 of its limit (on this seed it reached 1.048 and 1.028 times it before the
+    rows at the knots), and the duration against copp's on the same grid."""
+    ss, wp = spline_case(15)
+    assert all((k * n) % 1 != 0 for k in ss[1:-1])
+    result = ours(ss, wp, n=n)
+    assert 0.999 <= result.verify(0.001)["jerk"] <= 1.001
+    theirs = copp_topp3(ss, wp, n=n)
+    assert theirs is not None and result.duration <= theirs * 1.001, (result.duration, theirs)
 
 
 def test_sampled_jerk_is_the_derivative_of_the_sampled_acceleration():

@@ -40,6 +40,11 @@ pub trait Path: Send + Sync {
         let _ = (s, toward, qsss);
         false
     }
+    /// The `s` strictly inside `(from, to)` where `q_sss` may jump (a cubic spline's interior
+    /// knots), ascending, appended to `out`; none by default.
+    fn third_jumps(&self, from: f64, to: f64, out: &mut Vec<f64>) {
+        let _ = (from, to, out);
+    }
 }
 
 /// The parts of a path point that a family's rows read besides `q_s` (which a sampled path
@@ -121,6 +126,9 @@ impl Path for SplinePath {
     fn third(&self, s: f64, toward: f64, qsss: &mut [f64]) -> bool {
         self.spline.third(s, toward, qsss);
         true
+    }
+    fn third_jumps(&self, from: f64, to: f64, out: &mut Vec<f64>) {
+        out.extend(self.spline.knots().iter().filter(|&&k| from < k && k < to));
     }
 }
 

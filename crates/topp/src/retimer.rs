@@ -5,7 +5,7 @@ use crate::error::RetimeError;
 use crate::path::{check_grid, uniform_grid, Path, PathPoint, Reads, SampledPath};
 use crate::rows::RowTable;
 use crate::solve::{solve, Method, Scheme};
-use crate::third::{JerkLimits, ThirdDerivatives};
+use crate::third::{JerkLimits, Jump, ThirdDerivatives};
 use crate::trajectory::Timing;
 use std::sync::Arc;
 
@@ -275,7 +275,8 @@ impl Retimer {
         Timing::new(profile)
     }
 
-    /// `q_sss` at both ends and the middle of every segment, from inside it.
+    /// `q_sss` at both ends and the middle of every segment, from inside it, and at each of
+    /// its jumps inside a segment from both sides.
     fn third_derivatives(&self) -> ThirdDerivatives {
         let nv = self.path.nv();
         let n = self.grid.len() - 1;
@@ -283,7 +284,32 @@ impl Retimer {
             start: vec![0.0; n * nv],
             end: vec![0.0; n * nv],
             middle: vec![0.0; n * nv],
+            jumps: Vec::new(),
         };
+        let mut at = Vec::new();
+        self.path.third_jumps(self.grid[0], self.grid[n], &mut at);
+        let mut q = vec![0.0; self.path.nq()];
+        for s in at {
+            let segment = self.grid.partition_point(|&g| g <= s) - 1;
+            let (lo, hi) = (self.grid[segment], self.grid[segment + 1]);
+            if s <= lo {
+                continue; // on a grid point, where the segments' own rows hold each side
+            }
+            let mut jump = Jump {
+                segment,
+                s,
+                qs: vec![0.0; nv],
+                qss: vec![0.0; nv],
+                below: vec![0.0; nv],
+                above: vec![0.0; nv],
+            };
+            self.path.eval(s, &mut q, &mut jump.qs, &mut jump.qss);
+            self.path.third(s, lo, &mut jump.below);
+            self.path.third(s, hi, &mut jump.above);
+            if jump.below != jump.above {
+                out.jumps.push(jump);
+            }
+        }
         for (i, w) in self.grid.windows(2).enumerate() {
             let at = i * nv..(i + 1) * nv;
             self.path.third(w[0], w[1], &mut out.start[at.clone()]);

@@ -36,9 +36,14 @@ fn line(distance: f64) -> Arc<SplinePath> {
 
 /// A retimer on `path` with N = 1000 and joint velocity and acceleration limits.
 fn retimer(path: Arc<SplinePath>, v: f64, a: f64) -> Retimer {
+    retimer_on(path, v, a, 1000)
+}
+
+/// [`retimer`] with `segments` uniform segments.
+fn retimer_on(path: Arc<SplinePath>, v: f64, a: f64, segments: usize) -> Retimer {
     let dof = topp::Path::nv(path.as_ref());
     let names: Vec<String> = (0..dof).map(|j| format!("q{j}")).collect();
-    let mut retimer = Retimer::uniform(path, 1000).unwrap();
+    let mut retimer = Retimer::uniform(path, segments).unwrap();
     let velocity = JointVelocity::new(vec![v; dof], names.clone()).unwrap();
     let acceleration = JointAcceleration::new(vec![a; dof], names).unwrap();
     retimer.add(Box::new(velocity)).unwrap();
@@ -154,6 +159,28 @@ fn the_jerk_holds_between_grid_points() {
             worst < 0.04,
             "seed {seed}: finite differences off by {worst} rad/s³"
         );
+    }
+}
+
+/// With the spline's knots inside segments (N = 777, 999, 1001 on knots at s = 0.25, 0.5,
+/// 0.75), `q_sss` jumps between grid points; the rows at each knot from both sides hold the
+/// jerk there (without them it reached 1.021, 1.014 and 1.014 times the limit on this seed).
+#[test]
+fn the_jerk_holds_at_knots_inside_segments() {
+    for segments in [777, 999, 1001] {
+        let path = spline(6, 9);
+        let knots = path.knots();
+        let inside = &knots[1..knots.len() - 1];
+        assert!(inside.iter().all(|k| (k * segments as f64).fract() != 0.0));
+        let mut retimer = retimer_on(path, 3.0, 8.0, segments);
+        retimer.set_joint_jerk_limits(vec![40.0; 6]).unwrap();
+        let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        let reports = retimer.verify(&timing, 0.001).unwrap();
+        let jerk = reports.iter().find(|r| r.family == "jerk").unwrap();
+        let Check::Ratio(ratio) = jerk.check else {
+            panic!("{jerk:?}");
+        };
+        assert!((0.999..=1.001).contains(&ratio), "N = {segments}: {jerk:?}");
     }
 }
 

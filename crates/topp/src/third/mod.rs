@@ -81,11 +81,64 @@ const NEAR_COARSE: f64 = 0.2;
 const BINDS: f64 = 1e-3;
 
 /// Path data the jerk rows read on every segment: `q_sss` at its start, its end and its middle,
-/// each taken from inside the segment (row-major, `nv` per segment).
+/// each taken from inside the segment (row-major, `nv` per segment), and where `q_sss` jumps
+/// inside a segment.
 pub struct ThirdDerivatives {
     pub start: Vec<f64>,
     pub end: Vec<f64>,
     pub middle: Vec<f64>,
+    /// Ascending in `s`; none where the path's third derivative is continuous inside every
+    /// segment (a cubic spline's knots all on grid points).
+    pub jumps: Vec<Jump>,
+}
+
+/// A jump of `q_sss` at `s`, strictly inside grid segment `segment`: `q_s` and `q_ss` there,
+/// and `q_sss` from below and from above (`nv` each).
+pub struct Jump {
+    pub segment: usize,
+    pub s: f64,
+    pub qs: Vec<f64>,
+    pub qss: Vec<f64>,
+    pub below: Vec<f64>,
+    pub above: Vec<f64>,
+}
+
+/// The parts `g` of a jerk row in a start phase, at `r = σ / σ_K` of the phase's length
+/// `sigma`, in the unknowns of its last point: `q⃛ = ṡ_K g` with `ṡ s̈ = r ṡ_K b_K`,
+/// `ṡ³ = r² ṡ_K x_K` and `s⃛ = b_K ṡ_K / (3 σ_K)` (`docs/method.md` §10), for a DoF's
+/// `(q_s, 3 q_ss, q_sss)` or the path's `(1, 0, 0)`.
+fn start_phase(r: f64, sigma: f64) -> impl Fn(f64, f64, f64) -> [f64; 4] {
+    move |dk, db, dx| [0.0, 0.0, r * r * dx, dk / (3.0 * sigma) + r * db]
+}
+
+/// [`start_phase`]'s mirror for the end phase, in the unknowns of its first point (`r` of
+/// its length from the end).
+fn end_phase(r: f64, sigma: f64) -> impl Fn(f64, f64, f64) -> [f64; 4] {
+    move |dk, db, dx| [r * r * dx, -dk / (3.0 * sigma) + r * db, 0.0, 0.0]
+}
+
+/// `ṡ²` and `s̈` at `θ` of a segment of linear `s̈` and length `delta`, in its unknowns
+/// `(x_i, b_i, x_{i+1}, b_{i+1})`: `x_i + θ Δ ((2 − θ) b_i + θ b_{i+1})` and
+/// `(1 − θ) b_i + θ b_{i+1}`.
+fn at_theta(theta: f64, delta: f64) -> ([f64; 4], [f64; 4]) {
+    let speed = [
+        1.0,
+        delta * theta * (2.0 - theta),
+        0.0,
+        delta * theta * theta,
+    ];
+    (speed, [0.0, 1.0 - theta, 0.0, theta])
+}
+
+/// [`at_theta`]'s `ṡ²`, and the parts `g` of a jerk row there,
+/// `q_s k + 3 q_ss s̈ + q_sss ṡ²` with `k = (b_{i+1} − b_i) / Δ`.
+fn inside(theta: f64, delta: f64) -> ([f64; 4], impl Fn(f64, f64, f64) -> [f64; 4]) {
+    let slope = [0.0, -1.0 / delta, 0.0, 1.0 / delta];
+    let (speed, sdd) = at_theta(theta, delta);
+    let parts = move |dk: f64, db: f64, dx: f64| {
+        std::array::from_fn(|c| dk * slope[c] + db * sdd[c] + dx * speed[c])
+    };
+    (speed, parts)
 }
 
 /// `(q_s, q_ss, q_sss)` at one place, `nv` each.
@@ -899,18 +952,12 @@ impl Layout {
                 (table.at(q), table.x_only, table.x_only_bounds(q), s)
             };
             let place = self.place(i, middle, false);
-            // x and s̈ at θ = σ / Δ: x_i + Δ θ ((2 − θ) b_i + θ b_{i+1}) and
-            // (1 − θ) b_i + θ b_{i+1} on a segment of linear s̈; a phase's anchor scaled inside
+            // x and s̈ at θ = σ / Δ on a segment of linear s̈; a phase's anchor scaled inside
             // a phase.
-            let theta = (middle - grid[i]) / delta;
+            let (speed, sdd) = at_theta((middle - grid[i]) / delta, delta);
             let at_middle = |r: &Row| {
                 if place.fx == 1.0 {
-                    [
-                        r.b,
-                        (1.0 - theta) * r.a + delta * theta * (2.0 - theta) * r.b,
-                        0.0,
-                        theta * r.a + delta * theta * theta * r.b,
-                    ]
+                    std::array::from_fn(|c| sdd[c] * r.a + speed[c] * r.b)
                 } else {
                     place.row(r.b, r.a)
                 }
@@ -1041,10 +1088,7 @@ impl Layout {
         if self.phases.start > 0 {
             let sigma = grid[k] - grid[0];
             for p in 0..=k {
-                let r = (grid[p] - grid[0]) / sigma;
-                let parts = move |dk: f64, db: f64, dx: f64| {
-                    [0.0, 0.0, r * r * dx, dk / (3.0 * sigma) + r * db]
-                };
+                let parts = start_phase((grid[p] - grid[0]) / sigma, sigma);
                 let data = if p < k {
                     self.data(jerk, p, 0)
                 } else {
@@ -1056,10 +1100,7 @@ impl Layout {
         if self.phases.end > 0 {
             let sigma = grid[n] - grid[m];
             for p in m..=n {
-                let r = (grid[n] - grid[p]) / sigma;
-                let parts = move |dk: f64, db: f64, dx: f64| {
-                    [r * r * dx, -dk / (3.0 * sigma) + r * db, 0.0, 0.0]
-                };
+                let parts = end_phase((grid[n] - grid[p]) / sigma, sigma);
                 let data = if p > m {
                     self.data(jerk, p - 1, 1)
                 } else {
@@ -1087,19 +1128,33 @@ impl Layout {
                 let data = self.data(jerk, i, end);
                 add(i, unit_at(2 * end), x_bar[i + end], &parts, data, end == 0);
             }
-            let speed = [1.0, 0.75 * delta, 0.0, 0.25 * delta];
-            let parts = move |dk: f64, db: f64, dx: f64| {
-                let mut g = slope.map(|v| dk * v);
-                g[1] += 0.5 * db;
-                g[3] += 0.5 * db;
-                speed
-                    .iter()
-                    .zip(g.iter_mut())
-                    .for_each(|(c, g)| *g += dx * c);
-                g
-            };
+            let (speed, parts) = inside(0.5, delta);
             let xb = 0.5 * (x_bar[i] + x_bar[i + 1]);
             add(i, speed, xb, &parts, self.data(jerk, i, 2), false);
+        }
+        // Where q_sss jumps inside a segment (a spline's knot off the grid), the rows at the
+        // jump from both sides. On the fine grid only: a coarse LP only gives the first fine
+        // one its point of linearisation.
+        let fine = self.nodes.len() == self.nodes[self.n()] + 1;
+        for jump in jerk.third.filter(|_| fine).map_or(&[][..], |t| &t.jumps) {
+            let i = jump.segment;
+            for qsss in [&jump.below, &jump.above] {
+                let data = Some((&jump.qs[..], &jump.qss[..], &qsss[..]));
+                if self.phases.start > 0 && i < k {
+                    let sigma = grid[k] - grid[0];
+                    let parts = start_phase((jump.s - grid[0]) / sigma, sigma);
+                    add(k - 1, unit_at(2), x_bar[k], &parts, data, false);
+                } else if self.phases.end > 0 && i >= m {
+                    let sigma = grid[n] - grid[m];
+                    let parts = end_phase((grid[n] - jump.s) / sigma, sigma);
+                    add(m, unit_at(0), x_bar[m], &parts, data, false);
+                } else {
+                    let theta = (jump.s - grid[i]) / (grid[i + 1] - grid[i]);
+                    let (speed, parts) = inside(theta, grid[i + 1] - grid[i]);
+                    let xb = (1.0 - theta) * x_bar[i] + theta * x_bar[i + 1];
+                    add(i, speed, xb, &parts, data, false);
+                }
+            }
         }
     }
 
