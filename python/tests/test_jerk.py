@@ -90,6 +90,16 @@ def test_the_jerk_holds_at_knots_between_grid_points(n):
     assert theirs is not None and result.duration <= theirs * 1.001, (result.duration, theirs)
 
 
+@pytest.mark.parametrize("seed", [0, 1, 4, 5])
+def test_a_coarse_grid_profile_keeps_moving_inside_its_segments(seed):
+    """On 5 segments the LP's `ṡ²`, quadratic on each segment, dipped below zero inside one
+    (a SolverError) until `ṡ² ≥ 0` was held at the segments' middles too."""
+    result = ours(*spline_case(seed), n=5)
+    s, sd, _ = result.state_at(np.linspace(0, result.duration, 2001))
+    assert np.all(np.diff(s) > 0) and np.all(sd[1:-1] > 0)
+    assert result.verify(0.001)["jerk"] <= 1.001
+
+
 def test_sampled_jerk_is_the_derivative_of_the_sampled_acceleration():
     ss, wp = spline_case(3)
     result = ours(ss, wp)

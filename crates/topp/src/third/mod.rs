@@ -981,9 +981,15 @@ impl Layout {
                 if bounds.hi < X_CAP {
                     rows.extend(required(unit(place.seg, at_middle(&x_row), bounds.hi)));
                 }
+                // ṡ² ≥ 0 at the middle too, where a profile between two positive ends can
+                // dip below zero (`Timing::new` refuses it); the rows near the last profile
+                // drop it where it is far.
+                let g = at_middle(&x_row).map(|v| -v);
+                let row = unit(place.seg, g, -bounds.lo.max(0.0));
                 if bounds.lo > 0.0 {
-                    let g = at_middle(&x_row).map(|v| -v);
-                    rows.extend(required(unit(place.seg, g, -bounds.lo)));
+                    rows.extend(required(row));
+                } else {
+                    rows.extend(row);
                 }
             }
             // A pinned middle with a free end (a window's edge inside the segment) is left to
