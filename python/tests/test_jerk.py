@@ -90,6 +90,21 @@ def test_the_jerk_holds_at_knots_between_grid_points(n):
     assert theirs is not None and result.duration <= theirs * 1.001, (result.duration, theirs)
 
 
+def test_the_jerk_holds_at_the_knots_of_a_sampled_path():
+    """A path through 150 samples (`Path.from_samples`, a knot at each) on 1000 segments: most
+    knots inside segments, some in the rest phases (the jerk reached 1.0066 times its limit
+    before the rows at the knots)."""
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 4, 150)
+    waves = np.sin(np.outer(np.arange(1, 7), t) / 2)
+    q = np.cumsum(rng.normal(0, 1, (6, 1)) * waves, axis=0).T * 0.5
+    retimer = kinoretime.Retimer(kinoretime.Path.from_samples(t, q), N)
+    retimer.joint_velocity_limits(VMAX)
+    retimer.joint_acceleration_limits(AMAX)
+    retimer.joint_jerk_limits(JMAX)
+    assert 0.999 <= retimer.solve().verify(0.001)["jerk"] <= 1.001
+
+
 @pytest.mark.parametrize("seed", [0, 1, 4, 5])
 def test_a_coarse_grid_profile_keeps_moving_inside_its_segments(seed):
     """On 5 segments the LP's `ṡ²`, quadratic on each segment, dipped below zero inside one
