@@ -79,13 +79,17 @@ def test_durations_match_or_beat_copp_topp3_and_verify(seed):
 
 @pytest.mark.parametrize("n", [777, 999])
 def test_the_jerk_holds_at_knots_between_grid_points(n):
-    """The spline's knots (s = 0.25, 0.5, 0.75) inside segments, where q⃛ jumps: the jerk at
-    1 kHz within 1e-3 of its limit (on this seed it reached 1.048 and 1.028 times it before the
-    rows at the knots), and the duration against copp's on the same grid."""
+    """The spline's knots (s = 0.25, 0.5, 0.75) inside segments, where q⃛ jumps and the
+    accelerations kink: the jerk at 1 kHz within 1e-3 of its limit, the accelerations within it
+    (on this seed they reached 1.048 and 1.028 times the jerk limit before the jerk rows at the
+    knots, 1.0036 and 1.0023 times the acceleration limit before the second-order rows there),
+    and the duration against copp's on the same grid."""
     ss, wp = spline_case(15)
     assert all((k * n) % 1 != 0 for k in ss[1:-1])
     result = ours(ss, wp, n=n)
-    assert 0.999 <= result.verify(0.001)["jerk"] <= 1.001
+    checks = result.verify(0.001)
+    assert 0.999 <= checks["jerk"] <= 1.001
+    assert checks["acceleration"] <= 1.001, checks
     theirs = copp_topp3(ss, wp, n=n)
     assert theirs is not None and result.duration <= theirs * 1.001, (result.duration, theirs)
 
@@ -103,6 +107,19 @@ def test_the_jerk_holds_at_the_knots_of_a_sampled_path():
     retimer.joint_acceleration_limits(AMAX)
     retimer.joint_jerk_limits(JMAX)
     assert 0.999 <= retimer.solve().verify(0.001)["jerk"] <= 1.001
+
+
+@pytest.mark.parametrize("n", [100, 200])
+def test_a_coarse_grid_holds_every_limit_between_grid_points(n):
+    """On 100 and 200 segments the path's derivatives vary along a segment, and the limits,
+    held at its ends and middle, were exceeded inside it (the acceleration by up to 3.9 % and
+    1.3 %, the jerk by 0.98 % and 0.26 % on these splines): the result is checked inside every
+    segment, and solved again with rows where it exceeds a limit."""
+    worst = {}
+    for seed in range(20):
+        for family, ratio in ours(*spline_case(seed), n=n).verify(0.001).items():
+            worst[family] = max(worst.get(family, 0.0), ratio)
+    assert max(worst.values()) <= 1.001, worst
 
 
 @pytest.mark.parametrize("seed", [0, 1, 4, 5])

@@ -35,8 +35,9 @@ pub trait ConstraintFamily: Send {
     fn rows(&mut self, point: &PathPoint, out: &mut [Row]);
     /// [`ConstraintFamily::rows`] at every point of `path`: point `i`'s into
     /// `out[i * stride + offset..][..rows_per_point]` (`out` holds `stride` rows per point).
-    /// `on_grid`: the points are the grid points, with their indices; otherwise segment
-    /// middles, without. The default goes point by point; a family may do all at once.
+    /// `on_grid`: the points are the grid points, with their indices; otherwise points between
+    /// them (segment middles, knots), without. The default goes point by point; a family may
+    /// do all at once.
     fn rows_along(
         &mut self,
         path: &SampledPath,

@@ -3,11 +3,18 @@
 use crate::constraints::{Check, ConstraintFamily, FixedVelocity};
 use crate::error::RetimeError;
 use crate::path::{check_grid, uniform_grid, Path, PathPoint, Reads, SampledPath};
-use crate::rows::RowTable;
+use crate::rows::{PointRows, RowTable};
 use crate::solve::{solve, Method, Scheme};
-use crate::third::{JerkLimits, Jump, ThirdDerivatives};
+use crate::third::{Inside, InsidePoint, JerkLimits, ThirdDerivatives};
 use crate::trajectory::Timing;
 use std::sync::Arc;
+
+/// A jerk-limited solve is repeated, with rows added where its result exceeds a limit by more
+/// than `INSIDE_SLACK` of it between the places the rows hold it, at most `INSIDE_ROUNDS`
+/// times; the limits are checked at `INSIDE_CHECKS - 1` points inside each segment.
+const INSIDE_SLACK: f64 = 8e-4;
+const INSIDE_ROUNDS: usize = 4;
+const INSIDE_CHECKS: usize = 8;
 
 /// A retiming problem. Add constraint families, then [`Retimer::solve`].
 pub struct Retimer {
@@ -251,17 +258,41 @@ impl Retimer {
             let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
             let middles = SampledPath::new(self.path.as_ref(), &middles);
             let third = self.jerk.joint.is_some().then(|| self.third_derivatives());
-            return crate::third::solve(
-                &table,
-                &self.grid,
-                &sampled,
-                &middles,
-                third.as_ref(),
-                &self.jerk,
-                x_start,
-                x_end,
-                &second,
-            );
+            let mut points: Vec<InsidePoint> = self
+                .knots_inside()
+                .into_iter()
+                .map(|(i, s)| self.inside_point(i, s))
+                .collect();
+            let mut round = 0;
+            loop {
+                let s: Vec<f64> = points.iter().map(|p| p.s).collect();
+                let at = SampledPath::reading(self.path.as_ref(), &s, Reads::ALL);
+                let rows = PointRows::build(&at, &mut self.families);
+                let inside = Inside { points, rows };
+                let timing = crate::third::solve(
+                    &table,
+                    &self.grid,
+                    &sampled,
+                    &middles,
+                    third.as_ref(),
+                    &inside,
+                    &self.jerk,
+                    x_start,
+                    x_end,
+                    &second,
+                )?;
+                // Where a limit is exceeded between the places its rows hold it (on a coarse
+                // grid, where the path's derivatives vary much along a segment), rows there
+                // too, and the solve again.
+                let over = (round < INSIDE_ROUNDS).then(|| self.excess_inside(&timing));
+                let Some(over) = over.filter(|over| !over.is_empty()) else {
+                    return Ok(timing);
+                };
+                points = inside.points;
+                points.extend(over.into_iter().map(|(i, s)| self.inside_point(i, s)));
+                points.sort_by(|a, b| a.s.total_cmp(&b.s));
+                round += 1;
+            }
         }
         let profile = solve(
             &table,
@@ -275,47 +306,118 @@ impl Retimer {
         Timing::new(profile)
     }
 
-    /// `q_sss` at both ends and the middle of every segment, from inside it, and at each of
-    /// its jumps inside a segment from both sides.
-    fn third_derivatives(&self) -> ThirdDerivatives {
-        let nv = self.path.nv();
+    /// Where the path's `q_sss` may jump strictly inside a grid segment ([`Path::third_jumps`]
+    /// off the grid points, where the segments' own rows hold each side): `(segment, s)`,
+    /// ascending.
+    fn knots_inside(&self) -> Vec<(usize, f64)> {
         let n = self.grid.len() - 1;
+        let mut at = Vec::new();
+        self.path.third_jumps(self.grid[0], self.grid[n], &mut at);
+        at.into_iter()
+            .map(|s| (self.grid.partition_point(|&g| g <= s) - 1, s))
+            .filter(|&(segment, s)| s > self.grid[segment])
+            .collect()
+    }
+
+    /// `q_sss` at both ends and the middle of every segment, from inside it.
+    fn third_derivatives(&self) -> ThirdDerivatives {
+        let n = self.grid.len() - 1;
+        let nv = self.path.nv();
         let mut out = ThirdDerivatives {
             start: vec![0.0; n * nv],
             end: vec![0.0; n * nv],
             middle: vec![0.0; n * nv],
-            jumps: Vec::new(),
         };
-        let mut at = Vec::new();
-        self.path.third_jumps(self.grid[0], self.grid[n], &mut at);
-        let mut q = vec![0.0; self.path.nq()];
-        for s in at {
-            let segment = self.grid.partition_point(|&g| g <= s) - 1;
-            let (lo, hi) = (self.grid[segment], self.grid[segment + 1]);
-            if s <= lo {
-                continue; // on a grid point, where the segments' own rows hold each side
-            }
-            let mut jump = Jump {
-                segment,
-                s,
-                qs: vec![0.0; nv],
-                qss: vec![0.0; nv],
-                below: vec![0.0; nv],
-                above: vec![0.0; nv],
-            };
-            self.path.eval(s, &mut q, &mut jump.qs, &mut jump.qss);
-            self.path.third(s, lo, &mut jump.below);
-            self.path.third(s, hi, &mut jump.above);
-            if jump.below != jump.above {
-                out.jumps.push(jump);
-            }
-        }
         for (i, w) in self.grid.windows(2).enumerate() {
             let at = i * nv..(i + 1) * nv;
             self.path.third(w[0], w[1], &mut out.start[at.clone()]);
             self.path.third(w[1], w[0], &mut out.end[at.clone()]);
             self.path
                 .third(0.5 * (w[0] + w[1]), w[1], &mut out.middle[at]);
+        }
+        out
+    }
+
+    /// The path at `s` inside `segment`, `q_sss` from both sides (zero on a path without it).
+    fn inside_point(&self, segment: usize, s: f64) -> InsidePoint {
+        let nv = self.path.nv();
+        let mut point = InsidePoint {
+            segment,
+            s,
+            qs: vec![0.0; nv],
+            qss: vec![0.0; nv],
+            below: vec![0.0; nv],
+            above: vec![0.0; nv],
+        };
+        let mut q = vec![0.0; self.path.nq()];
+        self.path.eval(s, &mut q, &mut point.qs, &mut point.qss);
+        self.path.third(s, self.grid[segment], &mut point.below);
+        self.path.third(s, self.grid[segment + 1], &mut point.above);
+        point
+    }
+
+    /// Where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it inside a segment,
+    /// of the joint and path jerks and of the families that evaluate any point but the
+    /// windows: per segment, the worst of the points at `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …`
+    /// of its length where one is exceeded, as `(segment, s)`, ascending.
+    fn excess_inside(&mut self, timing: &Timing) -> Vec<(usize, f64)> {
+        let windows = self.windows_family;
+        let checked = |(f, family): &(usize, &mut Box<dyn ConstraintFamily>)| {
+            Some(*f) != windows && family.grid().is_none()
+        };
+        // The path is evaluated only for what reads it.
+        let evaluate =
+            self.jerk.joint.is_some() || self.families.iter_mut().enumerate().any(|f| checked(&f));
+        if !evaluate && self.jerk.path.is_none() {
+            return Vec::new();
+        }
+        let path = self.path.as_ref();
+        let (nq, nv) = (path.nq(), path.nv());
+        let per = INSIDE_CHECKS - 1;
+        let (mut ss, mut q, mut qs, mut qss) = (
+            vec![0.0; per],
+            vec![0.0; per * nq],
+            vec![0.0; per * nv],
+            vec![0.0; per * nv],
+        );
+        let mut qsss = vec![0.0; nv];
+        let mut out = Vec::new();
+        for (i, w) in self.grid.windows(2).enumerate() {
+            for (k, s) in ss.iter_mut().enumerate() {
+                *s = w[0] + (w[1] - w[0]) * (k + 1) as f64 / INSIDE_CHECKS as f64;
+            }
+            if evaluate {
+                path.eval_many(&ss, &mut q, &mut qs, &mut qss);
+            }
+            let mut worst = (1.0 + INSIDE_SLACK, None);
+            for (k, &s) in ss.iter().enumerate() {
+                let point = PathPoint {
+                    index: None,
+                    s,
+                    q: &q[k * nq..(k + 1) * nq],
+                    qs: &qs[k * nv..(k + 1) * nv],
+                    qss: &qss[k * nv..(k + 1) * nv],
+                };
+                let st = timing.state_in(i, s);
+                let mut ratio = self.jerk.path.map_or(0.0, |j| st.sddd.abs() / j);
+                if let Some(jmax) = &self.jerk.joint {
+                    path.third(s, w[1], &mut qsss);
+                    let (a, b) = (3.0 * st.sd * st.sdd, st.sd * st.sd * st.sd);
+                    for d in 0..nv {
+                        let jerk = st.sddd * point.qs[d] + a * point.qss[d] + b * qsss[d];
+                        ratio = ratio.max(jerk.abs() / jmax[d]);
+                    }
+                }
+                for (_, family) in self.families.iter_mut().enumerate().filter(checked) {
+                    if let Check::Ratio(r) = family.check(&point, st.sd, st.sdd) {
+                        ratio = ratio.max(r);
+                    }
+                }
+                if ratio > worst.0 {
+                    worst = (ratio, Some(s));
+                }
+            }
+            out.extend(worst.1.map(|s| (i, s)));
         }
         out
     }

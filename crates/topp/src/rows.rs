@@ -5,18 +5,41 @@ use crate::feasible::{Row, XBounds};
 use crate::path::SampledPath;
 use crate::spare;
 
-/// The rows of `families` in the `order` given (`m` per point in all; at segment middles,
-/// `on_grid` false, only those of the families that ask for them) at every point of `path`,
-/// point-major, written in place in a table reused from the spares (the families write every
-/// row); the rows of the families whose rows bound `ṡ²` alone folded per point; and whether
-/// those may all be finite.
+/// Where a table's points are, and so which families' rows it holds.
+#[derive(Clone, Copy, PartialEq)]
+enum At {
+    /// The grid points: every family.
+    Grid,
+    /// The segments' middles: the families that ask for them
+    /// ([`ConstraintFamily::on_segment_midpoints`]).
+    Middles,
+    /// Other points between grid points: the families that evaluate any point they are
+    /// handed ([`ConstraintFamily::grid`] is `None`).
+    Between,
+}
+
+impl At {
+    fn holds(self, family: &dyn ConstraintFamily) -> bool {
+        match self {
+            At::Grid => true,
+            At::Middles => family.on_segment_midpoints(),
+            At::Between => family.grid().is_none(),
+        }
+    }
+}
+
+/// The rows of the `families` that hold rows `at` these points, in the `order` given (`m` per
+/// point in all), at every point of `path`, point-major, written in place in a table reused
+/// from the spares (the families write every row); the rows of the families whose rows bound
+/// `ṡ²` alone folded per point; and whether those may all be finite.
 fn fill(
     path: &SampledPath,
     families: &mut [Box<dyn ConstraintFamily>],
     order: &[usize],
     m: usize,
-    on_grid: bool,
+    at: At,
 ) -> (Vec<Row>, Vec<XBounds>, bool) {
+    let on_grid = at == At::Grid;
     let n = path.s.len();
     let mut rows = spare::reused(n * m, Row::default());
     let mut folded = spare::take(n);
@@ -24,7 +47,7 @@ fn fill(
     let mut offset = 0;
     for &k in order {
         let f = &mut families[k];
-        if !(on_grid || f.on_segment_midpoints()) {
+        if !at.holds(f.as_ref()) {
             continue;
         }
         if f.rows_bound_x_only() {
@@ -92,6 +115,61 @@ pub struct RowTable {
     pub x_only_finite: bool,
 }
 
+/// How many rows a point `at` has of `families`, or of those whose rows bound `ṡ²` alone.
+fn rows_of(families: &[Box<dyn ConstraintFamily>], at: At, x_only: bool) -> usize {
+    families
+        .iter()
+        .filter(|f| at.holds(f.as_ref()) && (!x_only || f.rows_bound_x_only()))
+        .map(|f| f.rows_per_point())
+        .sum()
+}
+
+/// The families' rows at points between grid points that are not the segments' middles (a
+/// path's knots inside segments, the places a jerk-limited solve adds), of the families that
+/// evaluate any point
+/// ([`ConstraintFamily::grid`] is `None`): `m` per point, the `x_only` rows that bound `ṡ²`
+/// alone first, as in [`RowTable`].
+pub struct PointRows {
+    pub m: usize,
+    pub x_only: usize,
+    rows: Vec<Row>,
+    x_only_bounds: Vec<XBounds>,
+}
+
+impl PointRows {
+    /// The rows at every point of `path`.
+    pub fn build(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>]) -> PointRows {
+        let mut order: Vec<usize> = (0..families.len()).collect();
+        order.sort_by_key(|&k| !families[k].rows_bound_x_only());
+        let m = rows_of(families, At::Between, false);
+        let x_only = rows_of(families, At::Between, true);
+        let (rows, x_only_bounds, _) = fill(path, families, &order, m, At::Between);
+        PointRows {
+            m,
+            x_only,
+            rows,
+            x_only_bounds,
+        }
+    }
+
+    /// The rows at point `j`, in `(s̈, ṡ²)` there.
+    pub fn at(&self, j: usize) -> &[Row] {
+        &self.rows[j * self.m..(j + 1) * self.m]
+    }
+
+    /// Point `j`'s rows that bound `ṡ²` alone, folded (the first [`PointRows::x_only`]).
+    pub fn x_only_bounds(&self, j: usize) -> XBounds {
+        self.x_only_bounds.get(j).copied().unwrap_or(XBounds::ALL)
+    }
+}
+
+impl Drop for PointRows {
+    fn drop(&mut self) {
+        spare::keep(std::mem::take(&mut self.rows));
+        spare::keep(std::mem::take(&mut self.x_only_bounds));
+    }
+}
+
 /// The buffers go back to the spares for the next table.
 impl Drop for RowTable {
     fn drop(&mut self) {
@@ -112,21 +190,12 @@ impl RowTable {
     ) -> RowTable {
         let mut order: Vec<usize> = (0..families.len()).collect();
         order.sort_by_key(|&k| !families[k].rows_bound_x_only());
-        let rows_of = |on_grid: bool, x_only: bool| {
-            order
-                .iter()
-                .map(|&k| &families[k])
-                .filter(|f| {
-                    (on_grid || f.on_segment_midpoints()) && (!x_only || f.rows_bound_x_only())
-                })
-                .map(|f| f.rows_per_point())
-                .sum()
-        };
+        let rows_of = |at, x_only| rows_of(families, at, x_only);
         let (m, m_mid, x_only, mid_x_only) = (
-            rows_of(true, false),
-            rows_of(false, false),
-            rows_of(true, true),
-            rows_of(false, true),
+            rows_of(At::Grid, false),
+            rows_of(At::Middles, false),
+            rows_of(At::Grid, true),
+            rows_of(At::Middles, true),
         );
         let mut names = Vec::with_capacity(families.len());
         let mut labels = Vec::with_capacity(m);
@@ -145,8 +214,9 @@ impl RowTable {
             }
             start += f.rows_per_point();
         }
-        let (rows, x_only_bounds, finite) = fill(path, families, &order, m, true);
-        let (mid, mid_x_only_bounds, mid_finite) = fill(midpoints, families, &order, m_mid, false);
+        let (rows, x_only_bounds, finite) = fill(path, families, &order, m, At::Grid);
+        let (mid, mid_x_only_bounds, mid_finite) =
+            fill(midpoints, families, &order, m_mid, At::Middles);
         let x_only_finite = finite && mid_finite;
         RowTable {
             m,

@@ -128,6 +128,47 @@ impl Timing {
         }
     }
 
+    /// The state at `s` on segment `i` (`s_i ≤ s ≤ s_{i+1}`), by the segment's law.
+    pub fn state_in(&self, i: usize, s: f64) -> PathState {
+        let grid = &self.profile.grid;
+        let from_rest = |c: f64, sigma: f64| {
+            let tau = (6.0 * sigma.max(0.0) / c).cbrt();
+            (0.5 * c * tau * tau, c * tau)
+        };
+        match self.law(i) {
+            Law::FromRest(c) => {
+                let (sd, sdd) = from_rest(c, s - grid[0]);
+                PathState {
+                    s,
+                    sd,
+                    sdd,
+                    sddd: c,
+                }
+            }
+            Law::ToRest(c) => {
+                let (sd, sdd) = from_rest(c, grid[grid.len() - 1] - s);
+                PathState {
+                    s,
+                    sd,
+                    sdd: -sdd,
+                    sddd: c,
+                }
+            }
+            Law::Linear => {
+                let (start, slope) = (self.profile.sdd_start(i), self.profile.slope[i]);
+                let sigma = s - grid[i];
+                let x = self.profile.x[i] + 2.0 * start * sigma + slope * sigma * sigma;
+                let sd = x.max(0.0).sqrt();
+                PathState {
+                    s,
+                    sd,
+                    sdd: start + slope * sigma,
+                    sddd: slope * sd,
+                }
+            }
+        }
+    }
+
     /// How segment `i` is timed: in a phase, `s⃛ = 6 σ / t³` of the phase's span.
     fn law(&self, i: usize) -> Law {
         let n = self.sd.len() - 1;

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 use topp::{
     BoundaryCondition, Check, JointAcceleration, JointVelocity, Method, RetimeError, Retimer,
-    SplinePath,
+    SplinePath, Timing,
 };
 
 /// The duration of the time-optimal rest-to-rest motion over `distance` of a double integrator
@@ -131,15 +131,8 @@ fn the_jerk_holds_between_grid_points() {
         let mut retimer = retimer(path.clone(), 3.0, 8.0);
         retimer.set_joint_jerk_limits(vec![40.0; 6]).unwrap();
         let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
-        for report in retimer.verify(&timing, 0.001).unwrap() {
-            let Check::Ratio(ratio) = report.check else {
-                panic!("{report:?}");
-            };
-            assert!(ratio <= 1.001, "seed {seed}: {report:?}");
-            if report.family == "jerk" {
-                assert!(ratio > 0.999, "the jerk binds: {report:?}");
-            }
-        }
+        let jerk = within_limits(&mut retimer, &timing, &format!("seed {seed}"));
+        assert!(jerk > 0.999, "the jerk binds: {jerk}");
         // The sampled q⃛ against finite differences of the sampled q̈ (at 0.1 ms): q⃛ jumps at
         // grid points (with k), so a difference lies between its two ends' q⃛.
         let dt = 1e-4;
@@ -169,7 +162,7 @@ fn the_jerk_holds_between_grid_points() {
 fn the_jerk_holds_at_knots_inside_segments() {
     for segments in [777, 999, 1001] {
         let path = spline(6, 9);
-        let knots = path.knots();
+        let knots = path.knots().to_vec();
         let inside = &knots[1..knots.len() - 1];
         assert!(inside.iter().all(|k| (k * segments as f64).fract() != 0.0));
         let mut retimer = retimer_on(path, 3.0, 8.0, segments);
@@ -181,7 +174,73 @@ fn the_jerk_holds_at_knots_inside_segments() {
             panic!("{jerk:?}");
         };
         assert!((0.999..=1.001).contains(&ratio), "N = {segments}: {jerk:?}");
+        // The second-order rows at the knots too, where the accelerations kink: to round-off
+        // (0.28 % over their limit at N = 777 before the rows at the knots).
+        let times: Vec<f64> = inside.iter().map(|&s| timing.time_at(s)).collect();
+        let (_, qd, qdd) = timing.sample(retimer.path().as_ref(), &times);
+        let speed = qd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 3.0));
+        let acceleration = qdd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 8.0));
+        assert!(
+            speed.max(acceleration) <= 1.0 + 1e-12,
+            "N = {segments}: {acceleration}"
+        );
     }
+}
+
+/// `Timing::state_in` (the state at `s` by its segment's law, as the checks inside segments
+/// read it) is the state at the time `s` is passed, in the rest phases and between them.
+#[test]
+fn the_state_in_a_segment_is_the_state_at_its_time() {
+    let mut retimer = retimer_on(spline(6, 2), 3.0, 8.0, 50);
+    retimer.set_joint_jerk_limits(vec![40.0; 6]).unwrap();
+    let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+    assert!(timing.profile.rest_phases.iter().all(|&p| p > 0));
+    let grid = retimer.grid().to_vec();
+    let mut worst = 0.0f64;
+    for (i, w) in grid.windows(2).enumerate() {
+        for k in 1..8 {
+            let s = w[0] + (w[1] - w[0]) * k as f64 / 8.0;
+            let (by_s, by_t) = (timing.state_in(i, s), timing.state_at(timing.time_at(s)));
+            for (a, b) in [
+                (by_s.s, by_t.s),
+                (by_s.sd, by_t.sd),
+                (by_s.sdd, by_t.sdd),
+                (by_s.sddd, by_t.sddd),
+            ] {
+                worst = worst.max((a - b).abs() / (1.0 + b.abs()));
+            }
+        }
+    }
+    assert!(worst < 1e-12, "{worst:e}");
+}
+
+/// On 100 segments the limits, held at each segment's ends and middle, were exceeded inside
+/// segments (the acceleration by 4.0 % on the first of these splines): the result is checked inside
+/// them and solved again with rows where it exceeds a limit.
+#[test]
+fn every_limit_holds_between_grid_points_on_a_coarse_grid() {
+    for seed in 0..5 {
+        let mut retimer = retimer_on(spline(6, seed), 3.0, 8.0, 100);
+        retimer.set_joint_jerk_limits(vec![40.0; 6]).unwrap();
+        let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        within_limits(&mut retimer, &timing, &format!("seed {seed}"));
+    }
+}
+
+/// Asserts that every family's check at 1 kHz is a ratio within 1e-3 of its limit (`what`
+/// names the case); the jerk's.
+fn within_limits(retimer: &mut Retimer, timing: &Timing, what: &str) -> f64 {
+    let mut jerk = f64::NAN;
+    for report in retimer.verify(timing, 0.001).unwrap() {
+        let Check::Ratio(ratio) = report.check else {
+            panic!("{what}: {report:?}");
+        };
+        assert!(ratio <= 1.001, "{what}: {report:?}");
+        if report.family == "jerk" {
+            jerk = ratio;
+        }
+    }
+    jerk
 }
 
 /// The LPs of the sequence are solved to 1e-6; from and to rest the result's LP is solved

@@ -27,9 +27,9 @@
 mod chain;
 
 use crate::error::RetimeError;
-use crate::feasible::{Row, X_CAP};
+use crate::feasible::X_CAP;
 use crate::path::SampledPath;
-use crate::rows::RowTable;
+use crate::rows::{PointRows, RowTable};
 use crate::solve::Profile;
 use crate::trajectory::Timing;
 use chain::{ChainFailure, ChainLp, ChainRow, Workspace};
@@ -81,20 +81,26 @@ const NEAR_COARSE: f64 = 0.2;
 const BINDS: f64 = 1e-3;
 
 /// Path data the jerk rows read on every segment: `q_sss` at its start, its end and its middle,
-/// each taken from inside the segment (row-major, `nv` per segment), and where `q_sss` jumps
-/// inside a segment.
+/// each taken from inside the segment (row-major, `nv` per segment).
 pub struct ThirdDerivatives {
     pub start: Vec<f64>,
     pub end: Vec<f64>,
     pub middle: Vec<f64>,
-    /// Ascending in `s`; none where the path's third derivative is continuous inside every
-    /// segment (a cubic spline's knots all on grid points).
-    pub jumps: Vec<Jump>,
 }
 
-/// A jump of `q_sss` at `s`, strictly inside grid segment `segment`: `q_s` and `q_ss` there,
-/// and `q_sss` from below and from above (`nv` each).
-pub struct Jump {
+/// Places strictly inside grid segments with rows of their own, ascending in `s`: where the
+/// path's `q_sss` jumps (a spline's knots off the grid: the rows kink there, and their extremes
+/// between grid points can be there), and where an earlier solve's result exceeded a limit.
+/// At `points[j]`, the second-order rows `rows.at(j)` of the families that evaluate any point
+/// (joint velocities and accelerations, windows) and the jerk rows.
+pub struct Inside {
+    pub points: Vec<InsidePoint>,
+    pub rows: PointRows,
+}
+
+/// A place strictly inside grid segment `segment`: `q_s` and `q_ss` at `s`, and `q_sss` from
+/// below and from above (`nv` each; they differ only where it jumps).
+pub struct InsidePoint {
     pub segment: usize,
     pub s: f64,
     pub qs: Vec<f64>,
@@ -149,6 +155,7 @@ struct Jerk<'a> {
     path: &'a SampledPath,
     middles: &'a SampledPath,
     third: Option<&'a ThirdDerivatives>,
+    inside: &'a Inside,
     limits: &'a JerkLimits,
 }
 
@@ -163,6 +170,7 @@ pub fn solve(
     path: &SampledPath,
     middles: &SampledPath,
     third: Option<&ThirdDerivatives>,
+    inside: &Inside,
     limits: &JerkLimits,
     x_start: f64,
     x_end: f64,
@@ -181,6 +189,7 @@ pub fn solve(
         path,
         middles,
         third,
+        inside,
         limits,
     };
     let rest = [x_start == 0.0, x_end == 0.0];
@@ -827,6 +836,28 @@ impl Layout {
         }
     }
 
+    /// Whether the layout holds every grid point.
+    fn fine(&self) -> bool {
+        self.nodes.len() == self.nodes[self.n()] + 1
+    }
+
+    /// Where the state at `s`, inside segment `i`, is in the LP: the segment, and a row
+    /// `cx ṡ² + cb s̈` there on its unknowns, by the segment's law of linear `s̈` (`at_theta`)
+    /// or inside a phase its anchor scaled.
+    fn between(&self, i: usize, s: f64) -> (usize, impl Fn(f64, f64) -> [f64; 4]) {
+        let place = self.place(i, s, false);
+        let delta = self.s[i + 1] - self.s[i];
+        let (speed, sdd) = at_theta((s - self.s[i]) / delta, delta);
+        let row = move |cx: f64, cb: f64| {
+            if place.fx == 1.0 {
+                std::array::from_fn(|c| sdd[c] * cb + speed[c] * cx)
+            } else {
+                place.row(cx, cb)
+            }
+        };
+        (place.seg, row)
+    }
+
     /// Whether segment `i` is in a phase.
     fn in_phase(&self, i: usize) -> bool {
         let (k, m) = self.anchors();
@@ -885,11 +916,6 @@ impl Layout {
         fixed[2 * n] = Some(x_end);
         fixed[2 * n + 1] = Some(0.0);
         let span = grid[n] - grid[0];
-        let x_row = Row {
-            a: 0.0,
-            b: 1.0,
-            c: 0.0,
-        };
         // The second-order rows and the bounds on x, at the grid points and the middles.
         for p in 0..=n {
             if self.placeholder(p) {
@@ -951,19 +977,9 @@ impl Layout {
                 let s = grid[i] + (grid[i + 1] - grid[i]) * (q - a) as f64 / (e - a) as f64;
                 (table.at(q), table.x_only, table.x_only_bounds(q), s)
             };
-            let place = self.place(i, middle, false);
-            // x and s̈ at θ = σ / Δ on a segment of linear s̈; a phase's anchor scaled inside
-            // a phase.
-            let (speed, sdd) = at_theta((middle - grid[i]) / delta, delta);
-            let at_middle = |r: &Row| {
-                if place.fx == 1.0 {
-                    std::array::from_fn(|c| sdd[c] * r.a + speed[c] * r.b)
-                } else {
-                    place.row(r.b, r.a)
-                }
-            };
+            let (seg, at_middle) = self.between(i, middle);
             for r in &inner[x_only..] {
-                rows.extend(unit(place.seg, at_middle(r), -r.c));
+                rows.extend(unit(seg, at_middle(r.b, r.a), -r.c));
             }
             let pinned = bounds.hi - bounds.lo <= 1e-12 * bounds.hi.max(1.0);
             // Both ends held at one ṡ (a window over the segment, whose rows are not held at
@@ -979,13 +995,13 @@ impl Layout {
                 fixed[2 * i + 3] = Some(0.0);
             } else if !pinned {
                 if bounds.hi < X_CAP {
-                    rows.extend(required(unit(place.seg, at_middle(&x_row), bounds.hi)));
+                    rows.extend(required(unit(seg, at_middle(1.0, 0.0), bounds.hi)));
                 }
                 // ṡ² ≥ 0 at the middle too, where a profile between two positive ends can
                 // dip below zero (`Timing::new` refuses it); the rows near the last profile
                 // drop it where it is far.
-                let g = at_middle(&x_row).map(|v| -v);
-                let row = unit(place.seg, g, -bounds.lo.max(0.0));
+                let g = at_middle(1.0, 0.0).map(|v| -v);
+                let row = unit(seg, g, -bounds.lo.max(0.0));
                 if bounds.lo > 0.0 {
                     rows.extend(required(row));
                 } else {
@@ -1010,6 +1026,23 @@ impl Layout {
             } else {
                 [-1.0, -delta, 1.0, -delta]
             });
+        }
+        // The rows at the places inside segments (the path's knots, where they kink, and
+        // where an earlier solve exceeded a limit). On the fine grid only: a coarse LP only
+        // gives the first fine one its point of linearisation.
+        if self.fine() {
+            let inside = jerk.inside;
+            for (j, point) in inside.points.iter().enumerate() {
+                let (seg, at_point) = self.between(point.segment, point.s);
+                for r in &inside.rows.at(j)[inside.rows.x_only..] {
+                    rows.extend(unit(seg, at_point(r.b, r.a), -r.c));
+                }
+                let bounds = inside.rows.x_only_bounds(j);
+                let pinned = bounds.hi - bounds.lo <= 1e-12 * bounds.hi.max(1.0);
+                if bounds.hi < X_CAP && !pinned {
+                    rows.extend(unit(seg, at_point(1.0, 0.0), bounds.hi));
+                }
+            }
         }
         // Linearised at the fixed ṡ² where there is one: elsewhere a tangent at a smaller x̄
         // could forbid the fixed value (the rows hold x ≤ 3 x̄).
@@ -1138,24 +1171,28 @@ impl Layout {
             let xb = 0.5 * (x_bar[i] + x_bar[i + 1]);
             add(i, speed, xb, &parts, self.data(jerk, i, 2), false);
         }
-        // Where q_sss jumps inside a segment (a spline's knot off the grid), the rows at the
-        // jump from both sides. On the fine grid only: a coarse LP only gives the first fine
-        // one its point of linearisation.
-        let fine = self.nodes.len() == self.nodes[self.n()] + 1;
-        for jump in jerk.third.filter(|_| fine).map_or(&[][..], |t| &t.jumps) {
-            let i = jump.segment;
-            for qsss in [&jump.below, &jump.above] {
-                let data = Some((&jump.qs[..], &jump.qss[..], &qsss[..]));
+        // The rows at the places inside segments, from both sides where q_sss jumps (a
+        // spline's knot off the grid), on the fine grid only.
+        let points = if self.fine() {
+            &jerk.inside.points[..]
+        } else {
+            &[]
+        };
+        for point in points {
+            let i = point.segment;
+            let sides = if point.below == point.above { 1 } else { 2 };
+            for qsss in [&point.below, &point.above].into_iter().take(sides) {
+                let data = Some((&point.qs[..], &point.qss[..], &qsss[..]));
                 if self.phases.start > 0 && i < k {
                     let sigma = grid[k] - grid[0];
-                    let parts = start_phase((jump.s - grid[0]) / sigma, sigma);
+                    let parts = start_phase((point.s - grid[0]) / sigma, sigma);
                     add(k - 1, unit_at(2), x_bar[k], &parts, data, false);
                 } else if self.phases.end > 0 && i >= m {
                     let sigma = grid[n] - grid[m];
-                    let parts = end_phase((grid[n] - jump.s) / sigma, sigma);
+                    let parts = end_phase((grid[n] - point.s) / sigma, sigma);
                     add(m, unit_at(0), x_bar[m], &parts, data, false);
                 } else {
-                    let theta = (jump.s - grid[i]) / (grid[i + 1] - grid[i]);
+                    let theta = (point.s - grid[i]) / (grid[i + 1] - grid[i]);
                     let (speed, parts) = inside(theta, grid[i + 1] - grid[i]);
                     let xb = (1.0 - theta) * x_bar[i] + theta * x_bar[i + 1];
                     add(i, speed, xb, &parts, data, false);
