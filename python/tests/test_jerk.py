@@ -122,11 +122,13 @@ def test_a_coarse_grid_holds_every_limit_between_grid_points(n):
     assert max(worst.values()) <= 1.001, worst
 
 
-@pytest.mark.parametrize("seed", [0, 1, 4, 5])
-def test_a_coarse_grid_profile_keeps_moving_inside_its_segments(seed):
-    """On 5 segments the LP's `ṡ²`, quadratic on each segment, dipped below zero inside one
-    (a SolverError) until `ṡ² ≥ 0` was held at the segments' middles too."""
-    result = ours(*spline_case(seed), n=5)
+@pytest.mark.parametrize("seed,n", [(0, 5), (1, 5), (4, 5), (5, 5), (2, 6), (3, 5), (4, 6)])
+def test_a_coarse_grid_profile_keeps_moving_inside_its_segments(seed, n):
+    """On 5 or 6 segments the LP's `ṡ²`, quadratic on each segment, dipped below zero inside
+    one (a SolverError): in the first four cases until `ṡ² ≥ 0` was held at the segments'
+    middles, in the last three until it was held on the whole segment (its middle Bernstein
+    coefficient)."""
+    result = ours(*spline_case(seed), n=n)
     s, sd, _ = result.state_at(np.linspace(0, result.duration, 2001))
     assert np.all(np.diff(s) > 0) and np.all(sd[1:-1] > 0)
     assert result.verify(0.001)["jerk"] <= 1.001

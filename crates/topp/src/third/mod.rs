@@ -997,15 +997,17 @@ impl Layout {
                 if bounds.hi < X_CAP {
                     rows.extend(required(unit(seg, at_middle(1.0, 0.0), bounds.hi)));
                 }
-                // ṡ² ≥ 0 at the middle too, where a profile between two positive ends can
-                // dip below zero (`Timing::new` refuses it); the rows near the last profile
-                // drop it where it is far.
-                let g = at_middle(1.0, 0.0).map(|v| -v);
-                let row = unit(seg, g, -bounds.lo.max(0.0));
                 if bounds.lo > 0.0 {
-                    rows.extend(required(row));
-                } else {
-                    rows.extend(row);
+                    let g = at_middle(1.0, 0.0).map(|v| -v);
+                    rows.extend(required(unit(seg, g, -bounds.lo)));
+                }
+                // ṡ² ≥ 0 inside the segment, where a profile between two positive ends can
+                // dip below zero (`Timing::new` refuses it): `ṡ²` is quadratic in θ with the
+                // Bernstein coefficients `x_i`, `x_i + Δ b_i`, `x_{i+1}`, so the middle one
+                // `≥ 0` with the ends' keeps it from zero everywhere (a phase's is
+                // `∝ r^{4/3}`). The rows near the last profile drop it where it is far.
+                if !self.in_phase(i) {
+                    rows.extend(unit(i, [-1.0, -delta, 0.0, 0.0], 0.0));
                 }
             }
             // A pinned middle with a free end (a window's edge inside the segment) is left to
