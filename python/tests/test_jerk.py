@@ -242,23 +242,19 @@ def test_a_smooth_humanoid_retiming_through_the_switches_verifies():
     assert windowed["verified"] and report.grid_margin >= -1e-6, windowed
     assert smooth.verify(0.001)["path jerk"] <= 1.001
     assert record["duration"] < windowed["duration"] < 2.0 * record["duration"]
-    # At |s⃛| ≤ 100 with the windows: a verified retiming, or a SolverError that says where
-    # (its first profile stopped between grid points), never a duration timed through a stop.
-    try:
-        slow, (smooth, report), _ = experiment.retime(
-            ref, "P2", "exact", True, cache=rows, path_jerk=100.0
-        )
-    except kinoretime.SolverError as e:
-        assert e.s is not None and 0.0 < e.s < ref.duration, e
-        assert "cannot be timed" in str(e)
-    else:
-        assert slow["verified"] and smooth.verify(0.001)["path jerk"] <= 1.001, slow
-        assert np.isfinite(slow["duration"]) and slow["duration"] > windowed["duration"]
-        # ṡ² = x + 2 a σ + k σ² on each segment stays positive inside it.
-        x, a = smooth.sd[:-1] ** 2, smooth.sdd_start
-        k = (smooth.sdd_end - a) / np.diff(smooth.grid)
-        inside = (k > 0) & (a < 0) & (-a < k * np.diff(smooth.grid))
-        assert np.all(x[inside] - a[inside] ** 2 / k[inside] > 0)
+    # At |s⃛| ≤ 100 with the windows: a verified retiming, never a duration timed through a
+    # stop (with `ṡ² ≥ 0` held at the segments' middles only, its first profile stopped
+    # between a middle and an end, a SolverError).
+    slow, (smooth, report), _ = experiment.retime(
+        ref, "P2", "exact", True, cache=rows, path_jerk=100.0
+    )
+    assert slow["verified"] and smooth.verify(0.001)["path jerk"] <= 1.001, slow
+    assert np.isfinite(slow["duration"]) and slow["duration"] > windowed["duration"]
+    # ṡ² = x + 2 a σ + k σ² on each segment stays positive inside it.
+    x, a = smooth.sd[:-1] ** 2, smooth.sdd_start
+    k = (smooth.sdd_end - a) / np.diff(smooth.grid)
+    inside = (k > 0) & (a < 0) & (-a < k * np.diff(smooth.grid))
+    assert np.all(x[inside] - a[inside] ** 2 / k[inside] > 0)
 
 
 def test_demo_command_with_a_path_jerk(tmp_path):
