@@ -208,7 +208,9 @@ impl Retimer {
         RowTable::build(&sampled, &midpoints, &mut self.families)
     }
 
-    /// The time-optimal timing from `ṡ(start) = sd_start` to `ṡ(end) = sd_end`.
+    /// The time-optimal timing from `ṡ(start) = sd_start` to `ṡ(end) = sd_end`. With jerk
+    /// limits it is third order (`crate::third`): its result is checked inside every segment
+    /// and solved again, with rows where it exceeds a limit there (`docs/method.md` §10).
     pub fn solve(
         &mut self,
         sd_start: f64,
