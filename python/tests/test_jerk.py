@@ -122,6 +122,46 @@ def test_a_coarse_grid_holds_every_limit_between_grid_points(n):
     assert max(worst.values()) <= 1.001, worst
 
 
+def test_random_splines_and_grids_retime_within_their_limits():
+    """150 seeded random problems: 2–7 joints, 3–8 knots at random `s` (some nearly
+    coincident), 8–400 segments, random velocity, acceleration and joint or path jerk limits.
+    Each retimes with every family within 0.75 % of its limit at 1 kHz (between the checked
+    points of a segment where the path varies faster than an eighth of it), or, where the
+    second-order optimum itself stops at a grid point, may raise an error naming `s`.
+    Before the checks inside segments and the whole-segment `ṡ² ≥ 0`, 26 raised and the
+    acceleration reached 1.76 times its limit."""
+    rng = np.random.default_rng(2)
+    worst, stops = 1.0, 0
+    for _ in range(150):
+        dof, knots = int(rng.integers(2, 8)), int(rng.integers(3, 9))
+        ss = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0, 1, knots - 2)]))
+        wp = rng.uniform(-2, 2, (knots, dof))
+        n, vmax, amax = int(rng.integers(8, 400)), rng.uniform(0.5, 5), rng.uniform(1, 20)
+        jmax, joint = 10 ** rng.uniform(0, 3), rng.uniform() < 0.7
+        retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), n)
+        retimer.joint_velocity_limits(vmax)
+        retimer.joint_acceleration_limits(amax)
+        try:
+            stopped = retimer.copy().solve().sd[1:-1].min() == 0.0
+        except kinoretime.InfeasibleError:  # ṡ = 0 on a whole segment
+            stopped = True
+        if joint:
+            retimer.joint_jerk_limits(jmax)
+        else:
+            retimer.path_jerk_limit(jmax / 10)
+        try:
+            result = retimer.solve()
+        except (kinoretime.SolverError, kinoretime.InfeasibleError) as e:
+            assert stopped and e.s is not None, e
+            stops += 1
+            continue
+        if stopped:
+            continue
+        checks = result.verify(max(0.001, result.duration / 2e5))
+        worst = max(worst, *checks.values())
+    assert worst <= 1.0075 and stops <= 3, (worst, stops)
+
+
 @pytest.mark.parametrize("seed,n", [(0, 5), (1, 5), (4, 5), (5, 5), (2, 6), (3, 5), (4, 6)])
 def test_a_coarse_grid_profile_keeps_moving_inside_its_segments(seed, n):
     """On 5 or 6 segments the LP's `ṡ²`, quadratic on each segment, dipped below zero inside

@@ -284,14 +284,22 @@ impl Retimer {
                     &second,
                 )?;
                 // Where a limit is exceeded between the places its rows hold it (on a coarse
-                // grid, where the path's derivatives vary much along a segment), rows there
-                // too, and the solve again.
+                // grid, where the path's derivatives vary much along a segment), rows at every
+                // checked point of the segment, and the solve again.
                 let over = (round < INSIDE_ROUNDS).then(|| self.excess_inside(&timing));
                 let Some(over) = over.filter(|over| !over.is_empty()) else {
                     return Ok(timing);
                 };
                 points = inside.points;
-                points.extend(over.into_iter().map(|(i, s)| self.inside_point(i, s)));
+                // A segment checked again, its points held, exceeds a limit only between them.
+                let new: Vec<(usize, f64)> = over
+                    .into_iter()
+                    .filter(|&(_, s)| points.binary_search_by(|p| p.s.total_cmp(&s)).is_err())
+                    .collect();
+                if new.is_empty() {
+                    return Ok(timing);
+                }
+                points.extend(new.into_iter().map(|(i, s)| self.inside_point(i, s)));
                 points.sort_by(|a, b| a.s.total_cmp(&b.s));
                 round += 1;
             }
@@ -358,10 +366,10 @@ impl Retimer {
         point
     }
 
-    /// Where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it inside a segment,
-    /// of the joint and path jerks and of the families that evaluate any point but the
-    /// windows: per segment, the worst of the points at `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …`
-    /// of its length where one is exceeded, as `(segment, s)`, ascending.
+    /// The segments where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it at one
+    /// of the points `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …` of their length (the joint and path
+    /// jerks, and the families that evaluate any point but the windows): all those points of
+    /// each, as `(segment, s)`, ascending.
     fn excess_inside(&mut self, timing: &Timing) -> Vec<(usize, f64)> {
         let windows = self.windows_family;
         let checked = |(f, family): &(usize, &mut Box<dyn ConstraintFamily>)| {
@@ -391,7 +399,7 @@ impl Retimer {
             if evaluate {
                 path.eval_many(&ss, &mut q, &mut qs, &mut qss);
             }
-            let mut worst = (1.0 + INSIDE_SLACK, None);
+            let mut exceeds = false;
             for (k, &s) in ss.iter().enumerate() {
                 let point = PathPoint {
                     index: None,
@@ -415,11 +423,11 @@ impl Retimer {
                         ratio = ratio.max(r);
                     }
                 }
-                if ratio > worst.0 {
-                    worst = (ratio, Some(s));
-                }
+                exceeds |= ratio > 1.0 + INSIDE_SLACK;
             }
-            out.extend(worst.1.map(|s| (i, s)));
+            if exceeds {
+                out.extend(ss.iter().map(|&s| (i, s)));
+            }
         }
         out
     }
