@@ -297,6 +297,24 @@ def test_a_smooth_humanoid_retiming_through_the_switches_verifies():
     assert np.all(x[inside] - a[inside] ** 2 / k[inside] > 0)
 
 
+def test_the_humanoid_with_windows_retimes_smooth_at_any_path_jerk():
+    """kino4's P2 with windows at |s⃛| ≤ 30, 3000 and 3·10⁴: each verified by the exact
+    contact LP, slower as the limit falls. With `ṡ² ≥ 0` held at the segments' middles only,
+    all three raised a SolverError (a profile stopping between a middle and an end)."""
+    from kinoretime import experiment
+
+    ref = experiment.reference(experiment.HUMANOIDS["kino4"]())
+    rows, durations = {}, []
+    for limit in (3e4, 3000.0, 30.0):
+        record, (result, report), _ = experiment.retime(
+            ref, "P2", "exact", True, cache=rows, path_jerk=limit
+        )
+        assert record["verified"] and report.grid_margin >= -1e-6, (limit, record)
+        assert result.verify(0.001)["path jerk"] <= 1.001, limit
+        durations.append(record["duration"])
+    assert durations == sorted(durations), durations
+
+
 def test_demo_command_with_a_path_jerk(tmp_path):
     out = tmp_path / "demo"
     cmd = [sys.executable, "-m", "kinoretime", "demo", "--moves", "2", "--chunk", "2.0"]
