@@ -390,7 +390,7 @@ impl Retimer {
             vec![0.0; per * nv],
             vec![0.0; per * nv],
         );
-        let mut qsss = vec![0.0; nv];
+        let (mut qsss, mut jerk) = (vec![0.0; nv], vec![0.0; nv]);
         let mut out = Vec::new();
         for (i, w) in self.grid.windows(2).enumerate() {
             for (k, s) in ss.iter_mut().enumerate() {
@@ -412,10 +412,9 @@ impl Retimer {
                 let mut ratio = self.jerk.path.map_or(0.0, |j| st.sddd.abs() / j);
                 if let Some(jmax) = &self.jerk.joint {
                     path.third(s, w[1], &mut qsss);
-                    let (a, b) = (3.0 * st.sd * st.sdd, st.sd * st.sd * st.sd);
-                    for d in 0..nv {
-                        let jerk = st.sddd * point.qs[d] + a * point.qss[d] + b * qsss[d];
-                        ratio = ratio.max(jerk.abs() / jmax[d]);
+                    crate::trajectory::jerk_of(&st, point.qs, point.qss, &qsss, &mut jerk);
+                    for (v, limit) in jerk.iter().zip(jmax) {
+                        ratio = ratio.max(v.abs() / limit);
                     }
                 }
                 for (_, family) in self.families.iter_mut().enumerate().filter(checked) {

@@ -115,6 +115,13 @@ pub struct RowTable {
     pub x_only_finite: bool,
 }
 
+/// The families' indices, those whose rows bound `ṡ²` alone first (a stable order).
+fn x_only_first(families: &[Box<dyn ConstraintFamily>]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..families.len()).collect();
+    order.sort_by_key(|&k| !families[k].rows_bound_x_only());
+    order
+}
+
 /// How many rows a point `at` has of `families`, or of those whose rows bound `ṡ²` alone.
 fn rows_of(families: &[Box<dyn ConstraintFamily>], at: At, x_only: bool) -> usize {
     families
@@ -139,8 +146,7 @@ pub struct PointRows {
 impl PointRows {
     /// The rows at every point of `path`.
     pub fn build(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>]) -> PointRows {
-        let mut order: Vec<usize> = (0..families.len()).collect();
-        order.sort_by_key(|&k| !families[k].rows_bound_x_only());
+        let order = x_only_first(families);
         let m = rows_of(families, At::Between, false);
         let x_only = rows_of(families, At::Between, true);
         let (rows, x_only_bounds, _) = fill(path, families, &order, m, At::Between);
@@ -188,8 +194,7 @@ impl RowTable {
         midpoints: &SampledPath,
         families: &mut [Box<dyn ConstraintFamily>],
     ) -> RowTable {
-        let mut order: Vec<usize> = (0..families.len()).collect();
-        order.sort_by_key(|&k| !families[k].rows_bound_x_only());
+        let order = x_only_first(families);
         let rows_of = |at, x_only| rows_of(families, at, x_only);
         let (m, m_mid, x_only, mid_x_only) = (
             rows_of(At::Grid, false),

@@ -346,11 +346,17 @@ pub fn joint_jerk(
     if !path.third(state.s, toward, qsss) {
         return false;
     }
+    jerk_of(state, qs, qss, qsss, out);
+    true
+}
+
+/// `q⃛ = s⃛ q_s + 3 ṡ s̈ q_ss + ṡ³ q_sss` of `state` into `out` from the path's derivatives
+/// there (each of length nv).
+pub fn jerk_of(state: &PathState, qs: &[f64], qss: &[f64], qsss: &[f64], out: &mut [f64]) {
     let sd = state.sd;
     for j in 0..out.len() {
         out[j] = state.sddd * qs[j] + 3.0 * sd * state.sdd * qss[j] + sd * sd * sd * qsss[j];
     }
-    true
 }
 
 /// `(σ, ṡ)` after time `tau` on a segment entered with `ṡ = sd` and `s̈ = start + slope σ`.
