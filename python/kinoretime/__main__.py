@@ -138,6 +138,7 @@ CONFIG_KEYS = {
     "mode",
     "windows",
     "sdd",
+    "hold_between",
     "jerk_limit",
     "path_jerk_limit",
 }
@@ -149,7 +150,8 @@ def retime(args) -> int:
      "torque_scale": 1.0, "contacts": {"left": {"frame": ..., "points": [[x, y, z], ...],
      "mu": 0.8, "f_min": 10}, ...}, "schedule": [[t_start, t_end, ["left", "right"]], ...],
      "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...],
-     "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve), "jerk_limit": a float
+     "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve), "hold_between": true
+     (the joint speed limits held between grid points too, see Retimer.solve), "jerk_limit": a float
      or one per joint (rad/s³, a fixed base), "path_jerk_limit": a float (|s⃛| in 1/s², s being
      the motion's time): either makes the retiming third order (Retimer.joint_jerk_limits,
      Retimer.path_jerk_limit)}."""
@@ -202,7 +204,9 @@ def retime(args) -> int:
         retimer.joint_jerk_limits(np.asarray(config["jerk_limit"], float))
     if "path_jerk_limit" in config:
         retimer.path_jerk_limit(float(config["path_jerk_limit"]))
-    result = retimer.solve(sdd=config.get("sdd", "constant"))
+    result = retimer.solve(
+        sdd=config.get("sdd", "constant"), hold_between=bool(config.get("hold_between", False))
+    )
     dt = float(args.dt)
     # The samples with their feed-forward: torques (and contact forces with a schedule).
     if schedule is not None:

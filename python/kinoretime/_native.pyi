@@ -322,10 +322,14 @@ class Retimer:
         sd_end: float = 0.0,
         method: Literal["mvc", "ra"] = "mvc",
         sdd: Literal["constant", "linear"] = "constant",
+        hold_between: bool = False,
     ) -> Retimed:
         """The time-optimal timing; raises ``InfeasibleError``. ``sdd``: constant ``s̈`` per
         segment (first order) or linear in ``s`` (second order in the duration); with a jerk
-        limit set, ``s̈`` is continuous and linear in ``s`` per segment whatever ``sdd``."""
+        limit set, ``s̈`` is continuous and linear in ``s`` per segment whatever ``sdd``.
+        ``hold_between=True`` (constant ``s̈``) also holds the joint velocity and acceleration
+        limits between grid points, to 8e-4 of them: checked at eighths of every segment and
+        solved again with rows there where exceeded (always so with a jerk limit)."""
 
 class Retimed:
     """A retimed motion."""

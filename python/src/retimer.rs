@@ -379,9 +379,14 @@ impl Retimer {
     /// switch points) or `"ra"` (reachability). `sdd` is how `s̈` varies on a segment:
     /// `"linear"` (durations of second order in the grid step; rows hold at grid points and
     /// segment midpoints, between them up to O(Δ²)) or `"constant"` (first order; rows linear
-    /// in `s` between grid points hold exactly). Raises `InfeasibleError` (with `.s`, `.index`,
-    /// `.constraint`) when no timing exists.
-    #[pyo3(signature = (sd_start = 0.0, sd_end = 0.0, method = "mvc", sdd = DEFAULT_SDD))]
+    /// in `s` between grid points hold exactly). `hold_between=True` (with `"constant"`) also
+    /// holds the joint velocity and acceleration limits between grid points: the result is
+    /// checked at eighths of every segment and solved again with rows where it exceeds a limit
+    /// by more than 8e-4 (always so with jerk limits). Raises `InfeasibleError` (with `.s`,
+    /// `.index`, `.constraint`) when no timing exists.
+    #[pyo3(signature = (
+        sd_start = 0.0, sd_end = 0.0, method = "mvc", sdd = DEFAULT_SDD, hold_between = false
+    ))]
     fn solve(
         &mut self,
         py: Python<'_>,
@@ -389,6 +394,7 @@ impl Retimer {
         sd_end: f64,
         method: &str,
         sdd: &str,
+        hold_between: bool,
     ) -> PyResult<Retimed> {
         let method = match method {
             "mvc" => Method::Mvc,
@@ -413,6 +419,7 @@ impl Retimer {
             .detach(move || {
                 let mut retimer = inner.lock().unwrap_or_else(|e| e.into_inner());
                 retimer.set_scheme(scheme);
+                retimer.set_hold_between(hold_between);
                 let timing = retimer.solve(sd_start, sd_end, method);
                 timing.map(|t| (t, retimer.revision()))
             })

@@ -1,5 +1,9 @@
 """kinoretime.Retimer: analytic cases, errors, and toppra on random Panda paths."""
 
+import json
+import subprocess
+import sys
+
 import kinoretime
 import numpy as np
 import pytest
@@ -127,6 +131,83 @@ def test_velocity_and_acceleration_limits_match_toppra(case):
     report = mvc.verify(0.001)
     assert report["acceleration"] <= 1 + OVERSHOOT and report["velocity"] <= 1 + OVERSHOOT
     check_linear_sdd(ours, mvc, ["acceleration", "velocity"])
+
+
+PANDA_AMAX = np.array([15, 7.5, 10, 12.5, 15, 20, 20.0])
+
+
+def panda_retimer(ss, wp, robot, n):
+    retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), n)
+    retimer.joint_velocity_limits(robot.velocity_limit[:7])
+    retimer.joint_acceleration_limits(PANDA_AMAX)
+    return retimer
+
+
+@pytest.mark.parametrize("n", [777, 999])
+def test_the_limits_hold_at_knots_inside_segments(n):
+    """With N = 777 or 999 the spline's knots (s = 0.25, 0.5, 0.75) fall inside segments, where
+    `q_ss` kinks: rows there hold the limits at the knots too. On 20 Panda paths at 1 kHz, no
+    limit is exceeded by more than OVERSHOOT (the acceleration by up to 1.2e-3 without them)."""
+    worst = {}
+    for ss, wp, robot in PANDA_PATHS[:20]:
+        for family, ratio in panda_retimer(ss, wp, robot, n).solve().verify(1e-3).items():
+            worst[family] = max(worst.get(family, 0.0), ratio)
+    assert max(worst.values()) <= 1 + OVERSHOOT, worst
+
+
+#: With `hold_between=True`, on 20 Panda paths at 1 kHz: no limit is exceeded by more than
+#: HELD from 100 segments up, nor by more than HELD_COARSE on 30-50 (the README's figures).
+HELD = 8.5e-4
+HELD_COARSE = 2e-3
+
+
+@pytest.mark.parametrize("n", [30, 50, 100, 200, 1000])
+def test_hold_between_keeps_coarse_grids_within_the_limits(n):
+    """Without it a constant s̈ exceeds the limits between grid points by up to 3.4 % on 30
+    segments and 0.62 % on 100 (both checked here); with it the result is checked at eighths of
+    every segment and solved again with rows where it exceeds. Never shorter on these paths
+    (where a profile passes a dynamic singularity, its window of one s̈ can move with the rows,
+    and the duration either way); the same where nothing is exceeded (N = 1000)."""
+    free, held = [], []
+    for ss, wp, robot in PANDA_PATHS[:20]:
+        retimer = panda_retimer(ss, wp, robot, n)
+        for hold, out in [(False, free), (True, held)]:
+            result = retimer.solve(hold_between=hold)
+            out.append((result.duration, max(result.verify(1e-3).values())))
+    (free_t, free_worst), (held_t, held_worst) = np.array(free).T, np.array(held).T
+    assert held_worst.max() <= 1 + (HELD if n >= 100 else HELD_COARSE), held_worst
+    assert np.all(held_t >= free_t * (1 - 1e-12)), held_t / free_t
+    if n <= 100:
+        assert free_worst.max() > 1 + 5e-3, free_worst
+    if n == 1000:
+        assert np.array_equal(held_t, free_t)
+
+
+def test_retime_command_holds_the_speeds_between_grid_points(tmp_path):
+    """`"hold_between": true` in the retime command's config: a UR5 motion on 40 segments
+    exceeds its speed limits by 1.5 % between grid points without it, 6.9e-4 with it. (Its
+    torque rows, given on the grid, are held at grid points only.)"""
+    urdf = str(urdf_path("ur5"))
+    robot = kinoretime.Robot.from_urdf(urdf, floating_base=False)
+    t = np.linspace(0.0, 20.0, 9)
+    q = 0.5 * np.random.default_rng(1).uniform(-1, 1, (len(t), robot.nv))
+    np.savez(tmp_path / "motion.npz", t=t, q=q)
+    speeds = {}
+    for hold in (False, True):
+        config = {"urdf": urdf, "floating_base": False, "gridpoints": 40, "hold_between": hold}
+        (tmp_path / "config.json").write_text(json.dumps(config))
+        cmd = [sys.executable, "-m", "kinoretime", "retime", str(tmp_path / "motion.npz")]
+        cmd += ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        speeds[hold] = json.loads((tmp_path / "out" / "report.json").read_text())["verify"]
+    assert speeds[False]["velocity"] > 1.01 and speeds[True]["velocity"] <= 1 + 1e-3, speeds
+
+
+def test_hold_between_needs_a_constant_sdd():
+    retimer = panda_retimer(*PANDA_PATHS[0], 100)
+    with pytest.raises(ValueError, match="constant"):
+        retimer.solve(sdd="linear", hold_between=True)
 
 
 def test_linear_sdd_converges_at_second_order():

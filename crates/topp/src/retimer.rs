@@ -9,9 +9,10 @@ use crate::third::{Inside, InsidePoint, JerkLimits, ThirdDerivatives};
 use crate::trajectory::Timing;
 use std::sync::Arc;
 
-/// A jerk-limited solve is repeated, with rows added where its result exceeds a limit by more
-/// than `INSIDE_SLACK` of it between the places the rows hold it, at most `INSIDE_ROUNDS`
-/// times; the limits are checked at `INSIDE_CHECKS - 1` points inside each segment.
+/// A jerk-limited solve, or one asked to hold its limits between grid points, is repeated,
+/// with rows added where its result exceeds a limit by more than `INSIDE_SLACK` of it between
+/// the places the rows hold it, at most `INSIDE_ROUNDS` times; the limits are checked at
+/// `INSIDE_CHECKS - 1` points inside each segment.
 const INSIDE_SLACK: f64 = 8e-4;
 const INSIDE_ROUNDS: usize = 4;
 const INSIDE_CHECKS: usize = 8;
@@ -25,6 +26,7 @@ pub struct Retimer {
     windows: Vec<(f64, f64, f64)>,
     windows_family: Option<usize>,
     scheme: Scheme,
+    hold_between: bool,
     jerk: JerkLimits,
     revision: u64,
 }
@@ -49,6 +51,7 @@ impl Retimer {
             windows: Vec::new(),
             windows_family: None,
             scheme: Scheme::default(),
+            hold_between: false,
             jerk: JerkLimits::default(),
             revision: 0,
         })
@@ -80,6 +83,7 @@ impl Retimer {
             windows: self.windows.clone(),
             windows_family: self.windows_family,
             scheme: self.scheme,
+            hold_between: self.hold_between,
             jerk: self.jerk.clone(),
             revision: self.revision,
         })
@@ -96,6 +100,15 @@ impl Retimer {
     /// How `s̈` varies on a segment ([`Scheme::ConstantSdd`] unless set).
     pub fn set_scheme(&mut self, scheme: Scheme) {
         self.scheme = scheme;
+    }
+
+    /// Whether a second-order solve holds the limits of the families that evaluate any point
+    /// between grid points too (off unless set; always on with jerk limits): its result is
+    /// checked at eighths of every segment and solved again, with rows there, where it exceeds
+    /// a limit (`docs/method.md` §7). With a constant `s̈` only: [`Retimer::solve`] refuses it
+    /// with [`Scheme::LinearSdd`].
+    pub fn set_hold_between(&mut self, on: bool) {
+        self.hold_between = on;
     }
 
     /// Limits every joint's jerk `|q⃛_j| ≤ jmax[j]` (units of `q` per s³, one per DoF): the
@@ -211,6 +224,8 @@ impl Retimer {
     /// The time-optimal timing from `ṡ(start) = sd_start` to `ṡ(end) = sd_end`. With jerk
     /// limits it is third order (`crate::third`): its result is checked inside every segment
     /// and solved again, with rows where it exceeds a limit there (`docs/method.md` §10).
+    /// Without, a constant `s̈` also holds the path's knots inside segments, and between grid
+    /// points as jerk limits do if [`Retimer::set_hold_between`] asks (§7).
     pub fn solve(
         &mut self,
         sd_start: f64,
@@ -223,6 +238,11 @@ impl Retimer {
                     "{name} must be finite and non-negative, got {v}"
                 )));
             }
+        }
+        if self.hold_between && self.scheme != Scheme::ConstantSdd && !self.jerk.is_set() {
+            return Err(RetimeError::Input(
+                "limits are held between grid points with a constant s̈ per segment only".into(),
+            ));
         }
         // Where the rows jump (support switches): grid points, so that the state there meets
         // the rows of both sides.
@@ -304,16 +324,49 @@ impl Retimer {
                 round += 1;
             }
         }
-        let profile = solve(
-            &table,
-            &self.grid,
-            x_start,
-            x_end,
-            method,
-            self.scheme,
-            &discontinuities,
-        )?;
-        Timing::new(profile)
+        // With a constant s̈, rows at the knots inside segments; if asked, then where the result
+        // exceeds a limit between the places its rows hold it, and the solve again
+        // (`docs/method.md` §7).
+        let constant = self.scheme == Scheme::ConstantSdd;
+        let mut table = table;
+        let mut points = if constant {
+            self.knots_inside()
+        } else {
+            Vec::new()
+        };
+        let mut round = 0;
+        loop {
+            if !points.is_empty() {
+                let s: Vec<f64> = points.iter().map(|&(_, s)| s).collect();
+                let at = SampledPath::reading(self.path.as_ref(), &s, Reads::ALL);
+                let rows = PointRows::build(&at, &mut self.families);
+                table.set_inside(&self.grid, &points, rows);
+            }
+            let profile = solve(
+                &table,
+                &self.grid,
+                x_start,
+                x_end,
+                method,
+                self.scheme,
+                &discontinuities,
+            )?;
+            let timing = Timing::new(profile)?;
+            if !self.hold_between || round == INSIDE_ROUNDS {
+                return Ok(timing);
+            }
+            let new: Vec<(usize, f64)> = self
+                .excess_inside(&timing)
+                .into_iter()
+                .filter(|&(_, s)| points.binary_search_by(|p| p.1.total_cmp(&s)).is_err())
+                .collect();
+            if new.is_empty() {
+                return Ok(timing);
+            }
+            points.extend(new);
+            points.sort_by(|a, b| a.1.total_cmp(&b.1));
+            round += 1;
+        }
     }
 
     /// Where the path's `q_sss` may jump strictly inside a grid segment ([`Path::third_jumps`]
@@ -366,6 +419,13 @@ impl Retimer {
         point
     }
 
+    /// The points `k / INSIDE_CHECKS`, `0 < k < INSIDE_CHECKS`, of segment `i`, as `(i, s)`.
+    fn checked_points(&self, i: usize) -> impl Iterator<Item = (usize, f64)> {
+        let (a, b) = (self.grid[i], self.grid[i + 1]);
+        let checks = INSIDE_CHECKS as f64;
+        (1..INSIDE_CHECKS).map(move |k| (i, a + (b - a) * k as f64 / checks))
+    }
+
     /// The segments where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it at one
     /// of the points `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …` of their length (the joint and path
     /// jerks, and the families that evaluate any point but the windows): all those points of
@@ -376,25 +436,31 @@ impl Retimer {
             Some(*f) != windows && family.grid().is_none()
         };
         // The path is evaluated only for what reads it.
-        let evaluate =
-            self.jerk.joint.is_some() || self.families.iter_mut().enumerate().any(|f| checked(&f));
+        let jerk = self.jerk.joint.is_some();
+        let evaluate = jerk || self.families.iter_mut().enumerate().any(|f| checked(&f));
         if !evaluate && self.jerk.path.is_none() {
             return Vec::new();
         }
+        let reads = self
+            .families
+            .iter_mut()
+            .enumerate()
+            .filter(checked)
+            .fold(Reads::QS, |r, (_, f)| r.or(f.reads()));
         let path = self.path.as_ref();
         let (nq, nv) = (path.nq(), path.nv());
         let per = INSIDE_CHECKS - 1;
         let (mut ss, mut q, mut qs, mut qss) = (
             vec![0.0; per],
-            vec![0.0; per * nq],
+            vec![0.0; if reads.q { per * nq } else { 0 }],
             vec![0.0; per * nv],
-            vec![0.0; per * nv],
+            vec![0.0; if reads.qss || jerk { per * nv } else { 0 }],
         );
         let (mut qsss, mut jerk) = (vec![0.0; nv], vec![0.0; nv]);
         let mut out = Vec::new();
         for (i, w) in self.grid.windows(2).enumerate() {
-            for (k, s) in ss.iter_mut().enumerate() {
-                *s = w[0] + (w[1] - w[0]) * (k + 1) as f64 / INSIDE_CHECKS as f64;
+            for (s, (_, at)) in ss.iter_mut().zip(self.checked_points(i)) {
+                *s = at;
             }
             if evaluate {
                 path.eval_many(&ss, &mut q, &mut qs, &mut qss);
@@ -404,9 +470,9 @@ impl Retimer {
                 let point = PathPoint {
                     index: None,
                     s,
-                    q: &q[k * nq..(k + 1) * nq],
-                    qs: &qs[k * nv..(k + 1) * nv],
-                    qss: &qss[k * nv..(k + 1) * nv],
+                    q: block(&q, k, nq),
+                    qs: block(&qs, k, nv),
+                    qss: block(&qss, k, nv),
                 };
                 let st = timing.state_in(i, s);
                 let mut ratio = self.jerk.path.map_or(0.0, |j| st.sddd.abs() / j);
@@ -564,6 +630,11 @@ impl Retimer {
         }
         out
     }
+}
+
+/// Block `k` of `n` values of `v`, or nothing if `v` is empty (not evaluated).
+fn block(v: &[f64], k: usize, n: usize) -> &[f64] {
+    v.get(k * n..(k + 1) * n).unwrap_or(&[])
 }
 
 fn worse(a: Check, b: Check) -> bool {

@@ -113,6 +113,17 @@ pub struct RowTable {
     x_only_bounds: Vec<XBounds>,
     mid_x_only_bounds: Vec<XBounds>,
     pub x_only_finite: bool,
+    /// Rows at points strictly inside segments, if any ([`RowTable::set_inside`]).
+    inside: Option<InsideRows>,
+}
+
+/// The rows of [`PointRows`] at points strictly inside grid segments, by segment: segment
+/// `i`'s points are `starts[i]..starts[i + 1]`, point `j` at `offsets[j] = s_j − s_i` past the
+/// segment's start.
+struct InsideRows {
+    starts: Vec<usize>,
+    offsets: Vec<f64>,
+    rows: PointRows,
 }
 
 /// The families' indices, those whose rows bound `ṡ²` alone first (a stable order).
@@ -141,6 +152,7 @@ pub struct PointRows {
     pub x_only: usize,
     rows: Vec<Row>,
     x_only_bounds: Vec<XBounds>,
+    labels: Vec<String>,
 }
 
 impl PointRows {
@@ -150,12 +162,24 @@ impl PointRows {
         let m = rows_of(families, At::Between, false);
         let x_only = rows_of(families, At::Between, true);
         let (rows, x_only_bounds, _) = fill(path, families, &order, m, At::Between);
+        let labels = order
+            .iter()
+            .map(|&k| &families[k])
+            .filter(|f| At::Between.holds(f.as_ref()))
+            .flat_map(|f| (0..f.rows_per_point()).map(|k| f.row_label(k)))
+            .collect();
         PointRows {
             m,
             x_only,
             rows,
             x_only_bounds,
+            labels,
         }
+    }
+
+    /// How many points the rows are at.
+    pub fn points(&self) -> usize {
+        self.rows.len() / self.m.max(1)
     }
 
     /// The rows at point `j`, in `(s̈, ṡ²)` there.
@@ -166,6 +190,20 @@ impl PointRows {
     /// Point `j`'s rows that bound `ṡ²` alone, folded (the first [`PointRows::x_only`]).
     pub fn x_only_bounds(&self, j: usize) -> XBounds {
         self.x_only_bounds.get(j).copied().unwrap_or(XBounds::ALL)
+    }
+}
+
+#[cfg(test)]
+impl PointRows {
+    /// Given rows, `m` per point, labelled `p0`, `p1`, …, none folded.
+    pub(crate) fn of_rows(m: usize, rows: Vec<Row>) -> PointRows {
+        PointRows {
+            m,
+            x_only: 0,
+            rows,
+            x_only_bounds: Vec::new(),
+            labels: (0..m).map(|k| format!("p{k}")).collect(),
+        }
     }
 }
 
@@ -237,7 +275,60 @@ impl RowTable {
             x_only_bounds,
             mid_x_only_bounds,
             x_only_finite,
+            inside: None,
         }
+    }
+
+    /// Holds `rows` (built at `points`, `(segment, s)` ascending in `s`, each strictly inside
+    /// its segment of `grid`) in the second-order stages too: each point's rows with a constant
+    /// `s̈` `u` on its segment, at `ṡ² = x_i + 2 (s − s_i) u` (`docs/method.md` §7).
+    pub fn set_inside(&mut self, grid: &[f64], points: &[(usize, f64)], rows: PointRows) {
+        debug_assert_eq!(points.len(), rows.points());
+        let n = grid.len() - 1;
+        let mut starts = Vec::with_capacity(n + 1);
+        let mut j = 0;
+        for i in 0..=n {
+            while j < points.len() && points[j].0 < i {
+                j += 1;
+            }
+            starts.push(j);
+        }
+        let offsets = points.iter().map(|&(i, s)| s - grid[i]).collect();
+        self.inside = Some(InsideRows {
+            starts,
+            offsets,
+            rows,
+        });
+    }
+
+    /// The points inside segment `i` with rows ([`RowTable::set_inside`]): each one's distance
+    /// from the segment's start and its rows, in `(s̈, ṡ²)` there.
+    pub fn inside_of(&self, i: usize) -> impl Iterator<Item = (f64, &[Row])> + '_ {
+        let range = self
+            .inside
+            .as_ref()
+            .map_or(0..0, |inside| inside.starts[i]..inside.starts[i + 1]);
+        range.map(|j| {
+            let inside = self.inside.as_ref().expect("a non-empty range has points");
+            (inside.offsets[j], inside.rows.at(j))
+        })
+    }
+
+    /// Rows a point inside a segment has (0 without [`RowTable::set_inside`]), and in all.
+    pub fn inside_m(&self) -> usize {
+        self.inside.as_ref().map_or(0, |inside| inside.rows.m)
+    }
+
+    pub fn inside_rows(&self) -> usize {
+        self.inside
+            .as_ref()
+            .map_or(0, |inside| inside.rows.points() * inside.rows.m)
+    }
+
+    /// The label of row `k` of a point inside a segment.
+    pub fn inside_label(&self, k: usize) -> String {
+        let inside = self.inside.as_ref().expect("rows inside segments");
+        format!("{} (between grid points)", inside.rows.labels[k])
     }
 
     /// Point `i`'s rows that bound `ṡ²` alone by their family's word, folded (the first
@@ -357,6 +448,7 @@ impl RowTable {
             x_only_bounds,
             mid_x_only_bounds,
             x_only_finite: true,
+            inside: None,
         }
     }
 

@@ -46,7 +46,8 @@ struct SegmentRows {
 
 /// Every point's and every segment's rows, compiled (see the module doc). Row numbers follow
 /// the solver's stage numbering: point `i`'s rows `0..m`, point `i + 1`'s `m..2m`, the
-/// middle's `2m..2m + m_mid`, then `ṡ²` at `i + 1` above its bound, and below.
+/// middle's `2m..2m + m_mid`, then `ṡ²` at `i + 1` above its bound, and below, then the rows
+/// of the points inside the segment ([`RowTable::inside_of`]), point by point.
 pub struct StageLines {
     lower: Vec<Line>,
     upper: Vec<Line>,
@@ -77,7 +78,7 @@ impl StageLines {
         let (m, m_mid) = (table.m, table.m_mid);
         let n = grid.len() - 1;
         // Room for every line on either side: no set outgrows it.
-        let room = (n + 1) * m + n * (m + m_mid + 2);
+        let room = (n + 1) * m + n * (m + m_mid + 2) + table.inside_rows();
         let (mut lower, mut upper) = (
             spare::reused(room, Line::default()),
             spare::reused(room, Line::default()),
@@ -213,13 +214,22 @@ impl StageLines {
                 filed.file(&r.shifted(0.5 * d), k, &mut x);
             }
         }
-        let x = XBounds::failing(&[&mid]).and(&x);
+        let mut x = XBounds::failing(&[&mid]).and(&x);
+        // The rows at points inside the segment, numbered after the end's bounds on ṡ².
+        let beyond = (2 * m + m_mid) as u32;
+        let mut number = beyond as usize + 2;
+        for (offset, rows) in table.inside_of(i) {
+            for r in rows {
+                size += r.a.abs() + r.b.abs() + r.c.abs();
+                filed.file(&r.shifted(offset), number, &mut x);
+                number += 1;
+            }
+        }
         // Room for the end's bounds on ṡ², then ṡ² at the middle, x + Δ u, within the
         // middle's bounds.
         let ends = (filed.len.0 as u32, filed.len.1 as u32);
         filed.put(true, Line::default());
         filed.put(false, Line::default());
-        let beyond = (2 * m + m_mid) as u32;
         let row = |r: Option<usize>| r.map_or(beyond, |k| k as u32);
         for (lower, bound, r) in [(true, mid.lo, mid.lo_row()), (false, mid.hi, mid.hi_row())] {
             if bound.is_finite() {
@@ -389,15 +399,20 @@ impl<'a> Sides<'a> {
 mod tests {
     use super::*;
     use crate::feasible::{bounds_x_only, u_bounds, x_interval, LineBuffer};
+    use crate::rows::PointRows;
 
     /// The stage as the solver assembled it before: point `i`'s rows, point `i + 1`'s and the
-    /// middle's shifted, and the bounds on `ṡ²` at `i + 1`, compiled as they come.
+    /// middle's shifted, the bounds on `ṡ²` at `i + 1`, and the rows of the points inside the
+    /// segment shifted, compiled as they come.
     fn assembled(table: &RowTable, d: f64, i: usize, lo: f64, hi: f64) -> LineBuffer {
         let mut rows = table.at(i).to_vec();
         rows.extend(table.at(i + 1).iter().map(|r| r.shifted(d)));
         rows.extend(table.mid_at(i).iter().map(|r| r.shifted(0.5 * d)));
         rows.push(Row::new(2.0 * d, 1.0, -hi));
         rows.push(Row::new(-2.0 * d, -1.0, lo));
+        for (offset, inside) in table.inside_of(i) {
+            rows.extend(inside.iter().map(|r| r.shifted(offset)));
+        }
         LineBuffer::of(&rows)
     }
 
@@ -473,8 +488,30 @@ mod tests {
                 ]
             })
             .collect();
-        let table = RowTable::of_rows(m, rows, m_mid, mid);
+        let mut table = RowTable::of_rows(m, rows, m_mid, mid);
         let grid: Vec<f64> = (0..points).map(|i| i as f64 * d).collect();
+        // Points inside segments 3 (two), 11 and 30, with rows of the kinds above: a speed cap
+        // and a floor on ṡ² (lines once shifted), a row with a of either sign, and one whose a
+        // cancels once shifted to its point.
+        let inside: Vec<(usize, f64)> = [(3, 0.2), (3, 0.7), (11, 0.5), (30, 0.9)]
+            .iter()
+            .map(|&(i, theta)| (i, (i as f64 + theta) * d))
+            .collect();
+        let inside_rows = inside
+            .iter()
+            .flat_map(|&(i, s)| {
+                let offset = s - grid[i];
+                [
+                    Row::new(0.0, 0.5 + uniform().abs(), -3.0),
+                    Row::new(0.0, -1.0, 0.1 * uniform().abs()),
+                    Row::new(uniform(), uniform(), -1.0 - uniform().abs()),
+                    Row::new(-2.0 * offset * 2.0, 2.0, -2.5),
+                ]
+            })
+            .collect();
+        table.set_inside(&grid, &inside, PointRows::of_rows(4, inside_rows));
+        assert_eq!(table.inside_of(3).count(), 2);
+        assert_eq!(table.inside_of(4).count(), 0);
         let mut compiled = StageLines::new(&table, &grid);
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()));
         let mut checked = 0;

@@ -1,6 +1,9 @@
 //! Third-order retiming: the S-curve's closed form, the limit of large jerk, the jerk of the
 //! output between grid points, and bad input.
 
+mod common;
+
+use common::splines::{retimer, retimer_on, spline};
 use std::sync::Arc;
 use topp::{
     BoundaryCondition, Check, JointAcceleration, JointVelocity, Method, RetimeError, Retimer,
@@ -32,37 +35,6 @@ fn line(distance: f64) -> Arc<SplinePath> {
         )
         .unwrap(),
     )
-}
-
-/// A retimer on `path` with N = 1000 and joint velocity and acceleration limits.
-fn retimer(path: Arc<SplinePath>, v: f64, a: f64) -> Retimer {
-    retimer_on(path, v, a, 1000)
-}
-
-/// [`retimer`] with `segments` uniform segments.
-fn retimer_on(path: Arc<SplinePath>, v: f64, a: f64, segments: usize) -> Retimer {
-    let dof = topp::Path::nv(path.as_ref());
-    let names: Vec<String> = (0..dof).map(|j| format!("q{j}")).collect();
-    let mut retimer = Retimer::uniform(path, segments).unwrap();
-    let velocity = JointVelocity::new(vec![v; dof], names.clone()).unwrap();
-    let acceleration = JointAcceleration::new(vec![a; dof], names).unwrap();
-    retimer.add(Box::new(velocity)).unwrap();
-    retimer.add(Box::new(acceleration)).unwrap();
-    retimer
-}
-
-/// Five seeded waypoints of `dof` joints in ±2 rad at s = 0, 0.25, …, 1.
-fn spline(dof: usize, seed: u64) -> Arc<SplinePath> {
-    let mut state = seed;
-    let mut uniform = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((state >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
-    };
-    let waypoints: Vec<f64> = (0..5 * dof).map(|_| uniform()).collect();
-    let ss = [0.0, 0.25, 0.5, 0.75, 1.0];
-    Arc::new(SplinePath::new(&ss, &waypoints, dof, &BoundaryCondition::NotAKnot).unwrap())
 }
 
 #[test]

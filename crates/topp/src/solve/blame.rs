@@ -1,6 +1,7 @@
 //! Which row an infeasible problem is reported at: the first point whose own rows fail, if
 //! any; otherwise the row that fails the stage, numbered as the stage's rows are (point `i`'s
-//! `0..m`, `m` more per later point of the stage, then the middles', then `ṡ²` at its end).
+//! `0..m`, `m` more per later point of the stage, then the middles', then `ṡ²` at its end,
+//! then the points' inside its segments).
 
 use crate::error::RetimeError;
 use crate::feasible::Infeasible;
@@ -48,6 +49,10 @@ impl Blame<'_> {
             Some(k) if k < (span + 1) * m + span * m_mid => table
                 .mid_label((k - (span + 1) * m) % m_mid.max(1))
                 .to_string(),
+            Some(k) if k >= (span + 1) * m + span * m_mid + 2 => {
+                let inside = k - ((span + 1) * m + span * m_mid + 2);
+                table.inside_label(inside % table.inside_m().max(1))
+            }
             _ => match (
                 self.violated_at_rest(i),
                 self.violated_at_rest((i + 1).min(n)),

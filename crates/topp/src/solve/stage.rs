@@ -67,7 +67,17 @@ impl<'t> Stage<'t> {
             self.rows
                 .extend(table.mid_at(k).iter().map(|r| r.shifted(offset)));
         }
-        self.end_bounds(grid[i1] - grid[i0], lo, hi)
+        let delta = grid[i1] - grid[i0];
+        self.rows.push(Row::new(2.0 * delta, 1.0, -hi));
+        self.rows.push(Row::new(-2.0 * delta, -1.0, lo));
+        // The rows at points inside the segments, after the end's bounds (as compiled).
+        for k in i0..i1 {
+            for (offset, rows) in table.inside_of(k) {
+                let offset = offset + grid[k] - grid[i0];
+                self.rows.extend(rows.iter().map(|r| r.shifted(offset)));
+            }
+        }
+        self.compile()
     }
 
     /// The stage of segment `i` with `s̈` of the given slope (`ds̈/ds`), in `(u, x_i)` with `u`

@@ -4,6 +4,8 @@
 //! Tests run the crate's solver against it on random row tables.
 #![allow(dead_code)]
 
+pub mod splines;
+
 use topp::Row;
 
 /// Relative slack with which a vertex counts as satisfying a row.

@@ -1,0 +1,83 @@
+//! Second-order retimings between grid points: rows at a spline's knots inside segments, and
+//! `Retimer::set_hold_between` on coarse grids, checked by sampling the output at 1 kHz.
+
+mod common;
+
+use common::splines::{retimer_on, spline};
+use topp::{Check, Method, RetimeError, Retimer, Scheme, Timing};
+
+/// The worst ratio to its limit of every family at 1 kHz.
+fn worst(retimer: &mut Retimer, timing: &Timing) -> f64 {
+    let reports = retimer.verify(timing, 0.001).unwrap();
+    reports
+        .iter()
+        .fold(0.0, |worst, report| match report.check {
+            Check::Ratio(ratio) => worst.max(ratio),
+            _ => panic!("{report:?}"),
+        })
+}
+
+/// With N = 777 or 999 the knots at s = 0.25, 0.5 and 0.75 are inside segments, where `q_ss`
+/// kinks: at the knots themselves the speeds and accelerations are within their limits to
+/// round-off, and at 1 kHz within 1e-4 (the acceleration exceeded its limit by up to 0.29 %
+/// on these splines without the rows at the knots).
+#[test]
+fn the_limits_hold_at_knots_inside_segments() {
+    for seed in 0..10 {
+        for segments in [777, 999] {
+            let path = spline(6 + seed as usize % 2, seed);
+            let knots = path.knots()[1..4].to_vec();
+            let mut retimer = retimer_on(path.clone(), 3.0, 8.0, segments);
+            let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+            let times: Vec<f64> = knots.iter().map(|&s| timing.time_at(s)).collect();
+            let (_, qd, qdd) = timing.sample(path.as_ref(), &times);
+            let speed = qd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 3.0));
+            let acceleration = qdd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 8.0));
+            let what = format!("seed {seed}, N = {segments}");
+            assert!(
+                speed.max(acceleration) <= 1.0 + 1e-12,
+                "{what}: {acceleration}"
+            );
+            let ratio = worst(&mut retimer, &timing);
+            assert!(ratio <= 1.0 + 1e-4, "{what}: {ratio}");
+        }
+    }
+}
+
+/// On 50 and 100 segments a constant `s̈` exceeds the limits between grid points (by up to
+/// 0.79 % and 0.23 % on these splines); held between them, by at most 0.1 %. (The durations move either way: these splines'
+/// profiles pass dynamic singularities, whose windows of one `s̈` sit where the rows put them.)
+/// On 1000 segments nothing is exceeded: the same timing.
+#[test]
+fn held_between_grid_points_the_limits_hold_on_coarse_grids() {
+    for segments in [50, 100, 1000] {
+        let mut free_worst = 0.0f64;
+        for seed in 0..10 {
+            let mut retimer = retimer_on(spline(6 + seed as usize % 2, seed), 3.0, 8.0, segments);
+            let free = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+            free_worst = free_worst.max(worst(&mut retimer, &free));
+            retimer.set_hold_between(true);
+            let held = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+            let what = format!("seed {seed}, N = {segments}");
+            let ratio = worst(&mut retimer, &held);
+            assert!(ratio <= 1.001, "{what}: {ratio}");
+            if segments == 1000 {
+                assert_eq!(held.duration(), free.duration(), "{what}");
+            }
+        }
+        if segments < 1000 {
+            assert!(free_worst > 1.002, "N = {segments}: {free_worst}");
+        }
+    }
+}
+
+#[test]
+fn holding_between_grid_points_needs_a_constant_sdd() {
+    let mut retimer = retimer_on(spline(6, 0), 3.0, 8.0, 100);
+    retimer.set_scheme(Scheme::LinearSdd);
+    retimer.set_hold_between(true);
+    let refused = retimer.solve(0.0, 0.0, Method::Mvc);
+    assert!(matches!(refused, Err(RetimeError::Input(m)) if m.contains("constant")));
+    retimer.set_hold_between(false);
+    assert!(retimer.solve(0.0, 0.0, Method::Mvc).is_ok());
+}
