@@ -214,6 +214,10 @@ impl ConstraintFamily for TorqueLimits {
     fn grid(&self) -> Option<&[f64]> {
         self.table.as_ref().map(|(grid, _)| &grid[..])
     }
+    /// Rows made in advance on the grid, and computed at any other point.
+    fn evaluates_anywhere(&self) -> bool {
+        true
+    }
     fn rows(&mut self, p: &PathPoint, out: &mut [Row]) {
         let nv = self.tau_max.len();
         let (a, b, g): (&[f64], &[f64], &[f64]) =

@@ -183,16 +183,17 @@ def test_hold_between_keeps_coarse_grids_within_the_limits(n):
         assert np.array_equal(held_t, free_t)
 
 
-def test_retime_command_holds_the_speeds_between_grid_points(tmp_path):
+def test_retime_command_holds_the_limits_between_grid_points(tmp_path):
     """`"hold_between": true` in the retime command's config: a UR5 motion on 40 segments
-    exceeds its speed limits by 1.5 % between grid points without it, 6.9e-4 with it. (Its
-    torque rows, given on the grid, are held at grid points only.)"""
+    exceeds its speed limits by 1.5 % and its torque limits by 3.1 % between grid points without
+    it, by 8.6e-4 and 3.2e-4 with it (the torque rows, made on the grid, are computed at the
+    points checked and held)."""
     urdf = str(urdf_path("ur5"))
     robot = kinoretime.Robot.from_urdf(urdf, floating_base=False)
     t = np.linspace(0.0, 20.0, 9)
     q = 0.5 * np.random.default_rng(1).uniform(-1, 1, (len(t), robot.nv))
     np.savez(tmp_path / "motion.npz", t=t, q=q)
-    speeds = {}
+    worst = {}
     for hold in (False, True):
         config = {"urdf": urdf, "floating_base": False, "gridpoints": 40, "hold_between": hold}
         (tmp_path / "config.json").write_text(json.dumps(config))
@@ -200,8 +201,9 @@ def test_retime_command_holds_the_speeds_between_grid_points(tmp_path):
         cmd += ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         assert done.returncode == 0, done.stderr
-        speeds[hold] = json.loads((tmp_path / "out" / "report.json").read_text())["verify"]
-    assert speeds[False]["velocity"] > 1.01 and speeds[True]["velocity"] <= 1 + 1e-3, speeds
+        worst[hold] = json.loads((tmp_path / "out" / "report.json").read_text())["verify"]
+    for family in ("velocity", "torque"):
+        assert worst[False][family] > 1.01 and worst[True][family] <= 1 + 1e-3, worst
 
 
 def test_hold_between_needs_a_constant_sdd():

@@ -78,6 +78,13 @@ pub trait ConstraintFamily: Send {
     fn grid(&self) -> Option<&[f64]> {
         None
     }
+    /// Whether the family evaluates its rows, and checks them, at any point it is handed, off
+    /// the grid too: then the solver holds them at a path's knots inside segments and checks
+    /// them there and between grid points ([`crate::Retimer::set_hold_between`]). By default,
+    /// the families without rows made on a grid ([`ConstraintFamily::grid`]).
+    fn evaluates_anywhere(&self) -> bool {
+        self.grid().is_none()
+    }
     /// Path parameters where the rows jump (contact switches); the solver treats them as
     /// discontinuities. Each must be a grid point.
     fn discontinuities(&self) -> Vec<f64> {

@@ -433,28 +433,22 @@ impl Retimer {
     fn excess_inside(&mut self, timing: &Timing) -> Vec<(usize, f64)> {
         let windows = self.windows_family;
         let checked = |(f, family): &(usize, &mut Box<dyn ConstraintFamily>)| {
-            Some(*f) != windows && family.grid().is_none()
+            Some(*f) != windows && family.evaluates_anywhere()
         };
         // The path is evaluated only for what reads it.
-        let jerk = self.jerk.joint.is_some();
-        let evaluate = jerk || self.families.iter_mut().enumerate().any(|f| checked(&f));
+        let evaluate =
+            self.jerk.joint.is_some() || self.families.iter_mut().enumerate().any(|f| checked(&f));
         if !evaluate && self.jerk.path.is_none() {
             return Vec::new();
         }
-        let reads = self
-            .families
-            .iter_mut()
-            .enumerate()
-            .filter(checked)
-            .fold(Reads::QS, |r, (_, f)| r.or(f.reads()));
         let path = self.path.as_ref();
         let (nq, nv) = (path.nq(), path.nv());
         let per = INSIDE_CHECKS - 1;
         let (mut ss, mut q, mut qs, mut qss) = (
             vec![0.0; per],
-            vec![0.0; if reads.q { per * nq } else { 0 }],
+            vec![0.0; per * nq],
             vec![0.0; per * nv],
-            vec![0.0; if reads.qss || jerk { per * nv } else { 0 }],
+            vec![0.0; per * nv],
         );
         let (mut qsss, mut jerk) = (vec![0.0; nv], vec![0.0; nv]);
         let mut out = Vec::new();
@@ -470,9 +464,9 @@ impl Retimer {
                 let point = PathPoint {
                     index: None,
                     s,
-                    q: block(&q, k, nq),
-                    qs: block(&qs, k, nv),
-                    qss: block(&qss, k, nv),
+                    q: &q[k * nq..(k + 1) * nq],
+                    qs: &qs[k * nv..(k + 1) * nv],
+                    qss: &qss[k * nv..(k + 1) * nv],
                 };
                 let st = timing.state_in(i, s);
                 let mut ratio = self.jerk.path.map_or(0.0, |j| st.sddd.abs() / j);
@@ -630,11 +624,6 @@ impl Retimer {
         }
         out
     }
-}
-
-/// Block `k` of `n` values of `v`, or nothing if `v` is empty (not evaluated).
-fn block(v: &[f64], k: usize, n: usize) -> &[f64] {
-    v.get(k * n..(k + 1) * n).unwrap_or(&[])
 }
 
 fn worse(a: Check, b: Check) -> bool {

@@ -14,7 +14,7 @@ enum At {
     /// ([`ConstraintFamily::on_segment_midpoints`]).
     Middles,
     /// Other points between grid points: the families that evaluate any point they are
-    /// handed ([`ConstraintFamily::grid`] is `None`).
+    /// handed ([`ConstraintFamily::evaluates_anywhere`]).
     Between,
 }
 
@@ -23,7 +23,7 @@ impl At {
         match self {
             At::Grid => true,
             At::Middles => family.on_segment_midpoints(),
-            At::Between => family.grid().is_none(),
+            At::Between => family.evaluates_anywhere(),
         }
     }
 }
@@ -145,7 +145,7 @@ fn rows_of(families: &[Box<dyn ConstraintFamily>], at: At, x_only: bool) -> usiz
 /// The families' rows at points between grid points that are not the segments' middles (a
 /// path's knots inside segments, the places a jerk-limited solve adds), of the families that
 /// evaluate any point
-/// ([`ConstraintFamily::grid`] is `None`): `m` per point, the `x_only` rows that bound `ṡ²`
+/// ([`ConstraintFamily::evaluates_anywhere`]): `m` per point, the `x_only` rows that bound `ṡ²`
 /// alone first, as in [`RowTable`].
 pub struct PointRows {
     pub m: usize,

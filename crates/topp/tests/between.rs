@@ -45,9 +45,9 @@ fn the_limits_hold_at_knots_inside_segments() {
 }
 
 /// On 50 and 100 segments a constant `s̈` exceeds the limits between grid points (by up to
-/// 0.79 % and 0.23 % on these splines); held between them, by at most 0.1 %. (The durations move either way: these splines'
-/// profiles pass dynamic singularities, whose windows of one `s̈` sit where the rows put them.)
-/// On 1000 segments nothing is exceeded: the same timing.
+/// 0.79 % and 0.23 % on these splines); held between them, by at most 0.1 %. (The durations
+/// move either way: these splines' profiles pass dynamic singularities, whose windows of one
+/// `s̈` sit where the rows put them.) On 1000 segments nothing is exceeded: the same timing.
 #[test]
 fn held_between_grid_points_the_limits_hold_on_coarse_grids() {
     for segments in [50, 100, 1000] {
