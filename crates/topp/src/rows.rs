@@ -325,10 +325,16 @@ impl RowTable {
             .map_or(0, |inside| inside.rows.points() * inside.rows.m)
     }
 
-    /// The label of row `k` of a point inside a segment.
+    /// The label of row `k` of a point inside a segment (`k < inside_m()`).
     pub fn inside_label(&self, k: usize) -> String {
-        let inside = self.inside.as_ref().expect("rows inside segments");
-        format!("{} (between grid points)", inside.rows.labels[k])
+        let label = self
+            .inside
+            .as_ref()
+            .and_then(|inside| inside.rows.labels.get(k));
+        format!(
+            "{} (between grid points)",
+            label.map_or("a row", |l| l.as_str())
+        )
     }
 
     /// Point `i`'s rows that bound `ṡ²` alone by their family's word, folded (the first

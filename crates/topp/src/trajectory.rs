@@ -328,7 +328,9 @@ fn stalled(profile: &Profile, i: usize) -> RetimeError {
         s: profile.grid[i],
         index: i,
         constraint: "the profile".into(),
-        detail: ": ṡ is zero on a whole segment, so the motion never ends".into(),
+        detail: ": ṡ is zero on a whole segment, so the motion never ends (the profile on this \
+                 grid stops there: a finer grid may pass)"
+            .into(),
     }
 }
 

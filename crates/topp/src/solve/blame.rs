@@ -49,9 +49,10 @@ impl Blame<'_> {
             Some(k) if k < (span + 1) * m + span * m_mid => table
                 .mid_label((k - (span + 1) * m) % m_mid.max(1))
                 .to_string(),
-            Some(k) if k >= (span + 1) * m + span * m_mid + 2 => {
+            // Only constant-s̈ stages have rows inside segments (numbered after the end's).
+            Some(k) if k >= (span + 1) * m + span * m_mid + 2 && table.inside_m() > 0 => {
                 let inside = k - ((span + 1) * m + span * m_mid + 2);
-                table.inside_label(inside % table.inside_m().max(1))
+                table.inside_label(inside % table.inside_m())
             }
             _ => match (
                 self.violated_at_rest(i),
@@ -85,5 +86,45 @@ impl Blame<'_> {
             constraint,
             detail,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::feasible::Row;
+    use crate::rows::PointRows;
+
+    fn named(e: RetimeError) -> String {
+        match e {
+            RetimeError::Infeasible { constraint, .. } => constraint,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_stage_names_its_rows_inside_segments_and_only_those() {
+        // Two rows a point, one a middle: a stage's rows 0..2, 2..4, 4, then the end's 5 and 6.
+        let rows = vec![Row::new(1.0, 1.0, -1.0); 6];
+        let mut table = RowTable::of_rows(2, rows, 1, vec![Row::new(0.0, 1.0, -1.0); 2]);
+        let grid = [0.0, 0.5, 1.0];
+        let nodes = [0, 1, 2];
+        let stage = |table: &RowTable, row| {
+            let blame = Blame {
+                table,
+                grid: &grid,
+                nodes: &nodes,
+            };
+            named(blame.stage(0, Infeasible { row: Some(row) }))
+        };
+        assert_eq!(stage(&table, 3), "r1 (at the next grid point)");
+        assert_eq!(stage(&table, 4), "mid0");
+        // Past the end's rows, without rows inside segments (a linear-s̈ stage's own rows):
+        // no row of the table to name, and no panic.
+        assert_eq!(stage(&table, 9), "reaching the rest of the path");
+        let inside = PointRows::of_rows(2, vec![Row::new(0.0, 1.0, -1.0); 4]);
+        table.set_inside(&grid, &[(0, 0.2), (0, 0.3)], inside);
+        assert_eq!(stage(&table, 7), "p0 (between grid points)");
+        assert_eq!(stage(&table, 10), "p1 (between grid points)");
     }
 }
