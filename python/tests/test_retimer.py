@@ -143,14 +143,17 @@ def panda_retimer(ss, wp, robot, n):
     return retimer
 
 
+@pytest.mark.parametrize("sdd", ["constant", "linear"])
 @pytest.mark.parametrize("n", [777, 999])
-def test_the_limits_hold_at_knots_inside_segments(n):
+def test_the_limits_hold_at_knots_inside_segments(n, sdd):
     """With N = 777 or 999 the spline's knots (s = 0.25, 0.5, 0.75) fall inside segments, where
     `q_ss` kinks: rows there hold the limits at the knots too. On 20 Panda paths at 1 kHz, no
-    limit is exceeded by more than OVERSHOOT (the acceleration by up to 1.2e-3 without them)."""
+    limit is exceeded by more than OVERSHOOT (the acceleration by up to 1.2e-3 with a constant
+    s̈ and 2.6e-3 with a linear one without them)."""
     worst = {}
     for ss, wp, robot in PANDA_PATHS[:20]:
-        for family, ratio in panda_retimer(ss, wp, robot, n).solve().verify(1e-3).items():
+        result = panda_retimer(ss, wp, robot, n).solve(sdd=sdd)
+        for family, ratio in result.verify(1e-3).items():
             worst[family] = max(worst.get(family, 0.0), ratio)
     assert max(worst.values()) <= 1 + OVERSHOOT, worst
 

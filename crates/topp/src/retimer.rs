@@ -324,16 +324,11 @@ impl Retimer {
                 round += 1;
             }
         }
-        // With a constant s̈, rows at the knots inside segments; if asked, then where the result
+        // Rows at the knots inside segments; if asked (a constant s̈), then where the result
         // exceeds a limit between the places its rows hold it, and the solve again
         // (`docs/method.md` §7).
-        let constant = self.scheme == Scheme::ConstantSdd;
         let mut table = table;
-        let mut points = if constant {
-            self.knots_inside()
-        } else {
-            Vec::new()
-        };
+        let mut points = self.knots_inside();
         let mut round = 0;
         loop {
             if !points.is_empty() {

@@ -19,27 +19,35 @@ fn worst(retimer: &mut Retimer, timing: &Timing) -> f64 {
 
 /// With N = 777 or 999 the knots at s = 0.25, 0.5 and 0.75 are inside segments, where `q_ss`
 /// kinks: at the knots themselves the speeds and accelerations are within their limits to
-/// round-off, and at 1 kHz within 1e-4 (the acceleration exceeded its limit by up to 0.29 %
-/// on these splines without the rows at the knots).
+/// round-off with either scheme, and at 1 kHz within 1e-4 with a constant `s̈` (the
+/// acceleration exceeded its limit by up to 0.29 % on these splines without the rows at the
+/// knots) and 3.4e-4 with a linear one (between the points its rows hold).
 #[test]
 fn the_limits_hold_at_knots_inside_segments() {
-    for seed in 0..10 {
+    let schemes = [Scheme::ConstantSdd, Scheme::LinearSdd];
+    for (seed, scheme) in (0..10).flat_map(|seed| schemes.map(|scheme| (seed, scheme))) {
         for segments in [777, 999] {
             let path = spline(6 + seed as usize % 2, seed);
             let knots = path.knots()[1..4].to_vec();
             let mut retimer = retimer_on(path.clone(), 3.0, 8.0, segments);
+            retimer.set_scheme(scheme);
             let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
             let times: Vec<f64> = knots.iter().map(|&s| timing.time_at(s)).collect();
             let (_, qd, qdd) = timing.sample(path.as_ref(), &times);
             let speed = qd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 3.0));
             let acceleration = qdd.iter().fold(0.0f64, |a, v| a.max(v.abs() / 8.0));
-            let what = format!("seed {seed}, N = {segments}");
+            let what = format!("seed {seed}, {scheme:?}, N = {segments}");
             assert!(
                 speed.max(acceleration) <= 1.0 + 1e-12,
                 "{what}: {acceleration}"
             );
             let ratio = worst(&mut retimer, &timing);
-            assert!(ratio <= 1.0 + 1e-4, "{what}: {ratio}");
+            let within = if scheme == Scheme::ConstantSdd {
+                1e-4
+            } else {
+                3.4e-4
+            };
+            assert!(ratio <= 1.0 + within, "{what}: {ratio}");
         }
     }
 }

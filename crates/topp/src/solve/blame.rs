@@ -1,7 +1,8 @@
 //! Which row an infeasible problem is reported at: the first point whose own rows fail, if
 //! any; otherwise the row that fails the stage, numbered as the stage's rows are (point `i`'s
-//! `0..m`, `m` more per later point of the stage, then the middles', then `ṡ²` at its end,
-//! then the points' inside its segments).
+//! `0..m`, `m` more per later point of the stage, then the middles', then the two bounds of
+//! `ṡ²` at its end (of the slope, in a linear-`s̈` step), then the rows of the points inside its
+//! segments; a linear-`s̈` stage's own rows after them are not named).
 
 use crate::error::RetimeError;
 use crate::feasible::Infeasible;
@@ -41,18 +42,19 @@ impl Blame<'_> {
             .iter()
             .position(|&j| j > i)
             .map_or(1, |p| self.nodes[p] - i);
+        let base = (span + 1) * m + span * m_mid;
+        let inside: usize = (i..i + span).map(|k| table.inside_of(k).count()).sum();
         let constraint = match e.row {
             Some(k) if k < m => table.label(k).to_string(),
             Some(k) if k < (span + 1) * m => {
                 format!("{} (at the next grid point)", table.label(k % m))
             }
-            Some(k) if k < (span + 1) * m + span * m_mid => table
+            Some(k) if k < base => table
                 .mid_label((k - (span + 1) * m) % m_mid.max(1))
                 .to_string(),
-            // Only constant-s̈ stages have rows inside segments (numbered after the end's).
-            Some(k) if k >= (span + 1) * m + span * m_mid + 2 && table.inside_m() > 0 => {
-                let inside = k - ((span + 1) * m + span * m_mid + 2);
-                table.inside_label(inside % table.inside_m())
+            // The rows at points inside the stage's segments, after the end's two.
+            Some(k) if (base + 2..base + 2 + inside * table.inside_m()).contains(&k) => {
+                table.inside_label((k - base - 2) % table.inside_m())
             }
             _ => match (
                 self.violated_at_rest(i),

@@ -67,9 +67,7 @@ impl<'t> Stage<'t> {
             self.rows
                 .extend(table.mid_at(k).iter().map(|r| r.shifted(offset)));
         }
-        let delta = grid[i1] - grid[i0];
-        self.rows.push(Row::new(2.0 * delta, 1.0, -hi));
-        self.rows.push(Row::new(-2.0 * delta, -1.0, lo));
+        self.end_bounds(grid[i1] - grid[i0], lo, hi);
         // The rows at points inside the segments, after the end's bounds (as compiled).
         for k in i0..i1 {
             for (offset, rows) in table.inside_of(k) {
@@ -84,7 +82,8 @@ impl<'t> Stage<'t> {
     /// its mean: the rows take `s̈` and `ṡ²` where they sit (`u ∓ slope Δ / 2` at the ends,
     /// `ṡ²` below the chord by `slope Δ² / 4` at the middle), the rows interpolated to the
     /// middle hold there too, and `|slope| Δ² ≤ (x_i + x_{i+1}) / 2`
-    /// (see [`Stage::forward`]); and `lo ≤ x_{i+1} ≤ hi`.
+    /// (see [`Stage::forward`]); and `lo ≤ x_{i+1} ≤ hi`. Numbered as [`Stage::fill`]'s up to
+    /// the rows inside the segment, which the interpolated ones and the slope's bound follow.
     #[inline(never)]
     pub fn sloped(
         &mut self,
@@ -113,17 +112,25 @@ impl<'t> Stage<'t> {
                 .map(|r| Row::new(r.a + 2.0 * delta * r.b, r.b, r.c + r.a * h)),
         );
         self.rows.extend(table.mid_at(i).iter().map(mid));
+        self.end_bounds(delta, lo, hi);
+        // At σ inside: s̈ = u − h + slope σ, ṡ² = x_i + 2 (u − h) σ + slope σ².
+        for (sigma, rows) in table.inside_of(i) {
+            let (sdd, sd2) = (slope * sigma - h, slope * sigma * sigma - 2.0 * h * sigma);
+            self.rows.extend(
+                rows.iter()
+                    .map(|r| Row::new(r.a + 2.0 * sigma * r.b, r.b, r.c + r.a * sdd + r.b * sd2)),
+            );
+        }
         self.rows.extend(between.half(i).iter().map(mid));
         self.rows
             .push(Row::new(-delta, -1.0, slope.abs() * delta * delta));
-        self.end_bounds(delta, lo, hi)
+        self.compile()
     }
 
-    /// `lo ≤ x + 2 delta u ≤ hi` after the rows assembled, and all of them compiled.
-    fn end_bounds(&mut self, delta: f64, lo: f64, hi: f64) -> Lines<'_> {
+    /// `lo ≤ x + 2 delta u ≤ hi`, after the rows assembled.
+    fn end_bounds(&mut self, delta: f64, lo: f64, hi: f64) {
         self.rows.push(Row::new(2.0 * delta, 1.0, -hi));
         self.rows.push(Row::new(-2.0 * delta, -1.0, lo));
-        self.compile()
     }
 
     fn compile(&mut self) -> Lines<'_> {
@@ -140,7 +147,8 @@ impl<'t> Stage<'t> {
     /// satisfy the ends and leave the rows in between); and `|slope| Δ² ≤ x + Δ u`, the mean of
     /// the end values of `ṡ²`, which keeps `ṡ²` above `x (1 − σ/Δ)(1 − σ/2Δ) +
     /// x_{i+1} (σ/Δ)(1 + σ/Δ) / 2` inside (positive, and at least linear from a rest point, so
-    /// the segment takes a finite time).
+    /// the segment takes a finite time); and the rows of the points inside the segment, where
+    /// they are, numbered as in [`Stage::fill`] (after the two bounds of the slope).
     pub fn forward(&mut self, between: &Between, i: usize, x: f64) -> Lines<'_> {
         let (table, grid) = (self.table, self.grid);
         let delta = grid[i + 1] - grid[i];
@@ -159,9 +167,23 @@ impl<'t> Stage<'t> {
                 .map(|r| Row::new(r.a, r.a + 2.0 * delta * r.b, r.b * x + r.c)),
         );
         self.rows.extend(table.mid_at(i).iter().map(mid));
-        self.rows.extend(between.half(i).iter().map(mid));
         self.rows.push(Row::new(2.0 * delta, -delta, -x));
         self.rows.push(Row::new(-2.0 * delta, -delta, -x));
+        // At σ inside: s̈ = u + w (2σ/Δ − 1), ṡ² = x + 2 σ u + w (2σ²/Δ − 2σ).
+        for (sigma, rows) in table.inside_of(i) {
+            let (w_sdd, w_sd2) = (
+                2.0 * sigma / delta - 1.0,
+                2.0 * sigma * (sigma / delta - 1.0),
+            );
+            self.rows.extend(rows.iter().map(|r| {
+                Row::new(
+                    r.a * w_sdd + r.b * w_sd2,
+                    r.a + 2.0 * sigma * r.b,
+                    r.b * x + r.c,
+                )
+            }));
+        }
+        self.rows.extend(between.half(i).iter().map(mid));
         self.compile()
     }
 
@@ -186,9 +208,23 @@ impl<'t> Stage<'t> {
                 .map(|r| Row::new(r.a, -r.a, r.b * x_next + r.c)),
         );
         self.rows.extend(table.mid_at(i).iter().map(mid));
-        self.rows.extend(between.half(i).iter().map(mid));
         self.rows.push(Row::new(2.0 * delta, -delta, -x_next));
         self.rows.push(Row::new(-2.0 * delta, -delta, -x_next));
+        // At σ inside: s̈ = −v + w (2σ/Δ − 1), ṡ² = x_{i+1} + 2 (Δ − σ) v + w (2σ²/Δ − 2σ).
+        for (sigma, rows) in table.inside_of(i) {
+            let (w_sdd, w_sd2) = (
+                2.0 * sigma / delta - 1.0,
+                2.0 * sigma * (sigma / delta - 1.0),
+            );
+            self.rows.extend(rows.iter().map(|r| {
+                Row::new(
+                    r.a * w_sdd + r.b * w_sd2,
+                    2.0 * (delta - sigma) * r.b - r.a,
+                    r.b * x_next + r.c,
+                )
+            }));
+        }
+        self.rows.extend(between.half(i).iter().map(mid));
         self.compile()
     }
 }
