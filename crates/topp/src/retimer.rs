@@ -224,8 +224,9 @@ impl Retimer {
     /// The time-optimal timing from `ṡ(start) = sd_start` to `ṡ(end) = sd_end`. With jerk
     /// limits it is third order (`crate::third`): its result is checked inside every segment
     /// and solved again, with rows where it exceeds a limit there (`docs/method.md` §10).
-    /// Without, a constant `s̈` also holds the path's knots inside segments, and between grid
-    /// points as jerk limits do if [`Retimer::set_hold_between`] asks (§7).
+    /// Without, the rows of the families that evaluate any point hold at the path's knots
+    /// inside segments too, and with a constant `s̈` between grid points, as with jerk limits,
+    /// if [`Retimer::set_hold_between`] asks (§7).
     pub fn solve(
         &mut self,
         sd_start: f64,

@@ -280,8 +280,9 @@ impl RowTable {
     }
 
     /// Holds `rows` (built at `points`, `(segment, s)` ascending in `s`, each strictly inside
-    /// its segment of `grid`) in the second-order stages too: each point's rows with a constant
-    /// `s̈` `u` on its segment, at `ṡ² = x_i + 2 (s − s_i) u` (`docs/method.md` §7).
+    /// its segment of `grid`) in the second-order stages too, with the segment's `s̈` and `ṡ²`
+    /// at each point: `ṡ² = x_i + 2 (s − s_i) u` with a constant `s̈` `u` (`docs/method.md`
+    /// §7).
     pub fn set_inside(&mut self, grid: &[f64], points: &[(usize, f64)], rows: PointRows) {
         debug_assert_eq!(points.len(), rows.points());
         let n = grid.len() - 1;
@@ -314,11 +315,12 @@ impl RowTable {
         })
     }
 
-    /// Rows a point inside a segment has (0 without [`RowTable::set_inside`]), and in all.
+    /// Rows a point inside a segment has (0 without [`RowTable::set_inside`]).
     pub fn inside_m(&self) -> usize {
         self.inside.as_ref().map_or(0, |inside| inside.rows.m)
     }
 
+    /// Rows at points inside segments, in all.
     pub fn inside_rows(&self) -> usize {
         self.inside
             .as_ref()

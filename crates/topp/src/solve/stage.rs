@@ -171,10 +171,7 @@ impl<'t> Stage<'t> {
         self.rows.push(Row::new(-2.0 * delta, -delta, -x));
         // At σ inside: s̈ = u + w (2σ/Δ − 1), ṡ² = x + 2 σ u + w (2σ²/Δ − 2σ).
         for (sigma, rows) in table.inside_of(i) {
-            let (w_sdd, w_sd2) = (
-                2.0 * sigma / delta - 1.0,
-                2.0 * sigma * (sigma / delta - 1.0),
-            );
+            let (w_sdd, w_sd2) = half_change_at(sigma, delta);
             self.rows.extend(rows.iter().map(|r| {
                 Row::new(
                     r.a * w_sdd + r.b * w_sd2,
@@ -212,10 +209,7 @@ impl<'t> Stage<'t> {
         self.rows.push(Row::new(-2.0 * delta, -delta, -x_next));
         // At σ inside: s̈ = −v + w (2σ/Δ − 1), ṡ² = x_{i+1} + 2 (Δ − σ) v + w (2σ²/Δ − 2σ).
         for (sigma, rows) in table.inside_of(i) {
-            let (w_sdd, w_sd2) = (
-                2.0 * sigma / delta - 1.0,
-                2.0 * sigma * (sigma / delta - 1.0),
-            );
+            let (w_sdd, w_sd2) = half_change_at(sigma, delta);
             self.rows.extend(rows.iter().map(|r| {
                 Row::new(
                     r.a * w_sdd + r.b * w_sd2,
@@ -227,4 +221,13 @@ impl<'t> Stage<'t> {
         self.rows.extend(between.half(i).iter().map(mid));
         self.compile()
     }
+}
+
+/// What `w`, half the change of `s̈` across a segment of length `delta`, adds per unit to `s̈` and
+/// to `ṡ²` at `σ` into it (`s̈ = u + w (2σ/Δ − 1)` about the mean `u`).
+fn half_change_at(sigma: f64, delta: f64) -> (f64, f64) {
+    (
+        2.0 * sigma / delta - 1.0,
+        2.0 * sigma * (sigma / delta - 1.0),
+    )
 }
