@@ -266,8 +266,9 @@ impl Retimer {
         }
         let table = self.rows();
         let (x_start, x_end) = (sd_start * sd_start, sd_end * sd_end);
-        if self.jerk.is_set() {
-            // The second-order optimum, where the jerk rows are first linearised.
+        // Third order: the second-order optimum, where the jerk rows are first linearised, and
+        // the path data the jerk rows read.
+        let jerk = if self.jerk.is_set() {
             let second = solve(
                 &table,
                 &self.grid,
@@ -281,76 +282,62 @@ impl Retimer {
             let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
             let middles = SampledPath::new(self.path.as_ref(), &middles);
             let third = self.jerk.joint.is_some().then(|| self.third_derivatives());
-            let mut points: Vec<InsidePoint> = self
-                .knots_inside()
-                .into_iter()
-                .map(|(i, s)| self.inside_point(i, s))
-                .collect();
-            let mut round = 0;
-            loop {
-                let s: Vec<f64> = points.iter().map(|p| p.s).collect();
-                let at = SampledPath::reading(self.path.as_ref(), &s, Reads::ALL);
-                let rows = PointRows::build(&at, &mut self.families);
-                let inside = Inside { points, rows };
-                let timing = crate::third::solve(
-                    &table,
-                    &self.grid,
-                    &sampled,
-                    &middles,
-                    third.as_ref(),
-                    &inside,
-                    &self.jerk,
-                    x_start,
-                    x_end,
-                    &second,
-                )?;
-                // Where a limit is exceeded between the places its rows hold it (on a coarse
-                // grid, where the path's derivatives vary much along a segment), rows at every
-                // checked point of the segment, and the solve again.
-                let over = (round < INSIDE_ROUNDS).then(|| self.excess_inside(&timing));
-                let Some(over) = over.filter(|over| !over.is_empty()) else {
-                    return Ok(timing);
-                };
-                points = inside.points;
-                // A segment checked again, its points held, exceeds a limit only between them.
-                let new: Vec<(usize, f64)> = over
-                    .into_iter()
-                    .filter(|&(_, s)| points.binary_search_by(|p| p.s.total_cmp(&s)).is_err())
-                    .collect();
-                if new.is_empty() {
-                    return Ok(timing);
-                }
-                points.extend(new.into_iter().map(|(i, s)| self.inside_point(i, s)));
-                points.sort_by(|a, b| a.s.total_cmp(&b.s));
-                round += 1;
-            }
-        }
-        // Rows at the knots inside segments; if asked (a constant s̈), then where the result
-        // exceeds a limit between the places its rows hold it, and the solve again
-        // (`docs/method.md` §7).
+            Some((second, sampled, middles, third))
+        } else {
+            None
+        };
+        // Rows at the knots inside segments. With jerk limits, or if asked, then where the
+        // result exceeds a limit between the places its rows hold it (on a coarse grid, where
+        // the path's derivatives vary much along a segment), rows at every checked point of the
+        // segment, and the solve again (`docs/method.md` §7, §10).
+        let checks = jerk.is_some() || self.hold_between;
         let mut table = table;
         let mut points = self.knots_inside();
         let mut round = 0;
         loop {
-            if !points.is_empty() {
-                let s: Vec<f64> = points.iter().map(|&(_, s)| s).collect();
-                let at = SampledPath::reading(self.path.as_ref(), &s, Reads::ALL);
-                let rows = PointRows::build(&at, &mut self.families);
-                table.set_inside(&self.grid, &points, rows);
-            }
-            let profile = solve(
-                &table,
-                &self.grid,
-                x_start,
-                x_end,
-                method,
-                self.scheme,
-                &discontinuities,
-            )?;
-            let timing = Timing::new(profile)?;
-            if !self.hold_between || round == INSIDE_ROUNDS {
+            let timing = match &jerk {
+                Some((second, sampled, middles, third)) => {
+                    let inside = Inside {
+                        points: points
+                            .iter()
+                            .map(|&(i, s)| self.inside_point(i, s))
+                            .collect(),
+                        rows: self.point_rows(&points),
+                    };
+                    crate::third::solve(
+                        &table,
+                        &self.grid,
+                        sampled,
+                        middles,
+                        third.as_ref(),
+                        &inside,
+                        &self.jerk,
+                        x_start,
+                        x_end,
+                        second,
+                    )?
+                }
+                None => {
+                    if !points.is_empty() {
+                        let rows = self.point_rows(&points);
+                        table.set_inside(&self.grid, &points, rows);
+                    }
+                    let profile = solve(
+                        &table,
+                        &self.grid,
+                        x_start,
+                        x_end,
+                        method,
+                        self.scheme,
+                        &discontinuities,
+                    )?;
+                    Timing::new(profile)?
+                }
+            };
+            if !checks || round == INSIDE_ROUNDS {
                 return Ok(timing);
             }
+            // A segment checked again, its points held, exceeds a limit only between them.
             let new: Vec<(usize, f64)> = self
                 .excess_inside(&timing)
                 .into_iter()
@@ -363,6 +350,13 @@ impl Retimer {
             points.sort_by(|a, b| a.1.total_cmp(&b.1));
             round += 1;
         }
+    }
+
+    /// The rows at `points` (`(segment, s)`, ascending) of the families that evaluate any point.
+    fn point_rows(&mut self, points: &[(usize, f64)]) -> PointRows {
+        let s: Vec<f64> = points.iter().map(|&(_, s)| s).collect();
+        let at = SampledPath::reading(self.path.as_ref(), &s, Reads::ALL);
+        PointRows::build(&at, &mut self.families)
     }
 
     /// Where the path's `q_sss` may jump strictly inside a grid segment ([`Path::third_jumps`]
@@ -415,13 +409,6 @@ impl Retimer {
         point
     }
 
-    /// The points `k / INSIDE_CHECKS`, `0 < k < INSIDE_CHECKS`, of segment `i`, as `(i, s)`.
-    fn checked_points(&self, i: usize) -> impl Iterator<Item = (usize, f64)> {
-        let (a, b) = (self.grid[i], self.grid[i + 1]);
-        let checks = INSIDE_CHECKS as f64;
-        (1..INSIDE_CHECKS).map(move |k| (i, a + (b - a) * k as f64 / checks))
-    }
-
     /// The segments where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it at one
     /// of the points `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …` of their length (the joint and path
     /// jerks, and the families that evaluate any point but the windows): all those points of
@@ -449,8 +436,8 @@ impl Retimer {
         let (mut qsss, mut jerk) = (vec![0.0; nv], vec![0.0; nv]);
         let mut out = Vec::new();
         for (i, w) in self.grid.windows(2).enumerate() {
-            for (s, (_, at)) in ss.iter_mut().zip(self.checked_points(i)) {
-                *s = at;
+            for (k, s) in ss.iter_mut().enumerate() {
+                *s = w[0] + (w[1] - w[0]) * (k + 1) as f64 / INSIDE_CHECKS as f64;
             }
             if evaluate {
                 path.eval_many(&ss, &mut q, &mut qs, &mut qss);

@@ -305,13 +305,8 @@ impl RowTable {
     /// The points inside segment `i` with rows ([`RowTable::set_inside`]): each one's distance
     /// from the segment's start and its rows, in `(s̈, ṡ²)` there.
     pub fn inside_of(&self, i: usize) -> impl Iterator<Item = (f64, &[Row])> + '_ {
-        let range = self
-            .inside
-            .as_ref()
-            .map_or(0..0, |inside| inside.starts[i]..inside.starts[i + 1]);
-        range.map(|j| {
-            let inside = self.inside.as_ref().expect("a non-empty range has points");
-            (inside.offsets[j], inside.rows.at(j))
+        self.inside.iter().flat_map(move |inside| {
+            (inside.starts[i]..inside.starts[i + 1]).map(|j| (inside.offsets[j], inside.rows.at(j)))
         })
     }
 

@@ -92,7 +92,7 @@ pub struct ThirdDerivatives {
 /// path's `q_sss` jumps (a spline's knots off the grid: the rows kink there, and their extremes
 /// between grid points can be there), and where an earlier solve's result exceeded a limit.
 /// At `points[j]`, the second-order rows `rows.at(j)` of the families that evaluate any point
-/// (joint velocities and accelerations, windows) and the jerk rows.
+/// (joint velocities, accelerations and torques, windows) and the jerk rows.
 pub struct Inside {
     pub points: Vec<InsidePoint>,
     pub rows: PointRows,
