@@ -163,6 +163,10 @@ impl Path for FloatingPath {
         qss[..3].copy_from_slice(v1.as_slice());
         qss[3..6].copy_from_slice(omega1.as_slice());
     }
+    /// The splines' interior knots: their third derivatives jump there, and `q_ss` has a kink.
+    fn third_jumps(&self, from: f64, to: f64, out: &mut Vec<f64>) {
+        out.extend(self.spline.knots().iter().filter(|&&k| from < k && k < to));
+    }
 }
 
 #[cfg(test)]

@@ -24,6 +24,8 @@ def demo(args) -> int:
         )
     if args.scene == "stairs" and robots != ["kino4"]:
         raise ValueError("the stairs scene is laid out for kino4 alone")
+    if args.hold_between and args.sdd != "constant":
+        raise ValueError("--hold-between holds the limits with a constant s̈ per segment only")
     records, details = experiment.run(
         robots=robots,
         segments=args.gridpoints,
@@ -33,6 +35,7 @@ def demo(args) -> int:
         simulate_runs=args.simulate,
         scene=args.scene,
         path_jerk=args.path_jerk,
+        hold_between=args.hold_between,
     )
     print(f"total {time.perf_counter() - started:.1f} s")
     if args.out:
@@ -360,6 +363,12 @@ def main(argv=None) -> int:
         choices=("constant", "linear"),
         default="constant",
         help="s̈ per segment: constant (first order) or linear (second order)",
+    )
+    d.add_argument(
+        "--hold-between",
+        action="store_true",
+        help="hold the limits between grid points too (exact mode's contact stability and ZMP,"
+        " the joint velocities; checked at each segment's eighths): Retimer.solve(hold_between)",
     )
     r = sub.add_parser("retime", help="retime a motion file (CSV or NPZ) with a JSON config")
     r.add_argument("motion")

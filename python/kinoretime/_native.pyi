@@ -327,10 +327,13 @@ class Retimer:
         """The time-optimal timing; raises ``InfeasibleError``. ``sdd``: constant ``s̈`` per
         segment (first order) or linear in ``s`` (second order in the duration); with a jerk
         limit set, ``s̈`` is continuous and linear in ``s`` per segment whatever ``sdd``.
-        Both hold the joint limits at a spline's knots inside segments. ``hold_between=True``
-        (constant ``s̈``) also holds the joint velocity, acceleration and torque limits between
-        grid points: checked at eighths of every segment and solved again with rows there where
-        one exceeds its limit by more than 8e-4 (always so with a jerk limit)."""
+        Both hold the joint limits, and exact mode's ZMP rows, at a path's knots inside
+        segments. ``hold_between=True`` (constant ``s̈``) also holds the joint velocity,
+        acceleration and torque limits and exact mode's contact stability and ZMP between grid
+        points: checked at eighths of every segment and solved again with rows there (and the
+        contact polygons at the knots) where one exceeds its limit by more than 8e-4 (the ZMP
+        by 1e-5 m, the contact-force margin by 8e-4 of the weight; always so with a jerk
+        limit)."""
 
 class Retimed:
     """A retimed motion."""

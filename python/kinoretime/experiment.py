@@ -531,16 +531,18 @@ def retime(
     mode: str,
     windows: bool,
     segments: int = 1000,
-    verify_dt: float = 0.02,
+    verify_dt: float = 0.001,
     sdd: str = "constant",
     cache: dict | None = None,
     path_jerk: float | None = None,
+    hold_between: bool = False,
 ) -> tuple[dict, object, kr.Retimer]:
     """One retiming of the experiment: a results.json record, the result and its retimer.
-    `sdd` is `Retimer.solve`'s (constant or linear s̈ per segment). `cache`: as in
-    `contact_rows` (one per reference); the record's `rows_seconds` are the shared rows'.
-    `path_jerk`: `Retimer.path_jerk_limit` (1/s², `s` being the reference's time), making the
-    retiming smooth (third order).
+    `sdd` and `hold_between` are `Retimer.solve`'s (constant or linear s̈ per segment; the
+    limits held between grid points too). `cache`: as in `contact_rows` (one per reference);
+    the record's `rows_seconds` are the shared rows'. `path_jerk`: `Retimer.path_jerk_limit`
+    (1/s², `s` being the reference's time), making the retiming smooth (third order). The
+    result is verified at the grid points and every `verify_dt` of its time (1 kHz).
 
     Paper mode uses the paper's three sample points; where they make the problem infeasible
     (their force model can forbid all deceleration, see `Retimer.contact_stability`), it is
@@ -561,7 +563,7 @@ def retime(
                 retimer.fix_velocity(max(0.0, s - half), min(ref.duration, s + half), 1.0)
         if path_jerk is not None:
             retimer.path_jerk_limit(path_jerk)
-        result = retimer.solve(sdd=sdd)
+        result = retimer.solve(sdd=sdd, hold_between=hold_between)
         return retimer, stats, result, rows_seconds, rows_seconds + time.perf_counter() - started
 
     samples, paper_samples_error = "paper", None
@@ -584,6 +586,7 @@ def retime(
         paper_samples_error=paper_samples_error,
         windows=windows,
         sdd=sdd,
+        hold_between=hold_between,
         path_jerk=path_jerk,
         reference_duration=ref.duration,
         duration=result.duration,
@@ -592,6 +595,7 @@ def retime(
         solve_seconds=solve_seconds,
         rows_seconds=rows_seconds,
         verify_seconds=verify_seconds,
+        verify_dt=verify_dt,
         verified=_verified(report, radius),
         verified_forces=bool(report.grid_margin >= -1e-6),
         margin=report.margin,
@@ -704,6 +708,7 @@ def run(
     simulate_runs: bool = False,
     scene: str = "flat",
     path_jerk: float | None = None,
+    hold_between: bool = False,
 ) -> tuple[list, dict]:
     """The whole experiment; returns the records and, per robot, the reference and the results
     (for the figures). With `simulate_runs` every retiming is also played in MuJoCo
@@ -712,7 +717,8 @@ def run(
     (`stairs_reference`, kino4 alone) in exact mode: its contacts leave the floor plane, so
     the paper's ZMP disc does not apply. With `path_jerk`, P2 in exact mode through the switches
     is also retimed smooth (`Retimer.path_jerk_limit`), recorded with `path_jerk` and kept in
-    the details as `smooth` beside its bang-bang record."""
+    the details as `smooth` beside its bang-bang record. `hold_between`: `Retimer.solve`'s, for
+    every second-order retiming."""
     records, details = [], {}
     if scene == "stairs":
         modes = ("exact",)
@@ -762,7 +768,14 @@ def run(
             for mode in modes:
                 for w in windows:
                     record, result, retimer = retime(
-                        ref, set_name, mode, w, segments=segments, sdd=sdd, cache=rows
+                        ref,
+                        set_name,
+                        mode,
+                        w,
+                        segments=segments,
+                        sdd=sdd,
+                        cache=rows,
+                        hold_between=hold_between,
                     )
                     record["swing_clearance"] = clear
                     if simulate_runs:
@@ -819,15 +832,17 @@ def format_record(r: dict) -> str:
     )
     paper = f" (paper x{r['paper_speedup']:.1f})" if r.get("paper_speedup") else ""
     smooth = f" |s⃛| ≤ {r['path_jerk']:g}" if r.get("path_jerk") is not None else ""
-    zmp = r.get("grid_zmp_margin")
-    zmp = f", zmp {zmp * 1e3:.2f} mm" if zmp is not None else ""
+    zmp, zmp_all = r.get("grid_zmp_margin"), r.get("zmp_margin")
+    zmp = f", zmp {zmp * 1e3:.2f} / {zmp_all * 1e3:.2f} mm" if zmp is not None else ""
+    held = " held between" if r.get("hold_between") else ""
     return (
         f"  {r['robot']:6s} {r['set']} {r['mode']:5s} windows={'on ' if r['windows'] else 'off'}"
-        f"{smooth} "
+        f"{smooth}{held} "
         f"{r['reference_duration']:5.1f} s -> {r['duration']:6.2f} s  x{r['speedup']:4.2f}"
         f"{paper}  "
         f"rows+solve {r['solve_seconds']:.2f} s "
-        f" verified {r['verified']} (margin {r['grid_margin']:.1e}{zmp}) "
+        f" verified {r['verified']} (grid / every {r['verify_dt'] * 1e3:g} ms: margin"
+        f" {r['grid_margin']:.1e} / {r['margin']:.1e}{zmp}) "
         f" binds: {bind}{note}{format_simulation(r.get('simulation'))}"
     )
 

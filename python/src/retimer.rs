@@ -379,12 +379,14 @@ impl Retimer {
     /// switch points) or `"ra"` (reachability). `sdd` is how `s̈` varies on a segment:
     /// `"linear"` (durations of second order in the grid step; rows hold at grid points and
     /// segment midpoints, between them up to O(Δ²)) or `"constant"` (first order; rows linear
-    /// in `s` between grid points hold exactly); both hold the joint limits at a spline's knots
-    /// inside segments too. `hold_between=True` (with `"constant"`) also holds the joint
-    /// velocity, acceleration and torque limits between grid points: the result is checked at
-    /// eighths of every segment and solved again with rows where it exceeds a limit by more
-    /// than 8e-4 (always so with jerk limits). Raises `InfeasibleError` (with `.s`, `.index`,
-    /// `.constraint`) when no timing exists.
+    /// in `s` between grid points hold exactly); both hold the joint limits, and exact mode's
+    /// ZMP rows, at a path's knots inside segments too. `hold_between=True` (with
+    /// `"constant"`) also holds the joint velocity, acceleration and torque limits and exact
+    /// mode's contact stability and ZMP between grid points: the result is checked at eighths
+    /// of every segment and solved again with rows where it exceeds a limit by more than 8e-4
+    /// (the ZMP by 1e-5 m, the contact-force margin by 8e-4 of the weight; always so with jerk
+    /// limits). Raises `InfeasibleError` (with `.s`, `.index`, `.constraint`) when no timing
+    /// exists.
     #[pyo3(signature = (
         sd_start = 0.0, sd_end = 0.0, method = "mvc", sdd = DEFAULT_SDD, hold_between = false
     ))]

@@ -109,6 +109,24 @@ def test_reference_is_feasible_and_retimings_verify(short_reference):
         assert abs(ratio - 1) <= 0.01, ratio
 
 
+def test_limits_between_grid_points_on_the_demo_motion():
+    """kino4's 53.1 s motion at N = 1000 in exact mode, sampled at 1 kHz. The ZMP rows held at
+    the path's knots inside segments keep P1's ZMP (with the windows) within 1 mm of its disc
+    (2.3 mm outside without them). Through the switches P2 leaves it by 2.8 mm between grid
+    points, and the contact forces by −4.9e-3 of the weight; held between grid points, by at
+    most 0.2 mm and −8e-4 (`CONTACT_SLACK`), for at most 0.1 % more duration."""
+    ref = experiment.reference(experiment.kino4())
+    cache = {}
+    p1, _, _ = experiment.retime(ref, "P1", "exact", True, cache=cache)
+    assert p1["verified"] and p1["verify_dt"] == 0.001 and p1["zmp_margin"] >= -1e-3, p1
+    free, _, _ = experiment.retime(ref, "P2", "exact", False, cache=cache)
+    held, _, _ = experiment.retime(ref, "P2", "exact", False, cache=cache, hold_between=True)
+    assert free["verified"] and free["zmp_margin"] < -2e-3 and free["margin"] < -1e-3, free
+    assert held["verified"] and held["hold_between"], held
+    assert held["zmp_margin"] >= -2e-4 and held["margin"] >= -8e-4, held
+    assert free["duration"] <= held["duration"] <= free["duration"] * 1.001
+
+
 def test_demo_command_end_to_end(tmp_path):
     out = tmp_path / "demo"
     cmd = [

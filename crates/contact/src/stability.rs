@@ -3,9 +3,10 @@
 //! model per point, [`crate::paper`]) or exactly (the admissible polygon, [`crate::exact`]).
 //!
 //! Rows are computed for every grid point (and segment middle) when the family is built, in
-//! parallel over blocks of consecutive points. Each point has two blocks of rows: the phase on
-//! its left and the phase on its right, which differ only at a support switch (both must hold
-//! there: the state is continuous).
+//! parallel over blocks of consecutive points; in exact mode, at any other point the solver
+//! asks for (between grid points, `topp::Retimer::set_hold_between`) on the spot. Each point
+//! has two blocks of rows: the phase on its left and the phase on its right, which differ only
+//! at a support switch (both must hold there: the state is continuous).
 
 use crate::contact::Contact;
 use crate::dynamics::Evaluator;
@@ -24,6 +25,10 @@ use topp::{Check, ConstraintFamily, Path, PathPoint, Row};
 /// Exact polygons start from the last one's basis within blocks of this many points (and
 /// cold at each block's first).
 const WARM_BLOCK: usize = 64;
+/// How far below zero the contact-force margin ([`Verifier::margin`], relative to the robot's
+/// weight and the torque limits) may be at a point checked between grid points before the
+/// rows are held there too ([`topp::Retimer::set_hold_between`]).
+pub const CONTACT_SLACK: f64 = 8e-4;
 /// How the family is built.
 #[derive(Clone, Copy, Debug)]
 pub struct StabilityOptions {
@@ -80,6 +85,9 @@ pub struct StabilityStats {
 pub struct ContactStability {
     half: usize,
     polygon_rows: bool,
+    /// What the rows at any point need; and the workspace of the rows computed off the grid.
+    context: Context,
+    spare: Spare,
     rows: Vec<Row>,
     /// Segment middles and their rows (when [`StabilityOptions::midpoints`]).
     middles: Vec<f64>,
@@ -90,6 +98,31 @@ pub struct ContactStability {
     grid: Vec<f64>,
     verifier: Verifier,
     pub stats: StabilityStats,
+}
+
+/// What every point's rows need besides the point.
+#[derive(Clone)]
+struct Context {
+    model: Arc<Model>,
+    schedule: Arc<ContactSchedule>,
+    act: Actuation,
+    /// Each contact's first row in paper mode's block of friction rows, and that block's size.
+    offsets: Vec<usize>,
+    friction_rows: usize,
+    options: StabilityOptions,
+    /// The robot's weight (N), which scales the projection's force bounds.
+    weight: f64,
+}
+
+/// The family's workspace for rows off the grid, made when first needed (a copy starts
+/// without one).
+#[derive(Default)]
+struct Spare(Option<Box<Worker>>);
+
+impl Clone for Spare {
+    fn clone(&self) -> Self {
+        Spare(None)
+    }
 }
 
 /// Per-thread workspaces.
@@ -103,7 +136,6 @@ struct Worker {
     qss: Vec<f64>,
     max_edges: usize,
     sampled: usize,
-    weight: f64,
     /// Scratch: paper mode's friction rows of the active points.
     friction: Vec<Row>,
 }
@@ -182,7 +214,15 @@ impl ContactStability {
             n => n,
         }
         .clamp(1, grid.len().max(1));
-        let model_weight = model.total_mass() * model.gravity().norm();
+        let context = Context {
+            model: model.clone(),
+            schedule: schedule.clone(),
+            act,
+            offsets,
+            friction_rows,
+            options,
+            weight: model.total_mass() * model.gravity().norm(),
+        };
         let mut stats = StabilityStats {
             threads,
             ..Default::default()
@@ -202,38 +242,15 @@ impl ContactStability {
                     .chunks_mut(chunk * 2 * half)
                     .enumerate()
                     .map(|(c, out)| {
-                        let (model, schedule, act, offsets) =
-                            (model.clone(), &schedule, &act, &offsets);
+                        let context = &context;
                         scope.spawn(move || {
-                            let (nq, nv) = (model.nq(), model.nv());
-                            let mut w = Worker {
-                                eval: Evaluator::new(model, schedule.max_points()),
-                                sys: PhaseSystem::default(),
-                                paper: PaperSolver::default(),
-                                projector: Projector::default(),
-                                q: vec![0.0; nq],
-                                qs: vec![0.0; nv],
-                                qss: vec![0.0; nv],
-                                max_edges: 0,
-                                sampled: 0,
-                                weight: model_weight,
-                                friction: Vec::new(),
-                            };
+                            let mut w = Worker::new(context);
                             for (j, point) in out.chunks_mut(2 * half).enumerate() {
                                 let at = c * chunk + j;
                                 w.projector.warm = at % WARM_BLOCK != 0;
                                 let (i, s) = points[at];
-                                w.point(
-                                    i,
-                                    s,
-                                    path,
-                                    schedule,
-                                    act,
-                                    offsets,
-                                    friction_rows,
-                                    &options,
-                                    point,
-                                )?;
+                                path.eval(s, &mut w.q, &mut w.qs, &mut w.qss);
+                                w.point(context, i, s, point)?;
                             }
                             Ok(w)
                         })
@@ -288,6 +305,8 @@ impl ContactStability {
         Ok(ContactStability {
             half,
             polygon_rows,
+            context,
+            spare: Spare::default(),
             rows,
             middles,
             mid_rows,
@@ -303,23 +322,54 @@ impl ContactStability {
     pub fn rows_at(&self, i: usize) -> &[Row] {
         &self.rows[i * 2 * self.half..(i + 1) * 2 * self.half]
     }
+
+    /// Exact mode's rows at a point off the grid, computed on the spot (each polygon's walk
+    /// starting from the last one's basis); a failure leaves rows the solver reports (NaN).
+    fn rows_off_grid(&mut self, p: &PathPoint, out: &mut [Row]) {
+        let context = &self.context;
+        let w = self
+            .spare
+            .0
+            .get_or_insert_with(|| Box::new(Worker::new(context)));
+        w.q.copy_from_slice(p.q);
+        w.qs.copy_from_slice(p.qs);
+        w.qss.copy_from_slice(p.qss);
+        out.fill(Row::new(0.0, 0.0, -1.0));
+        // Errors are reported by the solver, from the rows; the index names nothing here.
+        if w.point(context, 0, p.s, out).is_err() {
+            out.fill(Row::new(0.0, 0.0, f64::NAN));
+        }
+        w.projector.warm = true;
+    }
 }
 
 impl Worker {
-    #[allow(clippy::too_many_arguments)]
+    fn new(context: &Context) -> Worker {
+        let (nq, nv) = (context.model.nq(), context.model.nv());
+        Worker {
+            eval: Evaluator::new(context.model.clone(), context.schedule.max_points()),
+            sys: PhaseSystem::default(),
+            paper: PaperSolver::default(),
+            projector: Projector::default(),
+            q: vec![0.0; nq],
+            qs: vec![0.0; nv],
+            qss: vec![0.0; nv],
+            max_edges: 0,
+            sampled: 0,
+            friction: Vec::new(),
+        }
+    }
+
+    /// The rows at path point `s` (grid index or segment `i`, naming it in errors), the path
+    /// there in `self.q`, `self.qs`, `self.qss`.
     fn point(
         &mut self,
+        context: &Context,
         i: usize,
         s: f64,
-        path: &dyn Path,
-        schedule: &ContactSchedule,
-        act: &Actuation,
-        offsets: &[usize],
-        friction_rows: usize,
-        options: &StabilityOptions,
         out: &mut [Row],
     ) -> Result<(), ContactError> {
-        path.eval(s, &mut self.q, &mut self.qs, &mut self.qss);
+        let (schedule, act, options) = (&context.schedule, &context.act, &context.options);
         self.eval
             .evaluate(&self.q, &self.qs, &self.qss)
             .map_err(|e| ContactError::Input(format!("at s = {s}: {e}")))?;
@@ -361,7 +411,7 @@ impl Worker {
                     self.sampled += model.sampled as usize;
                     self.friction.clear();
                     self.friction.resize(5 * self.sys.k, Row::default());
-                    let (fr, torque) = block.split_at_mut(friction_rows);
+                    let (fr, torque) = block.split_at_mut(context.friction_rows);
                     model_rows(
                         &self.eval,
                         &self.sys,
@@ -371,40 +421,43 @@ impl Worker {
                         torque,
                     );
                     for (p, &(c, point)) in self.sys.owner.iter().enumerate() {
-                        let at = offsets[c] + 5 * point;
+                        let at = context.offsets[c] + 5 * point;
                         fr[at..at + 5].copy_from_slice(&self.friction[5 * p..5 * p + 5]);
                     }
                 }
-                Mode::Exact => match self
-                    .projector
-                    .polygon(&self.eval, &self.sys, act, self.weight)
-                {
-                    Ok(vertices) => {
-                        self.max_edges = self.max_edges.max(vertices.len());
-                        polygon_rows(&vertices, block);
-                    }
-                    Err(Empty::Infeasible) => {
-                        return Err(ContactError::Infeasible {
-                            s,
-                            index: i,
-                            constraint: format!("contact stability on {}", names()),
-                            detail: ": no contact force meets the base equations, friction, f_min \
+                Mode::Exact => {
+                    match self
+                        .projector
+                        .polygon(&self.eval, &self.sys, act, context.weight)
+                    {
+                        Ok(vertices) => {
+                            self.max_edges = self.max_edges.max(vertices.len());
+                            polygon_rows(&vertices, block);
+                        }
+                        Err(Empty::Infeasible) => {
+                            return Err(ContactError::Infeasible {
+                                s,
+                                index: i,
+                                constraint: format!("contact stability on {}", names()),
+                                detail:
+                                    ": no contact force meets the base equations, friction, f_min \
                                 and the torque limits at any (ṡ², s̈)"
-                                .into(),
-                        })
-                    }
-                    Err(Empty::Failed) => {
-                        return Err(ContactError::Solver {
-                            s,
-                            detail: format!(
-                                "the projection LP \
+                                        .into(),
+                            })
+                        }
+                        Err(Empty::Failed) => {
+                            return Err(ContactError::Solver {
+                                s,
+                                detail: format!(
+                                    "the projection LP \
                             failed on {} (fewer than three contact points, or numerical \
                             trouble)",
-                                names()
-                            ),
-                        })
+                                    names()
+                                ),
+                            })
+                        }
                     }
-                },
+                }
             }
         }
         Ok(())
@@ -441,6 +494,7 @@ impl ConstraintFamily for ContactStability {
                     Some(rows) if (self.middles[k] - p.s).abs() <= 1e-9 * (1.0 + p.s.abs()) => {
                         out.copy_from_slice(rows)
                     }
+                    _ if self.polygon_rows => self.rows_off_grid(p, out),
                     _ => out.fill(Row::new(0.0, 0.0, f64::NAN)),
                 }
             }
@@ -448,6 +502,20 @@ impl ConstraintFamily for ContactStability {
     }
     fn on_segment_midpoints(&self) -> bool {
         !self.middles.is_empty()
+    }
+    /// Exact mode computes the polygon at any point (paper mode's force model is made for
+    /// the grid's points).
+    fn evaluates_anywhere(&self) -> bool {
+        self.polygon_rows
+    }
+    /// A polygon per point costs a projection: held at knots only with the limits held
+    /// between grid points.
+    fn held_at_knots(&self) -> bool {
+        false
+    }
+    /// [`CONTACT_SLACK`] (of the robot's weight and of the torque limits).
+    fn residual_slack(&self) -> Option<f64> {
+        Some(CONTACT_SLACK)
     }
     /// Minus the exact contact-force margin ([`Verifier::margin`]): ≤ 0 is feasible.
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {

@@ -177,6 +177,9 @@ pub struct ZmpRows {
 
 /// Normal-force floor of the `F_z > 0` row, relative to the robot's weight.
 const FZ_FLOOR: f64 = 1e-6;
+/// How far outside its region (m) the ZMP may be at a point checked between grid points
+/// before the rows are held there too ([`topp::Retimer::set_hold_between`]).
+pub const ZMP_SLACK: f64 = 1e-5;
 
 impl ZmpRows {
     /// ZMP rows of `model` along `path` at `grid`, the floor at height `floor`.
@@ -360,6 +363,14 @@ impl ConstraintFamily for ZmpRows {
     /// between grid points); paper mode, like the paper, at grid points only.
     fn on_segment_midpoints(&self) -> bool {
         self.mode == Mode::Exact
+    }
+    /// Exact mode computes its rows at any point (paper mode holds them at grid points only).
+    fn evaluates_anywhere(&self) -> bool {
+        self.mode == Mode::Exact
+    }
+    /// [`ZMP_SLACK`] (m).
+    fn residual_slack(&self) -> Option<f64> {
+        Some(ZMP_SLACK)
     }
     /// The ZMP's distance outside its polygon (m; ≤ 0 inside), in the family's mode.
     fn check(&mut self, p: &PathPoint, sd: f64, sdd: f64) -> Check {

@@ -85,6 +85,21 @@ pub trait ConstraintFamily: Send {
     fn evaluates_anywhere(&self) -> bool {
         self.grid().is_none()
     }
+    /// Whether the solver holds the rows at a path's knots inside segments (where `q_ss` has a
+    /// kink) in every solve: by default the families that evaluate anywhere. A family whose
+    /// rows cost much per point (the exact contact polygons) is held there only with the
+    /// limits held between grid points ([`crate::Retimer::set_hold_between`], jerk limits).
+    fn held_at_knots(&self) -> bool {
+        self.evaluates_anywhere()
+    }
+    /// For a family whose [`ConstraintFamily::check`] gives a [`Check::Residual`] and that
+    /// evaluates anywhere: how far above zero its residual may be at a point checked between
+    /// grid points before the solver holds its rows there too, in the residual's units
+    /// ([`crate::Retimer::set_hold_between`]). `None` (the default): residuals are not checked
+    /// between grid points.
+    fn residual_slack(&self) -> Option<f64> {
+        None
+    }
     /// Path parameters where the rows jump (contact switches); the solver treats them as
     /// discontinuities. Each must be a grid point.
     fn discontinuities(&self) -> Vec<f64> {
@@ -554,6 +569,11 @@ impl ConstraintFamily for FixedVelocity {
     }
     fn rows_bound_x_only(&self) -> bool {
         true
+    }
+    /// A window holds at the grid points in it (and so on every segment between two of them),
+    /// not at points inside the segments across its edges.
+    fn evaluates_anywhere(&self) -> bool {
+        false
     }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
         match self.velocity_at(p.s) {

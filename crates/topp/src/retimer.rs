@@ -10,8 +10,9 @@ use crate::trajectory::Timing;
 use std::sync::Arc;
 
 /// A jerk-limited solve, or one asked to hold its limits between grid points, is repeated,
-/// with rows added where its result exceeds a limit by more than `INSIDE_SLACK` of it between
-/// the places the rows hold it, at most `INSIDE_ROUNDS` times; the limits are checked at
+/// with rows added where its result exceeds a limit by more than `INSIDE_SLACK` of it (a
+/// residual by more than its family's [`ConstraintFamily::residual_slack`]) between the places
+/// the rows hold it, at most `INSIDE_ROUNDS` times; the limits are checked at
 /// `INSIDE_CHECKS - 1` points inside each segment.
 const INSIDE_SLACK: f64 = 8e-4;
 const INSIDE_ROUNDS: usize = 4;
@@ -105,8 +106,9 @@ impl Retimer {
     /// Whether a second-order solve holds the limits of the families that evaluate any point
     /// between grid points too (off unless set; always on with jerk limits): its result is
     /// checked at eighths of every segment and solved again, with rows there, where it exceeds
-    /// a limit (`docs/method.md` §7). With a constant `s̈` only: [`Retimer::solve`] refuses it
-    /// with [`Scheme::LinearSdd`].
+    /// a limit (`docs/method.md` §7), and every such family is held at the path's knots inside
+    /// segments ([`ConstraintFamily::held_at_knots`]). With a constant `s̈` only:
+    /// [`Retimer::solve`] refuses it with [`Scheme::LinearSdd`].
     pub fn set_hold_between(&mut self, on: bool) {
         self.hold_between = on;
     }
@@ -293,6 +295,14 @@ impl Retimer {
         let checks = jerk.is_some() || self.hold_between;
         let mut table = table;
         let mut points = self.knots_inside();
+        // The knots that only the families held at knots hold: all of them, unless the limits
+        // are held between grid points (where every family holds them), and none a check asked
+        // for.
+        let mut knots: Vec<f64> = if checks {
+            Vec::new()
+        } else {
+            points.iter().map(|p| p.1).collect()
+        };
         let mut round = 0;
         loop {
             let timing = match &jerk {
@@ -302,7 +312,7 @@ impl Retimer {
                             .iter()
                             .map(|&(i, s)| self.inside_point(i, s))
                             .collect(),
-                        rows: self.point_rows(&points),
+                        rows: self.point_rows(&points, &knots),
                     };
                     crate::third::solve(
                         &table,
@@ -319,7 +329,7 @@ impl Retimer {
                 }
                 None => {
                     if !points.is_empty() {
-                        let rows = self.point_rows(&points);
+                        let rows = self.point_rows(&points, &knots);
                         table.set_inside(&self.grid, &points, rows);
                     }
                     let profile = solve(
@@ -338,12 +348,14 @@ impl Retimer {
                 return Ok(timing);
             }
             // A segment checked again, its points held, exceeds a limit only between them.
-            let new: Vec<(usize, f64)> = self
-                .excess_inside(&timing)
+            let checked = self.excess_inside(&timing);
+            let knots_before = knots.len();
+            knots.retain(|s| checked.binary_search_by(|p| p.1.total_cmp(s)).is_err());
+            let new: Vec<(usize, f64)> = checked
                 .into_iter()
                 .filter(|&(_, s)| points.binary_search_by(|p| p.1.total_cmp(&s)).is_err())
                 .collect();
-            if new.is_empty() {
+            if new.is_empty() && knots.len() == knots_before {
                 return Ok(timing);
             }
             points.extend(new);
@@ -352,11 +364,16 @@ impl Retimer {
         }
     }
 
-    /// The rows at `points` (`(segment, s)`, ascending) of the families that evaluate any point.
-    fn point_rows(&mut self, points: &[(usize, f64)]) -> PointRows {
+    /// The rows at `points` (`(segment, s)`, ascending) of the families that evaluate any
+    /// point; at those in `knots` (ascending), of the families held at knots only.
+    fn point_rows(&mut self, points: &[(usize, f64)], knots: &[f64]) -> PointRows {
         let s: Vec<f64> = points.iter().map(|&(_, s)| s).collect();
+        let at_knot: Vec<bool> = s
+            .iter()
+            .map(|s| knots.binary_search_by(|k| k.total_cmp(s)).is_ok())
+            .collect();
         let at = SampledPath::reading(self.path.as_ref(), &s, Reads::ALL);
-        PointRows::build(&at, &mut self.families)
+        PointRows::build(&at, &mut self.families, &at_knot)
     }
 
     /// Where the path's `q_sss` may jump strictly inside a grid segment ([`Path::third_jumps`]
@@ -411,16 +428,12 @@ impl Retimer {
 
     /// The segments where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it at one
     /// of the points `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …` of their length (the joint and path
-    /// jerks, and the families that evaluate any point but the windows): all those points of
-    /// each, as `(segment, s)`, ascending.
+    /// jerks, and the families that evaluate any point): all those points of each, as
+    /// `(segment, s)`, ascending.
     fn excess_inside(&mut self, timing: &Timing) -> Vec<(usize, f64)> {
-        let windows = self.windows_family;
-        let checked = |(f, family): &(usize, &mut Box<dyn ConstraintFamily>)| {
-            Some(*f) != windows && family.evaluates_anywhere()
-        };
+        let checked = |family: &&mut Box<dyn ConstraintFamily>| family.evaluates_anywhere();
         // The path is evaluated only for what reads it.
-        let evaluate =
-            self.jerk.joint.is_some() || self.families.iter_mut().enumerate().any(|f| checked(&f));
+        let evaluate = self.jerk.joint.is_some() || self.families.iter_mut().any(|f| checked(&f));
         if !evaluate && self.jerk.path.is_none() {
             return Vec::new();
         }
@@ -460,9 +473,12 @@ impl Retimer {
                         ratio = ratio.max(v.abs() / limit);
                     }
                 }
-                for (_, family) in self.families.iter_mut().enumerate().filter(checked) {
-                    if let Check::Ratio(r) = family.check(&point, st.sd, st.sdd) {
-                        ratio = ratio.max(r);
+                for family in self.families.iter_mut().filter(checked) {
+                    let slack = family.residual_slack();
+                    match family.check(&point, st.sd, st.sdd) {
+                        Check::Ratio(r) => ratio = ratio.max(r),
+                        Check::Residual(r) => exceeds |= slack.is_some_and(|t| r > t),
+                        Check::Unavailable => {}
                     }
                 }
                 exceeds |= ratio > 1.0 + INSIDE_SLACK;

@@ -31,13 +31,16 @@ impl At {
 /// The rows of the `families` that hold rows `at` these points, in the `order` given (`m` per
 /// point in all), at every point of `path`, point-major, written in place in a table reused
 /// from the spares (the families write every row); the rows of the families whose rows bound
-/// `ṡ²` alone folded per point; and whether those may all be finite.
+/// `ṡ²` alone folded per point; and whether those may all be finite. At the points `knots`
+/// marks (empty: none), the families not held at knots ([`ConstraintFamily::held_at_knots`])
+/// have inactive rows.
 fn fill(
     path: &SampledPath,
     families: &mut [Box<dyn ConstraintFamily>],
     order: &[usize],
     m: usize,
     at: At,
+    knots: &[bool],
 ) -> (Vec<Row>, Vec<XBounds>, bool) {
     let on_grid = at == At::Grid;
     let n = path.s.len();
@@ -55,6 +58,18 @@ fn fill(
                 folded.resize(n, XBounds::ALL);
             }
             finite &= f.x_only_rows_along(path, on_grid, &mut rows, m, offset, &mut folded);
+        } else if knots.contains(&true) && !f.held_at_knots() {
+            let k = f.rows_per_point();
+            for (j, point_rows) in rows.chunks_exact_mut(m).enumerate() {
+                let out = &mut point_rows[offset..offset + k];
+                if knots[j] {
+                    out.fill(Row::new(0.0, 0.0, -1.0));
+                } else {
+                    let mut point = path.point(j);
+                    point.index = None;
+                    f.rows(&point, out);
+                }
+            }
         } else {
             f.rows_along(path, on_grid, &mut rows, m, offset);
         }
@@ -156,12 +171,17 @@ pub struct PointRows {
 }
 
 impl PointRows {
-    /// The rows at every point of `path`.
-    pub fn build(path: &SampledPath, families: &mut [Box<dyn ConstraintFamily>]) -> PointRows {
+    /// The rows at every point of `path`; at the points `knots` marks, those of the families
+    /// held at knots only ([`ConstraintFamily::held_at_knots`]; the others' are inactive).
+    pub fn build(
+        path: &SampledPath,
+        families: &mut [Box<dyn ConstraintFamily>],
+        knots: &[bool],
+    ) -> PointRows {
         let order = x_only_first(families);
         let m = rows_of(families, At::Between, false);
         let x_only = rows_of(families, At::Between, true);
-        let (rows, x_only_bounds, _) = fill(path, families, &order, m, At::Between);
+        let (rows, x_only_bounds, _) = fill(path, families, &order, m, At::Between, knots);
         let labels = order
             .iter()
             .map(|&k| &families[k])
@@ -257,9 +277,9 @@ impl RowTable {
             }
             start += f.rows_per_point();
         }
-        let (rows, x_only_bounds, finite) = fill(path, families, &order, m, At::Grid);
+        let (rows, x_only_bounds, finite) = fill(path, families, &order, m, At::Grid, &[]);
         let (mid, mid_x_only_bounds, mid_finite) =
-            fill(midpoints, families, &order, m_mid, At::Middles);
+            fill(midpoints, families, &order, m_mid, At::Middles, &[]);
         let x_only_finite = finite && mid_finite;
         RowTable {
             m,

@@ -89,3 +89,31 @@ fn holding_between_grid_points_needs_a_constant_sdd() {
     retimer.set_hold_between(false);
     assert!(retimer.solve(0.0, 0.0, Method::Mvc).is_ok());
 }
+
+/// A fixed-velocity window holds at the grid points in it, not at a knot inside the segment
+/// across its edge: that segment's far end stays free (with the window's rows at the knot,
+/// `ṡ` was pinned there too, which pinned the segment's `s̈` to zero and so its far end; on
+/// kino4's demo that made P2's windows 10 % slower).
+#[test]
+fn a_window_is_not_held_at_a_knot_across_its_edge() {
+    for seed in 0..4 {
+        let mut retimer = retimer_on(spline(6, seed), 3.0, 8.0, 777);
+        let grid = retimer.grid().to_vec();
+        // The segment with the knot at s = 0.5, and a window from between its start and the
+        // knot to 0.6, at a third of the free profile's speed there.
+        let i = grid.partition_point(|&g| g <= 0.5) - 1;
+        let free = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        let v = free.profile.x[i + 1].sqrt() / 3.0;
+        let edge = grid[i] + 0.5 * (0.5 - grid[i]);
+        retimer.fix_velocity(edge, 0.6, v).unwrap();
+        let timing = retimer.solve(0.0, 0.0, Method::Mvc).unwrap();
+        let x = &timing.profile.x;
+        let what = format!("seed {seed}");
+        assert!(
+            (x[i + 1] - v * v).abs() <= 1e-9 * v * v,
+            "{what}: {}",
+            x[i + 1]
+        );
+        assert!(x[i] > 1.1 * v * v, "{what}: {} against {}", x[i], v * v);
+    }
+}
