@@ -195,6 +195,9 @@ def test_demo_stairs_scene_command(tmp_path):
     assert (out / "phase_stairs_kino4_P1_exact_windows.png").stat().st_size > 1000
     done = subprocess.run(base + ["--robots", "g1"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1 and "laid out for kino4 alone" in done.stderr
+    linear = [sys.executable, "-m", "kinoretime", "demo", "--hold-between", "--sdd", "linear"]
+    done = subprocess.run(linear, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1 and "constant s̈ per segment only" in done.stderr
 
 
 def test_retime_command_on_a_user_motion(tmp_path, short_reference):
