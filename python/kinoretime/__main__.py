@@ -154,7 +154,8 @@ def retime(args) -> int:
      "mu": 0.8, "f_min": 10}, ...}, "schedule": [[t_start, t_end, ["left", "right"]], ...],
      "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...],
      "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve), "hold_between": true
-     (the joint speed limits held between grid points too, see Retimer.solve), "jerk_limit": a float
+     (the joint limits, and exact mode's contact stability and ZMP, held between grid points
+     too, see Retimer.solve), "jerk_limit": a float
      or one per joint (rad/s³, a fixed base), "path_jerk_limit": a float (|s⃛| in 1/s², s being
      the motion's time): either makes the retiming third order (Retimer.joint_jerk_limits,
      Retimer.path_jerk_limit)}."""
