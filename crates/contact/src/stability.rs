@@ -331,11 +331,16 @@ impl ContactStability {
             .spare
             .0
             .get_or_insert_with(|| Box::new(Worker::new(context)));
+        // Errors are reported by the solver, from the rows; the index names nothing here.
+        let sizes = (w.q.len(), w.qs.len(), w.qss.len());
+        if (p.q.len(), p.qs.len(), p.qss.len()) != sizes {
+            out.fill(Row::new(0.0, 0.0, f64::NAN));
+            return;
+        }
         w.q.copy_from_slice(p.q);
         w.qs.copy_from_slice(p.qs);
         w.qss.copy_from_slice(p.qss);
         out.fill(Row::new(0.0, 0.0, -1.0));
-        // Errors are reported by the solver, from the rows; the index names nothing here.
         if w.point(context, 0, p.s, out).is_err() {
             out.fill(Row::new(0.0, 0.0, f64::NAN));
         }

@@ -283,3 +283,57 @@ fn retiming_the_slide_is_bang_bang_at_the_analytic_bound() {
         timing.duration()
     );
 }
+
+/// Exact mode computes its rows at a point off the grid (and between the segment middles) on
+/// the spot: there they are the analytic band `|s̈| ≤ u*`; a point handed without the path's
+/// values gets rows the solver reports (NaN), not a panic. Paper mode's rows are the grid's.
+#[test]
+fn exact_rows_off_the_grid_are_the_analytic_band() {
+    use topp::{ConstraintFamily, PathPoint};
+    let model = model();
+    let tau = vec![f64::INFINITY; model.nv()];
+    let grid: Vec<f64> = (0..=10).map(|i| i as f64 / 10.0).collect();
+    let family = |mode| {
+        let options = StabilityOptions {
+            mode,
+            ..Default::default()
+        };
+        ContactStability::new(
+            model.clone(),
+            standing(&model),
+            &tau,
+            &Slide,
+            &grid,
+            options,
+        )
+        .unwrap()
+    };
+    let mut exact = family(Mode::Exact);
+    assert!(exact.evaluates_anywhere() && !exact.held_at_knots());
+    assert!(!family(Mode::Paper).evaluates_anywhere());
+    let expected = bound(0.8, 10.0);
+    let mut out = vec![topp::Row::new(0.0, 0.0, 0.0); exact.rows_per_point()];
+    for s in [0.337, 0.512, 0.9999] {
+        let (q, qs, qss) = state(s);
+        let point = PathPoint {
+            index: None,
+            s,
+            q: &q,
+            qs: &qs,
+            qss: &qss,
+        };
+        exact.rows(&point, &mut out);
+        let worst = |u: f64, x: f64| {
+            out.iter()
+                .map(|r| r.a * u + r.b * x + r.c)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        for sign in [1.0, -1.0] {
+            assert!(worst(sign * 0.999 * expected, 1.0) <= 0.0, "s = {s}");
+            assert!(worst(sign * 1.001 * expected, 1.0) > 0.0, "s = {s}");
+        }
+        let bad = PathPoint { q: &[], ..point };
+        exact.rows(&bad, &mut out);
+        assert!(out.iter().all(|r| r.c.is_nan()), "s = {s}");
+    }
+}
