@@ -13,18 +13,16 @@ import json
 import sys
 
 
-def number(value, spec: str) -> str:
-    return format(value, spec) if value is not None else "—"
-
-
 def rows(records: list, stairs: bool) -> list:
     out = []
     for r in records:
         if "duration" not in r:
             if "error" in r:
-                out.append(f"| {r['robot']} | {r['set']} | — | — | reference infeasible |")
+                why = r["error"].split(":")[0]
+                out.append(f"| {r['robot']} | {r['set']} | — | — | reference {why} |" + " |" * 6)
             continue
-        if r.get("control") or r.get("path_jerk") is not None:
+        # The retimings alone: not the uniform controls of --simulate, nor the smooth ones.
+        if r.get("mode") not in ("paper", "exact") or r.get("path_jerk") is not None:
             continue
         margins = f"{r['grid_margin']:.1e} / {r['margin']:.1e}"
         on = "on" if r["windows"] else "off"
@@ -39,9 +37,9 @@ def rows(records: list, stairs: bool) -> list:
             continue
         zmp = r.get("grid_zmp_margin")
         zmp = "—" if zmp is None else f"{zmp * 1e3:.2f} / {r['zmp_margin'] * 1e3:.2f}"
-        paper = number(r.get("paper_speedup"), ".1f")
+        paper = f"{r['paper_speedup']:.1f}x" if r.get("paper_speedup") else "—"
         out.append(
-            f"| {r['robot']} | {r['set']} | {r['mode']} | {on} | {timing} | {paper}x |"
+            f"| {r['robot']} | {r['set']} | {r['mode']} | {on} | {timing} | {paper} |"
             f" {r['solve_seconds']:.2f} | {verified} | {margins} | {zmp} |"
         )
     return out

@@ -331,7 +331,6 @@ impl ContactStability {
             .spare
             .0
             .get_or_insert_with(|| Box::new(Worker::new(context)));
-        // Errors are reported by the solver, from the rows; the index names nothing here.
         let sizes = (w.q.len(), w.qs.len(), w.qss.len());
         if (p.q.len(), p.qs.len(), p.qss.len()) != sizes {
             out.fill(Row::new(0.0, 0.0, f64::NAN));
@@ -341,6 +340,7 @@ impl ContactStability {
         w.qs.copy_from_slice(p.qs);
         w.qss.copy_from_slice(p.qss);
         out.fill(Row::new(0.0, 0.0, -1.0));
+        // Errors are reported by the solver, from the rows; the index names nothing here.
         if w.point(context, 0, p.s, out).is_err() {
             out.fill(Row::new(0.0, 0.0, f64::NAN));
         }
@@ -491,7 +491,8 @@ impl ConstraintFamily for ContactStability {
         match p.index {
             Some(i) => out.copy_from_slice(self.rows_at(i)),
             None => {
-                // A segment middle: the rows computed there when the family was built.
+                // A segment middle: the rows computed there when the family was built; any
+                // other point, in exact mode, on the spot.
                 let k = self
                     .middles
                     .partition_point(|&m| m < p.s - 1e-12 * (1.0 + p.s.abs()));
