@@ -120,6 +120,32 @@ fn coefficients(theta: f64) -> (f64, f64, f64, f64) {
     }
 }
 
+/// `(da/dθ)/θ` and `(db/dθ)/θ` for [`coefficients`]' `a = (dA/dθ)/θ` and `b = (dB/dθ)/θ`:
+/// along the path `a' = (da/dθ)/θ · φ·φ'` (and `b'`). Their closed forms cancel to `θ⁶` of
+/// their terms near 0, so below `θ = 1` they come from the series
+/// `Σ_{k≥2} (−1)^k 2k (2k − 2) θ^{2k−4} / (2k + 2)!` (and `(2k + 3)!` for `B`).
+fn second_coefficients(theta: f64) -> (f64, f64) {
+    let t2 = theta * theta;
+    if theta < 1.0 {
+        // Ten terms: the next is below 1e-21 at θ = 1. `factorial` is (2k + 2)!.
+        let (mut a, mut b, mut power, mut factorial, mut sign) = (0.0, 0.0, 1.0, 720.0, 1.0);
+        for k in (2..12).map(|k| k as f64) {
+            let weight = sign * 2.0 * k * (2.0 * k - 2.0) * power;
+            a += weight / factorial;
+            b += weight / (factorial * (2.0 * k + 3.0));
+            factorial *= (2.0 * k + 3.0) * (2.0 * k + 4.0);
+            power *= t2;
+            sign = -sign;
+        }
+        (a, b)
+    } else {
+        let (s, c) = theta.sin_cos();
+        let a = (t2 * c - 5.0 * theta * s + 8.0 - 8.0 * c) / (t2 * t2 * t2);
+        let b = (t2 * s + 7.0 * theta * c + 8.0 * theta - 15.0 * s) / (t2 * t2 * t2 * theta);
+        (a, b)
+    }
+}
+
 impl Path for FloatingPath {
     fn nq(&self) -> usize {
         7 + self.joints
@@ -162,6 +188,42 @@ impl Path for FloatingPath {
         qs[3..6].copy_from_slice(omega.as_slice());
         qss[..3].copy_from_slice(v1.as_slice());
         qss[3..6].copy_from_slice(omega1.as_slice());
+    }
+    /// The joints' third derivatives are the spline's; the base's are `v''` and `ω''` of
+    /// [`Path::eval`]'s `v = Rᵀ p'` and `ω = J_r(φ) φ'`:
+    /// `v'' = Rᵀ p''' − ω × Rᵀ p'' − ω' × v − ω × v'` and `ω'' = J_r φ''' + 2 J_r' φ'' + J_r'' φ'`.
+    fn third(&self, s: f64, toward: f64, qsss: &mut [f64]) -> bool {
+        self.spline.third(s, toward, qsss);
+        let mut jet = [[0.0; 4]; 6];
+        self.spline.jets(s, toward, &mut jet);
+        let p = |k: usize| Vector3::new(jet[0][k], jet[1][k], jet[2][k]);
+        let f = |k: usize| Vector3::new(jet[3][k], jet[4][k], jet[5][k]);
+        let (phi, phi1, phi2, phi3) = (f(0), f(1), f(2), f(3));
+        let theta = phi.norm();
+        let (a, b, da, db) = coefficients(theta);
+        let (dda, ddb) = second_coefficients(theta);
+        let (sp, sp1, sp2) = (skew(&phi), skew(&phi1), skew(&phi2));
+        // A, B and their first and second s-derivatives.
+        let (dot1, dot2) = (phi.dot(&phi1), phi1.dot(&phi1) + phi.dot(&phi2));
+        let (a1, b1) = (da * dot1, db * dot1);
+        let (a2, b2) = (dda * dot1 * dot1 + da * dot2, ddb * dot1 * dot1 + db * dot2);
+        let mixed = sp1 * sp + sp * sp1;
+        let jr = Matrix3::identity() - sp * a + sp * sp * b;
+        let djr = -sp * a1 - sp1 * a + sp * sp * b1 + mixed * b;
+        let ddjr = -sp * a2 - sp1 * (2.0 * a1) - sp2 * a
+            + sp * sp * b2
+            + mixed * (2.0 * b1)
+            + (sp2 * sp + sp1 * sp1 * 2.0 + sp * sp2) * b;
+        let omega = jr * phi1;
+        let omega1 = jr * phi2 + djr * phi1;
+        let omega2 = jr * phi3 + djr * phi2 * 2.0 + ddjr * phi1;
+        let rt = (self.r0 * UnitQuaternion::from_scaled_axis(phi)).inverse();
+        let (v, p2) = (rt * p(1), rt * p(2));
+        let v1 = p2 - omega.cross(&v);
+        let v2 = rt * p(3) - omega.cross(&p2) - omega1.cross(&v) - omega.cross(&v1);
+        qsss[..3].copy_from_slice(v2.as_slice());
+        qsss[3..6].copy_from_slice(omega2.as_slice());
+        true
     }
     /// The splines' interior knots: their third derivatives jump there, and `q_ss` has a kink.
     fn third_jumps(&self, from: f64, to: f64, out: &mut Vec<f64>) {
@@ -214,6 +276,65 @@ mod tests {
         assert!((Vector3::new(q[0], q[1], q[2]) - Vector3::new(0.5, 0.2, 0.9)).norm() < 1e-12);
         assert!(rot(&q).angle_to(&expected) < 1e-12);
         assert!((q[8] + 1.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn third_derivatives_match_finite_differences_of_the_second() {
+        // Inside segments (the spline's third derivatives jump at its knots, 0.4 and 1.1),
+        // and at a knot from either side; rotations from 0.2 to 1.3 rad, so both forms of
+        // the coefficients are taken.
+        let p = path();
+        let h = 1e-5;
+        let qss_at = |s: f64| state(&p, s).2;
+        for (s, toward) in [
+            (0.05, 1.5),
+            (0.37, 1.5),
+            (0.8, 0.0),
+            (1.3, 1.5),
+            (0.4, 1.5),
+            (0.4, 0.0),
+        ] {
+            let mut qsss = [0.0; 8];
+            assert!(p.third(s, toward, &mut qsss));
+            // One-sided at a knot, central elsewhere: Richardson on steps h and 2h.
+            let side = if (s - 0.4f64).abs() < 1e-12 {
+                (toward - s).signum()
+            } else {
+                0.0
+            };
+            let fd = |h: f64| -> Vec<f64> {
+                if side == 0.0 {
+                    let (a, b) = (qss_at(s + h), qss_at(s - h));
+                    (0..8).map(|k| (a[k] - b[k]) / (2.0 * h)).collect()
+                } else {
+                    let (a, b) = (qss_at(s + side * h), qss_at(s));
+                    (0..8).map(|k| side * (a[k] - b[k]) / h).collect()
+                }
+            };
+            let (f1, f2) = (fd(h), fd(2.0 * h));
+            for k in 0..8 {
+                let estimate = if side == 0.0 {
+                    (4.0 * f1[k] - f2[k]) / 3.0
+                } else {
+                    2.0 * f1[k] - f2[k]
+                };
+                assert!(
+                    (qsss[k] - estimate).abs() < 1e-6 * (1.0 + estimate.abs()),
+                    "qsss {k} at {s} toward {toward}: {} vs {estimate}",
+                    qsss[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_second_coefficients_are_continuous_where_their_form_changes() {
+        // The series below θ = 1, the closed forms above: they agree there, and the series
+        // is the closed form's limit at small θ.
+        let (below, above) = (second_coefficients(1.0 - 1e-12), second_coefficients(1.0));
+        assert!((below.0 - above.0).abs() < 1e-12 && (below.1 - above.1).abs() < 1e-12);
+        let (a, b) = second_coefficients(0.0);
+        assert!((a - 1.0 / 90.0).abs() < 1e-16 && (b - 1.0 / 630.0).abs() < 1e-16);
     }
 
     #[test]

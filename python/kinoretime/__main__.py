@@ -155,10 +155,10 @@ def retime(args) -> int:
      "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...],
      "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve), "hold_between": true
      (the joint limits, and exact mode's contact stability and ZMP, held between grid points
-     too, see Retimer.solve), "jerk_limit": a float
-     or one per joint (rad/s³, a fixed base), "path_jerk_limit": a float (|s⃛| in 1/s², s being
-     the motion's time): either makes the retiming third order (Retimer.joint_jerk_limits,
-     Retimer.path_jerk_limit)}."""
+     too, see Retimer.solve), "jerk_limit": a float or one per joint (rad/s³; on a floating
+     base for the nv − 6 actuated joints, the base's six left free, or nv values),
+     "path_jerk_limit": a float (|s⃛| in 1/s², s being the motion's time): either makes the
+     retiming third order (Retimer.joint_jerk_limits, Retimer.path_jerk_limit)}."""
     import kinoretime as kr
 
     config = json.loads(pathlib.Path(args.config).read_text())
@@ -205,7 +205,11 @@ def retime(args) -> int:
     for a, b in config.get("windows", []):
         retimer.fix_velocity(a, b, 1.0)
     if "jerk_limit" in config:
-        retimer.joint_jerk_limits(np.asarray(config["jerk_limit"], float))
+        jerk = np.asarray(config["jerk_limit"], float)
+        if floating and jerk.shape in ((), (robot.nv - 6,)):
+            # The actuated joints' limits; the base's twist is free.
+            jerk = np.r_[np.full(6, np.inf), np.broadcast_to(jerk, (robot.nv - 6,))]
+        retimer.joint_jerk_limits(jerk)
     if "path_jerk_limit" in config:
         retimer.path_jerk_limit(float(config["path_jerk_limit"]))
     result = retimer.solve(
@@ -221,6 +225,9 @@ def retime(args) -> int:
         ts, qs, qd, qdd = result.sample(dt)
         arrays = {"t": ts, "q": qs, "qd": qd, "qdd": qdd}
     arrays.setdefault("s", result.state_at(arrays["t"])[0])
+    if "jerk_limit" in config or "path_jerk_limit" in config:
+        # A smooth retiming's joint jerks, at the same samples.
+        arrays["qddd"] = result.sample(dt, qddd=True)[4]
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     np.savez(out / "retimed.npz", **arrays)

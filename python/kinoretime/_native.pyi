@@ -143,9 +143,10 @@ class Path:
         """Size of ``q_s`` (``nv``)."""
     @property
     def s_range(self) -> Tuple[float, float]: ...
-    def eval(self, s: Union[float, ArrayLike], order: Literal[0, 1, 2] = 0) -> FloatArray:
-        """``q`` (order 0, ``nq`` values), ``q_s`` (1) or ``q_ss`` (2, ``dof`` values), for a
-        float ``s`` or, with a leading axis, an array."""
+    def eval(self, s: Union[float, ArrayLike], order: Literal[0, 1, 2, 3] = 0) -> FloatArray:
+        """``q`` (order 0, ``nq`` values), ``q_s`` (1), ``q_ss`` (2) or ``q_sss`` (3, ``dof``
+        values; at a knot the limit from above), for a float ``s`` or, with a leading axis, an
+        array. A floating base's are the derivatives of its twist in the base frame."""
 
 class InfeasibleError(KinoretimeError):
     """No timing satisfies the constraints."""
@@ -258,8 +259,9 @@ class Retimer:
     def joint_acceleration_limits(self, amax: ArrayLike) -> None:
         """``|q̈_j| ≤ amax_j``."""
     def joint_jerk_limits(self, jmax: ArrayLike) -> None:
-        """``|q⃛_j| ≤ jmax_j`` (a float or one per joint; a joint-space spline path): ``solve``
-        becomes third order, ``s̈ = 0`` at both ends and continuous in between."""
+        """``|q⃛_j| ≤ jmax_j`` (a float or one per joint; ``inf`` leaves a joint free, such as a
+        floating base's six, which come first): ``solve`` becomes third order, ``s̈ = 0`` at
+        both ends and continuous in between."""
     def path_jerk_limit(self, j: float) -> None:
         """``|s⃛| ≤ j`` (units of ``s`` per s³), for any constraint set: ``solve`` becomes
         third order."""

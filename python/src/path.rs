@@ -139,9 +139,10 @@ impl Path {
         (self.inner.s_start(), self.inner.s_end())
     }
 
-    /// `q(s)` (order 0), `q_s(s)` (1) or `q_ss(s)` (2), exact for the spline; `s` a float
-    /// (result `(dof,)`) or a 1-D array (result `(len(s), dof)`). Outside the range the end
-    /// cubics extrapolate.
+    /// `q(s)` (order 0), `q_s(s)` (1), `q_ss(s)` (2) or `q_sss(s)` (3), exact for the spline;
+    /// `s` a float (result `(dof,)`) or a 1-D array (result `(len(s), dof)`). Outside the
+    /// range the end cubics extrapolate. `q_sss` jumps at the knots: there it is the limit
+    /// from above (from below at `s_end`).
     #[pyo3(signature = (s, order = 0))]
     fn eval<'py>(
         &self,
@@ -149,9 +150,9 @@ impl Path {
         s: ArrayArg<'py>,
         order: usize,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        if order > 2 {
+        if order > 3 {
             return Err(PyValueError::new_err(format!(
-                "order must be 0, 1 or 2, got {order}"
+                "order must be 0, 1, 2 or 3, got {order}"
             )));
         }
         let (scalar, values) = match s.shape() {
@@ -173,9 +174,18 @@ impl Path {
         let width = if order == 0 { nq } else { nv };
         let mut out = Array2::<f64>::zeros((values.len(), width));
         let (mut q, mut qs, mut qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
+        let mut qsss = vec![0.0; nv];
+        let (start, end) = (self.inner.s_start(), self.inner.s_end());
         for (k, &x) in values.iter().enumerate() {
-            self.inner.eval(x, &mut q, &mut qs, &mut qss);
-            let src = [&q, &qs, &qss][order];
+            if order == 3 {
+                let toward = if x < end { end } else { start };
+                if !self.inner.third(x, toward, &mut qsss) {
+                    return Err(PyValueError::new_err("this path has no third derivative"));
+                }
+            } else {
+                self.inner.eval(x, &mut q, &mut qs, &mut qss);
+            }
+            let src = [&q, &qs, &qss, &qsss][order];
             out.row_mut(k)
                 .iter_mut()
                 .zip(src.iter())

@@ -154,8 +154,9 @@ impl Retimer {
         Ok(())
     }
 
-    /// `|q⃛_j| ≤ jmax_j` (rad/s³ or m/s³; a float for all joints, or one per joint): `solve`
-    /// becomes third order, with `s̈ = 0` at both ends and continuous in between.
+    /// `|q⃛_j| ≤ jmax_j` (rad/s³ or m/s³; a float for all joints, or one per joint; inf for
+    /// none, such as a floating base's six): `solve` becomes third order, with `s̈ = 0` at
+    /// both ends and continuous in between.
     fn joint_jerk_limits(&mut self, jmax: ArrayArg<'_>) -> PyResult<()> {
         let j = self.limits("jmax", &jmax)?;
         self.lock().set_joint_jerk_limits(j).map_err(to_py_err)

@@ -127,6 +127,35 @@ class Pair:
 REPORT: dict = {}
 
 
+def retime_command(tmp_path, motion: dict, config: dict) -> list:
+    """`python -m kinoretime retime` on `motion` (NPZ arrays) under `config` (JSON), written
+    to `tmp_path`, its outputs to `tmp_path / "out"`: the command line."""
+    import json
+    import sys
+
+    np.savez(tmp_path / "motion.npz", **motion)
+    (tmp_path / "config.json").write_text(json.dumps(config))
+    cmd = [sys.executable, "-m", "kinoretime", "retime", str(tmp_path / "motion.npz")]
+    return cmd + ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
+
+
+def humanoid_config(ref) -> dict:
+    """A `retime` config for an experiment reference: the bundled kino4, both soles' corners
+    (μ = 0.8, f_min = 10 N), the reference's schedule, 200 segments."""
+    from kinoretime import experiment
+
+    h = ref.humanoid
+    return {
+        "urdf": experiment.bundled_urdf(),
+        "gridpoints": 200,
+        "contacts": {
+            side: {"frame": frame, "points": h.corners, "mu": 0.8, "f_min": 10.0}
+            for side, frame in (("left", h.left), ("right", h.right))
+        },
+        "schedule": ref.motion.phases,
+    }
+
+
 def record(robot: str, quantity: str, err: float) -> float:
     key = (robot, quantity)
     REPORT[key] = max(REPORT.get(key, 0.0), err)

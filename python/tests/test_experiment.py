@@ -7,7 +7,7 @@ import sys
 import kinoretime as kr
 import numpy as np
 import pytest
-from conftest import missing, require
+from conftest import humanoid_config, missing, require, retime_command
 from kinoretime import experiment
 
 
@@ -202,30 +202,9 @@ def test_demo_stairs_scene_command(tmp_path):
 
 def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     ref = short_reference
-    np.savez(tmp_path / "motion.npz", t=ref.motion.t, q=ref.motion.q)
     h = ref.humanoid
-    config = {
-        "urdf": experiment.bundled_urdf(),
-        "gridpoints": 200,
-        "contacts": {
-            side: {"frame": frame, "points": h.corners, "mu": 0.8, "f_min": 10.0}
-            for side, frame in (("left", h.left), ("right", h.right))
-        },
-        "schedule": ref.motion.phases,
-        "zmp_disc": 0.05,
-    }
-    (tmp_path / "config.json").write_text(json.dumps(config))
-    cmd = [
-        sys.executable,
-        "-m",
-        "kinoretime",
-        "retime",
-        str(tmp_path / "motion.npz"),
-        "--config",
-        str(tmp_path / "config.json"),
-        "--out",
-        str(tmp_path / "out"),
-    ]
+    config = {**humanoid_config(ref), "zmp_disc": 0.05}
+    cmd = retime_command(tmp_path, {"t": ref.motion.t, "q": ref.motion.q}, config)
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     report = json.loads((tmp_path / "out" / "report.json").read_text())

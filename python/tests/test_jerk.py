@@ -7,7 +7,7 @@ import sys
 import kinoretime
 import numpy as np
 import pytest
-from conftest import require, urdf_path
+from conftest import humanoid_config, require, retime_command, urdf_path
 
 N = 1000
 VMAX, AMAX, JMAX = 3.0, 8.0, 40.0
@@ -208,24 +208,103 @@ def test_bad_jerk_limits_are_refused_by_name():
     ss, wp = spline_case(0)
     retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), N)
     for bad in (0.0, -2.0, np.nan, np.inf):
-        with pytest.raises(ValueError, match="joint jerk limit 0"):
-            retimer.joint_jerk_limits(np.r_[bad, np.ones(5)])
+        if bad != np.inf:  # an infinite joint limit leaves that joint free
+            with pytest.raises(ValueError, match="joint jerk limit 0"):
+                retimer.joint_jerk_limits(np.r_[bad, np.ones(5)])
         with pytest.raises(ValueError, match="path jerk limit"):
             retimer.path_jerk_limit(bad)
     with pytest.raises(ValueError, match=r"jmax has shape \[2\]"):
         retimer.joint_jerk_limits([1.0, 2.0])
+    with pytest.raises(ValueError, match="every one is infinite"):
+        retimer.joint_jerk_limits(np.inf)
 
 
-def test_joint_jerk_limits_need_a_joint_spline():
+def test_a_free_joint_has_no_jerk_limit():
+    """An infinite limit leaves its joint's jerk free: the others bind, the free one exceeds
+    what it would have been held to, and the motion is faster than with every joint held."""
+    ss, wp = spline_case(2)
+    held = ours(ss, wp)
+    # The joint whose jerk reaches the limit most often, left free.
+    _, _, _, _, qddd = held.sample(1e-3, qddd=True)
+    joint = int(np.argmax((np.abs(qddd) > 0.999 * JMAX).sum(axis=0)))
+    free = np.full(wp.shape[1], JMAX)
+    free[joint] = np.inf
+    retimer = kinoretime.Retimer(kinoretime.Path.cubic_spline(ss, wp), N)
+    retimer.joint_velocity_limits(VMAX)
+    retimer.joint_acceleration_limits(AMAX)
+    retimer.joint_jerk_limits(free)
+    result = retimer.solve()
+    _, _, _, _, qddd = result.sample(1e-3, qddd=True)
+    assert np.abs(np.delete(qddd, joint, axis=1)).max() <= JMAX * 1.001
+    assert np.abs(qddd[:, joint]).max() > JMAX * 1.01
+    assert result.duration < held.duration
+
+
+def test_third_derivatives_are_scipys():
+    """`Path.eval(s, 3)` is scipy's third derivative of the same spline (at a knot the piece
+    above it, at the end the last), for a joint-space path and a floating base's joints."""
+    from scipy.interpolate import CubicSpline
+
+    ss, wp = spline_case(1)
+    s = np.linspace(0.0, 1.0, 101)  # the knots 0.25, 0.5, 0.75 among them
+    path = kinoretime.Path.cubic_spline(ss, wp)
+    np.testing.assert_allclose(path.eval(s, 3), CubicSpline(ss, wp)(s, 3), rtol=1e-12, atol=1e-9)
     robot = kinoretime.Robot.from_urdf(str(urdf_path("kino4")), floating_base=True)
-    t = np.linspace(0.0, 1.0, 11)
+    t = np.linspace(0.0, 2.0, 9)
+    rng = np.random.default_rng(3)
     q = np.tile(robot.neutral(), (len(t), 1))
-    q[:, 0] = np.linspace(0.0, 0.1, len(t))
-    path = kinoretime.Path.from_samples(t, q, robot=robot)
-    retimer = kinoretime.Retimer(path, 100)
-    with pytest.raises(ValueError, match="third derivative"):
-        retimer.joint_jerk_limits(100.0)
-    retimer.path_jerk_limit(100.0)  # s⃛ needs no third derivative of the path
+    q[:, 7:] += 0.3 * rng.uniform(-1, 1, (len(t), robot.nv - 6))
+    floating = kinoretime.Path.from_samples(t, q, robot=robot)
+    at = np.linspace(0.0, 2.0, 81)
+    np.testing.assert_allclose(
+        floating.eval(at, 3)[:, 6:], CubicSpline(t, q[:, 7:])(at, 3), rtol=1e-12, atol=1e-8
+    )
+    with pytest.raises(ValueError, match="order must be 0, 1, 2 or 3"):
+        path.eval(0.5, 4)
+
+
+def test_joint_jerk_limits_on_a_floating_base_path():
+    """kino4's P2 through the switches in exact mode with |q⃛| ≤ 500 rad/s³ on the actuated
+    joints (the base's six free): verified by the exact contact LP at every state, the joint
+    jerks within 1e-3 at 1 kHz (also from `sample`), slower than bang-bang; and the sampled
+    q⃛ of the floating path, the base's twist included, is the derivative of its q̈."""
+    from kinoretime import experiment
+
+    ref = experiment.reference(experiment.HUMANOIDS["kino4"](), moves=9)
+    params = experiment.PARAMETER_SETS["P2"]
+    schedule = ref.schedule(params["mu"], params["f_min"])
+    tau = ref.robot.effort_limit * params["torque"]
+
+    def solve(jerk):
+        retimer, _, _ = experiment.contact_rows(ref, params, "exact", "paper", 1000, None)
+        retimer.joint_velocity_limits(ref.robot.velocity_limit)
+        if jerk is not None:
+            retimer.joint_jerk_limits(np.r_[np.full(6, np.inf), np.full(ref.robot.nv - 6, jerk)])
+        return retimer.solve()
+
+    bang, smooth = solve(None), solve(500.0)
+    assert bang.duration < smooth.duration < 1.5 * bang.duration
+    report = smooth.verify_contacts(ref.robot, schedule, tau, dt=0.001)
+    assert report.grid_margin >= -1e-6 and report.grid_zmp_margin >= -1e-6
+    checks = smooth.verify(0.001)
+    assert 0.99 < checks["jerk"] <= 1.001, checks
+    t, q, qd, qdd, qddd = smooth.sample(1e-4, qddd=True)
+    assert qddd.shape == qdd.shape == (len(t), ref.robot.nv)
+    assert np.abs(qddd[:, 6:]).max() <= 500.0 * 1.001
+    # Where no grid point and no knot of the path (where q⃛ jumps) lies between the samples
+    # before and after one, the central difference of q̈ there is q⃛ + h² q⁽⁵⁾ / 6, the last
+    # from the second difference of q⃛ (the jerk varies fast: without it, 8.6e-4 of its scale).
+    jumps = np.r_[smooth.t, smooth.time_at(ref.motion.t)]
+    after = np.searchsorted(t, jumps)
+    no_jump = np.ones(len(t) - 1, bool)
+    no_jump[np.clip(np.r_[after - 1, after], 0, len(t) - 2)] = False
+    inside = no_jump[:-1] & no_jump[1:]
+    assert inside.mean() > 0.85
+    h = t[1] - t[0]
+    central = (qdd[2:] - qdd[:-2]) / (2 * h)
+    curvature = (qddd[2:] - 2 * qddd[1:-1] + qddd[:-2]) / 6
+    error = np.abs(central - qddd[1:-1] - curvature) / (1.0 + np.abs(qddd).max(axis=0))
+    assert error[inside].max() <= 1e-6
 
 
 def test_retime_command_takes_jerk_limits(tmp_path):
@@ -235,11 +314,8 @@ def test_retime_command_takes_jerk_limits(tmp_path):
     t = np.linspace(0.0, 20.0, 9)
     rng = np.random.default_rng(1)
     q = 0.5 * rng.uniform(-1, 1, (len(t), robot.nv))
-    np.savez(tmp_path / "motion.npz", t=t, q=q)
     config = {"urdf": urdf, "floating_base": False, "gridpoints": 400, "jerk_limit": 30.0}
-    (tmp_path / "config.json").write_text(json.dumps(config))
-    cmd = [sys.executable, "-m", "kinoretime", "retime", str(tmp_path / "motion.npz")]
-    cmd += ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
+    cmd = retime_command(tmp_path, {"t": t, "q": q}, config)
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     report = json.loads((tmp_path / "out" / "report.json").read_text())
@@ -249,6 +325,24 @@ def test_retime_command_takes_jerk_limits(tmp_path):
     (tmp_path / "config.json").write_text(json.dumps(config))
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 1 and "joint jerk limit" in done.stderr
+
+
+def test_retime_command_takes_a_humanoids_joint_jerk_limit(tmp_path):
+    """A floating-base motion with contacts through the command line, `jerk_limit` a float:
+    the actuated joints' jerks within it (written to retimed.npz), the base's left free."""
+    from kinoretime import experiment
+
+    ref = experiment.reference(experiment.kino4(), moves=3, chunk=2.0, dt=0.1)
+    config = {**humanoid_config(ref), "jerk_limit": 50.0}
+    cmd = retime_command(tmp_path, {"t": ref.motion.t, "q": ref.motion.q}, config)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["duration"] < report["reference_duration"]
+    assert 0.99 < report["verify"]["jerk"] <= 1.001 and report["contacts"]["grid_margin"] >= -1e-6
+    retimed = np.load(tmp_path / "out" / "retimed.npz")
+    assert retimed["qddd"].shape == retimed["qdd"].shape
+    assert np.abs(retimed["qddd"][:, 6:]).max() <= 50.0 * 1.001
 
 
 def test_a_smooth_humanoid_retiming_through_the_switches_verifies():

@@ -66,7 +66,7 @@ def test_bad_waypoints(ss, wp, bc, message):
 def test_eval_errors():
     p = kinoretime.Path.from_samples(np.array([0.0, 1.0, 2.0]), np.array([[0.0], [1.0], [0.0]]))
     with pytest.raises(ValueError, match="order"):
-        p.eval(0.5, 3)
+        p.eval(0.5, 4)
     with pytest.raises(ValueError, match="not finite"):
         p.eval(np.nan)
     assert "Path(nq=1, dof=1" in repr(p)

@@ -71,6 +71,15 @@ def test_user_rows_and_fixed_velocity():
     inside = (res.grid >= 0.4) & (res.grid <= 0.6)
     np.testing.assert_allclose(res.sd[inside], 0.5, rtol=1e-9)
     assert res.verify(0.001)["bang"] <= 1e-9
+    assert res.verify(0.001)["fixed_velocity"] <= 1 + 1e-9
+    # Edges inside segments: the window holds from its first grid point to its last, and is
+    # checked there (on the segments across its edges ṡ moves to and from it).
+    r.fix_velocity(0.7013, 0.8022, 0.5)
+    res = r.solve()
+    held = (res.grid >= 0.705) & (res.grid <= 0.8)
+    np.testing.assert_allclose(res.sd[held], 0.5, rtol=1e-9)
+    assert res.sd[np.searchsorted(res.grid, 0.7013) - 1] > 0.505
+    assert res.verify(0.001)["fixed_velocity"] <= 1 + 1e-9
 
 
 def test_infeasible_error_names_the_row():

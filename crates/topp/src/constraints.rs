@@ -508,6 +508,9 @@ impl ConstraintFamily for GridRows {
 #[derive(Clone)]
 pub struct FixedVelocity {
     windows: Vec<(f64, f64, f64)>,
+    /// Each window from its first grid point to its last ([`FixedVelocity::on_grid`]), where
+    /// it holds and is checked; the windows themselves without a grid.
+    held: Vec<(f64, f64, f64)>,
 }
 
 impl FixedVelocity {
@@ -519,7 +522,25 @@ impl FixedVelocity {
                 )));
             }
         }
-        Ok(FixedVelocity { windows })
+        let held = windows.clone();
+        Ok(FixedVelocity { windows, held })
+    }
+
+    /// The windows on `grid`: each holds from its first grid point to its last (on every
+    /// segment between two of them), not on the segments across its edges, where `ṡ` moves
+    /// to or from the window's; there it is not checked either. A window without two grid
+    /// points holds at its one point, or nowhere.
+    pub fn on_grid(mut self, grid: &[f64]) -> Self {
+        self.held = self
+            .windows
+            .iter()
+            .filter_map(|&(a, b, v)| {
+                let first = grid.partition_point(|&g| g < a);
+                let last = grid.partition_point(|&g| g <= b);
+                (first < last).then(|| (grid[first], grid[last - 1], v))
+            })
+            .collect();
+        self
     }
 
     fn velocity_at(&self, s: f64) -> Option<f64> {
@@ -576,8 +597,8 @@ impl ConstraintFamily for FixedVelocity {
         false
     }
     fn check(&mut self, p: &PathPoint, sd: f64, _sdd: f64) -> Check {
-        match self.velocity_at(p.s) {
-            Some(v) if v > 0.0 => Check::Ratio(1.0 + (sd - v).abs() / v),
+        match self.held.iter().find(|w| w.0 <= p.s && p.s <= w.1) {
+            Some(&(_, _, v)) if v > 0.0 => Check::Ratio(1.0 + (sd - v).abs() / v),
             _ => Check::Unavailable,
         }
     }

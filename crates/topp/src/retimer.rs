@@ -13,10 +13,14 @@ use std::sync::Arc;
 /// with rows added where its result exceeds a limit by more than `INSIDE_SLACK` of it (a
 /// residual by more than its family's [`ConstraintFamily::residual_slack`]) between the places
 /// the rows hold it, at most `INSIDE_ROUNDS` times; the limits are checked at
-/// `INSIDE_CHECKS - 1` points inside each segment.
+/// `INSIDE_CHECKS - 1` points inside each segment, the jerks at `JERK_CHECKS - 1`.
 const INSIDE_SLACK: f64 = 8e-4;
 const INSIDE_ROUNDS: usize = 4;
 const INSIDE_CHECKS: usize = 8;
+/// The jerk varies along a segment faster than the second-order limits: on kino4's P2 with
+/// `|q⃛| ≤ 500` it rose from its limit at a grid point to 1.0045 times it at 1/16 of the
+/// segment, and was back under it at 1/8 (within 6.8e-4 at 1 kHz with sixteenths).
+const JERK_CHECKS: usize = 2 * INSIDE_CHECKS;
 
 /// A retiming problem. Add constraint families, then [`Retimer::solve`].
 pub struct Retimer {
@@ -113,8 +117,10 @@ impl Retimer {
         self.hold_between = on;
     }
 
-    /// Limits every joint's jerk `|q⃛_j| ≤ jmax[j]` (units of `q` per s³, one per DoF): the
-    /// solve becomes third order (`docs/method.md` §10). Needs a path with a third derivative.
+    /// Limits every joint's jerk `|q⃛_j| ≤ jmax[j]` (units of `q` per s³, one per DoF of the
+    /// velocity, in its order; `f64::INFINITY` leaves a DoF free, such as a floating base's):
+    /// the solve becomes third order (`docs/method.md` §10). Needs a path with a third
+    /// derivative.
     pub fn set_joint_jerk_limits(&mut self, jmax: Vec<f64>) -> Result<(), RetimeError> {
         if jmax.len() != self.path.nv() {
             return Err(RetimeError::Input(format!(
@@ -123,11 +129,16 @@ impl Retimer {
                 self.path.nv()
             )));
         }
-        if let Some(j) = jmax.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+        if let Some(j) = jmax.iter().position(|v| v.is_nan() || *v <= 0.0) {
             return Err(RetimeError::Input(format!(
-                "joint jerk limit {j} must be positive and finite, got {}",
+                "joint jerk limit {j} must be positive, got {}",
                 jmax[j]
             )));
+        }
+        if jmax.iter().all(|v| v.is_infinite()) {
+            return Err(RetimeError::Input(
+                "joint jerk limits: every one is infinite (no limit)".into(),
+            ));
         }
         let mut probe = vec![0.0; self.path.nv()];
         if !self
@@ -135,8 +146,7 @@ impl Retimer {
             .third(self.path.s_start(), self.path.s_end(), &mut probe)
         {
             return Err(RetimeError::Input(
-                "joint jerk limits need a path with a third derivative (a joint-space spline)"
-                    .into(),
+                "joint jerk limits need a path with a third derivative (a spline)".into(),
             ));
         }
         self.jerk.joint = Some(jmax);
@@ -196,7 +206,7 @@ impl Retimer {
     pub fn fix_velocity(&mut self, s_start: f64, s_end: f64, sd: f64) -> Result<(), RetimeError> {
         let mut windows = self.windows.clone();
         windows.push((s_start, s_end, sd));
-        let family = Box::new(FixedVelocity::new(windows.clone())?);
+        let family = Box::new(FixedVelocity::new(windows.clone())?.on_grid(&self.grid));
         self.windows = windows;
         self.revision += 1;
         match self.windows_family {
@@ -427,9 +437,9 @@ impl Retimer {
     }
 
     /// The segments where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it at one
-    /// of the points `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …` of their length (the joint and path
-    /// jerks, and the families that evaluate any point): all those points of each, as
-    /// `(segment, s)`, ascending.
+    /// of the points `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …` of their length (the families that
+    /// evaluate any point), or of `1/JERK_CHECKS, …` with jerk limits (the joint and path
+    /// jerks there): all those points of each, as `(segment, s)`, ascending.
     fn excess_inside(&mut self, timing: &Timing) -> Vec<(usize, f64)> {
         let checked = |family: &&mut Box<dyn ConstraintFamily>| family.evaluates_anywhere();
         // The path is evaluated only for what reads it.
@@ -439,7 +449,14 @@ impl Retimer {
         }
         let path = self.path.as_ref();
         let (nq, nv) = (path.nq(), path.nv());
-        let per = INSIDE_CHECKS - 1;
+        let steps = if self.jerk.is_set() {
+            JERK_CHECKS
+        } else {
+            INSIDE_CHECKS
+        };
+        let per = steps - 1;
+        // The families are checked at every `stride`-th point.
+        let stride = steps / INSIDE_CHECKS;
         let (mut ss, mut q, mut qs, mut qss) = (
             vec![0.0; per],
             vec![0.0; per * nq],
@@ -450,7 +467,7 @@ impl Retimer {
         let mut out = Vec::new();
         for (i, w) in self.grid.windows(2).enumerate() {
             for (k, s) in ss.iter_mut().enumerate() {
-                *s = w[0] + (w[1] - w[0]) * (k + 1) as f64 / INSIDE_CHECKS as f64;
+                *s = w[0] + (w[1] - w[0]) * (k + 1) as f64 / steps as f64;
             }
             if evaluate {
                 path.eval_many(&ss, &mut q, &mut qs, &mut qss);
@@ -473,7 +490,12 @@ impl Retimer {
                         ratio = ratio.max(v.abs() / limit);
                     }
                 }
-                for family in self.families.iter_mut().filter(checked) {
+                let families = if (k + 1) % stride == 0 {
+                    &mut self.families[..]
+                } else {
+                    &mut []
+                };
+                for family in families.iter_mut().filter(checked) {
                     let slack = family.residual_slack();
                     match family.check(&point, st.sd, st.sdd) {
                         Check::Ratio(r) => ratio = ratio.max(r),

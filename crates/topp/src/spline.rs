@@ -200,6 +200,23 @@ impl CubicSpline {
         );
     }
 
+    /// `[y, y', y'', y''']` at `s` of the first `out.len()` coordinates, on the segment of
+    /// [`CubicSpline::third`] (at a knot, `y'''` is the limit from `toward`'s side).
+    pub fn jets(&self, s: f64, toward: f64, out: &mut [[f64; 4]]) {
+        let i = self.segment(s + 1e-9 * (toward - s));
+        let d = s - self.knots[i];
+        let [c0, c1, c2, c3] = self.powers(i);
+        let count = self.dim.min(out.len());
+        for (j, jet) in out[..count].iter_mut().enumerate() {
+            *jet = [
+                c0[j] + d * (c1[j] + d * (c2[j] + d * c3[j])),
+                c1[j] + d * (2.0 * c2[j] + 3.0 * d * c3[j]),
+                2.0 * c2[j] + 6.0 * d * c3[j],
+                6.0 * c3[j],
+            ];
+        }
+    }
+
     /// `y'''(s)` into `dddy` (length `dim`): constant on each segment, taken on the segment
     /// that holds `s + 1e-9 (toward − s)`, so at a knot it is the limit from `toward`'s side.
     pub fn third(&self, s: f64, toward: f64, dddy: &mut [f64]) {

@@ -294,11 +294,18 @@ fn the_timing_of_a_rest_phase_is_exact() {
 fn bad_jerk_limits_are_refused() {
     let mut retimer = retimer(spline(2, 1), 3.0, 8.0);
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        let e = retimer.set_joint_jerk_limits(vec![bad, 1.0]).unwrap_err();
-        assert!(
-            matches!(&e, RetimeError::Input(m) if m.contains("joint jerk limit 0")),
-            "{e}"
-        );
+        // An infinite joint limit leaves that joint free; every one infinite is refused.
+        if bad.is_finite() || bad.is_nan() {
+            let e = retimer.set_joint_jerk_limits(vec![bad, 1.0]).unwrap_err();
+            assert!(
+                matches!(&e, RetimeError::Input(m) if m.contains("joint jerk limit 0")),
+                "{e}"
+            );
+        } else {
+            retimer.set_joint_jerk_limits(vec![bad, 1.0]).unwrap();
+            let e = retimer.set_joint_jerk_limits(vec![bad, bad]).unwrap_err();
+            assert!(e.to_string().contains("every one is infinite"), "{e}");
+        }
         let e = retimer.set_path_jerk_limit(bad).unwrap_err();
         assert!(
             matches!(&e, RetimeError::Input(m) if m.contains("path jerk")),

@@ -227,9 +227,23 @@ pub fn solve(
         within: NEAR_COARSE,
         whole: [0, 0],
     };
-    let z = solve_near(lp, near, z0.clone(), COARSE, buffers)
-        .or_else(|_| lp.solve(z0, None, COARSE, &mut buffers.chain))
-        .map_err(|e| failure(e, grid))?;
+    // Should the method not converge, the LP linearised at lower profiles, down to 3 % of the
+    // second-order one (as a fine LP's last resort below): the tangents at the second-order
+    // optimum can leave too little jerk to reach a window's `ṡ`, or to move at all where the
+    // jerk limit keeps the motion far slower (kino4's P2 with windows at `|q⃛| ≤ 300` needed
+    // a quarter of it, at 100 a tenth, at 20 3 %).
+    let mut solved = solve_near(lp, near, z0.clone(), COARSE, buffers)
+        .or_else(|_| lp.solve(z0.clone(), None, COARSE, &mut buffers.chain));
+    for scale in [0.5, 0.25, 0.1, 0.03] {
+        if solved.is_ok() {
+            break;
+        }
+        let lower: Vec<f64> = coarse_x.iter().map(|x| scale * x).collect();
+        set(&coarse, &lower, &mut buffers.rows, lp);
+        let start: Vec<f64> = z0.iter().map(|v| scale * v).collect();
+        solved = solved.or_else(|_| lp.solve(start, None, COARSE, &mut buffers.chain));
+    }
+    let z = solved.map_err(|e| failure(e, grid))?;
     buffers.duals = None; // of other rows
     let (x, b) = coarse.expand(&z);
     // A coarse phase of K segments holds about (K − 1) stride fine ones, at least one.
@@ -1108,12 +1122,13 @@ impl Layout {
                 push(parts(1.0, 0.0, 0.0), j, bounds);
             }
             if let (Some(jmax), Some((qs, qss, qsss))) = (&jerk.limits.joint, data) {
+                // The free DoFs (an infinite limit) have no rows.
+                let limited = |d: &usize| jmax[*d].is_finite();
                 let sensitive = (0..nv)
-                    .map(|d| qs[d].abs() / jmax[d])
-                    .enumerate()
-                    .max_by(|a, b| a.1.total_cmp(&b.1))
-                    .map_or(0, |(d, _)| d);
-                for d in 0..nv {
+                    .filter(limited)
+                    .max_by(|&a, &b| (qs[a].abs() / jmax[a]).total_cmp(&(qs[b].abs() / jmax[b])))
+                    .unwrap_or(0);
+                for d in (0..nv).filter(limited) {
                     let keep = bounds && jerk.limits.path.is_none() && d == sensitive;
                     push(parts(qs[d], 3.0 * qss[d], qsss[d]), jmax[d], keep);
                 }
