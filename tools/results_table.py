@@ -22,7 +22,8 @@ def rows(records: list, stairs: bool) -> list:
                 out.append(f"| {r['robot']} | {r['set']} | — | — | reference {why} |" + " |" * 6)
             continue
         # The retimings alone: not the uniform controls of --simulate, nor the smooth ones.
-        if r.get("mode") not in ("paper", "exact") or r.get("path_jerk") is not None:
+        smooth = r.get("path_jerk") is not None or r.get("joint_jerk") is not None
+        if r.get("mode") not in ("paper", "exact") or smooth:
             continue
         margins = f"{r['grid_margin']:.1e} / {r['margin']:.1e}"
         on = "on" if r["windows"] else "off"

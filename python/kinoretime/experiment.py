@@ -536,13 +536,15 @@ def retime(
     cache: dict | None = None,
     path_jerk: float | None = None,
     hold_between: bool = False,
+    joint_jerk: float | None = None,
 ) -> tuple[dict, object, kr.Retimer]:
     """One retiming of the experiment: a results.json record, the result and its retimer.
     `sdd` and `hold_between` are `Retimer.solve`'s (constant or linear s̈ per segment; the
     limits held between grid points too). `cache`: as in `contact_rows` (one per reference);
     the record's `rows_seconds` are the shared rows'. `path_jerk`: `Retimer.path_jerk_limit`
-    (1/s², `s` being the reference's time), making the retiming smooth (third order). The
-    result is verified at the grid points and every `verify_dt` of its time (1 kHz).
+    (1/s², `s` being the reference's time), making the retiming smooth (third order);
+    `joint_jerk`: `Retimer.joint_jerk_limits` on the actuated joints (rad/s³, the base free).
+    The result is verified at the grid points and every `verify_dt` of its time (1 kHz).
 
     Paper mode uses the paper's three sample points; where they make the problem infeasible
     (their force model can forbid all deceleration, see `Retimer.contact_stability`), it is
@@ -563,6 +565,9 @@ def retime(
                 retimer.fix_velocity(max(0.0, s - half), min(ref.duration, s + half), 1.0)
         if path_jerk is not None:
             retimer.path_jerk_limit(path_jerk)
+        if joint_jerk is not None:
+            actuated = np.full(ref.robot.nv - 6, joint_jerk)
+            retimer.joint_jerk_limits(np.r_[np.full(6, np.inf), actuated])
         result = retimer.solve(sdd=sdd, hold_between=hold_between)
         return retimer, stats, result, rows_seconds, rows_seconds + time.perf_counter() - started
 
@@ -588,6 +593,7 @@ def retime(
         sdd=sdd,
         hold_between=hold_between,
         path_jerk=path_jerk,
+        joint_jerk=joint_jerk,
         reference_duration=ref.duration,
         duration=result.duration,
         speedup=ref.duration / result.duration,

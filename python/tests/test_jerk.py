@@ -271,21 +271,13 @@ def test_joint_jerk_limits_on_a_floating_base_path():
     from kinoretime import experiment
 
     ref = experiment.reference(experiment.HUMANOIDS["kino4"](), moves=9)
-    params = experiment.PARAMETER_SETS["P2"]
-    schedule = ref.schedule(params["mu"], params["f_min"])
-    tau = ref.robot.effort_limit * params["torque"]
-
-    def solve(jerk):
-        retimer, _, _ = experiment.contact_rows(ref, params, "exact", "paper", 1000, None)
-        retimer.joint_velocity_limits(ref.robot.velocity_limit)
-        if jerk is not None:
-            retimer.joint_jerk_limits(np.r_[np.full(6, np.inf), np.full(ref.robot.nv - 6, jerk)])
-        return retimer.solve()
-
-    bang, smooth = solve(None), solve(500.0)
-    assert bang.duration < smooth.duration < 1.5 * bang.duration
-    report = smooth.verify_contacts(ref.robot, schedule, tau, dt=0.001)
-    assert report.grid_margin >= -1e-6 and report.grid_zmp_margin >= -1e-6
+    rows = {}
+    bang, _, _ = experiment.retime(ref, "P2", "exact", False, cache=rows)
+    record, (smooth, report), _ = experiment.retime(
+        ref, "P2", "exact", False, cache=rows, joint_jerk=500.0
+    )
+    assert record["verified"] and report.grid_margin >= -1e-6 and record["joint_jerk"] == 500.0
+    assert bang["duration"] < record["duration"] < 1.5 * bang["duration"]
     checks = smooth.verify(0.001)
     assert 0.99 < checks["jerk"] <= 1.001, checks
     t, q, qd, qdd, qddd = smooth.sample(1e-4, qddd=True)
@@ -305,6 +297,18 @@ def test_joint_jerk_limits_on_a_floating_base_path():
     curvature = (qddd[2:] - 2 * qddd[1:-1] + qddd[:-2]) / 6
     error = np.abs(central - qddd[1:-1] - curvature) / (1.0 + np.abs(qddd).max(axis=0))
     assert error[inside].max() <= 1e-6
+
+
+def test_the_jerk_between_its_checks_is_held_on_g1():
+    """G1's P2 through the switches with |q⃛| ≤ 100 on the actuated joints: near a segment's
+    end the jerk peaked between two sixteenths at 1.00102 times its limit (1 kHz), checked
+    below it at both; with the peak of the parabola through the checks held too, within 1e-3."""
+    from kinoretime import experiment
+
+    ref = experiment.reference(experiment.HUMANOIDS["g1"]())
+    record, (result, report), _ = experiment.retime(ref, "P2", "exact", False, joint_jerk=100.0)
+    assert record["verified"] and report.grid_margin >= -1e-6
+    assert 0.99 < result.verify(0.001)["jerk"] <= 1.001
 
 
 def test_retime_command_takes_jerk_limits(tmp_path):

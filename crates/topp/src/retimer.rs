@@ -6,7 +6,7 @@ use crate::path::{check_grid, uniform_grid, Path, PathPoint, Reads, SampledPath}
 use crate::rows::{PointRows, RowTable};
 use crate::solve::{solve, Method, Scheme};
 use crate::third::{Inside, InsidePoint, JerkLimits, ThirdDerivatives};
-use crate::trajectory::Timing;
+use crate::trajectory::{PathState, Timing};
 use std::sync::Arc;
 
 /// A jerk-limited solve, or one asked to hold its limits between grid points, is repeated,
@@ -19,8 +19,29 @@ const INSIDE_ROUNDS: usize = 4;
 const INSIDE_CHECKS: usize = 8;
 /// The jerk varies along a segment faster than the second-order limits: on kino4's P2 with
 /// `|q⃛| ≤ 500` it rose from its limit at a grid point to 1.0045 times it at 1/16 of the
-/// segment, and was back under it at 1/8 (within 6.8e-4 at 1 kHz with sixteenths).
+/// segment, and was back under it at 1/8 (within 6.8e-4 at 1 kHz with sixteenths). Between
+/// the sixteenths the peak of the parabola through the largest and its neighbours is held
+/// too where it exceeds the limit ([`parabola_peak`]): G1's P2 with `|q⃛| ≤ 100` peaked at
+/// 1.00102 between two of them, each below 1.0008 (1.0004 with the peak held).
 const JERK_CHECKS: usize = 2 * INSIDE_CHECKS;
+
+/// The vertex `(x, value)` of the parabola through the largest of `values` (at `x = 0, 1, …`)
+/// and its two neighbours, where it is concave, the largest is not at an end and no jump of
+/// the function (at `jumps`, in `x`) lies between the neighbours; `None` otherwise.
+fn parabola_peak(values: &[f64], jumps: &[f64]) -> Option<(f64, f64)> {
+    let k = (1..values.len().saturating_sub(1)).max_by(|&a, &b| values[a].total_cmp(&values[b]))?;
+    let around = (k - 1) as f64..=(k + 1) as f64;
+    if jumps.iter().any(|x| around.contains(x)) {
+        return None;
+    }
+    let (left, mid, right) = (values[k - 1], values[k], values[k + 1]);
+    let curvature = left - 2.0 * mid + right;
+    if curvature >= 0.0 || curvature.is_nan() || mid < left.max(right) {
+        return None;
+    }
+    let offset = 0.5 * (left - right) / curvature;
+    Some((k as f64 + offset, mid - 0.25 * (left - right) * offset))
+}
 
 /// A retiming problem. Add constraint families, then [`Retimer::solve`].
 pub struct Retimer {
@@ -439,7 +460,8 @@ impl Retimer {
     /// The segments where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it at one
     /// of the points `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …` of their length (the families that
     /// evaluate any point), or of `1/JERK_CHECKS, …` with jerk limits (the joint and path
-    /// jerks there): all those points of each, as `(segment, s)`, ascending.
+    /// jerks there, or the peak between them): all those points of each, as `(segment, s)`,
+    /// ascending, and the jerk's peak where it exceeds the limit.
     fn excess_inside(&mut self, timing: &Timing) -> Vec<(usize, f64)> {
         let checked = |family: &&mut Box<dyn ConstraintFamily>| family.evaluates_anywhere();
         // The path is evaluated only for what reads it.
@@ -463,7 +485,33 @@ impl Retimer {
             vec![0.0; per * nv],
             vec![0.0; per * nv],
         );
-        let (mut qsss, mut jerk) = (vec![0.0; nv], vec![0.0; nv]);
+        let mut work = vec![0.0; 2 * nv];
+        let (mut end_q, mut end_qs, mut end_qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
+        // The worst jerk ratio at the state `st` at `s` (`q_sss` from `toward`'s side).
+        let limits = &self.jerk;
+        let jerk_ratio = |st: &PathState,
+                          s: f64,
+                          toward: f64,
+                          qs: &[f64],
+                          qss: &[f64],
+                          work: &mut [f64]|
+         -> f64 {
+            let mut ratio = limits.path.map_or(0.0, |j| st.sddd.abs() / j);
+            if let Some(jmax) = &limits.joint {
+                let (qsss, jerk) = work.split_at_mut(nv);
+                path.third(s, toward, qsss);
+                crate::trajectory::jerk_of(st, qs, qss, qsss, jerk);
+                for (v, limit) in jerk.iter().zip(jmax) {
+                    ratio = ratio.max(v.abs() / limit);
+                }
+            }
+            ratio
+        };
+        // The jerk ratios along a segment: at its start (from inside it), at each checked
+        // point, at its end.
+        let mut jerks = vec![0.0; per + 2];
+        // The path's knots in a segment, where the jerk jumps, at their place among the checks.
+        let mut knots = Vec::new();
         let mut out = Vec::new();
         for (i, w) in self.grid.windows(2).enumerate() {
             for (k, s) in ss.iter_mut().enumerate() {
@@ -471,6 +519,15 @@ impl Retimer {
             }
             if evaluate {
                 path.eval_many(&ss, &mut q, &mut qs, &mut qss);
+            }
+            if self.jerk.is_set() {
+                for (end, s, toward) in [(0, w[0], w[1]), (per + 1, w[1], w[0])] {
+                    if self.jerk.joint.is_some() {
+                        path.eval(s, &mut end_q, &mut end_qs, &mut end_qss);
+                    }
+                    let st = timing.state_in(i, s);
+                    jerks[end] = jerk_ratio(&st, s, toward, &end_qs, &end_qss, &mut work);
+                }
             }
             let mut exceeds = false;
             for (k, &s) in ss.iter().enumerate() {
@@ -482,14 +539,8 @@ impl Retimer {
                     qss: &qss[k * nv..(k + 1) * nv],
                 };
                 let st = timing.state_in(i, s);
-                let mut ratio = self.jerk.path.map_or(0.0, |j| st.sddd.abs() / j);
-                if let Some(jmax) = &self.jerk.joint {
-                    path.third(s, w[1], &mut qsss);
-                    crate::trajectory::jerk_of(&st, point.qs, point.qss, &qsss, &mut jerk);
-                    for (v, limit) in jerk.iter().zip(jmax) {
-                        ratio = ratio.max(v.abs() / limit);
-                    }
-                }
+                let mut ratio = jerk_ratio(&st, s, w[1], point.qs, point.qss, &mut work);
+                jerks[k + 1] = ratio;
                 let families = if (k + 1) % stride == 0 {
                     &mut self.families[..]
                 } else {
@@ -505,8 +556,24 @@ impl Retimer {
                 }
                 exceeds |= ratio > 1.0 + INSIDE_SLACK;
             }
-            if exceeds {
+            // The jerk's peak between its checks, from the parabola through the largest and
+            // its neighbours: held there too where it exceeds the limit.
+            knots.clear();
+            path.third_jumps(w[0], w[1], &mut knots);
+            for x in &mut knots {
+                *x = (*x - w[0]) / (w[1] - w[0]) * steps as f64;
+            }
+            let peak = self
+                .jerk
+                .is_set()
+                .then(|| parabola_peak(&jerks, &knots))
+                .flatten();
+            let peak = peak.filter(|&(_, value)| value > 1.0 + INSIDE_SLACK);
+            if exceeds || peak.is_some() {
                 out.extend(ss.iter().map(|&s| (i, s)));
+            }
+            if let Some((at, _)) = peak {
+                out.push((i, w[0] + (w[1] - w[0]) * at / steps as f64));
             }
         }
         out
@@ -653,5 +720,23 @@ fn worse(a: Check, b: Check) -> bool {
         (_, Check::Unavailable) => true,
         (Check::Ratio(x), Check::Ratio(y)) | (Check::Residual(x), Check::Residual(y)) => x > y,
         _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parabola_peak;
+
+    #[test]
+    fn the_peak_of_a_parabola_is_found_between_samples() {
+        // 1 − (x − 2.3)² at x = 0 … 4: the peak at 2.3, of value 1.
+        let values: Vec<f64> = (0..5).map(|x| 1.0 - (x as f64 - 2.3).powi(2)).collect();
+        let (x, value) = parabola_peak(&values, &[]).unwrap();
+        assert!((x - 2.3).abs() < 1e-12 && (value - 1.0).abs() < 1e-12);
+        // Not across a jump, nor where convex, nor at an end.
+        assert!(parabola_peak(&values, &[2.9]).is_none());
+        assert!(parabola_peak(&values.iter().map(|v| -v).collect::<Vec<_>>(), &[]).is_none());
+        assert!(parabola_peak(&[0.0, 1.0, 2.0, 3.0], &[]).is_none());
+        assert!(parabola_peak(&[1.0, 2.0], &[]).is_none());
     }
 }
