@@ -558,17 +558,15 @@ impl Retimer {
             }
             // The jerk's peak between its checks, from the parabola through the largest and
             // its neighbours: held there too where it exceeds the limit.
-            knots.clear();
-            path.third_jumps(w[0], w[1], &mut knots);
-            for x in &mut knots {
-                *x = (*x - w[0]) / (w[1] - w[0]) * steps as f64;
+            let mut peak = None;
+            if self.jerk.is_set() {
+                knots.clear();
+                path.third_jumps(w[0], w[1], &mut knots);
+                for x in &mut knots {
+                    *x = (*x - w[0]) / (w[1] - w[0]) * steps as f64;
+                }
+                peak = parabola_peak(&jerks, &knots).filter(|p| p.1 > 1.0 + INSIDE_SLACK);
             }
-            let peak = self
-                .jerk
-                .is_set()
-                .then(|| parabola_peak(&jerks, &knots))
-                .flatten();
-            let peak = peak.filter(|&(_, value)| value > 1.0 + INSIDE_SLACK);
             if exceeds || peak.is_some() {
                 out.extend(ss.iter().map(|&s| (i, s)));
             }
