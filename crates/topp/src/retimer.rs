@@ -510,7 +510,13 @@ impl Retimer {
         // The jerk ratios along a segment: at its start (from inside it), at each checked
         // point, at its end.
         let mut jerks = vec![0.0; per + 2];
-        // The path's knots in a segment, where the jerk jumps, at their place among the checks.
+        // The path's knots inside segments, where the jerk jumps; a segment's, at their place
+        // among its checks.
+        let inside = if self.jerk.is_set() {
+            self.knots_inside()
+        } else {
+            Vec::new()
+        };
         let mut knots = Vec::new();
         let mut out = Vec::new();
         for (i, w) in self.grid.windows(2).enumerate() {
@@ -561,10 +567,13 @@ impl Retimer {
             let mut peak = None;
             if self.jerk.is_set() {
                 knots.clear();
-                path.third_jumps(w[0], w[1], &mut knots);
-                for x in &mut knots {
-                    *x = (*x - w[0]) / (w[1] - w[0]) * steps as f64;
-                }
+                let first = inside.partition_point(|&(segment, _)| segment < i);
+                knots.extend(
+                    inside[first..]
+                        .iter()
+                        .take_while(|&&(segment, _)| segment == i)
+                        .map(|&(_, s)| (s - w[0]) / (w[1] - w[0]) * steps as f64),
+                );
                 peak = parabola_peak(&jerks, &knots).filter(|p| p.1 > 1.0 + INSIDE_SLACK);
             }
             if exceeds || peak.is_some() {
