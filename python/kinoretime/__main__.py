@@ -26,6 +26,8 @@ def demo(args) -> int:
         raise ValueError("the stairs scene is laid out for kino4 alone")
     if args.hold_between and args.sdd != "constant":
         raise ValueError("--hold-between holds the limits with a constant s̈ per segment only")
+    if args.optimal and args.sdd != "constant":
+        raise ValueError("--optimal solves for the optimum with a constant s̈ per segment only")
     records, details = experiment.run(
         robots=robots,
         segments=args.gridpoints,
@@ -36,6 +38,7 @@ def demo(args) -> int:
         scene=args.scene,
         path_jerk=args.path_jerk,
         hold_between=args.hold_between,
+        optimal=args.optimal,
     )
     print(f"total {time.perf_counter() - started:.1f} s")
     if args.out:
@@ -142,6 +145,7 @@ CONFIG_KEYS = {
     "windows",
     "sdd",
     "hold_between",
+    "optimal",
     "jerk_limit",
     "path_jerk_limit",
 }
@@ -155,8 +159,10 @@ def retime(args) -> int:
      "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...],
      "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve), "hold_between": true
      (the joint limits, and exact mode's contact stability and ZMP, held between grid points
-     too, see Retimer.solve), "jerk_limit": a float or one per joint (rad/s³; on a floating
-     base for the nv − 6 actuated joints, the base's six left free, or nv values),
+     too, see Retimer.solve), "optimal": true (the discretisation's exact optimum where the
+     greedy pass may miss it, see Retimer.solve), "jerk_limit": a float or one per joint
+     (rad/s³; on a floating base for the nv − 6 actuated joints, the base's six left free, or nv
+     values),
      "path_jerk_limit": a float (|s⃛| in 1/s², s being the motion's time): either makes the
      retiming third order (Retimer.joint_jerk_limits, Retimer.path_jerk_limit)}."""
     import kinoretime as kr
@@ -213,7 +219,9 @@ def retime(args) -> int:
     if "path_jerk_limit" in config:
         retimer.path_jerk_limit(float(config["path_jerk_limit"]))
     result = retimer.solve(
-        sdd=config.get("sdd", "constant"), hold_between=bool(config.get("hold_between", False))
+        sdd=config.get("sdd", "constant"),
+        hold_between=bool(config.get("hold_between", False)),
+        optimal=bool(config.get("optimal", False)),
     )
     dt = float(args.dt)
     # The samples with their feed-forward: torques (and contact forces with a schedule).
@@ -234,6 +242,7 @@ def retime(args) -> int:
     report = {
         "reference_duration": float(t[-1] - t[0]),
         "duration": result.duration,
+        "steep": result.steep,
         "verify": {k: float(v) for k, v in result.verify(dt).items()},
     }
     if schedule is not None:
@@ -377,6 +386,12 @@ def main(argv=None) -> int:
         action="store_true",
         help="hold the limits between grid points too (exact mode's contact stability and ZMP,"
         " the joint velocities; checked at each segment's eighths): Retimer.solve(hold_between)",
+    )
+    d.add_argument(
+        "--optimal",
+        action="store_true",
+        help="the discretisation's exact optimum where the greedy forward pass may miss it"
+        " (a cone program; slower): Retimer.solve(optimal)",
     )
     r = sub.add_parser("retime", help="retime a motion file (CSV or NPZ) with a JSON config")
     r.add_argument("motion")

@@ -325,6 +325,7 @@ class Retimer:
         method: Literal["mvc", "ra"] = "mvc",
         sdd: Literal["constant", "linear"] = "constant",
         hold_between: bool = False,
+        optimal: bool = False,
     ) -> Retimed:
         """The time-optimal timing; raises ``InfeasibleError``. ``sdd``: constant ``s̈`` per
         segment (first order) or linear in ``s`` (second order in the duration); with a jerk
@@ -335,7 +336,10 @@ class Retimer:
         points: checked at eighths of every segment and solved again with rows there (and the
         contact polygons at the knots) where one exceeds its limit by more than 8e-4 (the ZMP
         by 1e-5 m, the contact-force margin by 8e-4 of the weight; always so with a jerk
-        limit)."""
+        limit). ``optimal=True`` (constant ``s̈``): where the greedy forward pass meets a steep
+        top (``Retimed.steep``), the exact optimum of the discretisation instead, by a
+        second-order cone program on Clarabel (shorter, at the cost of the program: see
+        ``docs/method.md`` §7)."""
 
 class Retimed:
     """A retimed motion."""
@@ -362,6 +366,10 @@ class Retimed:
     @property
     def t(self) -> FloatArray:
         """Time at each grid point."""
+    @property
+    def steep(self) -> bool:
+        """Whether the greedy forward pass met a steep top, where the discretisation's
+        optimum can be faster than it (found with ``solve(optimal=True)``)."""
     @property
     def switch_points(self) -> list[Tuple[float, float, str]]:
         """``(s, ṡ, kind)``, kind ``"tangent"``, ``"singular"`` or ``"discontinuous"``."""

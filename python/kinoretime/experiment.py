@@ -537,6 +537,7 @@ def retime(
     path_jerk: float | None = None,
     hold_between: bool = False,
     joint_jerk: float | None = None,
+    optimal: bool = False,
 ) -> tuple[dict, object, kr.Retimer]:
     """One retiming of the experiment: a results.json record, the result and its retimer.
     `sdd` and `hold_between` are `Retimer.solve`'s (constant or linear s̈ per segment; the
@@ -544,6 +545,7 @@ def retime(
     the record's `rows_seconds` are the shared rows'. `path_jerk`: `Retimer.path_jerk_limit`
     (1/s², `s` being the reference's time), making the retiming smooth (third order);
     `joint_jerk`: `Retimer.joint_jerk_limits` on the actuated joints (rad/s³, the base free).
+    `optimal`: `Retimer.solve`'s (the discretisation's exact optimum where a top is steep).
     The result is verified at the grid points and every `verify_dt` of its time (1 kHz).
 
     Paper mode uses the paper's three sample points; where they make the problem infeasible
@@ -568,7 +570,7 @@ def retime(
         if joint_jerk is not None:
             actuated = np.full(ref.robot.nv - 6, joint_jerk)
             retimer.joint_jerk_limits(np.r_[np.full(6, np.inf), actuated])
-        result = retimer.solve(sdd=sdd, hold_between=hold_between)
+        result = retimer.solve(sdd=sdd, hold_between=hold_between, optimal=optimal)
         return retimer, stats, result, rows_seconds, rows_seconds + time.perf_counter() - started
 
     samples, paper_samples_error = "paper", None
@@ -592,6 +594,8 @@ def retime(
         windows=windows,
         sdd=sdd,
         hold_between=hold_between,
+        optimal=optimal,
+        steep=result.steep,
         path_jerk=path_jerk,
         joint_jerk=joint_jerk,
         reference_duration=ref.duration,
@@ -715,6 +719,7 @@ def run(
     scene: str = "flat",
     path_jerk: float | None = None,
     hold_between: bool = False,
+    optimal: bool = False,
 ) -> tuple[list, dict]:
     """The whole experiment; returns the records and, per robot, the reference and the results
     (for the figures). With `simulate_runs` every retiming is also played in MuJoCo
@@ -723,8 +728,8 @@ def run(
     (`stairs_reference`, kino4 alone) in exact mode: its contacts leave the floor plane, so
     the paper's ZMP disc does not apply. With `path_jerk`, P2 in exact mode through the switches
     is also retimed smooth (`Retimer.path_jerk_limit`), recorded with `path_jerk` and kept in
-    the details as `smooth` beside its bang-bang record. `hold_between`: `Retimer.solve`'s, for
-    every second-order retiming."""
+    the details as `smooth` beside its bang-bang record. `hold_between` and `optimal`:
+    `Retimer.solve`'s, for every retiming."""
     records, details = [], {}
     if scene == "stairs":
         modes = ("exact",)
@@ -782,6 +787,7 @@ def run(
                         sdd=sdd,
                         cache=rows,
                         hold_between=hold_between,
+                        optimal=optimal,
                     )
                     record["swing_clearance"] = clear
                     if simulate_runs:
@@ -800,6 +806,7 @@ def run(
                 sdd=sdd,
                 cache=rows,
                 path_jerk=path_jerk,
+                optimal=optimal,
             )
             record["swing_clearance"] = clear
             if simulate_runs:
@@ -841,6 +848,7 @@ def format_record(r: dict) -> str:
     zmp, zmp_all = r.get("grid_zmp_margin"), r.get("zmp_margin")
     zmp = f", zmp {zmp * 1e3:.2f} / {zmp_all * 1e3:.2f} mm" if zmp is not None else ""
     held = " held between" if r.get("hold_between") else ""
+    held += " optimal" if r.get("optimal") else ""
     return (
         f"  {r['robot']:6s} {r['set']} {r['mode']:5s} windows={'on ' if r['windows'] else 'off'}"
         f"{smooth}{held} "

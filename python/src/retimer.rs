@@ -386,10 +386,13 @@ impl Retimer {
     /// mode's contact stability and ZMP between grid points: the result is checked at eighths
     /// of every segment and solved again with rows where it exceeds a limit by more than 8e-4
     /// (the ZMP by 1e-5 m, the contact-force margin by 8e-4 of the weight; always so with jerk
-    /// limits). Raises `InfeasibleError` (with `.s`, `.index`, `.constraint`) when no timing
-    /// exists.
+    /// limits). `optimal=True` (with `"constant"`) solves for the exact optimum of the
+    /// discretisation where the greedy forward pass may miss it (`Retimed.steep`), by a cone
+    /// program (`Retimer::set_optimal`). Raises `InfeasibleError` (with `.s`, `.index`,
+    /// `.constraint`) when no timing exists.
     #[pyo3(signature = (
-        sd_start = 0.0, sd_end = 0.0, method = "mvc", sdd = DEFAULT_SDD, hold_between = false
+        sd_start = 0.0, sd_end = 0.0, method = "mvc", sdd = DEFAULT_SDD, hold_between = false,
+        optimal = false
     ))]
     fn solve(
         &mut self,
@@ -399,6 +402,7 @@ impl Retimer {
         method: &str,
         sdd: &str,
         hold_between: bool,
+        optimal: bool,
     ) -> PyResult<Retimed> {
         let method = match method {
             "mvc" => Method::Mvc,
@@ -424,6 +428,7 @@ impl Retimer {
                 let mut retimer = inner.lock().unwrap_or_else(|e| e.into_inner());
                 retimer.set_scheme(scheme);
                 retimer.set_hold_between(hold_between);
+                retimer.set_optimal(optimal);
                 let timing = retimer.solve(sd_start, sd_end, method);
                 timing.map(|t| (t, retimer.revision()))
             })
@@ -500,6 +505,12 @@ impl Retimed {
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.timing.t)
+    }
+    /// Whether the greedy forward pass met a steep top, where the discretisation's optimum
+    /// can be faster (solved for with `solve(optimal=True)`).
+    #[getter]
+    fn steep(&self) -> bool {
+        self.timing.profile.steep
     }
     /// `(s, ṡ, kind)` for each switch point, kind `"tangent"`, `"singular"` or `"discontinuous"`.
     #[getter]

@@ -205,17 +205,78 @@ def test_retime_command_holds_the_limits_between_grid_points(tmp_path):
     t = np.linspace(0.0, 20.0, 9)
     q = 0.5 * np.random.default_rng(1).uniform(-1, 1, (len(t), robot.nv))
     np.savez(tmp_path / "motion.npz", t=t, q=q)
-    worst = {}
-    for hold in (False, True):
+    worst, reports = {}, {}
+    for hold, optimal in [(False, False), (True, False), (False, True)]:
         config = {"urdf": urdf, "floating_base": False, "gridpoints": 40, "hold_between": hold}
+        config["optimal"] = optimal
         (tmp_path / "config.json").write_text(json.dumps(config))
         cmd = [sys.executable, "-m", "kinoretime", "retime", str(tmp_path / "motion.npz")]
         cmd += ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         assert done.returncode == 0, done.stderr
-        worst[hold] = json.loads((tmp_path / "out" / "report.json").read_text())["verify"]
+        reports[hold, optimal] = json.loads((tmp_path / "out" / "report.json").read_text())
+        worst[hold] = reports[hold, optimal]["verify"]
     for family in ("velocity", "torque"):
         assert worst[False][family] > 1.01 and worst[True][family] <= 1 + 1e-3, worst
+    # `"optimal": true`: never slower than the greedy pass, shorter where it met a steep top.
+    greedy, optimal = reports[False, False], reports[False, True]
+    assert optimal["steep"] == greedy["steep"]
+    assert optimal["duration"] <= greedy["duration"] * (1 + 1e-9)
+    if greedy["steep"]:
+        assert optimal["duration"] < greedy["duration"] * (1 - 1e-6), (optimal, greedy)
+
+
+def rows_violation(retimer, result):
+    """The largest violation of the grid rows by a constant-s̈ result, relative to the size of
+    each row's terms: point i's rows at (s̈_i, ṡ_i²) and point i + 1's at (s̈_i, ṡ_{i+1}²)."""
+    table, grid, x = retimer.row_table(), np.asarray(result.grid), np.asarray(result.sd) ** 2
+    u = np.diff(x) / (2 * np.diff(grid))
+    worst = 0.0
+    for point, xs in [(slice(0, -1), x[:-1]), (slice(1, None), x[1:])]:
+        a, b, c = table.a[point], table.b[point], table.c[point]
+        terms = np.abs(a * u[:, None]) + np.abs(b * xs[:, None]) + np.abs(c)
+        value = a * u[:, None] + b * xs[:, None] + c
+        worst = max(worst, float(np.max(value / np.maximum(terms, 1e-300))))
+    return worst
+
+
+@pytest.mark.parametrize("n", [20, 30, 100, 1000])
+def test_optimal_finds_the_discretisations_optimum_where_a_top_is_steep(n):
+    """On 20 Panda paths, `solve(optimal=True)` against the greedy default: never slower, the
+    same where the greedy pass met no steep top (`Retimed.steep`), the grid rows held as
+    tightly; shorter where it met one (N = 20: by 0.3–35 %, and two greedy profiles nearly at
+    rest on a segment, 3.8e7 s, come out at 8.4 s and 6.5 s; N = 30: up to 6.8 %; N = 100: up
+    to 0.15 %; N = 1000: up to 4e-6, where every path meets one), and monotone in the rows:
+    held between grid points, never shorter."""
+    gains, rests = [], 0
+    for ss, wp, robot in PANDA_PATHS[:20]:
+        retimer = panda_retimer(ss, wp, robot, n)
+        greedy, optimal = retimer.solve(), retimer.solve(optimal=True)
+        assert optimal.steep == greedy.steep
+        assert rows_violation(retimer, optimal) <= 1e-9
+        if not greedy.steep:
+            assert optimal.duration == greedy.duration
+            continue
+        assert optimal.duration <= greedy.duration * (1 + 1e-9)
+        if greedy.duration > 1e6:
+            rests += 1
+            assert optimal.duration < 20, optimal.duration
+        else:
+            gains.append(1 - optimal.duration / greedy.duration)
+        if n == 30:
+            held = retimer.solve(hold_between=True, optimal=True)
+            assert held.duration >= optimal.duration * (1 - 1e-9)
+    print(f"N = {n}: {len(gains)} shorter by up to {max(gains, default=0):.2%}, {rests} at rest")
+    if n <= 30:
+        assert len(gains) + rests >= 15 and max(gains) > 0.03, gains
+    if n == 20:
+        assert rests == 2
+
+
+def test_optimal_needs_a_constant_sdd():
+    retimer = panda_retimer(*PANDA_PATHS[0], 100)
+    with pytest.raises(ValueError, match="constant"):
+        retimer.solve(sdd="linear", optimal=True)
 
 
 def test_hold_between_needs_a_constant_sdd():

@@ -43,6 +43,13 @@ fn parabola_peak(values: &[f64], jumps: &[f64]) -> Option<(f64, f64)> {
     Some((k as f64 + offset, mid - 0.25 * (left - right) * offset))
 }
 
+/// Whether the profile `x` (`ṡ²` on the grid) stops at a grid point strictly inside the path
+/// (within 1e-12 of its largest value).
+fn stops_inside(x: &[f64]) -> bool {
+    let top = x.iter().copied().fold(0.0, f64::max);
+    x.len() > 2 && x[1..x.len() - 1].iter().any(|&v| v <= 1e-12 * top)
+}
+
 /// A retiming problem. Add constraint families, then [`Retimer::solve`].
 pub struct Retimer {
     path: Arc<dyn Path>,
@@ -53,6 +60,7 @@ pub struct Retimer {
     windows_family: Option<usize>,
     scheme: Scheme,
     hold_between: bool,
+    optimal: bool,
     jerk: JerkLimits,
     revision: u64,
 }
@@ -78,6 +86,7 @@ impl Retimer {
             windows_family: None,
             scheme: Scheme::default(),
             hold_between: false,
+            optimal: false,
             jerk: JerkLimits::default(),
             revision: 0,
         })
@@ -110,6 +119,7 @@ impl Retimer {
             windows_family: self.windows_family,
             scheme: self.scheme,
             hold_between: self.hold_between,
+            optimal: self.optimal,
             jerk: self.jerk.clone(),
             revision: self.revision,
         })
@@ -136,6 +146,17 @@ impl Retimer {
     /// [`Retimer::solve`] refuses it with [`Scheme::LinearSdd`].
     pub fn set_hold_between(&mut self, on: bool) {
         self.hold_between = on;
+    }
+
+    /// Whether a solve with a constant `s̈` finds the exact optimum of its discretisation
+    /// where the greedy forward pass may miss it (off unless set): where a stage's top is steep
+    /// ([`Profile::steep`]), a second-order cone program on Clarabel, whose profile a forward
+    /// pass then follows within every stage's bounds (`docs/method.md` §7). Shorter there (on
+    /// the stairs scene's P2 by 4 %), and a problem whose greedy profile rests on a whole
+    /// segment can be solved; at the cost of the program (tens of times the solve on a
+    /// humanoid at N = 1000). [`Retimer::solve`] refuses it with [`Scheme::LinearSdd`].
+    pub fn set_optimal(&mut self, on: bool) {
+        self.optimal = on;
     }
 
     /// Limits every joint's jerk `|q⃛_j| ≤ jmax[j]` (units of `q` per s³, one per DoF of the
@@ -278,6 +299,11 @@ impl Retimer {
                 "limits are held between grid points with a constant s̈ per segment only".into(),
             ));
         }
+        if self.optimal && self.scheme != Scheme::ConstantSdd && !self.jerk.is_set() {
+            return Err(RetimeError::Input(
+                "the optimum is solved for with a constant s̈ per segment only".into(),
+            ));
+        }
         // Where the rows jump (support switches): grid points, so that the state there meets
         // the rows of both sides.
         let mut discontinuities = Vec::new();
@@ -302,15 +328,25 @@ impl Retimer {
         // Third order: the second-order optimum, where the jerk rows are first linearised, and
         // the path data the jerk rows read.
         let jerk = if self.jerk.is_set() {
-            let second = solve(
-                &table,
-                &self.grid,
-                x_start,
-                x_end,
-                method,
-                Scheme::ConstantSdd,
-                &discontinuities,
-            )?;
+            let second = |optimal| {
+                let passes = (Scheme::ConstantSdd, optimal);
+                solve(
+                    &table,
+                    &self.grid,
+                    [x_start, x_end],
+                    method,
+                    passes,
+                    &discontinuities,
+                )
+            };
+            let mut second_order = second(self.optimal)?;
+            // Every jerk-limited timing crawls through a stop of the second-order profile inside
+            // the path (`docs/method.md` §10); where the greedy pass met a steep top, the
+            // optimum may not stop there (§7).
+            if !self.optimal && second_order.steep && stops_inside(&second_order.x) {
+                second_order = second(true)?;
+            }
+            let second = second_order;
             let sampled = SampledPath::new(self.path.as_ref(), &self.grid);
             let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
             let middles = SampledPath::new(self.path.as_ref(), &middles);
@@ -366,10 +402,9 @@ impl Retimer {
                     let profile = solve(
                         &table,
                         &self.grid,
-                        x_start,
-                        x_end,
+                        [x_start, x_end],
                         method,
-                        self.scheme,
+                        (self.scheme, self.optimal),
                         &discontinuities,
                     )?;
                     Timing::new(profile)?

@@ -456,6 +456,7 @@ mod tests {
             mvc: vec![10.0, 10.0],
             switch_points: Vec::new(),
             rest_phases: [0, 0],
+            steep: false,
         };
         let through = Timing::new(profile(2.0)).expect("ṡ stays positive");
         assert!(through.duration().is_finite() && through.duration() > 1.0);

@@ -1,11 +1,13 @@
 //! The solver against the plain reference of `tests/common` on 1000 random row tables:
 //! uniform and uneven grids, velocity-like rows (bounds on `ṡ²` alone) and general rows whose
 //! `s̈` coefficient keeps its sign along the path (so no dynamic singularity is handled
-//! differently), rest-to-rest and with non-zero end velocities, feasible and not.
+//! differently), rest-to-rest and with non-zero end velocities, feasible and not. And the
+//! reference's profile against the optimum of the same discretisation by a convex solver
+//! (Clarabel): the greedy forward pass is that optimum unless a stage's top is steep.
 
 mod common;
 
-use common::Rng;
+use common::{Greedy, Rng};
 use std::sync::Arc;
 use topp::{BoundaryCondition, GridRows, Method, RetimeError, Retimer, Row, SplinePath};
 
@@ -102,34 +104,94 @@ fn problem(seed: u64) -> Problem {
     }
 }
 
-/// The crate's solver on the problem's rows (as one user family on the grid).
-fn fast(p: &Problem, method: Method) -> Result<topp::Timing, RetimeError> {
+/// The crate's solver on the problem's rows (as one user family on the grid); `optimal`:
+/// [`Retimer::set_optimal`].
+fn fast(p: &Problem, method: Method, optimal: bool) -> Result<topp::Timing, RetimeError> {
     let path = SplinePath::new(&[0.0, 1.0], &[0.0, 1.0], 1, &BoundaryCondition::NotAKnot);
     let mut retimer = Retimer::new(Arc::new(path.unwrap()), p.grid.clone()).unwrap();
     let flat = |f: fn(&Row) -> f64| p.rows.iter().flatten().map(f).collect::<Vec<f64>>();
     let (a, b, c) = (flat(|r| r.a), flat(|r| r.b), flat(|r| r.c));
     let family = GridRows::new("random".into(), &p.grid, a, b, c).unwrap();
     retimer.add(Box::new(family)).unwrap();
+    retimer.set_optimal(optimal);
     retimer.solve(p.x_start.sqrt(), p.x_end.sqrt(), method)
 }
+
+/// Clarabel's accuracy on the durations of these tables (measured: within 6e-9 of a feasible
+/// greedy profile that is the optimum; its primal residual stalls near 1e-8).
+const CLARABEL: f64 = 1e-7;
+
+/// Relative slack of the solver's rows (the feasibility tolerance of its LPs and round-off).
+const ROWS: f64 = 1e-9;
 
 #[test]
 fn solver_matches_the_reference_on_random_row_tables() {
     let (mut solved, mut infeasible, mut worst_duration, mut worst_x) = (0, 0, 0.0f64, 0.0f64);
     let (mut with_stops, mut worst_with_stops) = (0, 0.0f64);
+    let (mut steep, mut worst_gap, mut worst_greedy_gap, mut worst_optimum) = (0, 0.0, 0.0, 0.0);
+    let mut rests = 0;
     for seed in 0..1000u64 {
         let p = problem(seed);
-        // A profile at rest on a whole segment never ends: no solution either.
-        let reference = common::solve(&p.rows, &p.grid, p.x_start, p.x_end).and_then(|x| {
-            if common::duration(&p.grid, &x).is_finite() {
-                Ok(x)
-            } else {
-                Err(0)
-            }
+        let greedy = common::solve(&p.rows, &p.grid, p.x_start, p.x_end);
+        let optimum = greedy.as_ref().ok().map(|_| {
+            common::optimum(&p.rows, &p.grid, p.x_start, p.x_end)
+                .unwrap_or_else(|| panic!("seed {seed}: Clarabel did not solve"))
         });
-        for method in [Method::Mvc, Method::Reachability] {
-            match (fast(&p, method), &reference) {
-                (Ok(timing), Ok(x)) => {
+        if let (Ok(g), Some(optimum)) = (&greedy, optimum) {
+            // The independent optimum is never slower than the greedy profile, and the same
+            // where the greedy pass met no steep top (see `common::Greedy::steep`).
+            let gap = common::duration(&p.grid, &g.x) / optimum - 1.0;
+            assert!(
+                gap >= -CLARABEL,
+                "seed {seed}: greedy {gap:.1e} below the optimum"
+            );
+            if g.steep == 0 {
+                worst_gap = f64::max(worst_gap, gap);
+                assert!(
+                    gap <= CLARABEL,
+                    "seed {seed}: greedy {gap:.1e} above the optimum"
+                );
+            } else {
+                steep += 1;
+                if gap.is_finite() {
+                    worst_greedy_gap = f64::max(worst_greedy_gap, gap);
+                } else {
+                    rests += 1;
+                }
+            }
+        }
+        let runs = [Method::Mvc, Method::Reachability].map(|m| [(m, false), (m, true)]);
+        for (method, optimal) in runs.into_iter().flatten() {
+            let ours = fast(&p, method, optimal);
+            if let Ok(timing) = &ours {
+                let violation = common::violation(&p.rows, &p.grid, &timing.profile.x);
+                assert!(
+                    violation <= ROWS,
+                    "seed {seed} {method:?}: a row violated by {violation:.1e}"
+                );
+            }
+            if let (Ok(timing), Ok(g)) = (&ours, &greedy) {
+                assert_eq!(
+                    timing.profile.steep,
+                    g.steep > 0,
+                    "seed {seed} {method:?} {optimal}"
+                );
+            }
+            match (ours, &greedy) {
+                (Ok(timing), Ok(g)) if g.steep > 0 && optimal => {
+                    // The solver's own cone program and the follow of its profile.
+                    let optimum = optimum.unwrap();
+                    let error = timing.duration() / optimum - 1.0;
+                    worst_optimum = f64::max(worst_optimum, error.abs());
+                    assert!(
+                        error.abs() <= CLARABEL,
+                        "seed {seed} {method:?}: {} s against the optimum {optimum} s",
+                        timing.duration()
+                    );
+                    solved += 1;
+                }
+                (Ok(timing), Ok(Greedy { x, .. })) => {
+                    // Without steep tops, or not asked for the optimum: the greedy profile.
                     let expected = common::duration(&p.grid, x);
                     let error = (timing.duration() / expected - 1.0).abs();
                     let top = x.iter().copied().fold(0.0, f64::max);
@@ -158,8 +220,13 @@ fn solver_matches_the_reference_on_random_row_tables() {
                     solved += 1;
                 }
                 (Err(RetimeError::Infeasible { .. }), Err(_)) => infeasible += 1,
+                // At rest on a whole segment, which only the optimum avoids.
+                (Err(RetimeError::Infeasible { .. }), Ok(g)) if !optimal && g.steep > 0 => {
+                    assert!(!common::duration(&p.grid, &g.x).is_finite(), "seed {seed}");
+                    infeasible += 1;
+                }
                 (ours, theirs) => panic!(
-                    "seed {seed} {method:?}: ours {:?}, reference {theirs:?}",
+                    "seed {seed} {method:?} optimal {optimal}: ours {:?}, reference {theirs:?}",
                     ours.map(|t| t.duration())
                 ),
             }
@@ -168,11 +235,15 @@ fn solver_matches_the_reference_on_random_row_tables() {
     eprintln!(
         "{solved} solves agreed (worst duration error {worst_duration:.1e}; {with_stops} with a \
          stop inside the path, worst {worst_with_stops:.1e}; worst ṡ² error {worst_x:.1e} of the \
-         largest), {infeasible} infeasible in both"
+         largest), {infeasible} infeasible in both. Against Clarabel's optimum: the reference \
+         within {worst_gap:.1e} where it met no steep top; {steep} tables with one, where it is \
+         slower by up to {:.1} % or at rest on a whole segment ({rests}), and the solver within \
+         {worst_optimum:.1e}",
+        100.0 * worst_greedy_gap
     );
     // Both outcomes are exercised.
     assert!(
-        solved >= 1000 && infeasible >= 50,
-        "{solved} solved, {infeasible} infeasible"
+        solved >= 2000 && infeasible >= 100 && steep >= 5,
+        "{solved} solved, {infeasible} infeasible, {steep} steep"
     );
 }

@@ -3,6 +3,7 @@
 
 use super::blame::Blame;
 use super::curve::Curve;
+use super::optimum::steep;
 use super::stage::Stage;
 use super::{Controllable, Forward, Method, Problem};
 use crate::error::RetimeError;
@@ -52,7 +53,8 @@ pub(super) fn backward(
     Ok(Backward { sets, at_hi })
 }
 
-/// From `ṡ(start)²`, the largest `s̈` on each stage that stays within the backward bounds.
+/// From `ṡ(start)²`, the largest `s̈` on each stage that stays within the backward bounds;
+/// `steep` notes whether a stage after the first has a steep top there ([`steep`]).
 pub(super) fn forward(
     stage: &mut Stage,
     backward: &Backward,
@@ -66,6 +68,10 @@ pub(super) fn forward(
         let x = profile.x[i];
         let known = backward.at_hi[i].filter(|_| x == sets.hi[i]);
         let (u, x_next) = forward_step(stage, sets, i, next, x, known, blame)?;
+        if i > 0 && !profile.steep {
+            let delta = stage.grid[next] - stage.grid[i];
+            profile.steep = steep(&stage.fill(i, next, sets.lo[next], sets.hi[next]), x, delta);
+        }
         profile.record(stage.grid, i, next, u, 0.0, x_next);
     }
     Ok(profile)

@@ -34,6 +34,7 @@ mod blame;
 mod constant;
 mod curve;
 mod linear;
+mod optimum;
 mod stage;
 mod switches;
 
@@ -114,6 +115,11 @@ pub struct Profile {
     /// one constant `s⃛` along them (third-order profiles, `docs/method.md` §10; 0: none);
     /// their `u` and `slope` still give `s̈` at the ends of each.
     pub rest_phases: [usize; 2],
+    /// Whether the greedy forward pass met a steep top (`docs/method.md` §7), where the
+    /// discretisation's optimum can be faster than it: solved for with
+    /// [`crate::Retimer::set_optimal`], only reported without (constant `s̈`; with a linear
+    /// `s̈`, `false`: its forward pass is not checked).
+    pub steep: bool,
 }
 
 impl Profile {
@@ -139,9 +145,12 @@ struct Problem<'a> {
     method: Method,
     between: Option<&'a Between>,
     discontinuities: &'a [usize],
+    optimal: bool,
 }
 
-/// Solves for the time-optimal profile from `ṡ(start)² = x_start` to `ṡ(end)² = x_end`.
+/// Solves for the time-optimal profile from `ṡ(start)² = x_start` to `ṡ(end)² = x_end` with
+/// `scheme`; `optimal`: where a constant-`s̈` forward pass meets a steep top, the
+/// discretisation's optimum by a cone program (`optimum`) instead of the greedy profile.
 ///
 /// Dynamic singularities: where a row's `a` changes sign and its `ṡ²` cap there binds the profile,
 /// the time-optimal `s̈` grows without bound (like `|s − s*|^(k−1)`, `0 < k < 1`). There the
@@ -152,10 +161,9 @@ struct Problem<'a> {
 pub fn solve(
     table: &RowTable,
     grid: &[f64],
-    x_start: f64,
-    x_end: f64,
+    [x_start, x_end]: [f64; 2],
     method: Method,
-    scheme: Scheme,
+    (scheme, optimal): (Scheme, bool),
     discontinuities: &[usize],
 ) -> Result<Profile, RetimeError> {
     let mut compiled = StageLines::new(table, grid);
@@ -173,6 +181,7 @@ pub fn solve(
         method,
         between: between.as_ref(),
         discontinuities,
+        optimal: optimal && scheme == Scheme::ConstantSdd,
     };
     let all: Vec<usize> = (0..grid.len()).collect();
     let first = solve_on_nodes(&problem, &mut compiled, &all)?;
@@ -248,6 +257,9 @@ struct Forward {
     x: Vec<f64>,
     u: Vec<f64>,
     slope: Vec<f64>,
+    /// Whether a stage has a steep top at the profile (`optimum::steep`), where the greedy
+    /// pass may not be the optimum.
+    steep: bool,
 }
 
 impl Forward {
@@ -260,6 +272,7 @@ impl Forward {
             x,
             u: vec![0.0; n],
             slope: vec![0.0; n],
+            steep: false,
         }
     }
 
@@ -326,7 +339,18 @@ fn passes(p: &Problem, stage: &mut Stage, blame: &Blame) -> Result<Profile, Reti
             let backward = constant::backward(p, stage, &mut curve, blame)?;
             let mvc = complete(curve, stage, blame)?;
             check_start(p.x_start, &backward.sets, blame)?;
-            let forward = constant::forward(stage, &backward, p.x_start, blame)?;
+            let mut forward = constant::forward(stage, &backward, p.x_start, blame)?;
+            if forward.steep && p.optimal {
+                let sets = &backward.sets;
+                let optimal = optimum::optimal(stage, sets, &forward, p.x_start, p.x_end, blame);
+                let time = |f: &Forward| optimum::duration(p.grid, blame.nodes, &f.x);
+                if let Some(optimal) = optimal.filter(|o| time(o) < time(&forward)) {
+                    forward = Forward {
+                        steep: true,
+                        ..optimal
+                    };
+                }
+            }
             (forward, mvc)
         }
         Some(between) => {
@@ -359,6 +383,7 @@ fn passes(p: &Problem, stage: &mut Stage, blame: &Blame) -> Result<Profile, Reti
         mvc,
         switch_points,
         rest_phases: [0; 2],
+        steep: profile.steep,
     })
 }
 

@@ -1,0 +1,233 @@
+//! The time-optimal profile of the constant-`s̈` discretisation where the greedy forward pass
+//! may miss it (`docs/method.md` §7, "When the forward pass is the optimum").
+//!
+//! From `x_i = ṡ_i²` a stage reaches at most `y(x_i) = x_i + 2 Δ β(x_i)`. Where an upper line
+//! steeper than `−1 / 2Δ` binds just left of the greedy `x_i` (a *steep top*), `y` falls as
+//! `x_i` grows and a lower `x_i` can be faster overall. The discretisation is then solved as
+//! the convex program it is, `min Σ 2 Δ_k / (√x_k + √x_{k+1})` over the stages' lines, a
+//! second-order cone program on Clarabel; a forward pass follows its profile within each
+//! stage's exact bounds on `s̈`, so the result satisfies the rows as the greedy one does.
+
+use super::blame::Blame;
+use super::constant::forward_step;
+use super::stage::Stage;
+use super::{Controllable, Forward};
+use crate::feasible::{u_range, upper_left, Line, Lines};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+/// Whether the stage `lines` (of length `delta`) has a steep top at `x`: an upper line
+/// binding just left of `x` with `1 + 2 Δ slope < 0`.
+pub(super) fn steep(lines: &Lines, x: f64, delta: f64) -> bool {
+    let (_, slope) = upper_left(lines, x);
+    1.0 + 2.0 * delta * slope < -1e-9
+}
+
+/// `Σ 2 Δ / (√x_i + √x_next)` over the nodes.
+pub(super) fn duration(grid: &[f64], nodes: &[usize], x: &[f64]) -> f64 {
+    nodes
+        .windows(2)
+        .map(|w| 2.0 * (grid[w[1]] - grid[w[0]]) / (x[w[0]].sqrt() + x[w[1]].sqrt()))
+        .sum()
+}
+
+/// The optimum's profile followed from `x_start` within the backward bounds, or `None` if
+/// Clarabel does not solve the program or the profile cannot be followed.
+pub(super) fn optimal(
+    stage: &mut Stage,
+    sets: &Controllable,
+    greedy: &Forward,
+    x_start: f64,
+    x_end: f64,
+    blame: &Blame,
+) -> Option<Forward> {
+    let target = cone_program(stage, sets, greedy, x_end, blame.nodes)?;
+    let mut profile = Forward::starting_at(sets, x_start);
+    for (k, w) in blame.nodes.windows(2).enumerate() {
+        let (i, next) = (w[0], w[1]);
+        let (x, delta) = (profile.x[i], stage.grid[next] - stage.grid[i]);
+        let (u_hi, _) = forward_step(stage, sets, i, next, x, None, blame).ok()?;
+        let (lo, hi) = (sets.lo[next], sets.hi[next]);
+        let (u_lo, _, _) = u_range(&stage.fill(i, next, lo, hi), x);
+        let u = ((target[k + 1] - x) / (2.0 * delta)).max(u_lo).min(u_hi);
+        let x_next = (x + 2.0 * delta * u).clamp(lo, hi).max(0.0);
+        profile.record(
+            stage.grid,
+            i,
+            next,
+            (x_next - x) / (2.0 * delta),
+            0.0,
+            x_next,
+        );
+    }
+    Some(profile)
+}
+
+/// The optimum's `ṡ²` at the nodes, by Clarabel. Variables `x_k`, `c_k ≤ √x_k` and `d_k ≥
+/// 1 / (c_k + c_{k+1})`, `x` scaled by the greedy profile's largest and the weights `2 Δ_k`
+/// by the path's length; each stage line `u ≤ σ x_i + γ` (or `≥`) is, with
+/// `u = (x_next − x_i) / 2Δ`, the row `x_next − (1 + 2 Δ σ) x_i ≤ 2 Δ γ`, scaled to unit size.
+fn cone_program(
+    stage: &mut Stage,
+    sets: &Controllable,
+    greedy: &Forward,
+    x_end: f64,
+    nodes: &[usize],
+) -> Option<Vec<f64>> {
+    let m = nodes.len() - 1;
+    let scale = greedy.x.iter().copied().fold(0.0, f64::max);
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    let (xv, cv, dv) = (|k: usize| k, |k: usize| m + 1 + k, |k: usize| 2 * m + 2 + k);
+    let width = 3 * m + 2;
+    let mut rows = Rows::default();
+    let x_start = greedy.x[0];
+    rows.push(&[(xv(0), 1.0)], x_start / scale);
+    rows.push(&[(xv(m), 1.0)], x_end / scale);
+    // ṡ at the ends too: ṡ² = ε at rest is ṡ = √ε.
+    rows.push(&[(cv(0), 1.0)], (x_start / scale).sqrt());
+    rows.push(&[(cv(m), 1.0)], (x_end / scale).sqrt());
+    let equalities = rows.b.len();
+    let grid = stage.grid;
+    let mut envelope = Vec::new();
+    for (k, w) in nodes.windows(2).enumerate() {
+        let (i, next) = (w[0], w[1]);
+        let delta = grid[next] - grid[i];
+        let lines = stage.fill(i, next, sets.lo[next], sets.hi[next]);
+        let (lo, hi) = (sets.lo[i].max(0.0), sets.hi[i]);
+        for (side, set) in [(1.0, lines.upper), (-1.0, lines.lower)] {
+            envelope.clear();
+            bounding(set, side, lo, hi, &mut envelope);
+            for l in &envelope {
+                let tilt = 1.0 + 2.0 * delta * l.slope;
+                let size = tilt.abs().max(1.0);
+                let rhs = side * 2.0 * delta * l.intercept / scale / size;
+                if rhs.is_finite() {
+                    let terms = [(xv(k + 1), side / size), (xv(k), -side * tilt / size)];
+                    rows.push(&terms, rhs);
+                }
+            }
+        }
+        if lines.x.hi.is_finite() {
+            rows.push(&[(xv(k), 1.0)], lines.x.hi / scale);
+        }
+        if lines.x.lo > 0.0 && lines.x.lo.is_finite() {
+            rows.push(&[(xv(k), -1.0)], -lines.x.lo / scale);
+        }
+    }
+    let inequalities = rows.b.len() - equalities;
+    // c_k² ≤ x_k (so x_k ≥ 0): (x_k + ½, x_k − ½, √2 c_k) in the second-order cone.
+    for k in 0..=m {
+        rows.push(&[(xv(k), -1.0)], 0.5);
+        rows.push(&[(xv(k), -1.0)], -0.5);
+        rows.push(&[(cv(k), -std::f64::consts::SQRT_2)], 0.0);
+    }
+    // d_k w ≥ 1, w = c_k + c_{k+1}: (d_k + w, d_k − w, 2) in the second-order cone.
+    for k in 0..m {
+        rows.push(&[(dv(k), -1.0), (cv(k), -1.0), (cv(k + 1), -1.0)], 0.0);
+        rows.push(&[(dv(k), -1.0), (cv(k), 1.0), (cv(k + 1), 1.0)], 0.0);
+        rows.push(&[], 2.0);
+    }
+    let length = grid[nodes[m]] - grid[nodes[0]];
+    let mut q = vec![0.0; width];
+    for (k, w) in nodes.windows(2).enumerate() {
+        q[dv(k)] = 2.0 * (grid[w[1]] - grid[w[0]]) / length;
+    }
+    let mut cones = vec![
+        SupportedConeT::ZeroConeT(equalities),
+        SupportedConeT::NonnegativeConeT(inequalities),
+    ];
+    cones.extend((0..2 * m + 1).map(|_| SupportedConeT::SecondOrderConeT(3)));
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-9)
+        .max_iter(200)
+        .build()
+        .ok()?;
+    let a = rows.matrix(width);
+    let p = CscMatrix::zeros((width, width));
+    let mut solver = DefaultSolver::new(&p, &q, &a, &rows.b, &cones, settings).ok()?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Some(
+            solver.solution.x[..=m]
+                .iter()
+                .map(|v| scale * v.max(0.0))
+                .collect(),
+        ),
+        _ => None,
+    }
+}
+
+/// Rows `A z + s = b` of the cone program, as sparse terms.
+#[derive(Default)]
+struct Rows {
+    terms: Vec<(usize, usize, f64)>,
+    b: Vec<f64>,
+}
+
+impl Rows {
+    fn push(&mut self, terms: &[(usize, f64)], rhs: f64) {
+        let row = self.b.len();
+        self.terms.extend(terms.iter().map(|&(c, v)| (row, c, v)));
+        self.b.push(rhs);
+    }
+
+    /// `A` in compressed columns.
+    fn matrix(&mut self, width: usize) -> CscMatrix<f64> {
+        self.terms.sort_by_key(|&(r, c, _)| (c, r));
+        let mut colptr = vec![0; width + 1];
+        for &(_, c, _) in &self.terms {
+            colptr[c + 1] += 1;
+        }
+        for c in 0..width {
+            colptr[c + 1] += colptr[c];
+        }
+        let rowval = self.terms.iter().map(|t| t.0).collect();
+        let nzval = self.terms.iter().map(|t| t.2).collect();
+        CscMatrix::new(self.b.len(), width, colptr, rowval, nzval)
+    }
+}
+
+/// The lines of `set` that bound `u` somewhere on `lo ≤ x ≤ hi`, pushed to `out`: the lower
+/// envelope of the upper lines (`side = 1`) or the upper envelope of the lower ones
+/// (`side = −1`), walked from `lo` one breakpoint at a time. The others cannot bind.
+fn bounding(set: &[Line], side: f64, lo: f64, hi: f64, out: &mut Vec<Line>) {
+    // On side · line the envelope is the least: moving right, the next line has less slope.
+    let value = |l: &Line, x: f64| side * (l.slope * x + l.intercept);
+    let slope = |l: &Line| side * l.slope;
+    let least = |x: f64| {
+        set.iter().min_by(|p, q| {
+            let by_value = value(p, x).total_cmp(&value(q, x));
+            by_value.then(slope(p).total_cmp(&slope(q)))
+        })
+    };
+    let Some(mut active) = least(lo) else {
+        return;
+    };
+    let mut x = lo;
+    for _ in 0..set.len() {
+        out.push(*active);
+        let mut next: Option<(f64, &Line)> = None;
+        for l in set.iter().filter(|l| slope(l) < slope(active)) {
+            let crossing = (value(l, 0.0) - value(active, 0.0)) / (slope(active) - slope(l));
+            let crossing = crossing.max(x);
+            let better = match next {
+                None => true,
+                Some((at, best)) => crossing < at || (crossing == at && slope(l) < slope(best)),
+            };
+            if better {
+                next = Some((crossing, l));
+            }
+        }
+        match next {
+            Some((at, l)) if at <= hi => (x, active) = (at, l),
+            _ => return,
+        }
+    }
+}
