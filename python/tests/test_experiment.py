@@ -125,6 +125,10 @@ def test_limits_between_grid_points_on_the_demo_motion():
     assert held["verified"] and held["hold_between"], held
     assert held["zmp_margin"] >= -2e-4 and held["margin"] >= -8e-4, held
     assert free["duration"] <= held["duration"] <= free["duration"] * 1.001
+    # The discretisation's optimum: the same verification, 0.06 % shorter (docs/experiment.md).
+    optimal, _, _ = experiment.retime(ref, "P2", "exact", False, cache=cache, optimal=True)
+    assert optimal["verified"] and optimal["optimal"] and free["steep"], optimal
+    assert free["duration"] * 0.998 <= optimal["duration"] < free["duration"] * (1 - 1e-4)
 
 
 def test_demo_command_end_to_end(tmp_path):
@@ -195,9 +199,10 @@ def test_demo_stairs_scene_command(tmp_path):
     assert (out / "phase_stairs_kino4_P1_exact_windows.png").stat().st_size > 1000
     done = subprocess.run(base + ["--robots", "g1"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1 and "laid out for kino4 alone" in done.stderr
-    linear = [sys.executable, "-m", "kinoretime", "demo", "--hold-between", "--sdd", "linear"]
-    done = subprocess.run(linear, capture_output=True, text=True, timeout=60)
-    assert done.returncode == 1 and "constant s̈ per segment only" in done.stderr
+    for flag in ("--hold-between", "--optimal"):
+        linear = [sys.executable, "-m", "kinoretime", "demo", flag, "--sdd", "linear"]
+        done = subprocess.run(linear, capture_output=True, text=True, timeout=60)
+        assert done.returncode == 1 and "constant s̈ per segment only" in done.stderr
 
 
 def test_retime_command_on_a_user_motion(tmp_path, short_reference):

@@ -231,3 +231,82 @@ fn bounding(set: &[Line], side: f64, lo: f64, hi: f64, out: &mut Vec<Line>) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::feasible::{LineBuffer, Row};
+
+    /// SplitMix64, uniform in `[lo, hi)`.
+    fn uniform(state: &mut u64, lo: f64, hi: f64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        lo + (hi - lo) * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The bounding lines give the same envelope as all lines, at every `x` of the interval
+    /// (its ends, 200 points between and every crossing of two lines inside).
+    #[test]
+    fn the_bounding_lines_keep_the_envelope() {
+        let mut state = 7;
+        for case in 0..2000 {
+            let count = 1 + case % 40;
+            let rows: Vec<Row> = (0..count)
+                .map(|_| {
+                    let a = uniform(&mut state, -1.0, 1.0);
+                    let a = if a.abs() < 0.05 { 0.5 } else { a };
+                    let b = uniform(&mut state, -3.0, 3.0);
+                    // Some lines repeated or parallel, as stages' rows are.
+                    let b = if case % 7 == 0 { b.round() } else { b };
+                    Row::new(a, b, uniform(&mut state, -5.0, 1.0))
+                })
+                .collect();
+            let buffer = LineBuffer::of(&rows);
+            let (lo, hi) = (uniform(&mut state, 0.0, 2.0), uniform(&mut state, 2.0, 9.0));
+            for (side, set) in [(1.0, &buffer.upper), (-1.0, &buffer.lower)] {
+                let mut kept = Vec::new();
+                bounding(set, side, lo, hi, &mut kept);
+                let envelope = |lines: &[Line], x: f64| {
+                    let values = lines.iter().map(|l| side * (l.slope * x + l.intercept));
+                    values.fold(f64::INFINITY, f64::min)
+                };
+                let mut xs: Vec<f64> = (0..=200)
+                    .map(|k| lo + (hi - lo) * k as f64 / 200.0)
+                    .collect();
+                for p in set.iter() {
+                    for q in set.iter().filter(|q| q.slope != p.slope) {
+                        let x = (q.intercept - p.intercept) / (p.slope - q.slope);
+                        if lo < x && x < hi {
+                            xs.push(x);
+                        }
+                    }
+                }
+                for x in xs {
+                    let (all, some) = (envelope(set, x), envelope(&kept, x));
+                    let scale = 1.0 + all.abs() + x.abs() * 3.0;
+                    assert!(
+                        all == some || (all - some).abs() <= 1e-12 * scale,
+                        "case {case} side {side}: {some} against {all} at x = {x}"
+                    );
+                }
+                assert!(kept.len() <= set.len());
+            }
+        }
+    }
+
+    /// A narrow top: `u ≤ 1 − 10 x` binds at `x = 0.09` on a segment of length 0.1 (1 + 2 Δ
+    /// slope = −1 < 0), and not once `u ≤ 0.2 − x` binds instead (1 + 2 Δ slope = 0.8).
+    #[test]
+    fn a_steep_top_is_one_whose_binding_line_falls_faster_than_minus_one_over_two_delta() {
+        let rows = [Row::new(1.0, 10.0, -1.0), Row::new(1.0, 1.0, -0.2)];
+        let buffer = LineBuffer::of(&rows);
+        // At x = 0.09: 1 − 0.9 = 0.1 against 0.2 − 0.09 = 0.11: the steep line binds.
+        assert!(steep(&buffer.lines(), 0.09, 0.1));
+        // At x = 0.05: 0.5 against 0.15: the shallow line binds.
+        assert!(!steep(&buffer.lines(), 0.05, 0.1));
+        // On a segment of 0.01 the same line is not steep (1 + 2 Δ slope = 0.8).
+        assert!(!steep(&buffer.lines(), 0.09, 0.01));
+    }
+}
