@@ -364,18 +364,17 @@ pub fn extremes(lines: &Lines, x: f64) -> Extremes {
     )
 }
 
-/// The largest `u` at `x`, β (infinite without upper lines), and the slope `dβ/dx` just left
-/// of `x`: the largest slope among the upper lines within round-off of β there.
-pub fn upper_left(lines: &Lines, x: f64) -> (f64, f64) {
+/// The slope `dβ/dx` just left of `x` of the largest `u`, β, at `x`: the largest slope among
+/// the upper lines within round-off of β there (−∞ without upper lines).
+pub fn upper_slope_left(lines: &Lines, x: f64) -> f64 {
     let beta = extreme(lines.upper, x, f64::INFINITY, min);
     let tie = 1e-13 * (1.0 + beta.abs());
-    let slope = lines
+    lines
         .upper
         .iter()
         .filter(|l| l.at(x) <= beta + tie)
         .map(|l| l.slope)
-        .fold(f64::NEG_INFINITY, f64::max);
-    (beta, slope)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// The extreme (`pick` of two) of `set`'s lines at `x`, `none` if there are none, in four

@@ -12,7 +12,7 @@ use super::blame::Blame;
 use super::constant::forward_step;
 use super::stage::Stage;
 use super::{Controllable, Forward};
-use crate::feasible::{u_range, upper_left, Line, Lines};
+use crate::feasible::{u_range, upper_slope_left, Line, Lines};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -21,8 +21,7 @@ use clarabel::solver::{
 /// Whether the stage `lines` (of length `delta`) has a steep top at `x`: an upper line
 /// binding just left of `x` with `1 + 2 Δ slope < 0`.
 pub(super) fn steep(lines: &Lines, x: f64, delta: f64) -> bool {
-    let (_, slope) = upper_left(lines, x);
-    1.0 + 2.0 * delta * slope < -1e-9
+    1.0 + 2.0 * delta * upper_slope_left(lines, x) < -1e-9
 }
 
 /// `Σ 2 Δ / (√x_i + √x_next)` over the nodes.
