@@ -153,7 +153,7 @@ impl Retimer {
     /// ([`Profile::steep`]), a second-order cone program on Clarabel, whose profile a forward
     /// pass then follows within every stage's bounds (`docs/method.md` §7). Shorter there (on
     /// the stairs scene's P2 by 4 %), and a problem whose greedy profile rests on a whole
-    /// segment can be solved; at the cost of the program (tens of times the solve on a
+    /// segment can be solved; at the cost of the program (7–23 times the solve on a
     /// humanoid at N = 1000). [`Retimer::solve`] refuses it with [`Scheme::LinearSdd`].
     pub fn set_optimal(&mut self, on: bool) {
         self.optimal = on;

@@ -64,10 +64,13 @@ pub(super) fn optimal(
     Some(profile)
 }
 
-/// The optimum's `ṡ²` at the nodes, by Clarabel. Variables `x_k`, `c_k ≤ √x_k` and `d_k ≥
-/// 1 / (c_k + c_{k+1})`, `x` scaled by the greedy profile's largest and the weights `2 Δ_k`
-/// by the path's length; each stage line `u ≤ σ x_i + γ` (or `≥`) is, with
-/// `u = (x_next − x_i) / 2Δ`, the row `x_next − (1 + 2 Δ σ) x_i ≤ 2 Δ γ`, scaled to unit size.
+/// The optimum's `ṡ²` at the nodes, by Clarabel. Variables `x_k` and `c_k ≤ √x_k` at the
+/// nodes inside (the ends' are known: a variable held at rest would leave the cones no
+/// interior) and `d_k ≥ 1 / (c_k + c_{k+1})` on each stage, minimising `Σ 2 Δ_k d_k`; each
+/// scaled by a node's `x̄_k` (`x_k` by `x̄_k`, `c_k` by `√x̄_k`, `d_k` by its stage's
+/// `1 / (√x̄_k + √x̄_{k+1})`, the weights by the stages' times at `x̄`). Each stage line
+/// `u ≤ σ x_i + γ` (or `≥`) is, with `u = (x_next − x_i) / 2Δ`, the row
+/// `x_next − (1 + 2 Δ σ) x_i ≤ 2 Δ γ`, scaled to unit size.
 fn cone_program(
     stage: &mut Stage,
     sets: &Controllable,
@@ -76,20 +79,31 @@ fn cone_program(
     nodes: &[usize],
 ) -> Option<Vec<f64>> {
     let m = nodes.len() - 1;
-    let scale = greedy.x.iter().copied().fold(0.0, f64::max);
-    if !(scale > 0.0 && scale.is_finite()) {
+    let top = greedy.x.iter().copied().fold(0.0, f64::max);
+    if !(top > 0.0 && top.is_finite()) {
         return None;
     }
-    let (xv, cv, dv) = (|k: usize| k, |k: usize| m + 1 + k, |k: usize| 2 * m + 2 + k);
-    let width = 3 * m + 2;
+    if m == 1 {
+        return Some(vec![greedy.x[0], x_end]);
+    }
+    // The scale of node k's x: its controllable set's top, within [1e-3, 1] of the greedy
+    // profile's largest (the greedy profile's own x, which can stop, left Clarabel 1 % from
+    // the optimum on the stairs; one scale for all took twice the iterations).
+    let x_bar: Vec<f64> = nodes
+        .iter()
+        .map(|&i| sets.hi[i].clamp(1e-3 * top, top))
+        .collect();
+    let ends = [greedy.x[0] / x_bar[0], x_end / x_bar[m]];
+    // Node k's x and c: a variable inside, the known value at the ends.
+    let x_of = |k: usize| match k {
+        0 => Err(ends[0]),
+        k if k == m => Err(ends[1]),
+        k => Ok(k - 1),
+    };
+    let c_of = |k: usize| x_of(k).map(|v| m - 1 + v).map_err(f64::sqrt);
+    let d_of = |k: usize| 2 * (m - 1) + k;
+    let width = 3 * m - 2;
     let mut rows = Rows::default();
-    let x_start = greedy.x[0];
-    rows.push(&[(xv(0), 1.0)], x_start / scale);
-    rows.push(&[(xv(m), 1.0)], x_end / scale);
-    // ṡ at the ends too: ṡ² = ε at rest is ṡ = √ε.
-    rows.push(&[(cv(0), 1.0)], (x_start / scale).sqrt());
-    rows.push(&[(cv(m), 1.0)], (x_end / scale).sqrt());
-    let equalities = rows.b.len();
     let grid = stage.grid;
     let mut envelope = Vec::new();
     for (k, w) in nodes.windows(2).enumerate() {
@@ -101,45 +115,51 @@ fn cone_program(
             envelope.clear();
             bounding(set, side, lo, hi, &mut envelope);
             for l in &envelope {
-                let tilt = 1.0 + 2.0 * delta * l.slope;
-                let size = tilt.abs().max(1.0);
-                let rhs = side * 2.0 * delta * l.intercept / scale / size;
+                let (a, b) = (x_bar[k + 1], -(1.0 + 2.0 * delta * l.slope) * x_bar[k]);
+                let size = a.abs().max(b.abs());
+                let rhs = side * 2.0 * delta * l.intercept / size;
                 if rhs.is_finite() {
-                    let terms = [(xv(k + 1), side / size), (xv(k), -side * tilt / size)];
+                    let terms = [(x_of(k + 1), side * a / size), (x_of(k), side * b / size)];
                     rows.push(&terms, rhs);
                 }
             }
         }
         if lines.x.hi.is_finite() {
-            rows.push(&[(xv(k), 1.0)], lines.x.hi / scale);
+            rows.push(&[(x_of(k), 1.0)], lines.x.hi / x_bar[k]);
         }
         if lines.x.lo > 0.0 && lines.x.lo.is_finite() {
-            rows.push(&[(xv(k), -1.0)], -lines.x.lo / scale);
+            rows.push(&[(x_of(k), -1.0)], -lines.x.lo / x_bar[k]);
         }
     }
-    let inequalities = rows.b.len() - equalities;
+    let inequalities = rows.b.len();
     // c_k² ≤ x_k (so x_k ≥ 0): (x_k + ½, x_k − ½, √2 c_k) in the second-order cone.
-    for k in 0..=m {
-        rows.push(&[(xv(k), -1.0)], 0.5);
-        rows.push(&[(xv(k), -1.0)], -0.5);
-        rows.push(&[(cv(k), -std::f64::consts::SQRT_2)], 0.0);
+    for k in 1..m {
+        rows.push(&[(x_of(k), -1.0)], 0.5);
+        rows.push(&[(x_of(k), -1.0)], -0.5);
+        rows.push(&[(c_of(k), -std::f64::consts::SQRT_2)], 0.0);
     }
-    // d_k w ≥ 1, w = c_k + c_{k+1}: (d_k + w, d_k − w, 2) in the second-order cone.
+    // d_k w ≥ 1, w = ω_k c_k + (1 − ω_k) c_{k+1} (ω_k the share of √x̄_k in the stage's sum):
+    // (d_k + w, d_k − w, 2) in the second-order cone.
+    let root: Vec<f64> = x_bar.iter().map(|x| x.sqrt()).collect();
     for k in 0..m {
-        rows.push(&[(dv(k), -1.0), (cv(k), -1.0), (cv(k + 1), -1.0)], 0.0);
-        rows.push(&[(dv(k), -1.0), (cv(k), 1.0), (cv(k + 1), 1.0)], 0.0);
+        let d = Ok(d_of(k));
+        let share = root[k] / (root[k] + root[k + 1]);
+        let (c0, c1) = ((c_of(k), share), (c_of(k + 1), 1.0 - share));
+        rows.push(&[(d, -1.0), (c0.0, -c0.1), (c1.0, -c1.1)], 0.0);
+        rows.push(&[(d, -1.0), (c0.0, c0.1), (c1.0, c1.1)], 0.0);
         rows.push(&[], 2.0);
     }
-    let length = grid[nodes[m]] - grid[nodes[0]];
+    // The stages' times at x̄, as the weights of the d_k (their sum is 1).
+    let times: Vec<f64> = (0..m)
+        .map(|k| 2.0 * (grid[nodes[k + 1]] - grid[nodes[k]]) / (root[k] + root[k + 1]))
+        .collect();
+    let total: f64 = times.iter().sum();
     let mut q = vec![0.0; width];
-    for (k, w) in nodes.windows(2).enumerate() {
-        q[dv(k)] = 2.0 * (grid[w[1]] - grid[w[0]]) / length;
+    for (k, t) in times.iter().enumerate() {
+        q[d_of(k)] = t / total;
     }
-    let mut cones = vec![
-        SupportedConeT::ZeroConeT(equalities),
-        SupportedConeT::NonnegativeConeT(inequalities),
-    ];
-    cones.extend((0..2 * m + 1).map(|_| SupportedConeT::SecondOrderConeT(3)));
+    let mut cones = vec![SupportedConeT::NonnegativeConeT(inequalities)];
+    cones.extend((0..2 * m - 1).map(|_| SupportedConeT::SecondOrderConeT(3)));
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .tol_gap_abs(1e-10)
@@ -152,15 +172,19 @@ fn cone_program(
     let p = CscMatrix::zeros((width, width));
     let mut solver = DefaultSolver::new(&p, &q, &a, &rows.b, &cones, settings).ok()?;
     solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Some(
-            solver.solution.x[..=m]
-                .iter()
-                .map(|v| scale * v.max(0.0))
-                .collect(),
-        ),
-        _ => None,
+    if !matches!(
+        solver.solution.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) {
+        return None;
     }
+    let inside = (0..m - 1).map(|v| x_bar[v + 1] * solver.solution.x[v].max(0.0));
+    Some(
+        std::iter::once(greedy.x[0])
+            .chain(inside)
+            .chain([x_end])
+            .collect(),
+    )
 }
 
 /// Rows `A z + s = b` of the cone program, as sparse terms.
@@ -171,9 +195,20 @@ struct Rows {
 }
 
 impl Rows {
-    fn push(&mut self, terms: &[(usize, f64)], rhs: f64) {
+    /// The row `Σ v z_c ≤ rhs` (as `A z + s = b`): a term is a variable's column `Ok(c)` or a
+    /// known value `Err(z)`, moved to the right side. A row of known values alone (the start's
+    /// own bounds on `ṡ²`) is left out; one with no terms is a cone's constant entry.
+    fn push(&mut self, terms: &[(Result<usize, f64>, f64)], mut rhs: f64) {
+        if !terms.is_empty() && terms.iter().all(|t| t.0.is_err()) {
+            return;
+        }
         let row = self.b.len();
-        self.terms.extend(terms.iter().map(|&(c, v)| (row, c, v)));
+        for &(at, v) in terms {
+            match at {
+                Ok(c) => self.terms.push((row, c, v)),
+                Err(z) => rhs -= v * z,
+            }
+        }
         self.b.push(rhs);
     }
 
