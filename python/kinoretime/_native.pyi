@@ -339,7 +339,7 @@ class Retimer:
         limit). ``optimal=True`` (constant ``s̈``): where the greedy forward pass meets a steep
         top (``Retimed.steep``), the exact optimum of the discretisation instead, by a
         second-order cone program on Clarabel (shorter, at the cost of the program: see
-        ``docs/method.md`` §7)."""
+        ``docs/method.md`` §7; ``SolverError`` where the program fails)."""
 
 class Retimed:
     """A retimed motion."""

@@ -149,12 +149,14 @@ impl Retimer {
     }
 
     /// Whether a solve with a constant `s̈` finds the exact optimum of its discretisation
-    /// where the greedy forward pass may miss it (off unless set): where a stage's top is steep
-    /// ([`Profile::steep`]), a second-order cone program on Clarabel, whose profile a forward
-    /// pass then follows within every stage's bounds (`docs/method.md` §7). Shorter there (on
-    /// the stairs scene's P2 by 4 %), and a problem whose greedy profile rests on a whole
-    /// segment can be solved; at the cost of the program (7–23 times the solve on a
-    /// humanoid at N = 1000). [`Retimer::solve`] refuses it with [`Scheme::LinearSdd`].
+    /// where the greedy forward pass may miss it (off unless set): where a stage's top is
+    /// steep ([`crate::Profile::steep`]), a second-order cone program on Clarabel, whose
+    /// profile a forward pass then follows within every stage's bounds (`docs/method.md` §7).
+    /// Shorter there (on the stairs scene's P2 by 4 %), and a problem whose greedy profile
+    /// rests on a whole segment can be solved; at the cost of the program (7–23 times the
+    /// solve on a humanoid at N = 1000). Where the program fails, the solve returns
+    /// [`RetimeError::Solver`] (solve without it for the greedy profile). [`Retimer::solve`]
+    /// refuses it with [`Scheme::LinearSdd`].
     pub fn set_optimal(&mut self, on: bool) {
         self.optimal = on;
     }
@@ -343,8 +345,11 @@ impl Retimer {
             // Every jerk-limited timing crawls through a stop of the second-order profile inside
             // the path (`docs/method.md` §10); where the greedy pass met a steep top, the
             // optimum may not stop there (§7).
+            // (Where the optimum's program fails, the greedy profile stays.)
             if !self.optimal && second_order.steep && stops_inside(&second_order.x) {
-                second_order = second(true)?;
+                if let Ok(optimal) = second(true) {
+                    second_order = optimal;
+                }
             }
             let second = second_order;
             let sampled = SampledPath::new(self.path.as_ref(), &self.grid);

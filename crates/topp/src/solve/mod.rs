@@ -342,9 +342,11 @@ fn passes(p: &Problem, stage: &mut Stage, blame: &Blame) -> Result<Profile, Reti
             let mut forward = constant::forward(stage, &backward, p.x_start, blame)?;
             if forward.steep && p.optimal {
                 let sets = &backward.sets;
-                let optimal = optimum::optimal(stage, sets, &forward, p.x_start, p.x_end, blame);
+                let optimal = optimum::optimal(stage, sets, &forward, p.x_start, p.x_end, blame)
+                    .map_err(|(s, detail)| RetimeError::Solver { s, detail })?;
+                // Where the greedy profile is the optimum all the same, it is kept as it is.
                 let time = |f: &Forward| optimum::duration(p.grid, blame.nodes, &f.x);
-                if let Some(optimal) = optimal.filter(|o| time(o) < time(&forward)) {
+                if time(&optimal) < time(&forward) {
                     forward = Forward {
                         steep: true,
                         ..optimal

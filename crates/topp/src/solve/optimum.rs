@@ -32,8 +32,8 @@ pub(super) fn duration(grid: &[f64], nodes: &[usize], x: &[f64]) -> f64 {
         .sum()
 }
 
-/// The optimum's profile followed from `x_start` within the backward bounds, or `None` if
-/// Clarabel does not solve the program or the profile cannot be followed.
+/// The optimum's profile followed from `x_start` within the backward bounds, or why not: the
+/// `s` where it could not be followed, if that is why, and what went wrong.
 pub(super) fn optimal(
     stage: &mut Stage,
     sets: &Controllable,
@@ -41,13 +41,16 @@ pub(super) fn optimal(
     x_start: f64,
     x_end: f64,
     blame: &Blame,
-) -> Option<Forward> {
-    let target = cone_program(stage, sets, greedy, x_end, blame.nodes)?;
+) -> Result<Forward, (Option<f64>, String)> {
+    let target = cone_program(stage, sets, greedy, x_end, blame.nodes).map_err(|e| (None, e))?;
     let mut profile = Forward::starting_at(sets, x_start);
     for (k, w) in blame.nodes.windows(2).enumerate() {
         let (i, next) = (w[0], w[1]);
         let (x, delta) = (profile.x[i], stage.grid[next] - stage.grid[i]);
-        let (u_hi, _) = forward_step(stage, sets, i, next, x, None, blame).ok()?;
+        let (u_hi, _) = forward_step(stage, sets, i, next, x, None, blame).map_err(|e| {
+            let why = format!("the cone program's optimum could not be followed: {e}");
+            (Some(stage.grid[i]), why)
+        })?;
         let (lo, hi) = (sets.lo[next], sets.hi[next]);
         let (u_lo, _, _) = u_range(&stage.fill(i, next, lo, hi), x);
         let u = ((target[k + 1] - x) / (2.0 * delta)).max(u_lo).min(u_hi);
@@ -61,15 +64,15 @@ pub(super) fn optimal(
             x_next,
         );
     }
-    Some(profile)
+    Ok(profile)
 }
 
-/// The optimum's `ṡ²` at the nodes, by Clarabel. Variables `x_k` and `c_k ≤ √x_k` at the
-/// nodes inside (the ends' are known: a variable held at rest would leave the cones no
-/// interior) and `d_k ≥ 1 / (c_k + c_{k+1})` on each stage, minimising `Σ 2 Δ_k d_k`; each
-/// scaled by a node's `x̄_k` (`x_k` by `x̄_k`, `c_k` by `√x̄_k`, `d_k` by its stage's
-/// `1 / (√x̄_k + √x̄_{k+1})`, the weights by the stages' times at `x̄`). Each stage line
-/// `u ≤ σ x_i + γ` (or `≥`) is, with `u = (x_next − x_i) / 2Δ`, the row
+/// The optimum's `ṡ²` at the nodes, by Clarabel, or why not. Variables `x_k` and
+/// `c_k ≤ √x_k` at the nodes inside (the ends' are known: a variable held at rest would leave
+/// the cones no interior) and `d_k ≥ 1 / (c_k + c_{k+1})` on each stage, minimising
+/// `Σ 2 Δ_k d_k`; each scaled by a node's `x̄_k` (`x_k` by `x̄_k`, `c_k` by `√x̄_k`, `d_k` by
+/// its stage's `1 / (√x̄_k + √x̄_{k+1})`, the weights by the stages' times at `x̄`). Each stage
+/// line `u ≤ σ x_i + γ` (or `≥`) is, with `u = (x_next − x_i) / 2Δ`, the row
 /// `x_next − (1 + 2 Δ σ) x_i ≤ 2 Δ γ`, scaled to unit size.
 fn cone_program(
     stage: &mut Stage,
@@ -77,14 +80,14 @@ fn cone_program(
     greedy: &Forward,
     x_end: f64,
     nodes: &[usize],
-) -> Option<Vec<f64>> {
+) -> Result<Vec<f64>, String> {
     let m = nodes.len() - 1;
     let top = greedy.x.iter().copied().fold(0.0, f64::max);
     if !(top > 0.0 && top.is_finite()) {
-        return None;
+        return Err(format!("the greedy profile's largest ṡ² is {top}"));
     }
     if m == 1 {
-        return Some(vec![greedy.x[0], x_end]);
+        return Ok(vec![greedy.x[0], x_end]);
     }
     // The scale of node k's x: its controllable set's top, within [1e-3, 1] of the greedy
     // profile's largest (the greedy profile's own x, which can stop, left Clarabel 1 % from
@@ -167,24 +170,23 @@ fn cone_program(
         .tol_feas(1e-9)
         .max_iter(200)
         .build()
-        .ok()?;
+        .map_err(|e| format!("Clarabel's settings: {e}"))?;
     let a = rows.matrix(width);
     let p = CscMatrix::zeros((width, width));
-    let mut solver = DefaultSolver::new(&p, &q, &a, &rows.b, &cones, settings).ok()?;
+    let mut solver = DefaultSolver::new(&p, &q, &a, &rows.b, &cones, settings)
+        .map_err(|e| format!("Clarabel refused the cone program: {e}"))?;
     solver.solve();
-    if !matches!(
-        solver.solution.status,
-        SolverStatus::Solved | SolverStatus::AlmostSolved
-    ) {
-        return None;
+    let status = solver.solution.status;
+    if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        return Err(format!(
+            "Clarabel ended the cone program for the optimum with {status:?}"
+        ));
     }
     let inside = (0..m - 1).map(|v| x_bar[v + 1] * solver.solution.x[v].max(0.0));
-    Some(
-        std::iter::once(greedy.x[0])
-            .chain(inside)
-            .chain([x_end])
-            .collect(),
-    )
+    Ok(std::iter::once(greedy.x[0])
+        .chain(inside)
+        .chain([x_end])
+        .collect())
 }
 
 /// Rows `A z + s = b` of the cone program, as sparse terms.
