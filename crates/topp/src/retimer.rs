@@ -25,22 +25,62 @@ const INSIDE_CHECKS: usize = 8;
 /// 1.00102 between two of them, each below 1.0008 (1.0004 with the peak held).
 const JERK_CHECKS: usize = 2 * INSIDE_CHECKS;
 
-/// The vertex `(x, value)` of the parabola through the largest of `values` (at `x = 0, 1, …`)
-/// and its two neighbours, where it is concave, the largest is not at an end and no jump of
-/// the function (at `jumps`, in `x`) lies between the neighbours; `None` otherwise.
+/// The highest vertex `(x, value)` of the parabolas through the largest of `values` (at
+/// `x = 0, 1, …`) on each piece between the function's jumps (at `jumps`, in `x`) and its two
+/// neighbours on the piece, where concave and the largest is not at an end of `values`. Where
+/// the largest is at a piece's end next to a jump, the parabola is the one through the piece's
+/// last three points, and its vertex must lie between them and the jump (a peak just before or
+/// after a knot of the path). `None` if no piece has one.
 fn parabola_peak(values: &[f64], jumps: &[f64]) -> Option<(f64, f64)> {
-    let k = (1..values.len().saturating_sub(1)).max_by(|&a, &b| values[a].total_cmp(&values[b]))?;
-    let around = (k - 1) as f64..=(k + 1) as f64;
-    if jumps.iter().any(|x| around.contains(x)) {
-        return None;
+    let len = values.len();
+    let jump_between = |a: usize| {
+        jumps
+            .iter()
+            .copied()
+            .find(|&x| x > a as f64 && x < (a + 1) as f64)
+    };
+    let mut best: Option<(f64, f64)> = None;
+    let mut start = 0;
+    while start < len {
+        let mut end = start + 1;
+        while end < len && jump_between(end - 1).is_none() {
+            end += 1;
+        }
+        // The piece is start..end; the jumps around it, if any.
+        let (before, after) = (
+            start.checked_sub(1).and_then(jump_between),
+            jump_between(end - 1),
+        );
+        let k = (start..end).max_by(|&a, &b| values[a].total_cmp(&values[b]));
+        let piece_start = start;
+        start = end;
+        let Some(k) = k.filter(|&k| end - piece_start >= 3 && k != 0 && k != len - 1) else {
+            continue;
+        };
+        let c = k.clamp(piece_start + 1, end - 2);
+        let (lo, hi) = match (k == piece_start, k == end - 1) {
+            (true, _) => match before {
+                Some(x) => (x, (c + 1) as f64),
+                None => continue,
+            },
+            (_, true) => match after {
+                Some(x) => ((c - 1) as f64, x),
+                None => continue,
+            },
+            _ => ((c - 1) as f64, (c + 1) as f64),
+        };
+        let (left, mid, right) = (values[c - 1], values[c], values[c + 1]);
+        let curvature = left - 2.0 * mid + right;
+        if curvature >= 0.0 || curvature.is_nan() {
+            continue;
+        }
+        let offset = 0.5 * (left - right) / curvature;
+        let (x, value) = (c as f64 + offset, mid - 0.25 * (left - right) * offset);
+        if (lo..=hi).contains(&x) && best.is_none_or(|b| value > b.1) {
+            best = Some((x, value));
+        }
     }
-    let (left, mid, right) = (values[k - 1], values[k], values[k + 1]);
-    let curvature = left - 2.0 * mid + right;
-    if curvature >= 0.0 || curvature.is_nan() || mid < left.max(right) {
-        return None;
-    }
-    let offset = 0.5 * (left - right) / curvature;
-    Some((k as f64 + offset, mid - 0.25 * (left - right) * offset))
+    best
 }
 
 /// Whether the profile `x` (`ṡ²` on the grid) stops at a grid point strictly inside the path
@@ -780,8 +820,29 @@ mod tests {
         let values: Vec<f64> = (0..5).map(|x| 1.0 - (x as f64 - 2.3).powi(2)).collect();
         let (x, value) = parabola_peak(&values, &[]).unwrap();
         assert!((x - 2.3).abs() < 1e-12 && (value - 1.0).abs() < 1e-12);
-        // Not across a jump, nor where convex, nor at an end.
-        assert!(parabola_peak(&values, &[2.9]).is_none());
+        // Across a jump at 2.9, from the three points before it (the peak lies before the
+        // jump); not where the jump comes first (at 2.1: the points after it are two).
+        let (x, value) = parabola_peak(&values, &[2.9]).unwrap();
+        assert!((x - 2.3).abs() < 1e-12 && (value - 1.0).abs() < 1e-12);
+        assert!(parabola_peak(&values, &[2.1]).is_none());
+        // The same from the right: 1 − (x − 1.7)² with a jump at 1.1, from the points after it.
+        let mirrored: Vec<f64> = (0..5).map(|x| 1.0 - (x as f64 - 1.7).powi(2)).collect();
+        let (x, _) = parabola_peak(&mirrored, &[1.1]).unwrap();
+        assert!((x - 1.7).abs() < 1e-12);
+        // Two pieces: the higher vertex.
+        let two: Vec<f64> = (0..9)
+            .map(|x| {
+                let x = x as f64;
+                if x < 4.5 {
+                    0.5 - (x - 2.2).powi(2)
+                } else {
+                    1.0 - (x - 6.4).powi(2)
+                }
+            })
+            .collect();
+        let (x, value) = parabola_peak(&two, &[4.5]).unwrap();
+        assert!((x - 6.4).abs() < 1e-12 && (value - 1.0).abs() < 1e-12);
+        // Not where convex, nor at an end.
         assert!(parabola_peak(&values.iter().map(|v| -v).collect::<Vec<_>>(), &[]).is_none());
         assert!(parabola_peak(&[0.0, 1.0, 2.0, 3.0], &[]).is_none());
         assert!(parabola_peak(&[1.0, 2.0], &[]).is_none());
