@@ -107,6 +107,23 @@ def test_the_stairs_optimum_does_not_stop_and_takes_a_jerk_limit(stairs, retimed
     assert jerk and max(jerk) <= 1 + 1e-3, smooth.verify(1e-3)
 
 
+def test_joint_jerk_limits_on_the_stairs_solve_and_tend_to_the_second_order_optimum(stairs):
+    """P2 through the switches with `|q⃛| ≤ J` on the actuated joints, J from 20 to 2000
+    rad/s³: each verified, the jerk within 1e-3 at 1 kHz, and shorter as J grows, towards the
+    second-order optimum (6.747 s). Before the checked, pivoted Newton solves, the first fine
+    LP's floor and the cold start's scaled slacks (`docs/method.md` §10), 20, 500 and 2000
+    raised a `SolverError` and 1000 took 337 s."""
+    durations = []
+    for limit in (20.0, 100.0, 500.0, 1000.0, 2000.0):
+        record, (smooth, _), _ = experiment.retime(stairs, "P2", "exact", False, joint_jerk=limit)
+        assert record["verified"] and record["grid_margin"] >= -1e-6, (limit, record)
+        jerk = [v for k, v in smooth.verify(1e-3).items() if "jerk" in k]
+        assert jerk and max(jerk) <= 1 + 1e-3, (limit, smooth.verify(1e-3))
+        durations.append(record["duration"])
+    assert all(a > b for a, b in zip(durations, durations[1:])), durations
+    assert 6.747 < durations[-1] < 1.15 * 6.747 and durations[0] < 25.0, durations
+
+
 def test_retimed_stairs_states_have_forces_by_an_independent_lp(pairs, stairs, retimed):
     """At the retimed `(s̈, ṡ²)` of grid points in every phase (hand, feet on two levels), a
     force exists by HiGHS from Pinocchio's dynamics; and with the hand's friction cut to a

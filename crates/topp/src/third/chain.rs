@@ -5,7 +5,13 @@
 //! and every equality reads the four unknowns of one segment, `(x_i, b_i, x_{i+1}, b_{i+1})`.
 //! The Newton system of such a program is block tridiagonal once each equality's multiplier
 //! is put beside its segment's first point (blocks of three: `x_i`, `b_i`, `y_i`), and is
-//! solved by block elimination along the chain in `O(N)`.
+//! solved by block elimination along the chain in `O(N)`. That elimination pivots on each
+//! diagonal block as it comes, which is exact arithmetic's answer but can lose every digit
+//! where a block is nearly singular (a point no row holds near the optimum); each solve is
+//! checked by its residual on the blocks, and solved again by Gaussian elimination with partial
+//! pivoting in band form ([`BandLu`]) where that residual is large.
+
+use super::band::BandLu;
 
 /// An inequality `g · (x_i, b_i, x_{i+1}, b_{i+1}) ≤ h` on segment `seg = i`.
 #[derive(Clone, Copy, Debug)]
@@ -58,19 +64,38 @@ const WARM_SLACK: f64 = 1e-6;
 const WARM_MU: f64 = 1e-9;
 /// The regularisation of the Newton system: `+ρ` on the unknowns, `−ρ` on the multipliers.
 const REGULARISATION: f64 = 1e-11;
+/// Largest residual of the chain's solve of the Newton system, relative to its right side, that
+/// stands; a larger one is solved again with partial pivoting. The chain's residuals on the
+/// seeded splines of the tests reach 1e-6; on kino4's stairs with `|q⃛| ≤ 500`, where the method
+/// stalled with the chain alone, they reach 1e4.
+const SOLVE_TOL: f64 = 1e-6;
+/// A step shorter than this (of the way to the boundary) starts the checks of the chain's
+/// solves, for the rest of the solve: an inaccurate direction shows as short steps, and
+/// checking every solve cost 3.3 % of the instructions on the seeded splines.
+const SHORT_STEP: f64 = 0.1;
 
 type M3 = [[f64; 3]; 3];
 
 /// The Newton system's factors: per point the inverse of the eliminated diagonal block and the
-/// multiplier `L_{i−1} S_{i−1}^{-1}` of the elimination.
-#[derive(Default)]
+/// multiplier `L_{i−1} S_{i−1}^{-1}` of the elimination; and, made where a solve needs it, the
+/// system's LU factors with partial pivoting.
+#[derive(Clone, Default)]
 struct Factors {
-    /// The diagonal blocks before elimination (work space of `factor`).
+    /// The diagonal blocks before elimination.
     diagonal: Vec<M3>,
     inverse: Vec<M3>,
     multiplier: Vec<M3>,
     /// The sub-diagonal blocks `L_i` (rows of point `i + 1`, columns of point `i`).
     lower: Vec<M3>,
+    /// The pivoted factors, current when `pivoted` (cleared by every new system), and whether
+    /// the chain's solves are checked.
+    band: BandLu,
+    pivoted: bool,
+    check: bool,
+    /// Systems solved with partial pivoting since these factors were made (read by the tests).
+    pivoted_systems: usize,
+    /// The right side of the solve, three per point (work space of `solve_factored`).
+    rhs: Vec<f64>,
 }
 
 /// The method's buffers, kept from one solve to the next so that a sequence of LPs of about
@@ -357,6 +382,7 @@ impl ChainLp {
                 }
             }
         }
+        f.pivoted = false;
         f.inverse.clear();
         f.multiplier.clear();
         f.multiplier.push([[0.0; 3]; 3]);
@@ -377,16 +403,47 @@ impl ChainLp {
     }
 
     /// Solves the factored system for the right side `(r_z, r_y)` in place: `r_z` per unknown,
-    /// `r_y` per segment (the solution's `z` and `y` parts).
-    fn solve_factored(&self, f: &Factors, rz: &mut [f64], ry: &mut [f64], w: &mut Vec<[f64; 3]>) {
+    /// `r_y` per segment (the solution's `z` and `y` parts). By the chain's elimination, checked
+    /// by its residual where `f.check`; by the pivoted factors where that is above
+    /// [`SOLVE_TOL`] of the right side, and from then on for this system.
+    fn solve_factored(
+        &self,
+        f: &mut Factors,
+        rz: &mut [f64],
+        ry: &mut [f64],
+        w: &mut Vec<[f64; 3]>,
+    ) {
         let n = self.points;
-        let block = |rz: &[f64], ry: &[f64], i: usize| {
-            [
-                rz[2 * i],
-                rz[2 * i + 1],
-                if i < n - 1 { ry[i] } else { 0.0 },
-            ]
-        };
+        if !f.check {
+            return self.eliminate(f, rz, ry, w);
+        }
+        let mut rhs = std::mem::take(&mut f.rhs);
+        rhs.clear();
+        rhs.extend((0..n).flat_map(|i| block(rz, ry, i)));
+        if !f.pivoted {
+            self.eliminate(f, rz, ry, w);
+            let size = norm_inf(&rhs);
+            if residual(f, &rhs, rz, ry) <= SOLVE_TOL * size || !size.is_finite() {
+                f.rhs = rhs;
+                return;
+            }
+            f.pivoted = f.band.factor(&f.diagonal, &f.lower);
+            f.pivoted_systems += f.pivoted as usize;
+            if !f.pivoted {
+                f.rhs = rhs;
+                return; // singular: the chain's solution stands
+            }
+        }
+        f.band.solve(&mut rhs);
+        for (i, v) in rhs.chunks_exact(3).enumerate() {
+            store(i, v, rz, ry);
+        }
+        f.rhs = rhs;
+    }
+
+    /// The chain's block elimination: forward along the points, then back.
+    fn eliminate(&self, f: &Factors, rz: &mut [f64], ry: &mut [f64], w: &mut Vec<[f64; 3]>) {
+        let n = self.points;
         w.clear();
         w.push(block(rz, ry, 0));
         for i in 1..n {
@@ -395,13 +452,6 @@ impl ChainLp {
             w.push([b[0] - prev[0], b[1] - prev[1], b[2] - prev[2]]);
         }
         let mut next = mul3v(&f.inverse[n - 1], &w[n - 1]);
-        let store = |i: usize, v: &[f64; 3], rz: &mut [f64], ry: &mut [f64]| {
-            rz[2 * i] = v[0];
-            rz[2 * i + 1] = v[1];
-            if i < n - 1 {
-                ry[i] = v[2];
-            }
-        };
         store(n - 1, &next, rz, ry);
         for i in (0..n - 1).rev() {
             let up = mul3tv(&f.lower[i], &next);
@@ -414,7 +464,13 @@ impl ChainLp {
     /// The Newton direction for the complementarity target `r_c` (per row, `Λ ds + S dλ = r_c`)
     /// with the residuals of `it`: `dz`, `dy`, `dλ`, `ds` into `d`; returns the largest steps
     /// (up to `1 / 0.99`) that keep `s` and `λ` non-negative.
-    fn direction(&self, it: &Iterate, f: &Factors, rc: &[f64], d: &mut Direction) -> (f64, f64) {
+    fn direction(
+        &self,
+        it: &Iterate,
+        f: &mut Factors,
+        rc: &[f64],
+        d: &mut Direction,
+    ) -> (f64, f64) {
         // dλ = W (G dz + r_g) + r_c / s, so the right side for dz is −r_d − Gᵀ t with
         // t = W r_g + r_c / s, and for dy −r_p; then ds = −(G dz + r_g).
         let m = it.s.len();
@@ -484,9 +540,11 @@ impl ChainLp {
         zeros(gz, m);
         zeros(rc, m);
         self.rows_times(&z, gz);
+        // A cold start's slacks in the units of the unknowns (rows are of unit norm): at least
+        // START_SLACK times the start's largest, or START_SLACK.
         let (least_slack, mu) = match duals {
             Some(_) => (WARM_SLACK, WARM_MU),
-            None => (START_SLACK, START_MU),
+            None => (START_SLACK * norm_inf(&z).max(1.0), START_MU),
         };
         for ((s, lambda), (h, g)) in
             it.s.iter_mut()
@@ -552,6 +610,8 @@ impl ChainLp {
         let scale_c = self.cost.iter().fold(1e-300f64, |a, c| a.max(c.abs()));
         let mut best_infeasibility = f64::INFINITY;
         let mut stalled = 0;
+        // The chain's solves are checked once a step was short, for the rest of the solve.
+        factors.check = false;
         for _ in 0..MAX_ITERATIONS {
             // Residuals, and what the Newton system needs of the iterate.
             it.rd.copy_from_slice(&self.cost);
@@ -620,14 +680,17 @@ impl ChainLp {
             }
             let (alpha_p, alpha_d) = self.direction(it, factors, rc, step);
             let (alpha_p, alpha_d) = ((0.99 * alpha_p).min(1.0), (0.99 * alpha_d).min(1.0));
+            factors.check |= alpha_p.min(alpha_d) < SHORT_STEP;
+            // A breakdown of the Newton system (the step maxima skip NaN): not converged.
+            let finite = step.z.iter().chain(&step.y).all(|v| v.is_finite());
+            if !(finite && alpha_p.is_finite() && alpha_d.is_finite()) {
+                break;
+            }
             for (z, dz) in z.iter_mut().zip(&step.z) {
                 *z += alpha_p * dz;
             }
             for (y, dy) in it.y.iter_mut().zip(&step.y) {
                 *y += alpha_d * dy;
-            }
-            if !(alpha_p.is_finite() && alpha_d.is_finite()) {
-                break; // a breakdown of the Newton system: reported as not converged
             }
             // G dz = −(ds + r_g).
             for ((s, lambda), ((gz, ds), (dl, rg))) in
@@ -708,6 +771,46 @@ impl Workspace {
     pub fn duals(&self) -> (&[f64], &[f64]) {
         (&self.it.lambda, &self.it.y)
     }
+}
+
+/// Point `i`'s part of a right side or solution: `(z_{2i}, z_{2i+1}, y_i)`, with `y_i = 0` at the
+/// last point (which has no segment after it).
+fn block(z: &[f64], y: &[f64], i: usize) -> [f64; 3] {
+    [z[2 * i], z[2 * i + 1], y.get(i).copied().unwrap_or(0.0)]
+}
+
+/// [`block`]'s inverse.
+fn store(i: usize, v: &[f64], z: &mut [f64], y: &mut [f64]) {
+    z[2 * i] = v[0];
+    z[2 * i + 1] = v[1];
+    if let Some(y) = y.get_mut(i) {
+        *y = v[2];
+    }
+}
+
+/// `‖rhs − K (z, y)‖∞` for the block-tridiagonal `K` of `f`'s diagonal and lower blocks.
+fn residual(f: &Factors, rhs: &[f64], z: &[f64], y: &[f64]) -> f64 {
+    let n = f.diagonal.len();
+    let mut largest = 0.0f64;
+    for (i, d) in f.diagonal.iter().enumerate() {
+        let mut r = mul3v(d, &block(z, y, i));
+        if i > 0 {
+            let below = mul3v(&f.lower[i - 1], &block(z, y, i - 1));
+            (0..3).for_each(|k| r[k] += below[k]);
+        }
+        if i + 1 < n {
+            let above = mul3tv(&f.lower[i], &block(z, y, i + 1));
+            (0..3).for_each(|k| r[k] += above[k]);
+        }
+        for k in 0..3 {
+            let e = (rhs[3 * i + k] - r[k]).abs();
+            // A NaN residual is as large as any.
+            if e > largest || e.is_nan() {
+                largest = e;
+            }
+        }
+    }
+    largest
 }
 
 /// `v` as `len` zeros, in its own memory.
@@ -861,5 +964,60 @@ mod tests {
         assert_eq!(lp.mark_below(&z, -0.3, &mut marks), 0);
         let mut marks = vec![false; 3];
         assert_eq!(lp.mark_below(&z.map(|v| v * f64::NAN), 0.0, &mut marks), 3);
+    }
+
+    /// A stretch of eight segments whose rows hardly count in the Newton system (weights 1e-14,
+    /// as rows far from their limits near an optimum) among rows that count a lot (1e12): an
+    /// ill-conditioned system (its solution here about 5e11). The chain's elimination leaves a
+    /// residual of 4e2 times the right side, the checked solve (pivoting) 7e-5.
+    #[test]
+    fn a_nearly_singular_stretch_is_solved_with_pivoting() {
+        let points = 40;
+        let delta = 0.01;
+        let mut rows = Vec::new();
+        for seg in 0..points as u32 - 1 {
+            rows.push(row(seg, [1.0, 0.0, 0.0, 0.0], 1.0));
+            rows.push(row(seg, [0.0, 1.0, 0.0, 0.0], 1.0));
+            rows.push(row(seg, [0.3, 0.2, -0.5, 0.7], 1.0));
+        }
+        let eq = vec![[-1.0, -delta, 1.0, -delta]; points - 1];
+        let mut lp = ChainLp::default();
+        lp.set(
+            points,
+            vec![0.0; 2 * points],
+            &rows,
+            eq,
+            vec![None; 2 * points],
+        );
+        let w: Vec<f64> = (0..lp.len())
+            .map(|j| match (j / 3, j % 3) {
+                (10..18, _) => 1e-14,
+                (_, 2) => 1e12,
+                _ => 1.0,
+            })
+            .collect();
+        let mut f = Factors::default();
+        lp.factor(&w, &mut f);
+        let z: Vec<f64> = (0..2 * points)
+            .map(|i| ((i * 37) % 11) as f64 - 5.0)
+            .collect();
+        let y: Vec<f64> = (0..points - 1)
+            .map(|i| ((i * 13) % 7) as f64 - 3.0)
+            .collect();
+        let rhs: Vec<f64> = (0..points).flat_map(|i| block(&z, &y, i)).collect();
+        let relative = |f: &Factors, check: bool| {
+            let (mut rz, mut ry, mut chain) = (z.clone(), y.clone(), Vec::new());
+            let mut f = f.clone();
+            f.check = check;
+            lp.solve_factored(&mut f, &mut rz, &mut ry, &mut chain);
+            (
+                residual(&f, &rhs, &rz, &ry) / norm_inf(&rhs),
+                f.pivoted_systems,
+            )
+        };
+        let (unchecked, pivoted) = relative(&f, false);
+        assert!(unchecked > 100.0 && pivoted == 0, "{unchecked:e}");
+        let (checked, pivoted) = relative(&f, true);
+        assert!(checked < 1e-4 && pivoted == 1, "{checked:e}");
     }
 }

@@ -24,6 +24,7 @@
 //! previous profile meets the next LP's rows, so its objective cannot be worse. The objective
 //! is `Σ w_i x_i` with the trapezoid weights of the grid.
 
+mod band;
 mod chain;
 
 use crate::error::RetimeError;
@@ -79,6 +80,8 @@ const NEAR: f64 = 0.05;
 const NEAR_COARSE: f64 = 0.2;
 /// A jerk binds where it is within this fraction of its limit.
 const BINDS: f64 = 1e-3;
+/// The least `x̄` of the first fine LP, relative to the second-order optimum's `ṡ²` there.
+const FIRST_FLOOR: f64 = 0.01;
 
 /// Path data the jerk rows read on every segment: `q_sss` at its start, its end and its middle,
 /// each taken from inside the segment (row-major, `nv` per segment).
@@ -255,6 +258,15 @@ pub fn solve(
     };
     let (mut x_bar, b) = coarse.refine(&x, &b, grid);
     let mut previous = Layout::new(grid, 1, phases).unknowns(&x_bar, &b);
+    // The first fine LP is linearised at the coarse profile, but nowhere below FIRST_FLOOR of
+    // the second-order one: linearised at that optimum, the coarse LP can nearly stop where
+    // the optimum is fast (its objective, the duration's gradient, weighs such points little),
+    // and from a near stop the sequence's LPs, whose rows hold x ≤ 3 x̄, only triple x per LP
+    // (kino4's stairs, P2 through the switches, |q⃛| ≤ 1000: x = 7.7e-5 at a coarse point where
+    // the optimum has 5.4e3, then 19 000 s and 242 s after ten LPs; 8.16 s with the floor).
+    for (x, x2) in x_bar.iter_mut().zip(&second.x) {
+        *x = x.max(FIRST_FLOOR * x2);
+    }
     // Near the ends the coarse profile is a poor guide to the fine one: every row there stays
     // in the first fine LP, over the coarse phase and one coarse segment more; and where a
     // phase changes, over the longer phase and one segment more, in the next.
