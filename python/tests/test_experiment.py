@@ -96,17 +96,19 @@ def test_reference_is_feasible_and_retimings_verify(short_reference):
             assert record["grid_margin"] >= -1e-6
     assert durations["exact", True] <= durations["paper", True] * (1 + 1e-9)
     assert durations["exact", False] <= durations["exact", True] * (1 + 1e-9)
-    # With linear s̈ per segment: verified too, and close. The two schemes discretise the same
-    # problem and neither contains the other: on the demo's motion linear is 0.2–3 % shorter,
-    # on this short one at 200 segments 0.2 % longer (1.2304 s against 1.2285 s through the
-    # switches).
+    # With linear s̈ per segment: verified too, close, and moving all along. The two schemes
+    # discretise the same problem and neither contains the other: on the demo's motion linear
+    # is 0.2–3 % shorter, on this short one at 200 segments 1.8 % and 1.7 % (1.2068 s against
+    # 1.2285 s with the windows, 1.0422 s against 1.0599 s through the switches). A dynamic
+    # singularity's window used to stop the linear profile at s = 4.05 (1.0595 s).
     for windows in (True, False):
-        record, _, _ = experiment.retime(
+        record, (result, _), _ = experiment.retime(
             ref, "P2", "exact", windows, segments=200, verify_dt=0.05, sdd="linear"
         )
         assert record["verified"] and record["sdd"] == "linear", record
         ratio = record["duration"] / durations["exact", windows]
-        assert abs(ratio - 1) <= 0.01, ratio
+        assert abs(ratio - 1) <= 0.03, ratio
+        assert np.min(np.asarray(result.sd)[1:-1]) > 0.0
 
 
 def test_limits_between_grid_points_on_the_demo_motion():

@@ -126,10 +126,10 @@ def test_random_splines_and_grids_retime_within_their_limits():
     """150 seeded random problems: 2–7 joints, 3–8 knots at random `s` (some nearly
     coincident), 8–400 segments, random velocity, acceleration and joint or path jerk limits.
     Each retimes with every family within 0.75 % of its limit at 1 kHz (between the checked
-    points of a segment where the path varies faster than an eighth of it), or, where the
-    second-order optimum itself stops at a grid point, may raise an error naming `s`.
-    Before the checks inside segments and the whole-segment `ṡ² ≥ 0`, 26 raised and the
-    acceleration reached 1.76 times its limit."""
+    points of a segment where the path varies faster than an eighth of it). Before the checks
+    inside segments and the whole-segment `ṡ² ≥ 0`, 26 raised and the acceleration reached
+    1.76 times its limit; later three, where the second-order profile stops at a grid point
+    inside, raised an error naming `s` (the assertion allows none now)."""
     rng = np.random.default_rng(2)
     worst, stops = 1.0, 0
     for _ in range(150):
@@ -159,15 +159,17 @@ def test_random_splines_and_grids_retime_within_their_limits():
             continue
         checks = result.verify(max(0.001, result.duration / 2e5))
         worst = max(worst, *checks.values())
-    assert worst <= 1.0075 and stops <= 3, (worst, stops)
+    assert worst <= 1.0075 and stops == 0, (worst, stops)
 
 
-@pytest.mark.parametrize("seed,n", [(0, 5), (1, 5), (4, 5), (5, 5), (2, 6), (3, 5), (4, 6)])
+@pytest.mark.parametrize("seed,n", [(0, 5), (1, 5), (4, 5), (5, 5), (2, 6), (3, 5), (4, 6), (2, 5)])
 def test_a_coarse_grid_profile_keeps_moving_inside_its_segments(seed, n):
     """On 5 or 6 segments the LP's `ṡ²`, quadratic on each segment, dipped below zero inside
     one (a SolverError): in the first four cases until `ṡ² ≥ 0` was held at the segments'
-    middles, in the last three until it was held on the whole segment (its middle Bernstein
-    coefficient)."""
+    middles, in the next three until it was held on the whole segment (its middle Bernstein
+    coefficient). In the last the second-order profile the LPs start from was at rest
+    everywhere (the dynamic-singularity windows, wider than the grid resolves, merged over the
+    path) until a windowed profile was kept only where it still moves."""
     result = ours(*spline_case(seed), n=n)
     s, sd, _ = result.state_at(np.linspace(0, result.duration, 2001))
     assert np.all(np.diff(s) > 0) and np.all(sd[1:-1] > 0)

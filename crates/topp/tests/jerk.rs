@@ -322,3 +322,49 @@ fn bad_jerk_limits_are_refused() {
     let e = short.solve(0.0, 0.0, Method::Mvc).unwrap_err();
     assert!(e.to_string().contains("at least 3 segments"), "{e}");
 }
+
+/// On 5 segments of a 6-joint spline (python/tests/test_jerk.py's third case) the solver's
+/// dynamic-singularity windows, each much wider than the grid can resolve, merged over the
+/// whole path, and holding one `s̈` over it from rest to rest left the second-order profile at
+/// rest everywhere: the jerk-limited solve, linearised there, did not converge at any limit.
+/// The windowed profile is now kept only where it still moves (`solve::stops_where`).
+#[test]
+fn a_grid_coarser_than_the_singular_windows_keeps_moving() {
+    let waypoints = [
+        [-0.9535514630027344, -0.8060354263435068, 1.2569029623771213],
+        [-1.6323362314596124, 0.400402103862616, 0.9142421072471785],
+        [
+            -1.2483957065335862,
+            -1.7794134906677272,
+            -0.9001225283758476,
+        ],
+        [0.6297320595023703, 0.249062651121712, -1.3997509467786555],
+        [-0.2694768367808513, 0.677189194298081, -0.30886130691948877],
+        [0.5327375970964656, 1.8697438099747066, 0.7322592892385011],
+        [
+            -0.43350066767989537,
+            -1.2509897211196077,
+            -0.6161573377130676,
+        ],
+        [0.044263894278308236, 1.5648376380023166, 1.1022557698907578],
+        [
+            -0.7274135975385025,
+            1.6968675860272966,
+            -0.11636045833696995,
+        ],
+        [0.7750353688089202, -1.5711707661856478, -1.581825766268234],
+    ];
+    let values: Vec<f64> = waypoints.iter().flatten().copied().collect();
+    let ss = [0.0, 0.25, 0.5, 0.75, 1.0];
+    let path = SplinePath::new(&ss, &values, 6, &BoundaryCondition::NotAKnot).unwrap();
+    let path = Arc::new(path);
+    let second = retimer_on(path.clone(), 3.0, 8.0, 5)
+        .solve(0.0, 0.0, Method::default())
+        .unwrap();
+    let mut jerk = retimer_on(path, 3.0, 8.0, 5);
+    jerk.set_path_jerk_limit(1e6).unwrap();
+    let smooth = jerk.solve(0.0, 0.0, Method::default()).unwrap();
+    // 7.72 s and 8.03 s.
+    assert!(smooth.profile.x[1..5].iter().all(|&x| x > 0.0));
+    assert!(smooth.duration() < 1.1 * second.duration() && second.duration() < 8.0);
+}

@@ -200,7 +200,14 @@ pub fn solve(
         .into_iter()
         .filter(|&i| !windows.iter().any(|&(a, b)| a < i && i < b))
         .collect();
-    let mut profile = solve_on_nodes(&problem, &mut compiled, &nodes)?;
+    // The windows hold one s̈ over each; where that leaves no motion through them (a grid far
+    // coarser than the windows, whose merged windows covered a path: at rest everywhere on 5
+    // segments of a test spline), or no profile at all, the first profile stands: it meets
+    // every row on the grid.
+    let mut profile = match solve_on_nodes(&problem, &mut compiled, &nodes) {
+        Ok(p) if !stops_where(&p.x, &first.x) => p,
+        _ => return Ok(first),
+    };
     for &(a, b) in &windows {
         let at = grid
             .partition_point(|&g| g < 0.5 * (grid[a] + grid[b]))
@@ -217,6 +224,17 @@ pub fn solve(
     }
     profile.switch_points.sort_by_key(|p| p.index);
     Ok(profile)
+}
+
+/// Whether `x` stops (`ṡ² = 0`, to 1e-12 of its largest) at a point inside the path where
+/// `moving` does not.
+fn stops_where(x: &[f64], moving: &[f64]) -> bool {
+    let top = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    let (at_x, at_moving) = (1e-12 * top(x), 1e-12 * top(moving));
+    let inside = 1..x.len().saturating_sub(1);
+    inside
+        .into_iter()
+        .any(|i| x[i] <= at_x && moving[i] > at_moving)
 }
 
 /// The first row of `table` with an entry that is not finite, as an error: on the grid first,
