@@ -108,20 +108,32 @@ def test_the_stairs_optimum_does_not_stop_and_takes_a_jerk_limit(stairs, retimed
 
 
 def test_joint_jerk_limits_on_the_stairs_solve_and_tend_to_the_second_order_optimum(stairs):
-    """P2 through the switches with `|q⃛| ≤ J` on the actuated joints, J from 20 to 2000
-    rad/s³: each verified, the jerk within 1e-3 at 1 kHz, and shorter as J grows, towards the
-    second-order optimum (6.747 s). Before the checked, pivoted Newton solves, the first fine
+    """P2 with `|q⃛| ≤ J` on the actuated joints, through the switches (J from 20 to 2000
+    rad/s³) and with the windows (20, 300, 2000): each verified, the jerk within 1e-3 at 1 kHz,
+    shorter as J grows, through the switches towards the second-order optimum (6.747 s) and no
+    longer than with the windows. Before the checked, pivoted Newton solves, the first fine
     LP's floor and the cold start's scaled slacks (`docs/method.md` §10), 20, 500 and 2000
-    raised a `SolverError` and 1000 took 337 s."""
-    durations = []
-    for limit in (20.0, 100.0, 500.0, 1000.0, 2000.0):
-        record, (smooth, _), _ = experiment.retime(stairs, "P2", "exact", False, joint_jerk=limit)
-        assert record["verified"] and record["grid_margin"] >= -1e-6, (limit, record)
-        jerk = [v for k, v in smooth.verify(1e-3).items() if "jerk" in k]
-        assert jerk and max(jerk) <= 1 + 1e-3, (limit, smooth.verify(1e-3))
-        durations.append(record["duration"])
-    assert all(a > b for a, b in zip(durations, durations[1:])), durations
-    assert 6.747 < durations[-1] < 1.15 * 6.747 and durations[0] < 25.0, durations
+    through the switches and 300 and 2000 with the windows raised a `SolverError`, and 1000
+    took 337 s."""
+    durations = {}
+    for windows, limits in (
+        (False, (20.0, 100.0, 500.0, 1000.0, 2000.0)),
+        (True, (20.0, 300.0, 2000.0)),
+    ):
+        for limit in limits:
+            record, (smooth, _), _ = experiment.retime(
+                stairs, "P2", "exact", windows, joint_jerk=limit
+            )
+            assert record["verified"] and record["grid_margin"] >= -1e-6, (limit, record)
+            jerk = [v for k, v in smooth.verify(1e-3).items() if "jerk" in k]
+            assert jerk and max(jerk) <= 1 + 1e-3, (limit, smooth.verify(1e-3))
+            durations[windows, limit] = record["duration"]
+    for windows in (False, True):
+        ordered = [d for (w, _), d in sorted(durations.items()) if w == windows]
+        assert all(a > b for a, b in zip(ordered, ordered[1:])), durations
+    for limit in (20.0, 2000.0):
+        assert durations[False, limit] <= durations[True, limit], durations
+    assert 6.747 < durations[False, 2000.0] < 1.15 * 6.747 and durations[False, 20.0] < 25.0
 
 
 def test_retimed_stairs_states_have_forces_by_an_independent_lp(pairs, stairs, retimed):

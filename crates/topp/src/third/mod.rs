@@ -259,13 +259,17 @@ pub fn solve(
     let (mut x_bar, b) = coarse.refine(&x, &b, grid);
     let mut previous = Layout::new(grid, 1, phases).unknowns(&x_bar, &b);
     // The first fine LP is linearised at the coarse profile, but nowhere below FIRST_FLOOR of
-    // the second-order one: linearised at that optimum, the coarse LP can nearly stop where
-    // the optimum is fast (its objective, the duration's gradient, weighs such points little),
-    // and from a near stop the sequence's LPs, whose rows hold x ≤ 3 x̄, only triple x per LP
-    // (kino4's stairs, P2 through the switches, |q⃛| ≤ 1000: x = 7.7e-5 at a coarse point where
-    // the optimum has 5.4e3, then 19 000 s and 242 s after ten LPs; 8.16 s with the floor).
+    // the second-order one times the largest ratio of the two (at most 1): linearised at that
+    // optimum, the coarse LP can nearly stop where the optimum is fast (its objective, the
+    // duration's gradient, weighs such points little), and from a near stop the sequence's LPs,
+    // whose rows hold x ≤ 3 x̄, only triple x per LP (kino4's stairs, P2 through the switches,
+    // |q⃛| ≤ 1000: x = 7.7e-5 at a coarse point where the optimum has 5.4e3, then 19 000 s and
+    // 242 s after ten LPs; 8.16 s with the floor). The ratio keeps the floor below a profile
+    // that is slow all along (|s⃛| ≤ 1e-6 on a test spline, 60 times slower than second order:
+    // a floor of a hundredth of the second-order profile took it from 318.4 s to 322.3 s).
+    let level = largest_ratio(&x_bar, &second.x);
     for (x, x2) in x_bar.iter_mut().zip(&second.x) {
-        *x = x.max(FIRST_FLOOR * x2);
+        *x = x.max(FIRST_FLOOR * level * x2);
     }
     // Near the ends the coarse profile is a poor guide to the fine one: every row there stays
     // in the first fine LP, over the coarse phase and one coarse segment more; and where a
@@ -701,6 +705,19 @@ fn failure(e: ChainFailure, grid: &[f64]) -> RetimeError {
                  coarser grid, or another jerk limit, may pass)"
             ),
         },
+    }
+}
+
+/// The largest `x / reference`, at most 1, over the points where `reference` exceeds 1e-6 of
+/// its largest (near rest both vanish); 1 if there are none.
+fn largest_ratio(x: &[f64], reference: &[f64]) -> f64 {
+    let least = 1e-6 * reference.iter().copied().fold(0.0, f64::max);
+    let ratios = x.iter().zip(reference).filter(|(_, r)| **r > least);
+    let largest = ratios.map(|(x, r)| x / r).fold(f64::NAN, f64::max);
+    if largest.is_nan() {
+        1.0
+    } else {
+        largest.min(1.0)
     }
 }
 
