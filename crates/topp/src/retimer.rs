@@ -4,7 +4,7 @@ use crate::constraints::{Check, ConstraintFamily, FixedVelocity};
 use crate::error::RetimeError;
 use crate::path::{check_grid, uniform_grid, Path, PathPoint, Reads, SampledPath};
 use crate::rows::{PointRows, RowTable};
-use crate::solve::{solve, Method, Scheme};
+use crate::solve::{solve, stops_inside, Method, Scheme};
 use crate::third::{Inside, InsidePoint, JerkLimits, ThirdDerivatives};
 use crate::trajectory::{PathState, Timing};
 use std::sync::Arc;
@@ -81,13 +81,6 @@ fn parabola_peak(values: &[f64], jumps: &[f64]) -> Option<(f64, f64)> {
         }
     }
     best
-}
-
-/// Whether the profile `x` (`ṡ²` on the grid) stops at a grid point strictly inside the path
-/// (within 1e-12 of its largest value).
-fn stops_inside(x: &[f64]) -> bool {
-    let top = x.iter().copied().fold(0.0, f64::max);
-    x.len() > 2 && x[1..x.len() - 1].iter().any(|&v| v <= 1e-12 * top)
 }
 
 /// A retiming problem. Add constraint families, then [`Retimer::solve`].
@@ -386,7 +379,8 @@ impl Retimer {
             // the path (`docs/method.md` §10); where the greedy pass met a steep top, the
             // optimum may not stop there (§7).
             // (Where the optimum's program fails, the greedy profile stays.)
-            if !self.optimal && second_order.steep && stops_inside(&second_order.x) {
+            if !self.optimal && second_order.steep && stops_inside(&second_order.x).next().is_some()
+            {
                 if let Ok(optimal) = second(true) {
                     second_order = optimal;
                 }

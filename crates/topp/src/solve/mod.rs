@@ -226,15 +226,17 @@ pub fn solve(
     Ok(profile)
 }
 
-/// Whether `x` stops (`ṡ² = 0`, to 1e-12 of its largest) at a point inside the path where
-/// `moving` does not.
+/// The grid points strictly inside the path where the profile `x` (`ṡ²` on the grid) stops:
+/// within 1e-12 of its largest value, ascending.
+pub(crate) fn stops_inside(x: &[f64]) -> impl Iterator<Item = usize> + '_ {
+    let top = x.iter().copied().fold(0.0, f64::max);
+    (1..x.len().saturating_sub(1)).filter(move |&i| x[i] <= 1e-12 * top)
+}
+
+/// Whether `x` stops at a point inside the path where `moving` does not.
 fn stops_where(x: &[f64], moving: &[f64]) -> bool {
-    let top = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-    let (at_x, at_moving) = (1e-12 * top(x), 1e-12 * top(moving));
-    let inside = 1..x.len().saturating_sub(1);
-    inside
-        .into_iter()
-        .any(|i| x[i] <= at_x && moving[i] > at_moving)
+    let stopped: Vec<usize> = stops_inside(moving).collect();
+    stops_inside(x).any(|i| stopped.binary_search(&i).is_err())
 }
 
 /// The first row of `table` with an entry that is not finite, as an error: on the grid first,
