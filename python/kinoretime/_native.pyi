@@ -339,7 +339,9 @@ class Retimer:
         limit). ``optimal=True`` (constant ``s̈``): where the greedy forward pass meets a steep
         top (``Retimed.steep``), the exact optimum of the discretisation instead, by a
         second-order cone program on Clarabel (shorter, at the cost of the program: see
-        ``docs/method.md`` §7; ``SolverError`` where the program fails)."""
+        ``docs/method.md`` §7; ``SolverError`` where the program fails). Without it, the
+        program is solved only where the greedy profile stops inside the path (and the greedy
+        profile stands where the program fails)."""
 
 class Retimed:
     """A retimed motion."""
@@ -369,7 +371,8 @@ class Retimed:
     @property
     def steep(self) -> bool:
         """Whether the greedy forward pass met a steep top, where the discretisation's
-        optimum can be faster than it (found with ``solve(optimal=True)``)."""
+        optimum can be faster than it (found with ``solve(optimal=True)``, and by default
+        where the greedy profile stops inside the path)."""
     @property
     def switch_points(self) -> list[Tuple[float, float, str]]:
         """``(s, ṡ, kind)``, kind ``"tangent"``, ``"singular"`` or ``"discontinuous"``."""

@@ -388,8 +388,9 @@ impl Retimer {
     /// (the ZMP by 1e-5 m, the contact-force margin by 8e-4 of the weight; always so with jerk
     /// limits). `optimal=True` (with `"constant"`) solves for the exact optimum of the
     /// discretisation where the greedy forward pass may miss it (`Retimed.steep`), by a cone
-    /// program (`Retimer::set_optimal`; `SolverError` where it fails). Raises `InfeasibleError`
-    /// (with `.s`, `.index`, `.constraint`) when no timing exists.
+    /// program (`Retimer::set_optimal`; `SolverError` where it fails); without it, only where
+    /// the greedy profile stops inside the path. Raises `InfeasibleError` (with `.s`,
+    /// `.index`, `.constraint`) when no timing exists.
     #[pyo3(signature = (
         sd_start = 0.0, sd_end = 0.0, method = "mvc", sdd = DEFAULT_SDD, hold_between = false,
         optimal = false

@@ -242,35 +242,36 @@ def rows_violation(retimer, result):
 
 @pytest.mark.parametrize("n", [20, 30, 100, 1000])
 def test_optimal_finds_the_discretisations_optimum_where_a_top_is_steep(n):
-    """On 20 Panda paths, `solve(optimal=True)` against the greedy default: never slower, the
-    same where the greedy pass met no steep top (`Retimed.steep`), the grid rows held as
-    tightly; shorter where it met one (N = 20: by 0.3–35 %, and two greedy profiles nearly at
-    rest on a segment, 3.8e7 s, come out at 8.4 s and 6.5 s; N = 30: up to 6.8 %; N = 100: up
-    to 0.15 %; N = 1000: up to 4e-6, where every path meets one), and monotone in the rows:
-    held between grid points, never shorter."""
-    gains, rests = [], 0
+    """On 20 Panda paths, `solve(optimal=True)` against the default: never slower, the same
+    where the greedy pass met no steep top (`Retimed.steep`), the grid rows held as tightly;
+    shorter where it met one (N = 20: by 0.3–35 %; N = 30: up to 3.2 %; N = 100: up to
+    0.15 %; N = 1000: up to 4e-6, where every path meets one), and monotone in the rows: held
+    between grid points, never shorter. Where the greedy profile stops inside the path the
+    default is the optimum too (three paths at N = 20, two of them nearly at rest on a segment
+    at 3.8e7 s before, now 8.4 s and 6.5 s; one at N = 30, 6.8 % shorter than it was)."""
+    gains, stopped = [], 0
     for ss, wp, robot in PANDA_PATHS[:20]:
         retimer = panda_retimer(ss, wp, robot, n)
-        greedy, optimal = retimer.solve(), retimer.solve(optimal=True)
-        assert optimal.steep == greedy.steep
+        default, optimal = retimer.solve(), retimer.solve(optimal=True)
+        assert optimal.steep == default.steep
         assert rows_violation(retimer, optimal) <= 1e-9
-        if not greedy.steep:
-            assert optimal.duration == greedy.duration
+        assert default.duration < 20 and np.min(default.sd[1:-1]) > 0, default.duration
+        if not default.steep:
+            assert optimal.duration == default.duration
             continue
-        assert optimal.duration <= greedy.duration * (1 + 1e-9)
-        if greedy.duration > 1e6:
-            rests += 1
-            assert optimal.duration < 20, optimal.duration
+        assert optimal.duration <= default.duration * (1 + 1e-9)
+        if optimal.duration == default.duration:
+            stopped += 1
         else:
-            gains.append(1 - optimal.duration / greedy.duration)
+            gains.append(1 - optimal.duration / default.duration)
         if n == 30:
             held = retimer.solve(hold_between=True, optimal=True)
             assert held.duration >= optimal.duration * (1 - 1e-9)
-    print(f"N = {n}: {len(gains)} shorter by up to {max(gains, default=0):.2%}, {rests} at rest")
+    print(f"N = {n}: {len(gains)} shorter by up to {max(gains, default=0):.2%}, {stopped} equal")
     if n <= 30:
-        assert len(gains) + rests >= 15 and max(gains) > 0.03, gains
+        assert len(gains) + stopped >= 15 and max(gains) > 0.03, gains
     if n == 20:
-        assert rests == 2
+        assert stopped >= 2
 
 
 def test_optimal_needs_a_constant_sdd():

@@ -86,18 +86,18 @@ def test_stairs_retimings_verify_and_name_what_binds(stairs, retimed):
 
 
 def test_the_stairs_optimum_does_not_stop_and_takes_a_jerk_limit(stairs, retimed):
-    """P2 through the switches: the greedy profile stops at grid points inside the path after
-    steep tops (six, `docs/method.md` §10); the discretisation's optimum (`optimal=True`) is
-    4.3 % shorter and does not stop, verified. With `|s⃛| ≤ 1000` the third-order solve starts
-    from that optimum by itself: 8.80 s, verified, the jerk within 1e-3 at 1 kHz (from the
-    greedy profile it crawled through the stops in 793 s)."""
-    greedy_record, (greedy, _), _ = retimed["P2", False]
+    """P2 through the switches: the greedy pass stops at grid points inside the path after
+    steep tops (six, at 7.047 s; `docs/method.md` §7), so the solve finds the discretisation's
+    optimum by itself, as with `optimal=True`: 4.3 % shorter, moving throughout, verified.
+    With `|s⃛| ≤ 1000` the third-order solve starts from that optimum: 8.80 s, verified, the
+    jerk within 1e-3 at 1 kHz (from the greedy profile it crawled through the stops in 793
+    s)."""
+    default_record, (default, _), _ = retimed["P2", False]
     record, (optimal, _), _ = experiment.retime(stairs, "P2", "exact", False, optimal=True)
-    assert greedy_record["steep"] and record["steep"] and record["optimal"]
+    assert default_record["steep"] and record["steep"] and record["optimal"]
     assert record["verified"] and record["grid_margin"] >= -1e-6, record
-    assert record["duration"] < greedy_record["duration"] * 0.97
-    inside = lambda r: np.asarray(r.sd)[1:-1] / np.max(r.sd)  # noqa: E731
-    assert np.sum(inside(greedy) < 1e-6) >= 4 and inside(optimal).min() > 1e-2
+    assert default_record["duration"] == pytest.approx(record["duration"], rel=1e-12)
+    assert np.min(np.asarray(default.sd)[1:-1] / np.max(default.sd)) > 1e-2
     smooth_record, (smooth, _), _ = experiment.retime(
         stairs, "P2", "exact", False, path_jerk=1000.0
     )

@@ -4,7 +4,7 @@ use crate::constraints::{Check, ConstraintFamily, FixedVelocity};
 use crate::error::RetimeError;
 use crate::path::{check_grid, uniform_grid, Path, PathPoint, Reads, SampledPath};
 use crate::rows::{PointRows, RowTable};
-use crate::solve::{solve, stops_inside, Method, Scheme};
+use crate::solve::{solve, Method, Scheme};
 use crate::third::{Inside, InsidePoint, JerkLimits, ThirdDerivatives};
 use crate::trajectory::{PathState, Timing};
 use std::sync::Arc;
@@ -185,11 +185,12 @@ impl Retimer {
     /// where the greedy forward pass may miss it (off unless set): where a stage's top is
     /// steep ([`crate::Profile::steep`]), a second-order cone program on Clarabel, whose
     /// profile a forward pass then follows within every stage's bounds (`docs/method.md` §7).
-    /// Shorter there (on the stairs scene's P2 by 4 %), and a problem whose greedy profile
-    /// rests on a whole segment can be solved; at the cost of the program (7–23 times the
-    /// solve on a humanoid at N = 1000). Where the program fails, the solve returns
-    /// [`RetimeError::Solver`] (solve without it for the greedy profile). [`Retimer::solve`]
-    /// refuses it with [`Scheme::LinearSdd`].
+    /// Shorter there (up to 35 % on 20 segments, 0.15 % on 100), at the cost of the program
+    /// (7–23 times the solve on a humanoid at N = 1000). Where the program fails, the solve
+    /// returns [`RetimeError::Solver`]. Without it, the program is solved only where the
+    /// greedy profile stops inside the path after a steep top (the stairs scene's P2 at six
+    /// points; a profile at rest on a whole segment too), and the greedy profile stands where
+    /// it fails. [`Retimer::solve`] refuses it with [`Scheme::LinearSdd`].
     pub fn set_optimal(&mut self, on: bool) {
         self.optimal = on;
     }
@@ -363,29 +364,17 @@ impl Retimer {
         // Third order: the second-order optimum, where the jerk rows are first linearised, and
         // the path data the jerk rows read.
         let jerk = if self.jerk.is_set() {
-            let second = |optimal| {
-                let passes = (Scheme::ConstantSdd, optimal);
-                solve(
-                    &table,
-                    &self.grid,
-                    [x_start, x_end],
-                    method,
-                    passes,
-                    &discontinuities,
-                )
-            };
-            let mut second_order = second(self.optimal)?;
             // Every jerk-limited timing crawls through a stop of the second-order profile inside
-            // the path (`docs/method.md` §10); where the greedy pass met a steep top, the
-            // optimum may not stop there (§7).
-            // (Where the optimum's program fails, the greedy profile stays.)
-            if !self.optimal && second_order.steep && stops_inside(&second_order.x).next().is_some()
-            {
-                if let Ok(optimal) = second(true) {
-                    second_order = optimal;
-                }
-            }
-            let second = second_order;
+            // the path (`docs/method.md` §10): where a greedy one stops after a steep top, this
+            // is the optimum, which may not (§7).
+            let second = solve(
+                &table,
+                &self.grid,
+                [x_start, x_end],
+                method,
+                (Scheme::ConstantSdd, self.optimal),
+                &discontinuities,
+            )?;
             let sampled = SampledPath::new(self.path.as_ref(), &self.grid);
             let middles: Vec<f64> = self.grid.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
             let middles = SampledPath::new(self.path.as_ref(), &middles);

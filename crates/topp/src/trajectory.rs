@@ -44,6 +44,10 @@ enum Law {
     ToRest(f64),
 }
 
+/// How far, relative to a segment's larger `ṡ²`, the `ṡ²` its `s̈` reaches may differ from the
+/// profile's next one.
+const CONSISTENT: f64 = 1e-4;
+
 impl Timing {
     /// Times the profile: `Δt_i = 2 Δs_i / (ṡ_i + ṡ_{i+1})` where `s̈` is constant, the exact
     /// time of the linear `s̈` otherwise.
@@ -79,11 +83,30 @@ impl Timing {
             0
         };
         let last = n - to;
+        let top = profile.x.iter().copied().fold(0.0, f64::max);
         for i in first..last {
             if sd[i] + sd[i + 1] <= 0.0 {
                 return Err(stalled(&profile, i));
             }
             let delta = grid[i + 1] - grid[i];
+            // The segment's s̈ must reach the profile's next ṡ²: solvers hold this to their
+            // tolerance, which where the profile crawls at 1e-10 of its largest ṡ² can be all
+            // of the ṡ² there, and the times would be meaningless.
+            let reached = profile.x[i] + delta * (profile.sdd_start(i) + profile.sdd_end(i));
+            let scale = profile.x[i].max(profile.x[i + 1]);
+            if (reached - profile.x[i + 1]).abs() > CONSISTENT * scale + 1e-15 * top {
+                return Err(RetimeError::Solver {
+                    s: Some(grid[i]),
+                    detail: format!(
+                        "the profile's s̈ on the segment from s = {} reaches ṡ² = {reached:e} \
+                         where the profile has {:e} (ṡ² near {:.0e} of its largest, below the \
+                         solver's resolution: the motion crawls there)",
+                        grid[i],
+                        profile.x[i + 1],
+                        scale / top
+                    ),
+                });
+            }
             // ṡ² = x_i + 2 a σ + k σ² (a = s̈ at the start, k its slope): with k > 0 its least
             // value is x_i − a² / k at σ = −a / k, which must lie outside the segment or above 0.
             let (a, k) = (profile.sdd_start(i), profile.slope[i]);
@@ -96,7 +119,7 @@ impl Timing {
                     delta,
                     sd[i + 1],
                 );
-            if stops || !t[i + 1].is_finite() {
+            if stops || !t[i + 1].is_finite() || t[i + 1] <= t[i] {
                 return Err(RetimeError::Infeasible {
                     s: grid[i],
                     index: i,
@@ -464,6 +487,29 @@ mod tests {
             Err(RetimeError::Infeasible { index, detail, .. }) => {
                 assert_eq!(index, 0);
                 assert!(detail.contains("reaches zero"), "{detail}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_profile_whose_sdd_misses_its_next_sd_is_refused() {
+        // ṡ² = 1 → 1 on [0, 1] needs a mean s̈ of 0; one of 1e-3 would reach ṡ² = 1.002.
+        let profile = |u: f64| Profile {
+            grid: vec![0.0, 1.0, 2.0],
+            x: vec![1.0, 1.0, 1.0],
+            u: vec![0.0, u],
+            slope: vec![0.0, 1e-3],
+            mvc: vec![10.0; 3],
+            switch_points: Vec::new(),
+            rest_phases: [0, 0],
+            steep: false,
+        };
+        assert!(Timing::new(profile(1e-5)).is_ok());
+        match Timing::new(profile(1e-3)) {
+            Err(RetimeError::Solver { s, detail }) => {
+                assert_eq!(s, Some(1.0));
+                assert!(detail.contains("reaches ṡ² = 1.002"), "{detail}");
             }
             other => panic!("{other:?}"),
         }

@@ -124,6 +124,13 @@ const CLARABEL: f64 = 1e-7;
 /// Relative slack of the solver's rows (the feasibility tolerance of its LPs and round-off).
 const ROWS: f64 = 1e-9;
 
+/// Whether the profile `x` (`ṡ²` on the grid) stops at a point inside the path (within 1e-12
+/// of its largest value).
+fn stops_inside(x: &[f64]) -> bool {
+    let top = x.iter().copied().fold(0.0, f64::max);
+    x[1..x.len() - 1].iter().any(|&v| v <= 1e-12 * top)
+}
+
 #[test]
 fn solver_matches_the_reference_on_random_row_tables() {
     let (mut solved, mut infeasible, mut worst_duration, mut worst_x) = (0, 0, 0.0f64, 0.0f64);
@@ -178,8 +185,9 @@ fn solver_matches_the_reference_on_random_row_tables() {
                 );
             }
             match (ours, &greedy) {
-                (Ok(timing), Ok(g)) if g.steep > 0 && optimal => {
-                    // The solver's own cone program and the follow of its profile.
+                // Asked for, or where the greedy profile stops inside the path after a steep
+                // top: the solver's own cone program and the follow of its profile.
+                (Ok(timing), Ok(g)) if g.steep > 0 && (optimal || stops_inside(&g.x)) => {
                     let optimum = optimum.unwrap();
                     let error = timing.duration() / optimum - 1.0;
                     worst_optimum = f64::max(worst_optimum, error.abs());
@@ -197,7 +205,7 @@ fn solver_matches_the_reference_on_random_row_tables() {
                     let top = x.iter().copied().fold(0.0, f64::max);
                     // At a stop inside the path (ṡ² = 0 on the grid) a round-off of 1e-16 in
                     // ṡ² is 1e-8 in ṡ, and the time of the segments next to it moves by that.
-                    let stops = x[1..x.len() - 1].iter().any(|&v| v <= 1e-12 * top);
+                    let stops = stops_inside(x);
                     if stops {
                         with_stops += 1;
                         worst_with_stops = worst_with_stops.max(error);
@@ -220,11 +228,6 @@ fn solver_matches_the_reference_on_random_row_tables() {
                     solved += 1;
                 }
                 (Err(RetimeError::Infeasible { .. }), Err(_)) => infeasible += 1,
-                // At rest on a whole segment, which only the optimum avoids.
-                (Err(RetimeError::Infeasible { .. }), Ok(g)) if !optimal && g.steep > 0 => {
-                    assert!(!common::duration(&p.grid, &g.x).is_finite(), "seed {seed}");
-                    infeasible += 1;
-                }
                 (ours, theirs) => panic!(
                     "seed {seed} {method:?} optimal {optimal}: ours {:?}, reference {theirs:?}",
                     ours.map(|t| t.duration())

@@ -117,8 +117,8 @@ pub struct Profile {
     pub rest_phases: [usize; 2],
     /// Whether the greedy forward pass met a steep top (`docs/method.md` §7), where the
     /// discretisation's optimum can be faster than it: solved for with
-    /// [`crate::Retimer::set_optimal`], only reported without (constant `s̈`; with a linear
-    /// `s̈`, `false`: its forward pass is not checked).
+    /// [`crate::Retimer::set_optimal`], and without it where the greedy profile stops inside
+    /// the path (constant `s̈`; with a linear `s̈`, `false`: its forward pass is not checked).
     pub steep: bool,
 }
 
@@ -150,7 +150,8 @@ struct Problem<'a> {
 
 /// Solves for the time-optimal profile from `ṡ(start)² = x_start` to `ṡ(end)² = x_end` with
 /// `scheme`; `optimal`: where a constant-`s̈` forward pass meets a steep top, the
-/// discretisation's optimum by a cone program (`optimum`) instead of the greedy profile.
+/// discretisation's optimum by a cone program (`optimum`) instead of the greedy profile (done
+/// without `optimal` too where the greedy profile stops inside the path).
 ///
 /// Dynamic singularities: where a row's `a` changes sign and its `ṡ²` cap there binds the profile,
 /// the time-optimal `s̈` grows without bound (like `|s − s*|^(k−1)`, `0 < k < 1`). There the
@@ -360,17 +361,28 @@ fn passes(p: &Problem, stage: &mut Stage, blame: &Blame) -> Result<Profile, Reti
             let mvc = complete(curve, stage, blame)?;
             check_start(p.x_start, &backward.sets, blame)?;
             let mut forward = constant::forward(stage, &backward, p.x_start, blame)?;
-            if forward.steep && p.optimal {
+            // After a steep top the greedy profile can brake to rest inside the path where
+            // the optimum keeps moving (the stairs scene's P2 at six points): the optimum is
+            // solved for there even when not asked for, and where its program fails the
+            // greedy profile stands.
+            let stops = || stops_inside(&forward.x).next().is_some();
+            if forward.steep && (p.optimal || stops()) {
                 let sets = &backward.sets;
-                let optimal = optimum::optimal(stage, sets, &forward, p.x_start, p.x_end, blame)
-                    .map_err(|(s, detail)| RetimeError::Solver { s, detail })?;
-                // Where the greedy profile is the optimum all the same, it is kept as it is.
-                let time = |f: &Forward| optimum::duration(p.grid, blame.nodes, &f.x);
-                if time(&optimal) < time(&forward) {
-                    forward = Forward {
-                        steep: true,
-                        ..optimal
-                    };
+                match optimum::optimal(stage, sets, &forward, p.x_start, p.x_end, blame) {
+                    Ok(optimal) => {
+                        // Where the greedy profile is the optimum all the same, it is kept.
+                        let time = |f: &Forward| optimum::duration(p.grid, blame.nodes, &f.x);
+                        if time(&optimal) < time(&forward) {
+                            forward = Forward {
+                                steep: true,
+                                ..optimal
+                            };
+                        }
+                    }
+                    Err((s, detail)) if p.optimal => {
+                        return Err(RetimeError::Solver { s, detail });
+                    }
+                    Err(_) => {}
                 }
             }
             (forward, mvc)
