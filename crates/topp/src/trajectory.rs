@@ -89,9 +89,9 @@ impl Timing {
                 return Err(stalled(&profile, i));
             }
             let delta = grid[i + 1] - grid[i];
-            // The segment's s̈ must reach the profile's next ṡ²: solvers hold this to their
-            // tolerance, which where the profile crawls at 1e-10 of its largest ṡ² can be all
-            // of the ṡ² there, and the times would be meaningless.
+            // The segment's s̈ must reach the profile's next ṡ²: solvers hold this to an
+            // absolute tolerance, which where a profile crawls (ṡ² of 1e-10 where it reaches
+            // 1e-3 elsewhere) can be all of the ṡ² there, and the times would be meaningless.
             let reached = profile.x[i] + delta * (profile.sdd_start(i) + profile.sdd_end(i));
             let scale = profile.x[i].max(profile.x[i + 1]);
             if (reached - profile.x[i + 1]).abs() > CONSISTENT * scale + 1e-15 * top {
@@ -99,8 +99,8 @@ impl Timing {
                     s: Some(grid[i]),
                     detail: format!(
                         "the profile's s̈ on the segment from s = {} reaches ṡ² = {reached:e} \
-                         where the profile has {:e} (ṡ² near {:.0e} of its largest, below the \
-                         solver's resolution: the motion crawls there)",
+                         where the profile has {:e}: the solver's tolerance does not resolve a \
+                         ṡ² this small ({:.0e} of its largest; the motion crawls there)",
                         grid[i],
                         profile.x[i + 1],
                         scale / top
