@@ -74,7 +74,9 @@ pub enum Scheme {
     /// `s̈` linear in `s` on each segment: durations of second order; rows hold at grid points
     /// and segment middles, and at the quarter points to within 1e-4 of their terms. About
     /// 4 times the solve of [`Scheme::ConstantSdd`] (3.5 times the whole call with the rows at
-    /// N = 1000).
+    /// N = 1000). Its greedy pass has no optimum to fall back on: after a steep top it can stop
+    /// inside the path where the constant scheme's solve does not (the stairs scene's P2
+    /// through the switches, at three support switches).
     LinearSdd,
 }
 
