@@ -243,6 +243,7 @@ def retime(args) -> int:
         "reference_duration": float(t[-1] - t[0]),
         "duration": result.duration,
         "steep": result.steep,
+        "optimum": result.optimum,
         "verify": {k: float(v) for k, v in result.verify(dt).items()},
     }
     if schedule is not None:

@@ -376,6 +376,10 @@ class Retimed:
         optimum can be faster than it (found with ``solve(optimal=True)``, and by default
         where the greedy profile stops inside the path)."""
     @property
+    def optimum(self) -> bool:
+        """Whether the profile is that optimum, the cone program's, rather than the greedy
+        pass's (second order, constant ``s̈``; ``False`` with a jerk limit)."""
+    @property
     def switch_points(self) -> list[Tuple[float, float, str]]:
         """``(s, ṡ, kind)``, kind ``"tangent"``, ``"singular"`` or ``"discontinuous"``."""
     def state_at(self, t: Union[float, ArrayLike]) -> Tuple[FloatArray, FloatArray, FloatArray]:

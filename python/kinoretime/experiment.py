@@ -596,6 +596,7 @@ def retime(
         hold_between=hold_between,
         optimal=optimal,
         steep=result.steep,
+        optimum=result.optimum,
         path_jerk=path_jerk,
         joint_jerk=joint_jerk,
         reference_duration=ref.duration,

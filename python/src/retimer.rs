@@ -513,6 +513,12 @@ impl Retimed {
     fn steep(&self) -> bool {
         self.timing.profile.steep
     }
+    /// Whether the profile is the discretisation's optimum by the cone program rather than
+    /// the greedy pass's (`Profile::optimum`).
+    #[getter]
+    fn optimum(&self) -> bool {
+        self.timing.profile.optimum
+    }
     /// `(s, ṡ, kind)` for each switch point, kind `"tangent"`, `"singular"` or `"discontinuous"`.
     #[getter]
     fn switch_points(&self) -> Vec<(f64, f64, &'static str)> {

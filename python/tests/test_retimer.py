@@ -224,6 +224,7 @@ def test_retime_command_holds_the_limits_between_grid_points(tmp_path):
     assert optimal["duration"] <= greedy["duration"] * (1 + 1e-9)
     if greedy["steep"]:
         assert optimal["duration"] < greedy["duration"] * (1 - 1e-6), (optimal, greedy)
+    assert not greedy["optimum"] and optimal["optimum"] == greedy["steep"]
 
 
 def rows_violation(retimer, result):
@@ -247,8 +248,10 @@ def test_optimal_finds_the_discretisations_optimum_where_a_top_is_steep(n):
     shorter where it met one (N = 20: by 0.3–35 %; N = 30: up to 3.2 %; N = 100: up to
     0.15 %; N = 1000: up to 4e-6, where every path meets one), and monotone in the rows: held
     between grid points, never shorter. Where the greedy profile stops inside the path the
-    default is the optimum too (three paths at N = 20, two of them nearly at rest on a segment
-    at 3.8e7 s before, now 8.4 s and 6.5 s; one at N = 30, 6.8 % shorter than it was)."""
+    default is the cone program's too (`Retimed.optimum`; four paths at N = 20, two of them
+    nearly at rest on a segment at 3.8e7 s before, now 8.4 s and 6.5 s; one at N = 30, 6.8 %
+    shorter than it was). It can still differ from `optimal=True`'s where the greedy and the
+    optimal first profile ask for different singular windows (one path at N = 20, 0.8 %)."""
     gains, stopped = [], 0
     for ss, wp, robot in PANDA_PATHS[:20]:
         retimer = panda_retimer(ss, wp, robot, n)
@@ -260,18 +263,19 @@ def test_optimal_finds_the_discretisations_optimum_where_a_top_is_steep(n):
             assert optimal.duration == default.duration
             continue
         assert optimal.duration <= default.duration * (1 + 1e-9)
-        if optimal.duration == default.duration:
+        if default.optimum:  # the greedy profile stopped inside the path
             stopped += 1
-        else:
+        elif optimal.duration < default.duration:
+            assert optimal.optimum
             gains.append(1 - optimal.duration / default.duration)
         if n == 30:
             held = retimer.solve(hold_between=True, optimal=True)
             assert held.duration >= optimal.duration * (1 - 1e-9)
-    print(f"N = {n}: {len(gains)} shorter by up to {max(gains, default=0):.2%}, {stopped} equal")
+    print(f"N = {n}: {len(gains)} shorter by up to {max(gains, default=0):.2%}, {stopped} stopped")
     if n <= 30:
         assert len(gains) + stopped >= 15 and max(gains) > 0.03, gains
     if n == 20:
-        assert stopped >= 2
+        assert stopped >= 3
 
 
 def test_optimal_needs_a_constant_sdd():

@@ -94,7 +94,8 @@ def test_the_stairs_optimum_does_not_stop_and_takes_a_jerk_limit(stairs, retimed
     s)."""
     default_record, (default, _), _ = retimed["P2", False]
     record, (optimal, _), _ = experiment.retime(stairs, "P2", "exact", False, optimal=True)
-    assert default_record["steep"] and record["steep"] and record["optimal"]
+    assert default_record["steep"] and default_record["optimum"] and not default_record["optimal"]
+    assert record["steep"] and record["optimum"] and record["optimal"]
     assert record["verified"] and record["grid_margin"] >= -1e-6, record
     assert default_record["duration"] == pytest.approx(record["duration"], rel=1e-12)
     assert np.min(np.asarray(default.sd)[1:-1] / np.max(default.sd)) > 1e-2

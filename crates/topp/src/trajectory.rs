@@ -480,6 +480,7 @@ mod tests {
             switch_points: Vec::new(),
             rest_phases: [0, 0],
             steep: false,
+            optimum: false,
         };
         let through = Timing::new(profile(2.0)).expect("ṡ stays positive");
         assert!(through.duration().is_finite() && through.duration() > 1.0);
@@ -504,6 +505,7 @@ mod tests {
             switch_points: Vec::new(),
             rest_phases: [0, 0],
             steep: false,
+            optimum: false,
         };
         assert!(Timing::new(profile(1e-5)).is_ok());
         match Timing::new(profile(1e-3)) {

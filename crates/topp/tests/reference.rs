@@ -183,6 +183,18 @@ fn solver_matches_the_reference_on_random_row_tables() {
                     g.steep > 0,
                     "seed {seed} {method:?} {optimal}"
                 );
+                // The program runs only where asked for or where the greedy profile stops.
+                let program = g.steep > 0 && (optimal || stops_inside(&g.x));
+                assert!(
+                    program || !timing.profile.optimum,
+                    "seed {seed} {method:?} {optimal}"
+                );
+                if !optimal && program {
+                    assert!(
+                        timing.profile.optimum,
+                        "seed {seed} {method:?}: still greedy"
+                    );
+                }
             }
             match (ours, &greedy) {
                 // Asked for, or where the greedy profile stops inside the path after a steep

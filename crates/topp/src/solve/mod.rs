@@ -122,6 +122,9 @@ pub struct Profile {
     /// [`crate::Retimer::set_optimal`], and without it where the greedy profile stops inside
     /// the path (constant `s̈`; with a linear `s̈`, `false`: its forward pass is not checked).
     pub steep: bool,
+    /// Whether the profile is that optimum, the cone program's (`docs/method.md` §7), rather
+    /// than the greedy pass's (second order, constant `s̈`; `false` for a third-order one).
+    pub optimum: bool,
 }
 
 impl Profile {
@@ -281,8 +284,9 @@ struct Forward {
     u: Vec<f64>,
     slope: Vec<f64>,
     /// Whether a stage has a steep top at the profile (`optimum::steep`), where the greedy
-    /// pass may not be the optimum.
+    /// pass may not be the optimum; whether the profile is the cone program's.
     steep: bool,
+    optimum: bool,
 }
 
 impl Forward {
@@ -296,6 +300,7 @@ impl Forward {
             u: vec![0.0; n],
             slope: vec![0.0; n],
             steep: false,
+            optimum: false,
         }
     }
 
@@ -377,6 +382,7 @@ fn passes(p: &Problem, stage: &mut Stage, blame: &Blame) -> Result<Profile, Reti
                         if time(&optimal) < time(&forward) {
                             forward = Forward {
                                 steep: true,
+                                optimum: true,
                                 ..optimal
                             };
                         }
@@ -420,6 +426,7 @@ fn passes(p: &Problem, stage: &mut Stage, blame: &Blame) -> Result<Profile, Reti
         switch_points,
         rest_phases: [0; 2],
         steep: profile.steep,
+        optimum: profile.optimum,
     })
 }
 

@@ -740,6 +740,7 @@ fn profile(grid: &[f64], x: Vec<f64>, b: &[f64], second: &Profile, phases: Phase
         switch_points: Vec::new(),
         rest_phases: [phases.start, phases.end],
         steep: second.steep,
+        optimum: false,
     }
 }
 
