@@ -284,8 +284,9 @@ struct Forward {
     u: Vec<f64>,
     slope: Vec<f64>,
     /// Whether a stage has a steep top at the profile (`optimum::steep`), where the greedy
-    /// pass may not be the optimum; whether the profile is the cone program's.
+    /// pass may not be the optimum.
     steep: bool,
+    /// Whether the profile is the cone program's (`optimum::optimal`).
     optimum: bool,
 }
 
