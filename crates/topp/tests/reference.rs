@@ -170,6 +170,10 @@ fn solver_matches_the_reference_on_random_row_tables() {
         let runs = [Method::Mvc, Method::Reachability].map(|m| [(m, false), (m, true)]);
         for (method, optimal) in runs.into_iter().flatten() {
             let ours = fast(&p, method, optimal);
+            // The program runs only where asked for or where the greedy profile stops.
+            let program = greedy
+                .as_ref()
+                .is_ok_and(|g| g.steep > 0 && (optimal || stops_inside(&g.x)));
             if let Ok(timing) = &ours {
                 let violation = common::violation(&p.rows, &p.grid, &timing.profile.x);
                 assert!(
@@ -183,8 +187,6 @@ fn solver_matches_the_reference_on_random_row_tables() {
                     g.steep > 0,
                     "seed {seed} {method:?} {optimal}"
                 );
-                // The program runs only where asked for or where the greedy profile stops.
-                let program = g.steep > 0 && (optimal || stops_inside(&g.x));
                 assert!(
                     program || !timing.profile.optimum,
                     "seed {seed} {method:?} {optimal}"
@@ -199,7 +201,7 @@ fn solver_matches_the_reference_on_random_row_tables() {
             match (ours, &greedy) {
                 // Asked for, or where the greedy profile stops inside the path after a steep
                 // top: the solver's own cone program and the follow of its profile.
-                (Ok(timing), Ok(g)) if g.steep > 0 && (optimal || stops_inside(&g.x)) => {
+                (Ok(timing), Ok(_)) if program => {
                     let optimum = optimum.unwrap();
                     let error = timing.duration() / optimum - 1.0;
                     worst_optimum = f64::max(worst_optimum, error.abs());
