@@ -392,7 +392,7 @@ def main(argv=None) -> int:
         "--optimal",
         action="store_true",
         help="the discretisation's exact optimum where the greedy forward pass may miss it"
-        " (a cone program; slower): Retimer.solve(optimal)",
+        " (a convex program; slower): Retimer.solve(optimal)",
     )
     r = sub.add_parser("retime", help="retime a motion file (CSV or NPZ) with a JSON config")
     r.add_argument("motion")

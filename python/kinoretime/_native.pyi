@@ -339,8 +339,8 @@ class Retimer:
         contact polygons at the knots) where one exceeds its limit by more than 8e-4 (the ZMP
         by 1e-5 m, the contact-force margin by 8e-4 of the weight; always so with a jerk
         limit). ``optimal=True`` (constant ``s̈``): where the greedy forward pass meets a steep
-        top (``Retimed.steep``), the exact optimum of the discretisation instead, by a
-        second-order cone program on Clarabel (shorter, at the cost of the program: see
+        top (``Retimed.steep``), the exact optimum of the discretisation instead, by a convex
+        program on the grid's ``ṡ²`` (shorter, at the cost of the program: see
         ``docs/method.md`` §7; ``SolverError`` where the program fails). Without it, the
         program is solved only where the greedy profile stops inside the path (and the greedy
         profile stands where the program fails)."""

@@ -183,14 +183,15 @@ impl Retimer {
 
     /// Whether a solve with a constant `s̈` finds the exact optimum of its discretisation
     /// where the greedy forward pass may miss it (off unless set): where a stage's top is
-    /// steep ([`crate::Profile::steep`]), a second-order cone program on Clarabel, whose
-    /// profile a forward pass then follows within every stage's bounds (`docs/method.md` §7).
-    /// Shorter there (up to 35 % on 20 segments, 0.15 % on 100), at the cost of the program
-    /// (7–23 times the solve on a humanoid at N = 1000). Where the program fails, the solve
-    /// returns [`RetimeError::Solver`]. Without it, the program is solved only where the
-    /// greedy profile stops inside the path after a steep top (the stairs scene's P2 at six
-    /// points; a profile at rest on a whole segment too), and the greedy profile stands where
-    /// it fails. [`Retimer::solve`] refuses it with [`Scheme::LinearSdd`].
+    /// steep ([`crate::Profile::steep`]), a convex program on the grid's `ṡ²`, whose profile a
+    /// forward pass then follows within every stage's bounds (`docs/method.md` §7). Shorter
+    /// there (up to 35 % on 20 segments, 0.15 % on 100), at the cost of the program (1.2–1.6
+    /// times the solve on a humanoid at N = 1000, about 20 times on a manipulator's). Where the
+    /// program fails, the solve returns [`RetimeError::Solver`]. Without it, the program is
+    /// solved only where the greedy profile stops inside the path after a steep top (the
+    /// stairs scene's P2 at six points; a profile at rest on a whole segment too), and the
+    /// greedy profile stands where it fails. [`Retimer::solve`] refuses it with
+    /// [`Scheme::LinearSdd`].
     pub fn set_optimal(&mut self, on: bool) {
         self.optimal = on;
     }

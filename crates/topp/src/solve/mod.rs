@@ -28,11 +28,14 @@
 //! The code: [`solve`] runs the passes once, then again with the singular windows held;
 //! `constant.rs` and `linear.rs` hold each scheme's backward and forward pass, `stage.rs`
 //! assembles their stages, `curve.rs` the maximum velocity curve, `blame.rs` names the row
-//! that makes a problem infeasible, and `switches.rs` classifies the switch points.
+//! that makes a problem infeasible, `switches.rs` classifies the switch points, and
+//! `optimum.rs` and `interior.rs` solve for the discretisation's optimum where the greedy
+//! forward pass may miss it.
 
 mod blame;
 mod constant;
 mod curve;
+mod interior;
 mod linear;
 mod optimum;
 mod stage;

@@ -4,12 +4,15 @@
 //! From `x_i = ṡ_i²` a stage reaches at most `y(x_i) = x_i + 2 Δ β(x_i)`. Where an upper line
 //! steeper than `−1 / 2Δ` binds just left of the greedy `x_i` (a *steep top*), `y` falls as
 //! `x_i` grows and a lower `x_i` can be faster overall. The discretisation is then solved as
-//! the convex program it is, `min Σ 2 Δ_k / (√x_k + √x_{k+1})` over the stages' lines, a
-//! second-order cone program on Clarabel; a forward pass follows its profile within each
-//! stage's exact bounds on `s̈`, so the result satisfies the rows as the greedy one does.
+//! the convex program it is, `min Σ 2 Δ_k / (√x_k + √x_{k+1})` over the stages' lines
+//! ([`Program`]), by the interior-point method of `interior.rs`, and where that does not
+//! converge as a second-order cone program on Clarabel; a forward pass follows its profile
+//! within each stage's exact bounds on `s̈`, so the result satisfies the rows as the greedy one
+//! does.
 
 use super::blame::Blame;
 use super::constant::forward_step;
+use super::interior;
 use super::stage::Stage;
 use super::{Controllable, Forward};
 use crate::feasible::{u_range, upper_slope_left, Line, Lines};
@@ -42,7 +45,8 @@ pub(super) fn optimal(
     x_end: f64,
     blame: &Blame,
 ) -> Result<Forward, (Option<f64>, String)> {
-    let target = cone_program(stage, sets, greedy, x_end, blame.nodes).map_err(|e| (None, e))?;
+    let program = Program::new(stage, sets, greedy, x_end, blame.nodes);
+    let target = program.and_then(|p| p.solve()).map_err(|e| (None, e))?;
     let mut profile = Forward::starting_at(sets, x_start);
     for (k, w) in blame.nodes.windows(2).enumerate() {
         let (i, next) = (w[0], w[1]);
@@ -67,126 +71,210 @@ pub(super) fn optimal(
     Ok(profile)
 }
 
-/// The optimum's `ṡ²` at the nodes, by Clarabel, or why not. Variables `x_k` and
-/// `c_k ≤ √x_k` at the nodes inside (the ends' are known: a variable held at rest would leave
-/// the cones no interior) and `d_k ≥ 1 / (c_k + c_{k+1})` on each stage, minimising
-/// `Σ 2 Δ_k d_k`; each scaled by a node's `x̄_k` (`x_k` by `x̄_k`, `c_k` by `√x̄_k`, `d_k` by
-/// its stage's `1 / (√x̄_k + √x̄_{k+1})`, the weights by the stages' times at `x̄`). Each stage
-/// line `u ≤ σ x_i + γ` (or `≥`) is, with `u = (x_next − x_i) / 2Δ`, the row
-/// `x_next − (1 + 2 Δ σ) x_i ≤ 2 Δ γ`, scaled to unit size.
-fn cone_program(
-    stage: &mut Stage,
-    sets: &Controllable,
-    greedy: &Forward,
-    x_end: f64,
-    nodes: &[usize],
-) -> Result<Vec<f64>, String> {
-    let m = nodes.len() - 1;
-    let top = greedy.x.iter().copied().fold(0.0, f64::max);
-    if !(top > 0.0 && top.is_finite()) {
-        return Err(format!("the greedy profile's largest ṡ² is {top}"));
-    }
-    if m == 1 {
-        return Ok(vec![greedy.x[0], x_end]);
-    }
-    // The scale of node k's x: its controllable set's top, within [1e-3, 1] of the greedy
-    // profile's largest (the greedy profile's own x, which can stop, left Clarabel 1 % from
-    // the optimum on the stairs; one scale for all took twice the iterations).
-    let x_bar: Vec<f64> = nodes
-        .iter()
-        .map(|&i| sets.hi[i].clamp(1e-3 * top, top))
-        .collect();
-    let ends = [greedy.x[0] / x_bar[0], x_end / x_bar[m]];
-    // Node k's x and c: a variable inside, the known value at the ends.
-    let x_of = |k: usize| match k {
-        0 => Err(ends[0]),
-        k if k == m => Err(ends[1]),
-        k => Ok(k - 1),
-    };
-    let c_of = |k: usize| x_of(k).map(|v| m - 1 + v).map_err(f64::sqrt);
-    let d_of = |k: usize| 2 * (m - 1) + k;
-    let width = 3 * m - 2;
-    let mut rows = Rows::default();
-    let grid = stage.grid;
-    let mut envelope = Vec::new();
-    for (k, w) in nodes.windows(2).enumerate() {
-        let (i, next) = (w[0], w[1]);
-        let delta = grid[next] - grid[i];
-        let lines = stage.fill(i, next, sets.lo[next], sets.hi[next]);
-        let (lo, hi) = (sets.lo[i].max(0.0), sets.hi[i]);
-        for (side, set) in [(1.0, lines.upper), (-1.0, lines.lower)] {
-            envelope.clear();
-            bounding(set, side, lo, hi, &mut envelope);
-            for l in &envelope {
-                let (a, b) = (x_bar[k + 1], -(1.0 + 2.0 * delta * l.slope) * x_bar[k]);
-                let size = a.abs().max(b.abs());
-                let rhs = side * 2.0 * delta * l.intercept / size;
-                if rhs.is_finite() {
-                    let terms = [(x_of(k + 1), side * a / size), (x_of(k), side * b / size)];
-                    rows.push(&terms, rhs);
+/// The optimum's program over the nodes `k = 0 … m` in the scaled unknowns `y_k = x_k / x̄_k`
+/// (the ends' known): minimise the duration over the profile's at `x̄`,
+/// `F(y) = Σ_k w_k / (ω_k √y_k + (1 − ω_k) √y_{k+1})`, subject to [`ChainRow`]s of unit
+/// size. `x̄_k` is the node's controllable set's top, within `[1e-3, 1]` of the greedy
+/// profile's largest `ṡ²` (the greedy profile's own `x`, which can stop, left Clarabel 1 % from
+/// the optimum on the stairs; one scale for all took twice the iterations); `w_k` is stage
+/// `k`'s time at `x̄` over the total and `ω_k` the share of `√x̄_k` in `√x̄_k + √x̄_{k+1}`.
+pub(super) struct Program {
+    pub x_bar: Vec<f64>,
+    /// `y` at the ends, known.
+    pub ends: [f64; 2],
+    /// `y` of the greedy profile at every node, a start.
+    pub greedy: Vec<f64>,
+    pub weight: Vec<f64>,
+    pub share: Vec<f64>,
+    /// By stage, in the order of `k`.
+    pub rows: Vec<ChainRow>,
+}
+
+/// The row `at · y_k + next · y_{k+1} ≤ rhs` of stage `k` (`next = 0` for a bound on
+/// `y_k`); none is on the known ends alone.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ChainRow {
+    pub k: usize,
+    pub at: f64,
+    pub next: f64,
+    pub rhs: f64,
+}
+
+impl Program {
+    /// The program of the stages between `nodes` on the backward pass's `sets`, from the
+    /// greedy profile's start to `x_end`, or why not. Each stage line `u ≤ σ x_i + γ` (or `≥`)
+    /// is, with `u = (x_next − x_i) / 2Δ`, the row `x_next − (1 + 2 Δ σ) x_i ≤ 2 Δ γ`; only the
+    /// lines that bound `u` somewhere in the node's controllable interval are kept.
+    pub fn new(
+        stage: &mut Stage,
+        sets: &Controllable,
+        greedy: &Forward,
+        x_end: f64,
+        nodes: &[usize],
+    ) -> Result<Program, String> {
+        let m = nodes.len() - 1;
+        let top = greedy.x.iter().copied().fold(0.0, f64::max);
+        if !(top > 0.0 && top.is_finite()) {
+            return Err(format!("the greedy profile's largest ṡ² is {top}"));
+        }
+        let x_bar: Vec<f64> = nodes
+            .iter()
+            .map(|&i| sets.hi[i].clamp(1e-3 * top, top))
+            .collect();
+        let ends = [greedy.x[0] / x_bar[0], x_end / x_bar[m]];
+        let grid = stage.grid;
+        let mut rows = Vec::new();
+        let mut envelope = Vec::new();
+        for (k, w) in nodes.windows(2).enumerate() {
+            let (i, next) = (w[0], w[1]);
+            let delta = grid[next] - grid[i];
+            let lines = stage.fill(i, next, sets.lo[next], sets.hi[next]);
+            let (lo, hi) = (sets.lo[i].max(0.0), sets.hi[i]);
+            let mut push = |at: f64, next: f64, rhs: f64| {
+                let known = (k == 0 || at == 0.0) && (k + 1 == m || next == 0.0);
+                if rhs.is_finite() && !known {
+                    rows.push(ChainRow { k, at, next, rhs });
+                }
+            };
+            for (side, set) in [(1.0, lines.upper), (-1.0, lines.lower)] {
+                envelope.clear();
+                bounding(set, side, lo, hi, &mut envelope);
+                for l in &envelope {
+                    let (a, b) = (x_bar[k + 1], -(1.0 + 2.0 * delta * l.slope) * x_bar[k]);
+                    let size = a.abs().max(b.abs());
+                    let rhs = side * 2.0 * delta * l.intercept / size;
+                    push(side * b / size, side * a / size, rhs);
                 }
             }
+            if lines.x.hi.is_finite() {
+                push(1.0, 0.0, lines.x.hi / x_bar[k]);
+            }
+            if lines.x.lo > 0.0 && lines.x.lo.is_finite() {
+                push(-1.0, 0.0, -lines.x.lo / x_bar[k]);
+            }
         }
-        if lines.x.hi.is_finite() {
-            rows.push(&[(x_of(k), 1.0)], lines.x.hi / x_bar[k]);
+        let root: Vec<f64> = x_bar.iter().map(|x| x.sqrt()).collect();
+        let times: Vec<f64> = (0..m)
+            .map(|k| 2.0 * (grid[nodes[k + 1]] - grid[nodes[k]]) / (root[k] + root[k + 1]))
+            .collect();
+        let total: f64 = times.iter().sum();
+        Ok(Program {
+            greedy: (0..=m).map(|k| greedy.x[nodes[k]] / x_bar[k]).collect(),
+            weight: times.iter().map(|t| t / total).collect(),
+            share: (0..m).map(|k| root[k] / (root[k] + root[k + 1])).collect(),
+            x_bar,
+            ends,
+            rows,
+        })
+    }
+
+    /// The stages.
+    pub fn stages(&self) -> usize {
+        self.x_bar.len() - 1
+    }
+
+    /// The optimum's `ṡ²` at the nodes: by the interior-point method on the chain
+    /// (`interior.rs`), and where that does not converge by Clarabel, or why not.
+    pub fn solve(&self) -> Result<Vec<f64>, String> {
+        let y = match interior::solve(self) {
+            Some(y) => y,
+            None => self.clarabel()?,
+        };
+        Ok(self.x_of(&y))
+    }
+
+    /// `ṡ²` at the nodes of `y` at the nodes (the ends the given ones, each at least 0).
+    fn x_of(&self, y: &[f64]) -> Vec<f64> {
+        let m = self.stages();
+        (0..=m)
+            .map(|k| match k {
+                0 => self.ends[0],
+                k if k == m => self.ends[1],
+                k => y[k].max(0.0),
+            })
+            .zip(&self.x_bar)
+            .map(|(y, x_bar)| y * x_bar)
+            .collect()
+    }
+
+    /// `y` at the nodes by Clarabel, as a second-order cone program, or why not: `c_k ≤ √y_k`
+    /// and `d_k ≥ 1 / (ω_k c_k + (1 − ω_k) c_{k+1})` at the nodes inside (a variable held at
+    /// rest would leave the cones no interior), minimising `Σ w_k d_k`.
+    pub fn clarabel(&self) -> Result<Vec<f64>, String> {
+        let m = self.stages();
+        if m == 1 {
+            return Ok(self.ends.to_vec());
         }
-        if lines.x.lo > 0.0 && lines.x.lo.is_finite() {
-            rows.push(&[(x_of(k), -1.0)], -lines.x.lo / x_bar[k]);
+        // Node k's y and c: a variable inside, the known value at the ends.
+        let y_of = |k: usize| match k {
+            0 => Err(self.ends[0]),
+            k if k == m => Err(self.ends[1]),
+            k => Ok(k - 1),
+        };
+        let c_of = |k: usize| y_of(k).map(|v| m - 1 + v).map_err(f64::sqrt);
+        let d_of = |k: usize| 2 * (m - 1) + k;
+        let width = 3 * m - 2;
+        let mut rows = Rows::default();
+        for r in &self.rows {
+            rows.push(&[(y_of(r.k), r.at), (y_of(r.k + 1), r.next)], r.rhs);
         }
+        let inequalities = rows.b.len();
+        // c_k² ≤ y_k (so y_k ≥ 0): (y_k + ½, y_k − ½, √2 c_k) in the second-order cone.
+        for k in 1..m {
+            rows.push(&[(y_of(k), -1.0)], 0.5);
+            rows.push(&[(y_of(k), -1.0)], -0.5);
+            rows.push(&[(c_of(k), -std::f64::consts::SQRT_2)], 0.0);
+        }
+        // d_k v ≥ 1, v = ω_k c_k + (1 − ω_k) c_{k+1}: (d_k + v, d_k − v, 2) in the cone.
+        for k in 0..m {
+            let (d, share) = (Ok(d_of(k)), self.share[k]);
+            let (c0, c1) = ((c_of(k), share), (c_of(k + 1), 1.0 - share));
+            rows.push(&[(d, -1.0), (c0.0, -c0.1), (c1.0, -c1.1)], 0.0);
+            rows.push(&[(d, -1.0), (c0.0, c0.1), (c1.0, c1.1)], 0.0);
+            rows.push(&[], 2.0);
+        }
+        let mut q = vec![0.0; width];
+        for (k, w) in self.weight.iter().enumerate() {
+            q[d_of(k)] = *w;
+        }
+        let mut cones = vec![SupportedConeT::NonnegativeConeT(inequalities)];
+        cones.extend((0..2 * m - 1).map(|_| SupportedConeT::SecondOrderConeT(3)));
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
+            .tol_feas(1e-9)
+            .max_iter(200)
+            .build()
+            .map_err(|e| format!("Clarabel's settings: {e}"))?;
+        let a = rows.matrix(width);
+        let p = CscMatrix::zeros((width, width));
+        let mut solver = DefaultSolver::new(&p, &q, &a, &rows.b, &cones, settings)
+            .map_err(|e| format!("Clarabel refused the cone program: {e}"))?;
+        solver.solve();
+        let status = solver.solution.status;
+        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            return Err(format!(
+                "Clarabel ended the cone program for the optimum with {status:?}"
+            ));
+        }
+        let inside = solver.solution.x[..m - 1].iter().copied();
+        Ok(std::iter::once(self.ends[0])
+            .chain(inside)
+            .chain([self.ends[1]])
+            .collect())
     }
-    let inequalities = rows.b.len();
-    // c_k² ≤ x_k (so x_k ≥ 0): (x_k + ½, x_k − ½, √2 c_k) in the second-order cone.
-    for k in 1..m {
-        rows.push(&[(x_of(k), -1.0)], 0.5);
-        rows.push(&[(x_of(k), -1.0)], -0.5);
-        rows.push(&[(c_of(k), -std::f64::consts::SQRT_2)], 0.0);
+
+    /// `F(y)`, `y` at every node.
+    #[cfg(test)]
+    pub fn objective(&self, y: &[f64]) -> f64 {
+        (0..self.stages())
+            .map(|k| {
+                let v = self.share[k] * y[k].sqrt() + (1.0 - self.share[k]) * y[k + 1].sqrt();
+                self.weight[k] / v
+            })
+            .sum()
     }
-    // d_k w ≥ 1, w = ω_k c_k + (1 − ω_k) c_{k+1} (ω_k the share of √x̄_k in the stage's sum):
-    // (d_k + w, d_k − w, 2) in the second-order cone.
-    let root: Vec<f64> = x_bar.iter().map(|x| x.sqrt()).collect();
-    for k in 0..m {
-        let d = Ok(d_of(k));
-        let share = root[k] / (root[k] + root[k + 1]);
-        let (c0, c1) = ((c_of(k), share), (c_of(k + 1), 1.0 - share));
-        rows.push(&[(d, -1.0), (c0.0, -c0.1), (c1.0, -c1.1)], 0.0);
-        rows.push(&[(d, -1.0), (c0.0, c0.1), (c1.0, c1.1)], 0.0);
-        rows.push(&[], 2.0);
-    }
-    // The stages' times at x̄, as the weights of the d_k (their sum is 1).
-    let times: Vec<f64> = (0..m)
-        .map(|k| 2.0 * (grid[nodes[k + 1]] - grid[nodes[k]]) / (root[k] + root[k + 1]))
-        .collect();
-    let total: f64 = times.iter().sum();
-    let mut q = vec![0.0; width];
-    for (k, t) in times.iter().enumerate() {
-        q[d_of(k)] = t / total;
-    }
-    let mut cones = vec![SupportedConeT::NonnegativeConeT(inequalities)];
-    cones.extend((0..2 * m - 1).map(|_| SupportedConeT::SecondOrderConeT(3)));
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-9)
-        .max_iter(200)
-        .build()
-        .map_err(|e| format!("Clarabel's settings: {e}"))?;
-    let a = rows.matrix(width);
-    let p = CscMatrix::zeros((width, width));
-    let mut solver = DefaultSolver::new(&p, &q, &a, &rows.b, &cones, settings)
-        .map_err(|e| format!("Clarabel refused the cone program: {e}"))?;
-    solver.solve();
-    let status = solver.solution.status;
-    if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-        return Err(format!(
-            "Clarabel ended the cone program for the optimum with {status:?}"
-        ));
-    }
-    let inside = (0..m - 1).map(|v| x_bar[v + 1] * solver.solution.x[v].max(0.0));
-    Ok(std::iter::once(greedy.x[0])
-        .chain(inside)
-        .chain([x_end])
-        .collect())
 }
 
 /// Rows `A z + s = b` of the cone program, as sparse terms.
@@ -198,14 +286,14 @@ struct Rows {
 
 impl Rows {
     /// The row `Σ v z_c ≤ rhs` (as `A z + s = b`): a term is a variable's column `Ok(c)` or a
-    /// known value `Err(z)`, moved to the right side. A row of known values alone (the start's
-    /// own bounds on `ṡ²`) is left out; one with no terms is a cone's constant entry.
+    /// known value `Err(z)`, moved to the right side; a term of zero is left out, and so is a
+    /// row of known values alone. One with no terms is a cone's constant entry.
     fn push(&mut self, terms: &[(Result<usize, f64>, f64)], mut rhs: f64) {
         if !terms.is_empty() && terms.iter().all(|t| t.0.is_err()) {
             return;
         }
         let row = self.b.len();
-        for &(at, v) in terms {
+        for &(at, v) in terms.iter().filter(|t| t.1 != 0.0) {
             match at {
                 Ok(c) => self.terms.push((row, c, v)),
                 Err(z) => rhs -= v * z,
