@@ -13,21 +13,13 @@ durations of both solves and their times, the rows shared.
 
 import argparse
 import sys
-import time
 from pathlib import Path as FsPath
 
 import numpy as np
 
 sys.path.insert(0, str(FsPath(__file__).resolve().parents[1] / "python" / "tests"))
-
-
-def best_of(f, repeat):
-    best, value = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        value = f()
-        best = min(best, time.perf_counter() - t0)
-    return best, value
+sys.path.insert(0, str(FsPath(__file__).resolve().parent))
+from jerk_python import best_of  # noqa: E402  (the benches' timing helper)
 
 
 def panda(repeat):

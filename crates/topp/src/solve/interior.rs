@@ -256,15 +256,7 @@ impl Newton {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// SplitMix64, uniform in `[lo, hi)`.
-    fn uniform(state: &mut u64, lo: f64, hi: f64) -> f64 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        lo + (hi - lo) * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use crate::solve::testing::uniform;
 
     /// A random program with a known feasible `y*`: 1–6 rows of random directions per stage,
     /// tight at `y*` or not, and an upper bound at every node inside; the ends at rest in a

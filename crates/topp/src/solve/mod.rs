@@ -461,3 +461,16 @@ fn check_start(x_start: f64, sets: &Controllable, blame: &Blame) -> Result<(), R
     );
     Err(blame.boundary(0, why))
 }
+
+/// What the solver's unit tests share.
+#[cfg(test)]
+pub(crate) mod testing {
+    /// SplitMix64, uniform in `[lo, hi)`.
+    pub fn uniform(state: &mut u64, lo: f64, hi: f64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        lo + (hi - lo) * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

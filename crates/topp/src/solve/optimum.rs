@@ -360,15 +360,7 @@ fn bounding(set: &[Line], side: f64, lo: f64, hi: f64, out: &mut Vec<Line>) {
 mod tests {
     use super::*;
     use crate::feasible::{LineBuffer, Row};
-
-    /// SplitMix64, uniform in `[lo, hi)`.
-    fn uniform(state: &mut u64, lo: f64, hi: f64) -> f64 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        lo + (hi - lo) * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use crate::solve::testing::uniform;
 
     /// The bounding lines give the same envelope as all lines, at every `x` of the interval
     /// (its ends, 200 points between and every crossing of two lines inside).
