@@ -72,7 +72,7 @@ pub(super) fn optimal(
 }
 
 /// The optimum's program over the nodes `k = 0 … m` in the scaled unknowns `y_k = x_k / x̄_k`
-/// (the ends' known): minimise the duration over the profile's at `x̄`,
+/// (the ends' known): minimise the duration divided by the profile's at `x̄`,
 /// `F(y) = Σ_k w_k / (ω_k √y_k + (1 − ω_k) √y_{k+1})`, subject to [`ChainRow`]s of unit
 /// size. `x̄_k` is the node's controllable set's top, within `[1e-3, 1]` of the greedy
 /// profile's largest `ṡ²` (the greedy profile's own `x`, which can stop, left Clarabel 1 % from
@@ -84,7 +84,9 @@ pub(super) struct Program {
     pub ends: [f64; 2],
     /// `y` of the greedy profile at every node, a start.
     pub greedy: Vec<f64>,
+    /// `w_k` by stage.
     pub weight: Vec<f64>,
+    /// `ω_k` by stage.
     pub share: Vec<f64>,
     /// By stage, in the order of `k`.
     pub rows: Vec<ChainRow>,
