@@ -5,7 +5,8 @@
 //! With the rows `G y ≤ h`, slacks `s = h − G y > 0` and multipliers `λ > 0`, the method
 //! follows `∇F + Gᵀ λ = 0`, `G y + s = h`, `λ_i s_i = μ` as `μ → 0` (Mehrotra's predictor and
 //! corrector, from a start that need not meet the rows). Eliminating `ds` and `dλ` leaves
-//! `(∇²F + Gᵀ Λ S⁻¹ G) dy = −r_d − Gᵀ S⁻¹ (Λ r_p − r_c)`.
+//! `(∇²F + Gᵀ Λ S⁻¹ G) dy = −r_d − Gᵀ S⁻¹ (Λ r_p − r_c)`, on the free nodes (a held node
+//! splits the chain).
 
 use super::optimum::{ChainRow, Program};
 
@@ -26,28 +27,29 @@ const PATIENCE: usize = 8;
 /// Of the largest step ([`step`]) a step goes.
 const TO_BOUNDARY: f64 = 0.99;
 
-/// `y` at every node minimising `F` on the program's rows, or `None` where the method does
-/// not converge within [`ITERATIONS`] (or a Newton system is not positive definite) and no
-/// iterate met the [`STALLED`] ends.
+/// `y` at every node minimising `F` on the program's rows (the held nodes as held), or `None`
+/// where the method does not converge within [`ITERATIONS`] (or a Newton system is not
+/// positive definite, or the steps diverge) and no iterate met the [`STALLED`] ends.
 pub(super) fn solve(p: &Program) -> Option<Vec<f64>> {
     let m = p.stages();
-    if m == 1 {
-        return Some(p.ends.to_vec());
+    let free: Vec<bool> = p.held.iter().map(Option::is_none).collect();
+    if !free.contains(&true) {
+        return Some(p.with_held(|_| 0.0));
     }
     let rows = &p.rows;
     let n = rows.len();
-    // y at every node; the ends stay as given.
-    let mut y: Vec<f64> = p.greedy.iter().map(|&v| v.max(1e-2)).collect();
-    y[0] = p.ends[0];
-    y[m] = p.ends[1];
+    // y at every node; the held ones stay as given.
+    let mut y = p.with_held(|k| p.greedy[k].max(1e-2));
     let mut s: Vec<f64> = rows
         .iter()
         .map(|r| (r.rhs - value(r, &y)).max(1e-2))
         .collect();
     let mut lambda: Vec<f64> = s.iter().map(|s| 1e-2 / (m as f64 * s)).collect();
-    let mut w = Newton::new(m, n);
+    let mut w = Newton::new(m, n, free);
     // The iterate with the least gap among those within the looser ends, and that gap.
     let (mut best, mut best_gap, mut since) = (None::<Vec<f64>>, f64::INFINITY, 0);
+    // The least gap so far: a gap 1e12 times that is a breakdown (the steps diverge).
+    let mut least = f64::INFINITY;
     for _ in 0..ITERATIONS {
         let objective = w.derivatives(p, &y);
         // Residuals: dual at the nodes inside, primal per row.
@@ -56,19 +58,22 @@ pub(super) fn solve(p: &Program) -> Option<Vec<f64>> {
             w.r_d[r.k] += l * r.at;
             w.r_d[r.k + 1] += l * r.next;
         }
-        let (mut primal, mut dual) = (0.0f64, 0.0f64);
+        let mut primal = 0.0f64;
         for (i, r) in rows.iter().enumerate() {
             w.r_p[i] = value(r, &y) + s[i] - r.rhs;
             primal = primal.max(w.r_p[i].abs());
         }
-        let scale = w.gradient[1..m].iter().fold(0.0f64, |a, g| a.max(g.abs()));
-        for k in 1..m {
+        let (mut scale, mut dual) = (0.0f64, 0.0f64);
+        for k in (0..=m).filter(|&k| w.free[k]) {
+            scale = scale.max(w.gradient[k].abs());
             dual = dual.max(w.r_d[k].abs());
         }
         let gap: f64 = s.iter().zip(&lambda).map(|(s, l)| s * l).sum();
-        if !(objective.is_finite() && gap.is_finite()) || (best.is_some() && since > PATIENCE) {
+        let stalled = best.is_some() && since > PATIENCE;
+        if !(objective.is_finite() && gap.is_finite()) || stalled || gap > 1e12 * least {
             break;
         }
+        least = least.min(gap);
         if gap <= GAP * objective && primal <= PRIMAL && dual <= DUAL * scale {
             return Some(y);
         }
@@ -98,7 +103,7 @@ pub(super) fn solve(p: &Program) -> Option<Vec<f64>> {
             w.r_c[i] = s[i] * lambda[i];
         }
         w.direction(rows, &s, &lambda, m);
-        let alpha = step(&y, &w.dy, &s, &w.ds, &lambda, &w.dl, m).min(1.0);
+        let alpha = step(&y, &w.dy, &s, &w.ds, &lambda, &w.dl).min(1.0);
         let predicted: f64 = (0..n)
             .map(|i| (s[i] + alpha * w.ds[i]) * (lambda[i] + alpha * w.dl[i]))
             .sum::<f64>()
@@ -109,8 +114,8 @@ pub(super) fn solve(p: &Program) -> Option<Vec<f64>> {
             w.r_c[i] = s[i] * lambda[i] + w.ds[i] * w.dl[i] - sigma * mu;
         }
         w.direction(rows, &s, &lambda, m);
-        let alpha = (TO_BOUNDARY * step(&y, &w.dy, &s, &w.ds, &lambda, &w.dl, m)).min(1.0);
-        // dy is zero at the ends.
+        let alpha = (TO_BOUNDARY * step(&y, &w.dy, &s, &w.ds, &lambda, &w.dl)).min(1.0);
+        // dy is zero where y is held.
         for (y, dy) in y.iter_mut().zip(&w.dy) {
             *y += alpha * dy;
         }
@@ -128,8 +133,9 @@ fn value(r: &ChainRow, y: &[f64]) -> f64 {
 }
 
 /// The largest step along `(dy, ds, dλ)` that keeps `s` and `λ` non-negative and no more
-/// than halves any `y` inside: `F`'s quadratic model fails as `y → 0`.
-fn step(y: &[f64], dy: &[f64], s: &[f64], ds: &[f64], l: &[f64], dl: &[f64], m: usize) -> f64 {
+/// than halves any free `y` (`dy` is zero at the others): `F`'s quadratic model fails as
+/// `y → 0`.
+fn step(y: &[f64], dy: &[f64], s: &[f64], ds: &[f64], l: &[f64], dl: &[f64]) -> f64 {
     let limit = |v: &[f64], d: &[f64]| {
         v.iter()
             .zip(d)
@@ -137,14 +143,16 @@ fn step(y: &[f64], dy: &[f64], s: &[f64], ds: &[f64], l: &[f64], dl: &[f64], m: 
             .map(|(v, d)| -v / d)
             .fold(f64::INFINITY, f64::min)
     };
-    let halves = 0.5 * limit(&y[1..m], &dy[1..m]);
+    let halves = 0.5 * limit(y, dy);
     halves.min(limit(s, ds)).min(limit(l, dl))
 }
 
 /// The method's workspace: `F`'s derivatives, the residuals, the tridiagonal Newton matrix's
-/// factors and the direction. Node-indexed vectors have an entry at every node; the ends' are
-/// never read as unknowns.
+/// factors and the direction. Node-indexed vectors have an entry at every node; the held
+/// nodes' are never read as unknowns.
 struct Newton {
+    /// Whether node `k`'s `y` is an unknown.
+    free: Vec<bool>,
     gradient: Vec<f64>,
     /// The Newton matrix's diagonal, then its factor `D`.
     diagonal: Vec<f64>,
@@ -159,10 +167,11 @@ struct Newton {
 }
 
 impl Newton {
-    fn new(m: usize, n: usize) -> Newton {
+    fn new(m: usize, n: usize, free: Vec<bool>) -> Newton {
         let nodes = vec![0.0; m + 1];
         let rows = vec![0.0; n];
         Newton {
+            free,
             gradient: nodes.clone(),
             diagonal: nodes.clone(),
             off: nodes.clone(),
@@ -188,12 +197,12 @@ impl Newton {
             let (w, share) = (program.weight[k], program.share[k]);
             let (a, b) = (y[k].sqrt(), y[k + 1].sqrt());
             let v = share * a + (1.0 - share) * b;
-            // The ends are known: their derivatives (infinite at rest) are not needed.
-            let p = if k == 0 { 0.0 } else { share / (2.0 * a) };
-            let q = if k + 1 == m {
-                0.0
-            } else {
+            // Held nodes' derivatives (infinite at rest) are not needed.
+            let p = if self.free[k] { share / (2.0 * a) } else { 0.0 };
+            let q = if self.free[k + 1] {
                 (1.0 - share) / (2.0 * b)
+            } else {
+                0.0
             };
             let (first, second) = (w / (v * v), 2.0 * w / (v * v * v));
             objective += w / v;
@@ -207,11 +216,19 @@ impl Newton {
         objective
     }
 
-    /// Factors the matrix on the nodes `1 … m − 1` as `L D Lᵀ` in place; `false` where it is
-    /// not positive definite.
+    /// Factors the matrix on the free nodes as `L D Lᵀ` in place (a held node is an identity
+    /// row and column: the chain splits there); `false` where it is not positive definite.
     fn factor(&mut self, m: usize) -> bool {
-        for k in 1..m {
-            if k > 1 {
+        for k in 0..=m {
+            if !self.free[k] {
+                self.diagonal[k] = 1.0;
+                self.off[k] = 0.0;
+                if k > 0 {
+                    self.off[k - 1] = 0.0;
+                }
+                continue;
+            }
+            if k > 0 && self.free[k - 1] {
                 let l = self.off[k - 1] / self.diagonal[k - 1];
                 self.diagonal[k] -= l * self.off[k - 1];
                 self.off[k - 1] = l;
@@ -234,18 +251,21 @@ impl Newton {
             self.dy[r.k] -= r.at * v;
             self.dy[r.k + 1] -= r.next * v;
         }
-        // L D Lᵀ dy = right side, on the nodes inside.
-        for k in 2..m {
+        // L D Lᵀ dy = right side on the free nodes, dy = 0 on the held ones.
+        for (dy, free) in self.dy.iter_mut().zip(&self.free) {
+            if !free {
+                *dy = 0.0;
+            }
+        }
+        for k in 1..=m {
             self.dy[k] -= self.off[k - 1] * self.dy[k - 1];
         }
-        for k in 1..m {
+        for k in 0..=m {
             self.dy[k] /= self.diagonal[k];
         }
-        for k in (1..m.saturating_sub(1)).rev() {
+        for k in (0..m).rev() {
             self.dy[k] -= self.off[k] * self.dy[k + 1];
         }
-        self.dy[0] = 0.0;
-        self.dy[m] = 0.0;
         for (i, r) in rows.iter().enumerate() {
             self.ds[i] = -self.r_p[i] - value(r, &self.dy);
             self.dl[i] = -(self.r_c[i] + lambda[i] * self.ds[i]) / s[i];
@@ -259,8 +279,8 @@ mod tests {
     use crate::solve::testing::uniform;
 
     /// A random program with a known feasible `y*`: 1–6 rows of random directions per stage,
-    /// tight at `y*` or not, and an upper bound at every node inside; the ends at rest in a
-    /// third of the cases.
+    /// tight at `y*` or not, an upper bound at every free node, the ends and one node in
+    /// twenty held at `y*`; the ends at rest in a third of the cases.
     fn program(state: &mut u64) -> Program {
         let m = 2 + (uniform(state, 0.0, 120.0) as usize);
         let rest = uniform(state, 0.0, 3.0) < 1.0;
@@ -273,6 +293,13 @@ mod tests {
                 }
             })
             .collect();
+        // The ends, and one node in twenty inside (a window's fixed ṡ), held at y*.
+        let held: Vec<Option<f64>> = (0..=m)
+            .map(|k| {
+                let held = k == 0 || k == m || uniform(state, 0.0, 1.0) < 0.05;
+                held.then_some(feasible[k])
+            })
+            .collect();
         let mut rows = Vec::new();
         for k in 0..m {
             for _ in 0..1 + uniform(state, 0.0, 6.0) as usize {
@@ -283,12 +310,11 @@ mod tests {
                 let tight = uniform(state, 0.0, 1.0) < 0.3;
                 let slack = if tight { 0.0 } else { uniform(state, 0.0, 0.5) };
                 let rhs = at * feasible[k] + next * feasible[k + 1] + slack;
-                let known = (k == 0 || at == 0.0) && (k + 1 == m || next == 0.0);
-                if !known {
+                if held[k].is_none() || held[k + 1].is_none() {
                     rows.push(ChainRow { k, at, next, rhs });
                 }
             }
-            if k > 0 {
+            if held[k].is_none() {
                 let rhs = feasible[k] + uniform(state, 0.0, 0.3);
                 rows.push(ChainRow {
                     k,
@@ -305,7 +331,7 @@ mod tests {
             .collect();
         let total: f64 = times.iter().sum();
         Program {
-            ends: [feasible[0], feasible[m]],
+            held,
             greedy: (0..=m).map(|_| uniform(state, 0.0, 1.0)).collect(),
             weight: times.iter().map(|t| t / total).collect(),
             share: (0..m).map(|k| root[k] / (root[k] + root[k + 1])).collect(),
@@ -319,9 +345,13 @@ mod tests {
     fn the_chain_method_finds_clarabels_optimum() {
         let mut state = 11;
         let (mut worst, mut best, mut worst_row) = (0.0f64, 0.0f64, 0.0f64);
+        let mut failures = 0;
         for case in 0..500 {
             let p = program(&mut state);
-            let ours = solve(&p).unwrap_or_else(|| panic!("case {case}: no convergence"));
+            let Some(ours) = solve(&p) else {
+                failures += 1;
+                continue;
+            };
             let theirs = p.clarabel().expect("Clarabel solves it");
             for r in &p.rows {
                 worst_row = worst_row.max(value(r, &ours) - r.rhs);
@@ -329,15 +359,20 @@ mod tests {
             let (f, g) = (p.objective(&ours), p.objective(&theirs));
             worst = worst.max(f / g - 1.0);
             best = best.min(f / g - 1.0);
-            // Clarabel's solution meets the rows within its tolerance, 1e-9, and where they
-            // are nearly parallel (large multipliers) that is worth up to 4.5e-9 here; it
-            // stops farther from the optimum at times (5.6e-8 above ours once in 5000).
+            // Clarabel's solution meets the rows within its tolerance (up to 5.6e-11 here),
+            // and at a degenerate optimum (rows tight at y*, held nodes) with large
+            // multipliers that is worth up to 1.4e-8 of F; it also stops farther from the
+            // optimum at times (5.6e-8 above ours once in 5000). As `tests/reference.rs`:
             assert!(
-                f <= g * (1.0 + 1e-8),
+                f <= g * (1.0 + 1e-7),
                 "case {case}: {f} against Clarabel's {g}"
             );
         }
-        eprintln!("F over Clarabel's: {best:.1e} to {worst:.1e}; the rows within {worst_row:.1e}");
+        eprintln!(
+            "F over Clarabel's: {best:.1e} to {worst:.1e}; the rows within {worst_row:.1e}; \
+             {failures} left to Clarabel"
+        );
         assert!(worst_row <= 1e-10, "a row violated by {worst_row:.1e}");
+        assert_eq!(failures, 0, "programs the method left to Clarabel");
     }
 }

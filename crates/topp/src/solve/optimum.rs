@@ -72,7 +72,8 @@ pub(super) fn optimal(
 }
 
 /// The optimum's program over the nodes `k = 0 … m` in the scaled unknowns `y_k = x_k / x̄_k`
-/// (the ends' known): minimise the duration divided by the profile's at `x̄`,
+/// (the ends' and those a window holds known): minimise the duration divided by the profile's
+/// at `x̄`,
 /// `F(y) = Σ_k w_k / (ω_k √y_k + (1 − ω_k) √y_{k+1})`, subject to [`ChainRow`]s of unit
 /// size. `x̄_k` is the node's controllable set's top, within `[1e-3, 1]` of the greedy
 /// profile's largest `ṡ²` (the greedy profile's own `x`, which can stop, left Clarabel 1 % from
@@ -80,8 +81,10 @@ pub(super) fn optimal(
 /// `k`'s time at `x̄` over the total and `ω_k` the share of `√x̄_k` in `√x̄_k + √x̄_{k+1}`.
 pub(super) struct Program {
     pub x_bar: Vec<f64>,
-    /// `y` at the ends, known.
-    pub ends: [f64; 2],
+    /// `y` where it is known, by node: at the ends, and where the node's rows hold `ṡ²` at one
+    /// value (a window's fixed `ṡ`; as two opposite rows it would leave the method no
+    /// interior).
+    pub held: Vec<Option<f64>>,
     /// `y` of the greedy profile at every node, a start.
     pub greedy: Vec<f64>,
     /// `w_k` by stage.
@@ -93,7 +96,7 @@ pub(super) struct Program {
 }
 
 /// The row `at · y_k + next · y_{k+1} ≤ rhs` of stage `k` (`next = 0` for a bound on
-/// `y_k`); none is on the known ends alone.
+/// `y_k`); none is on held nodes alone.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct ChainRow {
     pub k: usize,
@@ -123,8 +126,15 @@ impl Program {
             .iter()
             .map(|&i| sets.hi[i].clamp(1e-3 * top, top))
             .collect();
-        let ends = [greedy.x[0] / x_bar[0], x_end / x_bar[m]];
+        let mut held = vec![None; m + 1];
+        (held[0], held[m]) = (Some(greedy.x[0] / x_bar[0]), Some(x_end / x_bar[m]));
         let grid = stage.grid;
+        for (k, w) in nodes.windows(2).enumerate().skip(1) {
+            let x = stage.fill(w[0], w[1], sets.lo[w[1]], sets.hi[w[1]]).x;
+            if x.hi.is_finite() && x.hi - x.lo <= 1e-12 * x.hi {
+                held[k] = Some(x.hi / x_bar[k]);
+            }
+        }
         let mut rows = Vec::new();
         let mut envelope = Vec::new();
         for (k, w) in nodes.windows(2).enumerate() {
@@ -133,7 +143,8 @@ impl Program {
             let lines = stage.fill(i, next, sets.lo[next], sets.hi[next]);
             let (lo, hi) = (sets.lo[i].max(0.0), sets.hi[i]);
             let mut push = |at: f64, next: f64, rhs: f64| {
-                let known = (k == 0 || at == 0.0) && (k + 1 == m || next == 0.0);
+                let known =
+                    (held[k].is_some() || at == 0.0) && (held[k + 1].is_some() || next == 0.0);
                 if rhs.is_finite() && !known {
                     rows.push(ChainRow { k, at, next, rhs });
                 }
@@ -165,7 +176,7 @@ impl Program {
             weight: times.iter().map(|t| t / total).collect(),
             share: (0..m).map(|k| root[k] / (root[k] + root[k + 1])).collect(),
             x_bar,
-            ends,
+            held,
             rows,
         })
     }
@@ -185,17 +196,17 @@ impl Program {
         Ok(self.x_of(&y))
     }
 
-    /// `ṡ²` at the nodes of `y` at the nodes (the ends the given ones, each at least 0).
+    /// `ṡ²` at the nodes of `y` at the nodes (the held ones as held, each at least 0).
     fn x_of(&self, y: &[f64]) -> Vec<f64> {
-        let m = self.stages();
-        (0..=m)
-            .map(|k| match k {
-                0 => self.ends[0],
-                k if k == m => self.ends[1],
-                k => y[k].max(0.0),
-            })
-            .zip(&self.x_bar)
-            .map(|(y, x_bar)| y * x_bar)
+        let held = self.held.iter().zip(y);
+        let y = held.map(|(held, y)| held.unwrap_or(y.max(0.0)));
+        y.zip(&self.x_bar).map(|(y, x_bar)| y * x_bar).collect()
+    }
+
+    /// `y` at the nodes, the held ones as held and the others `free`'s.
+    pub fn with_held(&self, free: impl Fn(usize) -> f64) -> Vec<f64> {
+        let held = self.held.iter().enumerate();
+        held.map(|(k, held)| held.unwrap_or_else(|| free(k)))
             .collect()
     }
 
@@ -204,25 +215,29 @@ impl Program {
     /// rest would leave the cones no interior), minimising `Σ w_k d_k`.
     pub fn clarabel(&self) -> Result<Vec<f64>, String> {
         let m = self.stages();
-        if m == 1 {
-            return Ok(self.ends.to_vec());
+        // Node k's y and c: a variable where it is free, the known value where it is held.
+        let mut column = vec![0; m + 1];
+        let mut free = 0;
+        for (k, held) in self.held.iter().enumerate() {
+            if held.is_none() {
+                column[k] = free;
+                free += 1;
+            }
         }
-        // Node k's y and c: a variable inside, the known value at the ends.
-        let y_of = |k: usize| match k {
-            0 => Err(self.ends[0]),
-            k if k == m => Err(self.ends[1]),
-            k => Ok(k - 1),
-        };
-        let c_of = |k: usize| y_of(k).map(|v| m - 1 + v).map_err(f64::sqrt);
-        let d_of = |k: usize| 2 * (m - 1) + k;
-        let width = 3 * m - 2;
+        if free == 0 {
+            return Ok(self.with_held(|_| 0.0));
+        }
+        let y_of = |k: usize| self.held[k].map_or(Ok(column[k]), Err);
+        let c_of = |k: usize| y_of(k).map(|v| free + v).map_err(f64::sqrt);
+        let d_of = |k: usize| 2 * free + k;
+        let width = 2 * free + m;
         let mut rows = Rows::default();
         for r in &self.rows {
             rows.push(&[(y_of(r.k), r.at), (y_of(r.k + 1), r.next)], r.rhs);
         }
         let inequalities = rows.b.len();
         // c_k² ≤ y_k (so y_k ≥ 0): (y_k + ½, y_k − ½, √2 c_k) in the second-order cone.
-        for k in 1..m {
+        for k in (0..=m).filter(|&k| self.held[k].is_none()) {
             rows.push(&[(y_of(k), -1.0)], 0.5);
             rows.push(&[(y_of(k), -1.0)], -0.5);
             rows.push(&[(c_of(k), -std::f64::consts::SQRT_2)], 0.0);
@@ -240,7 +255,7 @@ impl Program {
             q[d_of(k)] = *w;
         }
         let mut cones = vec![SupportedConeT::NonnegativeConeT(inequalities)];
-        cones.extend((0..2 * m - 1).map(|_| SupportedConeT::SecondOrderConeT(3)));
+        cones.extend((0..free + m).map(|_| SupportedConeT::SecondOrderConeT(3)));
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .tol_gap_abs(1e-10)
@@ -260,11 +275,7 @@ impl Program {
                 "Clarabel ended the cone program for the optimum with {status:?}"
             ));
         }
-        let inside = solver.solution.x[..m - 1].iter().copied();
-        Ok(std::iter::once(self.ends[0])
-            .chain(inside)
-            .chain([self.ends[1]])
-            .collect())
+        Ok(self.with_held(|k| solver.solution.x[column[k]]))
     }
 
     /// `F(y)`, `y` at every node.
