@@ -328,10 +328,10 @@ class Retimer:
         optimal: bool = False,
     ) -> Retimed:
         """The time-optimal timing; raises ``InfeasibleError``. ``sdd``: constant ``s̈`` per
-        segment (first order) or linear in ``s`` (second order in the duration; its greedy
-        pass can stop inside the path after a steep top, where the constant scheme takes the
-        optimum); with a jerk limit set, ``s̈`` is continuous and linear in ``s`` per segment
-        whatever ``sdd``.
+        segment (first order) or linear in ``s`` (second order in the duration; where its
+        greedy pass stops inside the path after a steep top, the pass again under the constant
+        scheme's optimum on each stop's approach); with a jerk limit set, ``s̈`` is continuous
+        and linear in ``s`` per segment whatever ``sdd``.
         Both hold the joint limits, and exact mode's ZMP rows, at a path's knots inside
         segments. ``hold_between=True`` (constant ``s̈``) also holds the joint velocity,
         acceleration and torque limits and exact mode's contact stability and ZMP between grid

@@ -108,6 +108,19 @@ def test_the_stairs_optimum_does_not_stop_and_takes_a_jerk_limit(stairs, retimed
     assert jerk and max(jerk) <= 1 + 1e-3, smooth.verify(1e-3)
 
 
+def test_a_linear_sdd_through_the_switches_moves_throughout(stairs, retimed):
+    """With a linear `s̈` the greedy pass stopped at three support switches after steep tops
+    (P2: 6.764 s); with its approach to each stop held under the constant scheme's optimum it
+    moves throughout (`docs/method.md` §7), verified, and shorter than that optimum, as a
+    second-order scheme is (P1 6.724 s against 6.779, P2 6.693 against 6.747)."""
+    for name in ("P1", "P2"):
+        record, (result, _), _ = experiment.retime(stairs, name, "exact", False, sdd="linear")
+        assert record["verified"] and record["grid_margin"] >= -1e-6, record
+        sd = np.asarray(result.sd)
+        assert np.min(sd[1:-1]) > 1e-2 * np.max(sd)
+        assert record["duration"] < retimed[name, False][0]["duration"]
+
+
 def test_joint_jerk_limits_on_the_stairs_solve_and_tend_to_the_second_order_optimum(stairs):
     """P2 with `|q⃛| ≤ J` on the actuated joints, through the switches (J from 20 to 2000
     rad/s³) and with the windows (20, 300, 2000): each verified, the jerk within 1e-3 at 1 kHz,

@@ -61,7 +61,77 @@ impl Backward {
     pub fn sets(&self) -> &Controllable {
         &self.sets
     }
+
+    /// These bounds with `hi` lowered to `cap` (never below `lo`) at the nodes where it is
+    /// given, and no deceleration kept on the segments into and out of them (it was onto, or
+    /// from, the old `hi`).
+    fn capped(&self, cap: &[Option<f64>]) -> Backward {
+        let (mut hi, mut slope) = (self.sets.hi.clone(), self.slope.clone());
+        for (i, c) in cap.iter().enumerate() {
+            if let Some(c) = c {
+                hi[i] = c.min(hi[i]).max(self.sets.lo[i]);
+                for seg in [i.wrapping_sub(1), i] {
+                    if let Some(k) = slope.get_mut(seg) {
+                        *k = None;
+                    }
+                }
+            }
+        }
+        let lo = self.sets.lo.clone();
+        Backward {
+            sets: Controllable { lo, hi },
+            slope,
+        }
+    }
 }
+
+/// Where the greedy profile stops inside the path: the forward pass again with `ṡ²` held at
+/// most at the constant-`s̈` scheme's optimum (`optimum.rs`) on each stop's approach (the
+/// points before it where the profile runs above that optimum, after any where it already
+/// brakes below it), until it stops nowhere, at most [`APPROACHES`] times; `None` where the
+/// optimum or a pass fails, or a stop stays. `stopped` is the greedy profile. The stops come
+/// after steep tops at jumps of the rows (the stairs' support switches), where the segments
+/// keep a constant `s̈` anyway.
+pub(super) fn under_optimum(
+    p: &Problem,
+    between: &Between,
+    stage: &mut Stage,
+    backward: &Backward,
+    stopped: &Forward,
+    blame: &Blame,
+) -> Option<Forward> {
+    let n = p.grid.len() - 1;
+    let constant = constant::backward(p, stage, &mut Curve::new(n + 1), blame).ok()?;
+    let greedy = constant::forward(stage, &constant, p.x_start, blame).ok()?;
+    let target = if greedy.steep {
+        super::optimum::optimal(stage, &constant.sets, &greedy, p.x_start, p.x_end, blame).ok()?
+    } else {
+        greedy
+    };
+    let mut cap = vec![None; n + 1];
+    let mut x = stopped.x.clone();
+    for _ in 0..APPROACHES {
+        for j in super::stops_inside(&x) {
+            let mut i = j - 1;
+            while i > 0 && x[i] <= target.x[i] {
+                i -= 1;
+            }
+            while i > 0 && x[i] > target.x[i] {
+                cap[i] = Some(target.x[i]);
+                i -= 1;
+            }
+        }
+        let profile = forward(between, stage, &backward.capped(&cap), p.x_start, blame).ok()?;
+        if super::stops_inside(&profile.x).next().is_none() {
+            return Some(profile);
+        }
+        x = profile.x;
+    }
+    None
+}
+
+/// Rounds of [`under_optimum`].
+const APPROACHES: usize = 4;
 
 /// From the end, each node's controllable interval: the constant-`s̈` stage's, with its top
 /// raised to the sloped stage's where that is higher.

@@ -77,9 +77,10 @@ pub enum Scheme {
     /// `s̈` linear in `s` on each segment: durations of second order; rows hold at grid points
     /// and segment middles, and at the quarter points to within 1e-4 of their terms. About
     /// 4 times the solve of [`Scheme::ConstantSdd`] (3.5 times the whole call with the rows at
-    /// N = 1000). Its greedy pass has no optimum to fall back on: after a steep top it can stop
-    /// inside the path where the constant scheme's solve does not (the stairs scene's P2
-    /// through the switches, at three support switches).
+    /// N = 1000). After a steep top its greedy pass can stop inside the path (the stairs
+    /// scene's P2 through the switches, at three support switches): there the pass is run
+    /// again with `ṡ²` held under the constant scheme's optimum on each stop's approach, and
+    /// kept where it then moves throughout and is faster (not an optimum of this scheme).
     LinearSdd,
 }
 
@@ -158,8 +159,9 @@ struct Problem<'a> {
 
 /// Solves for the time-optimal profile from `ṡ(start)² = x_start` to `ṡ(end)² = x_end` with
 /// `scheme`; `optimal`: where a constant-`s̈` forward pass meets a steep top, the
-/// discretisation's optimum by a cone program (`optimum`) instead of the greedy profile (done
-/// without `optimal` too where the greedy profile stops inside the path).
+/// discretisation's optimum by a convex program (`optimum`) instead of the greedy profile
+/// (done without `optimal` too where the greedy profile stops inside the path; with a linear
+/// `s̈`, there, the approach to each stop is held under the constant scheme's optimum).
 ///
 /// Dynamic singularities: where a row's `a` changes sign and its `ṡ²` cap there binds the profile,
 /// the time-optimal `s̈` grows without bound (like `|s − s*|^(k−1)`, `0 < k < 1`). There the
@@ -403,7 +405,19 @@ fn passes(p: &Problem, stage: &mut Stage, blame: &Blame) -> Result<Profile, Reti
             let backward = linear::backward(p, between, stage, &mut curve, blame)?;
             let mvc = complete(curve, stage, blame)?;
             check_start(p.x_start, backward.sets(), blame)?;
-            let forward = linear::forward(between, stage, &backward, p.x_start, blame)?;
+            let mut forward = linear::forward(between, stage, &backward, p.x_start, blame)?;
+            // Where the greedy profile stops inside the path (after a steep top, as with a
+            // constant s̈: the stairs scene's P2 at three support switches), its approach to
+            // each stop is held under the constant scheme's optimum.
+            if stops_inside(&forward.x).next().is_some() {
+                let moving = linear::under_optimum(p, between, stage, &backward, &forward, blame);
+                if let Some(moving) = moving {
+                    let time = |f: &Forward| optimum::duration(p.grid, blame.nodes, &f.x);
+                    if time(&moving) < time(&forward) {
+                        forward = moving;
+                    }
+                }
+            }
             (forward, mvc)
         }
     };
