@@ -396,7 +396,7 @@ fn advance(sd: f64, start: f64, slope: f64, tau: f64) -> (f64, f64) {
 /// The time to advance by `sigma` on a segment entered with `ṡ = sd` and `s̈ = start + slope σ`,
 /// where `ṡ` has become `sd_there`: `2 σ / (ṡ + ṡ_there)` for constant `s̈`, refined by Newton's
 /// method on `σ(τ)` otherwise (`ṡ > 0` inside the segment, which the solver ensures).
-fn time_to(sd: f64, start: f64, slope: f64, sigma: f64, sd_there: f64) -> f64 {
+pub(crate) fn time_to(sd: f64, start: f64, slope: f64, sigma: f64, sd_there: f64) -> f64 {
     let speed = sd + sd_there;
     if sigma <= 0.0 || speed <= 0.0 {
         return 0.0;
