@@ -310,20 +310,25 @@ impl Forward {
         }
     }
 
-    /// One step from node `i` to node `next` with mean `s̈` `u` and slope `slope`, to
-    /// `ṡ² = x_next`: across a window (several segments, one `s̈`) `ṡ²` is linear in `s`.
     /// The duration with each segment's `s̈` as recorded (linear in `s` where it has a slope;
-    /// the chord time of `optimum::duration` is exact only for a constant one).
+    /// the chord time of `optimum::duration` is exact only for a constant one); infinite at
+    /// rest on a whole segment.
     fn duration(&self, grid: &[f64]) -> f64 {
         let sd = |i: usize| self.x[i].max(0.0).sqrt();
         let segment = |i: usize| {
             let delta = grid[i + 1] - grid[i];
             let start = self.u[i] - 0.5 * self.slope[i] * delta;
-            crate::trajectory::time_to(sd(i), start, self.slope[i], delta, sd(i + 1))
+            if sd(i) + sd(i + 1) > 0.0 {
+                crate::trajectory::time_to(sd(i), start, self.slope[i], delta, sd(i + 1))
+            } else {
+                f64::INFINITY
+            }
         };
         (0..grid.len() - 1).map(segment).sum()
     }
 
+    /// One step from node `i` to node `next` with mean `s̈` `u` and slope `slope`, to
+    /// `ṡ² = x_next`: across a window (several segments, one `s̈`) `ṡ²` is linear in `s`.
     fn record(&mut self, grid: &[f64], i: usize, next: usize, u: f64, slope: f64, x_next: f64) {
         self.x[next] = x_next;
         self.slope[i] = slope;
