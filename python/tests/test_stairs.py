@@ -108,17 +108,33 @@ def test_the_stairs_optimum_does_not_stop_and_takes_a_jerk_limit(stairs, retimed
     assert jerk and max(jerk) <= 1 + 1e-3, smooth.verify(1e-3)
 
 
-def test_a_linear_sdd_through_the_switches_moves_throughout(stairs, retimed):
+def test_a_linear_sdd_through_the_switches_moves_throughout(pairs, stairs, retimed):
     """With a linear `s̈` the greedy pass stopped at three support switches after steep tops
     (P2: 6.764 s); with its approach to each stop held under the constant scheme's optimum it
     moves throughout (`docs/method.md` §7), verified, and shorter than that optimum, as a
-    second-order scheme is (P1 6.724 s against 6.779, P2 6.693 against 6.747)."""
+    second-order scheme is (P1 6.724 s against 6.779, P2 6.693 against 6.747). At the last
+    three grid points before each switch, where the approaches were held, P2's states have a
+    force by HiGHS from Pinocchio's dynamics."""
     for name in ("P1", "P2"):
         record, (result, _), _ = experiment.retime(stairs, name, "exact", False, sdd="linear")
         assert record["verified"] and record["grid_margin"] >= -1e-6, record
         sd = np.asarray(result.sd)
         assert np.min(sd[1:-1]) > 1e-2 * np.max(sd)
         assert record["duration"] < retimed[name, False][0]["duration"]
+    pair, params = pairs("kino4"), experiment.PARAMETER_SETS["P2"]
+    tau_max = stairs.robot.effort_limit * params["torque"]
+    u = np.append(result.sdd_start, result.sdd_end[-1])
+    contacts = stairs.contacts(params["mu"], params["f_min"])
+    by_name = dict(zip(["left", "right", *stairs.hands], contacts))
+    for a, b, names in stairs.motion.phases:
+        active = [by_name[n] for n in names]
+        inside = np.nonzero((result.grid > a + 1e-9) & (result.grid < b - 1e-9))[0]
+        for i in inside[-3:]:
+            q, qs, qss = grid_state(stairs.path, result.grid[i])
+            dyn = PinDynamics(pair, q, active)
+            x = result.sd[i] ** 2
+            tau = dyn.rnea(np.sqrt(x) * qs, u[i] * qs + x * qss)
+            assert force_feasible(dyn, tau, active, tau_max), (result.grid[i], names)
 
 
 def test_joint_jerk_limits_on_the_stairs_solve_and_tend_to_the_second_order_optimum(stairs):
