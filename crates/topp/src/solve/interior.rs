@@ -52,7 +52,7 @@ pub(super) fn solve(p: &Program) -> Option<Vec<f64>> {
     let mut least = f64::INFINITY;
     for _ in 0..ITERATIONS {
         let objective = w.derivatives(p, &y);
-        // Residuals: dual at the nodes inside, primal per row.
+        // Residuals: dual at the free nodes, primal per row.
         w.r_d.copy_from_slice(&w.gradient);
         for (r, l) in rows.iter().zip(&lambda) {
             w.r_d[r.k] += l * r.at;
