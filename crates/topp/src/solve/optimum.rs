@@ -129,12 +129,6 @@ impl Program {
         let mut held = vec![None; m + 1];
         (held[0], held[m]) = (Some(greedy.x[0] / x_bar[0]), Some(x_end / x_bar[m]));
         let grid = stage.grid;
-        for (k, w) in nodes.windows(2).enumerate().skip(1) {
-            let x = stage.fill(w[0], w[1], sets.lo[w[1]], sets.hi[w[1]]).x;
-            if x.hi.is_finite() && x.hi - x.lo <= 1e-12 * x.hi {
-                held[k] = Some(x.hi / x_bar[k]);
-            }
-        }
         let mut rows = Vec::new();
         let mut envelope = Vec::new();
         for (k, w) in nodes.windows(2).enumerate() {
@@ -142,10 +136,11 @@ impl Program {
             let delta = grid[next] - grid[i];
             let lines = stage.fill(i, next, sets.lo[next], sets.hi[next]);
             let (lo, hi) = (sets.lo[i].max(0.0), sets.hi[i]);
+            if k > 0 && lines.x.hi.is_finite() && lines.x.hi - lines.x.lo <= 1e-12 * lines.x.hi {
+                held[k] = Some(lines.x.hi / x_bar[k]);
+            }
             let mut push = |at: f64, next: f64, rhs: f64| {
-                let known =
-                    (held[k].is_some() || at == 0.0) && (held[k + 1].is_some() || next == 0.0);
-                if rhs.is_finite() && !known {
+                if rhs.is_finite() {
                     rows.push(ChainRow { k, at, next, rhs });
                 }
             };
@@ -166,6 +161,10 @@ impl Program {
                 push(-1.0, 0.0, -lines.x.lo / x_bar[k]);
             }
         }
+        // Rows on held nodes alone are known to hold or not: left out (a held node's own
+        // bounds among them).
+        let free = |k: usize, v: f64| held[k].is_none() && v != 0.0;
+        rows.retain(|r| free(r.k, r.at) || free(r.k + 1, r.next));
         let root: Vec<f64> = x_bar.iter().map(|x| x.sqrt()).collect();
         let times: Vec<f64> = (0..m)
             .map(|k| 2.0 * (grid[nodes[k + 1]] - grid[nodes[k]]) / (root[k] + root[k + 1]))
