@@ -335,11 +335,12 @@ class Retimer:
         Both hold the joint limits, and exact mode's ZMP rows, at a path's knots inside
         segments. ``hold_between=True`` (constant ``s̈``) also holds the joint velocity,
         acceleration and torque limits and exact mode's contact stability and ZMP between grid
-        points: checked at eighths of every segment and solved again with rows there (and the
-        contact polygons at the knots) where one exceeds its limit by more than 8e-4 (the ZMP
-        by 1e-5 m, the contact-force margin by 8e-4 of the weight; always so with a jerk
-        limit). ``optimal=True`` (constant ``s̈``): where the greedy forward pass meets a steep
-        top (``Retimed.steep``), the exact optimum of the discretisation instead, by a convex
+        points: checked at eighths of every segment and next to its ends and solved again with
+        rows there (and the contact polygons at the knots) where one exceeds its limit by more
+        than 8e-4 (the ZMP by 1e-5 m, the contact-force margin by 8e-4 of the weight), such a
+        segment checked at twice as many points the next time; always so with a jerk limit.
+        ``optimal=True`` (constant ``s̈``): where the greedy forward pass meets a steep top
+        (``Retimed.steep``), the exact optimum of the discretisation instead, by a convex
         program on the grid's ``ṡ²`` (shorter, at the cost of the program: see
         ``docs/method.md`` §7; ``SolverError`` where the program fails). Without it, the
         program is solved only where the greedy profile stops inside the path (and the greedy

@@ -109,12 +109,15 @@ def test_the_jerk_holds_at_the_knots_of_a_sampled_path():
     assert 0.999 <= retimer.solve().verify(0.001)["jerk"] <= 1.001
 
 
-@pytest.mark.parametrize("n", [100, 200])
+@pytest.mark.parametrize("n", [5, 7, 10, 20, 100, 200])
 def test_a_coarse_grid_holds_every_limit_between_grid_points(n):
-    """On 100 and 200 segments the path's derivatives vary along a segment, and the limits,
-    held at its ends and middle, were exceeded inside it (the acceleration by up to 3.9 % and
-    1.3 %, the jerk by 0.98 % and 0.26 % on these splines): the result is checked inside every
-    segment, and solved again with rows where it exceeds a limit."""
+    """On coarse grids the path's derivatives vary along a segment, and the limits, held at its
+    ends and middle, were exceeded inside it (on 100 and 200 segments the acceleration by up to
+    3.9 % and 1.3 %, the jerk by 0.98 % and 0.26 % on these splines): the result is checked
+    inside every segment, and solved again with rows where it exceeds a limit. On 5–10
+    segments the speeds and accelerations still peaked between the checks, by up to 0.36 %,
+    until a segment given rows was checked at twice as many points the next time, at the two
+    points by its ends, and row by row for peaks between the checks."""
     worst = {}
     for seed in range(20):
         for family, ratio in ours(*spline_case(seed), n=n).verify(0.001).items():
@@ -125,8 +128,8 @@ def test_a_coarse_grid_holds_every_limit_between_grid_points(n):
 def test_random_splines_and_grids_retime_within_their_limits():
     """150 seeded random problems: 2–7 joints, 3–8 knots at random `s` (some nearly
     coincident), 8–400 segments, random velocity, acceleration and joint or path jerk limits.
-    Each retimes with every family within 0.75 % of its limit at 1 kHz (between the checked
-    points of a segment where the path varies faster than an eighth of it). Before the checks
+    Each retimes with every family within 1e-3 of its limit at 1 kHz (0.16 % before the
+    checks looked between the points held, and row by row; 0.75 % allowed). Before the checks
     inside segments and the whole-segment `ṡ² ≥ 0`, 26 raised and the acceleration reached
     1.76 times its limit; later three, where the second-order profile stops at a grid point
     inside, raised an error naming `s` (the assertion allows none now). One second-order
@@ -167,7 +170,7 @@ def test_random_splines_and_grids_retime_within_their_limits():
             continue
         checks = result.verify(max(0.001, result.duration / 2e5))
         worst = max(worst, *checks.values())
-    assert worst <= 1.0075 and stops == 0 and crawls <= 1, (worst, stops, crawls)
+    assert worst <= 1.001 and stops == 0 and crawls <= 1, (worst, stops, crawls)
 
 
 @pytest.mark.parametrize("seed,n", [(0, 5), (1, 5), (4, 5), (5, 5), (2, 6), (3, 5), (4, 6), (2, 5)])

@@ -168,18 +168,19 @@ def test_the_limits_hold_at_knots_inside_segments(n, sdd):
 
 
 #: With `hold_between=True`, on 20 Panda paths at 1 kHz: no limit is exceeded by more than
-#: HELD from 100 segments up, nor by more than HELD_COARSE on 30-50 (the README's figures).
+#: HELD from 30 segments up (the README's figure).
 HELD = 8.5e-4
-HELD_COARSE = 2e-3
 
 
 @pytest.mark.parametrize("n", [30, 50, 100, 200, 1000])
 def test_hold_between_keeps_coarse_grids_within_the_limits(n):
     """Without it a constant s̈ exceeds the limits between grid points by up to 3.4 % on 30
     segments and 0.62 % on 100 (both checked here); with it the result is checked at eighths of
-    every segment and solved again with rows where it exceeds. Never shorter on these paths
-    (where a profile passes a dynamic singularity, its window of one s̈ can move with the rows,
-    and the duration either way); the same where nothing is exceeded (N = 1000)."""
+    every segment and solved again with rows where it exceeds (on 30–50 segments within 1.8e-3
+    until a segment given rows was checked between them the next time). Never shorter on
+    these paths (where a profile passes a dynamic singularity, its window of one s̈ can move
+    with the rows, and the duration either way); the same where nothing is exceeded
+    (N = 1000)."""
     free, held = [], []
     for ss, wp, robot in PANDA_PATHS[:20]:
         retimer = panda_retimer(ss, wp, robot, n)
@@ -187,7 +188,7 @@ def test_hold_between_keeps_coarse_grids_within_the_limits(n):
             result = retimer.solve(hold_between=hold)
             out.append((result.duration, max(result.verify(1e-3).values())))
     (free_t, free_worst), (held_t, held_worst) = np.array(free).T, np.array(held).T
-    assert held_worst.max() <= 1 + (HELD if n >= 100 else HELD_COARSE), held_worst
+    assert held_worst.max() <= 1 + HELD, held_worst
     assert np.all(held_t >= free_t * (1 - 1e-12)), held_t / free_t
     if n <= 100:
         assert free_worst.max() > 1 + 5e-3, free_worst

@@ -2,6 +2,7 @@
 
 use crate::constraints::{Check, ConstraintFamily, FixedVelocity};
 use crate::error::RetimeError;
+use crate::feasible::Row;
 use crate::path::{check_grid, uniform_grid, Path, PathPoint, Reads, SampledPath};
 use crate::rows::{PointRows, RowTable};
 use crate::solve::{solve, Method, Scheme};
@@ -13,10 +14,22 @@ use std::sync::Arc;
 /// with rows added where its result exceeds a limit by more than `INSIDE_SLACK` of it (a
 /// residual by more than its family's [`ConstraintFamily::residual_slack`]) between the places
 /// the rows hold it, at most `INSIDE_ROUNDS` times; the limits are checked at
-/// `INSIDE_CHECKS - 1` points inside each segment, the jerks at `JERK_CHECKS - 1`.
+/// `INSIDE_CHECKS - 1` points inside each segment, the jerks at `JERK_CHECKS - 1`. A segment
+/// given rows at its checked points is checked at twice as many the next time (the new ones
+/// between them), up to `2^INSIDE_LEVELS` times as many: on a coarse grid the limits can peak
+/// between the points held.
 const INSIDE_SLACK: f64 = 8e-4;
-const INSIDE_ROUNDS: usize = 4;
+const INSIDE_ROUNDS: usize = 8;
 const INSIDE_CHECKS: usize = 8;
+const INSIDE_LEVELS: u32 = 5;
+/// Each row's peak between the checks is sought where the families' ratios at the checks come
+/// within `PEAK_BAND` of a limit and vary by more than `PEAK_VARIATION` of it along the segment
+/// (a coarse segment: on a fine one the rows barely change from check to check, and the checks
+/// bound them).
+const PEAK_BAND: f64 = 0.1;
+const PEAK_VARIATION: f64 = 0.01;
+/// The checks next to a segment's ends, in its checks' spacing.
+const EDGE: f64 = 0.125;
 /// The jerk varies along a segment faster than the second-order limits: on kino4's P2 with
 /// `|q⃛| ≤ 500` it rose from its limit at a grid point to 1.0045 times it at 1/16 of the
 /// segment, and was back under it at 1/8 (within 6.8e-4 at 1 kHz with sixteenths). Between
@@ -25,12 +38,12 @@ const INSIDE_CHECKS: usize = 8;
 /// 1.00102 between two of them, each below 1.0008 (1.0004 with the peak held).
 const JERK_CHECKS: usize = 2 * INSIDE_CHECKS;
 
-/// The highest vertex `(x, value)` of the parabolas through the largest of `values` (at
-/// `x = 0, 1, …`) on each piece between the function's jumps (at `jumps`, in `x`) and its two
-/// neighbours on the piece, where concave and the largest is not at an end of `values`. Where
-/// the largest is at a piece's end next to a jump, the parabola is the one through the piece's
-/// last three points, and its vertex must lie between them and the jump (a peak just before or
-/// after a knot of the path). `None` if no piece has one.
+/// The highest vertex `(x, value)` of the parabolas through each local maximum of `values` (at
+/// `x = 0, 1, …`) and its two neighbours, on each piece between the function's jumps (at
+/// `jumps`, in `x`), where concave. Where a maximum is at a piece's end, next to a jump or at
+/// an end of `values` (a grid point), the parabola is the one through the piece's last three
+/// points, and its vertex must lie between them and the jump or the end (a peak just before or
+/// after a knot of the path, or next to a grid point). `None` if no piece has one.
 fn parabola_peak(values: &[f64], jumps: &[f64]) -> Option<(f64, f64)> {
     let len = values.len();
     let jump_between = |a: usize| {
@@ -46,41 +59,72 @@ fn parabola_peak(values: &[f64], jumps: &[f64]) -> Option<(f64, f64)> {
         while end < len && jump_between(end - 1).is_none() {
             end += 1;
         }
-        // The piece is start..end; the jumps around it, if any.
-        let (before, after) = (
-            start.checked_sub(1).and_then(jump_between),
-            jump_between(end - 1),
-        );
-        let k = (start..end).max_by(|&a, &b| values[a].total_cmp(&values[b]));
-        let piece_start = start;
+        // The piece is start..end; the jumps or the ends of `values` around it.
+        let before = match start {
+            0 => Some(0.0),
+            _ => jump_between(start - 1),
+        };
+        let after = match end {
+            e if e == len => Some((len - 1) as f64),
+            _ => jump_between(end - 1),
+        };
+        let piece = start..end;
         start = end;
-        let Some(k) = k.filter(|&k| end - piece_start >= 3 && k != 0 && k != len - 1) else {
-            continue;
-        };
-        let c = k.clamp(piece_start + 1, end - 2);
-        let (lo, hi) = match (k == piece_start, k == end - 1) {
-            (true, _) => match before {
-                Some(x) => (x, (c + 1) as f64),
-                None => continue,
-            },
-            (_, true) => match after {
-                Some(x) => ((c - 1) as f64, x),
-                None => continue,
-            },
-            _ => ((c - 1) as f64, (c + 1) as f64),
-        };
-        let (left, mid, right) = (values[c - 1], values[c], values[c + 1]);
-        let curvature = left - 2.0 * mid + right;
-        if curvature >= 0.0 || curvature.is_nan() {
+        if piece.len() < 3 {
             continue;
         }
-        let offset = 0.5 * (left - right) / curvature;
-        let (x, value) = (c as f64 + offset, mid - 0.25 * (left - right) * offset);
-        if (lo..=hi).contains(&x) && best.is_none_or(|b| value > b.1) {
-            best = Some((x, value));
+        let local_max = |k: usize| {
+            (k == piece.start || values[k] >= values[k - 1])
+                && (k + 1 == piece.end || values[k] >= values[k + 1])
+        };
+        for k in piece.clone().filter(|&k| local_max(k)) {
+            let c = k.clamp(piece.start + 1, piece.end - 2);
+            let (lo, hi) = match (k == piece.start, k + 1 == piece.end) {
+                (true, _) => match before {
+                    Some(x) => (x, (c + 1) as f64),
+                    None => continue,
+                },
+                (_, true) => match after {
+                    Some(x) => ((c - 1) as f64, x),
+                    None => continue,
+                },
+                _ => ((c - 1) as f64, (c + 1) as f64),
+            };
+            let (left, mid, right) = (values[c - 1], values[c], values[c + 1]);
+            let curvature = left - 2.0 * mid + right;
+            if curvature >= 0.0 || curvature.is_nan() {
+                continue;
+            }
+            let offset = 0.5 * (left - right) / curvature;
+            let (x, value) = (c as f64 + offset, mid - 0.25 * (left - right) * offset);
+            if (lo..=hi).contains(&x) && best.is_none_or(|b| value > b.1) {
+                best = Some((x, value));
+            }
         }
     }
     best
+}
+
+/// Each row's ratio to its limit, `(a s̈ + b ṡ²) / −c` (rows with `c < 0`; the others left as
+/// they are), of the `families` with `rows_of[f] > 0` rows at `point` in the state `st`, into
+/// `out` in the families' and their rows' order; `rows` is work space.
+fn row_ratios(
+    families: &mut [Box<dyn ConstraintFamily>],
+    rows_of: &[usize],
+    point: &PathPoint,
+    st: &PathState,
+    rows: &mut [Row],
+    out: &mut [f64],
+) {
+    let mut out = out.iter_mut();
+    for (family, &m) in families.iter_mut().zip(rows_of).filter(|(_, &m)| m > 0) {
+        family.rows(point, &mut rows[..m]);
+        for (row, o) in rows[..m].iter().zip(&mut out) {
+            if row.c < 0.0 {
+                *o = (row.a * st.sdd + row.b * st.sd * st.sd) / -row.c;
+            }
+        }
+    }
 }
 
 /// A retiming problem. Add constraint families, then [`Retimer::solve`].
@@ -173,8 +217,9 @@ impl Retimer {
 
     /// Whether a second-order solve holds the limits of the families that evaluate any point
     /// between grid points too (off unless set; always on with jerk limits): its result is
-    /// checked at eighths of every segment and solved again, with rows there, where it exceeds
-    /// a limit (`docs/method.md` §7), and every such family is held at the path's knots inside
+    /// checked at eighths of every segment and next to its ends, and solved again, with rows
+    /// there, where it exceeds a limit, such a segment checked at twice as many points the next
+    /// time (`docs/method.md` §7); and every such family is held at the path's knots inside
     /// segments ([`ConstraintFamily::held_at_knots`]). With a constant `s̈` only:
     /// [`Retimer::solve`] refuses it with [`Scheme::LinearSdd`].
     pub fn set_hold_between(&mut self, on: bool) {
@@ -400,8 +445,23 @@ impl Retimer {
             points.iter().map(|p| p.1).collect()
         };
         let mut round = 0;
+        // Per segment, how many times its checks have been doubled.
+        let mut levels = vec![0u32; self.grid.len() - 1];
+        // The result of the rounds so far that exceeded its limits the least at the checks,
+        // with that excess: it stands should a later round's solve fail.
+        let mut least: Option<(Timing, f64)> = None;
+        // Should a round's solve fail, it is solved again once on the points before it and, of
+        // its new ones, those at the evenly spaced checks of the first level only (no peaks,
+        // nor points by the ends or between those checks): fewer rows, where more can leave
+        // the LPs unconverged on a crawling profile.
+        let mut retry: Option<Vec<(usize, f64)>> = None;
+        let base = if self.jerk.is_set() {
+            JERK_CHECKS
+        } else {
+            INSIDE_CHECKS
+        };
         loop {
-            let timing = match &jerk {
+            let solved = match &jerk {
                 Some((second, sampled, middles, third)) => {
                     let inside = Inside {
                         points: points
@@ -421,29 +481,41 @@ impl Retimer {
                         x_start,
                         x_end,
                         second,
-                    )?
+                    )
                 }
                 None => {
                     if !points.is_empty() {
                         let rows = self.point_rows(&points, &knots);
                         table.set_inside(&self.grid, &points, rows);
                     }
-                    let profile = solve(
+                    solve(
                         &table,
                         &self.grid,
                         [x_start, x_end],
                         method,
                         (self.scheme, self.optimal),
                         &discontinuities,
-                    )?;
-                    Timing::new(profile)?
+                    )
+                    .and_then(Timing::new)
                 }
+            };
+            let timing = match (solved, retry.take(), least.take()) {
+                (Ok(timing), _, kept) => {
+                    least = kept;
+                    timing
+                }
+                (Err(_), Some(fewer), kept) => {
+                    (points, least) = (fewer, kept);
+                    continue;
+                }
+                (Err(_), None, Some((kept, _))) => return Ok(kept),
+                (Err(e), None, None) => return Err(e),
             };
             if !checks || round == INSIDE_ROUNDS {
                 return Ok(timing);
             }
             // A segment checked again, its points held, exceeds a limit only between them.
-            let checked = self.excess_inside(&timing);
+            let (checked, excess) = self.excess_inside(&timing, &mut levels);
             let knots_before = knots.len();
             knots.retain(|s| checked.binary_search_by(|p| p.1.total_cmp(s)).is_err());
             let new: Vec<(usize, f64)> = checked
@@ -453,6 +525,18 @@ impl Retimer {
             if new.is_empty() && knots.len() == knots_before {
                 return Ok(timing);
             }
+            if least.as_ref().is_none_or(|(_, e)| excess < *e) {
+                least = Some((timing, excess));
+            }
+            let grid = &self.grid;
+            let first_level = |&&(i, s): &&(usize, f64)| {
+                let x = (s - grid[i]) / (grid[i + 1] - grid[i]) * base as f64;
+                (x - x.round()).abs() < 1e-9
+            };
+            let mut fewer = points.clone();
+            fewer.extend(new.iter().filter(first_level));
+            fewer.sort_by(|a, b| a.1.total_cmp(&b.1));
+            retry = (fewer.len() < points.len() + new.len()).then_some(fewer);
             points.extend(new);
             points.sort_by(|a, b| a.1.total_cmp(&b.1));
             round += 1;
@@ -521,36 +605,34 @@ impl Retimer {
         point
     }
 
-    /// The segments where `timing` exceeds a limit by more than [`INSIDE_SLACK`] of it at one
-    /// of the points `1/INSIDE_CHECKS, 2/INSIDE_CHECKS, …` of their length (the families that
-    /// evaluate any point), or of `1/JERK_CHECKS, …` with jerk limits (the joint and path
-    /// jerks there, or the peak between them): all those points of each, as `(segment, s)`,
-    /// ascending, and the jerk's peak where it exceeds the limit.
-    fn excess_inside(&mut self, timing: &Timing) -> Vec<(usize, f64)> {
+    /// The points of the segments where `timing` may exceed a limit between the places its rows
+    /// hold it, as `(segment, s)`, ascending; `levels` holds each segment's level. A segment of
+    /// level `l` is checked at `1/c, 2/c, …` of its length, `c = INSIDE_CHECKS · 2^l` (the
+    /// families that evaluate any point), or `c = JERK_CHECKS · 2^l` with jerk limits (the
+    /// joint and path jerks; the families at every other point), and an eighth of that spacing
+    /// from each end. It is returned where one of those exceeds its limit by more than
+    /// [`INSIDE_SLACK`], or the parabola through a local maximum and its neighbours does
+    /// ([`parabola_peak`]: of the jerk, and of each family row's ratio to its limit): all its
+    /// checked points and that peak, its level one up (at most [`INSIDE_LEVELS`]), so that the
+    /// next check looks between the points held.
+    fn excess_inside(&mut self, timing: &Timing, levels: &mut [u32]) -> (Vec<(usize, f64)>, f64) {
         let checked = |family: &&mut Box<dyn ConstraintFamily>| family.evaluates_anywhere();
         // The path is evaluated only for what reads it.
         let evaluate = self.jerk.joint.is_some() || self.families.iter_mut().any(|f| checked(&f));
         if !evaluate && self.jerk.path.is_none() {
-            return Vec::new();
+            return (Vec::new(), 0.0);
         }
         let path = self.path.as_ref();
         let (nq, nv) = (path.nq(), path.nv());
-        let steps = if self.jerk.is_set() {
-            JERK_CHECKS
-        } else {
-            INSIDE_CHECKS
-        };
-        let per = steps - 1;
+        // The largest ratio to a limit at a check or a peak.
+        let mut worst = 0.0f64;
+        let jerk_set = self.jerk.is_set();
+        let base = if jerk_set { JERK_CHECKS } else { INSIDE_CHECKS };
         // The families are checked at every `stride`-th point.
-        let stride = steps / INSIDE_CHECKS;
-        let (mut ss, mut q, mut qs, mut qss) = (
-            vec![0.0; per],
-            vec![0.0; per * nq],
-            vec![0.0; per * nv],
-            vec![0.0; per * nv],
-        );
+        let stride = base / INSIDE_CHECKS;
+        let (mut ss, mut q, mut qs, mut qss) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut states = Vec::new();
         let mut work = vec![0.0; 2 * nv];
-        let (mut end_q, mut end_qs, mut end_qss) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
         // The worst jerk ratio at the state `st` at `s` (`q_sss` from `toward`'s side).
         let limits = &self.jerk;
         let jerk_ratio = |st: &PathState,
@@ -571,83 +653,146 @@ impl Retimer {
             }
             ratio
         };
-        // The jerk ratios along a segment: at its start (from inside it), at each checked
-        // point, at its end.
-        let mut jerks = vec![0.0; per + 2];
+        // The jerk ratio at each evenly spaced point, the segment's ends included.
+        let mut jerks = Vec::new();
+        // Each family row's ratio to its limit at the families' evenly spaced points, row by
+        // row (their largest has kinks where it passes from one row to another, which a
+        // parabola through it does not follow).
+        let mut rows_of: Vec<usize> = vec![0; self.families.len()];
+        let mut row_buf = Vec::new();
+        // Whether each family is judged by a ratio (only those rows are followed: the others,
+        // contact polygons among them, are residuals, and their rows cost much per point).
+        let mut by_ratio = vec![false; self.families.len()];
+        let (mut ratios, mut row_values) = (Vec::new(), Vec::new());
         // The path's knots inside segments, where the jerk jumps; a segment's, at their place
         // among its checks.
-        let inside = if self.jerk.is_set() {
-            self.knots_inside()
-        } else {
-            Vec::new()
-        };
+        let inside = self.knots_inside();
         let mut knots = Vec::new();
+        let over = |p: &(f64, f64)| p.1 > 1.0 + INSIDE_SLACK;
         let mut out = Vec::new();
         for (i, w) in self.grid.windows(2).enumerate() {
-            for (k, s) in ss.iter_mut().enumerate() {
-                *s = w[0] + (w[1] - w[0]) * (k + 1) as f64 / steps as f64;
-            }
+            let steps = base << levels[i];
+            // The checked points: `steps + 1` evenly spaced from end to end, then one an eighth
+            // of their spacing from each end (a limit held at a grid point can peak just inside
+            // the segment, closer to it than the first point).
+            let at = |x: f64| w[0] + (w[1] - w[0]) * x / steps as f64;
+            ss.clear();
+            ss.extend((0..=steps).map(|k| at(k as f64)));
+            ss.extend([at(EDGE), at(steps as f64 - EDGE)]);
+            let checks = ss.len();
+            q.resize(checks * nq, 0.0);
+            qs.resize(checks * nv, 0.0);
+            qss.resize(checks * nv, 0.0);
             if evaluate {
                 path.eval_many(&ss, &mut q, &mut qs, &mut qss);
             }
-            if self.jerk.is_set() {
-                for (end, s, toward) in [(0, w[0], w[1]), (per + 1, w[1], w[0])] {
-                    if self.jerk.joint.is_some() {
-                        path.eval(s, &mut end_q, &mut end_qs, &mut end_qss);
+            let point = |k: usize| PathPoint {
+                index: None,
+                s: ss[k],
+                q: &q[k * nq..(k + 1) * nq],
+                qs: &qs[k * nv..(k + 1) * nv],
+                qss: &qss[k * nv..(k + 1) * nv],
+            };
+            states.clear();
+            states.extend(ss.iter().map(|&s| timing.state_in(i, s)));
+            jerks.clear();
+            let (mut exceeds, mut largest, mut smallest) = (false, 0.0f64, f64::INFINITY);
+            for (k, st) in states.iter().enumerate() {
+                let p = point(k);
+                let even = k <= steps;
+                let mut ratio = 0.0f64;
+                if jerk_set {
+                    let toward = if k == steps { w[0] } else { w[1] };
+                    ratio = jerk_ratio(st, p.s, toward, p.qs, p.qss, &mut work);
+                    if even {
+                        jerks.push(ratio);
                     }
-                    let st = timing.state_in(i, s);
-                    jerks[end] = jerk_ratio(&st, s, toward, &end_qs, &end_qss, &mut work);
                 }
-            }
-            let mut exceeds = false;
-            for (k, &s) in ss.iter().enumerate() {
-                let point = PathPoint {
-                    index: None,
-                    s,
-                    q: &q[k * nq..(k + 1) * nq],
-                    qs: &qs[k * nv..(k + 1) * nv],
-                    qss: &qss[k * nv..(k + 1) * nv],
-                };
-                let st = timing.state_in(i, s);
-                let mut ratio = jerk_ratio(&st, s, w[1], point.qs, point.qss, &mut work);
-                jerks[k + 1] = ratio;
-                let families = if (k + 1) % stride == 0 {
-                    &mut self.families[..]
-                } else {
-                    &mut []
-                };
-                for family in families.iter_mut().filter(checked) {
-                    let slack = family.residual_slack();
-                    match family.check(&point, st.sd, st.sdd) {
-                        Check::Ratio(r) => ratio = ratio.max(r),
-                        Check::Residual(r) => exceeds |= slack.is_some_and(|t| r > t),
-                        Check::Unavailable => {}
+                // The families at the evenly spaced points inside and the two by the ends (at
+                // the ends, grid points, their rows hold).
+                let end = k == 0 || k == steps;
+                if !even || (k % stride == 0 && !end) {
+                    // The families' largest ratio here.
+                    let mut here = f64::NEG_INFINITY;
+                    let families = self.families.iter_mut().zip(&mut by_ratio);
+                    for (family, by_ratio) in families.filter(|(f, _)| checked(f)) {
+                        let slack = family.residual_slack();
+                        match family.check(&p, st.sd, st.sdd) {
+                            Check::Ratio(r) => {
+                                (ratio, here) = (ratio.max(r), here.max(r));
+                                *by_ratio = true;
+                            }
+                            Check::Residual(r) => exceeds |= slack.is_some_and(|t| r > t),
+                            Check::Unavailable => {}
+                        }
+                    }
+                    if here.is_finite() {
+                        (largest, smallest) = (largest.max(here), smallest.min(here));
                     }
                 }
                 exceeds |= ratio > 1.0 + INSIDE_SLACK;
+                worst = worst.max(ratio);
             }
-            // The jerk's peak between its checks, from the parabola through the largest and
-            // its neighbours: held there too where it exceeds the limit.
-            let mut peak = None;
-            if self.jerk.is_set() {
-                knots.clear();
-                let first = inside.partition_point(|&(segment, _)| segment < i);
-                knots.extend(
-                    inside[first..]
+            knots.clear();
+            let first = inside.partition_point(|&(segment, _)| segment < i);
+            knots.extend(
+                inside[first..]
+                    .iter()
+                    .take_while(|&&(segment, _)| segment == i)
+                    .map(|&(_, s)| (s - w[0]) / (w[1] - w[0]) * steps as f64),
+            );
+            let jerk_peak = parabola_peak(&jerks, &knots).filter(over);
+            // The rows' peaks, on a coarse segment near a limit (PEAK_BAND, PEAK_VARIATION).
+            // The rows do not jump at the knots (their `q_ss` kinks there).
+            let mut row_peak: Option<(f64, f64)> = None;
+            if largest > 1.0 - PEAK_BAND && largest - smallest > PEAK_VARIATION {
+                for ((m, family), &ratio) in rows_of.iter_mut().zip(&self.families).zip(&by_ratio) {
+                    *m = if ratio { family.rows_per_point() } else { 0 };
+                }
+                row_buf.resize(rows_of.iter().copied().max().unwrap_or(0), Row::default());
+                // Point by point, then each row's values gathered.
+                let rows = rows_of.iter().sum::<usize>();
+                ratios.clear();
+                for k in (0..=steps).step_by(stride) {
+                    let from = ratios.len();
+                    ratios.resize(from + rows, f64::NEG_INFINITY);
+                    let (p, st) = (point(k), &states[k]);
+                    let here = &mut ratios[from..];
+                    row_ratios(&mut self.families, &rows_of, &p, st, &mut row_buf, here);
+                }
+                for r in 0..rows {
+                    row_values.clear();
+                    row_values.extend(ratios.iter().skip(r).step_by(rows));
+                    // A vertex lies at most half the values' range above their largest.
+                    let (lo, hi) = row_values
                         .iter()
-                        .take_while(|&&(segment, _)| segment == i)
-                        .map(|&(_, s)| (s - w[0]) / (w[1] - w[0]) * steps as f64),
-                );
-                peak = parabola_peak(&jerks, &knots).filter(|p| p.1 > 1.0 + INSIDE_SLACK);
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                            (lo.min(v), hi.max(v))
+                        });
+                    if !(lo.is_finite() && hi + 0.5 * (hi - lo) > 1.0 + INSIDE_SLACK) {
+                        continue;
+                    }
+                    let peak = parabola_peak(&row_values, &[]).filter(over);
+                    if let Some((x, v)) = peak.filter(|p| row_peak.is_none_or(|b| p.1 > b.1)) {
+                        row_peak = Some((x * stride as f64, v));
+                    }
+                }
             }
-            if exceeds || peak.is_some() {
-                out.extend(ss.iter().map(|&s| (i, s)));
+            for (_, v) in jerk_peak.iter().chain(&row_peak) {
+                worst = worst.max(*v);
             }
-            if let Some((at, _)) = peak {
-                out.push((i, w[0] + (w[1] - w[0]) * at / steps as f64));
+            let peaks = jerk_peak.into_iter().chain(row_peak);
+            let mut peaks = peaks.peekable();
+            if exceeds || peaks.peek().is_some() {
+                // The points inside (not the ends, whose rows hold already).
+                let inside_points = ss[1..steps].iter().chain(&ss[steps + 1..]);
+                out.extend(inside_points.map(|&s| (i, s)));
+                levels[i] = (levels[i] + 1).min(INSIDE_LEVELS);
             }
+            out.extend(peaks.map(|(x, _)| (i, at(x))));
         }
-        out
+        out.sort_by(|a, b| a.1.total_cmp(&b.1));
+        (out, worst)
     }
 
     /// Re-evaluates every family on the trajectory sampled every `dt` and at every grid point,
@@ -826,7 +971,20 @@ mod tests {
             .collect();
         let (x, value) = parabola_peak(&two, &[4.5]).unwrap();
         assert!((x - 6.4).abs() < 1e-12 && (value - 1.0).abs() < 1e-12);
-        // Not where convex, nor at an end.
+        // Largest at an end of the samples, as at a grid point: from the last three, the peak
+        // between the last two.
+        let end: Vec<f64> = (0..5).map(|x| 1.0 - (x as f64 - 3.6).powi(2)).collect();
+        let (x, value) = parabola_peak(&end, &[]).unwrap();
+        assert!((x - 3.6).abs() < 1e-12 && (value - 1.0).abs() < 1e-12);
+        let start: Vec<f64> = end.iter().rev().copied().collect();
+        let (x, _) = parabola_peak(&start, &[]).unwrap();
+        assert!((x - 0.4).abs() < 1e-12);
+        // A local maximum below the largest sample: the vertex of the parabola through 0.9,
+        // 0.91 and 0.2, at x = 3 − 0.35 / 0.72 (the largest, at the end, is convex there).
+        let (x, value) = parabola_peak(&[0.0, 0.5, 0.9, 0.91, 0.2, 0.3, 0.95], &[]).unwrap();
+        assert!((x - (3.0 - 0.35 / 0.72)).abs() < 1e-12);
+        assert!((value - (0.91 + 0.7 * 0.35 / (4.0 * 0.72))).abs() < 1e-12);
+        // Not where convex, nor beyond the samples.
         assert!(parabola_peak(&values.iter().map(|v| -v).collect::<Vec<_>>(), &[]).is_none());
         assert!(parabola_peak(&[0.0, 1.0, 2.0, 3.0], &[]).is_none());
         assert!(parabola_peak(&[1.0, 2.0], &[]).is_none());
