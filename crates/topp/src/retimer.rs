@@ -447,8 +447,9 @@ impl Retimer {
         let mut round = 0;
         // Per segment, how many times its checks have been doubled.
         let mut levels = vec![0u32; self.grid.len() - 1];
-        // The result of the rounds so far that exceeded its limits the least at the checks,
-        // with that excess: it stands should a later round's solve fail.
+        // The result of the rounds so far whose largest ratio to a limit at the checks (a
+        // family judged by a ratio, or a jerk) was the least, with that ratio: it stands should
+        // a later round's solve fail.
         let mut least: Option<(Timing, f64)> = None;
         // Should a round's solve fail, it is solved again once on the points before it and, of
         // its new ones, those at the evenly spaced checks of the first level only (no peaks,
