@@ -456,11 +456,7 @@ impl Retimer {
         // nor points by the ends or between those checks): fewer rows, where more can leave
         // the LPs unconverged on a crawling profile.
         let mut retry: Option<Vec<(usize, f64)>> = None;
-        let base = if self.jerk.is_set() {
-            JERK_CHECKS
-        } else {
-            INSIDE_CHECKS
-        };
+        let base = self.first_level_checks();
         loop {
             let solved = match &jerk {
                 Some((second, sampled, middles, third)) => {
@@ -541,6 +537,16 @@ impl Retimer {
             points.extend(new);
             points.sort_by(|a, b| a.1.total_cmp(&b.1));
             round += 1;
+        }
+    }
+
+    /// The parts of a segment checked at the first level ([`Retimer::excess_inside`]): the
+    /// jerks' with jerk limits, the other families' without.
+    fn first_level_checks(&self) -> usize {
+        if self.jerk.is_set() {
+            JERK_CHECKS
+        } else {
+            INSIDE_CHECKS
         }
     }
 
@@ -628,7 +634,7 @@ impl Retimer {
         // The largest ratio to a limit at a check or a peak.
         let mut worst = 0.0f64;
         let jerk_set = self.jerk.is_set();
-        let base = if jerk_set { JERK_CHECKS } else { INSIDE_CHECKS };
+        let base = self.first_level_checks();
         // The families are checked at every `stride`-th point.
         let stride = base / INSIDE_CHECKS;
         let (mut ss, mut q, mut qs, mut qss) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
