@@ -24,17 +24,62 @@ import subprocess
 import sys
 import tempfile
 
+import numpy as np
+
 SCENES = ("flat", "stairs", "g1")
+
+
+def scene_reference(scene: str):
+    from kinoretime import experiment
+
+    if scene == "stairs":
+        return experiment.stairs_reference()
+    return experiment.reference(experiment.HUMANOIDS["g1" if scene == "g1" else "kino4"]())
+
+
+def phase_runs(ref, points: int | None = None):
+    """Per phase: its contact points in force and the N = 1000 grid points strictly inside it;
+    only the phases of `points` contact points if given."""
+    grid = ref.grid(1000)
+    runs = []
+    for a, b, _ in ref.motion.phases:
+        inside = grid[(grid > a) & (grid < b)]
+        if len(inside) == 0:
+            continue
+        k = round(ref.contact_points(inside[:1]))
+        if points is None or k == points:
+            runs.append((k, inside))
+    return runs
+
+
+def child_class(scene: str, points: int) -> None:
+    import kinoretime as kr
+    from kinoretime import experiment
+
+    ref = scene_reference(scene)
+    params = experiment.PARAMETER_SETS["P2"]
+    schedule = ref.schedule(params["mu"], params["f_min"])
+    tau = ref.robot.effort_limit * params["torque"]
+    t, q = ref.motion.t, ref.motion.q
+    total = 0
+    for _, inside in phase_runs(ref, points):
+        # The reference's samples inside the run, and its path's values at the run's ends.
+        a, b = inside[0], inside[-1]
+        within = (t > a + 1e-9) & (t < b - 1e-9)
+        ts = np.r_[a, t[within], b]
+        qs = np.vstack([ref.path.eval(a), q[within], ref.path.eval(b)])
+        path = kr.Path.from_samples(ts, qs, robot=ref.robot)
+        retimer = kr.Retimer(path, inside)
+        retimer.contact_stability(ref.robot, schedule, tau, mode="exact", threads=1)
+        total += len(inside)
+    print(total, points)
 
 
 def child(scene: str, same_spacing: bool) -> None:
     import kinoretime as kr
     from kinoretime import experiment
 
-    if scene == "stairs":
-        ref = experiment.stairs_reference()
-    else:
-        ref = experiment.reference(experiment.HUMANOIDS["g1" if scene == "g1" else "kino4"]())
+    ref = scene_reference(scene)
     n = 1000
     if same_spacing:
         flat = experiment.reference(experiment.HUMANOIDS["kino4"]())
@@ -48,14 +93,15 @@ def child(scene: str, same_spacing: bool) -> None:
     print(len(grid), ref.contact_points(grid))
 
 
-def count(scene: str, same_spacing: bool) -> tuple[int, int, float]:
-    """(instructions of the row threads, grid points, mean contact points in force)."""
+def count(scene: str, options: list[str]) -> tuple[int, int, float]:
+    """(instructions of the row threads, grid points, mean contact points in force) of the
+    child run with `options`."""
     out = tempfile.mktemp(prefix="callgrind.")
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     run = subprocess.run(
         ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable]
         + [__file__, "--child", scene]
-        + (["--same-spacing"] if same_spacing else []),
+        + options,
         env=env,
         check=True,
         capture_output=True,
@@ -72,21 +118,61 @@ def count(scene: str, same_spacing: bool) -> tuple[int, int, float]:
     raise RuntimeError("no row threads in the callgrind report")
 
 
+def classes(scenes: list[str]) -> None:
+    """Each class's cost alone (`--classes`), and the stairs' mean at the flat scene's."""
+    cost, weight, mean = {}, {}, {}
+    for scene in scenes:
+        runs = phase_runs(scene_reference(scene))
+        sizes = sorted({k for k, _ in runs})
+        total = sum(k * len(inside) for k, inside in runs)
+        for k in sizes:
+            instructions, points, _ = count(scene, ["--class", str(k)])
+            cost[scene, k] = instructions / points / k
+            weight[scene, k] = sum(k * len(inside) for j, inside in runs if j == k) / total
+            print(
+                f"{scene:6s} {k} contact points: {cost[scene, k] / 1e3:.1f} k per grid point per"
+                f" contact point ({points} grid points, weight {weight[scene, k]:.3f})"
+            )
+        mean[scene] = sum(cost[scene, k] * weight[scene, k] for k in sizes)
+        print(f"{scene:6s} mean {mean[scene] / 1e3:.1f} k per grid point per contact point")
+    if "flat" in scenes and "stairs" in scenes:
+        # Each stairs class at the flat scene's cost where it has one (four and eight points).
+        mixed = sum(
+            cost.get(("flat", k), cost[scene, k]) * w
+            for (scene, k), w in weight.items()
+            if scene == "stairs"
+        )
+        print(
+            f"stairs / flat of the means: {mean['stairs'] / mean['flat']:.3f}; the stairs' mix at"
+            f" the flat scene's class costs: {mixed / mean['flat']:.3f}"
+        )
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--scenes", default="flat,stairs")
     parser.add_argument("--same-spacing", action="store_true")
+    parser.add_argument("--classes", action="store_true")
     parser.add_argument("--child", choices=SCENES)
+    parser.add_argument("--class", dest="points", type=int)
     args = parser.parse_args()
+    if args.child and args.points is not None:
+        child_class(args.child, args.points)
+        return 0
     if args.child:
         child(args.child, args.same_spacing)
         return 0
     if shutil.which("valgrind") is None:
         print("valgrind is needed (apt install valgrind)", file=sys.stderr)
         return 1
+    if args.classes:
+        classes(args.scenes.split(","))
+        return 0
     per_point = {}
     for scene in args.scenes.split(","):
-        instructions, points, contacts = count(scene, args.same_spacing)
+        instructions, points, contacts = count(
+            scene, ["--same-spacing"] if args.same_spacing else []
+        )
         per_point[scene] = instructions / points / contacts
         print(
             f"{scene:6s} {instructions / 1e6:8.1f} M instructions,"
