@@ -1,7 +1,7 @@
 """Instructions of the exact contact rows, counted by valgrind's callgrind: a figure that does
 not swing with this machine's speed, for comparing builds and scenes.
 
-    python benches/rows_instructions.py [--scenes flat,stairs,g1]   # needs valgrind
+    python benches/rows_instructions.py [--scenes flat,stairs,g1] [--same-spacing] [--classes]
 
 Per scene (kino4's flat demo and stairs, and G1's flat demo, which needs example-robot-data):
 P2's contacts and torque limits, N = 1000 with the segment middles (the default), one thread;
@@ -14,6 +14,14 @@ the stairs / flat ratio of the last (issue 19's cost figure, by instructions).
 stairs' path is about twice as long, so N = 1000 puts its grid points twice as far apart and
 each polygon's warm start farther from the last): it separates what the grid's density costs
 from what the scene's contacts cost.
+
+`--classes` counts each class of polygon alone (with `--same-spacing` too): per scene and per
+number of contact points in force, the grid points strictly inside the phases of that many
+points, each phase on a path of its own through the reference's samples there (the rows of a
+class, without the switches). It prints each class's instructions per grid point and per
+contact point and its weight in the scene's mean (its grid points times its contact points), and
+the stairs' mean priced at the flat scene's class costs where it has them: what the phase mix
+alone makes of the ratio.
 """
 
 import argparse
@@ -37,10 +45,20 @@ def scene_reference(scene: str):
     return experiment.reference(experiment.HUMANOIDS["g1" if scene == "g1" else "kino4"]())
 
 
-def phase_runs(ref, points: int | None = None):
-    """Per phase: its contact points in force and the N = 1000 grid points strictly inside it;
-    only the phases of `points` contact points if given."""
-    grid = ref.grid(1000)
+def segments(ref, same_spacing: bool) -> int:
+    """1000, or with `same_spacing` as many as give `ref` the flat scene's spacing at 1000."""
+    if not same_spacing:
+        return 1000
+    from kinoretime import experiment
+
+    flat = experiment.reference(experiment.HUMANOIDS["kino4"]())
+    return round(1000 * ref.duration / flat.duration)
+
+
+def phase_runs(ref, same_spacing: bool, points: int | None = None):
+    """Per phase: its contact points in force and the grid points strictly inside it (the grid
+    of `segments`); only the phases of `points` contact points if given."""
+    grid = ref.grid(segments(ref, same_spacing))
     runs = []
     for a, b, _ in ref.motion.phases:
         inside = grid[(grid > a) & (grid < b)]
@@ -52,7 +70,7 @@ def phase_runs(ref, points: int | None = None):
     return runs
 
 
-def child_class(scene: str, points: int) -> None:
+def child_class(scene: str, points: int, same_spacing: bool) -> None:
     import kinoretime as kr
     from kinoretime import experiment
 
@@ -62,7 +80,7 @@ def child_class(scene: str, points: int) -> None:
     tau = ref.robot.effort_limit * params["torque"]
     t, q = ref.motion.t, ref.motion.q
     total = 0
-    for _, inside in phase_runs(ref, points):
+    for _, inside in phase_runs(ref, same_spacing, points):
         # The reference's samples inside the run, and its path's values at the run's ends.
         a, b = inside[0], inside[-1]
         within = (t > a + 1e-9) & (t < b - 1e-9)
@@ -80,12 +98,8 @@ def child(scene: str, same_spacing: bool) -> None:
     from kinoretime import experiment
 
     ref = scene_reference(scene)
-    n = 1000
-    if same_spacing:
-        flat = experiment.reference(experiment.HUMANOIDS["kino4"]())
-        n = round(1000 * ref.duration / flat.duration)
     params = experiment.PARAMETER_SETS["P2"]
-    grid = ref.grid(n)
+    grid = ref.grid(segments(ref, same_spacing))
     schedule = ref.schedule(params["mu"], params["f_min"])
     tau = ref.robot.effort_limit * params["torque"]
     retimer = kr.Retimer(ref.path, grid)
@@ -118,15 +132,16 @@ def count(scene: str, options: list[str]) -> tuple[int, int, float]:
     raise RuntimeError("no row threads in the callgrind report")
 
 
-def classes(scenes: list[str]) -> None:
+def classes(scenes: list[str], same_spacing: bool) -> None:
     """Each class's cost alone (`--classes`), and the stairs' mean at the flat scene's."""
     cost, weight, mean = {}, {}, {}
+    spacing = ["--same-spacing"] if same_spacing else []
     for scene in scenes:
-        runs = phase_runs(scene_reference(scene))
+        runs = phase_runs(scene_reference(scene), same_spacing)
         sizes = sorted({k for k, _ in runs})
         total = sum(k * len(inside) for k, inside in runs)
         for k in sizes:
-            instructions, points, _ = count(scene, ["--class", str(k)])
+            instructions, points, _ = count(scene, ["--class", str(k)] + spacing)
             cost[scene, k] = instructions / points / k
             weight[scene, k] = sum(k * len(inside) for j, inside in runs if j == k) / total
             print(
@@ -157,7 +172,7 @@ def main() -> int:
     parser.add_argument("--class", dest="points", type=int)
     args = parser.parse_args()
     if args.child and args.points is not None:
-        child_class(args.child, args.points)
+        child_class(args.child, args.points, args.same_spacing)
         return 0
     if args.child:
         child(args.child, args.same_spacing)
@@ -166,7 +181,7 @@ def main() -> int:
         print("valgrind is needed (apt install valgrind)", file=sys.stderr)
         return 1
     if args.classes:
-        classes(args.scenes.split(","))
+        classes(args.scenes.split(","), args.same_spacing)
         return 0
     per_point = {}
     for scene in args.scenes.split(","):
