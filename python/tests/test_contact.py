@@ -644,6 +644,11 @@ def test_contact_axes_follow_the_documented_rule():
     for bad in ([0, 0, 0], [np.nan, 0, 1], [np.inf, 0, 0]):
         with pytest.raises(ValueError, match="normal"):
             kr.Contact("f", [[0, 0, 0]], normal=bad)
+    # Any finite nonzero length is normalised, even where its square overflows or underflows.
+    for normal, unit in (([1e308, 1e308, 0], [0.5**0.5, 0.5**0.5, 0]), ([0, 0, 1e-300], [0, 0, 1])):
+        c = kr.Contact("f", [[0, 0, 0]], normal=normal)
+        assert np.abs(c.normal - unit).max() <= 1e-15, normal
+    assert np.array_equal(kr.Contact("f", [[0, 0, 0]], normal=[0, 0, 1e-300]).axes, np.eye(3))
 
 
 def test_exact_polygon_on_non_coplanar_contacts_agrees_with_highs(pairs):

@@ -75,15 +75,21 @@ impl Contact {
     /// The same contact on a surface of world normal `normal` (finite and nonzero; it is
     /// normalized), pointing out of the surface toward the robot.
     pub fn with_normal(mut self, normal: Vector3<f64>) -> Result<Contact, ContactError> {
-        let length = normal.norm();
-        if !(length.is_finite() && length > 1e-12) {
+        let scale = normal.amax();
+        if !(normal.iter().all(|v| v.is_finite()) && scale > 0.0) {
             return Err(ContactError::Input(format!(
                 "contact on '{}': the surface normal {:?} must be finite and nonzero",
                 self.frame_name,
                 normal.as_slice()
             )));
         }
-        self.normal = normal / length;
+        // Components far from 1 are scaled first: their squares would overflow or lose digits.
+        let normal = if (1e-100..=1e100).contains(&scale) {
+            normal
+        } else {
+            normal / scale
+        };
+        self.normal = normal / normal.norm();
         Ok(self)
     }
 
