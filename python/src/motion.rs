@@ -171,8 +171,10 @@ fn surface(what: &str, value: &Bound<'_, PyAny>) -> PyResult<rbd::SE3> {
 /// `IkSettings::max_posture_step`: far from the start posture a full step can cycle). The
 /// hand's chain (its joints up to the first branching: the arm up to its shoulder) is moved
 /// by the IK while the hand is held and keeps its angles after. The phases name the hand by its
-/// frame. Bad input (unknown frames, a non-rotation, steps out of order, a normal not unit)
-/// raises `ValueError`; an unreachable target `ValueError` naming the time.
+/// frame. An unknown frame raises `KeyError`; other bad input (a non-rotation, steps out of
+/// order, a normal not unit, a key of `hands` not in the list, heights not finite,
+/// `com_height ≤ 0`, `step_height < 0`) `ValueError`, and an unreachable target `ValueError`
+/// naming the time.
 #[pyfunction]
 #[pyo3(signature = (
     robot, left_foot, right_foot, sole_center, start, footholds, com_inset, com_height,
@@ -222,7 +224,17 @@ pub fn walking_motion<'py>(
         .collect::<PyResult<Vec<_>>>()?;
     let mut names = Vec::new();
     let mut supports = Vec::new();
+    const HAND_KEYS: [&str; 5] = ["frame", "point", "target", "normal", "steps"];
     for (j, hand) in hands.iter().enumerate() {
+        for key in hand.keys() {
+            let key: String = key.extract()?;
+            if !HAND_KEYS.contains(&key.as_str()) {
+                return Err(PyValueError::new_err(format!(
+                    "hand support {j}: unknown key '{key}' (the keys are {})",
+                    HAND_KEYS.join(", ")
+                )));
+            }
+        }
         let item = |key: &str| {
             hand.get_item(key)?
                 .ok_or_else(|| PyValueError::new_err(format!("hand support {j}: missing '{key}'")))

@@ -225,6 +225,19 @@ def test_bad_walks_raise_clear_errors():
         walk(
             [("right", [0.2, -0.09, 0.0])], hands=[{**hand, "normal": [0, -1, 0], "steps": (0, 2)}]
         )
+    with pytest.raises(ValueError, match="hand support 0: unknown key 'normals'"):
+        walk([("right", [0.2, -0.09, 0.0])], hands=[{**hand, "normals": [0, -1, 0]}])
+    step = [("right", [0.2, -0.09, 0.0])]
+    with pytest.raises(ValueError, match="step_height = -0.01 must be ≥ 0"):
+        walk(step, step_height=-0.01)
+    with pytest.raises(ValueError, match="com_height = NaN must be finite"):
+        kr.walking_motion(robot, h.left, h.right, [0.0] * 3, start, step, 0.02, np.nan)
+    with pytest.raises(ValueError, match="com_height = 0 must be > 0"):
+        kr.walking_motion(robot, h.left, h.right, [0.0] * 3, start, step, 0.02, 0.0)
+    with pytest.raises(ValueError, match="sole_center = \\[NaN, 0.0, 0.0\\] must be finite"):
+        kr.walking_motion(robot, h.left, h.right, [np.nan, 0, 0], start, step, 0.02, 0.72)
+    with pytest.raises(ValueError, match="dt = 0.1 and chunk = 0 must be finite and > 0"):
+        walk(step, chunk=0.0)
     with pytest.raises(ValueError, match="inverse kinematics did not converge: at t = "):
         walk([("right", [0.9, -0.09, 0.0])])
 

@@ -298,11 +298,46 @@ impl Walk {
 
     fn check(&self, model: &Model) -> Result<(), IkError> {
         let bad = |m: String| Err(IkError::Input(m));
+        let times = [self.dt, self.chunk];
+        if !times.iter().all(|t| t.is_finite() && *t > 0.0) {
+            return bad(format!(
+                "dt = {} and chunk = {} must be finite and > 0",
+                self.dt, self.chunk
+            ));
+        }
         let ratio = self.chunk / self.dt;
-        if !(self.dt > 0.0 && self.chunk > 0.0 && (ratio - ratio.round()).abs() < 1e-9) {
+        if (ratio - ratio.round()).abs() >= 1e-9 {
             return bad(format!(
                 "dt = {} must divide the chunk duration {}",
                 self.dt, self.chunk
+            ));
+        }
+        let lengths = [
+            ("com_inset", self.com_inset),
+            ("com_height", self.com_height),
+            ("step_height", self.step_height),
+            ("sole_height", self.sole_height),
+        ];
+        if let Some((name, v)) = lengths.iter().find(|(_, v)| !v.is_finite()) {
+            return bad(format!("{name} = {v} must be finite"));
+        }
+        if !self.sole_center.iter().all(|x| x.is_finite()) {
+            return bad(format!(
+                "sole_center = {:?} must be finite",
+                self.sole_center.as_slice()
+            ));
+        }
+        if self.com_height <= 0.0 {
+            return bad(format!(
+                "com_height = {} must be > 0 (above the support surface)",
+                self.com_height
+            ));
+        }
+        if self.step_height < 0.0 {
+            return bad(format!(
+                "step_height = {} must be ≥ 0 (the swing's height above the higher of its \
+                 surfaces)",
+                self.step_height
             ));
         }
         if let Some(n) = self.swing_exponent.filter(|&n| n < 2) {
