@@ -545,6 +545,26 @@ def test_bad_contact_input_is_reported(pairs):
             )
         assert err.value.s == 0.0 and err.value.index == 0
         assert "left_ankle_roll_link" in err.value.constraint
+    # Points that cannot carry the base's moments (two of a sole's corners) from s = 1.5 on:
+    # infeasible there in both modes, and at one state; the verification finds no force.
+    left = feet("g1")[0]
+    edge = kr.Contact(left.frame, left.points[:2], mu=left.mu, f_min=left.f_min)
+    heel = kr.ContactSchedule([(0, 1.5, feet("g1")), (1.5, 3, [edge])])
+    for mode in ["exact", "paper"]:
+        with pytest.raises(kr.InfeasibleError, match="2 contact points cannot carry") as err:
+            kr.Retimer(path, 20).contact_stability(
+                pair.robot, heel, pair.robot.effort_limit, mode=mode
+            )
+        assert err.value.s == 1.5 and err.value.index == 10
+        assert err.value.constraint == "contact stability on left_ankle_roll_link"
+    q, qs, qss = (path.eval(2.0, order) for order in range(3))
+    with pytest.raises(kr.InfeasibleError, match="cannot carry the base's moments"):
+        kr.admissible_polygon(pair.robot, [edge], pair.robot.effort_limit, q, qs, qss)
+    whole = kr.ContactSchedule([(0, 3, feet("g1"))])
+    retimed = kr.Retimer(path, 20)
+    retimed.contact_stability(pair.robot, whole, pair.robot.effort_limit)
+    report = retimed.solve().verify_contacts(pair.robot, heel, pair.robot.effort_limit)
+    assert report.margin == -np.inf and report.zmp_margin == -np.inf
     # A support switch that is not a grid point (1.5 on a grid of 0.4 steps).
     switching = kr.ContactSchedule([(0, 1.5, feet("g1")), (1.5, 3, feet("g1", mu=0.5))])
     off = kr.Retimer(path, np.linspace(0, 3, 8))

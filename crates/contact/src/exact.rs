@@ -41,8 +41,10 @@ const NUDGE: f64 = 1e-9;
 pub enum Empty {
     /// No force at any `(s̈, ṡ²)`.
     Infeasible,
-    /// The base equations cannot be carried (fewer than three contact points) or the LP
-    /// failed numerically.
+    /// The contact points cannot carry an arbitrary base wrench (fewer than three, or all on
+    /// one line): the base equations have no solution for most `(s̈, ṡ²)`.
+    Unsupported,
+    /// The LP failed numerically.
     Failed,
 }
 
@@ -150,7 +152,7 @@ impl Projector {
         weight: f64,
     ) -> Result<(), Empty> {
         if !self.base.factor(sys) {
-            return Err(Empty::Failed);
+            return Err(Empty::Unsupported);
         }
         let free = self.base.free;
         let n = 2 + free;

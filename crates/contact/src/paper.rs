@@ -82,10 +82,35 @@ impl Rng {
     }
 }
 
+/// Why a point has no force model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoForceModel {
+    /// The contact points cannot carry an arbitrary base wrench (fewer than three, or all on
+    /// one line).
+    Unsupported,
+    /// No force distribution meets friction and `f_min` at the samples, nor at random points.
+    Infeasible,
+}
+
 impl PaperSolver {
-    /// The force model at the point in `eval` for the system `sys`; `None` if no force
-    /// distribution meets friction and `f_min` even at random sample points.
+    /// The force model at the point in `eval` for the system `sys`.
     pub fn force_model(
+        &mut self,
+        eval: &Evaluator,
+        sys: &PhaseSystem,
+        samples: Samples,
+        seed: u64,
+    ) -> Result<ForceModel, NoForceModel> {
+        if !self.factor(sys) {
+            return Err(NoForceModel::Unsupported);
+        }
+        self.model(eval, sys, samples, seed)
+            .ok_or(NoForceModel::Infeasible)
+    }
+
+    /// [`PaperSolver::force_model`] once the base equations are factored; `None` if no force
+    /// distribution meets friction and `f_min` even at random sample points.
+    fn model(
         &mut self,
         eval: &Evaluator,
         sys: &PhaseSystem,
@@ -93,9 +118,6 @@ impl PaperSolver {
         seed: u64,
     ) -> Option<ForceModel> {
         let cols = 3 * sys.k;
-        if !self.factor(sys) {
-            return None;
-        }
         let wrench = |u: f64, x: f64| -> [f64; 6] {
             std::array::from_fn(|r| eval.a[r] * u + eval.b[r] * x + eval.g[r])
         };

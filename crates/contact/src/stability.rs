@@ -12,7 +12,7 @@ use crate::contact::Contact;
 use crate::dynamics::Evaluator;
 use crate::error::ContactError;
 use crate::exact::{polygon_rows, Empty, Projector, MAX_EDGES};
-use crate::paper::{model_rows, ForceModel, PaperSolver, Samples};
+use crate::paper::{model_rows, ForceModel, NoForceModel, PaperSolver, Samples};
 use crate::schedule::ContactSchedule;
 use crate::system::{Actuation, PhaseSystem};
 use crate::verify::Verifier;
@@ -404,14 +404,16 @@ impl Worker {
                     let model = self
                         .paper
                         .force_model(&self.eval, &self.sys, options.samples, seed)
-                        .ok_or_else(|| ContactError::Infeasible {
-                            s,
-                            index: i,
-                            constraint: format!("friction and f_min of {}", names()),
-                            detail:
-                                ": no force distribution meets them at the sample points, nor at \
-                            64 random (ṡ², s̈) in (0, 2) x [0, 1]"
+                        .map_err(|e| match e {
+                            NoForceModel::Unsupported => unsupported(s, i, &names(), self.sys.k),
+                            NoForceModel::Infeasible => ContactError::Infeasible {
+                                s,
+                                index: i,
+                                constraint: format!("friction and f_min of {}", names()),
+                                detail: ": no force distribution meets them at the sample \
+                                     points, nor at 64 random (ṡ², s̈) in (0, 2) x [0, 1]"
                                     .into(),
+                            },
                         })?;
                     self.sampled += model.sampled as usize;
                     self.friction.clear();
@@ -450,13 +452,14 @@ impl Worker {
                                         .into(),
                             })
                         }
+                        Err(Empty::Unsupported) => {
+                            return Err(unsupported(s, i, &names(), self.sys.k))
+                        }
                         Err(Empty::Failed) => {
                             return Err(ContactError::Solver {
                                 s,
                                 detail: format!(
-                                    "the projection LP \
-                            failed on {} (fewer than three contact points, or numerical \
-                            trouble)",
+                                    "the projection LP failed numerically on {}",
                                     names()
                                 ),
                             })
@@ -578,8 +581,14 @@ pub fn force_model_at(
     samples: Samples,
 ) -> Result<Option<ForceModel>, ContactError> {
     let tau = vec![f64::INFINITY; model.nv()];
+    let names = frame_names(&contacts);
     let (eval, sys, _) = load_point(model, contacts, &tau, q, qs, qss)?;
-    Ok(PaperSolver::default().force_model(&eval, &sys, samples, StabilityOptions::default().seed))
+    let seed = StabilityOptions::default().seed;
+    match PaperSolver::default().force_model(&eval, &sys, samples, seed) {
+        Ok(model) => Ok(Some(model)),
+        Err(NoForceModel::Infeasible) => Ok(None),
+        Err(NoForceModel::Unsupported) => Err(unsupported(0.0, 0, &names, sys.k)),
+    }
 }
 
 /// The exact admissible polygon `(s̈, ṡ²)` at one path point with `contacts` all active:
@@ -592,6 +601,7 @@ pub fn polygon_at(
     qs: &[f64],
     qss: &[f64],
 ) -> Result<Vec<[f64; 2]>, ContactError> {
+    let names = frame_names(&contacts);
     let (eval, sys, act) = load_point(model, contacts, tau_max, q, qs, qss)?;
     let weight = model.total_mass() * model.gravity().norm();
     Projector::default()
@@ -603,9 +613,31 @@ pub fn polygon_at(
                 constraint: "contact stability".into(),
                 detail: ": the polygon is empty".into(),
             },
+            Empty::Unsupported => unsupported(0.0, 0, &names, sys.k),
             Empty::Failed => ContactError::Solver {
                 s: 0.0,
                 detail: "the projection failed".into(),
             },
         })
+}
+
+/// The contacts' frames, joined by ` + ` (as errors name a phase's contacts).
+fn frame_names(contacts: &[Contact]) -> String {
+    let names: Vec<&str> = contacts.iter().map(|c| c.frame_name.as_str()).collect();
+    names.join(" + ")
+}
+
+/// The error of contact points that cannot carry the base's wrench, at `s` (grid index `i`)
+/// on the contacts `names` with `k` points in all.
+fn unsupported(s: f64, index: usize, names: &str, k: usize) -> ContactError {
+    ContactError::Infeasible {
+        s,
+        index,
+        constraint: format!("contact stability on {names}"),
+        detail: format!(
+            ": its {k} contact point{} cannot carry the base's moments (at least three not on \
+             one line are needed)",
+            if k == 1 { "" } else { "s" }
+        ),
+    }
 }

@@ -700,14 +700,13 @@ impl Checker<'_> {
                 f64::NAN
             } else if let Some(p) = check.zmp {
                 match (self.region, verifier.support_polygon()) {
-                    // One phase's support polygon, from the contact points the verifier placed.
-                    (ZmpRegion::Support(_), Some(polygon)) => polygon?.signed_distance(p),
+                    // One phase's support polygon, from the contact points the verifier placed:
+                    // points on one line have none, and no ZMP is strictly inside them.
+                    (ZmpRegion::Support(_), Some(polygon)) => {
+                        polygon.map_or(f64::NEG_INFINITY, |poly| poly.signed_distance(p))
+                    }
                     _ => {
-                        let polygons =
-                            (self.region).polygons_at(s, &mut region_eval, &q, &mut bodies)?;
-                        (polygons.iter())
-                            .map(|poly| poly.signed_distance(p))
-                            .fold(f64::INFINITY, f64::min)
+                        (self.region).signed_distance_at(p, s, &mut region_eval, &q, &mut bodies)?
                     }
                 }
             } else {

@@ -127,19 +127,58 @@ impl ZmpRegion {
                 let com = eval.link_coms(q, &zeros, &zeros, bodies).map_err(bad)?;
                 Ok(vec![Polygon::regular([com.x, com.y], *radius, *edges)])
             }
-            ZmpRegion::Support(schedule) => {
-                let (l, r) = schedule.phases_at(s, tol);
-                let phases = if l == r { vec![l] } else { vec![l, r] };
-                let mut out = Vec::with_capacity(phases.len());
-                for phase in phases {
-                    let contacts = schedule.phases()[phase].contacts.clone();
-                    eval.contact_jacobian(q, schedule, &contacts).map_err(bad)?;
-                    out.push(support_polygon(&eval.points)?);
-                }
-                Ok(out)
-            }
+            ZmpRegion::Support(schedule) => support_polygons(schedule, s, eval, q)?
+                .into_iter()
+                .collect(),
         }
     }
+
+    /// The least signed distance of the point `p` (world `xy`) to the polygons that hold at
+    /// `s` ([`ZmpRegion::polygons_at`]). A phase whose contact points lie on one line has no
+    /// support polygon and no point strictly inside it: `−∞`.
+    pub fn signed_distance_at(
+        &self,
+        p: [f64; 2],
+        s: f64,
+        eval: &mut Evaluator,
+        q: &[f64],
+        bodies: &mut Vec<(f64, Vector3<f64>, Vector3<f64>)>,
+    ) -> Result<f64, ContactError> {
+        let distances: Vec<f64> = match self {
+            ZmpRegion::Support(schedule) => support_polygons(schedule, s, eval, q)?
+                .iter()
+                .map(|poly| {
+                    poly.as_ref()
+                        .map_or(f64::NEG_INFINITY, |poly| poly.signed_distance(p))
+                })
+                .collect(),
+            _ => (self.polygons_at(s, eval, q, bodies)?.iter())
+                .map(|poly| poly.signed_distance(p))
+                .collect(),
+        };
+        Ok(distances.into_iter().fold(f64::INFINITY, f64::min))
+    }
+}
+
+/// The support polygons of the phases at `s` (two at a switch) for the configuration `q`:
+/// each the convex hull of its contact points ([`support_polygon`], an error where they lie on
+/// one line).
+fn support_polygons(
+    schedule: &ContactSchedule,
+    s: f64,
+    eval: &mut Evaluator,
+    q: &[f64],
+) -> Result<Vec<Result<Polygon, ContactError>>, ContactError> {
+    let (l, r) = schedule.phases_at(s, 1e-9 * (1.0 + s.abs()));
+    let phases = if l == r { vec![l] } else { vec![l, r] };
+    let mut out = Vec::with_capacity(phases.len());
+    for phase in phases {
+        let contacts = schedule.phases()[phase].contacts.clone();
+        eval.contact_jacobian(q, schedule, &contacts)
+            .map_err(|e| ContactError::Input(e.to_string()))?;
+        out.push(support_polygon(&eval.points));
+    }
+    Ok(out)
 }
 
 /// The convex hull of contact points' world `xy`: a phase's support polygon.
