@@ -495,8 +495,8 @@ class Contact:
     def f_min(self) -> float: ...
 
 class ContactSchedule:
-    """Contiguous phases ``(s_start, s_end, [Contact, ...])``; support switches where the set
-    changes."""
+    """Contiguous phases ``(s_start, s_end, [Contact, ...])``, at most one contact per frame in
+    a phase; support switches where the set changes."""
 
     def __init__(self, phases: Sequence[Tuple[float, float, Sequence[Contact]]]) -> None: ...
     @property

@@ -147,8 +147,8 @@ impl Contact {
     }
 }
 
-/// Contiguous phases `(s_start, s_end, [Contact, ...])` covering the path; the contact set
-/// changes at support switches.
+/// Contiguous phases `(s_start, s_end, [Contact, ...])` covering the path, at most one
+/// contact per frame in a phase; the contact set changes at support switches.
 #[pyclass(module = "kinoretime._native", frozen)]
 pub struct ContactSchedule {
     contacts: Vec<Contact>,

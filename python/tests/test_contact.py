@@ -533,6 +533,10 @@ def test_bad_contact_input_is_reported(pairs):
         )
     with pytest.raises(ValueError, match="contiguous"):
         kr.ContactSchedule([(0, 1, feet("g1")), (1.5, 3, feet("g1"))])
+    with pytest.raises(
+        ValueError, match="phase 0 has two contacts on frame 'left_ankle_roll_link'"
+    ):
+        kr.ContactSchedule([(0, 3, feet("g1") + feet("g1")[:1])])
     with pytest.raises(ValueError, match="mu > 0"):
         kr.Contact("left_ankle_roll_link", [[0, 0, 0]], mu=-1)
     with pytest.raises(ValueError, match="tau_max"):

@@ -22,7 +22,7 @@ pub struct ContactSchedule {
 
 impl ContactSchedule {
     /// Phases must be in order, contiguous (each starts where the previous ends), non-empty,
-    /// and each must name at least one contact.
+    /// and each must name at least one contact, at most one per frame.
     pub fn new(
         contacts: Vec<Contact>,
         phases: Vec<Phase>,
@@ -50,6 +50,19 @@ impl ContactSchedule {
                     "phase {k} names contact {c}, but there are {}",
                     contacts.len()
                 )));
+            }
+            // One contact per frame and phase: its points' forces are labelled `frame[index]`.
+            for (j, &c) in p.contacts.iter().enumerate() {
+                let frame = &contacts[c].frame_name;
+                if p.contacts[..j]
+                    .iter()
+                    .any(|&d| contacts[d].frame_name == *frame)
+                {
+                    return Err(ContactError::Input(format!(
+                        "phase {k} has two contacts on frame '{frame}': give its points in one \
+                         contact"
+                    )));
+                }
             }
             if k > 0 {
                 let prev = phases[k - 1].s_end;
