@@ -179,6 +179,8 @@ class StabilityStats:
 
     seconds: float
     threads: int
+    """The threads that computed the rows: at most the number asked for, one per 64 points at
+    the most."""
     lps: int
     """Exact mode: LPs solved (one per polygon, plus the walk's re-solves)."""
     max_edges: int

@@ -617,9 +617,11 @@ def test_rows_and_retiming_do_not_depend_on_the_thread_count(pairs, mode):
     tables, durations, reports = [], [], []
     for threads in (1, 2, 4):
         retimer = kr.Retimer(path, np.unique(np.r_[np.linspace(0, 3, 61), 1.5]))
-        retimer.contact_stability(
+        stats = retimer.contact_stability(
             pair.robot, schedule, pair.robot.effort_limit, mode=mode, threads=threads
         )
+        # 62 grid points (and in exact mode 61 middles): blocks of 64, a thread each at most.
+        assert stats.threads == min(threads, 2 if mode == "exact" else 1)
         retimer.zmp_disc(pair.robot, radius=0.05)
         table = retimer.row_table()
         tables.append(np.stack([table.a, table.b, table.c]))

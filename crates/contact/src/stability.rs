@@ -63,6 +63,8 @@ impl Default for StabilityOptions {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StabilityStats {
     pub seconds: f64,
+    /// The threads that computed the rows: at most the number asked for, and one per block
+    /// of 64 points (a warm-start block) at the most.
     pub threads: usize,
     /// Exact mode: LPs solved (one per polygon, plus the walk's re-solves and any
     /// refinement's); the most polygon edges at one point.
@@ -261,6 +263,7 @@ impl ContactStability {
                     .map(|h| h.join().expect("a row worker panicked"))
                     .collect()
             });
+            stats.threads = results.len();
             for r in results {
                 let w = r?;
                 stats.lps += w.projector.lps;
