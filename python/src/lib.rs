@@ -50,6 +50,27 @@ create_exception!(
         `.s` says where, or is None."
 );
 
+/// An argument that counts (threads, edges, moves), for `#[pyo3(from_py_with = count)]`: an
+/// integer ≥ 0, whose negative values raise `ValueError` (a plain `usize` argument raises
+/// `OverflowError`).
+pub(crate) fn count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let value: i64 = obj.extract()?;
+    usize::try_from(value).map_err(|_| {
+        pyo3::exceptions::PyValueError::new_err(format!(
+            "expected a count (an integer ≥ 0), got {value}"
+        ))
+    })
+}
+
+/// [`count`] of an argument that may be `None`.
+pub(crate) fn optional_count(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        count(obj).map(Some)
+    }
+}
+
 /// `SolverError(message)` with `.s` set (None where unknown).
 pub(crate) fn solver_error(message: String, s: Option<f64>) -> PyErr {
     let err = SolverError::new_err(message);

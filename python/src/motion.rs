@@ -45,10 +45,10 @@ pub fn stepping_motion<'py>(
     step_height: f64,
     chunk: f64,
     dt: f64,
-    moves: usize,
+    #[pyo3(from_py_with = crate::count)] moves: usize,
     q0: Option<Vec<f64>>,
     sole_height: f64,
-    swing_exponent: Option<u32>,
+    #[pyo3(from_py_with = exponent)] swing_exponent: Option<u32>,
 ) -> PyResult<Bound<'py, crate::results::SteppingMotion>> {
     let frame = |name: &str| frame_id(&robot.model, name);
     let settings = motion::SequenceSettings {
@@ -70,6 +70,16 @@ pub fn stepping_motion<'py>(
         motion::stepping_sequence(m, q0, &settings)
     })?;
     into_python(py, robot, motion, &[])
+}
+
+/// `swing_exponent`: `None` or a [`crate::count`] that fits `u32`.
+fn exponent(obj: &Bound<'_, PyAny>) -> PyResult<Option<u32>> {
+    let n = crate::optional_count(obj)?;
+    n.map(|n| {
+        u32::try_from(n)
+            .map_err(|_| PyValueError::new_err(format!("swing_exponent = {n} is too large")))
+    })
+    .transpose()
 }
 
 /// The frame named `name`, or `KeyError`.
@@ -194,10 +204,10 @@ pub fn walking_motion<'py>(
     step_height: f64,
     chunk: f64,
     dt: f64,
-    moves: Option<usize>,
+    #[pyo3(from_py_with = crate::optional_count)] moves: Option<usize>,
     q0: Option<Vec<f64>>,
     sole_height: f64,
-    swing_exponent: Option<u32>,
+    #[pyo3(from_py_with = exponent)] swing_exponent: Option<u32>,
     hands: Vec<Bound<'py, PyDict>>,
     hand_clearance: f64,
     max_posture_step: f64,

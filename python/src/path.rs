@@ -148,7 +148,7 @@ impl Path {
         &self,
         py: Python<'py>,
         s: ArrayArg<'py>,
-        order: usize,
+        #[pyo3(from_py_with = crate::count)] order: usize,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         if order > 3 {
             return Err(PyValueError::new_err(format!(

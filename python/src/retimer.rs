@@ -177,7 +177,7 @@ impl Retimer {
         py: Python<'_>,
         robot: &crate::robot::Robot,
         tau_max: ArrayArg<'_>,
-        threads: usize,
+        #[pyo3(from_py_with = crate::count)] threads: usize,
     ) -> PyResult<()> {
         if robot.model.nq() != self.dof {
             return Err(PyValueError::new_err(format!(
@@ -251,7 +251,7 @@ impl Retimer {
         tau_max: ArrayArg<'_>,
         mode: &str,
         samples: &str,
-        threads: usize,
+        #[pyo3(from_py_with = crate::count)] threads: usize,
         midpoints: Option<bool>,
     ) -> PyResult<crate::results::StabilityStats> {
         let mode = crate::contact::mode(mode)?;
@@ -315,7 +315,7 @@ impl Retimer {
         &mut self,
         robot: &crate::robot::Robot,
         radius: f64,
-        edges: usize,
+        #[pyo3(from_py_with = crate::count)] edges: usize,
         mode: &str,
         floor_height: f64,
     ) -> PyResult<()> {
@@ -772,9 +772,9 @@ impl Retimed {
         dt: f64,
         polygons: Option<Vec<PolygonArg>>,
         disc_radius: Option<f64>,
-        disc_edges: usize,
+        #[pyo3(from_py_with = crate::count)] disc_edges: usize,
         floor_height: f64,
-        threads: usize,
+        #[pyo3(from_py_with = crate::count)] threads: usize,
     ) -> PyResult<crate::results::ContactReport> {
         let region = match (polygons, disc_radius) {
             (Some(_), Some(_)) => {

@@ -541,6 +541,11 @@ def test_bad_contact_input_is_reported(pairs):
         kr.Contact("left_ankle_roll_link", [[0, 0, 0]], mu=-1)
     with pytest.raises(ValueError, match="tau_max"):
         retimer.contact_stability(pair.robot, kr.ContactSchedule([(0, 3, feet("g1"))]), np.ones(3))
+    whole = kr.ContactSchedule([(0, 3, feet("g1"))])
+    with pytest.raises(ValueError, match="expected a count \\(an integer ≥ 0\\), got -1"):
+        retimer.contact_stability(pair.robot, whole, pair.robot.effort_limit, threads=-1)
+    with pytest.raises(ValueError, match="expected a count"):
+        retimer.zmp_disc(pair.robot, radius=0.05, edges=-3)
     heavy = kr.ContactSchedule([(0, 3, feet("g1", f_min=1e4))])
     for mode in ["exact", "paper"]:
         with pytest.raises(kr.InfeasibleError) as err:
@@ -564,7 +569,6 @@ def test_bad_contact_input_is_reported(pairs):
     q, qs, qss = (path.eval(2.0, order) for order in range(3))
     with pytest.raises(kr.InfeasibleError, match="cannot carry the base's moments"):
         kr.admissible_polygon(pair.robot, [edge], pair.robot.effort_limit, q, qs, qss)
-    whole = kr.ContactSchedule([(0, 3, feet("g1"))])
     retimed = kr.Retimer(path, 20)
     retimed.contact_stability(pair.robot, whole, pair.robot.effort_limit)
     report = retimed.solve().verify_contacts(pair.robot, heel, pair.robot.effort_limit)

@@ -238,6 +238,8 @@ def test_bad_walks_raise_clear_errors():
         kr.walking_motion(robot, h.left, h.right, [np.nan, 0, 0], start, step, 0.02, 0.72)
     with pytest.raises(ValueError, match="dt = 0.1 and chunk = 0 must be finite and > 0"):
         walk(step, chunk=0.0)
+    with pytest.raises(ValueError, match="expected a count \\(an integer ≥ 0\\), got -1"):
+        walk(step, moves=-1)
     with pytest.raises(ValueError, match="inverse kinematics did not converge: at t = "):
         walk([("right", [0.9, -0.09, 0.0])])
 
