@@ -335,6 +335,28 @@ def simulate(args) -> int:
     return 0
 
 
+def positive_int(text: str) -> int:
+    """An argument that must be an integer ≥ 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer ≥ 1, got {text}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argument that must be a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = np.nan
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m kinoretime")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -354,14 +376,14 @@ def main(argv=None) -> int:
         help="flat: the paper's stepping (default); stairs: kino4 climbs two steps, a hand on"
         " the wall for the first (exact mode, no ZMP rows)",
     )
-    d.add_argument("--gridpoints", type=int, default=1000)
+    d.add_argument("--gridpoints", type=positive_int, default=1000, help="grid segments")
     d.add_argument(
         "--moves",
-        type=int,
+        type=positive_int,
         default=None,
         help="moves of the sequence (default all: 9, 53.1 s, on the flat floor; 19 on stairs)",
     )
-    d.add_argument("--chunk", type=float, default=5.9, help="seconds per move")
+    d.add_argument("--chunk", type=positive_float, default=5.9, help="seconds per move")
     d.add_argument("--no-figures", action="store_true")
     d.add_argument(
         "--simulate",
@@ -370,7 +392,7 @@ def main(argv=None) -> int:
     )
     d.add_argument(
         "--path-jerk",
-        type=float,
+        type=positive_float,
         default=None,
         metavar="J",
         help="also retime P2 (exact, through the switches) smooth, with |s⃛| ≤ J (1/s², s being"
@@ -398,7 +420,7 @@ def main(argv=None) -> int:
     r.add_argument("motion")
     r.add_argument("--config", required=True)
     r.add_argument("--out", required=True)
-    r.add_argument("--dt", default=0.01)
+    r.add_argument("--dt", type=positive_float, default=0.01)
     m = sub.add_parser("simulate", help="play a retime output in MuJoCo (pip install mujoco)")
     m.add_argument("motion", help="retimed.npz written by the retime command")
     m.add_argument("--config", required=True, help="the retime command's JSON config")

@@ -205,6 +205,16 @@ def test_demo_stairs_scene_command(tmp_path):
         linear = [sys.executable, "-m", "kinoretime", "demo", flag, "--sdd", "linear"]
         done = subprocess.run(linear, capture_output=True, text=True, timeout=60)
         assert done.returncode == 1 and "constant s̈ per segment only" in done.stderr
+    # Bad numbers stop at the command line, before any work.
+    demo = [sys.executable, "-m", "kinoretime", "demo"]
+    for flag, value, why in (
+        ("--gridpoints", "0", "must be an integer ≥ 1, got 0"),
+        ("--moves", "-2", "must be an integer ≥ 1, got -2"),
+        ("--chunk", "nan", "must be a finite number > 0, got nan"),
+        ("--path-jerk", "-1", "must be a finite number > 0, got -1"),
+    ):
+        done = subprocess.run(demo + [flag, value], capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2 and f"argument {flag}: {why}" in done.stderr, done.stderr
 
 
 def test_retime_command_on_a_user_motion(tmp_path, short_reference):
