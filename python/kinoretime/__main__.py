@@ -155,7 +155,8 @@ def retime(args) -> int:
     """Retimes a time-sampled motion (CSV: t, q...; or NPZ with arrays t, q) under a JSON config:
     {"urdf": ..., "floating_base": true, "gridpoints": 1000, "velocity_scale": 1.0,
      "torque_scale": 1.0, "contacts": {"left": {"frame": ..., "points": [[x, y, z], ...],
-     "mu": 0.8, "f_min": 10}, ...}, "schedule": [[t_start, t_end, ["left", "right"]], ...],
+     "mu": 0.8, "f_min": 10, "normal": [0, 0, 1] (the surface's world normal, optional: the
+     floor's z)}, ...}, "schedule": [[t_start, t_end, ["left", "right"]], ...],
      "zmp_disc": 0.05 (optional), "mode": "exact", "windows": [[s_start, s_end], ...],
      "sdd": "constant" or "linear" (s̈ per segment, see Retimer.solve), "hold_between": true
      (the joint limits, and exact mode's contact stability and ZMP, held between grid points
@@ -173,7 +174,7 @@ def retime(args) -> int:
         raise ValueError(
             f"{args.config}: unknown config keys {unknown}; known: {sorted(CONFIG_KEYS)}"
         )
-    contact_keys = {"frame", "points", "mu", "f_min"}
+    contact_keys = {"frame", "points", "mu", "f_min", "normal"}
     for name, c in config.get("contacts", {}).items():
         if set(c) - contact_keys:
             raise ValueError(

@@ -141,17 +141,27 @@ def retime_command(tmp_path, motion: dict, config: dict) -> list:
 
 def humanoid_config(ref) -> dict:
     """A `retime` config for an experiment reference: the bundled kino4, both soles' corners
-    (μ = 0.8, f_min = 10 N), the reference's schedule, 200 segments."""
+    and any hand's points on their surfaces (μ = 0.8, f_min = 10 N), the reference's schedule,
+    200 segments."""
     from kinoretime import experiment
 
     h = ref.humanoid
+    contacts = {
+        side: {"frame": frame, "points": h.corners, "mu": 0.8, "f_min": 10.0}
+        for side, frame in (("left", h.left), ("right", h.right))
+    }
+    for frame, (points, normal) in ref.hands.items():
+        contacts[frame] = {
+            "frame": frame,
+            "points": points,
+            "mu": 0.8,
+            "f_min": 10.0,
+            "normal": normal,
+        }
     return {
         "urdf": experiment.bundled_urdf(),
         "gridpoints": 200,
-        "contacts": {
-            side: {"frame": frame, "points": h.corners, "mu": 0.8, "f_min": 10.0}
-            for side, frame in (("left", h.left), ("right", h.right))
-        },
+        "contacts": contacts,
         "schedule": ref.motion.phases,
     }
 

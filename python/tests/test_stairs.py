@@ -3,11 +3,12 @@ the stairs scene retimed in exact mode, its retimed states checked by an indepen
 (HiGHS, from Pinocchio's dynamics)."""
 
 import json
+import subprocess
 
 import kinoretime as kr
 import numpy as np
 import pytest
-from conftest import require
+from conftest import humanoid_config, require, retime_command
 from kinoretime import experiment
 from test_contact import PinDynamics, force_feasible, grid_state
 
@@ -294,3 +295,31 @@ def test_a_walk_onto_a_slope_lands_the_sole_on_it_and_retimes():
     result = retimer.solve()
     report = result.verify_contacts(robot, schedule, robot.effort_limit, dt=0.02)
     assert report.grid_margin >= -1e-6 and result.duration < motion.t[-1] / 3
+
+
+def test_retime_command_takes_contacts_on_surfaces(tmp_path, stairs):
+    """`python -m kinoretime retime` on the stairs' reference, its hand on the wall given by
+    its normal in the config: retimed and verified, with the wall's force on the hand along
+    that normal and at least f_min while the hand is held (where the feed-forward's forces
+    meet every row), zero otherwise."""
+    config = humanoid_config(stairs)
+    hand = experiment.Stairs().hand
+    assert config["contacts"][hand]["normal"] == [0.0, -1.0, 0.0]
+    cmd = retime_command(tmp_path, {"t": stairs.motion.t, "q": stairs.motion.q}, config)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["duration"] < report["reference_duration"]
+    assert report["contacts"]["grid_margin"] >= -1e-6
+    retimed = np.load(tmp_path / "out" / "retimed.npz")
+    k = list(retimed["points"]).index(f"{hand}[0]")
+    push = retimed["forces"][:, k] @ np.array([0.0, -1.0, 0.0])
+    spans = [(a, b) for a, b, names in stairs.motion.phases if hand in names]
+    a, b = spans[0][0], spans[-1][1]
+    s = retimed["s"]
+    held = (s > a + 1e-6) & (s < b - 1e-6)
+    # Where the forces meet every row (between grid points a few fall short, by their margin).
+    met = held & (retimed["margin"] >= 0.0)
+    assert 2 * met.sum() > held.sum() and push[met].min() >= 10.0 - 1e-6
+    free = (s < a - 1e-6) | (s > b + 1e-6)
+    assert np.abs(retimed["forces"][free, k]).max() == 0.0
