@@ -139,6 +139,22 @@ def retime_command(tmp_path, motion: dict, config: dict) -> list:
     return cmd + ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "out")]
 
 
+def retime_by_command(tmp_path, ref, config: dict):
+    """`python -m kinoretime retime` on the reference `ref`'s motion under `config`: checks that
+    it ran, shortened the motion and verified its contacts at the grid points (margin ≥ −1e-6);
+    returns its command line, `report.json` and `retimed.npz`."""
+    import json
+    import subprocess
+
+    cmd = retime_command(tmp_path, {"t": ref.motion.t, "q": ref.motion.q}, config)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["duration"] < report["reference_duration"]
+    assert report["contacts"]["grid_margin"] >= -1e-6
+    return cmd, report, np.load(tmp_path / "out" / "retimed.npz")
+
+
 def humanoid_config(ref) -> dict:
     """A `retime` config for an experiment reference: the bundled kino4, both soles' corners
     and any hand's points on their surfaces (μ = 0.8, f_min = 10 N), the reference's schedule,

@@ -7,7 +7,7 @@ import sys
 import kinoretime as kr
 import numpy as np
 import pytest
-from conftest import humanoid_config, missing, require, retime_command
+from conftest import humanoid_config, missing, require, retime_by_command
 from kinoretime import experiment
 
 
@@ -221,13 +221,7 @@ def test_retime_command_on_a_user_motion(tmp_path, short_reference):
     ref = short_reference
     h = ref.humanoid
     config = {**humanoid_config(ref), "zmp_disc": 0.05}
-    cmd = retime_command(tmp_path, {"t": ref.motion.t, "q": ref.motion.q}, config)
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    report = json.loads((tmp_path / "out" / "report.json").read_text())
-    assert report["duration"] < report["reference_duration"]
-    assert report["contacts"]["grid_margin"] >= -1e-6
-    retimed = np.load(tmp_path / "out" / "retimed.npz")
+    cmd, report, retimed = retime_by_command(tmp_path, ref, config)
     n, nv = len(retimed["t"]), ref.robot.nv
     assert retimed["q"].shape == (n, ref.robot.nq) and retimed["qdd"].shape == (n, nv)
     # The feed-forward: torques, the forces at the 8 sole corners, their residual and margin.

@@ -3,12 +3,11 @@ the stairs scene retimed in exact mode, its retimed states checked by an indepen
 (HiGHS, from Pinocchio's dynamics)."""
 
 import json
-import subprocess
 
 import kinoretime as kr
 import numpy as np
 import pytest
-from conftest import humanoid_config, require, retime_command
+from conftest import humanoid_config, require, retime_by_command
 from kinoretime import experiment
 from test_contact import PinDynamics, force_feasible, grid_state
 
@@ -305,13 +304,7 @@ def test_retime_command_takes_contacts_on_surfaces(tmp_path, stairs):
     config = humanoid_config(stairs)
     hand = experiment.Stairs().hand
     assert config["contacts"][hand]["normal"] == [0.0, -1.0, 0.0]
-    cmd = retime_command(tmp_path, {"t": stairs.motion.t, "q": stairs.motion.q}, config)
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
-    report = json.loads((tmp_path / "out" / "report.json").read_text())
-    assert report["duration"] < report["reference_duration"]
-    assert report["contacts"]["grid_margin"] >= -1e-6
-    retimed = np.load(tmp_path / "out" / "retimed.npz")
+    _, _, retimed = retime_by_command(tmp_path, stairs, config)
     k = list(retimed["points"]).index(f"{hand}[0]")
     push = retimed["forces"][:, k] @ np.array([0.0, -1.0, 0.0])
     spans = [(a, b) for a, b, names in stairs.motion.phases if hand in names]
