@@ -148,6 +148,7 @@ CONFIG_KEYS = {
     "optimal",
     "jerk_limit",
     "path_jerk_limit",
+    "terrain",
 }
 
 
@@ -165,7 +166,9 @@ def retime(args) -> int:
      (rad/s³; on a floating base for the nv − 6 actuated joints, the base's six left free, or nv
      values),
      "path_jerk_limit": a float (|s⃛| in 1/s², s being the motion's time): either makes the
-     retiming third order (Retimer.joint_jerk_limits, Retimer.path_jerk_limit)}."""
+     retiming third order (Retimer.joint_jerk_limits, Retimer.path_jerk_limit), "terrain":
+     [[centre, half sizes], ...] (world boxes besides the floor: steps, a wall; used by the
+     simulate command)}."""
     import kinoretime as kr
 
     config = json.loads(pathlib.Path(args.config).read_text())
@@ -282,7 +285,8 @@ def _contacts(config: dict):
 
 def simulate(args) -> int:
     """Plays a `retime` output (retimed.npz with t, s, q, qd, tau and forces) in MuJoCo under
-    the same JSON config, with `kinoretime.sim`'s controller; writes simulation.json."""
+    the same JSON config (its `terrain` boxes in the scene), with `kinoretime.sim`'s
+    controller; writes simulation.json."""
     import types
 
     import kinoretime as kr
@@ -318,7 +322,17 @@ def simulate(args) -> int:
         tau=data["tau"],
         forces=data.get("forces"),
     )
-    scene = sim.Scene(urdf, robot, contacts)
+    # A contact off the floor (a hand on a wall) sits along its normal at the frame's world
+    # rotation at the start of its first phase (the plan holds it there while in contact).
+    normals = {c.frame: c.normal for c in contacts}
+    rotations = {}
+    for a, _, names in config["schedule"]:
+        for frame in (config["contacts"][name]["frame"] for name in names):
+            if normals[frame][2] != 1.0 and frame not in rotations:
+                k = min(int(np.searchsorted(s, a)), len(s) - 1)
+                rotations[frame] = robot.frame_placement(data["q"][k], frame)[:3, :3]
+    terrain = config.get("terrain", [])
+    scene = sim.Scene(urdf, robot, contacts, terrain=terrain, contact_rotations=rotations)
     scene.check_dynamics()
     forces = kr.ContactForces(robot, schedule, robot.effort_limit)
     run = scene.play(motion, stance, controller=args.controller, forces=forces)
@@ -326,10 +340,15 @@ def simulate(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "simulation.json").write_text(json.dumps(run.as_dict(), indent=1))
     outcome = f"falls at {run.fell_at:.2f} s" if run.fell else "stands"
+    cop = (
+        f"centre of pressure {run.cop_outside_max * 1e3:.1f} mm outside the planned support"
+        if np.isfinite(run.cop_outside_max)
+        else "no centre of pressure (contacts off one floor plane)"
+    )
     print(
         f"{outcome}: base error {run.base_error_max * 1e3:.1f} mm (final"
         f" {run.base_error_final * 1e3:.1f}), stance-foot slip {run.foot_slip_max * 1e3:.1f} mm,"
-        f" centre of pressure {run.cop_outside_max * 1e3:.1f} mm outside the planned support,"
+        f" {cop},"
         f" {run.touchdown_force_max:.0f} N on landing soles before touch-down,"
         f" {run.wall_seconds:.1f} s wall; wrote {out / 'simulation.json'}"
     )

@@ -3,6 +3,8 @@ the stairs scene retimed in exact mode, its retimed states checked by an indepen
 (HiGHS, from Pinocchio's dynamics)."""
 
 import json
+import subprocess
+import sys
 
 import kinoretime as kr
 import numpy as np
@@ -300,11 +302,12 @@ def test_retime_command_takes_contacts_on_surfaces(tmp_path, stairs):
     """`python -m kinoretime retime` on the stairs' reference, its hand on the wall given by
     its normal in the config: retimed and verified, with the wall's force on the hand along
     that normal and at least f_min while the hand is held (where the feed-forward's forces
-    meet every row), zero otherwise."""
-    config = humanoid_config(stairs)
+    meet every row), zero otherwise; `simulate` plays it with the steps and the wall from the
+    config's terrain, and kino4 stands."""
+    config = {**humanoid_config(stairs), "terrain": stairs.terrain}
     hand = experiment.Stairs().hand
     assert config["contacts"][hand]["normal"] == [0.0, -1.0, 0.0]
-    _, _, retimed = retime_by_command(tmp_path, stairs, config)
+    _, report, retimed = retime_by_command(tmp_path, stairs, config)
     k = list(retimed["points"]).index(f"{hand}[0]")
     push = retimed["forces"][:, k] @ np.array([0.0, -1.0, 0.0])
     spans = [(a, b) for a, b, names in stairs.motion.phases if hand in names]
@@ -316,3 +319,11 @@ def test_retime_command_takes_contacts_on_surfaces(tmp_path, stairs):
     assert 2 * met.sum() > held.sum() and push[met].min() >= 10.0 - 1e-6
     free = (s < a - 1e-6) | (s > b + 1e-6)
     assert np.abs(retimed["forces"][free, k]).max() == 0.0
+    require("mujoco")
+    play = [sys.executable, "-m", "kinoretime", "simulate", str(tmp_path / "out" / "retimed.npz")]
+    play += ["--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "sim")]
+    done = subprocess.run(play, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert "no centre of pressure (contacts off one floor plane)" in done.stdout
+    run = json.loads((tmp_path / "sim" / "simulation.json").read_text())
+    assert not run["fell"] and run["duration"] == pytest.approx(report["duration"], abs=1e-3)
