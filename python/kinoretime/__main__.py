@@ -304,33 +304,26 @@ def simulate(args) -> int:
     if missing:
         raise ValueError(f"{args.motion} has no {missing}: write it with the retime command")
     contacts, schedule = _contacts(config)
-    t, s = data["t"], data["s"]
-    stance = [
-        (
-            float(np.interp(a, s, t)),
-            float(np.interp(b, s, t)),
-            [config["contacts"][c]["frame"] for c in cs],
-        )
-        for a, b, cs in config["schedule"]
+    t, s, q = data["t"], data["s"], data["q"]
+    # The schedule's phases by frame, in s and in the motion's time.
+    phases = [
+        (a, b, [config["contacts"][c]["frame"] for c in cs]) for a, b, cs in config["schedule"]
     ]
+    stance = [(float(np.interp(a, s, t)), float(np.interp(b, s, t)), f) for a, b, f in phases]
     motion = types.SimpleNamespace(
         t=t,
         s=s,
-        q=data["q"],
+        q=q,
         qd=data["qd"],
         qdd=data["qdd"],
         tau=data["tau"],
         forces=data.get("forces"),
     )
-    # A contact off the floor (a hand on a wall) sits along its normal at the frame's world
-    # rotation at the start of its first phase (the plan holds it there while in contact).
-    normals = {c.frame: c.normal for c in contacts}
-    rotations = {}
-    for a, _, names in config["schedule"]:
-        for frame in (config["contacts"][name]["frame"] for name in names):
-            if normals[frame][2] != 1.0 and frame not in rotations:
-                k = min(int(np.searchsorted(s, a)), len(s) - 1)
-                rotations[frame] = robot.frame_placement(data["q"][k], frame)[:3, :3]
+    # Contacts off the floor (a hand on a wall) at their frames' rotations, from the samples.
+    off_floor = {c.frame for c in contacts if not np.array_equal(c.normal, [0.0, 0.0, 1.0])}
+    rotations = sim.contact_rotations(
+        robot, phases, off_floor, lambda a: q[min(int(np.searchsorted(s, a)), len(s) - 1)]
+    )
     terrain = config.get("terrain", [])
     scene = sim.Scene(urdf, robot, contacts, terrain=terrain, contact_rotations=rotations)
     scene.check_dynamics()

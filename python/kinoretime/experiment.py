@@ -193,12 +193,11 @@ class Reference:
 
     def contact_rotations(self) -> dict:
         """Each hand frame's world rotation at the start of its first contact phase."""
-        out = {}
-        for a, _, contacts in self.motion.phases:
-            for frame in self.hands:
-                if frame in contacts and frame not in out:
-                    out[frame] = self.robot.frame_placement(self.path.eval([a])[0], frame)[:3, :3]
-        return out
+        from . import sim
+
+        return sim.contact_rotations(
+            self.robot, self.motion.phases, self.hands, lambda a: self.path.eval([a])[0]
+        )
 
     @property
     def zmp(self) -> bool:

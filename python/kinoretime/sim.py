@@ -683,6 +683,18 @@ def timelapse(
     return None
 
 
+def contact_rotations(robot: kr.Robot, phases, frames, q_at) -> dict:
+    """Each of ``frames``' world rotation (3x3) at the start of its first phase of ``phases``
+    (``(s_start, s_end, [frames])``), ``q_at(s)`` giving the configuration there: where a
+    contact off the floor sits in a :class:`Scene` (the plan holds it while in contact)."""
+    out = {}
+    for a, _, active in phases:
+        for frame in active:
+            if frame in frames and frame not in out:
+                out[frame] = robot.frame_placement(q_at(a), frame)[:3, :3]
+    return out
+
+
 def stance_times(result, schedule):
     """The phases of a :class:`kinoretime.ContactSchedule` (in ``s``) in the time of a retimed
     motion: ``(t_start, t_end, [frames])``."""
